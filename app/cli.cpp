@@ -1,0 +1,243 @@
+#include "cli.hpp"
+
+#include <spacearm/dynamics.hpp>
+#include <spacearm/scenario.hpp>
+#include <spacearm/simulation.hpp>
+
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <map>
+#include <sstream>
+#include <unistd.h>
+
+namespace spacearm::cli {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+const char* kUsage = R"(spacearm-cli — headless runs of spacearm scenarios
+
+usage:
+  spacearm-cli run SCENARIO --out DIR [--set key.path=value]...
+  spacearm-cli model SCENARIO --states FILE [--set key.path=value]...
+  spacearm-cli help
+
+run     simulates the scenario and writes DIR/timeseries.csv, DIR/metrics.json, DIR/scenario.json
+model   for each row x_s,y_s,th_s,q1..qn,vx_s,vy_s,w_s,dq1..dqn,u1..un of FILE prints the
+        accelerations, bias forces C(q,q̇)q̇, mass matrix, end effector and momenta
+--set   overrides a scenario value, e.g. --set controller.horizon=0.5 --set system.links.1.mass=2
+
+exit status: 0 success, 2 bad input (the message names the problem), 1 internal failure
+)";
+
+/// Parsed command line: a subcommand, positionals and --options (repeatable --set).
+struct Args {
+  std::string command;
+  std::vector<std::string> positional;
+  std::map<std::string, std::string> options;
+  std::vector<std::string> sets;
+
+  static Args parse(int argc, char** argv, const std::vector<std::string>& valued, const std::vector<std::string>& flags) {
+    Args a;
+    if (argc < 2) throw InputError("missing command (try: spacearm-cli help)");
+    a.command = argv[1];
+    for (int i = 2; i < argc; ++i) {
+      std::string s = argv[i];
+      if (s.rfind("--", 0) == 0) {
+        std::string key = s.substr(2), value;
+        const auto eq = key.find('=');
+        const bool inline_value = eq != std::string::npos;
+        if (inline_value) { value = key.substr(eq + 1); key = key.substr(0, eq); }
+        if (std::find(flags.begin(), flags.end(), key) != flags.end()) {
+          a.options[key] = "1";
+          continue;
+        }
+        if (std::find(valued.begin(), valued.end(), key) == valued.end())
+          throw InputError("unknown option --" + key + " for '" + a.command + "'");
+        if (!inline_value) {
+          if (i + 1 >= argc) throw InputError("--" + key + " needs a value");
+          value = argv[++i];
+        }
+        if (key == "set") a.sets.push_back(value);
+        else a.options[key] = value;
+      } else {
+        a.positional.push_back(s);
+      }
+    }
+    return a;
+  }
+  std::string need(const std::string& key) const {
+    auto it = options.find(key);
+    if (it == options.end() || it->second.empty()) throw InputError("missing --" + key);
+    return it->second;
+  }
+  std::string scenarioPath() const {
+    if (positional.size() != 1) throw InputError("expected one SCENARIO file, got " + std::to_string(positional.size()));
+    return positional[0];
+  }
+};
+
+/// Progress on stderr, only when it is a terminal.
+class Progress {
+ public:
+  explicit Progress(std::string label) : label_(std::move(label)), tty_(::isatty(2)) {}
+  void update(int done, int total) {
+    if (!tty_ || total <= 0 || (done != total && done % 20 != 0)) return;
+    std::fprintf(stderr, "\r%s %3d%% (%d/%d)", label_.c_str(), 100 * done / total, done, total);
+    if (done == total) std::fprintf(stderr, "\n");
+  }
+
+ private:
+  std::string label_;
+  bool tty_;
+};
+
+void printMetrics(const Metrics& m, std::ostream& os) {
+  os << std::setprecision(4);
+  os << "rms error        " << m.rms_error_m * 1e3 << " mm\n";
+  os << "max error        " << m.max_error_m * 1e3 << " mm\n";
+  os << "max |u|          ";
+  for (int i = 0; i < m.max_abs_torque_Nm.size(); ++i) os << (i ? ", " : "") << m.max_abs_torque_Nm[i];
+  os << " N m\n";
+  os << "effort           " << m.effort << " N^2 m^2 s\n";
+  os << "max torque rate  " << m.max_torque_rate << " N m/s\n";
+  os << "base drift       " << m.base_drift_position.x() << ", " << m.base_drift_position.y() << " m, "
+     << m.base_drift_attitude << " rad\n";
+  os << "momentum drift   " << m.linear_momentum_drift << " N s linear, " << m.angular_momentum_drift << " N m s angular\n";
+  os << "controller time  median " << m.ctrl_median_ms << " ms, p95 " << m.ctrl_p95_ms << " ms, max " << m.ctrl_max_ms << " ms\n";
+  os << "wall time        " << m.wall_time_s << " s (real-time factor " << m.real_time_factor << ")\n";
+  if (m.failures) os << "failed steps     " << m.failures << " of " << m.steps << "\n";
+}
+
+/// Runs a simulation to its end with a progress line; warnings go to stderr.
+void runSimulation(Simulation& sim, const std::string& label) {
+  for (const auto& w : sim.warnings()) std::cerr << "warning: " << w << "\n";
+  Progress progress(label);
+  const int total = sim.totalSteps();
+  int done = 0;
+  sim.run(nullptr, [&](const Sample&) { progress.update(++done, total); });
+}
+
+int cmdRun(int argc, char** argv) {
+  const Args a = Args::parse(argc, argv, {"out", "set"}, {});
+  const std::string out = a.need("out");
+  Scenario s = loadScenario(a.scenarioPath(), a.sets);
+  Simulation sim(s);
+  runSimulation(sim, s.name);
+  writeResults(out, sim);
+  std::cout << s.name << " (" << sim.controller().name() << ")\n";
+  printMetrics(sim.metrics(), std::cout);
+  std::cout << "results in " << out << "\n";
+  return 0;
+}
+
+std::vector<std::vector<double>> readNumericCsv(const std::string& path, int columns, std::vector<std::string>& header) {
+  std::ifstream f(path);
+  if (!f) throw InputError(path + ": cannot open the file");
+  std::vector<std::vector<double>> rows;
+  std::string line;
+  int lineno = 0;
+  while (std::getline(f, line)) {
+    ++lineno;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line.empty()) continue;
+    std::vector<std::string> cells;
+    std::stringstream ss(line);
+    std::string c;
+    while (std::getline(ss, c, ',')) cells.push_back(c);
+    std::vector<double> row;
+    bool numeric = true;
+    for (const auto& cell : cells) {
+      char* end = nullptr;
+      const double x = std::strtod(cell.c_str(), &end);
+      if (end == cell.c_str() || *end) { numeric = false; break; }
+      row.push_back(x);
+    }
+    if (!numeric && lineno == 1 && rows.empty()) { header = cells; continue; }
+    if (!numeric) throw InputError(path + ":" + std::to_string(lineno) + ": expected numbers");
+    if (static_cast<int>(row.size()) != columns)
+      throw InputError(path + ":" + std::to_string(lineno) + ": expected " + std::to_string(columns) + " columns, got " +
+                       std::to_string(row.size()));
+    rows.push_back(row);
+  }
+  return rows;
+}
+
+int cmdModel(int argc, char** argv) {
+  const Args a = Args::parse(argc, argv, {"states", "set"}, {});
+  const Scenario s = loadScenario(a.scenarioPath(), a.sets);
+  const SystemParams& sys = s.system;
+  const int n = sys.joints(), nv = sys.dofs();
+  std::vector<std::string> header;
+  const auto rows = readNumericCsv(a.need("states"), 2 * nv + n, header);
+  const std::vector<std::string> qn = [&] {
+    std::vector<std::string> v{"x_s", "y_s", "th_s"};
+    for (int i = 1; i <= n; ++i) v.push_back("q" + std::to_string(i));
+    return v;
+  }();
+  std::vector<std::string> vn{"vx_s", "vy_s", "w_s"}, un;
+  for (int i = 1; i <= n; ++i) { vn.push_back("dq" + std::to_string(i)); un.push_back("u" + std::to_string(i)); }
+  std::ostringstream os;
+  os << std::setprecision(12);
+  auto cols = qn;
+  cols.insert(cols.end(), vn.begin(), vn.end());
+  cols.insert(cols.end(), un.begin(), un.end());
+  for (int i = 0; i < nv; ++i) cols.push_back("qacc_" + std::to_string(i + 1));
+  for (int i = 0; i < nv; ++i) cols.push_back("bias_" + std::to_string(i + 1));
+  for (int i = 0; i < nv; ++i)
+    for (int j = 0; j < nv; ++j) cols.push_back("M_" + std::to_string(i + 1) + "_" + std::to_string(j + 1));
+  for (const char* c : {"x_ee", "y_ee", "px", "py", "Lz"}) cols.push_back(c);
+  for (size_t i = 0; i < cols.size(); ++i) os << (i ? "," : "") << cols[i];
+  os << "\n";
+  ForwardDynamics fd(sys);
+  VectorXd qdd;
+  for (const auto& r : rows) {
+    const Eigen::Map<const VectorXd> all(r.data(), r.size());
+    const VectorXd q = all.segment(0, nv), v = all.segment(nv, nv), u = all.segment(2 * nv, n);
+    fd.compute(q, v, u, qdd);
+    const VectorXd bias = biasForces(sys, q, v);
+    const MatrixXd M = massMatrix(sys, q);
+    const Vector2d ee = endEffector(sys, q);
+    const Momentum p = momentum(sys, q, v);
+    for (size_t i = 0; i < r.size(); ++i) os << (i ? "," : "") << r[i];
+    for (int i = 0; i < nv; ++i) os << "," << qdd[i];
+    for (int i = 0; i < nv; ++i) os << "," << bias[i];
+    for (int i = 0; i < nv; ++i)
+      for (int j = 0; j < nv; ++j) os << "," << M(i, j);
+    os << "," << ee.x() << "," << ee.y() << "," << p.linear.x() << "," << p.linear.y() << "," << p.angular << "\n";
+  }
+  std::cout << os.str();
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  try {
+    const std::string cmd = argc > 1 ? argv[1] : "";
+    if (cmd == "run") return cmdRun(argc, argv);
+    if (cmd == "model") return cmdModel(argc, argv);
+    if (cmd == "help" || cmd == "--help" || cmd == "-h") {
+      std::cout << kUsage;
+      return 0;
+    }
+    std::cerr << "spacearm-cli: " << (cmd.empty() ? "missing command" : "unknown command '" + cmd + "'") << "\n\n" << kUsage;
+    return 2;
+  } catch (const InputError& e) {
+    std::cerr << "spacearm-cli: error: " << e.what() << "\n";
+    return 2;
+  } catch (const std::invalid_argument& e) {
+    std::cerr << "spacearm-cli: error: " << e.what() << "\n";
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "spacearm-cli: internal error: " << e.what() << "\n";
+    return 1;
+  }
+}
+
+}  // namespace spacearm::cli

@@ -1,0 +1,77 @@
+#pragma once
+/// The controller interface: called at each control instant with the time, the measured
+/// state and a preview of the reference; returns the torque and diagnostics.
+#include <spacearm/model.hpp>
+#include <spacearm/reference.hpp>
+
+#include <functional>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace spacearm {
+
+struct Scenario;
+
+struct ControlInput {
+  double t = 0;
+  const State* state = nullptr;
+  /// Reference at t + k·control_period, k = 0..preview_count-1 (k = 0 is now).
+  const std::vector<ReferencePoint>* preview = nullptr;
+  double control_period = 0.05;
+};
+
+/// Solver outcome as a value (never a print).
+enum class ControlStatus { Ok, IterationLimit, TimeLimit, SolverFailure, NonFinite, Fallback };
+std::string toString(ControlStatus s);
+
+struct ControlOutput {
+  VectorXd torque;  ///< n, before saturation
+  ControlStatus status = ControlStatus::Ok;
+  std::string message;      ///< detail, e.g. Ipopt's status name
+  int iterations = 0;
+  double cost = 0;
+  double wall_ms = 0;       ///< filled in by the simulator
+  /// Predicted end-effector path over the horizon (NMPC), empty otherwise.
+  std::vector<Vector2d> predicted_ee;
+  /// Predicted states over the horizon (NMPC), empty otherwise.
+  std::vector<State> predicted_states;
+  /// Named scalars a controller wants recorded (e.g. adaptive gains).
+  std::vector<std::pair<std::string, double>> extras;
+};
+
+class Controller {
+ public:
+  virtual ~Controller() = default;
+  virtual std::string name() const = 0;
+  /// How many preview points (spaced by the control period) the controller wants.
+  virtual int previewCount() const { return 1; }
+  virtual ControlOutput compute(const ControlInput& in) = 0;
+  /// Forget all internal state (warm starts, adaptive gains).
+  virtual void reset() {}
+  /// Names of the extras this controller reports, for table headers.
+  virtual std::vector<std::string> extraNames() const { return {}; }
+};
+
+/// Builds a controller from the scenario's controller section, with the scenario's
+/// system as its model. Throws InputError for bad parameters.
+using ControllerFactory = std::function<std::unique_ptr<Controller>(const Scenario&)>;
+void registerController(const std::string& type, ControllerFactory factory);
+std::unique_ptr<Controller> makeController(const Scenario& s);
+std::vector<std::string> registeredControllers();
+
+/// Torques from a CSV file `t,u1,…,un`, zero-order hold (validation runs).
+class OpenLoopController : public Controller {
+ public:
+  OpenLoopController(std::vector<double> times, std::vector<VectorXd> torques);
+  static std::unique_ptr<OpenLoopController> fromCsv(const std::string& path, int joints);  ///< throws InputError
+  std::string name() const override { return "open_loop"; }
+  ControlOutput compute(const ControlInput& in) override;
+
+ private:
+  std::vector<double> times_;
+  std::vector<VectorXd> torques_;
+};
+
+}  // namespace spacearm

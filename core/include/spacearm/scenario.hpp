@@ -1,0 +1,163 @@
+#pragma once
+/// Scenario files, "schema": "spacearm.scenario/1" (SPEC §8). The reader is strict: an
+/// unknown key, a wrong type, a value out of range or a non-finite number throws
+/// InputError naming the key path and what was expected.
+#include <spacearm/model.hpp>
+#include <spacearm/reference.hpp>
+
+#include <functional>
+#include <memory>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace spacearm {
+
+/// Bad input from a user: a scenario, a file, an option. The CLI exits with status 2.
+class InputError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct Obstacle {
+  Vector2d centre = Vector2d::Zero();
+  double radius = 0.1;
+};
+
+struct PlannerSpec {
+  double duration = 6.0;
+  int intervals = 60;
+  bool target_is_ee = true;
+  Vector2d target_ee = Vector2d::Zero();
+  VectorXd target_joints;
+  std::vector<Obstacle> obstacles;
+  double min_manipulability = 0.0;
+  int max_iterations = 500;
+  double obstacle_margin = 0.0;  ///< extra clearance added to each radius [m]
+};
+
+struct ReferenceSpec {
+  std::string type = "square";  ///< square | circle | polyline | joint | planned
+  // square
+  double side = 0.2;
+  double side_duration = 5.0;
+  double heading_deg = 180.0;
+  bool ccw = true;
+  std::optional<Vector2d> start;  ///< first corner / start point; default the initial end effector
+  // circle
+  double radius = 0.1;
+  double centre_deg = 180.0;  ///< direction from the start to the circle's centre
+  double period = 10.0;
+  // polyline
+  std::vector<Vector2d> waypoints;   ///< visited after the start point
+  std::vector<double> segment_durations;  ///< one per segment; empty = `speed`
+  double speed = 0.04;               ///< [m/s] when segment durations are not given
+  TimeLaw time_law = TimeLaw::Quintic;
+  // joint
+  VectorXd target_joints;
+  double duration = 5.0;
+  // planned
+  PlannerSpec planner;
+  bool feedforward = true;  ///< use the plan's torques as u_ref (eq. 13)
+  // all
+  double hold = 2.0;
+};
+
+struct NmpcWeights {
+  Vector2d ee_position = Vector2d(10, 10);  ///< the paper's W
+  Vector2d ee_velocity = Vector2d::Zero();
+  double base_attitude = 0, base_rate = 0, joint_rates = 0;
+  double torques = 0, torque_increments = 0;
+  double terminal = 1.0;  ///< factor on the last node's position/velocity weights
+};
+
+struct NmpcSolverSpec {
+  int max_iterations = 50;
+  double max_time_ms = 40.0;
+  std::string hessian = "gauss_newton";  ///< gauss_newton | exact
+  int substeps = 1;
+  double tolerance = 1e-8;
+};
+
+struct MsacGains {
+  double kp0 = 400.0;      ///< K_p0 [1/s² scale]
+  double kd0 = 40.0;       ///< K_d0
+  double alpha = 5.0;      ///< y_e = e_v + α e_p
+  double sigma = 0.1;      ///< σ-modification [1/s]
+  double gamma_pp = 0.0, gamma_pi = 0.0, gamma_dp = 0.0, gamma_di = 0.0;
+  double damping = 0.01;   ///< damped least squares near singularities [m]
+};
+
+struct ControllerSpec {
+  std::string type = "nmpc";  ///< nmpc | msac | open_loop | none
+  // open_loop
+  std::string torques_file;  ///< resolved against the scenario's folder
+  // nmpc
+  double horizon = 1.0;
+  int intervals = 20;
+  NmpcWeights weights;
+  NmpcSolverSpec solver;
+  // msac
+  std::string jacobian = "dynamic_inverse";  ///< geometric_transpose | geometric_inverse | dynamic_transpose | dynamic_inverse
+  MsacGains gains;
+};
+
+struct SimulationSpec {
+  double duration = 22.0;
+  double step = 0.001;
+  double control_period = 0.05;
+  bool allow_unreachable = false;
+};
+
+struct Impulse {
+  double t = 0, duration = 0.01;
+  Vector2d force = Vector2d::Zero();  ///< on the satellite's CoM [N]
+  double torque = 0;                  ///< on the satellite [N m]
+};
+
+struct DisturbanceSpec {
+  VectorXd torque_noise_std;       ///< per joint, white noise held over each plant step [N m]
+  VectorXd measurement_noise_std;  ///< on q and v as the controller sees them (size 2 nv), empty = none
+  std::vector<Impulse> impulses;
+  unsigned seed = 1;
+  bool any() const { return torque_noise_std.size() || measurement_noise_std.size() || !impulses.empty(); }
+};
+
+struct Scenario {
+  std::string name = "scenario";
+  SystemParams system;                ///< the controller's model
+  std::optional<SystemParams> plant;  ///< the real system, if it differs
+  State initial;
+  ReferenceSpec reference;
+  ControllerSpec controller;
+  SimulationSpec simulation;
+  DisturbanceSpec disturbances;
+  std::string base_dir = ".";  ///< folder relative paths resolve against
+
+  const SystemParams& plantSystem() const { return plant ? *plant : system; }
+};
+
+/// Reads a scenario file; `overrides` are "key.path=value" (value as JSON, else a string).
+/// Throws InputError.
+Scenario loadScenario(const std::string& path, const std::vector<std::string>& overrides = {});
+/// Parses scenario JSON text; relative paths resolve against base_dir. Throws InputError.
+Scenario parseScenario(const std::string& json_text, const std::string& base_dir = ".",
+                       const std::vector<std::string>& overrides = {});
+/// The resolved scenario (all defaults filled in) as JSON text that parseScenario reads back.
+std::string scenarioToJson(const Scenario& s);
+/// Writes the scenario atomically (temporary name, then rename). Throws InputError on I/O failure.
+void saveScenario(const Scenario& s, const std::string& path);
+/// The paper's reference scenario (SPEC §4) built in code.
+Scenario paperScenario();
+
+/// Builds the reference of a scenario (the planner runs for "planned"). Throws InputError.
+std::unique_ptr<Reference> makeReference(const Scenario& s);
+
+/// The optimal planner registers itself here to serve "planned" references.
+void setPlannerHook(std::function<std::unique_ptr<Reference>(const Scenario&)> hook);
+
+/// Writes a file atomically: a temporary name in the same folder, then rename.
+void writeFileAtomic(const std::string& path, const std::string& contents);
+
+}  // namespace spacearm

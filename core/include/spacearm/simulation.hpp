@@ -1,0 +1,102 @@
+#pragma once
+/// The simulator (SPEC §7): the plant integrated by RK4 at a fixed step between control
+/// instants, the controller called every control period with zero-order hold, torques
+/// clamped to the limit. A run yields a time series and a metrics summary.
+#include <spacearm/controller.hpp>
+#include <spacearm/dynamics.hpp>
+#include <spacearm/scenario.hpp>
+
+#include <atomic>
+#include <functional>
+#include <memory>
+#include <random>
+
+namespace spacearm {
+
+/// One row per control instant: the state at that instant and the torque applied from it
+/// until the next.
+struct Sample {
+  double t = 0;
+  State x;
+  Vector2d ee = Vector2d::Zero(), ee_ref = Vector2d::Zero();
+  Vector2d ee_vel = Vector2d::Zero();
+  bool has_ee_ref = true;
+  VectorXd u;       ///< applied (saturated) torque
+  Momentum momentum;
+  ControlStatus status = ControlStatus::Ok;
+  std::string message;
+  int iterations = 0;
+  double cost = 0;
+  double ctrl_ms = 0;
+  std::vector<Vector2d> predicted_ee;
+  std::vector<std::pair<std::string, double>> extras;
+};
+
+struct Metrics {
+  double rms_error_m = 0, max_error_m = 0;
+  VectorXd max_abs_torque_Nm;
+  double effort = 0;           ///< ∫ uᵀu dt [N² m² s]
+  double max_torque_rate = 0;  ///< max over joints and instants of |Δu|/Δt [N m/s]
+  Vector2d base_drift_position = Vector2d::Zero();
+  double base_drift_attitude = 0;
+  double linear_momentum_drift = 0, angular_momentum_drift = 0;
+  double com_drift_m = 0;
+  double ctrl_median_ms = 0, ctrl_p95_ms = 0, ctrl_max_ms = 0;
+  double wall_time_s = 0, real_time_factor = 0;  ///< simulated time / wall time
+  int steps = 0;
+  int failures = 0;  ///< control instants whose status was not Ok
+  bool completed = true;
+  std::string json() const;
+};
+
+/// RK4 step of the plant: x ← x + h·f(x, u, w) with the torque and wrench held.
+void rk4Step(ForwardDynamics& dyn, State& x, const VectorXd& u, double h, const Wrench& w = {});
+
+class Simulation {
+ public:
+  /// Builds the reference (refusing one that leaves the reachable set unless
+  /// simulation.allow_unreachable) and the controller. Throws InputError.
+  explicit Simulation(const Scenario& s);
+  /// With a controller of the caller's choice (and the scenario's reference).
+  Simulation(const Scenario& s, std::unique_ptr<Controller> controller);
+  ~Simulation();
+
+  bool finished() const;
+  /// One control period: compute the control at the current state, integrate the plant.
+  /// Returns the sample of the instant it started from.
+  const Sample& step();
+  /// Runs to the end or until *cancel becomes true; on_sample sees every sample.
+  void run(const std::atomic<bool>* cancel = nullptr, const std::function<void(const Sample&)>& on_sample = {});
+
+  double time() const { return t_; }
+  const State& state() const { return x_; }
+  const std::vector<Sample>& samples() const { return samples_; }
+  const Reference& reference() const { return *reference_; }
+  const Scenario& scenario() const { return scenario_; }
+  const Controller& controller() const { return *controller_; }
+  /// Warnings gathered while setting up (e.g. an allowed unreachable reference).
+  const std::vector<std::string>& warnings() const { return warnings_; }
+  Metrics metrics() const;
+  int totalSteps() const { return total_steps_; }
+
+ private:
+  void init();
+  Scenario scenario_;
+  std::unique_ptr<Reference> reference_;
+  std::unique_ptr<Controller> controller_;
+  ForwardDynamics plant_;
+  State x_;
+  double t_ = 0;
+  int k_ = 0, total_steps_ = 0, substeps_ = 0;
+  std::vector<Sample> samples_;
+  std::vector<std::string> warnings_;
+  std::mt19937 rng_;
+  double wall_s_ = 0;
+};
+
+/// Writes timeseries.csv, metrics.json and the resolved scenario.json into dir
+/// (created if missing), each atomically. Throws InputError if dir cannot be written.
+void writeResults(const std::string& dir, const Simulation& sim);
+std::string timeseriesCsv(const Simulation& sim);
+
+}  // namespace spacearm

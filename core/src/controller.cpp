@@ -1,0 +1,116 @@
+#include <spacearm/controller.hpp>
+#include <spacearm/scenario.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <mutex>
+#include <sstream>
+
+namespace spacearm {
+
+std::string toString(ControlStatus s) {
+  switch (s) {
+    case ControlStatus::Ok: return "ok";
+    case ControlStatus::IterationLimit: return "iteration_limit";
+    case ControlStatus::TimeLimit: return "time_limit";
+    case ControlStatus::SolverFailure: return "solver_failure";
+    case ControlStatus::NonFinite: return "non_finite";
+    case ControlStatus::Fallback: return "fallback";
+  }
+  return "?";
+}
+
+namespace {
+struct Registry {
+  std::mutex mutex;
+  std::map<std::string, ControllerFactory> factories;
+};
+Registry& registry() {
+  static Registry r;
+  return r;
+}
+}  // namespace
+
+void registerController(const std::string& type, ControllerFactory factory) {
+  std::lock_guard<std::mutex> lock(registry().mutex);
+  registry().factories[type] = std::move(factory);
+}
+
+std::vector<std::string> registeredControllers() {
+  std::lock_guard<std::mutex> lock(registry().mutex);
+  std::vector<std::string> names;
+  for (const auto& [k, v] : registry().factories) names.push_back(k);
+  return names;
+}
+
+void registerBuiltinControllers();  // defined with the controllers that ship with core
+
+std::unique_ptr<Controller> makeController(const Scenario& s) {
+  registerBuiltinControllers();
+  const std::string& type = s.controller.type;
+  if (type == "open_loop") return OpenLoopController::fromCsv(s.controller.torques_file, s.system.joints());
+  if (type == "none") return std::make_unique<OpenLoopController>(std::vector<double>{0.0},
+                                                                  std::vector<VectorXd>{VectorXd::Zero(s.system.joints())});
+  ControllerFactory f;
+  {
+    std::lock_guard<std::mutex> lock(registry().mutex);
+    auto it = registry().factories.find(type);
+    if (it != registry().factories.end()) f = it->second;
+  }
+  if (!f) throw InputError("controller.type: \"" + type + "\" is not available in this build");
+  return f(s);
+}
+
+OpenLoopController::OpenLoopController(std::vector<double> times, std::vector<VectorXd> torques)
+    : times_(std::move(times)), torques_(std::move(torques)) {}
+
+std::unique_ptr<OpenLoopController> OpenLoopController::fromCsv(const std::string& path, int joints) {
+  std::ifstream f(path);
+  if (!f) throw InputError("controller.torques: cannot open " + path);
+  std::string line;
+  std::vector<double> times;
+  std::vector<VectorXd> torques;
+  int lineno = 0;
+  while (std::getline(f, line)) {
+    ++lineno;
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line.empty() || line[0] == '#') continue;
+    std::vector<double> vals;
+    std::stringstream ss(line);
+    std::string cell;
+    bool numeric = true;
+    while (std::getline(ss, cell, ',')) {
+      char* end = nullptr;
+      const double x = std::strtod(cell.c_str(), &end);
+      if (end == cell.c_str()) { numeric = false; break; }
+      vals.push_back(x);
+    }
+    if (!numeric) {
+      if (times.empty() && lineno == 1) continue;  // header
+      throw InputError(path + ":" + std::to_string(lineno) + ": expected numbers t,u1,...,u" + std::to_string(joints));
+    }
+    if (static_cast<int>(vals.size()) != joints + 1)
+      throw InputError(path + ":" + std::to_string(lineno) + ": expected " + std::to_string(joints + 1) +
+                       " columns (t,u1,...,u" + std::to_string(joints) + "), got " + std::to_string(vals.size()));
+    for (double v : vals)
+      if (!std::isfinite(v)) throw InputError(path + ":" + std::to_string(lineno) + ": non-finite value");
+    if (!times.empty() && vals[0] <= times.back())
+      throw InputError(path + ":" + std::to_string(lineno) + ": times must increase");
+    times.push_back(vals[0]);
+    torques.push_back(Eigen::Map<VectorXd>(vals.data() + 1, joints));
+  }
+  if (times.empty()) throw InputError(path + ": no torque rows");
+  return std::make_unique<OpenLoopController>(times, torques);
+}
+
+ControlOutput OpenLoopController::compute(const ControlInput& in) {
+  ControlOutput out;
+  // Zero-order hold: the last row at or before t (the first row before it starts).
+  auto it = std::upper_bound(times_.begin(), times_.end(), in.t + 1e-12);
+  const size_t k = it == times_.begin() ? 0 : static_cast<size_t>(it - times_.begin() - 1);
+  out.torque = torques_[k];
+  return out;
+}
+
+}  // namespace spacearm

@@ -1,0 +1,624 @@
+#include <spacearm/dynamics.hpp>
+#include <spacearm/scenario.hpp>
+
+#include <nlohmann/json.hpp>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <set>
+#include <sstream>
+#include <unistd.h>
+
+namespace spacearm {
+
+using nlohmann::json;
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string typeName(const json& j) {
+  switch (j.type()) {
+    case json::value_t::null: return "null";
+    case json::value_t::boolean: return "a boolean";
+    case json::value_t::string: return "a string";
+    case json::value_t::array: return "an array";
+    case json::value_t::object: return "an object";
+    case json::value_t::number_integer:
+    case json::value_t::number_unsigned:
+    case json::value_t::number_float: return "a number";
+    default: return "a value";
+  }
+}
+
+std::string show(const json& j) {
+  std::string s = j.dump();
+  if (s.size() > 40) s = s.substr(0, 37) + "...";
+  return s;
+}
+
+/// Reads one JSON object strictly: every key must be consumed, and each value is checked.
+class ObjectReader {
+ public:
+  ObjectReader(const json& j, std::string path) : j_(j), path_(std::move(path)) {
+    if (!j_.is_object()) fail(path_, "expected an object, got " + typeName(j_));
+  }
+
+  [[noreturn]] static void fail(const std::string& path, const std::string& what) {
+    throw InputError((path.empty() ? std::string("scenario") : path) + ": " + what);
+  }
+
+  std::string key(const std::string& k) const { return path_.empty() ? k : path_ + "." + k; }
+  bool has(const std::string& k) const { return j_.contains(k); }
+  const json* get(const std::string& k) {
+    used_.insert(k);
+    auto it = j_.find(k);
+    return it == j_.end() ? nullptr : &*it;
+  }
+
+  enum class Range { Any, Positive, NonNegative };
+
+  static double toNumber(const json& v, const std::string& path, Range range) {
+    if (!v.is_number()) fail(path, "expected a number, got " + typeName(v) + " " + show(v));
+    const double x = v.get<double>();
+    if (!std::isfinite(x)) fail(path, "expected a finite number, got " + show(v));
+    if (range == Range::Positive && !(x > 0)) fail(path, "expected a positive number, got " + show(v));
+    if (range == Range::NonNegative && x < 0) fail(path, "expected a non-negative number, got " + show(v));
+    return x;
+  }
+
+  double number(const std::string& k, double def, Range range = Range::Any) {
+    const json* v = get(k);
+    return v ? toNumber(*v, key(k), range) : def;
+  }
+  double requiredNumber(const std::string& k, Range range = Range::Any) {
+    if (!has(k)) fail(key(k), "missing (expected a number)");
+    return number(k, 0, range);
+  }
+  int integer(const std::string& k, int def, int min_value) {
+    const json* v = get(k);
+    if (!v) return def;
+    if (!v->is_number_integer() && !v->is_number_unsigned())
+      fail(key(k), "expected an integer, got " + typeName(*v) + " " + show(*v));
+    const long long x = v->get<long long>();
+    if (x < min_value) fail(key(k), "expected an integer >= " + std::to_string(min_value) + ", got " + show(*v));
+    return static_cast<int>(x);
+  }
+  bool boolean(const std::string& k, bool def) {
+    const json* v = get(k);
+    if (!v) return def;
+    if (!v->is_boolean()) fail(key(k), "expected true or false, got " + typeName(*v) + " " + show(*v));
+    return v->get<bool>();
+  }
+  std::string string(const std::string& k, const std::string& def, const std::vector<std::string>& choices = {}) {
+    const json* v = get(k);
+    if (!v) return def;
+    if (!v->is_string()) fail(key(k), "expected a string, got " + typeName(*v) + " " + show(*v));
+    std::string s = v->get<std::string>();
+    if (!choices.empty() && std::find(choices.begin(), choices.end(), s) == choices.end()) {
+      std::string list;
+      for (const auto& c : choices) list += (list.empty() ? "\"" : ", \"") + c + "\"";
+      fail(key(k), "expected one of " + list + ", got \"" + s + "\"");
+    }
+    return s;
+  }
+  /// A vector of numbers; size < 0 means any size.
+  static VectorXd toVector(const json& v, const std::string& path, int size, Range range) {
+    if (!v.is_array()) fail(path, "expected an array of numbers, got " + typeName(v) + " " + show(v));
+    if (size >= 0 && static_cast<int>(v.size()) != size)
+      fail(path, "expected " + std::to_string(size) + " numbers, got " + std::to_string(v.size()));
+    VectorXd x(v.size());
+    for (size_t i = 0; i < v.size(); ++i) x[i] = toNumber(v[i], path + "." + std::to_string(i), range);
+    return x;
+  }
+  VectorXd vector(const std::string& k, const VectorXd& def, int size, Range range = Range::Any) {
+    const json* v = get(k);
+    return v ? toVector(*v, key(k), size, range) : def;
+  }
+  Vector2d vec2(const std::string& k, const Vector2d& def) { return vector(k, def, 2); }
+  /// An array of objects, each read by f(reader).
+  void objects(const std::string& k, const std::function<void(ObjectReader&)>& f) {
+    const json* v = get(k);
+    if (!v) return;
+    if (!v->is_array()) fail(key(k), "expected an array, got " + typeName(*v));
+    for (size_t i = 0; i < v->size(); ++i) {
+      ObjectReader r((*v)[i], key(k) + "." + std::to_string(i));
+      f(r);
+      r.finish();
+    }
+  }
+  void object(const std::string& k, const std::function<void(ObjectReader&)>& f) {
+    const json* v = get(k);
+    if (!v) return;
+    ObjectReader r(*v, key(k));
+    f(r);
+    r.finish();
+  }
+  /// Every key must have been read: an unknown key is an error that names it.
+  void finish() const {
+    for (auto it = j_.begin(); it != j_.end(); ++it) {
+      if (used_.count(it.key())) continue;
+      std::string known;
+      for (const auto& u : used_) known += (known.empty() ? "" : ", ") + u;
+      fail(key(it.key()), "unknown key (known here: " + known + ")");
+    }
+  }
+
+ private:
+  const json& j_;
+  std::string path_;
+  std::set<std::string> used_;
+};
+using Range = ObjectReader::Range;
+
+void readSatellite(ObjectReader& r, SatelliteParams& s) {
+  s.mass = r.number("mass", s.mass, Range::Positive);
+  s.inertia = r.number("inertia", s.inertia, Range::Positive);
+  s.mount = r.vec2("mount", s.mount);
+}
+
+/// Reads a `system` (or `plant`) section over `sys` (whose values are the defaults).
+void readSystem(ObjectReader& r, SystemParams& sys, bool partial) {
+  const std::string dim = r.string("dimension", "planar", {"planar", "spatial"});
+  if (dim == "spatial") ObjectReader::fail(r.key("dimension"), "the spatial model is not available yet; use \"planar\"");
+  r.object("satellite", [&](ObjectReader& s) { readSatellite(s, sys.satellite); });
+  if (r.has("links")) {
+    const json* links = r.get("links");
+    if (!links->is_array() || links->empty())
+      ObjectReader::fail(r.key("links"), "expected a non-empty array of links, got " + typeName(*links));
+    if (partial && static_cast<int>(links->size()) != sys.joints())
+      ObjectReader::fail(r.key("links"), "expected " + std::to_string(sys.joints()) + " links (as in system), got " +
+                                             std::to_string(links->size()));
+    sys.links.resize(links->size());
+    for (size_t i = 0; i < links->size(); ++i) {
+      ObjectReader l((*links)[i], r.key("links") + "." + std::to_string(i));
+      LinkParams& L = sys.links[i];
+      if (partial) {
+        L.mass = l.number("mass", L.mass, Range::Positive);
+        L.inertia = l.number("inertia", L.inertia, Range::Positive);
+        L.length = l.number("length", L.length, Range::Positive);
+        L.com = l.number("com", L.com, Range::NonNegative);
+      } else {
+        L.mass = l.requiredNumber("mass", Range::Positive);
+        L.inertia = l.requiredNumber("inertia", Range::Positive);
+        L.length = l.requiredNumber("length", Range::Positive);
+        L.com = l.number("com", L.length / 2, Range::NonNegative);
+      }
+      if (L.com > L.length)
+        ObjectReader::fail(l.key("com"), "expected a distance within the link [0, " + show(json(L.length)) + "], got " +
+                                             show(json(L.com)));
+      l.finish();
+    }
+  } else if (!partial) {
+    ObjectReader::fail(r.key("links"), "missing (expected an array of links)");
+  }
+  const int n = sys.joints();
+  if (const json* tl = r.get("torque_limit")) {
+    if (tl->is_array()) sys.torque_limit = ObjectReader::toVector(*tl, r.key("torque_limit"), n, Range::Positive);
+    else sys.torque_limit = VectorXd::Constant(n, ObjectReader::toNumber(*tl, r.key("torque_limit"), Range::Positive));
+  } else if (sys.torque_limit.size() != n) {
+    sys.torque_limit = VectorXd::Constant(n, 50.0);
+  }
+}
+
+void readReference(ObjectReader& r, ReferenceSpec& ref, int n) {
+  ref.type = r.string("type", ref.type, {"square", "circle", "polyline", "joint", "planned"});
+  ref.hold = r.number("hold", ref.hold, Range::NonNegative);
+  auto readStart = [&] {
+    if (r.has("start")) ref.start = r.vec2("start", Vector2d::Zero());
+  };
+  if (ref.type == "square") {
+    ref.side = r.number("side", ref.side, Range::Positive);
+    ref.side_duration = r.number("side_duration", ref.side_duration, Range::Positive);
+    ref.heading_deg = r.number("heading_deg", ref.heading_deg);
+    ref.ccw = r.string("direction", ref.ccw ? "ccw" : "cw", {"ccw", "cw"}) == "ccw";
+    readStart();
+  } else if (ref.type == "circle") {
+    ref.radius = r.number("radius", ref.radius, Range::Positive);
+    ref.period = r.number("period", ref.period, Range::Positive);
+    ref.centre_deg = r.number("centre_deg", ref.centre_deg);
+    ref.ccw = r.string("direction", ref.ccw ? "ccw" : "cw", {"ccw", "cw"}) == "ccw";
+    readStart();
+  } else if (ref.type == "polyline") {
+    readStart();
+    if (const json* w = r.get("waypoints")) {
+      if (!w->is_array() || w->empty()) ObjectReader::fail(r.key("waypoints"), "expected a non-empty array of [x, y]");
+      ref.waypoints.clear();
+      for (size_t i = 0; i < w->size(); ++i)
+        ref.waypoints.push_back(ObjectReader::toVector((*w)[i], r.key("waypoints") + "." + std::to_string(i), 2, Range::Any));
+    } else {
+      ObjectReader::fail(r.key("waypoints"), "missing (expected an array of [x, y])");
+    }
+    if (r.has("segment_durations")) {
+      const VectorXd d = r.vector("segment_durations", VectorXd(), static_cast<int>(ref.waypoints.size()), Range::Positive);
+      ref.segment_durations.assign(d.data(), d.data() + d.size());
+    }
+    ref.speed = r.number("speed", ref.speed, Range::Positive);
+    try {
+      ref.time_law = timeLawFromString(r.string("time_law", toString(ref.time_law)));
+    } catch (const std::invalid_argument& e) {
+      ObjectReader::fail(r.key("time_law"), e.what());
+    }
+  } else if (ref.type == "joint") {
+    ref.target_joints = r.vector("target", ref.target_joints, n);
+    if (ref.target_joints.size() != n) ObjectReader::fail(r.key("target"), "missing (expected " + std::to_string(n) + " joint angles)");
+    ref.duration = r.number("duration", ref.duration, Range::Positive);
+    try {
+      ref.time_law = timeLawFromString(r.string("time_law", toString(ref.time_law)));
+    } catch (const std::invalid_argument& e) {
+      ObjectReader::fail(r.key("time_law"), e.what());
+    }
+  } else if (ref.type == "planned") {
+    ref.feedforward = r.boolean("feedforward", ref.feedforward);
+    bool have_planner = false;
+    r.object("planner", [&](ObjectReader& p) {
+      have_planner = true;
+      PlannerSpec& ps = ref.planner;
+      ps.duration = p.number("duration", ps.duration, Range::Positive);
+      ps.intervals = p.integer("intervals", ps.intervals, 1);
+      ps.max_iterations = p.integer("max_iterations", ps.max_iterations, 1);
+      ps.min_manipulability = p.number("min_manipulability", ps.min_manipulability, Range::NonNegative);
+      ps.obstacle_margin = p.number("obstacle_margin", ps.obstacle_margin, Range::NonNegative);
+      bool have_target = false;
+      p.object("target", [&](ObjectReader& t) {
+        have_target = true;
+        if (t.has("ee") == t.has("joints")) ObjectReader::fail(t.key("ee"), "expected exactly one of \"ee\" or \"joints\"");
+        ps.target_is_ee = t.has("ee");
+        if (ps.target_is_ee) ps.target_ee = t.vec2("ee", Vector2d::Zero());
+        else ps.target_joints = t.vector("joints", VectorXd(), n);
+      });
+      if (!have_target) ObjectReader::fail(p.key("target"), "missing (expected { \"ee\": [x, y] } or { \"joints\": [...] })");
+      ps.obstacles.clear();
+      p.objects("obstacles", [&](ObjectReader& o) {
+        Obstacle ob;
+        ob.centre = o.vec2("center", Vector2d::Zero());
+        ob.radius = o.requiredNumber("radius", Range::Positive);
+        ps.obstacles.push_back(ob);
+      });
+    });
+    if (!have_planner) ObjectReader::fail(r.key("planner"), "missing (expected the planner's settings)");
+  }
+}
+
+void readController(ObjectReader& r, ControllerSpec& c, const std::string& base_dir) {
+  c.type = r.string("type", c.type, {"nmpc", "msac", "open_loop", "none"});
+  if (c.type == "open_loop") {
+    const std::string f = r.string("torques", "");
+    if (f.empty()) ObjectReader::fail(r.key("torques"), "missing (expected the path of a CSV file t,u1,...,un)");
+    c.torques_file = fs::path(f).is_absolute() ? f : (fs::path(base_dir) / f).lexically_normal().string();
+  } else if (c.type == "nmpc") {
+    c.horizon = r.number("horizon", c.horizon, Range::Positive);
+    c.intervals = r.integer("intervals", c.intervals, 1);
+    r.object("weights", [&](ObjectReader& w) {
+      NmpcWeights& W = c.weights;
+      W.ee_position = w.vector("ee_position", W.ee_position, 2, Range::NonNegative);
+      W.ee_velocity = w.vector("ee_velocity", W.ee_velocity, 2, Range::NonNegative);
+      W.base_attitude = w.number("base_attitude", W.base_attitude, Range::NonNegative);
+      W.base_rate = w.number("base_rate", W.base_rate, Range::NonNegative);
+      W.joint_rates = w.number("joint_rates", W.joint_rates, Range::NonNegative);
+      W.torques = w.number("torques", W.torques, Range::NonNegative);
+      W.torque_increments = w.number("torque_increments", W.torque_increments, Range::NonNegative);
+      W.terminal = w.number("terminal", W.terminal, Range::NonNegative);
+    });
+    r.object("solver", [&](ObjectReader& s) {
+      NmpcSolverSpec& S = c.solver;
+      S.max_iterations = s.integer("max_iterations", S.max_iterations, 1);
+      S.max_time_ms = s.number("max_time_ms", S.max_time_ms, Range::Positive);
+      S.hessian = s.string("hessian", S.hessian, {"gauss_newton", "exact"});
+      S.substeps = s.integer("substeps", S.substeps, 1);
+      S.tolerance = s.number("tolerance", S.tolerance, Range::Positive);
+    });
+  } else if (c.type == "msac") {
+    c.jacobian = r.string("jacobian", c.jacobian,
+                          {"geometric_transpose", "geometric_inverse", "dynamic_transpose", "dynamic_inverse"});
+    r.object("gains", [&](ObjectReader& g) {
+      MsacGains& G = c.gains;
+      G.kp0 = g.number("kp0", G.kp0, Range::NonNegative);
+      G.kd0 = g.number("kd0", G.kd0, Range::NonNegative);
+      G.alpha = g.number("alpha", G.alpha, Range::NonNegative);
+      G.sigma = g.number("sigma", G.sigma, Range::NonNegative);
+      G.gamma_pp = g.number("gamma_pp", G.gamma_pp, Range::NonNegative);
+      G.gamma_pi = g.number("gamma_pi", G.gamma_pi, Range::NonNegative);
+      G.gamma_dp = g.number("gamma_dp", G.gamma_dp, Range::NonNegative);
+      G.gamma_di = g.number("gamma_di", G.gamma_di, Range::NonNegative);
+      G.damping = g.number("damping", G.damping, Range::NonNegative);
+    });
+  }
+}
+
+void applyOverride(json& root, const std::string& assignment) {
+  const auto eq = assignment.find('=');
+  if (eq == std::string::npos || eq == 0)
+    throw InputError("--set " + assignment + ": expected key.path=value");
+  const std::string path = assignment.substr(0, eq), text = assignment.substr(eq + 1);
+  json value;
+  try {
+    value = json::parse(text);
+  } catch (const json::exception&) {
+    value = text;  // a bare word is a string
+  }
+  json* node = &root;
+  std::stringstream ss(path);
+  std::string part, done;
+  std::vector<std::string> parts;
+  while (std::getline(ss, part, '.')) parts.push_back(part);
+  for (size_t i = 0; i < parts.size(); ++i) {
+    const std::string& p = parts[i];
+    const bool last = i + 1 == parts.size();
+    const std::string here = done.empty() ? p : done + "." + p;
+    if (p.empty()) throw InputError("--set " + path + ": empty key in the path");
+    if (node->is_array()) {
+      char* end = nullptr;
+      const long idx = std::strtol(p.c_str(), &end, 10);
+      if (*end || idx < 0 || idx >= static_cast<long>(node->size()))
+        throw InputError("--set " + path + ": " + here + ": expected an index below " + std::to_string(node->size()));
+      node = &(*node)[idx];
+    } else if (node->is_object()) {
+      if (!last && !node->contains(p)) (*node)[p] = json::object();
+      node = &(*node)[p];
+    } else {
+      throw InputError("--set " + path + ": " + done + " is not an object or an array");
+    }
+    done = here;
+  }
+  *node = value;
+}
+
+json vec(const VectorXd& v) {
+  json a = json::array();
+  for (int i = 0; i < v.size(); ++i) a.push_back(v[i]);
+  return a;
+}
+json vec2(const Vector2d& v) { return json::array({v.x(), v.y()}); }
+
+json systemJson(const SystemParams& s) {
+  json links = json::array();
+  for (const auto& l : s.links) links.push_back({{"mass", l.mass}, {"inertia", l.inertia}, {"length", l.length}, {"com", l.com}});
+  return {{"dimension", "planar"},
+          {"satellite", {{"mass", s.satellite.mass}, {"inertia", s.satellite.inertia}, {"mount", vec2(s.satellite.mount)}}},
+          {"links", links},
+          {"torque_limit", vec(s.torque_limit)}};
+}
+
+std::string readFile(const std::string& path) {
+  std::ifstream f(path, std::ios::binary);
+  if (!f) throw InputError(path + ": cannot open the file");
+  std::stringstream ss;
+  ss << f.rdbuf();
+  return ss.str();
+}
+
+}  // namespace
+
+Scenario parseScenario(const std::string& text, const std::string& base_dir, const std::vector<std::string>& overrides) {
+  json root;
+  try {
+    root = json::parse(text);
+  } catch (const json::parse_error& e) {
+    throw InputError(std::string("malformed JSON: ") + e.what());
+  }
+  for (const auto& o : overrides) applyOverride(root, o);
+
+  Scenario s;
+  s.base_dir = base_dir;
+  ObjectReader r(root, "");
+  const std::string schema = r.string("schema", "");
+  if (schema != "spacearm.scenario/1")
+    ObjectReader::fail("schema", "expected \"spacearm.scenario/1\", got \"" + schema + "\"");
+  s.name = r.string("name", s.name);
+  if (!r.has("system")) ObjectReader::fail("system", "missing (expected the system's parameters)");
+  s.system.links.clear();
+  r.object("system", [&](ObjectReader& sr) { readSystem(sr, s.system, false); });
+  const int n = s.system.joints();
+  r.object("plant", [&](ObjectReader& pr) {
+    SystemParams p = s.system;
+    readSystem(pr, p, true);
+    s.plant = p;
+  });
+  s.initial.q = VectorXd::Zero(3 + n);
+  s.initial.v = VectorXd::Zero(3 + n);
+  r.object("initial_state", [&](ObjectReader& ir) {
+    s.initial.q.head<3>() = ir.vector("base", VectorXd::Zero(3), 3);
+    s.initial.q.tail(n) = ir.vector("joints", VectorXd::Zero(n), n);
+    s.initial.v.head<3>() = ir.vector("base_velocity", VectorXd::Zero(3), 3);
+    s.initial.v.tail(n) = ir.vector("joint_velocity", VectorXd::Zero(n), n);
+  });
+  r.object("reference", [&](ObjectReader& rr) { readReference(rr, s.reference, n); });
+  r.object("controller", [&](ObjectReader& cr) { readController(cr, s.controller, base_dir); });
+  r.object("simulation", [&](ObjectReader& sr) {
+    SimulationSpec& S = s.simulation;
+    S.duration = sr.number("duration", S.duration, Range::Positive);
+    S.step = sr.number("step", S.step, Range::Positive);
+    S.control_period = sr.number("control_period", S.control_period, Range::Positive);
+    S.allow_unreachable = sr.boolean("allow_unreachable", S.allow_unreachable);
+    const double ratio = S.control_period / S.step;
+    if (ratio < 1 - 1e-9 || std::abs(ratio - std::round(ratio)) > 1e-6)
+      ObjectReader::fail("simulation.control_period", "expected a whole multiple of simulation.step (" +
+                                                          show(json(S.step)) + "), got " + show(json(S.control_period)));
+  });
+  r.object("disturbances", [&](ObjectReader& dr) {
+    DisturbanceSpec& D = s.disturbances;
+    D.torque_noise_std = dr.vector("torque_noise_std", D.torque_noise_std, n, Range::NonNegative);
+    D.measurement_noise_std = dr.vector("measurement_noise_std", D.measurement_noise_std, 2 * (3 + n), Range::NonNegative);
+    D.seed = static_cast<unsigned>(dr.integer("seed", static_cast<int>(D.seed), 0));
+    dr.objects("impulses", [&](ObjectReader& ir) {
+      Impulse im;
+      im.t = ir.requiredNumber("t", Range::NonNegative);
+      im.duration = ir.number("duration", im.duration, Range::Positive);
+      im.force = ir.vec2("force", im.force);
+      im.torque = ir.number("torque", im.torque);
+      D.impulses.push_back(im);
+    });
+  });
+  r.finish();
+  try {
+    s.system.validate();
+    if (s.plant) s.plant->validate();
+  } catch (const std::invalid_argument& e) {
+    throw InputError(std::string("system.") + e.what());
+  }
+  return s;
+}
+
+Scenario loadScenario(const std::string& path, const std::vector<std::string>& overrides) {
+  if (!fs::exists(path)) throw InputError(path + ": no such file");
+  const std::string text = readFile(path);
+  const std::string dir = fs::absolute(path).parent_path().string();
+  try {
+    return parseScenario(text, dir, overrides);
+  } catch (const InputError& e) {
+    throw InputError(path + ": " + e.what());
+  }
+}
+
+std::string scenarioToJson(const Scenario& s) {
+  json j;
+  j["schema"] = "spacearm.scenario/1";
+  j["name"] = s.name;
+  j["system"] = systemJson(s.system);
+  if (s.plant) j["plant"] = systemJson(*s.plant);
+  const int n = s.system.joints();
+  j["initial_state"] = {{"base", vec(s.initial.q.head<3>())},
+                        {"joints", vec(s.initial.q.tail(n))},
+                        {"base_velocity", vec(s.initial.v.head<3>())},
+                        {"joint_velocity", vec(s.initial.v.tail(n))}};
+  const ReferenceSpec& R = s.reference;
+  json ref = {{"type", R.type}, {"hold", R.hold}};
+  if (R.type == "square") {
+    ref.update({{"side", R.side}, {"side_duration", R.side_duration}, {"heading_deg", R.heading_deg},
+                {"direction", R.ccw ? "ccw" : "cw"}});
+  } else if (R.type == "circle") {
+    ref.update({{"radius", R.radius}, {"period", R.period}, {"centre_deg", R.centre_deg}, {"direction", R.ccw ? "ccw" : "cw"}});
+  } else if (R.type == "polyline") {
+    json w = json::array();
+    for (const auto& p : R.waypoints) w.push_back(vec2(p));
+    ref["waypoints"] = w;
+    if (!R.segment_durations.empty()) ref["segment_durations"] = R.segment_durations;
+    ref["speed"] = R.speed;
+    ref["time_law"] = toString(R.time_law);
+  } else if (R.type == "joint") {
+    ref.update({{"target", vec(R.target_joints)}, {"duration", R.duration}, {"time_law", toString(R.time_law)}});
+  } else if (R.type == "planned") {
+    const PlannerSpec& P = R.planner;
+    json obstacles = json::array();
+    for (const auto& o : P.obstacles) obstacles.push_back({{"center", vec2(o.centre)}, {"radius", o.radius}});
+    json target = P.target_is_ee ? json{{"ee", vec2(P.target_ee)}} : json{{"joints", vec(P.target_joints)}};
+    ref["feedforward"] = R.feedforward;
+    ref["planner"] = {{"duration", P.duration}, {"intervals", P.intervals}, {"target", target}, {"obstacles", obstacles},
+                      {"min_manipulability", P.min_manipulability}, {"max_iterations", P.max_iterations},
+                      {"obstacle_margin", P.obstacle_margin}};
+  }
+  if (R.start && (R.type == "square" || R.type == "circle" || R.type == "polyline")) ref["start"] = vec2(*R.start);
+  j["reference"] = ref;
+  const ControllerSpec& C = s.controller;
+  json c = {{"type", C.type}};
+  if (C.type == "open_loop") {
+    c["torques"] = C.torques_file;
+  } else if (C.type == "nmpc") {
+    const NmpcWeights& W = C.weights;
+    c["horizon"] = C.horizon;
+    c["intervals"] = C.intervals;
+    c["weights"] = {{"ee_position", vec2(W.ee_position)}, {"ee_velocity", vec2(W.ee_velocity)},
+                    {"base_attitude", W.base_attitude}, {"base_rate", W.base_rate}, {"joint_rates", W.joint_rates},
+                    {"torques", W.torques}, {"torque_increments", W.torque_increments}, {"terminal", W.terminal}};
+    c["solver"] = {{"max_iterations", C.solver.max_iterations}, {"max_time_ms", C.solver.max_time_ms},
+                   {"hessian", C.solver.hessian}, {"substeps", C.solver.substeps}, {"tolerance", C.solver.tolerance}};
+  } else if (C.type == "msac") {
+    const MsacGains& G = C.gains;
+    c["jacobian"] = C.jacobian;
+    c["gains"] = {{"kp0", G.kp0}, {"kd0", G.kd0}, {"alpha", G.alpha}, {"sigma", G.sigma}, {"gamma_pp", G.gamma_pp},
+                  {"gamma_pi", G.gamma_pi}, {"gamma_dp", G.gamma_dp}, {"gamma_di", G.gamma_di}, {"damping", G.damping}};
+  }
+  j["controller"] = c;
+  j["simulation"] = {{"duration", s.simulation.duration}, {"step", s.simulation.step},
+                     {"control_period", s.simulation.control_period}, {"allow_unreachable", s.simulation.allow_unreachable}};
+  const DisturbanceSpec& D = s.disturbances;
+  if (D.any()) {
+    json d = {{"seed", D.seed}};
+    if (D.torque_noise_std.size()) d["torque_noise_std"] = vec(D.torque_noise_std);
+    if (D.measurement_noise_std.size()) d["measurement_noise_std"] = vec(D.measurement_noise_std);
+    json imp = json::array();
+    for (const auto& i : D.impulses)
+      imp.push_back({{"t", i.t}, {"duration", i.duration}, {"force", vec2(i.force)}, {"torque", i.torque}});
+    if (!D.impulses.empty()) d["impulses"] = imp;
+    j["disturbances"] = d;
+  }
+  return j.dump(2) + "\n";
+}
+
+void writeFileAtomic(const std::string& path, const std::string& contents) {
+  const fs::path target(path);
+  const fs::path tmp = target.parent_path() / ("." + target.filename().string() + ".tmp" + std::to_string(::getpid()));
+  {
+    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
+    if (!f) throw InputError(path + ": cannot write (is the folder writable?)");
+    f << contents;
+    f.flush();
+    if (!f) {
+      f.close();
+      std::remove(tmp.c_str());
+      throw InputError(path + ": write failed");
+    }
+  }
+  std::error_code ec;
+  fs::rename(tmp, target, ec);
+  if (ec) {
+    std::remove(tmp.c_str());
+    throw InputError(path + ": cannot rename into place: " + ec.message());
+  }
+}
+
+void saveScenario(const Scenario& s, const std::string& path) { writeFileAtomic(path, scenarioToJson(s)); }
+
+Scenario paperScenario() {
+  Scenario s;
+  s.name = "paper_square";
+  s.system.satellite = SatelliteParams{12.9, 0.208, Vector2d(0.327, 0.0)};
+  s.system.links = {LinkParams{4.5, 0.32, 0.62, 0.31}, LinkParams{1.5, 0.049, 0.60, 0.30}};
+  s.system.torque_limit = Eigen::Vector2d(50.0, 50.0);
+  s.initial.q = VectorXd::Zero(5);
+  s.initial.q[3] = 0.4;
+  s.initial.q[4] = -0.2;
+  s.initial.v = VectorXd::Zero(5);
+  return s;
+}
+
+namespace {
+std::function<std::unique_ptr<Reference>(const Scenario&)>& plannerHook() {
+  static std::function<std::unique_ptr<Reference>(const Scenario&)> hook;
+  return hook;
+}
+}  // namespace
+
+void setPlannerHook(std::function<std::unique_ptr<Reference>(const Scenario&)> hook) { plannerHook() = std::move(hook); }
+
+std::unique_ptr<Reference> makeReference(const Scenario& s) {
+  const ReferenceSpec& R = s.reference;
+  const Vector2d start = R.start ? *R.start : endEffector(s.system, s.initial.q);
+  try {
+    if (R.type == "square") return makeSquare(start, R.side, R.side_duration, R.heading_deg, R.ccw, R.hold);
+    if (R.type == "circle") return std::make_unique<CircleReference>(start, R.radius, R.centre_deg, R.period, R.ccw, R.hold);
+    if (R.type == "polyline") {
+      std::vector<Vector2d> pts{start};
+      pts.insert(pts.end(), R.waypoints.begin(), R.waypoints.end());
+      std::vector<double> d = R.segment_durations;
+      if (d.empty())
+        for (size_t i = 1; i < pts.size(); ++i) d.push_back(std::max(0.1, (pts[i] - pts[i - 1]).norm() / R.speed));
+      return std::make_unique<PolylineReference>(pts, d, R.time_law, R.hold);
+    }
+    if (R.type == "joint")
+      return std::make_unique<JointReference>(s.initial.q.tail(s.system.joints()), R.target_joints, R.duration,
+                                              R.time_law, R.hold);
+    if (R.type == "planned") {
+      if (!plannerHook()) throw InputError("reference.type: \"planned\" needs the optimal planner, not in this build");
+      return plannerHook()(s);
+    }
+  } catch (const std::invalid_argument& e) {
+    throw InputError(std::string("reference: ") + e.what());
+  }
+  throw InputError("reference.type: unknown type \"" + R.type + "\"");
+}
+
+}  // namespace spacearm

@@ -1,0 +1,288 @@
+#include <spacearm/reach.hpp>
+#include <spacearm/simulation.hpp>
+
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <iomanip>
+#include <sstream>
+
+namespace spacearm {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+void rk4Step(ForwardDynamics& dyn, State& x, const VectorXd& u, double h, const Wrench& w) {
+  thread_local VectorXd q, v, a1, a2, a3, a4, v2, v3, v4;
+  const VectorXd& q0 = x.q;
+  const VectorXd& v0 = x.v;
+  dyn.compute(q0, v0, u, a1, w);
+  q = q0 + 0.5 * h * v0;
+  v2 = v0 + 0.5 * h * a1;
+  dyn.compute(q, v2, u, a2, w);
+  q = q0 + 0.5 * h * v2;
+  v3 = v0 + 0.5 * h * a2;
+  dyn.compute(q, v3, u, a3, w);
+  q = q0 + h * v3;
+  v4 = v0 + h * a3;
+  dyn.compute(q, v4, u, a4, w);
+  x.q += (h / 6.0) * (v0 + 2.0 * v2 + 2.0 * v3 + v4);
+  x.v += (h / 6.0) * (a1 + 2.0 * a2 + 2.0 * a3 + a4);
+}
+
+Simulation::Simulation(const Scenario& s) : scenario_(s), plant_(s.plantSystem()) {
+  controller_ = makeController(scenario_);
+  init();
+}
+
+Simulation::Simulation(const Scenario& s, std::unique_ptr<Controller> controller)
+    : scenario_(s), controller_(std::move(controller)), plant_(s.plantSystem()) {
+  init();
+}
+
+Simulation::~Simulation() = default;
+
+void Simulation::init() {
+  const SimulationSpec& sim = scenario_.simulation;
+  reference_ = makeReference(scenario_);
+  const Momentum p0 = momentum(scenario_.system, scenario_.initial.q, scenario_.initial.v);
+  if (p0.linear.norm() > 1e-12 || std::abs(p0.angular) > 1e-12) {
+    warnings_.push_back("the initial momentum is not zero: the reachable set about a fixed centre of mass does not apply");
+  } else {
+    const Reach reach = computeReach(scenario_.system, scenario_.initial.q);
+    if (auto v = firstReachViolation(reach, *reference_)) {
+      std::ostringstream os;
+      os << std::fixed << std::setprecision(3) << "reference: leaves the reachable set at t = " << v->t << " s, point ("
+         << v->point.x() << ", " << v->point.y() << ") m is " << v->distance
+         << " m from the system's centre of mass (reach " << reach.r_min << " to " << reach.r_max << " m)";
+      if (!sim.allow_unreachable) throw InputError(os.str() + "; set simulation.allow_unreachable to run it anyway");
+      warnings_.push_back(os.str());
+    }
+  }
+  x_ = scenario_.initial;
+  t_ = 0;
+  k_ = 0;
+  substeps_ = std::max(1, static_cast<int>(std::lround(sim.control_period / sim.step)));
+  total_steps_ = static_cast<int>(std::ceil(sim.duration / sim.control_period - 1e-9));
+  samples_.clear();
+  samples_.reserve(total_steps_);
+  rng_.seed(scenario_.disturbances.seed);
+  controller_->reset();
+}
+
+bool Simulation::finished() const { return k_ >= total_steps_; }
+
+const Sample& Simulation::step() {
+  const auto wall0 = Clock::now();
+  const SimulationSpec& sim = scenario_.simulation;
+  const SystemParams& model = scenario_.system;
+  const SystemParams& real = scenario_.plantSystem();
+  const DisturbanceSpec& dist = scenario_.disturbances;
+  const int n = model.joints();
+
+  State measured = x_;
+  if (dist.measurement_noise_std.size()) {
+    const int nv = model.dofs();
+    for (int i = 0; i < nv; ++i) {
+      measured.q[i] += std::normal_distribution<double>(0.0, dist.measurement_noise_std[i])(rng_);
+      measured.v[i] += std::normal_distribution<double>(0.0, dist.measurement_noise_std[nv + i])(rng_);
+    }
+  }
+  const std::vector<ReferencePoint> preview =
+      reference_->preview(t_, sim.control_period, std::max(1, controller_->previewCount()));
+  ControlInput in;
+  in.t = t_;
+  in.state = &measured;
+  in.preview = &preview;
+  in.control_period = sim.control_period;
+
+  const auto c0 = Clock::now();
+  ControlOutput out = controller_->compute(in);
+  const double ctrl_ms = std::chrono::duration<double, std::milli>(Clock::now() - c0).count();
+
+  Sample smp;
+  smp.t = t_;
+  smp.x = x_;
+  smp.ee = endEffector(model, x_.q);
+  smp.ee_vel = endEffectorVelocity(model, x_.q, x_.v);
+  smp.has_ee_ref = preview[0].has_ee;
+  smp.ee_ref = preview[0].has_ee ? preview[0].p : Vector2d(NAN, NAN);
+  smp.momentum = momentum(real, x_.q, x_.v);
+  smp.status = out.status;
+  smp.message = out.message;
+  smp.iterations = out.iterations;
+  smp.cost = out.cost;
+  smp.ctrl_ms = ctrl_ms;
+  smp.predicted_ee = std::move(out.predicted_ee);
+  smp.extras = std::move(out.extras);
+  VectorXd u = out.torque.size() == n ? out.torque : VectorXd::Zero(n);
+  if (out.torque.size() != n) {
+    smp.status = ControlStatus::SolverFailure;
+    smp.message = "controller returned " + std::to_string(out.torque.size()) + " torques, expected " + std::to_string(n);
+  } else if (!u.allFinite()) {
+    smp.status = ControlStatus::NonFinite;
+    smp.message = "non-finite torque replaced by zero";
+    u = u.unaryExpr([](double x) { return std::isfinite(x) ? x : 0.0; });
+  }
+  const VectorXd& lim = real.torque_limit;
+  for (int i = 0; i < n; ++i) u[i] = std::clamp(u[i], -lim[i], lim[i]);
+  smp.u = u;
+
+  // The plant, with the torque held over the control period.
+  const double h = sim.control_period / substeps_;
+  VectorXd u_plant = u;
+  for (int s = 0; s < substeps_; ++s) {
+    const double ts = t_ + s * h;
+    if (dist.torque_noise_std.size())
+      for (int i = 0; i < n; ++i) u_plant[i] = u[i] + std::normal_distribution<double>(0.0, dist.torque_noise_std[i])(rng_);
+    Wrench w;
+    for (const Impulse& im : dist.impulses)
+      if (ts >= im.t - 1e-12 && ts < im.t + im.duration - 1e-12) {
+        w.force += im.force;
+        w.torque += im.torque;
+      }
+    rk4Step(plant_, x_, u_plant, h, w);
+  }
+  ++k_;
+  t_ = k_ * sim.control_period;
+  samples_.push_back(std::move(smp));
+  wall_s_ += std::chrono::duration<double>(Clock::now() - wall0).count();
+  return samples_.back();
+}
+
+void Simulation::run(const std::atomic<bool>* cancel, const std::function<void(const Sample&)>& on_sample) {
+  while (!finished()) {
+    if (cancel && cancel->load(std::memory_order_relaxed)) break;
+    const Sample& s = step();
+    if (on_sample) on_sample(s);
+  }
+}
+
+namespace {
+double percentile(std::vector<double> v, double p) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  const double pos = p * (v.size() - 1);
+  const size_t i = static_cast<size_t>(pos);
+  const double f = pos - i;
+  return i + 1 < v.size() ? v[i] * (1 - f) + v[i + 1] * f : v[i];
+}
+}  // namespace
+
+Metrics Simulation::metrics() const {
+  Metrics m;
+  const SystemParams& model = scenario_.system;
+  const SystemParams& real = scenario_.plantSystem();
+  const int n = model.joints();
+  const double dt = scenario_.simulation.control_period;
+  m.max_abs_torque_Nm = VectorXd::Zero(n);
+  m.steps = static_cast<int>(samples_.size());
+  m.completed = finished();
+  if (samples_.empty()) return m;
+  double sq = 0;
+  int count = 0;
+  std::vector<double> ctrl;
+  const Momentum p0 = samples_.front().momentum;
+  const Vector2d c0 = centreOfMass(real, samples_.front().x.q);
+  auto momentumDrift = [&](const Momentum& p) {
+    m.linear_momentum_drift = std::max(m.linear_momentum_drift, (p.linear - p0.linear).norm());
+    m.angular_momentum_drift = std::max(m.angular_momentum_drift, std::abs(p.angular - p0.angular));
+  };
+  for (size_t k = 0; k < samples_.size(); ++k) {
+    const Sample& s = samples_[k];
+    if (s.has_ee_ref) {
+      const double e = (s.ee - s.ee_ref).norm();
+      sq += e * e;
+      ++count;
+      m.max_error_m = std::max(m.max_error_m, e);
+    }
+    m.max_abs_torque_Nm = m.max_abs_torque_Nm.cwiseMax(s.u.cwiseAbs());
+    m.effort += s.u.squaredNorm() * dt;
+    if (k > 0) m.max_torque_rate = std::max(m.max_torque_rate, (s.u - samples_[k - 1].u).cwiseAbs().maxCoeff() / dt);
+    momentumDrift(s.momentum);
+    m.com_drift_m = std::max(m.com_drift_m, (centreOfMass(real, s.x.q) - c0).norm());
+    ctrl.push_back(s.ctrl_ms);
+    if (s.status != ControlStatus::Ok) ++m.failures;
+  }
+  momentumDrift(momentum(real, x_.q, x_.v));
+  m.com_drift_m = std::max(m.com_drift_m, (centreOfMass(real, x_.q) - c0).norm());
+  m.rms_error_m = count ? std::sqrt(sq / count) : 0.0;
+  m.base_drift_position = x_.q.head<2>() - scenario_.initial.q.head<2>();
+  m.base_drift_attitude = x_.q[2] - scenario_.initial.q[2];
+  m.ctrl_median_ms = percentile(ctrl, 0.5);
+  m.ctrl_p95_ms = percentile(ctrl, 0.95);
+  m.ctrl_max_ms = *std::max_element(ctrl.begin(), ctrl.end());
+  m.wall_time_s = wall_s_;
+  m.real_time_factor = wall_s_ > 0 ? t_ / wall_s_ : 0.0;
+  return m;
+}
+
+std::string Metrics::json() const {
+  nlohmann::json j;
+  j["rms_error_m"] = rms_error_m;
+  j["max_error_m"] = max_error_m;
+  j["max_abs_torque_Nm"] = std::vector<double>(max_abs_torque_Nm.data(), max_abs_torque_Nm.data() + max_abs_torque_Nm.size());
+  j["effort"] = effort;
+  j["max_torque_rate"] = max_torque_rate;
+  j["base_drift"] = {{"x_m", base_drift_position.x()}, {"y_m", base_drift_position.y()}, {"attitude_rad", base_drift_attitude}};
+  j["linear_momentum_drift"] = linear_momentum_drift;
+  j["angular_momentum_drift"] = angular_momentum_drift;
+  j["com_drift_m"] = com_drift_m;
+  j["controller_time_ms"] = {{"median", ctrl_median_ms}, {"p95", ctrl_p95_ms}, {"max", ctrl_max_ms}};
+  j["wall_time_s"] = wall_time_s;
+  j["real_time_factor"] = real_time_factor;
+  j["control_steps"] = steps;
+  j["failed_steps"] = failures;
+  j["completed"] = completed;
+  return j.dump(2) + "\n";
+}
+
+std::string timeseriesCsv(const Simulation& sim) {
+  const SystemParams& sys = sim.scenario().system;
+  const int n = sys.joints();
+  std::ostringstream os;
+  os << std::setprecision(10);
+  os << "t,x_s,y_s,th_s";
+  for (int i = 1; i <= n; ++i) os << ",q" << i;
+  os << ",vx_s,vy_s,w_s";
+  for (int i = 1; i <= n; ++i) os << ",dq" << i;
+  os << ",x_ee,y_ee,x_ref,y_ref";
+  for (int i = 1; i <= n; ++i) os << ",u" << i;
+  os << ",error_m,px,py,Lz,ctrl_ms,iterations,cost,status";
+  std::vector<std::string> extras;
+  if (!sim.samples().empty())
+    for (const auto& e : sim.samples().front().extras) extras.push_back(e.first);
+  for (const auto& e : extras) os << "," << e;
+  os << "\n";
+  for (const Sample& s : sim.samples()) {
+    os << s.t;
+    for (int i = 0; i < 3 + n; ++i) os << "," << s.x.q[i];
+    for (int i = 0; i < 3 + n; ++i) os << "," << s.x.v[i];
+    os << "," << s.ee.x() << "," << s.ee.y();
+    if (s.has_ee_ref) os << "," << s.ee_ref.x() << "," << s.ee_ref.y();
+    else os << ",,";
+    for (int i = 0; i < n; ++i) os << "," << s.u[i];
+    if (s.has_ee_ref) os << "," << (s.ee - s.ee_ref).norm();
+    else os << ",";
+    os << "," << s.momentum.linear.x() << "," << s.momentum.linear.y() << "," << s.momentum.angular;
+    os << "," << s.ctrl_ms << "," << s.iterations << "," << s.cost << "," << toString(s.status);
+    for (size_t i = 0; i < extras.size(); ++i) os << "," << (i < s.extras.size() ? s.extras[i].second : NAN);
+    os << "\n";
+  }
+  return os.str();
+}
+
+void writeResults(const std::string& dir, const Simulation& sim) {
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec || !fs::is_directory(dir)) throw InputError(dir + ": cannot create the results folder" + (ec ? ": " + ec.message() : ""));
+  const std::string csv = timeseriesCsv(sim), metrics = sim.metrics().json(), scenario = scenarioToJson(sim.scenario());
+  writeFileAtomic((fs::path(dir) / "timeseries.csv").string(), csv);
+  writeFileAtomic((fs::path(dir) / "metrics.json").string(), metrics);
+  writeFileAtomic((fs::path(dir) / "scenario.json").string(), scenario);
+}
+
+}  // namespace spacearm

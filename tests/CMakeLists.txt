@@ -1,0 +1,24 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+set(SPACEARM_SOURCE_DIR ${PROJECT_SOURCE_DIR})
+
+file(GLOB SPACEARM_CORE_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/core/*.cpp)
+add_executable(spacearm_core_tests ${SPACEARM_CORE_TESTS})
+target_link_libraries(spacearm_core_tests PRIVATE spacearm::core GTest::gtest_main)
+target_compile_definitions(spacearm_core_tests PRIVATE SPACEARM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+gtest_discover_tests(spacearm_core_tests DISCOVERY_TIMEOUT 60)
+
+file(GLOB SPACEARM_CLI_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cpp)
+add_executable(spacearm_cli_tests ${SPACEARM_CLI_TESTS})
+target_link_libraries(spacearm_cli_tests PRIVATE spacearm::core GTest::gtest_main)
+target_compile_definitions(spacearm_cli_tests PRIVATE SPACEARM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  SPACEARM_CLI="$<TARGET_FILE:spacearm-cli>")
+add_dependencies(spacearm_cli_tests spacearm-cli)
+gtest_discover_tests(spacearm_cli_tests DISCOVERY_TIMEOUT 60)
+
+if(TARGET spacearm::render AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/render/CMakeLists.txt)
+  add_subdirectory(render)
+endif()
+if(TARGET spacearm::ui AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/ui/CMakeLists.txt)
+  add_subdirectory(ui)
+endif()
