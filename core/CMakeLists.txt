@@ -6,6 +6,7 @@ add_library(spacearm_core
   src/controller.cpp
   src/simulation.cpp
   src/builtin_controllers.cpp
+  src/derivatives.cpp
 )
 add_library(spacearm::core ALIAS spacearm_core)
 target_include_directories(spacearm_core PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)

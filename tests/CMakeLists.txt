@@ -10,7 +10,7 @@ gtest_discover_tests(spacearm_core_tests DISCOVERY_TIMEOUT 60)
 
 file(GLOB SPACEARM_CLI_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cpp)
 add_executable(spacearm_cli_tests ${SPACEARM_CLI_TESTS})
-target_link_libraries(spacearm_cli_tests PRIVATE spacearm::core GTest::gtest_main)
+target_link_libraries(spacearm_cli_tests PRIVATE GTest::gtest_main nlohmann_json::nlohmann_json)
 target_compile_definitions(spacearm_cli_tests PRIVATE SPACEARM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   SPACEARM_CLI="$<TARGET_FILE:spacearm-cli>")
 add_dependencies(spacearm_cli_tests spacearm-cli)

@@ -336,6 +336,8 @@ void applyOverride(json& root, const std::string& assignment) {
   json value;
   try {
     value = json::parse(text);
+  } catch (const json::out_of_range&) {
+    throw InputError(path + ": expected a finite number, got " + text);
   } catch (const json::exception&) {
     value = text;  // a bare word is a string
   }
@@ -396,7 +398,7 @@ Scenario parseScenario(const std::string& text, const std::string& base_dir, con
   json root;
   try {
     root = json::parse(text);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {  // syntax errors and numbers out of range (1e999)
     throw InputError(std::string("malformed JSON: ") + e.what());
   }
   for (const auto& o : overrides) applyOverride(root, o);

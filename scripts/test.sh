@@ -1,0 +1,8 @@
+#!/usr/bin/env bash
+# The test command: installs what is missing, builds everything and runs every test.
+set -euo pipefail
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+build="${SPACEARM_BUILD_DIR:-$root/build}"
+"$root/scripts/build.sh" "$@"
+cd "$build"
+QT_QPA_PLATFORM=offscreen ctest --output-on-failure -j 2 --timeout 900

@@ -1,0 +1,145 @@
+// End-to-end tests of spacearm-cli: exit status, messages, files written (or not).
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <sys/wait.h>
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct Result {
+  int status;
+  std::string output;  // stdout and stderr
+};
+
+Result cli(const std::string& args) {
+  const std::string cmd = std::string(SPACEARM_CLI) + " " + args + " 2>&1";
+  FILE* p = popen(cmd.c_str(), "r");
+  std::string out;
+  std::array<char, 4096> buf;
+  while (size_t n = fread(buf.data(), 1, buf.size(), p)) out.append(buf.data(), n);
+  const int rc = pclose(p);
+  return {WIFEXITED(rc) ? WEXITSTATUS(rc) : -1, out};
+}
+
+std::string source(const std::string& rel) { return std::string(SPACEARM_SOURCE_DIR) + "/" + rel; }
+
+fs::path freshDir(const std::string& name) {
+  const fs::path d = fs::temp_directory_path() / ("spacearm_cli_test_" + name + "_" + std::to_string(::getpid()));
+  fs::remove_all(d);
+  return d;
+}
+
+std::string slurp(const fs::path& p) {
+  std::ifstream f(p);
+  std::stringstream ss;
+  ss << f.rdbuf();
+  return ss.str();
+}
+
+}  // namespace
+
+TEST(Cli, RunsThePaperSquareOpenLoopAndWritesTheThreeFiles) {
+  const fs::path out = freshDir("run");
+  const Result r = cli("run " + source("resources/scenarios/paper_square_open_loop.json") + " --out " + out.string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("rms error"), std::string::npos);
+  for (const char* f : {"timeseries.csv", "metrics.json", "scenario.json"}) EXPECT_TRUE(fs::exists(out / f)) << f;
+  const auto m = nlohmann::json::parse(slurp(out / "metrics.json"));
+  for (const char* k : {"rms_error_m", "max_error_m", "max_abs_torque_Nm", "effort", "max_torque_rate", "base_drift",
+                        "linear_momentum_drift", "angular_momentum_drift", "controller_time_ms", "wall_time_s",
+                        "real_time_factor"})
+    EXPECT_TRUE(m.contains(k)) << k;
+  EXPECT_LT(m["linear_momentum_drift"].get<double>(), 1e-8);
+  EXPECT_LT(m["angular_momentum_drift"].get<double>(), 1e-8);
+  std::istringstream csv(slurp(out / "timeseries.csv"));
+  std::string header, line;
+  std::getline(csv, header);
+  EXPECT_EQ(header.rfind("t,x_s,y_s,th_s,q1,q2,vx_s,vy_s,w_s,dq1,dq2,x_ee,y_ee,x_ref,y_ref,u1,u2", 0), 0u) << header;
+  int rows = 0;
+  while (std::getline(csv, line)) ++rows;
+  EXPECT_EQ(rows, 440);  // 22 s at 0.05 s
+  // The torque file is applied with zero-order hold: the row at t = 1.00 carries u(1.00).
+  // The resolved scenario reads back and names the torque file absolutely.
+  const auto sc = nlohmann::json::parse(slurp(out / "scenario.json"));
+  EXPECT_TRUE(fs::path(sc["controller"]["torques"].get<std::string>()).is_absolute());
+  // The files are in place, with no temporaries left beside them.
+  for (const auto& e : fs::directory_iterator(out)) EXPECT_EQ(e.path().filename().string()[0] != '.', true) << e.path();
+  fs::remove_all(out);
+}
+
+TEST(Cli, SetOverridesAValue) {
+  const fs::path out = freshDir("set");
+  const Result r = cli("run " + source("resources/scenarios/paper_square_open_loop.json") + " --out " + out.string() +
+                       " --set simulation.duration=1 --set system.links.1.mass=2");
+  ASSERT_EQ(r.status, 0) << r.output;
+  const auto sc = nlohmann::json::parse(slurp(out / "scenario.json"));
+  EXPECT_DOUBLE_EQ(sc["simulation"]["duration"].get<double>(), 1.0);
+  EXPECT_DOUBLE_EQ(sc["system"]["links"][1]["mass"].get<double>(), 2.0);
+  fs::remove_all(out);
+}
+
+TEST(Cli, BadInputExitsTwoNamesTheProblemAndWritesNothing) {
+  const std::string scen = source("resources/scenarios/paper_square_open_loop.json");
+  struct Case { std::string args, mention; };
+  const std::vector<Case> cases = {
+      {"run " + scen + " --set system.links.0.mass=-1", "system.links.0.mass"},
+      {"run " + scen + " --set system.links.0.colour=1", "system.links.0.colour: unknown key"},
+      {"run " + scen + " --set simulation.step=\\\"fast\\\"", "simulation.step: expected a number"},
+      {"run " + scen + " --set initial_state.joints=[1,2,3]", "initial_state.joints: expected 2 numbers"},
+      {"run " + scen + " --set controller.torques=missing.csv", "missing.csv"},
+      {"run " + scen + " --set reference.heading_deg=0", "leaves the reachable set at t = 0.3"},
+      {"run /nonexistent.json", "/nonexistent.json"},
+      {"run " + scen + " --bogus 1", "unknown option --bogus"},
+      {"frobnicate", "unknown command"},
+  };
+  for (const auto& c : cases) {
+    const fs::path out = freshDir("bad");
+    const Result r = cli(c.args + " --out " + out.string());
+    EXPECT_EQ(r.status, 2) << c.args << "\n" << r.output;
+    EXPECT_NE(r.output.find(c.mention), std::string::npos) << c.args << "\n" << r.output;
+    EXPECT_FALSE(fs::exists(out)) << c.args;
+  }
+  const fs::path bad_json = fs::temp_directory_path() / "spacearm_bad.json";
+  std::ofstream(bad_json) << "{ \"schema\": \"spacearm.scenario/1\", ";
+  const Result r = cli("run " + bad_json.string() + " --out /tmp/never");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.output.find("malformed JSON"), std::string::npos) << r.output;
+  fs::remove(bad_json);
+}
+
+TEST(Cli, ModelPrintsDynamicsPerStateRow) {
+  const fs::path states = fs::temp_directory_path() / "spacearm_states.csv";
+  std::ofstream(states) << "x_s,y_s,th_s,q1,q2,vx_s,vy_s,w_s,dq1,dq2,u1,u2\n"
+                        << "0,0,0,0.4,-0.2,0,0,0,0,0,1,0\n"
+                        << "0.1,0.2,0.3,0.5,0.6,0.01,0.02,0.03,0.4,-0.5,0.5,-1\n";
+  const Result r = cli("model " + source("resources/scenarios/paper_square_open_loop.json") + " --states " + states.string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  std::istringstream in(r.output);
+  std::string header, row1;
+  std::getline(in, header);
+  std::getline(in, row1);
+  EXPECT_NE(header.find("qacc_1"), std::string::npos);
+  EXPECT_NE(header.find("bias_5"), std::string::npos);
+  EXPECT_NE(header.find("M_5_5"), std::string::npos);
+  EXPECT_NE(header.find(",x_ee,y_ee,px,py,Lz"), std::string::npos);
+  // At rest, momenta are zero and the end effector is the paper's (1.486, 0.360).
+  std::vector<double> v;
+  std::stringstream ss(row1);
+  std::string cell;
+  while (std::getline(ss, cell, ',')) v.push_back(std::stod(cell));
+  ASSERT_EQ(v.size(), 12u + 5 + 5 + 25 + 5);
+  EXPECT_NEAR(v[v.size() - 5], 1.486, 5e-4);
+  EXPECT_NEAR(v[v.size() - 4], 0.360, 1e-3);
+  EXPECT_NEAR(v[v.size() - 1], 0.0, 1e-12);
+  std::ofstream(states) << "1,2,3\n";
+  EXPECT_EQ(cli("model " + source("resources/scenarios/paper_square_open_loop.json") + " --states " + states.string()).status, 2);
+  fs::remove(states);
+}

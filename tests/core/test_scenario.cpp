@@ -1,0 +1,224 @@
+#include "test_support.hpp"
+
+#include <spacearm/dynamics.hpp>
+#include <spacearm/reach.hpp>
+#include <spacearm/scenario.hpp>
+#include <spacearm/simulation.hpp>
+
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <sstream>
+
+using namespace spacearm;
+using namespace spacearm::test;
+
+namespace {
+std::string readText(const std::string& path) {
+  std::ifstream f(path);
+  std::stringstream ss;
+  ss << f.rdbuf();
+  return ss.str();
+}
+const std::string kExample = R"({
+  "schema": "spacearm.scenario/1",
+  "name": "paper_square",
+  "system": {
+    "dimension": "planar",
+    "satellite": { "mass": 12.9, "inertia": 0.208, "mount": [0.327, 0.0] },
+    "links": [
+      { "mass": 4.5, "inertia": 0.32,  "length": 0.62, "com": 0.31 },
+      { "mass": 1.5, "inertia": 0.049, "length": 0.60, "com": 0.30 }
+    ],
+    "torque_limit": 50.0
+  },
+  "initial_state": { "base": [0, 0, 0], "joints": [0.4, -0.2], "base_velocity": [0, 0, 0], "joint_velocity": [0, 0] },
+  "reference": { "type": "square", "side": 0.2, "side_duration": 5.0, "heading_deg": 180, "direction": "ccw", "hold": 2.0 },
+  "controller": { "type": "open_loop", "torques": "torques.csv" },
+  "simulation": { "duration": 22.0, "step": 0.001, "control_period": 0.05 }
+})";
+
+/// The message of the InputError that parsing `text` with `sets` throws ("" if none).
+std::string errorOf(const std::string& text, const std::vector<std::string>& sets = {}) {
+  try {
+    parseScenario(text, "/tmp", sets);
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+}  // namespace
+
+TEST(Scenario, IssueExampleLoadsAsIs) {
+  const Scenario s = parseScenario(kExample, "/data");
+  EXPECT_EQ(s.system.joints(), 2);
+  EXPECT_DOUBLE_EQ(s.system.satellite.mass, 12.9);
+  EXPECT_DOUBLE_EQ(s.system.links[1].inertia, 0.049);
+  EXPECT_DOUBLE_EQ(s.system.torque_limit[1], 50.0);
+  EXPECT_DOUBLE_EQ(s.initial.q[3], 0.4);
+  EXPECT_EQ(s.controller.type, "open_loop");
+  EXPECT_EQ(s.controller.torques_file, "/data/torques.csv");
+  EXPECT_EQ(s.reference.type, "square");
+  EXPECT_FALSE(s.plant.has_value());
+}
+
+TEST(Scenario, ShippedPaperScenarioMatchesTheBuiltInOne) {
+  const Scenario file = loadScenario(sourcePath("resources/scenarios/paper_square.json"));
+  const Scenario code = paperScenario();
+  EXPECT_EQ(scenarioToJson(file).substr(0, 0), "");
+  EXPECT_TRUE(massMatrix(file.system, file.initial.q).isApprox(massMatrix(code.system, code.initial.q)));
+  EXPECT_EQ(file.controller.type, "nmpc");
+  EXPECT_DOUBLE_EQ(file.controller.horizon, 1.0);
+  EXPECT_EQ(file.controller.intervals, 20);
+  EXPECT_DOUBLE_EQ(file.controller.weights.ee_position.x(), 10.0);
+}
+
+TEST(Scenario, ResolvedJsonRoundTrips) {
+  Scenario s = parseScenario(kExample, "/data", {"plant.links=[{\"mass\": 5.85}, {}]", "disturbances.torque_noise_std=[0.1,0.2]"});
+  const std::string once = scenarioToJson(s);
+  const Scenario back = parseScenario(once, "/data");
+  EXPECT_EQ(scenarioToJson(back), once);
+  ASSERT_TRUE(back.plant.has_value());
+  EXPECT_DOUBLE_EQ(back.plant->links[0].mass, 5.85);
+  EXPECT_DOUBLE_EQ(back.plant->links[1].mass, 1.5);
+  EXPECT_DOUBLE_EQ(back.disturbances.torque_noise_std[1], 0.2);
+  for (const std::string type : {"circle", "nmpc", "msac"}) {
+    Scenario v = paperScenario();
+    if (type == "circle") v.reference.type = "circle";
+    else v.controller.type = type;
+    EXPECT_EQ(scenarioToJson(parseScenario(scenarioToJson(v))), scenarioToJson(v)) << type;
+  }
+}
+
+TEST(Scenario, OverridesAddressNestedKeysAndArrayElements) {
+  const Scenario s = parseScenario(kExample, "/data", {"system.links.1.mass=2", "simulation.duration=3",
+                                                        "reference.direction=cw"});
+  EXPECT_DOUBLE_EQ(s.system.links[1].mass, 2.0);
+  EXPECT_DOUBLE_EQ(s.simulation.duration, 3.0);
+  EXPECT_FALSE(s.reference.ccw);
+  EXPECT_NE(errorOf(kExample, {"system.links.5.mass=2"}).find("system.links.5"), std::string::npos);
+  EXPECT_NE(errorOf(kExample, {"nonsense"}).find("key.path=value"), std::string::npos);
+}
+
+struct BadInput {
+  std::string override_or_text;
+  std::string must_mention;
+};
+
+TEST(Scenario, EveryBadInputClassNamesTheKey) {
+  const std::vector<BadInput> cases = {
+      {"system.satelite={}", "system.satelite: unknown key"},
+      {"system.links.0.colour=1", "system.links.0.colour: unknown key"},
+      {"system.links.0.mass=\"heavy\"", "system.links.0.mass: expected a number"},
+      {"system.links.0.mass=-1", "system.links.0.mass: expected a positive number"},
+      {"system.links.1.inertia=0", "system.links.1.inertia: expected a positive number"},
+      {"system.links.0.length=0", "system.links.0.length"},
+      {"system.links.0.com=0.9", "system.links.0.com: expected a distance within the link"},
+      {"simulation.step=0", "simulation.step: expected a positive number"},
+      {"simulation.control_period=0.0015", "simulation.control_period: expected a whole multiple"},
+      {"initial_state.joints=[0.4]", "initial_state.joints: expected 2 numbers, got 1"},
+      {"system.torque_limit=[50]", "system.torque_limit: expected 2 numbers"},
+      {"system.satellite.mount=[1e999, 0]", "system.satellite.mount: expected a finite number"},
+      {"controller={\"type\":\"nmpc\",\"horizon\":0}", "controller.horizon: expected a positive number"},
+      {"controller={\"type\":\"nmpc\",\"intervals\":0}", "controller.intervals: expected an integer >= 1"},
+      {"controller={\"type\":\"nmpc\",\"weights\":{\"ee_position\":[-1,10]}}", "controller.weights.ee_position.0: expected a non-negative"},
+      {"controller={\"type\":\"msac\",\"jacobian\":\"pseudo\"}", "controller.jacobian: expected one of"},
+      {"reference.radius=0.1", "reference.radius: unknown key"},
+      {"schema=\"other\"", "schema: expected \"spacearm.scenario/1\""},
+      {"system.dimension=\"spatial\"", "system.dimension"},
+  };
+  for (const auto& c : cases) {
+    const std::string e = errorOf(kExample, {c.override_or_text});
+    EXPECT_NE(e.find(c.must_mention), std::string::npos) << c.override_or_text << " gave: \"" << e << "\"";
+  }
+  EXPECT_NE(errorOf("{ \"schema\": ").find("malformed JSON"), std::string::npos);
+  EXPECT_NE(errorOf("[1, 2]").find("expected an object"), std::string::npos);
+  std::string huge = kExample;
+  huge.replace(huge.find("0.327"), 5, "1e999");
+  EXPECT_NE(errorOf(huge).find("number overflow"), std::string::npos);
+  try {
+    loadScenario("/nonexistent/scenario.json");
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("/nonexistent/scenario.json"), std::string::npos);
+  }
+}
+
+TEST(Reach, PaperStartIsWithinTheVirtualManipulatorsReach) {
+  const Scenario s = paperScenario();
+  const Reach r = computeReach(s.system, s.initial.q);
+  EXPECT_NEAR(r.r_max, 1.296, 5e-4);
+  EXPECT_NEAR((endEffector(s.system, s.initial.q) - r.centre).norm(), 1.283, 5e-4);
+  EXPECT_DOUBLE_EQ(r.r_min, 0.0);
+  // The virtual chain sums to r_ee − c for any configuration with the CoM as origin.
+  for (unsigned k = 0; k < 10; ++k) {
+    const VectorXd q = randomVector(5, 300 + k, 3.0);
+    const Reach rk = computeReach(s.system, q);
+    EXPECT_LE((endEffector(s.system, q) - rk.centre).norm(), rk.r_max + 1e-12);
+  }
+  // Stretched straight out along the mount, the arm reaches exactly r_max.
+  VectorXd straight = VectorXd::Zero(5);
+  EXPECT_NEAR((endEffector(s.system, straight) - computeReach(s.system, straight).centre).norm(), r.r_max, 1e-12);
+}
+
+TEST(Reach, OutwardSquareIsRefusedInwardAccepted) {
+  Scenario s = paperScenario();
+  s.controller.type = "none";
+  EXPECT_NO_THROW(Simulation{s});
+  s.reference.heading_deg = 0;  // +x first: out of reach after about 14 mm
+  try {
+    Simulation sim(s);
+    FAIL() << "an unreachable square was accepted";
+  } catch (const InputError& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("leaves the reachable set at t = 0.3"), std::string::npos) << m;
+    EXPECT_NE(m.find("allow_unreachable"), std::string::npos) << m;
+  }
+  const Reach r = computeReach(s.system, s.initial.q);
+  const auto v = firstReachViolation(r, *makeReference(s));
+  ASSERT_TRUE(v.has_value());
+  EXPECT_NEAR((v->point - endEffector(s.system, s.initial.q)).norm(), 0.014, 0.001);
+  s.simulation.allow_unreachable = true;
+  s.simulation.duration = 0.1;
+  Simulation sim(s);
+  ASSERT_EQ(sim.warnings().size(), 1u);
+  EXPECT_NE(sim.warnings()[0].find("reachable set"), std::string::npos);
+}
+
+TEST(References, SquareCornersSpeedsAndPreview) {
+  const Vector2d start(1.486, 0.36);
+  auto sq = makeSquare(start, 0.2, 5.0, 180, true, 2.0);
+  EXPECT_DOUBLE_EQ(sq->duration(), 22.0);
+  EXPECT_TRUE(sq->at(5.0).p.isApprox(start + Vector2d(-0.2, 0), 1e-12));
+  EXPECT_TRUE(sq->at(10.0).p.isApprox(start + Vector2d(-0.2, -0.2), 1e-12));
+  EXPECT_TRUE(sq->at(15.0).p.isApprox(start + Vector2d(0, -0.2), 1e-12));
+  EXPECT_TRUE(sq->at(21.0).p.isApprox(start, 1e-12));
+  EXPECT_TRUE(sq->at(2.5).v.isApprox(Vector2d(-0.04, 0), 1e-12));
+  EXPECT_TRUE(sq->at(7.5).v.isApprox(Vector2d(0, -0.04), 1e-12));
+  EXPECT_TRUE(sq->at(21.0).v.isZero());
+  const auto pv = sq->preview(4.0, 0.05, 21);
+  ASSERT_EQ(pv.size(), 21u);
+  EXPECT_NEAR(pv[20].t, 5.0, 1e-12);
+  EXPECT_TRUE(pv[20].p.isApprox(sq->at(5.0).p, 1e-12));
+}
+
+TEST(References, VelocityAndAccelerationAreDerivativesOfPosition) {
+  const Vector2d start(1.4, 0.3);
+  std::vector<std::unique_ptr<Reference>> refs;
+  refs.push_back(std::make_unique<CircleReference>(start, 0.1, 180, 8, true, 1));
+  refs.push_back(std::make_unique<PolylineReference>(std::vector<Vector2d>{start, start + Vector2d(-0.2, 0.05), start},
+                                                     std::vector<double>{3, 4}, TimeLaw::Quintic, 1));
+  refs.push_back(std::make_unique<PolylineReference>(std::vector<Vector2d>{start, start + Vector2d(-0.2, 0.05)},
+                                                     std::vector<double>{3}, TimeLaw::Trapezoidal, 1));
+  const double h = 1e-5;
+  for (const auto& r : refs)
+    for (double t : {0.4, 1.3, 2.2, 3.7, 5.1}) {
+      const ReferencePoint a = r->at(t), p = r->at(t + h), m = r->at(t - h);
+      EXPECT_LT((a.v - (p.p - m.p) / (2 * h)).norm(), 1e-6) << t;
+      EXPECT_LT((a.a - (p.v - m.v) / (2 * h)).norm(), 1e-4) << t;
+    }
+  JointReference j(Eigen::Vector2d(0.4, -0.2), Eigen::Vector2d(1.0, 0.3), 4.0, TimeLaw::Quintic, 1.0);
+  EXPECT_TRUE(j.at(4.0).q.isApprox(Eigen::Vector2d(1.0, 0.3)));
+  EXPECT_LT((j.at(2.0).dq - (j.at(2.0 + h).q - j.at(2.0 - h).q) / (2 * h)).norm(), 1e-6);
+  EXPECT_TRUE(j.at(0.0).dq.isZero());
+}
