@@ -3,6 +3,11 @@
 #include <spacearm/dynamics.hpp>
 #include <spacearm/scenario.hpp>
 #include <spacearm/simulation.hpp>
+#include <spacearm/study.hpp>
+
+#include <atomic>
+#include <mutex>
+#include <thread>
 
 #include <cstdio>
 #include <cstring>
@@ -24,10 +29,15 @@ const char* kUsage = R"(spacearm-cli — headless runs of spacearm scenarios
 
 usage:
   spacearm-cli run SCENARIO --out DIR [--set key.path=value]...
+  spacearm-cli compare SCENARIO --out DIR [--controllers nmpc,msac:dynamic_inverse,...] [--set ...]
+  spacearm-cli sweep SCENARIO --out DIR --grid key.path=v1,v2,... [--grid ...] [--jobs N] [--set ...]
   spacearm-cli model SCENARIO --states FILE [--set key.path=value]...
   spacearm-cli help
 
 run     simulates the scenario and writes DIR/timeseries.csv, DIR/metrics.json, DIR/scenario.json
+compare runs the same plant and reference under each controller (default: nmpc and the four
+        MSAC variants), each into DIR/<controller>/, and tabulates them in DIR/compare.csv and .md
+sweep   runs every combination of the --grid values on all cores into DIR/sweep.csv and .md
 model   for each row x_s,y_s,th_s,q1..qn,vx_s,vy_s,w_s,dq1..dqn,u1..un of FILE prints the
         accelerations, bias forces C(q,q̇)q̇, mass matrix, end effector and momenta
 --set   overrides a scenario value, e.g. --set controller.horizon=0.5 --set system.links.1.mass=2
@@ -136,6 +146,91 @@ int cmdRun(int argc, char** argv) {
   return 0;
 }
 
+int cmdCompare(int argc, char** argv) {
+  const Args a = Args::parse(argc, argv, {"out", "set", "controllers"}, {});
+  const std::string out = a.need("out");
+  const Scenario base = loadScenario(a.scenarioPath(), a.sets);
+  const auto choices = a.options.count("controllers") ? parseControllerList(a.options.at("controllers")) : paperControllers();
+  // Build every simulation first, so a bad choice is refused before anything runs or is written.
+  std::vector<std::unique_ptr<Simulation>> sims;
+  for (const auto& c : choices) sims.push_back(std::make_unique<Simulation>(withController(base, c)));
+  std::vector<StudyRow> rows;
+  for (size_t i = 0; i < choices.size(); ++i) {
+    runSimulation(*sims[i], choices[i].label);  // one after another: controller timings stay comparable
+    rows.push_back({choices[i].label, sims[i]->metrics()});
+  }
+  for (size_t i = 0; i < choices.size(); ++i) writeResults((fs::path(out) / choices[i].folder()).string(), *sims[i]);
+  const std::string md = metricsTableMarkdown(rows);
+  writeFileAtomic((fs::path(out) / "compare.csv").string(), metricsTableCsv(rows));
+  writeFileAtomic((fs::path(out) / "compare.md").string(), "# " + base.name + "\n\n" + md);
+  std::cout << base.name << "\n\n" << md << "\nresults in " << out << "\n";
+  return 0;
+}
+
+int cmdSweep(int argc, char** argv) {
+  const Args a = Args::parse(argc, argv, {"out", "set", "grid", "jobs"}, {});
+  const std::string out = a.need("out");
+  const std::string path = a.scenarioPath();
+  std::vector<SweepAxis> axes;
+  // --grid may repeat: Args keeps the last, so collect them from argv directly.
+  for (int i = 2; i < argc; ++i) {
+    const std::string s = argv[i];
+    if (s == "--grid" && i + 1 < argc) axes.push_back(parseSweepAxis(argv[++i]));
+    else if (s.rfind("--grid=", 0) == 0) axes.push_back(parseSweepAxis(s.substr(7)));
+  }
+  if (axes.empty()) throw InputError("missing --grid key.path=v1,v2,...");
+  const auto points = sweepPoints(axes);
+  std::vector<Scenario> scenarios;
+  for (const auto& p : points) {
+    std::vector<std::string> sets = a.sets;
+    sets.insert(sets.end(), p.begin(), p.end());
+    scenarios.push_back(loadScenario(path, sets));
+  }
+  std::vector<std::unique_ptr<Simulation>> sims;
+  for (const auto& s : scenarios) sims.push_back(std::make_unique<Simulation>(s));
+  int jobs = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  if (a.options.count("jobs")) {
+    jobs = std::atoi(a.options.at("jobs").c_str());
+    if (jobs < 1) throw InputError("--jobs: expected a positive integer, got " + a.options.at("jobs"));
+  }
+  std::atomic<size_t> next{0};
+  std::atomic<int> done{0};
+  std::mutex mutex;
+  std::string failure;
+  Progress progress("sweep");
+  auto worker = [&] {
+    for (size_t i = next++; i < sims.size(); i = next++) {
+      try {
+        sims[i]->run();
+      } catch (const std::exception& e) {
+        std::lock_guard<std::mutex> lock(mutex);
+        failure = e.what();
+      }
+      progress.update(++done, static_cast<int>(sims.size()));
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int j = 0; j < std::min<int>(jobs, static_cast<int>(sims.size())); ++j) pool.emplace_back(worker);
+  for (auto& t : pool) t.join();
+  if (!failure.empty()) throw std::runtime_error(failure);
+  std::vector<StudyRow> rows;
+  std::vector<std::string> keys;
+  for (const auto& ax : axes) keys.push_back(ax.key);
+  std::vector<std::vector<std::string>> values;
+  for (size_t i = 0; i < sims.size(); ++i) {
+    rows.push_back({sims[i]->controller().name(), sims[i]->metrics()});
+    std::vector<std::string> v;
+    for (const auto& kv : points[i]) v.push_back(kv.substr(kv.find('=') + 1));
+    values.push_back(v);
+    writeResults((fs::path(out) / ("point_" + std::to_string(i))).string(), *sims[i]);
+  }
+  const std::string md = metricsTableMarkdown(rows, keys, values);
+  writeFileAtomic((fs::path(out) / "sweep.csv").string(), metricsTableCsv(rows, keys, values));
+  writeFileAtomic((fs::path(out) / "sweep.md").string(), md);
+  std::cout << md << "\nresults in " << out << "\n";
+  return 0;
+}
+
 std::vector<std::vector<double>> readNumericCsv(const std::string& path, int columns, std::vector<std::string>& header) {
   std::ifstream f(path);
   if (!f) throw InputError(path + ": cannot open the file");
@@ -222,6 +317,8 @@ int main(int argc, char** argv) {
     const std::string cmd = argc > 1 ? argv[1] : "";
     if (cmd == "run") return cmdRun(argc, argv);
     if (cmd == "model") return cmdModel(argc, argv);
+    if (cmd == "compare") return cmdCompare(argc, argv);
+    if (cmd == "sweep") return cmdSweep(argc, argv);
     if (cmd == "help" || cmd == "--help" || cmd == "-h") {
       std::cout << kUsage;
       return 0;

@@ -7,10 +7,15 @@ add_library(spacearm_core
   src/simulation.cpp
   src/builtin_controllers.cpp
   src/derivatives.cpp
+  src/ocp.cpp
+  src/ocp_ipopt.cpp
+  src/nmpc.cpp
+  src/msac.cpp
+  src/study.cpp
 )
 add_library(spacearm::core ALIAS spacearm_core)
 target_include_directories(spacearm_core PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
-target_link_libraries(spacearm_core PUBLIC Eigen3::Eigen Threads::Threads PRIVATE nlohmann_json::nlohmann_json)
+target_link_libraries(spacearm_core PUBLIC Eigen3::Eigen Threads::Threads PRIVATE nlohmann_json::nlohmann_json PkgConfig::IPOPT)
 set_target_properties(spacearm_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 if(SPACEARM_BUILD_RENDER AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/render/CMakeLists.txt)

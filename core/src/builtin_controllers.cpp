@@ -1,4 +1,7 @@
 #include <spacearm/controller.hpp>
+#include <spacearm/msac.hpp>
+#include <spacearm/nmpc.hpp>
+#include <spacearm/scenario.hpp>
 
 #include <mutex>
 
@@ -6,7 +9,16 @@ namespace spacearm {
 
 void registerBuiltinControllers() {
   static std::once_flag once;
-  std::call_once(once, [] {});
+  std::call_once(once, [] {
+    registerController("nmpc", [](const Scenario& s) {
+      const bool ff = s.reference.type == "planned" && s.reference.feedforward;
+      return std::make_unique<NmpcController>(s.system, s.controller, ff);
+    });
+    registerController("msac", [](const Scenario& s) {
+      const bool ff = s.reference.type == "planned" && s.reference.feedforward;
+      return std::make_unique<MsacController>(s.system, s.controller.gains, msacJacobianFromString(s.controller.jacobian), ff);
+    });
+  });
 }
 
 }  // namespace spacearm

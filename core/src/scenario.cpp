@@ -324,6 +324,7 @@ void readController(ObjectReader& r, ControllerSpec& c, const std::string& base_
       G.gamma_dp = g.number("gamma_dp", G.gamma_dp, Range::NonNegative);
       G.gamma_di = g.number("gamma_di", G.gamma_di, Range::NonNegative);
       G.damping = g.number("damping", G.damping, Range::NonNegative);
+      G.period = g.number("period", G.period, Range::Positive);
     });
   }
 }
@@ -531,7 +532,7 @@ std::string scenarioToJson(const Scenario& s) {
     const MsacGains& G = C.gains;
     c["jacobian"] = C.jacobian;
     c["gains"] = {{"kp0", G.kp0}, {"kd0", G.kd0}, {"alpha", G.alpha}, {"sigma", G.sigma}, {"gamma_pp", G.gamma_pp},
-                  {"gamma_pi", G.gamma_pi}, {"gamma_dp", G.gamma_dp}, {"gamma_di", G.gamma_di}, {"damping", G.damping}};
+                  {"gamma_pi", G.gamma_pi}, {"gamma_dp", G.gamma_dp}, {"gamma_di", G.gamma_di}, {"damping", G.damping}, {"period", G.period}};
   }
   j["controller"] = c;
   j["simulation"] = {{"duration", s.simulation.duration}, {"step", s.simulation.step},

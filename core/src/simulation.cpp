@@ -65,8 +65,13 @@ void Simulation::init() {
   x_ = scenario_.initial;
   t_ = 0;
   k_ = 0;
-  substeps_ = std::max(1, static_cast<int>(std::lround(sim.control_period / sim.step)));
-  total_steps_ = static_cast<int>(std::ceil(sim.duration / sim.control_period - 1e-9));
+  period_ = controller_->period() > 0 ? controller_->period() : sim.control_period;
+  const double ratio = period_ / sim.step;
+  if (ratio < 1 - 1e-9 || std::abs(ratio - std::round(ratio)) > 1e-6)
+    throw InputError("the controller's period (" + std::to_string(period_) +
+                     " s) must be a whole multiple of simulation.step (" + std::to_string(sim.step) + " s)");
+  substeps_ = std::max(1, static_cast<int>(std::lround(period_ / sim.step)));
+  total_steps_ = static_cast<int>(std::ceil(sim.duration / period_ - 1e-9));
   samples_.clear();
   samples_.reserve(total_steps_);
   rng_.seed(scenario_.disturbances.seed);
@@ -92,12 +97,13 @@ const Sample& Simulation::step() {
     }
   }
   const std::vector<ReferencePoint> preview =
-      reference_->preview(t_, sim.control_period, std::max(1, controller_->previewCount()));
+      reference_->preview(t_, period_, std::max(1, controller_->previewCount()));
   ControlInput in;
   in.t = t_;
   in.state = &measured;
   in.preview = &preview;
-  in.control_period = sim.control_period;
+  in.control_period = period_;
+  in.reference = reference_.get();
 
   const auto c0 = Clock::now();
   ControlOutput out = controller_->compute(in);
@@ -132,7 +138,7 @@ const Sample& Simulation::step() {
   smp.u = u;
 
   // The plant, with the torque held over the control period.
-  const double h = sim.control_period / substeps_;
+  const double h = period_ / substeps_;
   VectorXd u_plant = u;
   for (int s = 0; s < substeps_; ++s) {
     const double ts = t_ + s * h;
@@ -144,10 +150,17 @@ const Sample& Simulation::step() {
         w.force += im.force;
         w.torque += im.torque;
       }
+    const ReferencePoint r = reference_->at(ts);
+    if (r.has_ee) {
+      const double e = (endEffector(real, x_.q) - r.p).norm();
+      smp.error_sq_sum += e * e;
+      smp.error_max = std::max(smp.error_max, e);
+      ++smp.error_count;
+    }
     rk4Step(plant_, x_, u_plant, h, w);
   }
   ++k_;
-  t_ = k_ * sim.control_period;
+  t_ = k_ * period_;
   samples_.push_back(std::move(smp));
   wall_s_ += std::chrono::duration<double>(Clock::now() - wall0).count();
   return samples_.back();
@@ -177,7 +190,7 @@ Metrics Simulation::metrics() const {
   const SystemParams& model = scenario_.system;
   const SystemParams& real = scenario_.plantSystem();
   const int n = model.joints();
-  const double dt = scenario_.simulation.control_period;
+  const double dt = period_;
   m.max_abs_torque_Nm = VectorXd::Zero(n);
   m.steps = static_cast<int>(samples_.size());
   m.completed = finished();
@@ -193,23 +206,24 @@ Metrics Simulation::metrics() const {
   };
   for (size_t k = 0; k < samples_.size(); ++k) {
     const Sample& s = samples_[k];
-    if (s.has_ee_ref) {
-      const double e = (s.ee - s.ee_ref).norm();
-      sq += e * e;
-      ++count;
-      m.max_error_m = std::max(m.max_error_m, e);
-    }
+    // Errors at every plant step, so what happens between control instants counts.
+    sq += s.error_sq_sum;
+    count += s.error_count;
+    m.max_error_m = std::max(m.max_error_m, s.error_max);
     m.max_abs_torque_Nm = m.max_abs_torque_Nm.cwiseMax(s.u.cwiseAbs());
     m.effort += s.u.squaredNorm() * dt;
     if (k > 0) m.max_torque_rate = std::max(m.max_torque_rate, (s.u - samples_[k - 1].u).cwiseAbs().maxCoeff() / dt);
     momentumDrift(s.momentum);
     m.com_drift_m = std::max(m.com_drift_m, (centreOfMass(real, s.x.q) - c0).norm());
     ctrl.push_back(s.ctrl_ms);
+    m.iterations_mean += s.iterations;
+    m.iterations_max = std::max(m.iterations_max, s.iterations);
     if (s.status != ControlStatus::Ok) ++m.failures;
   }
   momentumDrift(momentum(real, x_.q, x_.v));
   m.com_drift_m = std::max(m.com_drift_m, (centreOfMass(real, x_.q) - c0).norm());
   m.rms_error_m = count ? std::sqrt(sq / count) : 0.0;
+  m.iterations_mean /= samples_.size();
   m.base_drift_position = x_.q.head<2>() - scenario_.initial.q.head<2>();
   m.base_drift_attitude = x_.q[2] - scenario_.initial.q[2];
   m.ctrl_median_ms = percentile(ctrl, 0.5);
@@ -234,6 +248,7 @@ std::string Metrics::json() const {
   j["controller_time_ms"] = {{"median", ctrl_median_ms}, {"p95", ctrl_p95_ms}, {"max", ctrl_max_ms}};
   j["wall_time_s"] = wall_time_s;
   j["real_time_factor"] = real_time_factor;
+  j["solver_iterations"] = {{"mean", iterations_mean}, {"max", iterations_max}};
   j["control_steps"] = steps;
   j["failed_steps"] = failures;
   j["completed"] = completed;

@@ -20,6 +20,8 @@ struct ControlInput {
   /// Reference at t + k·control_period, k = 0..preview_count-1 (k = 0 is now).
   const std::vector<ReferencePoint>* preview = nullptr;
   double control_period = 0.05;
+  /// The whole reference, for controllers that sample it on their own grid (NMPC).
+  const Reference* reference = nullptr;
 };
 
 /// Solver outcome as a value (never a print).
@@ -45,6 +47,8 @@ class Controller {
  public:
   virtual ~Controller() = default;
   virtual std::string name() const = 0;
+  /// The controller's own update period [s], or 0 for the scenario's control period.
+  virtual double period() const { return 0.0; }
   /// How many preview points (spaced by the control period) the controller wants.
   virtual int previewCount() const { return 1; }
   virtual ControlOutput compute(const ControlInput& in) = 0;

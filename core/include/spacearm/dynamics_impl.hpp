@@ -240,6 +240,14 @@ V3<S> spatialMomentum(const SystemParams& sys, Workspace<S>& ws, const Q& q, con
   return h;
 }
 
+/// End-effector velocity: the last link's twist at the tip, v_O + ω k × r_ee.
+template <typename S, typename Q, typename V>
+V2<S> endEffectorVelocity(const SystemParams& sys, Workspace<S>& ws, const Q& q, const V& v) {
+  velocityPass(sys, q, v, ws);
+  const V3<S>& w = ws.vel[sys.joints()];
+  return V2<S>(w[1] - w[0] * ws.fr.ee.y(), w[2] + w[0] * ws.fr.ee.x());
+}
+
 /// eq. (21)-(23): J_Dyn = J_M − J_S H2⁻¹ H3 for the translational rows (2 x n).
 /// Planar forms: A = M_tot 1 (2x2), B = M_tot k×(c − r_s) (2x1), D = Σ m_i J_Ti (2xn),
 /// E = I_s + Σ (I_i + m_i |r_i − r_s|²), F = Σ (I_i J_Ri + m_i (r_i − r_s) × J_Ti),

@@ -85,8 +85,10 @@ struct MsacGains {
   double kd0 = 40.0;       ///< K_d0
   double alpha = 5.0;      ///< y_e = e_v + α e_p
   double sigma = 0.1;      ///< σ-modification [1/s]
-  double gamma_pp = 0.0, gamma_pi = 0.0, gamma_dp = 0.0, gamma_di = 0.0;
-  double damping = 0.01;   ///< damped least squares near singularities [m]
+  /// Adaptation rates Γ_pP, Γ_pI, Γ_dP, Γ_dI (scalar multiples of the identity).
+  double gamma_pp = 1e3, gamma_pi = 1e3, gamma_dp = 1e3, gamma_di = 1e3;
+  double damping = 0.05;   ///< damped least squares near singularities [m]
+  double period = 0.002;   ///< MSAC's own update period [s] (cheap enough for a fast loop)
 };
 
 struct ControllerSpec {

@@ -30,6 +30,9 @@ struct Sample {
   double ctrl_ms = 0;
   std::vector<Vector2d> predicted_ee;
   std::vector<std::pair<std::string, double>> extras;
+  /// End-effector error over the plant steps of this control period (between instants too).
+  double error_sq_sum = 0, error_max = 0;
+  int error_count = 0;
 };
 
 struct Metrics {
@@ -43,6 +46,8 @@ struct Metrics {
   double com_drift_m = 0;
   double ctrl_median_ms = 0, ctrl_p95_ms = 0, ctrl_max_ms = 0;
   double wall_time_s = 0, real_time_factor = 0;  ///< simulated time / wall time
+  double iterations_mean = 0;  ///< solver iterations per control call
+  int iterations_max = 0;
   int steps = 0;
   int failures = 0;  ///< control instants whose status was not Ok
   bool completed = true;
@@ -78,6 +83,8 @@ class Simulation {
   const std::vector<std::string>& warnings() const { return warnings_; }
   Metrics metrics() const;
   int totalSteps() const { return total_steps_; }
+  /// The control period in force: the controller's own, else the scenario's.
+  double controlPeriod() const { return period_; }
 
  private:
   void init();
@@ -92,6 +99,7 @@ class Simulation {
   std::vector<std::string> warnings_;
   std::mt19937 rng_;
   double wall_s_ = 0;
+  double period_ = 0.05;
 };
 
 /// Writes timeseries.csv, metrics.json and the resolved scenario.json into dir

@@ -1,0 +1,50 @@
+#pragma once
+/// Modified simple adaptive control in task space (SPEC §5, paper eq. 20, Ulrich &
+/// Sasiadek's MSAC, paper ref. [17]), in the product's sign convention:
+///
+///   e_p = r_ref − r_ee,  e_v = v_ref − v_ee,  y_e = e_v + α e_p
+///   u   = u_ref + 𝒥 (K_p e_p + K_d e_v)
+///   K_p = K_p0 + K_pP + K_pI,  K_pP = y_e e_pᵀ Γ_pP,  K̇_pI = y_e e_pᵀ Γ_pI − σ K_pI
+///   K_d = K_d0 + K_dP + K_dI,  K_dP = y_e e_vᵀ Γ_dP,  K̇_dI = y_e e_vᵀ Γ_dI − σ K_dI
+///
+/// The proportional adaptive terms react at once to the output error; the integral terms
+/// accumulate it, and σ-modification leaks them so they stay bounded under disturbances.
+/// 𝒥 is J_Mᵀ (classical), J_M⁻¹, J_Dynᵀ or J_Dyn⁻¹ (eq. 21), the inverses by damped least
+/// squares near singular configurations.
+#include <spacearm/controller.hpp>
+#include <spacearm/scenario.hpp>
+
+#include <Eigen/Core>
+
+namespace spacearm {
+
+enum class MsacJacobian { GeometricTranspose, GeometricInverse, DynamicTranspose, DynamicInverse };
+MsacJacobian msacJacobianFromString(const std::string& s);  ///< throws InputError
+
+/// The task-space mapping 𝒥 (n x 2) of a variant at configuration q.
+/// Damped least squares: J⁺ = Jᵀ (J Jᵀ + λ² 1)⁻¹ with λ² = damping² (1 − (σ_min/ε)²) for
+/// σ_min < ε = 0.1 m (zero elsewhere), so the inverse is exact away from singularities.
+MatrixXd msacMapping(const SystemParams& sys, const VectorXd& q, MsacJacobian variant, double damping);
+
+class MsacController : public Controller {
+ public:
+  MsacController(const SystemParams& model, const MsacGains& gains, MsacJacobian variant, bool use_feedforward = true);
+  std::string name() const override;
+  double period() const override { return gains_.period; }
+  ControlOutput compute(const ControlInput& in) override;
+  void reset() override;
+  std::vector<std::string> extraNames() const override { return {"kp_norm", "kd_norm"}; }
+
+  const Eigen::Matrix2d& integralKp() const { return kp_i_; }
+  const Eigen::Matrix2d& integralKd() const { return kd_i_; }
+
+ private:
+  SystemParams sys_;
+  MsacGains gains_;
+  MsacJacobian variant_;
+  bool feedforward_;
+  Eigen::Matrix2d kp_i_, kd_i_;
+  double last_t_ = -1;
+};
+
+}  // namespace spacearm

@@ -1,0 +1,62 @@
+#pragma once
+/// Nonlinear model predictive control (SPEC §5, paper §3.3): at each control instant a
+/// least-squares OCP over the horizon T with N intervals by direct multiple shooting,
+/// RK4 of the full nonlinear model on each interval, piecewise-constant torques within
+/// the limits, the reference previewed over the whole horizon, warm-started from the
+/// shifted previous solution.
+#include <spacearm/controller.hpp>
+#include <spacearm/ocp.hpp>
+#include <spacearm/scenario.hpp>
+
+#include <memory>
+
+namespace spacearm {
+
+/// The satellite-manipulator as a shooting model: x = [q; v] (2 nv), u = joint torques (n),
+/// outputs y = [r_ee (2), v_ee (2), Θ_s, ω_s, θ̇ (n), θ (n)].
+class SatelliteShootingModel : public ShootingModel {
+ public:
+  SatelliteShootingModel(const SystemParams& sys, double interval, int substeps, bool need_ee_velocity);
+  ~SatelliteShootingModel() override;
+  int nx() const override;
+  int nu() const override;
+  int ny() const override;
+  void step(const VectorXd& x, const VectorXd& u, VectorXd& next, MatrixXd* Fx, MatrixXd* Fu) override;
+  void output(const VectorXd& x, VectorXd& y, MatrixXd& Jy) override;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+class NmpcController : public Controller {
+ public:
+  /// \param model the controller's model of the system; \param spec its settings.
+  NmpcController(const SystemParams& model, const ControllerSpec& spec, bool use_feedforward = true);
+  ~NmpcController() override;
+  std::string name() const override { return "nmpc"; }
+  ControlOutput compute(const ControlInput& in) override;
+  void reset() override;
+  std::vector<std::string> extraNames() const override { return {}; }
+
+  /// Warm starting from the shifted previous solution (on by default).
+  void setWarmStart(bool on) { warm_start_ = on; }
+  /// The last OCP solution (states and torques over the horizon).
+  const OcpIterate& lastSolution() const { return previous_; }
+
+ private:
+  OcpIterate initialGuess(const VectorXd& x0, const std::vector<VectorXd>& u_ref);
+  SystemParams sys_;
+  ControllerSpec spec_;
+  bool feedforward_;
+  bool warm_start_ = true;
+  std::unique_ptr<SatelliteShootingModel> model_;
+  std::unique_ptr<OcpSolver> solver_;
+  OcpIterate previous_;
+  bool have_previous_ = false;
+  double previous_time_ = 0;
+  VectorXd u_applied_;
+  double attitude_ref_ = 0;
+};
+
+}  // namespace spacearm

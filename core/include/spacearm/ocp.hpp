@@ -1,0 +1,108 @@
+#pragma once
+/// A least-squares optimal control problem by direct multiple shooting, independent of
+/// the solver and of the model:
+///
+///   min  Σ_{k=1..N} ½ (y(s_k) − r_k)ᵀ W_k (y(s_k) − r_k)
+///      + Σ_{k=0..N-1} ½ (u_k − ū_k)ᵀ W_u (u_k − ū_k) + ½ (u_k − u_{k−1})ᵀ W_Δu (u_k − u_{k−1})
+///   s.t. s_0 = x̂,  s_{k+1} = F(s_k, u_k),  u_min ≤ u_k ≤ u_max
+///
+/// with F one interval of an explicit integrator (paper eq. 15 for the satellite) and
+/// u_{−1} the torque applied before. Solvers sit behind OcpSolver: one file knows Ipopt.
+#include <Eigen/Core>
+
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace spacearm {
+
+using Eigen::MatrixXd;
+using Eigen::VectorXd;
+
+/// The discrete-time model of one shooting interval and the tracked outputs.
+class ShootingModel {
+ public:
+  virtual ~ShootingModel() = default;
+  virtual int nx() const = 0;
+  virtual int nu() const = 0;
+  virtual int ny() const = 0;
+  /// next = F(x, u); Fx (nx x nx) and Fu (nx x nu) when not null.
+  virtual void step(const VectorXd& x, const VectorXd& u, VectorXd& next, MatrixXd* Fx, MatrixXd* Fu) = 0;
+  /// y = h(x) and its Jacobian Jy (ny x nx).
+  virtual void output(const VectorXd& x, VectorXd& y, MatrixXd& Jy) = 0;
+};
+
+struct OcpProblem {
+  ShootingModel* model = nullptr;
+  int N = 20;
+  VectorXd x0;                  ///< nx, the measured state
+  std::vector<VectorXd> y_ref;  ///< N + 1 references (index 0 unused), each ny
+  std::vector<VectorXd> wy;     ///< N + 1 diagonal output weights W_k (index 0 unused; W_N carries the terminal factor)
+  VectorXd wu, wdu;             ///< nu diagonal weights on torques and increments
+  std::vector<VectorXd> u_ref;  ///< N feed-forward torques ū_k (zero without a plan)
+  VectorXd u_prev;              ///< nu, the torque applied before
+  VectorXd u_min, u_max;        ///< nu
+};
+
+/// A primal-dual point of the OCP.
+struct OcpIterate {
+  std::vector<VectorXd> s;  ///< N + 1 states
+  std::vector<VectorXd> u;  ///< N controls
+  VectorXd lambda;          ///< multipliers of the continuity constraints (N·nx)
+  VectorXd z_lower, z_upper;  ///< bound multipliers (all variables)
+  bool has_multipliers = false;
+};
+
+enum class OcpStatus { Solved, Acceptable, IterationLimit, TimeLimit, Failed, NonFinite };
+std::string toString(OcpStatus s);
+
+struct OcpBudget {
+  int max_iterations = 50;
+  double max_time_ms = 40.0;
+  double tolerance = 1e-8;
+};
+
+struct OcpResult {
+  OcpIterate solution;
+  OcpStatus status = OcpStatus::Failed;
+  std::string message;  ///< the solver's own status name
+  double cost = 0;
+  int iterations = 0;
+  double solve_ms = 0;
+};
+
+/// Hessian used by the solver: Gauss-Newton (Σ Jᵀ W J, constraint curvature left out)
+/// or exact (the Lagrangian's, with the integrator's second derivatives).
+enum class HessianKind { GaussNewton, Exact };
+
+/// Second derivatives of λᵀF(x, u) for the exact Hessian: returns the (nx+nu)² matrix.
+using StepCurvature = std::function<void(const VectorXd& x, const VectorXd& u, const VectorXd& lambda, MatrixXd& H)>;
+/// Second derivatives of ½ (y(x) − r)ᵀ W (y(x) − r) minus its Gauss-Newton part: Σ_i w_i e_i ∇²y_i.
+using OutputCurvature = std::function<void(const VectorXd& x, const VectorXd& weighted_error, MatrixXd& H)>;
+
+class OcpSolver {
+ public:
+  virtual ~OcpSolver() = default;
+  virtual OcpResult solve(const OcpProblem& problem, const OcpIterate& guess, const OcpBudget& budget) = 0;
+};
+
+/// Ipopt (interior point, MUMPS) through its C++ TNLP interface, exact sparse first
+/// derivatives. Reuses its application and structures between calls of the same size.
+std::unique_ptr<OcpSolver> makeIpoptSolver(HessianKind hessian = HessianKind::GaussNewton,
+                                           StepCurvature step_curvature = {}, OutputCurvature output_curvature = {});
+
+/// Evaluations of the OCP shared by every solver (objective, gradient, residuals).
+namespace ocp {
+/// Number of decision variables N(nx+nu) + nx and their offsets: s_k at k(nx+nu), u_k after s_k.
+inline int variables(int N, int nx, int nu) { return N * (nx + nu) + nx; }
+inline int stateOffset(int k, int nx, int nu) { return k * (nx + nu); }
+inline int controlOffset(int k, int nx, int nu) { return k * (nx + nu) + nx; }
+/// Packs an iterate into the flat variable vector and back.
+VectorXd pack(const OcpIterate& it, int nx, int nu);
+void unpack(const VectorXd& z, int N, int nx, int nu, OcpIterate& it);
+/// The objective at z (and the outputs' Jacobians are the caller's business).
+double objective(const OcpProblem& p, const VectorXd& z);
+}  // namespace ocp
+
+}  // namespace spacearm
