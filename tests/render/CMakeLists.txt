@@ -1,6 +1,7 @@
 file(GLOB SPACEARM_RENDER_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_executable(spacearm_render_tests ${SPACEARM_RENDER_TESTS})
-target_link_libraries(spacearm_render_tests PRIVATE spacearm::render spacearm::core GTest::gtest_main)
+find_package(ZLIB REQUIRED)
+target_link_libraries(spacearm_render_tests PRIVATE spacearm::render spacearm::core ZLIB::ZLIB GTest::gtest_main)
 target_compile_definitions(spacearm_render_tests PRIVATE
   SPACEARM_SOURCE_DIR="${SPACEARM_SOURCE_DIR}"
   SPACEARM_RENDER_TEST_OUTPUT="${CMAKE_CURRENT_BINARY_DIR}/output")

@@ -2,6 +2,7 @@
 
 #include "files.hpp"
 
+#include <atomic>
 #include <cmath>
 #include <cstdio>
 
@@ -56,6 +57,12 @@ unsigned nextCodePoint(const std::string& s, std::size_t& i) {
 }
 
 }  // namespace
+
+std::u32string decodeUtf8(const std::string& utf8) {
+  std::u32string out;
+  for (std::size_t i = 0; i < utf8.size();) out += static_cast<char32_t>(nextCodePoint(utf8, i));
+  return out;
+}
 
 std::string toWinAnsi(const std::string& utf8) {
   std::string out;
@@ -129,12 +136,11 @@ namespace {
 
 std::string strokeAttrs(const Stroke& s) {
   std::string a = " stroke=\"" + cssColour(s.colour) + "\" stroke-width=\"" + num(s.width) +
-                  "\" stroke-linejoin=\"round\" stroke-linecap=\"round\"";
+                  "\" stroke-linejoin=\"round\" stroke-linecap=\"" + (s.dash.empty() ? "round" : "butt") + "\"";
   if (!s.dash.empty()) {
     a += " stroke-dasharray=\"";
     for (std::size_t i = 0; i < s.dash.size(); ++i) a += (i ? " " : "") + num(s.dash[i]);
     a += "\"";
-    a.replace(a.find("round\" stroke-linecap=\"round"), 29, "round\" stroke-linecap=\"butt");
   }
   return a;
 }
@@ -173,7 +179,10 @@ void SvgCanvas::text(Pt p, const std::string& utf8, double size, std::uint32_t c
 }
 
 void SvgCanvas::pushClip(double x, double y, double w, double h) {
-  const std::string id = "c" + std::to_string(reinterpret_cast<std::uintptr_t>(this) % 100000) + "_" + std::to_string(clips_++);
+  // Ids must be unique over the whole HTML page, which holds many plots.
+  static std::atomic<unsigned> next{0};
+  const std::string id = "clip" + std::to_string(next++);
+  ++clips_;
   defs_ += "<clipPath id=\"" + id + "\"><rect x=\"" + num(x) + "\" y=\"" + num(y) + "\" width=\"" + num(w) +
            "\" height=\"" + num(h) + "\"/></clipPath>\n";
   body_ += "<g clip-path=\"url(#" + id + ")\">\n";

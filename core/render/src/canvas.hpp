@@ -49,6 +49,8 @@ class Canvas {
 double textWidth(const std::string& utf8, double size, bool bold = false);
 /// UTF-8 to the PDF's WinAnsiEncoding (cp1252); unmapped characters become '?'.
 std::string toWinAnsi(const std::string& utf8);
+/// Code points of UTF-8 text (invalid bytes give U+FFFD).
+std::u32string decodeUtf8(const std::string& utf8);
 /// Escapes &, <, >, " for XML and HTML.
 std::string xmlEscape(const std::string& s);
 /// "#rrggbb" of a 0xRRGGBBAA colour.
@@ -60,7 +62,8 @@ class SvgCanvas : public Canvas {
   void polyline(const std::vector<Pt>& pts, const Stroke& s) override;
   void polygon(const std::vector<Pt>& pts, std::optional<std::uint32_t> fill, std::optional<Stroke> stroke) override;
   void circle(Pt c, double r, std::optional<std::uint32_t> fill, std::optional<Stroke> stroke) override;
-  void text(Pt baseline, const std::string& utf8, double size, std::uint32_t colour, Align align, bool bold) override;
+  void text(Pt baseline, const std::string& utf8, double size, std::uint32_t colour, Align align = Align::Left,
+            bool bold = false) override;
   void pushClip(double x, double y, double w, double h) override;
   void popClip() override;
   void image(double x, double y, double w, double h, const Image& im) override;

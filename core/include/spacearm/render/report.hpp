@@ -1,0 +1,53 @@
+#pragma once
+/// Snapshots and reports without a display (SPEC §9, §11): `spacearm-cli snapshot` and
+/// `spacearm-cli report` call these; the GUI's Export does too. No Qt.
+#include <spacearm/render/scene.hpp>
+#include <spacearm/simulation.hpp>
+
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace spacearm::render {
+
+/// Parses an image size "WxH" (e.g. "800x600"). Throws InputError naming the text for
+/// anything else, or for sides outside 16..4096 pixels.
+std::pair<int, int> parseSize(const std::string& text);
+
+/// The scene of a run at time t from its recorded samples: the state of the last sample at
+/// or before t, the end-effector trace up to it, its predicted path, the reference path,
+/// the obstacles and the reachable annulus. t < 0 or before the first sample: the first
+/// sample (or the initial state when there is none).
+SceneContent sceneAt(const Simulation& sim, double t);
+
+/// Renders a scenario at time t to a PNG: simulates it with Simulation up to t (t < 0: the
+/// initial state, nothing simulated; t past the end: the final state). Throws InputError
+/// for a bad size (1..4096 on each side), an output path that cannot be written, or a
+/// scenario that cannot run; nothing is written then (the PNG is written atomically).
+void writeSnapshot(const Scenario& scenario, double t, int width_px, int height_px, const std::string& png_path);
+
+/// One run of a report: its label (e.g. "NMPC", "MSAC dynamic inverse") and a finished
+/// (or stopped) simulation, which must outlive the call.
+struct ReportRun {
+  std::string label;
+  const Simulation* sim = nullptr;
+};
+
+struct ReportFiles {
+  std::string html;   ///< path of report.html
+  std::string pdf;    ///< path of report.pdf
+  int pdf_pages = 0;  ///< pages in report.pdf
+};
+
+/// Writes report.html (self-contained: inline SVG plots, snapshots as data: URIs, a link to
+/// report.pdf) and report.pdf (A4, vector plots) into `dir`, created if missing: the
+/// scenario's parameters, a summary of which run tracked best and whose torques reached
+/// the limit, the metrics table (one column per run), the end-effector path against the
+/// reference, the error, the torques with the limit lines and the controller time per call
+/// against time, and snapshots of each run at the reference's key times (start, corners,
+/// end). Both files are written to temporary names first and renamed only when both are
+/// complete. Throws InputError if `dir` cannot be created or written, or `runs` is empty or
+/// holds a null simulation.
+ReportFiles writeReport(const std::string& dir, const Scenario& scenario, const std::vector<ReportRun>& runs);
+
+}  // namespace spacearm::render

@@ -1,0 +1,1141 @@
+// The report writer: one document model (headings, text, tables, plots, snapshot grids)
+// laid out twice, as HTML with inline SVG and as an A4 PDF with vector plots.
+#include <spacearm/render/report.hpp>
+
+#include <spacearm/dynamics.hpp>
+
+#include "canvas.hpp"
+#include "files.hpp"
+#include "pdf.hpp"
+#include "plot.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <ctime>
+#include <filesystem>
+#include <sstream>
+
+namespace fs = std::filesystem;
+
+namespace spacearm::render {
+namespace {
+
+using namespace detail;
+
+// Run colours stay clear of the green and red that mark good and bad values.
+constexpr std::uint32_t kRunColours[] = {0x1F77B4FF, 0xE67E22FF, 0x8E44ADFF, 0x17A2B8FF,
+                                         0x8C564BFF, 0xE377C2FF, 0x7F7F7FFF, 0xBCBD22FF};
+constexpr std::uint32_t kInk = 0x1E2430FF, kMutedInk = 0x5F6673FF, kGood = 0x1E8449FF, kBad = 0xC0392BFF,
+                        kRefInk = 0x333333FF, kLimit = 0xC0392BFF, kRule = 0xD5D9E0FF, kHeaderBg = 0xEEF0F3FF,
+                        kZebra = 0xF7F8FAFF, kAccent = 0x2F5FA8FF;
+
+std::string fmt(const char* f, double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, f, v);
+  return buf;
+}
+
+/// A number with about 3 significant digits, no exponent for ordinary magnitudes.
+std::string sig(double v) {
+  if (!std::isfinite(v)) return "–";
+  const double a = std::abs(v);
+  if (a == 0) return "0";
+  if (a >= 1e6 || a < 1e-3) return fmt("%.2e", v);
+  if (a >= 100) return fmt("%.0f", v);
+  if (a >= 10) return fmt("%.1f", v);
+  if (a >= 1) return fmt("%.2f", v);
+  return fmt("%.3f", v);
+}
+
+// ---------------------------------------------------------------------------------------
+// What the runs say.
+
+struct RunData {
+  std::string label;
+  const Simulation* sim = nullptr;
+  Metrics m;
+  std::uint32_t colour = 0;
+  std::vector<double> t, err_mm, ctrl_ms, ex, ey;
+  std::vector<std::vector<double>> u;  // per joint
+  VectorXd limit;
+  std::vector<double> at_limit;  // fraction of the instants at the limit, per joint
+  double any_at_limit = 0;       // fraction of the instants with some joint at its limit
+  bool hits_limit = false;
+};
+
+RunData gather(const ReportRun& r, int index) {
+  RunData d;
+  d.label = r.label.empty() ? "run " + std::to_string(index + 1) : r.label;
+  d.sim = r.sim;
+  d.m = r.sim->metrics();
+  d.colour = kRunColours[index % 8];
+  const auto& sc = r.sim->scenario();
+  const int n = sc.system.joints();
+  d.limit = sc.system.torque_limit;
+  d.u.assign(n, {});
+  d.at_limit.assign(n, 0);
+  int any = 0;
+  const auto& samples = r.sim->samples();
+  for (const auto& s : samples) {
+    d.t.push_back(s.t);
+    d.err_mm.push_back(s.has_ee_ref ? 1000.0 * (s.ee - s.ee_ref).norm() : std::nan(""));
+    d.ctrl_ms.push_back(s.ctrl_ms);
+    d.ex.push_back(s.ee.x());
+    d.ey.push_back(s.ee.y());
+    bool hit = false;
+    for (int j = 0; j < n && j < s.u.size(); ++j) {
+      d.u[j].push_back(s.u[j]);
+      if (j < d.limit.size() && d.limit[j] > 0 && std::abs(s.u[j]) >= d.limit[j] * (1 - 1e-6)) {
+        d.at_limit[j] += 1;
+        hit = true;
+      }
+    }
+    any += hit;
+  }
+  // The final state closes the path.
+  if (!samples.empty() && r.sim->time() > samples.back().t) {
+    const Vector2d ee = endEffector(sc.plantSystem(), r.sim->state().q);
+    d.ex.push_back(ee.x());
+    d.ey.push_back(ee.y());
+  }
+  if (!samples.empty()) {
+    for (auto& f : d.at_limit) f /= samples.size();
+    d.any_at_limit = static_cast<double>(any) / samples.size();
+  }
+  d.hits_limit = any > 0;
+  return d;
+}
+
+std::string jacobianName(const std::string& j) {
+  if (j == "geometric_transpose") return "transpose of the geometric Jacobian";
+  if (j == "geometric_inverse") return "inverse of the geometric Jacobian";
+  if (j == "dynamic_transpose") return "transpose of the dynamic Jacobian";
+  if (j == "dynamic_inverse") return "inverse of the dynamic Jacobian";
+  return j;
+}
+
+std::string controllerSummary(const Scenario& s) {
+  const ControllerSpec& c = s.controller;
+  std::ostringstream os;
+  if (c.type == "nmpc") {
+    os << "NMPC: horizon " << sig(c.horizon) << " s, " << c.intervals << " intervals, W = diag(" << sig(c.weights.ee_position.x())
+       << ", " << sig(c.weights.ee_position.y()) << ")";
+    if (c.weights.torques > 0) os << ", torque weight " << sig(c.weights.torques);
+    if (c.weights.torque_increments > 0) os << ", increment weight " << sig(c.weights.torque_increments);
+    os << "; " << c.solver.hessian << ", at most " << c.solver.max_iterations << " iterations / " << sig(c.solver.max_time_ms)
+       << " ms";
+  } else if (c.type == "msac") {
+    os << "MSAC (" << jacobianName(c.jacobian) << "): Kp0 " << sig(c.gains.kp0) << ", Kd0 " << sig(c.gains.kd0)
+       << ", alpha " << sig(c.gains.alpha) << ", sigma " << sig(c.gains.sigma);
+  } else if (c.type == "open_loop") {
+    os << "open loop from " << c.torques_file;
+  } else {
+    os << c.type;
+  }
+  os << "; control period " << sig(1000 * s.simulation.control_period) << " ms";
+  return os.str();
+}
+
+// ---------------------------------------------------------------------------------------
+// The document model.
+
+struct Span {
+  std::string text;
+  std::uint32_t colour = kInk;
+  bool bold = false;
+};
+using Line = std::vector<Span>;
+
+struct Cell {
+  std::string text;
+  std::uint32_t colour = kInk;
+  bool bold = false;
+};
+
+struct Table {
+  std::vector<Cell> header;
+  std::vector<std::vector<Cell>> rows;
+  std::vector<double> widths;  ///< relative column widths
+  std::vector<int> sections;   ///< row indices that are section titles (first cell only)
+};
+
+struct Snap {
+  Image image;
+  std::string png;  // encoded once, for the HTML
+  std::string caption;
+};
+
+struct Block {
+  enum Kind { Heading, Paragraph, Bullets, TableBlock, PlotBlock, PlotRow, SnapGrid, PageBreak } kind;
+  explicit Block(Kind k) : kind(k) {}
+  int level = 1;
+  Line text;
+  std::vector<Line> bullets;
+  Table table;
+  PlotSpec plot;
+  std::vector<PlotSpec> row;  ///< plots side by side
+  double height = 0;  ///< plots: height in points at the full text width
+  std::vector<Snap> snaps;
+  int columns = 3;
+};
+
+struct Document {
+  std::string title;
+  std::vector<Block> blocks;
+  void heading(const std::string& t, int level = 2) {
+    Block b(Block::Heading);
+    b.level = level;
+    b.text = {{t}};
+    blocks.push_back(b);
+  }
+  void paragraph(Line l) {
+    Block b(Block::Paragraph);
+    b.text = std::move(l);
+    blocks.push_back(b);
+  }
+  void bullets(std::vector<Line> l) {
+    Block b(Block::Bullets);
+    b.bullets = std::move(l);
+    blocks.push_back(b);
+  }
+  void table(Table t) {
+    Block b(Block::TableBlock);
+    b.table = std::move(t);
+    blocks.push_back(b);
+  }
+  void plot(PlotSpec p, double h) {
+    Block b(Block::PlotBlock);
+    b.plot = std::move(p);
+    b.height = h;
+    blocks.push_back(b);
+  }
+  void plotRow(std::vector<PlotSpec> p, double h) {
+    Block b(Block::PlotRow);
+    b.row = std::move(p);
+    b.height = h;
+    blocks.push_back(b);
+  }
+  void snaps(std::vector<Snap> s, int columns) {
+    Block b(Block::SnapGrid);
+    b.snaps = std::move(s);
+    b.columns = columns;
+    blocks.push_back(b);
+  }
+  void pageBreak() { blocks.push_back(Block(Block::PageBreak)); }
+};
+
+// ---------------------------------------------------------------------------------------
+// Content.
+
+Table metricsTable(const std::vector<RunData>& runs) {
+  Table t;
+  t.header.push_back({"Metric", kInk, true});
+  for (const auto& r : runs) t.header.push_back({r.label, r.colour, true});
+  t.widths.push_back(2.3);
+  for (std::size_t i = 0; i < runs.size(); ++i) t.widths.push_back(1.0);
+  const bool compare = runs.size() > 1;
+  // lower: -1 lower is better, +1 higher is better, 0 no ranking.
+  auto row = [&](const std::string& name, int better, auto value, auto text) {
+    std::vector<Cell> cells{{name}};
+    std::vector<double> v;
+    for (const auto& r : runs) v.push_back(value(r));
+    double best = better < 0 ? *std::min_element(v.begin(), v.end()) : *std::max_element(v.begin(), v.end());
+    const double worst = better < 0 ? *std::max_element(v.begin(), v.end()) : *std::min_element(v.begin(), v.end());
+    for (std::size_t i = 0; i < runs.size(); ++i) {
+      Cell c{text(runs[i], v[i])};
+      if (compare && better != 0 && std::abs(best - worst) > 1e-12 * std::max(1.0, std::abs(best)) &&
+          std::abs(v[i] - best) <= 1e-9 * std::max(1.0, std::abs(best))) {
+        c.colour = kGood;
+        c.bold = true;
+      }
+      cells.push_back(c);
+    }
+    t.rows.push_back(cells);
+  };
+  auto section = [&](const std::string& name) {
+    t.sections.push_back(static_cast<int>(t.rows.size()));
+    t.rows.push_back({{name, kAccent, true}});
+  };
+  auto plain = [](const char* f) { return [f](const RunData&, double v) { return fmt(f, v); }; };
+  auto sigText = [](const RunData&, double v) { return sig(v); };
+  section("Tracking");
+  row("RMS end-effector error [mm]", -1, [](const RunData& r) { return 1000 * r.m.rms_error_m; }, plain("%.2f"));
+  row("Max end-effector error [mm]", -1, [](const RunData& r) { return 1000 * r.m.max_error_m; }, plain("%.2f"));
+  section("Torques");
+  const int n = runs.front().sim->scenario().system.joints();
+  for (int j = 0; j < n; ++j) {
+    std::vector<Cell> cells{{"Max |u" + std::to_string(j + 1) + "| [N m]"}};
+    double best = 1e300;
+    for (const auto& r : runs) best = std::min(best, j < r.m.max_abs_torque_Nm.size() ? r.m.max_abs_torque_Nm[j] : 0.0);
+    for (const auto& r : runs) {
+      const double v = j < r.m.max_abs_torque_Nm.size() ? r.m.max_abs_torque_Nm[j] : 0.0;
+      Cell c{fmt("%.2f", v)};
+      if (j < static_cast<int>(r.at_limit.size()) && r.at_limit[j] > 0) {
+        c.text += " (limit)";
+        c.colour = kBad;
+        c.bold = true;
+      } else if (compare && std::abs(v - best) < 1e-12) {
+        c.colour = kGood;
+        c.bold = true;
+      }
+      cells.push_back(c);
+    }
+    t.rows.push_back(cells);
+  }
+  {
+    std::vector<Cell> cells{{"Time at the torque limit [%]"}};
+    for (const auto& r : runs) {
+      Cell c{fmt("%.1f", 100 * r.any_at_limit)};
+      if (r.hits_limit) c.colour = kBad, c.bold = true;
+      cells.push_back(c);
+    }
+    t.rows.push_back(cells);
+  }
+  row("Control effort [N² m² s]", -1, [](const RunData& r) { return r.m.effort; }, sigText);
+  row("Max torque rate [N m/s]", -1, [](const RunData& r) { return r.m.max_torque_rate; }, sigText);
+  section("Base and momentum");
+  row("Base drift, position [mm]", -1, [](const RunData& r) { return 1000 * r.m.base_drift_position.norm(); }, plain("%.2f"));
+  row("Base drift, attitude [deg]", -1, [](const RunData& r) { return std::abs(r.m.base_drift_attitude) * 180 / M_PI; },
+      plain("%.3f"));
+  row("Linear momentum drift [kg m/s]", 0, [](const RunData& r) { return r.m.linear_momentum_drift; }, sigText);
+  row("Angular momentum drift [kg m²/s]", 0, [](const RunData& r) { return r.m.angular_momentum_drift; }, sigText);
+  row("Centre-of-mass drift [mm]", 0, [](const RunData& r) { return 1000 * r.m.com_drift_m; }, plain("%.4f"));
+  section("Computation");
+  row("Controller time, median [ms]", -1, [](const RunData& r) { return r.m.ctrl_median_ms; }, sigText);
+  row("Controller time, p95 [ms]", -1, [](const RunData& r) { return r.m.ctrl_p95_ms; }, sigText);
+  row("Controller time, max [ms]", -1, [](const RunData& r) { return r.m.ctrl_max_ms; }, sigText);
+  row("Wall time [s]", 0, [](const RunData& r) { return r.m.wall_time_s; }, sigText);
+  row("Real-time factor", 1, [](const RunData& r) { return r.m.real_time_factor; }, sigText);
+  row("Control steps", 0, [](const RunData& r) { return double(r.m.steps); }, plain("%.0f"));
+  {
+    std::vector<Cell> cells{{"Failed control instants"}};
+    for (const auto& r : runs) {
+      Cell c{std::to_string(r.m.failures)};
+      if (r.m.failures > 0) c.colour = kBad, c.bold = true;
+      cells.push_back(c);
+    }
+    t.rows.push_back(cells);
+  }
+  {
+    std::vector<Cell> cells{{"Completed"}};
+    for (const auto& r : runs) cells.push_back(r.m.completed ? Cell{"yes"} : Cell{"no (stopped)", kBad, true});
+    t.rows.push_back(cells);
+  }
+  return t;
+}
+
+std::vector<Line> summary(const std::vector<RunData>& runs) {
+  std::vector<Line> out;
+  const RunData* best = &runs.front();
+  for (const auto& r : runs)
+    if (r.m.rms_error_m < best->m.rms_error_m) best = &r;
+  if (runs.size() > 1) {
+    Line l{{"Best tracking: "}, {best->label, best->colour, true},
+           {" \xE2\x80\x94 RMS end-effector error " + fmt("%.2f", 1000 * best->m.rms_error_m) + " mm (max " +
+            fmt("%.2f", 1000 * best->m.max_error_m) + " mm)."}};
+    std::vector<const RunData*> others;
+    for (const auto& r : runs)
+      if (&r != best) others.push_back(&r);
+    std::sort(others.begin(), others.end(), [](auto* a, auto* b) { return a->m.rms_error_m < b->m.rms_error_m; });
+    for (const auto* r : others) {
+      l.push_back({" "});
+      l.push_back({r->label, r->colour, true});
+      const double ratio = best->m.rms_error_m > 0 ? r->m.rms_error_m / best->m.rms_error_m : 0;
+      l.push_back({": " + fmt("%.2f", 1000 * r->m.rms_error_m) + " mm" + (ratio > 0 ? " (" + fmt("%.1f", ratio) + "\xC3\x97)" : "") + "."});
+    }
+    out.push_back(l);
+  } else {
+    out.push_back({{"Tracking: RMS end-effector error " + fmt("%.2f", 1000 * best->m.rms_error_m) + " mm, max " +
+                    fmt("%.2f", 1000 * best->m.max_error_m) + " mm."}});
+  }
+  for (const auto& r : runs) {
+    Line l{{r.label, r.colour, true}, {": "}};
+    double peak = 0, lim = 0;
+    int jointPeak = 0;
+    for (int j = 0; j < r.m.max_abs_torque_Nm.size(); ++j) {
+      const double limj = j < r.limit.size() ? r.limit[j] : 0;
+      const double frac = limj > 0 ? r.m.max_abs_torque_Nm[j] / limj : 0;
+      if (frac >= (lim > 0 ? peak / lim : 0)) peak = r.m.max_abs_torque_Nm[j], lim = limj, jointPeak = j;
+    }
+    if (r.hits_limit) {
+      std::string joints;
+      for (std::size_t j = 0; j < r.at_limit.size(); ++j)
+        if (r.at_limit[j] > 0) joints += (joints.empty() ? "" : ", ") + std::to_string(j + 1);
+      l.push_back({"torques hit the \xC2\xB1" + sig(lim) + " N m limit", kBad, true});
+      l.push_back({" (joint " + joints + ", " + fmt("%.1f", 100 * r.any_at_limit) + "% of the time); max torque rate " +
+                   sig(r.m.max_torque_rate) + " N m/s."});
+    } else {
+      l.push_back({"peak torque " + fmt("%.1f", peak) + " N m on joint " + std::to_string(jointPeak + 1)});
+      if (lim > 0) l.push_back({" \xE2\x80\x94 " + fmt("%.0f", 100 * peak / lim) + "% of the limit", kGood, true});
+      l.push_back({"; max torque rate " + sig(r.m.max_torque_rate) + " N m/s."});
+    }
+    out.push_back(l);
+  }
+  {
+    Line l{{"Computation per control call (median): "}};
+    for (std::size_t i = 0; i < runs.size(); ++i) {
+      if (i) l.push_back({", "});
+      l.push_back({runs[i].label, runs[i].colour, true});
+      l.push_back({" " + sig(runs[i].m.ctrl_median_ms) + " ms"});
+    }
+    bool same = true;
+    const double period_ms = 1000 * runs.front().sim->scenario().simulation.control_period;
+    for (const auto& r : runs) same &= std::abs(1000 * r.sim->scenario().simulation.control_period - period_ms) < 1e-9;
+    if (same) {
+      l.push_back({" (control period " + sig(period_ms) + " ms)."});
+    } else {
+      l.push_back({" (control periods "});
+      for (std::size_t i = 0; i < runs.size(); ++i)
+        l.push_back({(i ? ", " : "") + sig(1000 * runs[i].sim->scenario().simulation.control_period) + " ms"});
+      l.push_back({")."});
+    }
+    out.push_back(l);
+  }
+  for (const auto& r : runs) {
+    if (r.m.failures > 0 || !r.m.completed) {
+      Line l{{r.label, r.colour, true}, {": "}};
+      if (r.m.failures > 0) l.push_back({std::to_string(r.m.failures) + " control instants did not solve cleanly", kBad, true});
+      if (!r.m.completed) l.push_back({std::string(r.m.failures ? "; " : "") + "the run was stopped early", kBad, true});
+      l.push_back({"."});
+      out.push_back(l);
+    }
+  }
+  return out;
+}
+
+void parameterTables(Document& doc, const Scenario& sc, const std::vector<RunData>& runs) {
+  auto kv = [](std::vector<std::pair<std::string, std::string>> rows) {
+    Table t;
+    t.header = {{"Parameter", kInk, true}, {"Value", kInk, true}};
+    t.widths = {1.4, 2.6};
+    for (auto& [k, v] : rows) t.rows.push_back({{k}, {v}});
+    return t;
+  };
+  auto vec = [](const VectorXd& v, const char* f = "%.3f") {
+    std::string s = "[";
+    for (int i = 0; i < v.size(); ++i) s += (i ? ", " : "") + fmt(f, v[i]);
+    return s + "]";
+  };
+  const SystemParams& sys = sc.system;
+  doc.heading("System", 3);
+  doc.table(kv({{"Satellite mass m_s", sig(sys.satellite.mass) + " kg"},
+                {"Satellite inertia I_s", sig(sys.satellite.inertia) + " kg m²"},
+                {"Mount r_g (satellite frame)", "(" + sig(sys.satellite.mount.x()) + ", " + sig(sys.satellite.mount.y()) + ") m"},
+                {"Joints", std::to_string(sys.joints())},
+                {"Total mass", sig(sys.totalMass()) + " kg"},
+                {"Torque limit", vec(sys.torque_limit, "%.1f") + " N m"}}));
+  Table links;
+  links.header = {{"Link", kInk, true}, {"Mass [kg]", kInk, true}, {"Inertia [kg m²]", kInk, true},
+                  {"Length [m]", kInk, true}, {"CoM from joint [m]", kInk, true}};
+  links.widths = {0.6, 1, 1, 1, 1};
+  auto addLinks = [&](const SystemParams& s, const std::string& prefix) {
+    for (int i = 0; i < s.joints(); ++i) {
+      const auto& l = s.links[i];
+      links.rows.push_back({{prefix + std::to_string(i + 1)}, {sig(l.mass)}, {sig(l.inertia)}, {sig(l.length)}, {sig(l.com)}});
+    }
+  };
+  addLinks(sys, "");
+  if (sc.plant) {
+    links.sections.push_back(static_cast<int>(links.rows.size()));
+    links.rows.push_back({{"Plant (the real system, where it differs from the model)", kAccent, true}});
+    addLinks(*sc.plant, "plant ");
+  }
+  doc.table(links);
+  if (sc.plant) {
+    doc.paragraph({{"The plant differs from the controllers' model: satellite mass " + sig(sc.plant->satellite.mass) +
+                    " kg, inertia " + sig(sc.plant->satellite.inertia) + " kg m².", kBad}});
+  }
+  doc.heading("Initial state, reference and simulation", 3);
+  const ReferenceSpec& r = sc.reference;
+  std::vector<std::pair<std::string, std::string>> rows{
+      {"Initial q = [x_s, y_s, Theta_s, theta...]", vec(sc.initial.q)}, {"Initial velocities", vec(sc.initial.v)}};
+  const Vector2d ee0 = endEffector(sys, sc.initial.q);
+  rows.push_back({"Initial end effector", "(" + fmt("%.3f", ee0.x()) + ", " + fmt("%.3f", ee0.y()) + ") m"});
+  rows.push_back({"Reference", r.type});
+  if (r.type == "square") {
+    rows.push_back({"Square", "side " + sig(r.side) + " m, " + sig(r.side_duration) + " s per side, first side heading " +
+                                  sig(r.heading_deg) + " deg, " + (r.ccw ? "counter-clockwise" : "clockwise")});
+  } else if (r.type == "circle") {
+    rows.push_back({"Circle", "radius " + sig(r.radius) + " m, period " + sig(r.period) + " s, " + (r.ccw ? "counter-clockwise" : "clockwise")});
+  } else if (r.type == "polyline") {
+    rows.push_back({"Waypoints", std::to_string(r.waypoints.size()) + ", time law " + toString(r.time_law)});
+  } else if (r.type == "joint") {
+    rows.push_back({"Target joints", vec(r.target_joints) + " in " + sig(r.duration) + " s"});
+  } else if (r.type == "planned") {
+    rows.push_back({"Planner", sig(r.planner.duration) + " s, " + std::to_string(r.planner.intervals) + " intervals, " +
+                                   std::to_string(r.planner.obstacles.size()) + " obstacles"});
+  }
+  rows.push_back({"Hold at the end", sig(r.hold) + " s"});
+  rows.push_back({"Duration / plant step / control period", sig(sc.simulation.duration) + " s / " + sig(sc.simulation.step * 1000) +
+                                                               " ms / " + sig(sc.simulation.control_period * 1000) + " ms"});
+  const SceneContent scene = sceneAt(*runs.front().sim, -1);
+  if (scene.reach)
+    rows.push_back({"Reachable annulus about the CoM", fmt("%.3f", scene.reach->r_min) + " to " + fmt("%.3f", scene.reach->r_max) +
+                                                        " m; start at " + fmt("%.3f", (ee0 - scene.reach->centre).norm()) + " m"});
+  if (sc.disturbances.any()) {
+    std::string d;
+    if (sc.disturbances.torque_noise_std.size()) d += "torque noise " + vec(sc.disturbances.torque_noise_std) + " N m; ";
+    if (sc.disturbances.measurement_noise_std.size()) d += "measurement noise; ";
+    if (!sc.disturbances.impulses.empty()) d += std::to_string(sc.disturbances.impulses.size()) + " impulses; ";
+    rows.push_back({"Disturbances", d + "seed " + std::to_string(sc.disturbances.seed)});
+  }
+  doc.table(kv(rows));
+  doc.heading("Controllers", 3);
+  Table ct;
+  ct.header = {{"Run", kInk, true}, {"Controller", kInk, true}};
+  ct.widths = {1.0, 3.6};
+  for (const auto& run : runs) ct.rows.push_back({{run.label, run.colour, true}, {controllerSummary(run.sim->scenario())}});
+  doc.table(ct);
+  bool anyWarning = false;
+  for (const auto& run : runs) anyWarning |= !run.sim->warnings().empty();
+  if (anyWarning) {
+    std::vector<Line> w;
+    for (const auto& run : runs)
+      for (const auto& msg : run.sim->warnings()) w.push_back({{run.label + ": ", run.colour, true}, {msg, kBad}});
+    doc.heading("Warnings", 3);
+    doc.bullets(w);
+  }
+}
+
+Stroke runStroke(const RunData& r, double width = 1.1) { return Stroke{r.colour, width, {}}; }
+
+std::vector<double> keyTimesOf(const RunData& r) {
+  std::vector<double> k = r.sim->reference().keyTimes();
+  return k;
+}
+
+/// Each corner of a polyline reference, zoomed: where the controllers cut or overshoot.
+void cornerDetails(Document& doc, const std::vector<RunData>& runs) {
+  const Simulation& first = *runs.front().sim;
+  const std::vector<Vector2d> path = first.reference().path();
+  if (path.size() < 3 || path.size() > 12) return;
+  std::vector<double> keys = first.reference().keyTimes();
+  double maxErr = 0, shortest = 1e300;
+  for (const auto& r : runs) maxErr = std::max(maxErr, r.m.max_error_m);
+  for (std::size_t i = 1; i < path.size(); ++i) shortest = std::min(shortest, (path[i] - path[i - 1]).norm());
+  (void)maxErr;
+  std::vector<PlotSpec> row;
+  for (std::size_t c = 1; c < path.size() && row.size() < 4; ++c) {
+    const Vector2d corner = path[c];
+    // The window fits the largest error around this corner's time (not the start's transient).
+    double local = 0;
+    const double tc = c < keys.size() ? keys[c] : -1, span = c < keys.size() && c > 0 ? 0.3 * (keys[c] - keys[c - 1]) : 0;
+    for (const auto& r : runs)
+      for (std::size_t i = 0; i < r.t.size(); ++i)
+        if (std::abs(r.t[i] - tc) < span && std::isfinite(r.err_mm[i])) local = std::max(local, r.err_mm[i] / 1000);
+    if (local == 0) local = maxErr;
+    const double half = std::clamp(1.6 * local, 0.0015, std::max(0.0015, 0.3 * shortest));
+    PlotSpec p;
+    p.title = "Corner " + std::to_string(c);
+    if (c < keys.size()) p.title += " (t = " + sig(keys[c]) + " s)";
+    p.xlabel = "x - x_c [mm]";
+    p.equal_aspect = true;
+    p.xrange = std::make_pair(-1000 * half, 1000 * half);
+    p.yrange = std::make_pair(-1000 * half, 1000 * half);
+    Series ref;
+    for (const auto& q : path) {
+      ref.x.push_back(1000 * (q.x() - corner.x()));
+      ref.y.push_back(1000 * (q.y() - corner.y()));
+    }
+    ref.stroke = Stroke{kRefInk, 0.9, {3, 2}};
+    p.series.push_back(ref);
+    for (const auto& r : runs) {
+      Series s;
+      // Only the part of the path near this corner (a path may pass one point twice).
+      for (std::size_t i = 0; i < r.ex.size(); ++i) {
+        const double dx = r.ex[i] - corner.x(), dy = r.ey[i] - corner.y();
+        const bool near = std::abs(dx) < 3 * half && std::abs(dy) < 3 * half;
+        s.x.push_back(near ? 1000 * dx : std::nan(""));
+        s.y.push_back(near ? 1000 * dy : std::nan(""));
+      }
+      s.stroke = runStroke(r, 1.2);
+      p.series.push_back(s);
+    }
+    row.push_back(p);
+  }
+  if (row.empty()) return;
+  doc.heading("Corners, zoomed", 3);
+  doc.plotRow(row, 140);
+}
+
+void plots(Document& doc, const std::vector<RunData>& runs) {
+  const Simulation& first = *runs.front().sim;
+  std::vector<double> corners;
+  for (double t : keyTimesOf(runs.front()))
+    if (t > 1e-9 && t < first.time() - 1e-9) corners.push_back(t);
+
+  doc.heading("End-effector path");
+  {
+    PlotSpec p;
+    p.xlabel = "x [m]";
+    p.ylabel = "y [m]";
+    p.equal_aspect = true;
+    Series ref;
+    for (const auto& pt : first.reference().path()) {
+      ref.x.push_back(pt.x());
+      ref.y.push_back(pt.y());
+    }
+    ref.stroke = Stroke{kRefInk, 1.0, {4, 3}};
+    ref.label = "reference";
+    if (!ref.x.empty()) p.series.push_back(ref);
+    for (const auto& r : runs) {
+      Series s;
+      s.x = r.ex;
+      s.y = r.ey;
+      s.stroke = runStroke(r, 1.3);
+      s.label = r.label;
+      p.series.push_back(s);
+    }
+    if (!runs.front().ex.empty()) {
+      Series start;
+      start.x = {runs.front().ex.front()};
+      start.y = {runs.front().ey.front()};
+      start.stroke = Stroke{kInk, 2.0, {}};
+      start.markers = true;
+      p.series.push_back(start);
+    }
+    doc.plot(p, 260);
+    doc.paragraph({{"Equal scale on both axes; the dot marks the start. Dashed lines over time mark the key times.", kMutedInk}});
+  }
+  cornerDetails(doc, runs);
+  doc.heading("Tracking error");
+  {
+    PlotSpec p;
+    p.xlabel = "t [s]";
+    p.ylabel = "|r_ee - r_ref| [mm]";
+    p.vlines = corners;
+    for (const auto& r : runs) {
+      Series s;
+      s.x = r.t;
+      s.y = r.err_mm;
+      s.stroke = runStroke(r);
+      s.label = r.label;
+      p.series.push_back(s);
+    }
+    p.y_padding = 0.04;
+    doc.plot(p, 170);
+  }
+  doc.pageBreak();
+  doc.heading("Joint torques");
+  const int n = first.scenario().system.joints();
+  for (int j = 0; j < n; ++j) {
+    PlotSpec p;
+    p.title = "Joint " + std::to_string(j + 1);
+    p.xlabel = "t [s]";
+    p.ylabel = "u" + std::to_string(j + 1) + " [N m]";
+    p.vlines = corners;
+    const VectorXd& lim = first.scenario().system.torque_limit;
+    double peak = 0;
+    for (const auto& r : runs)
+      if (j < r.m.max_abs_torque_Nm.size()) peak = std::max(peak, r.m.max_abs_torque_Nm[j]);
+    if (j < lim.size() && lim[j] > 0 && peak < 0.3 * lim[j] && peak > 0) {
+      // Far from the limit: zoom in, and say so.
+      p.yrange = std::make_pair(-1.15 * peak, 1.15 * peak);
+      p.title += "  \xE2\x80\x94 every run below 30% of the \xC2\xB1" + sig(lim[j]) + " N m limit (limit off scale)";
+    }
+    if (j < lim.size() && lim[j] > 0) {
+      p.hlines.push_back({lim[j], Stroke{kLimit, 0.9, {5, 3}}, "+" + sig(lim[j]) + " N m limit"});
+      p.hlines.push_back({-lim[j], Stroke{kLimit, 0.9, {5, 3}}, "\xE2\x88\x92" + sig(lim[j]) + " N m limit"});
+    }
+    for (const auto& r : runs) {
+      Series s;
+      s.x = r.t;
+      s.y = j < static_cast<int>(r.u.size()) ? r.u[j] : std::vector<double>{};
+      s.stroke = runStroke(r);
+      s.label = j == 0 ? r.label : "";
+      // Zero-order hold: draw the torque as steps.
+      std::vector<double> sx, sy;
+      for (std::size_t i = 0; i < s.x.size() && i < s.y.size(); ++i) {
+        if (i > 0) {
+          sx.push_back(s.x[i]);
+          sy.push_back(s.y[i - 1]);
+        }
+        sx.push_back(s.x[i]);
+        sy.push_back(s.y[i]);
+      }
+      s.x = sx;
+      s.y = sy;
+      p.series.push_back(s);
+    }
+    doc.plot(p, n <= 2 ? 205 : 190);
+  }
+  doc.heading("Controller time per call");
+  {
+    PlotSpec p;
+    p.xlabel = "t [s]";
+    p.ylabel = "wall time per control call [ms], log scale";
+    p.log_y = true;
+    for (const auto& r : runs) {
+      Series s;
+      s.x = r.t;
+      s.y = r.ctrl_ms;
+      s.stroke = runStroke(r, 0.9);
+      s.label = r.label;
+      p.series.push_back(s);
+    }
+    const double period = 1000 * first.scenario().simulation.control_period;
+    p.hlines.push_back({period, Stroke{kMutedInk, 0.8, {5, 3}}, "control period " + sig(period) + " ms"});
+    doc.plot(p, 200);
+  }
+}
+
+std::string keyLabel(const std::string& type, int k) {
+  if (type == "square") return "corner " + std::to_string(k);
+  if (type == "polyline") return "waypoint " + std::to_string(k);
+  if (type == "circle") return "quarter " + std::to_string(k);
+  return "key time " + std::to_string(k);
+}
+
+void snapshots(Document& doc, const Scenario& scenario, const std::vector<RunData>& runs) {
+  constexpr int W = 640, H = 480;
+  // One view for every snapshot: the satellite, the arm and the paths of all runs.
+  std::vector<std::vector<double>> times(runs.size());
+  SceneContent frame = sceneAt(*runs.front().sim, -1);
+  frame.reach.reset();
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    const Simulation& sim = *runs[i].sim;
+    std::vector<double> t{0.0};
+    for (double k : sim.reference().keyTimes())
+      if (k > 0 && k <= sim.time() + 1e-9) t.push_back(k);
+    t.push_back(sim.time());
+    std::sort(t.begin(), t.end());
+    t.erase(std::unique(t.begin(), t.end(), [](double a, double b) { return std::abs(a - b) < 1e-6; }), t.end());
+    if (t.size() > 9) {
+      std::vector<double> keep;
+      for (int k = 0; k < 9; ++k) keep.push_back(t[static_cast<std::size_t>(std::lround(k * (t.size() - 1) / 8.0))]);
+      t = keep;
+    }
+    times[i] = t;
+    for (double tk : t) {
+      const SceneContent c = sceneAt(sim, tk);
+      const Kinematics k = kinematics(c.system, c.q);
+      for (const auto& j : k.joints) frame.trace.push_back(j);
+      frame.trace.push_back(k.ee);
+      frame.trace.push_back(k.base);
+    }
+  }
+  const View view = fitView(frame, W, H);
+  OffscreenRenderer renderer(W, H);
+  Decorations deco;
+  deco.text_scale = 2;
+  doc.heading("Snapshots");
+  doc.paragraph({{"The scene at the start, at each key time of the reference and at the end, for every run: "},
+                 {"dashed green", 0x2E9E45FF, true}, {" the reference, "}, {"cyan", 0x1B9CC8FF, true},
+                 {" the end-effector trace, "}, {"yellow dots", 0xB8A200FF, true},
+                 {" the NMPC's predicted path, the shaded annulus the reachable set; the scale bar is in the bottom-left corner."}});
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    std::vector<Snap> snaps;
+    const auto& t = times[i];
+    for (std::size_t k = 0; k < t.size(); ++k) {
+      SceneContent c = sceneAt(*runs[i].sim, t[k]);
+      Snap s;
+      s.image = renderer.render(c, view, deco);
+      s.png = encodePng(s.image);
+      const std::string what = k == 0 ? "start" : k + 1 == t.size() ? "end" : keyLabel(scenario.reference.type, static_cast<int>(k));
+      s.caption = "t = " + fmt("%.2f", t[k]) + " s \xE2\x80\x94 " + what;
+      snaps.push_back(std::move(s));
+    }
+    doc.heading(runs[i].label, 3);
+    doc.snaps(std::move(snaps), 3);
+  }
+}
+
+// ---------------------------------------------------------------------------------------
+// HTML.
+
+std::string htmlLine(const Line& l) {
+  std::string s;
+  for (const auto& sp : l) {
+    if (sp.colour == kInk && !sp.bold) {
+      s += xmlEscape(sp.text);
+      continue;
+    }
+    s += "<span style=\"color:" + cssColour(sp.colour) + (sp.bold ? ";font-weight:bold" : "") + "\">" + xmlEscape(sp.text) +
+         "</span>";
+  }
+  return s;
+}
+
+std::string htmlCell(const Cell& c, const char* tag, const std::string& extra = "") {
+  std::string style;
+  if (c.colour != kInk) style += "color:" + cssColour(c.colour) + ";";
+  if (c.bold) style += "font-weight:bold;";
+  return std::string("<") + tag + extra + (style.empty() ? "" : " style=\"" + style + "\"") + ">" + xmlEscape(c.text) + "</" +
+         tag + ">";
+}
+
+std::string html(const Document& doc, const std::string& pdfName) {
+  std::string h = R"(<!DOCTYPE html>
+<html lang="en"><head><meta charset="utf-8">
+<meta name="viewport" content="width=device-width, initial-scale=1">
+<title>)" + xmlEscape(doc.title) + R"(</title>
+<style>
+body { font-family: Helvetica, Arial, sans-serif; color: #1e2430; background: #f4f5f7; margin: 0; }
+main { max-width: 940px; margin: 0 auto; background: #fff; padding: 28px 40px 48px; }
+h1 { font-size: 26px; margin: 8px 0 4px; }
+h2 { font-size: 19px; margin: 30px 0 10px; padding-bottom: 4px; border-bottom: 1px solid #d5d9e0; }
+h3 { font-size: 15px; margin: 18px 0 8px; }
+p, li { font-size: 14px; line-height: 1.5; }
+ul.glance { background: #f7f8fa; border-left: 4px solid #2f5fa8; padding: 10px 14px 10px 32px; }
+table { border-collapse: collapse; width: 100%; font-size: 13px; margin: 6px 0 14px; }
+th, td { padding: 4px 8px; border-bottom: 1px solid #e4e6ea; text-align: left; }
+th { background: #eef0f3; }
+td.num, th.num { text-align: right; font-variant-numeric: tabular-nums; }
+tr.section td { color: #2f5fa8; font-weight: bold; background: #fafbfc; }
+figure.plot { margin: 8px 0 18px; }
+.snaps { display: grid; grid-template-columns: repeat(3, 1fr); gap: 10px; margin-bottom: 14px; }
+.snaps figure { margin: 0; }
+.snaps img { width: 100%; display: block; border-radius: 3px; }
+figcaption { font-size: 12px; color: #5f6673; margin-top: 3px; }
+.muted { color: #5f6673; font-size: 13px; }
+</style></head><body><main>
+)";
+  bool first = true, glance = false;
+  for (const auto& b : doc.blocks) {
+    switch (b.kind) {
+      case Block::Heading: {
+        const int level = first ? 1 : std::clamp(b.level, 2, 3);
+        first = false;
+        h += "<h" + std::to_string(level) + ">" + htmlLine(b.text) + "</h" + std::to_string(level) + ">\n";
+        glance = b.text.front().text == "At a glance";
+        if (level == 1) h += "<p class=\"muted\">Also as <a href=\"" + xmlEscape(pdfName) + "\">" + xmlEscape(pdfName) + "</a> (A4).</p>\n";
+        break;
+      }
+      case Block::Paragraph:
+        h += "<p>" + htmlLine(b.text) + "</p>\n";
+        break;
+      case Block::Bullets:
+        h += glance ? "<ul class=\"glance\">\n" : "<ul>\n";
+        for (const auto& l : b.bullets) h += "<li>" + htmlLine(l) + "</li>\n";
+        h += "</ul>\n";
+        break;
+      case Block::TableBlock: {
+        const Table& t = b.table;
+        h += "<table>\n<tr>";
+        for (std::size_t i = 0; i < t.header.size(); ++i) h += htmlCell(t.header[i], "th", i ? " class=\"num\"" : "");
+        h += "</tr>\n";
+        for (std::size_t r = 0; r < t.rows.size(); ++r) {
+          const bool section = std::find(t.sections.begin(), t.sections.end(), static_cast<int>(r)) != t.sections.end();
+          if (section) {
+            h += "<tr class=\"section\"><td colspan=\"" + std::to_string(t.header.size()) + "\">" + xmlEscape(t.rows[r][0].text) +
+                 "</td></tr>\n";
+            continue;
+          }
+          h += "<tr>";
+          for (std::size_t i = 0; i < t.rows[r].size(); ++i) h += htmlCell(t.rows[r][i], "td", i ? " class=\"num\"" : "");
+          h += "</tr>\n";
+        }
+        h += "</table>\n";
+        break;
+      }
+      case Block::PlotBlock: {
+        SvgCanvas svg(495, b.height);
+        drawPlot(svg, b.plot, 0, 0, 495, b.height);
+        h += "<figure class=\"plot\">" + svg.str() + "</figure>\n";
+        break;
+      }
+      case Block::PlotRow: {
+        SvgCanvas svg(495, b.height);
+        const double gap = 10, w = (495 - gap * (b.row.size() - 1)) / std::max<std::size_t>(1, b.row.size());
+        for (std::size_t i = 0; i < b.row.size(); ++i) drawPlot(svg, b.row[i], i * (w + gap), 0, w, b.height);
+        h += "<figure class=\"plot\">" + svg.str() + "</figure>\n";
+        break;
+      }
+      case Block::SnapGrid:
+        h += "<div class=\"snaps\">\n";
+        for (const auto& s : b.snaps)
+          h += "<figure><img alt=\"" + xmlEscape(s.caption) + "\" src=\"data:image/png;base64," + base64(s.png) +
+               "\"><figcaption>" + xmlEscape(s.caption) + "</figcaption></figure>\n";
+        h += "</div>\n";
+        break;
+      case Block::PageBreak:
+        break;
+    }
+  }
+  h += "</main></body></html>\n";
+  return h;
+}
+
+// ---------------------------------------------------------------------------------------
+// PDF.
+
+class PdfLayout {
+ public:
+  static constexpr double kMarginX = 50, kTop = 54, kBottom = 58;
+  PdfLayout(PdfDocument& doc) : doc_(doc) { newPage(); }
+  double width() const { return PdfDocument::kA4Width - 2 * kMarginX; }
+  void newPage() {
+    page_ = &doc_.addPage();
+    y_ = kTop;
+  }
+  void ensure(double h) {
+    if (y_ + h > PdfDocument::kA4Height - kBottom && y_ > kTop + 1) newPage();
+  }
+  bool atTop() const { return y_ <= kTop + 1; }
+  PdfPage& page() { return *page_; }
+  double& y() { return y_; }
+
+ private:
+  PdfDocument& doc_;
+  PdfPage* page_ = nullptr;
+  double y_ = 0;
+};
+
+/// Word-wraps styled text into lines no wider than `width`.
+std::vector<Line> wrap(const Line& text, double size, double width) {
+  std::vector<Line> lines(1);
+  double x = 0;
+  for (const auto& sp : text) {
+    std::size_t i = 0;
+    while (i < sp.text.size()) {
+      std::size_t j = sp.text.find(' ', i);
+      std::string word = sp.text.substr(i, j == std::string::npos ? std::string::npos : j - i + 1);
+      i = j == std::string::npos ? sp.text.size() : j + 1;
+      std::string trimmed = word;
+      while (!trimmed.empty() && trimmed.back() == ' ') trimmed.pop_back();
+      const double ww = textWidth(word, size, sp.bold), tw = textWidth(trimmed, size, sp.bold);
+      if (x + tw > width && x > 0) {
+        lines.emplace_back();
+        x = 0;
+      }
+      auto& l = lines.back();
+      if (!l.empty() && l.back().colour == sp.colour && l.back().bold == sp.bold)
+        l.back().text += word;
+      else
+        l.push_back({word, sp.colour, sp.bold});
+      x += ww;
+    }
+  }
+  return lines;
+}
+
+void drawLine(PdfPage& pg, double x, double y, const Line& l, double size) {
+  for (const auto& sp : l) {
+    pg.text({x, y}, sp.text, size, sp.colour, Align::Left, sp.bold);
+    x += textWidth(sp.text, size, sp.bold);
+  }
+}
+
+double drawTable(PdfLayout& L, const Table& t) {
+  const double W = L.width(), x0 = PdfLayout::kMarginX, rowH = 13.5, size = 8;
+  double total = 0;
+  for (double w : t.widths) total += w;
+  std::vector<double> cx{x0};
+  for (double w : t.widths) cx.push_back(cx.back() + W * w / total);
+  auto header = [&]() {
+    PdfPage& pg = L.page();
+    pg.rect(x0, L.y(), W, rowH, kHeaderBg);
+    for (std::size_t i = 0; i < t.header.size(); ++i) {
+      const Cell& c = t.header[i];
+      if (i == 0) pg.text({cx[i] + 4, L.y() + 9.5}, c.text, size, c.colour, Align::Left, true);
+      else pg.text({cx[i + 1] - 4, L.y() + 9.5}, c.text, size, c.colour, Align::Right, true);
+    }
+    L.y() += rowH;
+  };
+  L.ensure(rowH * std::min<std::size_t>(4, t.rows.size() + 1));
+  header();
+  for (std::size_t r = 0; r < t.rows.size(); ++r) {
+    if (L.y() + rowH > PdfDocument::kA4Height - PdfLayout::kBottom) {
+      L.newPage();
+      header();
+    }
+    PdfPage& pg = L.page();
+    const bool section = std::find(t.sections.begin(), t.sections.end(), static_cast<int>(r)) != t.sections.end();
+    if (section) {
+      pg.text({x0 + 4, L.y() + 10}, t.rows[r][0].text, size, t.rows[r][0].colour, Align::Left, true);
+    } else {
+      if (r % 2 == 1) pg.rect(x0, L.y(), W, rowH, kZebra);
+      for (std::size_t i = 0; i < t.rows[r].size() && i + 1 < cx.size(); ++i) {
+        const Cell& c = t.rows[r][i];
+        // Shrink text that would not fit its column.
+        double s = size;
+        const double room = cx[i + 1] - cx[i] - 8;
+        while (s > 5.5 && textWidth(c.text, s, c.bold) > room) s -= 0.25;
+        if (i == 0) pg.text({cx[i] + 4, L.y() + 9.5}, c.text, s, c.colour, Align::Left, c.bold);
+        else pg.text({cx[i + 1] - 4, L.y() + 9.5}, c.text, s, c.colour, Align::Right, c.bold);
+      }
+    }
+    pg.line({x0, L.y() + rowH}, {x0 + W, L.y() + rowH}, Stroke{kRule, 0.4, {}});
+    L.y() += rowH;
+  }
+  L.y() += 8;
+  return 0;
+}
+
+int pdf(PdfDocument& doc, const Document& d, const std::string& footer) {
+  PdfLayout L(doc);
+  const double x0 = PdfLayout::kMarginX, W = L.width();
+  bool first = true, glance = false;
+  for (std::size_t bi = 0; bi < d.blocks.size(); ++bi) {
+    const Block& b = d.blocks[bi];
+    switch (b.kind) {
+      case Block::Heading: {
+        const bool title = first;
+        first = false;
+        glance = b.text.front().text == "At a glance";
+        const double size = title ? 18 : b.level <= 2 ? 13 : 10.5;
+        const double before = title ? 0 : b.level <= 2 ? 14 : 8;
+        // Keep a heading with (the start of) what follows it.
+        double next = 60;
+        if (bi + 1 < d.blocks.size()) {
+          const Block& nb = d.blocks[bi + 1];
+          if (nb.kind == Block::PlotBlock || nb.kind == Block::PlotRow) next = nb.height + 8;
+          if (nb.kind == Block::SnapGrid) next = (W - 16) / 3 * 0.75 + 16;
+          if (nb.kind == Block::Paragraph && bi + 2 < d.blocks.size() && d.blocks[bi + 2].kind == Block::SnapGrid)
+            next = 40 + (W - 16) / 3 * 0.75 + 16;
+        }
+        L.ensure(before + size + 10 + next);
+        if (!L.atTop()) L.y() += before;
+        L.y() += size;
+        L.page().text({x0, L.y()}, b.text.front().text, size, title ? kInk : b.level <= 2 ? kInk : kAccent, Align::Left, true);
+        if (b.level <= 2 && !title) L.page().line({x0, L.y() + 4}, {x0 + W, L.y() + 4}, Stroke{kRule, 0.6, {}});
+        L.y() += title ? 8 : 10;
+        break;
+      }
+      case Block::Paragraph: {
+        const double size = 8.5, lh = 11.5;
+        for (const auto& l : wrap(b.text, size, W)) {
+          L.ensure(lh);
+          L.y() += lh;
+          drawLine(L.page(), x0, L.y() - 2.5, l, size);
+        }
+        L.y() += 6;
+        break;
+      }
+      case Block::Bullets: {
+        const double size = 9, lh = 12.5, indent = 12;
+        double top = L.y();
+        PdfPage* pg = &L.page();
+        std::vector<std::vector<Line>> wrapped;
+        double total = 8;
+        for (const auto& l : b.bullets) {
+          wrapped.push_back(wrap(l, size, W - indent - 10));
+          total += wrapped.back().size() * lh + 3;
+        }
+        L.ensure(total);
+        top = L.y();
+        pg = &L.page();
+        if (glance) pg->rect(x0, top, W, total, 0xF4F6F9FF), pg->rect(x0, top, 3, total, kAccent);
+        L.y() += 4;
+        for (const auto& lines : wrapped) {
+          for (std::size_t i = 0; i < lines.size(); ++i) {
+            L.y() += lh;
+            if (i == 0) pg->text({x0 + indent - 2, L.y() - 3}, "\xE2\x80\xA2", size, kAccent, Align::Right, true);
+            drawLine(*pg, x0 + indent + 4, L.y() - 3, lines[i], size);
+          }
+          L.y() += 3;
+        }
+        L.y() = top + total + 8;
+        break;
+      }
+      case Block::TableBlock:
+        drawTable(L, b.table);
+        break;
+      case Block::PlotBlock:
+        L.ensure(b.height);
+        drawPlot(L.page(), b.plot, x0, L.y(), W, b.height);
+        L.y() += b.height + 8;
+        break;
+      case Block::PlotRow: {
+        L.ensure(b.height);
+        const double gap = 10, w = (W - gap * (b.row.size() - 1)) / std::max<std::size_t>(1, b.row.size());
+        for (std::size_t i = 0; i < b.row.size(); ++i) drawPlot(L.page(), b.row[i], x0 + i * (w + gap), L.y(), w, b.height);
+        L.y() += b.height + 8;
+        break;
+      }
+      case Block::SnapGrid: {
+        const int cols = std::max(1, b.columns);
+        const double gap = 8, iw = (W - gap * (cols - 1)) / cols;
+        for (std::size_t i = 0; i < b.snaps.size(); i += cols) {
+          const Image& im0 = b.snaps[i].image;
+          const double ih = iw * im0.height / std::max(1, im0.width), rowH = ih + 16;
+          L.ensure(rowH);
+          for (int c = 0; c < cols && i + c < b.snaps.size(); ++c) {
+            const Snap& s = b.snaps[i + c];
+            const double x = x0 + c * (iw + gap);
+            L.page().image(x, L.y(), iw, ih, s.image);
+            L.page().text({x + 1, L.y() + ih + 10}, s.caption, 7.5, kMutedInk);
+          }
+          L.y() += rowH;
+        }
+        L.y() += 4;
+        break;
+      }
+      case Block::PageBreak:
+        if (!L.atTop()) L.newPage();
+        break;
+    }
+  }
+  const int pages = doc.pageCount();
+  for (int i = 0; i < pages; ++i) {
+    PdfPage& pg = doc.page(i);
+    const double y = PdfDocument::kA4Height - 30;
+    pg.line({x0, y - 10}, {x0 + W, y - 10}, Stroke{kRule, 0.5, {}});
+    pg.text({x0, y}, footer, 7.5, kMutedInk);
+    pg.text({x0 + W, y}, "page " + std::to_string(i + 1) + " of " + std::to_string(pages), 7.5, kMutedInk, Align::Right);
+  }
+  return pages;
+}
+
+std::string utcNow() {
+  const std::time_t now = std::time(nullptr);
+  std::tm tm{};
+  gmtime_r(&now, &tm);
+  char buf[40];
+  std::strftime(buf, sizeof buf, "%Y-%m-%d %H:%M UTC", &tm);
+  return buf;
+}
+
+}  // namespace
+
+ReportFiles writeReport(const std::string& dir, const Scenario& scenario, const std::vector<ReportRun>& runs) {
+  if (runs.empty()) throw InputError("report: no runs to report");
+  for (const auto& r : runs)
+    if (!r.sim) throw InputError("report: run '" + r.label + "' has no simulation");
+  // Fail on the folder before any work.
+  const auto created = prepareOutputDir(dir);
+  try {
+    std::vector<RunData> data;
+    for (std::size_t i = 0; i < runs.size(); ++i) data.push_back(gather(runs[i], static_cast<int>(i)));
+
+    Document doc;
+    doc.title = "spacearm report \xE2\x80\x94 " + scenario.name;
+    doc.heading(doc.title, 1);
+    std::string runsText;
+    for (std::size_t i = 0; i < data.size(); ++i) runsText += (i ? ", " : "") + data[i].label;
+    doc.paragraph({{"Scenario '" + scenario.name + "', " + std::to_string(data.size()) + (data.size() == 1 ? " run" : " runs") +
+                        " (" + runsText + "), " + sig(scenario.simulation.duration) + " s simulated with a " +
+                        sig(1000 * scenario.simulation.control_period) + " ms control period. Generated " + utcNow() + ".",
+                    kMutedInk}});
+    doc.heading("At a glance");
+    doc.bullets(summary(data));
+    doc.heading("Metrics");
+    doc.table(metricsTable(data));
+    doc.paragraph({{"Green: the best value of a row; red: a torque at its limit or a failure.", kMutedInk}});
+    doc.pageBreak();
+    doc.heading("Parameters");
+    parameterTables(doc, scenario, data);
+    doc.pageBreak();
+    plots(doc, data);
+    doc.pageBreak();
+    snapshots(doc, scenario, data);
+
+    PdfDocument pdfDoc(doc.title);
+    const int pages = pdf(pdfDoc, doc, "spacearm \xE2\x80\x94 " + scenario.name + " \xE2\x80\x94 " + runsText);
+    const fs::path base(dir);
+    ReportFiles files{(base / "report.html").string(), (base / "report.pdf").string(), pages};
+    // Both complete under temporary names before either is renamed into place.
+    PendingFile htmlFile(files.html, html(doc, "report.pdf"));
+    PendingFile pdfFile(files.pdf, pdfDoc.bytes());
+    pdfFile.commit();
+    htmlFile.commit();
+    return files;
+  } catch (...) {
+    std::error_code ec;
+    for (auto it = created.rbegin(); it != created.rend(); ++it) fs::remove(*it, ec);
+    throw;
+  }
+}
+
+}  // namespace spacearm::render

@@ -1,0 +1,88 @@
+// Scenes from simulations, and the CLI's snapshot.
+#include <spacearm/render/report.hpp>
+
+#include <spacearm/dynamics.hpp>
+#include <spacearm/reach.hpp>
+
+#include "files.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+
+namespace spacearm::render {
+
+std::pair<int, int> parseSize(const std::string& text) {
+  const auto x = text.find_first_of("xX");
+  auto bad = [&]() { return InputError("bad image size '" + text + "': expected WxH, e.g. 800x600, each 16..4096"); };
+  if (x == std::string::npos || x == 0 || x + 1 >= text.size()) throw bad();
+  auto parse = [&](const std::string& s) {
+    if (s.empty() || s.size() > 5) throw bad();
+    for (char c : s)
+      if (c < '0' || c > '9') throw bad();
+    return std::atoi(s.c_str());
+  };
+  const int w = parse(text.substr(0, x)), h = parse(text.substr(x + 1));
+  if (w < 16 || h < 16 || w > 4096 || h > 4096) throw bad();
+  return {w, h};
+}
+
+SceneContent sceneAt(const Simulation& sim, double t) {
+  const Scenario& sc = sim.scenario();
+  SceneContent c;
+  c.system = sc.plantSystem();
+  const auto& samples = sim.samples();
+  std::size_t last = 0;
+  bool any = false;
+  for (std::size_t i = 0; i < samples.size(); ++i) {
+    if (samples[i].t <= t + 1e-9) {
+      last = i;
+      any = true;
+    } else {
+      break;
+    }
+  }
+  const bool atEnd = !samples.empty() && t >= sim.time() - 1e-9 && sim.time() > samples.back().t;
+  if (samples.empty()) {
+    c.q = sim.state().q;
+  } else if (atEnd) {
+    c.q = sim.state().q;
+    last = samples.size() - 1;
+  } else {
+    if (!any) last = 0;
+    c.q = samples[last].x.q;
+  }
+  if (!samples.empty()) {
+    for (std::size_t i = 0; i <= last; ++i) c.trace.push_back(samples[i].ee);
+    if (atEnd) c.trace.push_back(endEffector(c.system, c.q));
+    else c.predicted = samples[last].predicted_ee;
+  }
+  c.reference = sim.reference().path();
+  c.obstacles = sc.reference.planner.obstacles;
+  if (sc.initial.q.size() == c.system.dofs()) c.reach = computeReach(c.system, sc.initial.q);
+  return c;
+}
+
+void writeSnapshot(const Scenario& scenario, double t, int width_px, int height_px, const std::string& png_path) {
+  if (width_px <= 0 || height_px <= 0 || width_px > 4096 || height_px > 4096)
+    throw InputError("bad image size " + std::to_string(width_px) + "x" + std::to_string(height_px) +
+                     ": each side must be 1..4096 pixels");
+  detail::checkWritableFile(png_path);
+  Simulation sim(scenario);
+  if (t > 0)
+    while (!sim.finished() && sim.time() < t - 1e-9) sim.step();
+  const double shown = t > 0 ? sim.time() : 0.0;
+  SceneContent content = sceneAt(sim, t > 0 ? sim.time() : -1.0);
+  OffscreenRenderer renderer(width_px, height_px);
+  Decorations deco;
+  char caption[160];
+  std::snprintf(caption, sizeof caption, "%s  t = %.2f s", scenario.name.c_str(), shown);
+  deco.caption = caption;
+  deco.legend.push_back({Palette::reference, "reference"});
+  if (content.trace.size() >= 2) deco.legend.push_back({Palette::trace, "end effector"});
+  if (!content.predicted.empty()) deco.legend.push_back({Palette::predicted, "predicted"});
+  const Image im = renderer.render(content, fitView(content, width_px, height_px), deco);
+  writePng(im, png_path);
+}
+
+}  // namespace spacearm::render

@@ -1,0 +1,275 @@
+// The snapshot and report writers: files that parse, pages as laid out, links that resolve,
+// and bad input refused with InputError and nothing left behind.
+#include <spacearm/controller.hpp>
+#include <spacearm/dynamics.hpp>
+#include <spacearm/render/report.hpp>
+#include <spacearm/scenario.hpp>
+#include <spacearm/simulation.hpp>
+
+#include <gtest/gtest.h>
+#include <zlib.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <regex>
+#include <sstream>
+
+namespace fs = std::filesystem;
+using namespace spacearm;
+using namespace spacearm::render;
+
+namespace {
+
+/// A plain end-effector PD through the manipulator Jacobian's transpose: enough to give
+/// the report realistic runs without depending on the product's controllers.
+class EePd : public Controller {
+ public:
+  EePd(SystemParams sys, double kp, double kd) : sys_(std::move(sys)), kp_(kp), kd_(kd) {}
+  std::string name() const override { return "test_pd"; }
+  ControlOutput compute(const ControlInput& in) override {
+    const State& x = *in.state;
+    const ReferencePoint& r = in.preview->front();
+    const Vector2d e = r.p - endEffector(sys_, x.q);
+    const Vector2d de = r.v - endEffectorVelocity(sys_, x.q, x.v);
+    const MatrixXd J = manipulatorJacobian(sys_, x.q).topRows(2);
+    ControlOutput out;
+    out.torque = J.transpose() * (kp_ * e + kd_ * de);
+    return out;
+  }
+
+ private:
+  SystemParams sys_;
+  double kp_, kd_;
+};
+
+Scenario paper() { return loadScenario(std::string(SPACEARM_SOURCE_DIR) + "/resources/scenarios/paper_square.json"); }
+
+fs::path freshDir(const std::string& name) {
+  fs::path p = fs::path(SPACEARM_RENDER_TEST_OUTPUT) / name;
+  fs::remove_all(p);
+  return p;
+}
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+int countPages(const std::string& pdf) {
+  int n = 0;
+  for (std::size_t at = pdf.find("/Type /Page"); at != std::string::npos; at = pdf.find("/Type /Page", at + 1))
+    if (pdf.compare(at, 12, "/Type /Pages") != 0) ++n;
+  return n;
+}
+
+/// Every Flate stream of the file inflates.
+int checkStreams(const std::string& pdf) {
+  int streams = 0;
+  for (std::size_t at = pdf.find("stream\n"); at != std::string::npos; at = pdf.find("stream\n", at + 1)) {
+    if (at >= 3 && pdf.compare(at - 3, 3, "end") == 0) continue;
+    const std::size_t dict = pdf.rfind("<<", at);
+    const std::string head = pdf.substr(dict, at - dict);
+    std::smatch m;
+    const std::regex len("/Length (\\d+)");
+    if (!std::regex_search(head, m, len)) {
+      ADD_FAILURE() << "stream without a length";
+      continue;
+    }
+    const std::size_t n = std::stoul(m[1]);
+    const std::string data = pdf.substr(at + 7, n);
+    EXPECT_EQ(pdf.compare(at + 7 + n, 10, "\nendstream"), 0) << "stream length does not match";
+    if (head.find("/FlateDecode") != std::string::npos) {
+      std::vector<unsigned char> out(1 << 24);
+      uLongf outLen = out.size();
+      EXPECT_EQ(uncompress(out.data(), &outLen, reinterpret_cast<const Bytef*>(data.data()), data.size()), Z_OK);
+    }
+    ++streams;
+  }
+  return streams;
+}
+
+/// The local files an HTML page references (src= and href= values that are not data:,
+/// http(s): or fragment links).
+std::vector<std::string> localReferences(const std::string& html) {
+  // Plain search: std::regex recurses per character and overflows on long data: URIs.
+  std::vector<std::string> out;
+  for (const std::string attr : {"src=\"", "href=\""}) {
+    for (std::size_t at = html.find(attr); at != std::string::npos; at = html.find(attr, at + 1)) {
+      const std::size_t begin = at + attr.size(), end = html.find('"', begin);
+      if (end == std::string::npos) break;
+      const std::string v = html.substr(begin, end - begin);
+      if (v.rfind("data:", 0) == 0 || v.rfind("http://", 0) == 0 || v.rfind("https://", 0) == 0 || v.rfind("#", 0) == 0)
+        continue;
+      out.push_back(v);
+    }
+  }
+  return out;
+}
+
+struct Runs {
+  std::vector<std::unique_ptr<Simulation>> sims;
+  std::vector<ReportRun> runs;
+};
+
+Runs twoRuns(const Scenario& sc) {
+  Runs r;
+  r.sims.push_back(std::make_unique<Simulation>(sc, std::make_unique<EePd>(sc.system, 400, 40)));
+  r.sims.push_back(std::make_unique<Simulation>(sc, std::make_unique<EePd>(sc.system, 4000, 150)));
+  for (auto& s : r.sims) s->run();
+  r.runs = {{"PD gentle", r.sims[0].get()}, {"PD stiff", r.sims[1].get()}};
+  return r;
+}
+
+}  // namespace
+
+TEST(Snapshot, ParseSize) {
+  EXPECT_EQ(parseSize("800x600"), std::make_pair(800, 600));
+  EXPECT_EQ(parseSize("64X48"), std::make_pair(64, 48));
+  for (const char* bad : {"", "800", "800x", "x600", "0x600", "800x-1", "8x8", "9000x100", "80.5x60", "axb"})
+    EXPECT_THROW(parseSize(bad), InputError) << bad;
+}
+
+TEST(Snapshot, InitialStatePutsTheArmWhereKinematicsSays) {
+  const Scenario sc = paper();
+  const fs::path dir = freshDir("snapshot_initial");
+  fs::create_directories(dir);
+  const fs::path png = dir / "initial.png";
+  writeSnapshot(sc, -1, 640, 480, png.string());
+  const Image im = readPng(png.string());
+  ASSERT_EQ(im.width, 640);
+  ASSERT_EQ(im.height, 480);
+  // The same scene and view as the writer's.
+  Simulation sim(sc);
+  const SceneContent c = sceneAt(sim, -1);
+  const View v = fitView(c, 640, 480);
+  const Kinematics k = kinematics(sc.system, sc.initial.q);
+  auto at = [&](const Vector2d& p) {
+    const Vector2d px = worldToPixel(v, 640, 480, p);
+    return im.pixel(static_cast<int>(px.x()), static_cast<int>(px.y()));
+  };
+  EXPECT_EQ(at(0.5 * (k.joints[0] + k.joints[1])), Palette::link);
+  EXPECT_EQ(at(0.5 * (k.joints[1] + k.ee)), Palette::link);
+  EXPECT_EQ(at(k.ee), Palette::end_effector);
+}
+
+TEST(Snapshot, LaterTimeShowsAMovedArm) {
+  // The open-loop torque pulse moves the arm within the first seconds.
+  const Scenario pulse = loadScenario(std::string(SPACEARM_SOURCE_DIR) + "/resources/scenarios/paper_square_open_loop.json");
+  const fs::path dir = freshDir("snapshot_later");
+  fs::create_directories(dir);
+  writeSnapshot(pulse, -1, 320, 240, (dir / "a.png").string());
+  writeSnapshot(pulse, 3.0, 320, 240, (dir / "b.png").string());
+  EXPECT_NE(readPng((dir / "a.png").string()).rgba, readPng((dir / "b.png").string()).rgba);
+}
+
+TEST(Snapshot, BadSizeOrPathIsInputErrorAndWritesNothing) {
+  const Scenario sc = paper();
+  const fs::path dir = freshDir("snapshot_bad");
+  fs::create_directories(dir);
+  EXPECT_THROW(writeSnapshot(sc, -1, 0, 100, (dir / "a.png").string()), InputError);
+  EXPECT_THROW(writeSnapshot(sc, -1, 100, 5000, (dir / "a.png").string()), InputError);
+  EXPECT_THROW(writeSnapshot(sc, -1, 100, 100, (dir / "missing" / "a.png").string()), InputError);
+  EXPECT_THROW(writeSnapshot(sc, -1, 100, 100, dir.string()), InputError);
+  EXPECT_TRUE(fs::is_empty(dir));
+}
+
+TEST(Report, TwoRunsGivePdfWithExpectedPagesAndSelfContainedHtml) {
+  const Scenario sc = paper();
+  Runs r = twoRuns(sc);
+  const fs::path dir = freshDir("report_two_runs") / "nested";
+  const ReportFiles files = writeReport(dir.string(), sc, r.runs);
+  ASSERT_TRUE(fs::exists(dir / "report.html"));
+  ASSERT_TRUE(fs::exists(dir / "report.pdf"));
+  EXPECT_EQ(fs::path(files.pdf), dir / "report.pdf");
+
+  const std::string pdf = slurp(dir / "report.pdf");
+  EXPECT_EQ(pdf.rfind("%PDF-1.4", 0), 0u);
+  EXPECT_NE(pdf.find("%%EOF", pdf.size() - 8), std::string::npos);
+  // Summary and metrics; parameters; path and error; torques and controller time; snapshots.
+  EXPECT_EQ(files.pdf_pages, 5);
+  EXPECT_EQ(countPages(pdf), files.pdf_pages);
+  EXPECT_NE(pdf.find("/Count 5 "), std::string::npos);
+  EXPECT_GE(checkStreams(pdf), files.pdf_pages + 1);  // a content stream per page, images
+  EXPECT_NE(pdf.find("/BaseFont /Helvetica"), std::string::npos);
+  EXPECT_NE(pdf.find("/Subtype /Image"), std::string::npos);
+  if (std::system("command -v pdfinfo >/dev/null 2>&1") == 0) {
+    const std::string cmd = "pdfinfo '" + (dir / "report.pdf").string() + "' 2>&1";
+    FILE* p = popen(cmd.c_str(), "r");
+    ASSERT_NE(p, nullptr);
+    std::string out;
+    char buf[256];
+    while (fgets(buf, sizeof buf, p)) out += buf;
+    EXPECT_EQ(pclose(p), 0) << out;
+    EXPECT_TRUE(std::regex_search(out, std::regex("Pages:\\s+5\\n"))) << out;
+    EXPECT_EQ(out.find("Syntax Error"), std::string::npos) << out;
+  }
+
+  const std::string html = slurp(dir / "report.html");
+  EXPECT_NE(html.find("<svg"), std::string::npos);
+  EXPECT_NE(html.find("data:image/png;base64,"), std::string::npos);
+  EXPECT_NE(html.find("PD gentle"), std::string::npos);
+  // Inline SVG plots: every tag's attribute quotes balance (a cheap well-formedness check).
+  int svgs = 0;
+  for (std::size_t at = html.find("<svg"); at != std::string::npos; at = html.find("<svg", at + 1)) {
+    ++svgs;
+    const std::size_t end = html.find("</svg>", at);
+    ASSERT_NE(end, std::string::npos);
+    for (std::size_t t = html.find('<', at); t < end; t = html.find('<', t + 1)) {
+      const std::size_t close = html.find('>', t);
+      EXPECT_EQ(std::count(html.begin() + t, html.begin() + close, '"') % 2, 0) << html.substr(t, close - t);
+    }
+  }
+  EXPECT_GE(svgs, 4);
+  const auto refs = localReferences(html);
+  EXPECT_FALSE(refs.empty());  // the link to the PDF
+  for (const auto& ref : refs) EXPECT_TRUE(fs::exists(dir / ref)) << "the HTML references a missing file: " << ref;
+  // Only the two reports in the folder: no temporary files.
+  int entries = 0;
+  for (const auto& e : fs::directory_iterator(dir)) {
+    (void)e;
+    ++entries;
+  }
+  EXPECT_EQ(entries, 2);
+}
+
+TEST(Report, OneRunWithManyJointsStillLaysOut) {
+  Scenario sc = paper();
+  sc.simulation.duration = 4.0;
+  Simulation sim(sc, std::make_unique<EePd>(sc.system, 400, 40));
+  sim.run();
+  const fs::path dir = freshDir("report_one_run");
+  const ReportFiles files = writeReport(dir.string(), sc, {{"PD", &sim}});
+  EXPECT_EQ(countPages(slurp(files.pdf)), files.pdf_pages);
+  EXPECT_GE(files.pdf_pages, 5);
+}
+
+TEST(Report, UnwritableFolderIsInputErrorAndLeavesNothing) {
+  const Scenario sc = paper();
+  Scenario shortSc = sc;
+  shortSc.simulation.duration = 1.0;
+  Simulation sim(shortSc, std::make_unique<EePd>(sc.system, 400, 40));
+  sim.run();
+  const fs::path base = freshDir("report_unwritable");
+  fs::create_directories(base);
+  // A folder below a regular file cannot be made.
+  std::ofstream(base / "file") << "x";
+  EXPECT_THROW(writeReport((base / "file" / "out").string(), shortSc, {{"PD", &sim}}), InputError);
+  // A report.pdf that is a folder: the PDF cannot be put in place, and the HTML must not
+  // be left alone either.
+  fs::create_directories(base / "blocked" / "report.pdf");
+  EXPECT_THROW(writeReport((base / "blocked").string(), shortSc, {{"PD", &sim}}), InputError);
+  int entries = 0;
+  for (const auto& e : fs::recursive_directory_iterator(base)) {
+    (void)e;
+    ++entries;
+  }
+  EXPECT_EQ(entries, 3) << "only the file, the folder and its report.pdf folder should exist";
+  EXPECT_THROW(writeReport((base / "x").string(), shortSc, {}), InputError);
+  EXPECT_FALSE(fs::exists(base / "x"));
+}
