@@ -400,6 +400,41 @@ class IpoptOcpSolver : public OcpSolver {
 
 }  // namespace
 
+NlpEvaluation evaluateShootingNlp(const OcpProblem& problem, const VectorXd& z, const VectorXd& lambda,
+                                  HessianKind hessian, StepCurvature sc, OutputCurvature oc) {
+  Ipopt::SmartPtr<ShootingNlp> nlp = new ShootingNlp;
+  nlp->hessian = hessian;
+  nlp->step_curvature = std::move(sc);
+  nlp->output_curvature = std::move(oc);
+  nlp->p = &problem;
+  nlp->prepare();
+  Index n, m, nnz_jac, nnz_h;
+  Ipopt::TNLP::IndexStyleEnum style;
+  nlp->get_nlp_info(n, m, nnz_jac, nnz_h, style);
+  NlpEvaluation e;
+  e.grad.resize(n);
+  e.g.resize(m);
+  nlp->eval_f(n, z.data(), true, e.f);
+  nlp->eval_grad_f(n, z.data(), false, e.grad.data());
+  nlp->eval_g(n, z.data(), false, m, e.g.data());
+  std::vector<Index> r(nnz_jac), c(nnz_jac);
+  std::vector<Number> v(nnz_jac);
+  nlp->eval_jac_g(n, z.data(), false, m, nnz_jac, r.data(), c.data(), nullptr);
+  nlp->eval_jac_g(n, z.data(), false, m, nnz_jac, nullptr, nullptr, v.data());
+  e.jac = MatrixXd::Zero(m, n);
+  for (Index k = 0; k < nnz_jac; ++k) e.jac(r[k], c[k]) += v[k];
+  std::vector<Index> hr(nnz_h), hc(nnz_h);
+  std::vector<Number> hv(nnz_h);
+  nlp->eval_h(n, z.data(), false, 1.0, m, lambda.data(), true, nnz_h, hr.data(), hc.data(), nullptr);
+  nlp->eval_h(n, z.data(), false, 1.0, m, lambda.data(), true, nnz_h, nullptr, nullptr, hv.data());
+  e.hess = MatrixXd::Zero(n, n);
+  for (Index k = 0; k < nnz_h; ++k) {
+    e.hess(hr[k], hc[k]) += hv[k];
+    if (hr[k] != hc[k]) e.hess(hc[k], hr[k]) += hv[k];
+  }
+  return e;
+}
+
 std::unique_ptr<OcpSolver> makeIpoptSolver(HessianKind hessian, StepCurvature sc, OutputCurvature oc) {
   return std::make_unique<IpoptOcpSolver>(hessian, std::move(sc), std::move(oc));
 }

@@ -92,6 +92,18 @@ class OcpSolver {
 std::unique_ptr<OcpSolver> makeIpoptSolver(HessianKind hessian = HessianKind::GaussNewton,
                                            StepCurvature step_curvature = {}, OutputCurvature output_curvature = {});
 
+/// The NLP exactly as the Ipopt adaptor evaluates it at z (for checks of its derivatives):
+/// objective, gradient, continuity residuals, their Jacobian and the Lagrangian's Hessian
+/// (σ = 1, multipliers lambda), dense.
+struct NlpEvaluation {
+  double f = 0;
+  VectorXd grad, g;
+  MatrixXd jac, hess;
+};
+NlpEvaluation evaluateShootingNlp(const OcpProblem& problem, const VectorXd& z, const VectorXd& lambda,
+                                  HessianKind hessian = HessianKind::GaussNewton, StepCurvature step_curvature = {},
+                                  OutputCurvature output_curvature = {});
+
 /// Evaluations of the OCP shared by every solver (objective, gradient, residuals).
 namespace ocp {
 /// Number of decision variables N(nx+nu) + nx and their offsets: s_k at k(nx+nu), u_k after s_k.
