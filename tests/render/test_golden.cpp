@@ -103,6 +103,9 @@ std::vector<GoldenCase> cases() {
   return out;
 }
 
+// Test names print the case's name rather than its bytes.
+void PrintTo(const GoldenCase& g, std::ostream* os) { *os << g.name; }
+
 fs::path goldenDir() { return fs::path(SPACEARM_SOURCE_DIR) / "tests" / "render" / "golden"; }
 
 fs::path outputDir() {

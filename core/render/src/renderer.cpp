@@ -204,7 +204,9 @@ class SceneBuilder {
 
   double linkWidth(const SystemParams& sys) const {
     const double len = armLength(sys);
-    return std::max(3.0 * u_, metres(std::clamp(0.04 * len, 0.01, 0.2)));
+    // Physical width, but never so wide in a zoomed view that the arm hides the paths.
+    const double cap = 0.035 * std::min(w_, h_);
+    return std::max(3.0 * u_, std::min(cap, metres(std::clamp(0.04 * len, 0.01, 0.2))));
   }
 
   void arm(Mesh& mesh, const SystemParams& sys, const Kinematics& k) const {

@@ -6,6 +6,7 @@
 
 #include "canvas.hpp"
 #include "files.hpp"
+#include "inset.hpp"
 #include "pdf.hpp"
 #include "plot.hpp"
 
@@ -41,7 +42,8 @@ std::string sig(double v) {
   if (!std::isfinite(v)) return "–";
   const double a = std::abs(v);
   if (a == 0) return "0";
-  if (a >= 1e6 || a < 1e-3) return fmt("%.2e", v);
+  if (a >= 1e6 || a < 1e-5) return fmt("%.2e", v);
+  if (a < 1e-3) return fmt("%.2g", v);
   if (a >= 100) return fmt("%.0f", v);
   if (a >= 10) return fmt("%.1f", v);
   if (a >= 1) return fmt("%.2f", v);
@@ -717,6 +719,12 @@ void snapshots(Document& doc, const Scenario& scenario, const std::vector<RunDat
   }
   const View view = fitView(frame, W, H);
   OffscreenRenderer renderer(W, H);
+  constexpr int IW = 256, IH = 192;
+  const auto iview = insetView(frame, view, W, IW, IH);
+  std::optional<OffscreenRenderer> insetRenderer;
+  if (iview) insetRenderer.emplace(IW, IH);
+  Decorations insetDeco;
+  insetDeco.text_scale = 2;
   Decorations deco;
   deco.text_scale = 2;
   doc.heading("Snapshots");
@@ -731,6 +739,11 @@ void snapshots(Document& doc, const Scenario& scenario, const std::vector<RunDat
       SceneContent c = sceneAt(*runs[i].sim, t[k]);
       Snap s;
       s.image = renderer.render(c, view, deco);
+      if (iview) {
+        SceneContent zoom = c;
+        zoom.reach.reset();
+        pasteInset(s.image, insetRenderer->render(zoom, *iview, insetDeco));
+      }
       s.png = encodePng(s.image);
       const std::string what = k == 0 ? "start" : k + 1 == t.size() ? "end" : keyLabel(scenario.reference.type, static_cast<int>(k));
       s.caption = "t = " + fmt("%.2f", t[k]) + " s \xE2\x80\x94 " + what;

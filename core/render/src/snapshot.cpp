@@ -5,6 +5,7 @@
 #include <spacearm/reach.hpp>
 
 #include "files.hpp"
+#include "inset.hpp"
 
 #include <cmath>
 #include <cstdio>
@@ -81,7 +82,20 @@ void writeSnapshot(const Scenario& scenario, double t, int width_px, int height_
   deco.legend.push_back({Palette::reference, "reference"});
   if (content.trace.size() >= 2) deco.legend.push_back({Palette::trace, "end effector"});
   if (!content.predicted.empty()) deco.legend.push_back({Palette::predicted, "predicted"});
-  const Image im = renderer.render(content, fitView(content, width_px, height_px), deco);
+  const View view = fitView(content, width_px, height_px);
+  Image im = renderer.render(content, view, deco);
+  // A zoomed inset of the reference path in the bottom-right corner.
+  const int iw = width_px * 3 / 10, ih = iw * 3 / 4;
+  if (width_px >= 320 && height_px >= 240) {
+    if (auto iv = detail::insetView(content, view, width_px, iw, ih)) {
+      OffscreenRenderer small(iw, ih);
+      Decorations d;
+      d.text_scale = 1;
+      SceneContent zoom = content;
+      zoom.reach.reset();
+      detail::pasteInset(im, small.render(zoom, *iv, d));
+    }
+  }
   writePng(im, png_path);
 }
 
