@@ -48,33 +48,9 @@ struct Rk4Derivatives::Impl {
   int substeps;
   detail::Workspace<D> wsd;
   detail::Workspace<double> ws;
-  VecD x, u, q, v, a1, a2, a3, a4, v2, v3, v4, qs, acc;
-  VectorXd xd, qd, vd, b1, b2, b3, b4, w2, w3, w4, qsd;
-
-  /// x ← RK4(x, u) over `substeps` steps of h/substeps, for any scalar.
-  template <typename S, typename W>
-  void integrate(W& wsx, detail::Vec<S>& X, const detail::Vec<S>& U, detail::Vec<S>& Q, detail::Vec<S>& V,
-                 detail::Vec<S>& A1, detail::Vec<S>& A2, detail::Vec<S>& A3, detail::Vec<S>& A4, detail::Vec<S>& V2,
-                 detail::Vec<S>& V3, detail::Vec<S>& V4, detail::Vec<S>& QS) {
-    const int nv = sys.dofs();
-    const double dt = h / substeps;
-    for (int s = 0; s < substeps; ++s) {
-      Q = X.head(nv);
-      V = X.tail(nv);
-      detail::forwardDynamics(sys, wsx, Q, V, U, A1);
-      QS = Q + (0.5 * dt) * V;
-      V2 = V + (0.5 * dt) * A1;
-      detail::forwardDynamics(sys, wsx, QS, V2, U, A2);
-      QS = Q + (0.5 * dt) * V2;
-      V3 = V + (0.5 * dt) * A2;
-      detail::forwardDynamics(sys, wsx, QS, V3, U, A3);
-      QS = Q + dt * V3;
-      V4 = V + dt * A3;
-      detail::forwardDynamics(sys, wsx, QS, V4, U, A4);
-      X.head(nv) += (dt / 6.0) * (V + 2.0 * V2 + 2.0 * V3 + V4);
-      X.tail(nv) += (dt / 6.0) * (A1 + 2.0 * A2 + 2.0 * A3 + A4);
-    }
-  }
+  detail::Rk4Buffers<D> bd;
+  detail::Rk4Buffers<double> b;
+  VecD x, u;
 };
 
 Rk4Derivatives::Rk4Derivatives(const SystemParams& sys, double h, int substeps) : impl_(new Impl) {
@@ -84,10 +60,9 @@ Rk4Derivatives::Rk4Derivatives(const SystemParams& sys, double h, int substeps) 
   m.substeps = std::max(1, substeps);
   m.wsd.resize(sys.joints());
   m.ws.resize(sys.joints());
-  const int nv = sys.dofs();
-  for (VecD* p : {&m.q, &m.v, &m.a1, &m.a2, &m.a3, &m.a4, &m.v2, &m.v3, &m.v4, &m.qs}) p->resize(nv);
-  for (VectorXd* p : {&m.qd, &m.vd, &m.b1, &m.b2, &m.b3, &m.b4, &m.w2, &m.w3, &m.w4, &m.qsd}) p->resize(nv);
-  m.x.resize(2 * nv);
+  m.bd.resize(sys.dofs());
+  m.b.resize(sys.dofs());
+  m.x.resize(2 * sys.dofs());
   m.u.resize(sys.joints());
 }
 Rk4Derivatives::~Rk4Derivatives() = default;
@@ -97,7 +72,7 @@ void Rk4Derivatives::compute(const VectorXd& x, const VectorXd& u, VectorXd& nex
   const int nv = m.sys.dofs(), n = m.sys.joints(), nx = 2 * nv, nin = nx + n;
   if (!Fx && !Fu) {
     next = x;
-    m.integrate<double>(m.ws, next, u, m.qd, m.vd, m.b1, m.b2, m.b3, m.b4, m.w2, m.w3, m.w4, m.qsd);
+    detail::rk4Interval(m.sys, m.ws, m.b, next, u, m.h, m.substeps);
     return;
   }
   next.resize(nx);
@@ -114,7 +89,7 @@ void Rk4Derivatives::compute(const VectorXd& x, const VectorXd& u, VectorXd& nex
       const int dir = nx + i - base;
       if (dir >= 0 && dir < kAdChunk) m.u[i].der[dir] = 1.0;
     }
-    m.integrate<D>(m.wsd, m.x, m.u, m.q, m.v, m.a1, m.a2, m.a3, m.a4, m.v2, m.v3, m.v4, m.qs);
+    detail::rk4Interval(m.sys, m.wsd, m.bd, m.x, m.u, m.h, m.substeps);
     for (int r = 0; r < nx; ++r) {
       next[r] = m.x[r].val;
       for (int d = 0; d < kAdChunk && base + d < nin; ++d) {

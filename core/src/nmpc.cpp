@@ -1,3 +1,4 @@
+#include <spacearm/ad2.hpp>
 #include <spacearm/derivatives.hpp>
 #include <spacearm/dynamics_impl.hpp>
 #include <spacearm/nmpc.hpp>
@@ -10,15 +11,32 @@ namespace spacearm {
 // ---------------------------------------------------------------------------------------
 // The shooting model of the satellite-manipulator.
 
+using T2 = ad::Taylor2<SatelliteShootingModel::kMaxExactInputs>;
+
 struct SatelliteShootingModel::Impl {
   SystemParams sys;
+  double h;
+  int substeps;
   Rk4Derivatives rk;
   bool need_velocity;
   detail::Workspace<ad::Dual<kAdChunk>> wsd;
   detail::Vec<ad::Dual<kAdChunk>> qd, vd;
   MatrixXd Jee;
-  Impl(const SystemParams& s, double h, int substeps, bool nv)
-      : sys(s), rk(s, h, substeps), need_velocity(nv), wsd(s.joints()), qd(s.dofs()), vd(s.dofs()) {}
+  // Second order, built on first use of the exact Hessian.
+  std::unique_ptr<detail::Workspace<T2>> ws2;
+  std::unique_ptr<detail::Rk4Buffers<T2>> b2;
+  detail::Vec<T2> x2, u2, q2, v2;
+  Impl(const SystemParams& s, double hh, int ss, bool nv)
+      : sys(s), h(hh), substeps(ss), rk(s, hh, ss), need_velocity(nv), wsd(s.joints()), qd(s.dofs()), vd(s.dofs()) {}
+  void ensureSecondOrder() {
+    if (ws2) return;
+    ws2 = std::make_unique<detail::Workspace<T2>>(sys.joints());
+    b2 = std::make_unique<detail::Rk4Buffers<T2>>(sys.dofs());
+    x2.resize(2 * sys.dofs());
+    u2.resize(sys.joints());
+    q2.resize(sys.dofs());
+    v2.resize(sys.dofs());
+  }
 };
 
 SatelliteShootingModel::SatelliteShootingModel(const SystemParams& sys, double interval, int substeps,
@@ -72,6 +90,36 @@ void SatelliteShootingModel::output(const VectorXd& x, VectorXd& y, MatrixXd& Jy
   }
 }
 
+void SatelliteShootingModel::stepCurvature(const VectorXd& x, const VectorXd& u, const VectorXd& lambda, MatrixXd& H) {
+  Impl& m = *impl_;
+  if (!supportsExactHessian()) throw std::invalid_argument("exact Hessian: expected nx + nu <= 12");
+  m.ensureSecondOrder();
+  const int nx = this->nx(), nu = this->nu();
+  for (int i = 0; i < nx; ++i) m.x2[i] = T2::variable(x[i], i);
+  for (int i = 0; i < nu; ++i) m.u2[i] = T2::variable(u[i], nx + i);
+  detail::rk4Interval(m.sys, *m.ws2, *m.b2, m.x2, m.u2, m.h, m.substeps);
+  Eigen::Matrix<double, kMaxExactInputs, kMaxExactInputs> acc;
+  acc.setZero();
+  for (int r = 0; r < nx; ++r) acc += lambda[r] * m.x2[r].H;
+  H = acc.topLeftCorner(nx + nu, nx + nu);
+}
+
+void SatelliteShootingModel::outputCurvature(const VectorXd& x, const VectorXd& w, MatrixXd& H) {
+  Impl& m = *impl_;
+  if (!supportsExactHessian()) throw std::invalid_argument("exact Hessian: expected nx + nu <= 12");
+  m.ensureSecondOrder();
+  const int nv = m.sys.dofs(), nx = this->nx();
+  for (int i = 0; i < nv; ++i) {
+    m.q2[i] = T2::variable(x[i], i);
+    m.v2[i] = T2::variable(x[nv + i], nv + i);
+  }
+  const detail::V2<T2> ve = detail::endEffectorVelocity(m.sys, *m.ws2, m.q2, m.v2);  // also fills the frames
+  const detail::V2<T2>& ee = m.ws2->fr.ee;
+  Eigen::Matrix<double, kMaxExactInputs, kMaxExactInputs> acc = w[0] * ee[0].H + w[1] * ee[1].H;
+  if (m.need_velocity) acc += w[2] * ve[0].H + w[3] * ve[1].H;
+  H = acc.topLeftCorner(nx, nx);
+}
+
 // ---------------------------------------------------------------------------------------
 // The controller.
 
@@ -118,7 +166,18 @@ NmpcController::NmpcController(const SystemParams& model, const ControllerSpec& 
   const bool need_velocity = w.ee_velocity.maxCoeff() > 0;
   model_ = std::make_unique<SatelliteShootingModel>(model, spec.horizon / spec.intervals, spec.solver.substeps,
                                                     need_velocity);
-  solver_ = makeIpoptSolver(spec.solver.hessian == "exact" ? HessianKind::Exact : HessianKind::GaussNewton);
+  if (spec.solver.hessian == "exact") {
+    if (!model_->supportsExactHessian())
+      throw InputError("controller.solver.hessian: \"exact\" is available for up to two links (nx + nu <= 12), got " +
+                       std::to_string(model_->nx() + model_->nu()) + "; use \"gauss_newton\"");
+    SatelliteShootingModel* m = model_.get();
+    solver_ = makeIpoptSolver(
+        HessianKind::Exact,
+        [m](const VectorXd& x, const VectorXd& u, const VectorXd& l, MatrixXd& H) { m->stepCurvature(x, u, l, H); },
+        [m](const VectorXd& x, const VectorXd& w, MatrixXd& H) { m->outputCurvature(x, w, H); });
+  } else {
+    solver_ = makeIpoptSolver(HessianKind::GaussNewton);
+  }
   reset();
 }
 

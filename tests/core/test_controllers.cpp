@@ -327,3 +327,60 @@ TEST(PaperFindings, MsacTunedForAccuracyReachesTheTorqueLimit) {
   EXPECT_NEAR(m.max_abs_torque_Nm.maxCoeff(), s.system.torque_limit.maxCoeff(), 1e-9);
   EXPECT_LT(m.rms_error_m, 0.1e-3);
 }
+
+TEST(Ocp, ExactHessianEqualsFiniteDifferencesOfTheLagrangianGradient) {
+  const Scenario s = paperForTests();
+  SatelliteShootingModel model(s.system, 0.05, 1, true);
+  const int N = 4, nx = model.nx(), nu = model.nu();
+  OcpProblem p;
+  p.model = &model;
+  p.N = N;
+  p.x0 = VectorXd::Zero(nx);
+  p.x0 << s.initial.q, s.initial.v;
+  p.y_ref.assign(N + 1, VectorXd::Zero(model.ny()));
+  p.wy.assign(N + 1, VectorXd::Constant(model.ny(), 0.9));
+  for (int k = 1; k <= N; ++k) p.y_ref[k].head<2>() = endEffector(s.system, s.initial.q) + Vector2d(-0.05 * k, 0.01 * k);
+  p.wu = VectorXd::Constant(nu, 0.01);
+  p.wdu = VectorXd::Constant(nu, 0.02);
+  p.u_ref.assign(N, VectorXd::Zero(nu));
+  p.u_prev = VectorXd::Zero(nu);
+  p.u_min = -s.system.torque_limit;
+  p.u_max = s.system.torque_limit;
+  auto sc = [&](const VectorXd& x, const VectorXd& u, const VectorXd& l, MatrixXd& H) { model.stepCurvature(x, u, l, H); };
+  auto oc = [&](const VectorXd& x, const VectorXd& w, MatrixXd& H) { model.outputCurvature(x, w, H); };
+  const int n = ocp::variables(N, nx, nu);
+  const VectorXd z = randomVector(n, 700, 0.3) + VectorXd::Constant(n, 0.2);
+  const VectorXd lambda = randomVector(N * nx, 701);
+  const NlpEvaluation e = evaluateShootingNlp(p, z, lambda, HessianKind::Exact, sc, oc);
+  auto gradL = [&](const VectorXd& zz) {
+    const NlpEvaluation ee = evaluateShootingNlp(p, zz, lambda);
+    return VectorXd(ee.grad + ee.jac.transpose() * lambda);
+  };
+  const double h = 1e-6;
+  MatrixXd Hfd(n, n);
+  for (int i = 0; i < n; ++i) {
+    VectorXd zp = z, zm = z;
+    zp[i] += h;
+    zm[i] -= h;
+    Hfd.col(i) = (gradL(zp) - gradL(zm)) / (2 * h);
+  }
+  Hfd = 0.5 * (Hfd + Hfd.transpose());
+  // The fixed initial state's rows do not matter to the solver; compare the rest.
+  const MatrixXd A = e.hess.bottomRightCorner(n - nx, n - nx), B = Hfd.bottomRightCorner(n - nx, n - nx);
+  EXPECT_LT((A - B).cwiseAbs().maxCoeff(), 1e-5 * (1 + B.cwiseAbs().maxCoeff()));
+  // And it differs from Gauss-Newton, which leaves the constraints' curvature out.
+  const NlpEvaluation gn = evaluateShootingNlp(p, z, lambda);
+  EXPECT_GT((gn.hess - e.hess).cwiseAbs().maxCoeff(), 1e-3);
+}
+
+TEST(Nmpc, ExactHessianTracksTheSquareLikeGaussNewton) {
+  Scenario s = paperForTests();
+  s.simulation.duration = 6.0;
+  Simulation gn(s);
+  gn.run();
+  s.controller.solver.hessian = "exact";
+  Simulation ex(s);
+  ex.run();
+  EXPECT_EQ(ex.metrics().failures, 0);
+  EXPECT_NEAR(ex.metrics().rms_error_m, gn.metrics().rms_error_m, 0.1 * gn.metrics().rms_error_m);
+}

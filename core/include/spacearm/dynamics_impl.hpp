@@ -240,6 +240,41 @@ V3<S> spatialMomentum(const SystemParams& sys, Workspace<S>& ws, const Q& q, con
   return h;
 }
 
+/// Buffers of one RK4 interval for scalar S.
+template <typename S>
+struct Rk4Buffers {
+  Vec<S> q, v, a1, a2, a3, a4, v2, v3, v4, qs;
+  explicit Rk4Buffers(int nv = 0) { resize(nv); }
+  void resize(int nv) {
+    for (Vec<S>* p : {&q, &v, &a1, &a2, &a3, &a4, &v2, &v3, &v4, &qs}) p->resize(nv);
+  }
+};
+
+/// One shooting interval: x = [q; v] ← RK4 over `substeps` steps of h/substeps with the
+/// torque u held (paper eq. 15), for any scalar.
+template <typename S, typename U>
+void rk4Interval(const SystemParams& sys, Workspace<S>& ws, Rk4Buffers<S>& b, Vec<S>& x, const U& u, double h,
+                 int substeps) {
+  const int nv = sys.dofs();
+  const double dt = h / substeps;
+  for (int s = 0; s < substeps; ++s) {
+    b.q = x.head(nv);
+    b.v = x.tail(nv);
+    forwardDynamics(sys, ws, b.q, b.v, u, b.a1);
+    b.qs = b.q + (0.5 * dt) * b.v;
+    b.v2 = b.v + (0.5 * dt) * b.a1;
+    forwardDynamics(sys, ws, b.qs, b.v2, u, b.a2);
+    b.qs = b.q + (0.5 * dt) * b.v2;
+    b.v3 = b.v + (0.5 * dt) * b.a2;
+    forwardDynamics(sys, ws, b.qs, b.v3, u, b.a3);
+    b.qs = b.q + dt * b.v3;
+    b.v4 = b.v + dt * b.a3;
+    forwardDynamics(sys, ws, b.qs, b.v4, u, b.a4);
+    x.head(nv) += (dt / 6.0) * (b.v + 2.0 * b.v2 + 2.0 * b.v3 + b.v4);
+    x.tail(nv) += (dt / 6.0) * (b.a1 + 2.0 * b.a2 + 2.0 * b.a3 + b.a4);
+  }
+}
+
 /// End-effector velocity: the last link's twist at the tip, v_O + ω k × r_ee.
 template <typename S, typename Q, typename V>
 V2<S> endEffectorVelocity(const SystemParams& sys, Workspace<S>& ws, const Q& q, const V& v) {

@@ -24,6 +24,14 @@ class SatelliteShootingModel : public ShootingModel {
   void step(const VectorXd& x, const VectorXd& u, VectorXd& next, MatrixXd* Fx, MatrixXd* Fu) override;
   void output(const VectorXd& x, VectorXd& y, MatrixXd& Jy) override;
 
+  /// Exact second derivatives, by second-order AD (up to nx + nu = 12: two links).
+  static constexpr int kMaxExactInputs = 12;
+  bool supportsExactHessian() const { return nx() + nu() <= kMaxExactInputs; }
+  /// H = ∇²_{(x,u)} (λᵀ F(x, u)), (nx+nu) x (nx+nu).
+  void stepCurvature(const VectorXd& x, const VectorXd& u, const VectorXd& lambda, MatrixXd& H);
+  /// H = Σ_i w_i ∇²_x y_i(x) for the weighted errors w (ny): only r_ee and v_ee are curved.
+  void outputCurvature(const VectorXd& x, const VectorXd& weighted_error, MatrixXd& H);
+
  private:
   struct Impl;
   std::unique_ptr<Impl> impl_;
