@@ -11,5 +11,4 @@ target_include_directories(spacearm_render
   PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/../include>
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(spacearm_render PUBLIC spacearm::core PRIVATE PkgConfig::OSMESA ZLIB::ZLIB)
-target_compile_definitions(spacearm_render PRIVATE GL_GLEXT_PROTOTYPES)
 set_target_properties(spacearm_render PROPERTIES POSITION_INDEPENDENT_CODE ON)

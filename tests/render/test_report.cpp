@@ -273,3 +273,16 @@ TEST(Report, UnwritableFolderIsInputErrorAndLeavesNothing) {
   EXPECT_THROW(writeReport((base / "x").string(), shortSc, {}), InputError);
   EXPECT_FALSE(fs::exists(base / "x"));
 }
+
+TEST(Report, RunThatNeverStartedStillGivesAReport) {
+  Scenario sc = paper();
+  Simulation idle(sc, std::make_unique<EePd>(sc.system, 400, 40));
+  Scenario shortSc = sc;
+  shortSc.simulation.duration = 2.0;
+  Simulation ran(shortSc, std::make_unique<EePd>(sc.system, 400, 40));
+  ran.run();
+  const fs::path dir = freshDir("report_idle");
+  const ReportFiles files = writeReport(dir.string(), sc, {{"idle", &idle}, {"ran", &ran}});
+  EXPECT_EQ(countPages(slurp(files.pdf)), files.pdf_pages);
+  EXPECT_NE(slurp(files.html).find("no (stopped)"), std::string::npos);
+}

@@ -14,6 +14,7 @@
 #include <cstdio>
 #include <limits>
 #include <stdexcept>
+#include <type_traits>
 
 namespace spacearm::render {
 
@@ -257,6 +258,112 @@ class SceneBuilder {
   double scale_, u_;
 };
 
+/// OpenGL entry points, fetched from OSMesa itself: a process that also links a system
+/// libGL (the GUI) would otherwise bind these names to that library's dispatch.
+struct GlApi {
+  PFNGLATTACHSHADERPROC AttachShader = nullptr;
+  PFNGLBINDBUFFERPROC BindBuffer = nullptr;
+  PFNGLBINDFRAMEBUFFERPROC BindFramebuffer = nullptr;
+  PFNGLBINDRENDERBUFFERPROC BindRenderbuffer = nullptr;
+  PFNGLBINDVERTEXARRAYPROC BindVertexArray = nullptr;
+  PFNGLBLENDFUNCSEPARATEPROC BlendFuncSeparate = nullptr;
+  PFNGLBLITFRAMEBUFFERPROC BlitFramebuffer = nullptr;
+  PFNGLBUFFERDATAPROC BufferData = nullptr;
+  PFNGLCHECKFRAMEBUFFERSTATUSPROC CheckFramebufferStatus = nullptr;
+  decltype(&::glClear) Clear = nullptr;
+  decltype(&::glClearColor) ClearColor = nullptr;
+  PFNGLCOMPILESHADERPROC CompileShader = nullptr;
+  PFNGLCREATEPROGRAMPROC CreateProgram = nullptr;
+  PFNGLCREATESHADERPROC CreateShader = nullptr;
+  PFNGLDELETEBUFFERSPROC DeleteBuffers = nullptr;
+  PFNGLDELETEFRAMEBUFFERSPROC DeleteFramebuffers = nullptr;
+  PFNGLDELETEPROGRAMPROC DeleteProgram = nullptr;
+  PFNGLDELETERENDERBUFFERSPROC DeleteRenderbuffers = nullptr;
+  PFNGLDELETESHADERPROC DeleteShader = nullptr;
+  PFNGLDELETEVERTEXARRAYSPROC DeleteVertexArrays = nullptr;
+  decltype(&::glDisable) Disable = nullptr;
+  decltype(&::glDrawArrays) DrawArrays = nullptr;
+  decltype(&::glEnable) Enable = nullptr;
+  PFNGLENABLEVERTEXATTRIBARRAYPROC EnableVertexAttribArray = nullptr;
+  decltype(&::glFinish) Finish = nullptr;
+  PFNGLFRAMEBUFFERRENDERBUFFERPROC FramebufferRenderbuffer = nullptr;
+  PFNGLGENBUFFERSPROC GenBuffers = nullptr;
+  PFNGLGENFRAMEBUFFERSPROC GenFramebuffers = nullptr;
+  PFNGLGENRENDERBUFFERSPROC GenRenderbuffers = nullptr;
+  PFNGLGENVERTEXARRAYSPROC GenVertexArrays = nullptr;
+  decltype(&::glGetError) GetError = nullptr;
+  decltype(&::glGetIntegerv) GetIntegerv = nullptr;
+  PFNGLGETPROGRAMIVPROC GetProgramiv = nullptr;
+  PFNGLGETSHADERINFOLOGPROC GetShaderInfoLog = nullptr;
+  PFNGLGETSHADERIVPROC GetShaderiv = nullptr;
+  PFNGLGETUNIFORMLOCATIONPROC GetUniformLocation = nullptr;
+  PFNGLLINKPROGRAMPROC LinkProgram = nullptr;
+  decltype(&::glPixelStorei) PixelStorei = nullptr;
+  decltype(&::glReadPixels) ReadPixels = nullptr;
+  PFNGLRENDERBUFFERSTORAGEPROC RenderbufferStorage = nullptr;
+  PFNGLRENDERBUFFERSTORAGEMULTISAMPLEPROC RenderbufferStorageMultisample = nullptr;
+  PFNGLSHADERSOURCEPROC ShaderSource = nullptr;
+  PFNGLUNIFORM2FPROC Uniform2f = nullptr;
+  PFNGLUSEPROGRAMPROC UseProgram = nullptr;
+  PFNGLVERTEXATTRIBPOINTERPROC VertexAttribPointer = nullptr;
+  decltype(&::glViewport) Viewport = nullptr;
+
+  void load() {
+    bool ok = true;
+    auto get = [&ok](auto& fn, const char* name) {
+      fn = reinterpret_cast<std::remove_reference_t<decltype(fn)>>(OSMesaGetProcAddress(name));
+      ok &= fn != nullptr;
+    };
+    get(AttachShader, "glAttachShader");
+    get(BindBuffer, "glBindBuffer");
+    get(BindFramebuffer, "glBindFramebuffer");
+    get(BindRenderbuffer, "glBindRenderbuffer");
+    get(BindVertexArray, "glBindVertexArray");
+    get(BlendFuncSeparate, "glBlendFuncSeparate");
+    get(BlitFramebuffer, "glBlitFramebuffer");
+    get(BufferData, "glBufferData");
+    get(CheckFramebufferStatus, "glCheckFramebufferStatus");
+    get(Clear, "glClear");
+    get(ClearColor, "glClearColor");
+    get(CompileShader, "glCompileShader");
+    get(CreateProgram, "glCreateProgram");
+    get(CreateShader, "glCreateShader");
+    get(DeleteBuffers, "glDeleteBuffers");
+    get(DeleteFramebuffers, "glDeleteFramebuffers");
+    get(DeleteProgram, "glDeleteProgram");
+    get(DeleteRenderbuffers, "glDeleteRenderbuffers");
+    get(DeleteShader, "glDeleteShader");
+    get(DeleteVertexArrays, "glDeleteVertexArrays");
+    get(Disable, "glDisable");
+    get(DrawArrays, "glDrawArrays");
+    get(Enable, "glEnable");
+    get(EnableVertexAttribArray, "glEnableVertexAttribArray");
+    get(Finish, "glFinish");
+    get(FramebufferRenderbuffer, "glFramebufferRenderbuffer");
+    get(GenBuffers, "glGenBuffers");
+    get(GenFramebuffers, "glGenFramebuffers");
+    get(GenRenderbuffers, "glGenRenderbuffers");
+    get(GenVertexArrays, "glGenVertexArrays");
+    get(GetError, "glGetError");
+    get(GetIntegerv, "glGetIntegerv");
+    get(GetProgramiv, "glGetProgramiv");
+    get(GetShaderInfoLog, "glGetShaderInfoLog");
+    get(GetShaderiv, "glGetShaderiv");
+    get(GetUniformLocation, "glGetUniformLocation");
+    get(LinkProgram, "glLinkProgram");
+    get(PixelStorei, "glPixelStorei");
+    get(ReadPixels, "glReadPixels");
+    get(RenderbufferStorage, "glRenderbufferStorage");
+    get(RenderbufferStorageMultisample, "glRenderbufferStorageMultisample");
+    get(ShaderSource, "glShaderSource");
+    get(Uniform2f, "glUniform2f");
+    get(UseProgram, "glUseProgram");
+    get(VertexAttribPointer, "glVertexAttribPointer");
+    get(Viewport, "glViewport");
+    if (!ok) throw std::runtime_error("OSMesa lacks an OpenGL 3.3 entry point");
+  }
+};
+
 const char* kVertexShader = R"(#version 330 core
 layout(location = 0) in vec2 pos;
 layout(location = 1) in vec4 col;
@@ -274,16 +381,16 @@ out vec4 frag;
 void main() { frag = vcol; }
 )";
 
-GLuint compile(GLenum type, const char* src) {
-  GLuint s = glCreateShader(type);
-  glShaderSource(s, 1, &src, nullptr);
-  glCompileShader(s);
+GLuint compile(const GlApi& gl, GLenum type, const char* src) {
+  GLuint s = gl.CreateShader(type);
+  gl.ShaderSource(s, 1, &src, nullptr);
+  gl.CompileShader(s);
   GLint ok = 0;
-  glGetShaderiv(s, GL_COMPILE_STATUS, &ok);
+  gl.GetShaderiv(s, GL_COMPILE_STATUS, &ok);
   if (!ok) {
     char log[1024] = {0};
-    glGetShaderInfoLog(s, sizeof log, nullptr, log);
-    glDeleteShader(s);
+    gl.GetShaderInfoLog(s, sizeof log, nullptr, log);
+    gl.DeleteShader(s);
     throw std::runtime_error(std::string("shader compilation failed: ") + log);
   }
   return s;
@@ -293,6 +400,7 @@ GLuint compile(GLenum type, const char* src) {
 
 struct OffscreenRenderer::Impl {
   int w = 0, h = 0, samples = 0;
+  GlApi gl;
   OSMesaContext ctx = nullptr;
   std::vector<std::uint8_t> buffer;  // OSMesa's own colour buffer (unused for drawing)
   GLuint program = 0, vao = 0, vbo = 0;
@@ -312,104 +420,105 @@ struct OffscreenRenderer::Impl {
     if (!ctx) throw std::runtime_error("OSMesa could not create an OpenGL 3.3 core context");
     buffer.assign(static_cast<std::size_t>(w) * h * 4, 0);
     makeCurrent();
-    GLuint vs = compile(GL_VERTEX_SHADER, kVertexShader), fs = compile(GL_FRAGMENT_SHADER, kFragmentShader);
-    program = glCreateProgram();
-    glAttachShader(program, vs);
-    glAttachShader(program, fs);
-    glLinkProgram(program);
-    glDeleteShader(vs);
-    glDeleteShader(fs);
+    gl.load();
+    GLuint vs = compile(gl, GL_VERTEX_SHADER, kVertexShader), fs = compile(gl, GL_FRAGMENT_SHADER, kFragmentShader);
+    program = gl.CreateProgram();
+    gl.AttachShader(program, vs);
+    gl.AttachShader(program, fs);
+    gl.LinkProgram(program);
+    gl.DeleteShader(vs);
+    gl.DeleteShader(fs);
     GLint ok = 0;
-    glGetProgramiv(program, GL_LINK_STATUS, &ok);
+    gl.GetProgramiv(program, GL_LINK_STATUS, &ok);
     if (!ok) throw std::runtime_error("shader program link failed");
-    sizeLoc = glGetUniformLocation(program, "size");
+    sizeLoc = gl.GetUniformLocation(program, "size");
 
-    glGenVertexArrays(1, &vao);
-    glBindVertexArray(vao);
-    glGenBuffers(1, &vbo);
-    glBindBuffer(GL_ARRAY_BUFFER, vbo);
-    glEnableVertexAttribArray(0);
-    glVertexAttribPointer(0, 2, GL_FLOAT, GL_FALSE, 6 * sizeof(float), nullptr);
-    glEnableVertexAttribArray(1);
-    glVertexAttribPointer(1, 4, GL_FLOAT, GL_FALSE, 6 * sizeof(float), reinterpret_cast<void*>(2 * sizeof(float)));
+    gl.GenVertexArrays(1, &vao);
+    gl.BindVertexArray(vao);
+    gl.GenBuffers(1, &vbo);
+    gl.BindBuffer(GL_ARRAY_BUFFER, vbo);
+    gl.EnableVertexAttribArray(0);
+    gl.VertexAttribPointer(0, 2, GL_FLOAT, GL_FALSE, 6 * sizeof(float), nullptr);
+    gl.EnableVertexAttribArray(1);
+    gl.VertexAttribPointer(1, 4, GL_FLOAT, GL_FALSE, 6 * sizeof(float), reinterpret_cast<void*>(2 * sizeof(float)));
 
     GLint maxSamples = 0;
-    glGetIntegerv(GL_MAX_SAMPLES, &maxSamples);
+    gl.GetIntegerv(GL_MAX_SAMPLES, &maxSamples);
     samples = std::clamp(maxSamples, 0, 8);
 
-    glGenRenderbuffers(1, &colour);
-    glBindRenderbuffer(GL_RENDERBUFFER, colour);
-    glRenderbufferStorage(GL_RENDERBUFFER, GL_RGBA8, w, h);
-    glGenFramebuffers(1, &fbo);
-    glBindFramebuffer(GL_FRAMEBUFFER, fbo);
-    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, colour);
-    if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
+    gl.GenRenderbuffers(1, &colour);
+    gl.BindRenderbuffer(GL_RENDERBUFFER, colour);
+    gl.RenderbufferStorage(GL_RENDERBUFFER, GL_RGBA8, w, h);
+    gl.GenFramebuffers(1, &fbo);
+    gl.BindFramebuffer(GL_FRAMEBUFFER, fbo);
+    gl.FramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, colour);
+    if (gl.CheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
       throw std::runtime_error("off-screen framebuffer incomplete");
     if (samples > 1) {
-      glGenRenderbuffers(1, &msColour);
-      glBindRenderbuffer(GL_RENDERBUFFER, msColour);
-      glRenderbufferStorageMultisample(GL_RENDERBUFFER, samples, GL_RGBA8, w, h);
-      glGenFramebuffers(1, &msFbo);
-      glBindFramebuffer(GL_FRAMEBUFFER, msFbo);
-      glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, msColour);
-      if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE) {
+      gl.GenRenderbuffers(1, &msColour);
+      gl.BindRenderbuffer(GL_RENDERBUFFER, msColour);
+      gl.RenderbufferStorageMultisample(GL_RENDERBUFFER, samples, GL_RGBA8, w, h);
+      gl.GenFramebuffers(1, &msFbo);
+      gl.BindFramebuffer(GL_FRAMEBUFFER, msFbo);
+      gl.FramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, msColour);
+      if (gl.CheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE) {
         // Fall back to no multisampling rather than failing.
-        glDeleteFramebuffers(1, &msFbo);
-        glDeleteRenderbuffers(1, &msColour);
+        gl.DeleteFramebuffers(1, &msFbo);
+        gl.DeleteRenderbuffers(1, &msColour);
         msFbo = msColour = 0;
         samples = 0;
       }
     }
-    if (glGetError() != GL_NO_ERROR) throw std::runtime_error("OpenGL setup failed");
+    if (gl.GetError() != GL_NO_ERROR) throw std::runtime_error("OpenGL setup failed");
   }
 
   ~Impl() {
     if (!ctx) return;
     if (OSMesaMakeCurrent(ctx, buffer.data(), GL_UNSIGNED_BYTE, w, h)) {
-      if (msFbo) glDeleteFramebuffers(1, &msFbo);
-      if (msColour) glDeleteRenderbuffers(1, &msColour);
-      if (fbo) glDeleteFramebuffers(1, &fbo);
-      if (colour) glDeleteRenderbuffers(1, &colour);
-      if (vbo) glDeleteBuffers(1, &vbo);
-      if (vao) glDeleteVertexArrays(1, &vao);
-      if (program) glDeleteProgram(program);
+      if (msFbo) gl.DeleteFramebuffers(1, &msFbo);
+      if (msColour) gl.DeleteRenderbuffers(1, &msColour);
+      if (fbo) gl.DeleteFramebuffers(1, &fbo);
+      if (colour) gl.DeleteRenderbuffers(1, &colour);
+      if (vbo) gl.DeleteBuffers(1, &vbo);
+      if (vao) gl.DeleteVertexArrays(1, &vao);
+      if (program) gl.DeleteProgram(program);
     }
     OSMesaDestroyContext(ctx);
   }
 
   Image draw(const Mesh& mesh, std::uint32_t background) {
     makeCurrent();
-    glBindFramebuffer(GL_FRAMEBUFFER, msFbo ? msFbo : fbo);
-    glViewport(0, 0, w, h);
+    gl.BindFramebuffer(GL_FRAMEBUFFER, msFbo ? msFbo : fbo);
+    gl.Viewport(0, 0, w, h);
     const auto bg = rgba(background);
-    glClearColor(bg.r, bg.g, bg.b, 1.0f);
-    glClear(GL_COLOR_BUFFER_BIT);
-    glEnable(GL_BLEND);
-    glBlendFuncSeparate(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA, GL_ONE, GL_ONE_MINUS_SRC_ALPHA);
-    glDisable(GL_DEPTH_TEST);
-    glDisable(GL_CULL_FACE);
-    glUseProgram(program);
-    glUniform2f(sizeLoc, static_cast<float>(w), static_cast<float>(h));
-    glBindVertexArray(vao);
-    glBindBuffer(GL_ARRAY_BUFFER, vbo);
-    glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(mesh.data().size() * sizeof(float)), mesh.data().data(),
+    gl.ClearColor(bg.r, bg.g, bg.b, 1.0f);
+    gl.Clear(GL_COLOR_BUFFER_BIT);
+    gl.Enable(GL_BLEND);
+    gl.BlendFuncSeparate(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA, GL_ONE, GL_ONE_MINUS_SRC_ALPHA);
+    gl.Disable(GL_DEPTH_TEST);
+    gl.Disable(GL_CULL_FACE);
+    gl.UseProgram(program);
+    gl.Uniform2f(sizeLoc, static_cast<float>(w), static_cast<float>(h));
+    gl.BindVertexArray(vao);
+    gl.BindBuffer(GL_ARRAY_BUFFER, vbo);
+    gl.BufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(mesh.data().size() * sizeof(float)), mesh.data().data(),
                  GL_STREAM_DRAW);
-    glDrawArrays(GL_TRIANGLES, 0, static_cast<GLsizei>(mesh.vertices()));
+    gl.DrawArrays(GL_TRIANGLES, 0, static_cast<GLsizei>(mesh.vertices()));
     if (msFbo) {
-      glBindFramebuffer(GL_READ_FRAMEBUFFER, msFbo);
-      glBindFramebuffer(GL_DRAW_FRAMEBUFFER, fbo);
-      glBlitFramebuffer(0, 0, w, h, 0, 0, w, h, GL_COLOR_BUFFER_BIT, GL_NEAREST);
+      gl.BindFramebuffer(GL_READ_FRAMEBUFFER, msFbo);
+      gl.BindFramebuffer(GL_DRAW_FRAMEBUFFER, fbo);
+      gl.BlitFramebuffer(0, 0, w, h, 0, 0, w, h, GL_COLOR_BUFFER_BIT, GL_NEAREST);
     }
-    glBindFramebuffer(GL_READ_FRAMEBUFFER, fbo);
-    glPixelStorei(GL_PACK_ALIGNMENT, 1);
+    gl.BindFramebuffer(GL_READ_FRAMEBUFFER, fbo);
+    gl.PixelStorei(GL_PACK_ALIGNMENT, 1);
     Image im;
     im.width = w;
     im.height = h;
     im.rgba.resize(static_cast<std::size_t>(w) * h * 4);
     std::vector<std::uint8_t> bottomUp(im.rgba.size());
-    glReadPixels(0, 0, w, h, GL_RGBA, GL_UNSIGNED_BYTE, bottomUp.data());
-    glFinish();
-    if (glGetError() != GL_NO_ERROR) throw std::runtime_error("OpenGL drawing failed");
+    gl.ReadPixels(0, 0, w, h, GL_RGBA, GL_UNSIGNED_BYTE, bottomUp.data());
+    gl.Finish();
+    if (gl.GetError() != GL_NO_ERROR) throw std::runtime_error("OpenGL drawing failed");
     const std::size_t stride = static_cast<std::size_t>(w) * 4;
     for (int y = 0; y < h; ++y)
       std::copy_n(&bottomUp[(h - 1 - y) * stride], stride, &im.rgba[y * stride]);

@@ -242,12 +242,18 @@ Table metricsTable(const std::vector<RunData>& runs) {
     std::vector<Cell> cells{{name}};
     std::vector<double> v;
     for (const auto& r : runs) v.push_back(value(r));
-    double best = better < 0 ? *std::min_element(v.begin(), v.end()) : *std::max_element(v.begin(), v.end());
-    const double worst = better < 0 ? *std::max_element(v.begin(), v.end()) : *std::min_element(v.begin(), v.end());
+    const std::size_t bi = better < 0 ? std::min_element(v.begin(), v.end()) - v.begin()
+                                      : std::max_element(v.begin(), v.end()) - v.begin();
+    const double best = v[bi];
+    std::vector<std::string> shown;
+    for (std::size_t i = 0; i < runs.size(); ++i) shown.push_back(text(runs[i], v[i]));
+    // The best, and whatever ties with it as printed or within 1%; nothing when all tie.
+    auto ties = [&](std::size_t i) { return shown[i] == shown[bi] || std::abs(v[i] - best) <= 0.01 * std::abs(best); };
+    bool allTie = true;
+    for (std::size_t i = 0; i < runs.size(); ++i) allTie &= ties(i);
     for (std::size_t i = 0; i < runs.size(); ++i) {
-      Cell c{text(runs[i], v[i])};
-      if (compare && better != 0 && std::abs(best - worst) > 1e-12 * std::max(1.0, std::abs(best)) &&
-          std::abs(v[i] - best) <= 1e-9 * std::max(1.0, std::abs(best))) {
+      Cell c{shown[i]};
+      if (compare && better != 0 && !allTie && ties(i)) {
         c.colour = kGood;
         c.bold = true;
       }
