@@ -259,6 +259,9 @@ TEST(Report, UnwritableFolderIsInputErrorAndLeavesNothing) {
   fs::create_directories(base);
   // A folder below a regular file cannot be made.
   std::ofstream(base / "file") << "x";
+  EXPECT_THROW(checkReportDir((base / "file" / "out").string()), InputError);
+  EXPECT_NO_THROW(checkReportDir((base / "new" / "deeper").string()));
+  EXPECT_FALSE(fs::exists(base / "new"));
   EXPECT_THROW(writeReport((base / "file" / "out").string(), shortSc, {{"PD", &sim}}), InputError);
   // A report.pdf that is a folder: the PDF cannot be put in place, and the HTML must not
   // be left alone either.

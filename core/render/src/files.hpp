@@ -29,6 +29,9 @@ void writeAtomic(const std::string& path, const std::string& contents);
 /// Makes sure `dir` exists (creating it and its parents) and can be written. Throws
 /// InputError naming the folder. Returns the folders it created, deepest last.
 std::vector<std::string> prepareOutputDir(const std::string& dir);
+/// Throws InputError unless `dir` is a writable folder or could be created as one (its
+/// nearest existing ancestor is a writable folder). Creates nothing.
+void checkCreatableDir(const std::string& dir);
 /// Throws InputError if a file could not be created at `path` (its folder is missing or
 /// not writable, or `path` is a folder).
 void checkWritableFile(const std::string& path);

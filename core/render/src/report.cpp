@@ -1108,6 +1108,8 @@ std::string utcNow() {
 
 }  // namespace
 
+void checkReportDir(const std::string& dir) { checkCreatableDir(dir); }
+
 ReportFiles writeReport(const std::string& dir, const Scenario& scenario, const std::vector<ReportRun>& runs) {
   if (runs.empty()) throw InputError("report: no runs to report");
   for (const auto& r : runs)

@@ -39,6 +39,10 @@ struct ReportFiles {
   int pdf_pages = 0;  ///< pages in report.pdf
 };
 
+/// Throws InputError unless writeReport could write into `dir` (an existing writable
+/// folder, or one that can be created). Creates nothing: call it before long simulations.
+void checkReportDir(const std::string& dir);
+
 /// Writes report.html (self-contained: inline SVG plots, snapshots as data: URIs, a link to
 /// report.pdf) and report.pdf (A4, vector plots) into `dir`, created if missing: the
 /// scenario's parameters, a summary of which run tracked best and whose torques reached
