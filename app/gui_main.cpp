@@ -1,0 +1,118 @@
+// spacearm: the desktop studio. `spacearm [SCENARIO] [--run | --compare] [--designer]`
+#include <spacearm/ui/main_window.hpp>
+#include <spacearm/ui/parameter_editor.hpp>
+#include <spacearm/ui/run_slot.hpp>
+#include <spacearm/ui/scenario_document.hpp>
+#include <spacearm/ui/theme.hpp>
+
+#include <QApplication>
+#include <QCommandLineParser>
+#include <QFile>
+#include <QSettings>
+#include <QTimer>
+
+#include <cstdio>
+#include <memory>
+
+namespace {
+
+// Writes `path` (empty content) once the window has shown the state asked for, so a script
+// can take a screenshot of the real window at a known moment.
+void signalReady(const QString& path, int delay_ms) {
+  if (path.isEmpty()) return;
+  QTimer::singleShot(delay_ms, [path] {
+    QFile f(path);
+    if (f.open(QIODevice::WriteOnly)) f.write("ready\n");
+  });
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  QApplication app(argc, argv);
+  QApplication::setOrganizationName(QStringLiteral("spacearm"));
+  QApplication::setApplicationName(QStringLiteral("spacearm"));
+  QApplication::setApplicationVersion(QStringLiteral("0.1.0"));
+  QApplication::setWindowIcon(QIcon(QStringLiteral(":/icons/spacearm.png")));
+  spacearm::ui::theme::apply(app);
+
+  QCommandLineParser cli;
+  cli.setApplicationDescription(QStringLiteral("Control design studio for a manipulator on a free-floating satellite."));
+  cli.addHelpOption();
+  cli.addVersionOption();
+  cli.addPositionalArgument(QStringLiteral("scenario"), QStringLiteral("Scenario file (default: the paper's square)."),
+                            QStringLiteral("[SCENARIO]"));
+  QCommandLineOption run_opt(QStringLiteral("run"), QStringLiteral("Start the run at once."));
+  QCommandLineOption compare_opt(QStringLiteral("compare"),
+                                 QStringLiteral("Run the scenario's controller against another one (see --against)."));
+  QCommandLineOption against_opt(QStringLiteral("against"),
+                                 QStringLiteral("Controller to compare with: nmpc or msac:<jacobian>."), QStringLiteral("KEY"));
+  QCommandLineOption set_opt(QStringLiteral("set"), QStringLiteral("Override a scenario value, key.path=value (repeatable)."),
+                             QStringLiteral("KEY=VALUE"));
+  QCommandLineOption designer_opt(QStringLiteral("designer"), QStringLiteral("Open on the trajectory designer."));
+  QCommandLineOption speed_opt(QStringLiteral("speed"), QStringLiteral("Simulated time per wall time (0 = as fast as possible)."),
+                               QStringLiteral("FACTOR"));
+  QCommandLineOption settings_opt(QStringLiteral("settings"), QStringLiteral("Keep settings in this INI file."),
+                                  QStringLiteral("FILE"));
+  // For scripted screenshots: pause when the run reaches a time, and write a file once the
+  // window shows the state asked for.
+  QCommandLineOption pause_at_opt(QStringLiteral("pause-at"), QStringLiteral("Pause the run at this time [s]."),
+                                  QStringLiteral("SECONDS"));
+  QCommandLineOption ready_opt(QStringLiteral("ready-file"),
+                               QStringLiteral("Write FILE once the requested state is on screen."), QStringLiteral("FILE"));
+  QCommandLineOption size_opt(QStringLiteral("window-size"), QStringLiteral("Window size WxH."), QStringLiteral("WxH"));
+  pause_at_opt.setFlags(QCommandLineOption::HiddenFromHelp);
+  ready_opt.setFlags(QCommandLineOption::HiddenFromHelp);
+  size_opt.setFlags(QCommandLineOption::HiddenFromHelp);
+  cli.addOptions({run_opt, compare_opt, against_opt, set_opt, designer_opt, speed_opt, settings_opt, pause_at_opt, ready_opt,
+                  size_opt});
+  cli.process(app);
+
+  std::unique_ptr<QSettings> settings;
+  if (cli.isSet(settings_opt)) settings = std::make_unique<QSettings>(cli.value(settings_opt), QSettings::IniFormat);
+  spacearm::ui::MainWindow window(settings.get());
+
+  std::vector<std::string> overrides;
+  for (const QString& s : cli.values(set_opt)) overrides.push_back(s.toStdString());
+  const QStringList args = cli.positionalArguments();
+  QString scenario = args.value(0);
+  if (scenario.isEmpty() && !overrides.empty()) {
+    QString paper;
+    spacearm::ui::defaultScenario(&paper);
+    scenario = paper;
+  }
+  if (!scenario.isEmpty()) {
+    QString error;
+    if (!window.openFile(scenario, &error, overrides)) {
+      std::fprintf(stderr, "spacearm: %s\n", error.toLocal8Bit().constData());
+      return 2;
+    }
+  }
+  if (cli.isSet(against_opt)) window.setCompareWith(cli.value(against_opt));
+  if (cli.isSet(speed_opt)) window.setPace(cli.value(speed_opt).toDouble());
+  if (cli.isSet(size_opt)) {
+    const QStringList wh = cli.value(size_opt).split(QLatin1Char('x'));
+    if (wh.size() == 2) window.resize(wh[0].toInt(), wh[1].toInt());
+  }
+  window.show();
+
+  const QString ready = cli.value(ready_opt);
+  if (cli.isSet(pause_at_opt)) {
+    const double t = cli.value(pause_at_opt).toDouble();
+    for (int i = 0; i < 2; ++i) window.lane(i)->setPauseAt(t);
+    QObject::connect(&window, &spacearm::ui::MainWindow::runPaused, &window, [ready] { signalReady(ready, 1200); });
+  }
+  if (cli.isSet(designer_opt)) {
+    window.showDesigner();
+    if (!cli.isSet(run_opt) && !cli.isSet(compare_opt)) signalReady(ready, 2500);
+  }
+  if (cli.isSet(run_opt) || cli.isSet(compare_opt)) {
+    if (!cli.isSet(pause_at_opt))
+      QObject::connect(&window, &spacearm::ui::MainWindow::runsFinished, &window, [ready] { signalReady(ready, 1200); });
+    const bool compare = cli.isSet(compare_opt);
+    QTimer::singleShot(300, &window, [&window, compare] { compare ? window.compare() : window.run(); });
+  } else if (!cli.isSet(designer_opt)) {
+    signalReady(ready, 2000);
+  }
+  return app.exec();
+}

@@ -1,0 +1,157 @@
+// The trajectory designer: adding and dragging a waypoint changes the reference; undo
+// restores it; obstacles are placed, moved and deleted; presets apply.
+#include "ui_test_support.hpp"
+
+#include <spacearm/dynamics.hpp>
+#include <spacearm/ui/designer_canvas.hpp>
+#include <spacearm/ui/parameter_editor.hpp>
+#include <spacearm/ui/trajectory_designer.hpp>
+
+#include <QUndoStack>
+#include <qcustomplot.h>
+
+using namespace spacearm;
+using namespace spacearm::ui;
+
+namespace {
+
+QPoint px(const DesignerCanvas* c, const Vector2d& p) { return c->toScreen(p).toPoint(); }
+
+void drag(DesignerCanvas* c, const Vector2d& from, const Vector2d& to) {
+  const QPoint a = px(c, from), b = px(c, to);
+  QTest::mousePress(c, Qt::LeftButton, Qt::NoModifier, a);
+  for (int k = 1; k <= 8; ++k) {
+    const QPoint p = a + (b - a) * k / 8;
+    QMouseEvent move(QEvent::MouseMove, QPointF(p), c->mapToGlobal(QPointF(p)), Qt::NoButton, Qt::LeftButton,
+                     Qt::NoModifier);
+    QApplication::sendEvent(c, &move);
+  }
+  QTest::mouseRelease(c, Qt::LeftButton, Qt::NoModifier, b);
+}
+
+}  // namespace
+
+class TestDesigner : public QObject {
+  Q_OBJECT
+ private Q_SLOTS:
+  void addDragUndoWaypoint() {
+    test::Fixture f(true);
+    QVERIFY(f.w().openFile(test::paperPath()));
+    f.w().showDesigner();
+    DesignerCanvas* canvas = f.w().designer()->canvas();
+    QTRY_VERIFY(canvas->isVisible());
+    canvas->fitReference();
+    QUndoStack* undo = f.doc().undoStack();
+    const Scenario original = f.doc().scenario();
+    QCOMPARE(original.reference.type, std::string("square"));
+    QVERIFY(canvas->reach().has_value());
+    QVERIFY(!canvas->violation().has_value());
+
+    // Add: a click in waypoint mode turns the square into a polyline and appends a point.
+    const Vector2d start = endEffector(original.system, original.initial.q);
+    const Vector2d p = start + Vector2d(-0.05, -0.25);
+    canvas->setMode(DesignerCanvas::Mode::AddWaypoint);
+    QTest::mouseClick(canvas, Qt::LeftButton, Qt::NoModifier, px(canvas, p));
+    const Scenario added = f.doc().scenario();
+    QCOMPARE(added.reference.type, std::string("polyline"));
+    QCOMPARE(int(added.reference.waypoints.size()), 5);  // the square's four corners, then the new point
+    QVERIFY((added.reference.waypoints.back() - p).norm() < 0.01);
+    // The square's timing survives the conversion: the same motion up to the last corner.
+    auto ref_square = makeReference(original);
+    auto ref_added = makeReference(added);
+    for (double t : {2.5, 7.5, 12.5, 17.5})
+      QVERIFY((ref_square->at(t).p - ref_added->at(t).p).norm() < 1e-9);
+    QVERIFY(ref_added->duration() > ref_square->duration());
+    QCOMPARE(f.doc().scenario().simulation.duration, ref_added->duration());  // the run covers it
+
+    // Drag the new waypoint.
+    canvas->setMode(DesignerCanvas::Mode::Select);
+    const int steps_before = undo->index();
+    const Vector2d q = p + Vector2d(0.04, 0.03);
+    drag(canvas, added.reference.waypoints.back(), q);
+    QCOMPARE(undo->index(), steps_before + 1);  // one drag, one undo step
+    const Scenario dragged = f.doc().scenario();
+    QVERIFY((dragged.reference.waypoints.back() - q).norm() < 0.01);
+    auto ref_dragged = makeReference(dragged);
+    const double t_end = ref_dragged->duration() - dragged.reference.hold;
+    QVERIFY((ref_dragged->at(t_end).p - ref_added->at(ref_added->duration()).p).norm() > 0.02);
+
+    // Undo restores the reference step by step.
+    undo->undo();
+    QCOMPARE(QString::fromStdString(scenarioToJson(f.doc().scenario())), QString::fromStdString(scenarioToJson(added)));
+    undo->undo();
+    QCOMPARE(QString::fromStdString(scenarioToJson(f.doc().scenario())), QString::fromStdString(scenarioToJson(original)));
+    QCOMPARE(canvas->scenario().reference.type, std::string("square"));
+    QVERIFY(!f.doc().isModified());
+    undo->redo();
+    undo->redo();
+    QVERIFY((f.doc().scenario().reference.waypoints.back() - q).norm() < 0.01);
+  }
+
+  void deleteWaypointWithTheKeyboard() {
+    test::Fixture f(true);
+    QVERIFY(f.w().openFile(test::paperPath()));
+    f.w().showDesigner();
+    DesignerCanvas* canvas = f.w().designer()->canvas();
+    canvas->fitReference();
+    Scenario s = f.doc().scenario();
+    QVERIFY(DesignerCanvas::toPolyline(s));
+    QVERIFY(f.doc().apply(s, QStringLiteral("to polyline")));
+    const int n = int(f.doc().scenario().reference.waypoints.size());
+    QCOMPARE(n, 4);
+    const Vector2d w1 = f.doc().scenario().reference.waypoints[1];
+    QTest::mouseClick(canvas, Qt::LeftButton, Qt::NoModifier, px(canvas, w1));
+    QCOMPARE(canvas->selection().kind, DesignerCanvas::ItemKind::Waypoint);
+    QCOMPARE(canvas->selection().index, 1);
+    QTest::keyClick(canvas, Qt::Key_Delete);
+    QCOMPARE(int(f.doc().scenario().reference.waypoints.size()), n - 1);
+    f.doc().undoStack()->undo();
+    QCOMPARE(int(f.doc().scenario().reference.waypoints.size()), n);
+  }
+
+  void obstaclesArePlacedMovedAndResized() {
+    test::Fixture f(true);
+    QVERIFY(f.w().openFile(test::paperPath()));
+    f.w().showDesigner();
+    DesignerCanvas* canvas = f.w().designer()->canvas();
+    canvas->fitReference();
+    const Vector2d c(1.25, 0.45);
+    canvas->setMode(DesignerCanvas::Mode::AddObstacle);
+    QTest::mouseClick(canvas, Qt::LeftButton, Qt::NoModifier, px(canvas, c));
+    QCOMPARE(int(f.doc().scenario().reference.planner.obstacles.size()), 1);
+    const Obstacle o = f.doc().scenario().reference.planner.obstacles[0];
+    QVERIFY((o.centre - c).norm() < 0.01);
+    canvas->setMode(DesignerCanvas::Mode::Select);
+    drag(canvas, o.centre, o.centre + Vector2d(0.05, 0));
+    QVERIFY((f.doc().scenario().reference.planner.obstacles[0].centre - (c + Vector2d(0.05, 0))).norm() < 0.01);
+    // Drag the rim outward: the radius grows.
+    const Obstacle moved = f.doc().scenario().reference.planner.obstacles[0];
+    drag(canvas, moved.centre + Vector2d(moved.radius, 0), moved.centre + Vector2d(moved.radius + 0.04, 0));
+    QVERIFY(f.doc().scenario().reference.planner.obstacles[0].radius > moved.radius + 0.03);
+    canvas->deleteSelection();
+    QCOMPARE(int(f.doc().scenario().reference.planner.obstacles.size()), 0);
+  }
+
+  void presetsAndReachWarning() {
+    test::Fixture f(true);
+    f.w().showDesigner();
+    TrajectoryDesigner* d = f.w().designer();
+    d->applyPreset(QStringLiteral("circle"));
+    QCOMPARE(f.doc().scenario().reference.type, std::string("circle"));
+    QVERIFY(d->canvas()->reference());
+    QCOMPARE(f.doc().scenario().simulation.duration, d->canvas()->reference()->duration());
+    d->applyPreset(QStringLiteral("paper_square"));
+    QCOMPARE(f.doc().scenario().reference.type, std::string("square"));
+    QCOMPARE(f.doc().scenario().simulation.duration, 22.0);
+    QVERIFY(!d->canvas()->violation());
+    // Outward (+x first): out of reach soon after the start, and the designer says where.
+    QVERIFY(d->referenceEditor()->commit(QStringLiteral("reference.heading_deg"), QStringLiteral("0")));
+    QVERIFY(d->canvas()->violation().has_value());
+    QVERIFY(d->canvas()->violation()->t < 1.0);
+    // The time-law preview follows the reference.
+    QVERIFY(d->timeLawPlot()->graph(0)->dataCount() > 100);
+  }
+};
+
+QTEST_MAIN(TestDesigner)
+#include "tst_designer.moc"

@@ -1,0 +1,170 @@
+// Two runs overlaid (NMPC against MSAC when NMPC is available, else two MSAC variants) show
+// two series; save then open gives the same scenario; recent files and the unsaved-changes
+// prompt; plots export to PNG and PDF.
+#include "ui_test_support.hpp"
+
+#include <spacearm/ui/metrics_table.hpp>
+#include <spacearm/ui/parameter_editor.hpp>
+#include <spacearm/ui/plot_panel.hpp>
+
+#include <QFileInfo>
+#include <QImage>
+#include <QUndoStack>
+#include <qcustomplot.h>
+
+using namespace spacearm;
+using namespace spacearm::ui;
+
+class TestOverlayFiles : public QObject {
+  Q_OBJECT
+ private Q_SLOTS:
+  void overlayShowsTwoSeries() {
+    test::Fixture f(true);
+    const bool nmpc = test::hasController("nmpc");
+    Scenario s = test::shortScenario(nmpc ? "nmpc" : "msac", nmpc ? 3.0 : 6.0);
+    f.doc().reset(s);
+    f.w().setCompareWith(nmpc ? QStringLiteral("msac:dynamic_inverse") : QStringLiteral("msac:geometric_transpose"));
+    QSignalSpy finished(&f.w(), &MainWindow::runsFinished);
+    f.w().compare();
+    QTRY_COMPARE_WITH_TIMEOUT(finished.count(), 1, 240000);
+    PlotPanel* p = f.w().plots();
+    QCOMPARE(p->seriesCount(), 2);
+    QVERIFY(p->pointCount(0) > 0);
+    QVERIFY(p->pointCount(1) > 0);
+    QCOMPARE(p->pointCount(0), f.w().lane(0)->totalSteps());
+    QCOMPARE(p->pointCount(1), f.w().lane(1)->totalSteps());
+    QVERIFY(p->laneLabel(0) != p->laneLabel(1));
+    qInfo("overlay: %s against %s", qPrintable(p->laneLabel(0)), qPrintable(p->laneLabel(1)));
+    // Both runs are named in the path plot's legend, in different colours.
+    QCustomPlot* xy = p->pathPlot();
+    QStringList names;
+    QList<QColor> colours;
+    for (int i = 0; i < xy->legend->itemCount(); ++i)
+      if (auto* item = qobject_cast<QCPPlottableLegendItem*>(xy->legend->item(i))) {
+        names << item->plottable()->name();
+        colours << item->plottable()->pen().color();
+      }
+    QVERIFY2(names.contains(p->laneLabel(0)), qPrintable(names.join(QLatin1Char('|'))));
+    QVERIFY2(names.contains(p->laneLabel(1)), qPrintable(names.join(QLatin1Char('|'))));
+    QVERIFY(colours[names.indexOf(p->laneLabel(0))] != colours[names.indexOf(p->laneLabel(1))]);
+    QCOMPARE(f.w().metrics()->runCount(), 2);
+    QVERIFY(f.w().metrics()->toCsv().contains(p->laneLabel(1)));
+
+    // Export the four plots.
+    const QString png = f.dir.filePath(QStringLiteral("plots.png"));
+    const QString pdf = f.dir.filePath(QStringLiteral("plots.pdf"));
+    QString error;
+    QVERIFY2(p->exportPng(png, &error), qPrintable(error));
+    QVERIFY2(p->exportPdf(pdf, &error), qPrintable(error));
+    QImage img(png);
+    QCOMPARE(img.size(), QSize(1800, 1200));
+    QFile pf(pdf);
+    QVERIFY(pf.open(QIODevice::ReadOnly));
+    QVERIFY(pf.read(5) == "%PDF-");
+    QVERIFY(QFileInfo(pdf).size() > 5000);
+  }
+
+  void saveThenOpenGivesTheSameScenario() {
+    test::Fixture f(true);
+    QVERIFY(f.w().openFile(test::paperPath()));
+    ParameterEditor* e = f.w().editor();
+    QVERIFY(e->commit(QStringLiteral("controller.horizon"), QStringLiteral("1.5")));
+    QVERIFY(e->commit(QStringLiteral("controller.weights.ee_position.y"), QStringLiteral("25")));
+    QVERIFY(e->commit(QStringLiteral("system.links.1.mass"), QStringLiteral("1.75")));
+    QVERIFY(f.doc().isModified());
+    const QString path = f.dir.filePath(QStringLiteral("tuned.json"));
+    QString error;
+    QVERIFY2(f.w().saveFile(path, &error), qPrintable(error));
+    QVERIFY(!f.doc().isModified());
+    QVERIFY(!f.w().isWindowModified());
+    QVERIFY(!QFileInfo::exists(path + QStringLiteral(".tmp")));
+    const std::string saved = scenarioToJson(f.doc().scenario());
+
+    f.w().newScenario();
+    QCOMPARE(f.doc().scenario().controller.horizon, 1.0);
+    QVERIFY(f.w().openFile(path, &error));
+    QCOMPARE(f.doc().filePath(), QFileInfo(path).absoluteFilePath());
+    QCOMPARE(QString::fromStdString(scenarioToJson(f.doc().scenario())), QString::fromStdString(saved));
+    QCOMPARE(f.doc().scenario().controller.horizon, 1.5);
+    QCOMPARE(f.doc().scenario().system.links[1].mass, 1.75);
+    QVERIFY(!f.doc().isModified());
+    QCOMPARE(f.w().recentFiles().value(0), QFileInfo(path).absoluteFilePath());
+    // Recent files persist in the settings.
+    f.settings->sync();
+    QSettings again(f.settings->fileName(), QSettings::IniFormat);
+    QCOMPARE(again.value(QStringLiteral("files/recent")).toStringList().value(0), QFileInfo(path).absoluteFilePath());
+  }
+
+  void openingABadFileKeepsTheScenario() {
+    test::Fixture f;
+    QVERIFY(f.w().openFile(test::paperPath()));
+    const QString bad = f.dir.filePath(QStringLiteral("bad.json"));
+    QFile file(bad);
+    QVERIFY(file.open(QIODevice::WriteOnly));
+    file.write(R"({"schema": "spacearm.scenario/1", "system": {"satellite": {"mass": -1}}})");
+    file.close();
+    QString error;
+    QVERIFY(!f.w().openFile(bad, &error));
+    QVERIFY(!error.isEmpty());
+    QCOMPARE(f.doc().filePath(), QFileInfo(test::paperPath()).absoluteFilePath());
+    QCOMPARE(f.doc().scenario().system.satellite.mass, 12.9);
+  }
+
+  void unsavedChangesPrompt() {
+    test::Fixture f;
+    QVERIFY(f.w().openFile(test::paperPath()));
+    QVERIFY(f.w().maybeSave());  // nothing to save
+    QVERIFY(f.w().editor()->commit(QStringLiteral("controller.horizon"), QStringLiteral("3")));
+    int asked = 0;
+    f.w().setUnsavedPrompt([&] {
+      ++asked;
+      return QMessageBox::Cancel;
+    });
+    QVERIFY(!f.w().maybeSave());
+    f.w().newScenario();  // cancelled: the edit stays
+    QCOMPARE(f.doc().scenario().controller.horizon, 3.0);
+    QCOMPARE(asked, 2);
+    f.w().setUnsavedPrompt([] { return QMessageBox::Discard; });
+    QVERIFY(f.w().maybeSave());
+  }
+
+  void settingsKeepGeometryAndDocks() {
+    QTemporaryDir dir;
+    const QString ini = dir.filePath(QStringLiteral("s.ini"));
+    {
+      QSettings s(ini, QSettings::IniFormat);
+      MainWindow w(&s);
+      w.resize(1234, 777);
+      w.show();
+      QVERIFY(QTest::qWaitForWindowExposed(&w));
+      w.setLiveTuning(true);
+      w.close();
+    }
+    QSettings s(ini, QSettings::IniFormat);
+    QVERIFY(!s.value(QStringLiteral("window/geometry")).toByteArray().isEmpty());
+    QVERIFY(!s.value(QStringLiteral("window/state")).toByteArray().isEmpty());
+    MainWindow w(&s);
+    QCOMPARE(w.size(), QSize(1234, 777));
+    QVERIFY(w.liveTuning());
+  }
+
+  void liveTuningReRunsAfterAnEdit() {
+    test::Fixture f(true);
+    f.doc().reset(test::shortScenario("msac", 1.0));
+    f.w().setLiveTuning(true);
+    QSignalSpy finished(&f.w(), &MainWindow::runsFinished);
+    QVERIFY(f.w().editor()->commit(QStringLiteral("controller.gains.kp0"), QStringLiteral("500")));
+    QVERIFY(f.w().editor()->commit(QStringLiteral("controller.gains.kd0"), QStringLiteral("45")));
+    QTRY_COMPARE_WITH_TIMEOUT(finished.count(), 1, 30000);  // one run for both edits (debounced)
+    QTest::qWait(900);
+    QCOMPARE(finished.count(), 1);
+    QCOMPARE(f.w().lane(0)->scenario().controller.gains.kd0, 45.0);
+    f.w().setLiveTuning(false);
+    QVERIFY(f.w().editor()->commit(QStringLiteral("controller.gains.kp0"), QStringLiteral("450")));
+    QTest::qWait(900);
+    QCOMPARE(finished.count(), 1);
+  }
+};
+
+QTEST_MAIN(TestOverlayFiles)
+#include "tst_overlay_files.moc"

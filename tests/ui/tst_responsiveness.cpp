@@ -1,0 +1,55 @@
+// The window never freezes: the worst event-loop stall (a 5 ms timer probe) during an NMPC
+// run of the paper scenario, and during MSAC runs, stays under a loose bound. The figure is
+// printed for the record.
+#include "ui_test_support.hpp"
+
+#include <spacearm/ui/plot_panel.hpp>
+
+#include <QElapsedTimer>
+
+using namespace spacearm;
+using namespace spacearm::ui;
+
+namespace {
+constexpr double kLooseBoundMs = 500.0;
+
+double measure(test::Fixture& f, bool compare, int timeout_ms) {
+  QSignalSpy finished(&f.w(), &MainWindow::runsFinished);
+  QElapsedTimer clock;
+  clock.start();
+  compare ? f.w().compare() : f.w().run();
+  if (!finished.wait(timeout_ms)) return -1;
+  const double stall = f.w().probe()->worstStallMs();
+  qInfo("%s: %d steps in %.2f s wall, worst event-loop stall %.1f ms", qPrintable(f.w().lane(0)->label()),
+        f.w().lane(0)->totalSteps(), clock.elapsed() / 1000.0, stall);
+  return stall;
+}
+}  // namespace
+
+class TestResponsiveness : public QObject {
+  Q_OBJECT
+ private Q_SLOTS:
+  void msacCompareStaysResponsive() {
+    test::Fixture f(true);
+    f.doc().reset(test::shortScenario("msac", 22.0));
+    f.w().setCompareWith(QStringLiteral("msac:geometric_transpose"));
+    const double stall = measure(f, true, 120000);
+    QVERIFY(stall >= 0);
+    QVERIFY2(stall < kLooseBoundMs, qPrintable(QString::number(stall)));
+  }
+
+  void nmpcPaperRunStaysResponsive() {
+    if (!test::hasController("nmpc")) QSKIP("the NMPC controller is not available in this build");
+    test::Fixture f(true);
+    QVERIFY(f.w().openFile(test::paperPath()));
+    QCOMPARE(f.doc().scenario().controller.type, std::string("nmpc"));
+    const double stall = measure(f, false, 540000);
+    QVERIFY2(stall >= 0, "the NMPC run finished");
+    QCOMPARE(f.w().plots()->pointCount(0), f.w().lane(0)->totalSteps());
+    std::printf("NMPC paper run: worst event-loop stall %.1f ms\n", stall);
+    QVERIFY2(stall < kLooseBoundMs, qPrintable(QString::number(stall)));
+  }
+};
+
+QTEST_MAIN(TestResponsiveness)
+#include "tst_responsiveness.moc"

@@ -1,0 +1,190 @@
+// Runs on the worker thread: the plots receive data and the run finishes; a stop in the
+// middle returns promptly and a new run starts clean; repeated start/stop leaks no threads.
+#include "ui_test_support.hpp"
+
+#include <spacearm/ui/metrics_table.hpp>
+#include <spacearm/ui/plot_panel.hpp>
+#include <spacearm/ui/run_slot.hpp>
+#include <spacearm/ui/simulation_worker.hpp>
+
+#include <QElapsedTimer>
+#include <QLabel>
+#include <QRandomGenerator>
+#include <qcustomplot.h>
+
+using namespace spacearm;
+using namespace spacearm::ui;
+
+class TestRuns : public QObject {
+  Q_OBJECT
+ private Q_SLOTS:
+  void shortRunFillsThePlotsAndFinishes() {
+    test::Fixture f(true);
+    f.doc().reset(test::shortScenario("msac", 2.0));
+    QSignalSpy finished(&f.w(), &MainWindow::runsFinished);
+    f.w().run();
+    QVERIFY(f.w().isRunning());
+    QTRY_COMPARE_WITH_TIMEOUT(finished.count(), 1, 60000);
+    QVERIFY(!f.w().isRunning());
+    RunSlot* lane = f.w().lane(0);
+    QVERIFY(lane->totalSteps() > 0);
+    QCOMPARE(lane->doneSteps(), lane->totalSteps());
+    QCOMPARE(f.w().plots()->pointCount(0), lane->totalSteps());
+    QCOMPARE(f.w().plots()->seriesCount(), 1);
+    QVERIFY(f.w().plots()->torquePlot()->graphCount() >= 2);
+    QVERIFY(f.w().plots()->torquePlot()->graph(0)->dataCount() == lane->totalSteps());
+    QCOMPARE(f.w().metrics()->runCount(), 1);
+  }
+
+  void batchesAreBoundedInRate() {
+    // The worker alone: at most one batch per ~40 ms, every sample delivered once, in order.
+    SimulationWorker worker;
+    std::vector<double> times;
+    int batches = 0;
+    QElapsedTimer clock;
+    std::vector<qint64> at;
+    connect(&worker, &SimulationWorker::batchReady, this, [&](int, const SampleBatch& b) {
+      ++batches;
+      at.push_back(clock.elapsed());
+      for (const auto& s : b.samples) times.push_back(s.t);
+    });
+    RunResult result;
+    connect(&worker, &SimulationWorker::finished, this, [&](int, const RunResult& r) { result = r; });
+    auto control = std::make_shared<RunControl>();
+    control->pace = 8.0;  // 2 s of simulated time in about 0.25 s
+    clock.start();
+    worker.run(1, test::shortScenario("msac", 2.0), control);  // direct call: same thread
+    QCOMPARE(result.outcome, RunOutcome::Completed);
+    QVERIFY(batches >= 3);
+    qint64 min_gap = 1 << 30;
+    for (size_t i = 1; i + 1 < at.size(); ++i) min_gap = std::min(min_gap, at[i] - at[i - 1]);  // the last may follow at once
+    QVERIFY2(min_gap >= SimulationWorker::kBatchIntervalMs - 5, qPrintable(QString::number(min_gap)));
+    QVERIFY(std::is_sorted(times.begin(), times.end()));
+    QCOMPARE(int(times.size()), result.metrics.steps);
+  }
+
+  void stopInTheMiddleThenRunAgain() {
+    test::Fixture f(true);
+    f.doc().reset(test::shortScenario("msac", 22.0));
+    f.w().setPace(1.0);  // real time: the run would take 22 s
+    QSignalSpy finished(&f.w(), &MainWindow::runsFinished);
+    f.w().run();
+    QTRY_VERIFY_WITH_TIMEOUT(f.w().plots()->pointCount(0) > 10, 20000);
+    QElapsedTimer clock;
+    clock.start();
+    f.w().stop();
+    QTRY_COMPARE_WITH_TIMEOUT(finished.count(), 1, 5000);
+    const qint64 stop_ms = clock.elapsed();
+    qInfo("stop returned after %lld ms", stop_ms);
+    // Within one control period (50 ms) plus event delivery.
+    QVERIFY2(stop_ms < 250, qPrintable(QString::number(stop_ms)));
+    const int partial = f.w().plots()->pointCount(0);
+    QVERIFY(partial < f.w().lane(0)->totalSteps());
+    QTest::qWait(200);
+    QCOMPARE(f.w().plots()->pointCount(0), partial);  // nothing arrives after the stop
+
+    // A new run starts clean: its own samples only, all of them.
+    f.w().setPace(0.0);
+    f.doc().reset(test::shortScenario("msac", 3.0));
+    f.w().run();
+    QTRY_COMPARE_WITH_TIMEOUT(finished.count(), 2, 60000);
+    QCOMPARE(f.w().plots()->pointCount(0), f.w().lane(0)->totalSteps());
+    QCOMPARE(f.w().lane(0)->doneSteps(), f.w().lane(0)->totalSteps());
+  }
+
+  void pauseHoldsTheRun() {
+    test::Fixture f(true);
+    f.doc().reset(test::shortScenario("msac", 22.0));
+    f.w().setPace(2.0);
+    f.w().run();
+    QTRY_VERIFY_WITH_TIMEOUT(f.w().plots()->pointCount(0) > 5, 20000);
+    f.w().togglePause();
+    QTRY_COMPARE_WITH_TIMEOUT(f.w().lane(0)->state(), RunSlot::State::Paused, 2000);
+    QTest::qWait(150);  // a batch in flight may still land
+    const int held = f.w().plots()->pointCount(0);
+    QTest::qWait(400);
+    QCOMPARE(f.w().plots()->pointCount(0), held);
+    f.w().togglePause();
+    QTRY_VERIFY_WITH_TIMEOUT(f.w().plots()->pointCount(0) > held, 5000);
+    f.w().stop();
+    QTRY_VERIFY_WITH_TIMEOUT(!f.w().isRunning(), 5000);
+  }
+
+  void pauseAtATime() {
+    test::Fixture f(true);
+    f.doc().reset(test::shortScenario("msac", 6.0));
+    f.w().lane(0)->setPauseAt(2.0);
+    QSignalSpy paused(&f.w(), &MainWindow::runPaused);
+    f.w().run();
+    QTRY_COMPARE_WITH_TIMEOUT(paused.count(), 1, 30000);
+    QTest::qWait(100);
+    const int n = f.w().plots()->pointCount(0);
+    QVERIFY(n > 0 && n < f.w().lane(0)->totalSteps());
+    f.w().stop();
+    QTRY_VERIFY_WITH_TIMEOUT(!f.w().isRunning(), 5000);
+  }
+
+  void repeatedStartStopLeaksNoThreads() {
+    test::Fixture f(true);
+    f.doc().reset(test::shortScenario("msac", 22.0));
+    f.w().setPace(4.0);
+    // Warm up: the first run creates whatever the process keeps (render context, pools).
+    f.w().run();
+    QTest::qWait(100);
+    f.w().stop();
+    QTRY_VERIFY_WITH_TIMEOUT(!f.w().isRunning(), 5000);
+    QTest::qWait(300);
+    const int before = test::threadCount();
+    auto* rng = QRandomGenerator::global();
+    for (int i = 0; i < 50; ++i) {
+      f.w().run();
+      QTest::qWait(int(rng->bounded(25)));
+      if (i % 3 == 0) f.w().run();  // restart while running
+      f.w().stop();
+    }
+    QTRY_VERIFY_WITH_TIMEOUT(!f.w().isRunning(), 10000);
+    QTest::qWait(300);
+    const int after = test::threadCount();
+    qInfo("threads before %d, after 50 start/stop cycles %d", before, after);
+    QCOMPARE(after, before);
+    // And the lane still works.
+    QSignalSpy finished(&f.w(), &MainWindow::runsFinished);
+    f.w().setPace(0.0);
+    f.doc().reset(test::shortScenario("msac", 1.0));
+    f.w().run();
+    QTRY_COMPARE_WITH_TIMEOUT(finished.count(), 1, 30000);
+    QCOMPARE(f.w().plots()->pointCount(0), f.w().lane(0)->totalSteps());
+  }
+
+  void badScenarioFailsWithAMessage() {
+    test::Fixture f(true);
+    Scenario s = test::shortScenario("msac", 2.0);
+    // A square drawn outward (+x first) leaves the reachable annulus after 14 mm.
+    s.reference.heading_deg = 0.0;
+    f.doc().reset(s);
+    QSignalSpy finished(&f.w(), &MainWindow::runsFinished);
+    f.w().run();
+    QTRY_COMPARE_WITH_TIMEOUT(finished.count(), 1, 30000);
+    auto* banner = f.w().findChild<QLabel*>(QStringLiteral("problemBanner"));
+    QVERIFY(banner);
+    QVERIFY(banner->isVisible());
+    QVERIFY2(!banner->text().isEmpty(), "the failure is explained");
+    QCOMPARE(f.w().plots()->pointCount(0), 0);
+  }
+
+  void closingWhileRunningJoinsTheThreads() {
+    const int before = test::threadCount();
+    {
+      test::Fixture f(true);
+      f.doc().reset(test::shortScenario("msac", 22.0));
+      f.w().setPace(1.0);
+      f.w().compare();
+      QTRY_VERIFY_WITH_TIMEOUT(f.w().plots()->pointCount(0) > 3, 20000);
+    }  // the window goes while both lanes run
+    QTest::qWait(300);
+    QVERIFY(test::threadCount() <= before + 1);
+  }
+};
+
+QTEST_MAIN(TestRuns)
+#include "tst_runs.moc"

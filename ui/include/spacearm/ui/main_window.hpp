@@ -1,0 +1,168 @@
+#pragma once
+/// The studio's main window (SPEC §10): parameters (left dock), the live view (scene and
+/// plots) and the trajectory designer (central tabs), run metrics and a log (bottom docks),
+/// a toolbar for files, runs and exports, and a status bar with the run's progress.
+#include <spacearm/ui/run_slot.hpp>
+
+#include <QElapsedTimer>
+#include <QMainWindow>
+#include <QMessageBox>
+#include <QPointer>
+#include <QTimer>
+
+#include <functional>
+#include <memory>
+
+class QAction;
+class QComboBox;
+class QLabel;
+class QMenu;
+class QPlainTextEdit;
+class QProgressBar;
+class QSettings;
+class QTabWidget;
+
+namespace spacearm::ui {
+
+class MetricsTable;
+class ParameterEditor;
+class PlotPanel;
+class ScenarioDocument;
+class SceneView;
+class TrajectoryDesigner;
+
+/// Measures how long the event loop goes without running a timer: a 5 ms timer notes the
+/// longest gap between its ticks beyond the interval. A frozen window shows as a long gap.
+class EventLoopProbe : public QObject {
+  Q_OBJECT
+ public:
+  explicit EventLoopProbe(QObject* parent = nullptr);
+  void restart();
+  /// Worst extra delay since restart() [ms].
+  double worstStallMs() const { return worst_ms_; }
+
+ private:
+  void tick();
+  QTimer timer_;
+  QElapsedTimer clock_;
+  qint64 last_ns_ = 0;
+  double worst_ms_ = 0;
+};
+
+class MainWindow : public QMainWindow {
+  Q_OBJECT
+ public:
+  /// `settings` holds geometry, dock layout, recent files and options; the window does not
+  /// own it. Null uses the application's default QSettings.
+  explicit MainWindow(QSettings* settings = nullptr, QWidget* parent = nullptr);
+  ~MainWindow() override;
+
+  ScenarioDocument* document() const { return doc_; }
+  PlotPanel* plots() const { return plots_; }
+  SceneView* scene() const { return scene_; }
+  ParameterEditor* editor() const { return editor_; }
+  TrajectoryDesigner* designer() const { return designer_; }
+  MetricsTable* metrics() const { return metrics_; }
+  RunSlot* lane(int i) const { return lanes_[i]; }
+  EventLoopProbe* probe() const { return probe_; }
+
+  /// Opens a scenario (after asking about unsaved changes when `ask`). Returns false with
+  /// the reason on failure; the current scenario then stays.
+  bool openFile(const QString& path, QString* error = nullptr, const std::vector<std::string>& overrides = {});
+  bool saveFile(const QString& path, QString* error = nullptr);
+  QStringList recentFiles() const;
+
+  bool isRunning() const;
+  /// Controller key the compare action runs against: "nmpc" or "msac:<jacobian>".
+  void setCompareWith(const QString& key);
+  void setLiveTuning(bool on);
+  bool liveTuning() const;
+  /// Simulated seconds per wall second (0 = as fast as possible).
+  void setPace(double pace);
+  void showDesigner();
+  void showLive();
+
+  /// What to answer to the unsaved-changes question (tests and scripted use); by default
+  /// a message box asks.
+  void setUnsavedPrompt(std::function<QMessageBox::StandardButton()> prompt) { prompt_ = std::move(prompt); }
+  /// Asks about unsaved changes; true if it is fine to discard the current scenario.
+  bool maybeSave();
+
+ public Q_SLOTS:
+  void run();
+  void compare();
+  void stop();
+  void togglePause();
+  void reset();
+  void newScenario();
+  void open();
+  bool save();
+  bool saveAs();
+  void exportPlots();
+  void exportReport();
+
+ Q_SIGNALS:
+  /// Every lane is idle after a run (completed, stopped or failed).
+  void runsFinished();
+  void runPaused();
+
+ protected:
+  void closeEvent(QCloseEvent* event) override;
+
+ private:
+  void buildActions();
+  void buildMenus();
+  void buildToolBar();
+  void buildDocks();
+  void buildStatusBar();
+  void restoreSettings();
+  void saveSettings();
+  void startLanes(bool compare);
+  void prepareLane(int lane, const Scenario& s, const QString& label);
+  void onPrepared(int lane, const RunInfo& info);
+  void onSamples(int lane, const SampleBatch& batch);
+  void onFinished(int lane, const RunResult& result);
+  void updateActions();
+  void updateTitle();
+  void updateStatus();
+  void addRecent(const QString& path);
+  void rebuildRecentMenu();
+  void log(const QString& text, bool error = false);
+  void showBanner(const QString& text);
+  void showSceneAtRest();
+  Scenario compareScenario(const Scenario& base) const;
+
+  QSettings* settings_ = nullptr;
+  std::unique_ptr<QSettings> own_settings_;
+  ScenarioDocument* doc_ = nullptr;
+  RunSlot* lanes_[2] = {nullptr, nullptr};
+  PlotPanel* plots_ = nullptr;
+  SceneView* scene_ = nullptr;
+  ParameterEditor* editor_ = nullptr;
+  TrajectoryDesigner* designer_ = nullptr;
+  MetricsTable* metrics_ = nullptr;
+  QPlainTextEdit* log_ = nullptr;
+  QTabWidget* tabs_ = nullptr;
+  QLabel* banner_ = nullptr;
+  QLabel* state_label_ = nullptr;
+  QLabel* time_label_ = nullptr;
+  QLabel* ctrl_label_ = nullptr;
+  QLabel* stall_label_ = nullptr;
+  QProgressBar* progress_ = nullptr;
+  QComboBox* compare_with_ = nullptr;
+  QComboBox* speed_ = nullptr;
+  QMenu* recent_menu_ = nullptr;
+  QAction *new_ = nullptr, *open_ = nullptr, *save_ = nullptr, *save_as_ = nullptr, *export_plots_ = nullptr,
+          *export_report_ = nullptr, *quit_ = nullptr, *undo_ = nullptr, *redo_ = nullptr, *run_ = nullptr,
+          *pause_ = nullptr, *stop_ = nullptr, *reset_ = nullptr, *compare_ = nullptr, *live_ = nullptr;
+  EventLoopProbe* probe_ = nullptr;
+  QTimer live_timer_;
+  QTimer status_timer_;
+  bool last_was_compare_ = false;
+  double last_t_[2] = {0, 0};
+  double last_ctrl_ms_ = 0;
+  RunResult last_results_[2];  ///< the latest finished run of each lane (for the report)
+  std::function<QMessageBox::StandardButton()> prompt_;
+};
+
+}  // namespace spacearm::ui

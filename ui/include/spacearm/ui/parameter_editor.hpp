@@ -1,0 +1,91 @@
+#pragma once
+/// The parameter editor (SPEC §10): every number of the scenario with its unit and range,
+/// grouped (satellite, links, plant mismatch, initial state, controller, simulation,
+/// reference). An entry is checked when it is committed (Return or leaving the field):
+/// first against its own range, then by the core's scenario reader; a refused value leaves
+/// the scenario unchanged and the field marked, with a message saying what is wrong.
+#include <spacearm/scenario.hpp>
+
+#include <QHash>
+#include <QString>
+#include <QStringList>
+#include <QWidget>
+
+#include <functional>
+#include <vector>
+
+class QLabel;
+class QTreeWidget;
+class QTreeWidgetItem;
+
+namespace spacearm::ui {
+
+class ScenarioDocument;
+
+/// One editable parameter: where it lives in the scenario, how it is shown and its range.
+struct ParamSpec {
+  enum class Kind { Real, Integer, Choice, Flag };
+  QString key;    ///< key path as in the scenario file, e.g. "controller.horizon"
+  QString group;  ///< tree group, e.g. "Controller · NMPC"
+  QString label;
+  QString unit;
+  Kind kind = Kind::Real;
+  double min = 0, max = 1e9;
+  bool min_exclusive = false;  ///< value must be > min (not ≥)
+  QStringList choices;         ///< for Choice: values as stored in the file
+  QStringList choice_labels;   ///< for Choice: what the user reads
+  QString help;
+  std::function<double(const Scenario&)> get;
+  std::function<void(Scenario&, double)> set;
+  std::function<QString(const Scenario&)> get_text;       ///< Choice
+  std::function<void(Scenario&, const QString&)> set_text;  ///< Choice
+};
+
+class ParameterEditor : public QWidget {
+  Q_OBJECT
+ public:
+  enum class Sections { Model, Reference };
+
+  ParameterEditor(ScenarioDocument* doc, Sections sections, QWidget* parent = nullptr);
+
+  /// The editing widget of a key path (QLineEdit, QComboBox or QCheckBox), or nullptr.
+  QWidget* field(const QString& key) const;
+  /// Commits `text` to the parameter as if typed and confirmed; returns true if the
+  /// scenario accepted it.
+  bool commit(const QString& key, const QString& text);
+  /// The message shown for the last refused value (empty after an accepted one).
+  QString message() const { return message_; }
+  QStringList keys() const;
+
+  /// The parameter list for a scenario (its number of links decides the rows).
+  static std::vector<ParamSpec> specs(const Scenario& s, Sections sections);
+  /// Checks a typed value against the parameter's kind and range; empty if acceptable.
+  static QString checkValue(const ParamSpec& spec, const QString& text, double* value);
+
+ Q_SIGNALS:
+  /// A value was refused (the message says why).
+  void refused(const QString& key, const QString& message);
+  void accepted(const QString& key);
+
+ private:
+  void rebuild();
+  void refresh();
+  QString structureKey(const Scenario& s) const;
+  void showMessage(const QString& text, bool error);
+  void setInvalid(QWidget* w, bool invalid);
+  const ParamSpec* spec(const QString& key) const;
+
+  ScenarioDocument* doc_;
+  Sections sections_;
+  QTreeWidget* tree_ = nullptr;
+  QLabel* message_label_ = nullptr;
+  std::vector<ParamSpec> specs_;
+  QHash<QString, QWidget*> fields_;
+  QHash<QString, QTreeWidgetItem*> groups_;
+  QString structure_;
+  QString message_;
+  std::string controller_type_;
+  bool refreshing_ = false;
+};
+
+}  // namespace spacearm::ui

@@ -1,0 +1,90 @@
+#pragma once
+/// The live plots (QCustomPlot): end-effector path against the reference (XY, equal
+/// aspect) with the NMPC's predicted path over the horizon, joint torques against time
+/// with the limit lines, end-effector error against time, and controller time per call.
+/// Two lanes: the run (lane 0) and the run it is compared with (lane 1), each in its
+/// own colour and named in the legends. Data arrive in batches; every batch ends with one
+/// queued replot, so bursts merge into one repaint.
+#include <spacearm/simulation.hpp>
+
+#include <QString>
+#include <QWidget>
+
+#include <array>
+#include <vector>
+
+class QCustomPlot;
+class QCPCurve;
+class QCPGraph;
+class QCPItemStraightLine;
+
+namespace spacearm::ui {
+
+class PlotPanel : public QWidget {
+  Q_OBJECT
+ public:
+  static constexpr int kLanes = 2;
+
+  explicit PlotPanel(QWidget* parent = nullptr);
+
+  /// The reference path and the limits (time span, torque limits) of what will run.
+  void setScenario(const Scenario& s, const std::vector<Vector2d>& reference_path);
+  /// Removes a lane's series (and its legend entries).
+  void clearLane(int lane);
+  void clearAll();
+  /// Creates the series of a run in `lane`, named `label`.
+  void beginRun(int lane, const QString& label, int joints);
+  void appendSamples(int lane, const std::vector<Sample>& samples);
+  /// Frames the XY plot on the reference and the traces (equal scale on both axes).
+  void fitPath();
+
+  /// Samples a lane has received (every one reaches the time plots).
+  int pointCount(int lane) const;
+  /// Number of lanes that currently hold a run.
+  int seriesCount() const;
+  QString laneLabel(int lane) const;
+
+  QCustomPlot* pathPlot() const { return xy_; }
+  QCustomPlot* torquePlot() const { return torque_; }
+  QCustomPlot* errorPlot() const { return error_; }
+  QCustomPlot* timingPlot() const { return timing_; }
+
+  /// All four plots in a 2 x 2 sheet, as PNG or as vector PDF. Returns false with a reason.
+  bool exportPng(const QString& path, QString* error = nullptr, int width = 1800, int height = 1200);
+  bool exportPdf(const QString& path, QString* error = nullptr);
+
+ protected:
+  bool eventFilter(QObject* watched, QEvent* event) override;
+
+ private:
+  struct Lane {
+    QString label;
+    QCPCurve* path = nullptr;
+    QCPCurve* predicted = nullptr;
+    QCPGraph* marker = nullptr;
+    QCPGraph* error = nullptr;
+    QCPGraph* timing = nullptr;
+    std::vector<QCPGraph*> torques;
+    double max_error_mm = 0, max_ms = 0, min_ms = 1e9;
+    int received = 0;  ///< samples received (the path keeps fewer points)
+    Vector2d last_kept = Vector2d::Zero();
+  };
+  QCustomPlot* makePlot(const QString& title, const QString& xlabel, const QString& ylabel);
+  void applyEqualAspect();
+  void replotAll();
+  void updateLegends();
+  void updateValueRanges();
+
+  QCustomPlot* xy_ = nullptr;
+  QCustomPlot* torque_ = nullptr;
+  QCustomPlot* error_ = nullptr;
+  QCustomPlot* timing_ = nullptr;
+  QCPCurve* reference_ = nullptr;
+  std::vector<QCPItemStraightLine*> limit_lines_;
+  std::array<Lane, kLanes> lanes_;
+  double duration_ = 22.0;
+  double torque_limit_ = 50.0;
+  double xy_cx_ = 0, xy_cy_ = 0, xy_w_ = 1, xy_h_ = 1;  ///< what the XY plot must show [m]
+};
+
+}  // namespace spacearm::ui

@@ -1,0 +1,91 @@
+#pragma once
+/// The scene view: the satellite (body and panels) and the arm as they move, with the
+/// end-effector trace, the reference, the NMPC's prediction, obstacles and the reachable
+/// annulus. Frames are drawn by the same off-screen renderer as the CLI's snapshots and the
+/// reports (spacearm::render, OSMesa) and shown as a QImage; without that renderer the
+/// view draws the same content with QPainter.
+#include <spacearm/dynamics.hpp>
+#include <spacearm/reach.hpp>
+#include <spacearm/scenario.hpp>
+
+#include <QImage>
+#include <QThread>
+#include <QString>
+#include <QTimer>
+#include <QTransform>
+#include <QWidget>
+
+#include <memory>
+#include <optional>
+#include <vector>
+
+class QPainter;
+
+namespace spacearm::ui {
+
+/// QPainter drawing of the system in a configuration (shared by the scene view's
+/// fallback and the trajectory designer). `to_px` maps metres to pixels (y up).
+void paintSystem(QPainter& p, const QTransform& to_px, const SystemParams& sys, const VectorXd& q,
+                 double alpha = 1.0);
+/// Body half-size and panel size the drawings use for a system [m].
+struct SatelliteShape {
+  double half = 0.3, panel_length = 0.6, panel_width = 0.22;
+};
+SatelliteShape satelliteShape(const SystemParams& sys);
+
+class SceneView : public QWidget {
+  Q_OBJECT
+ public:
+  explicit SceneView(QWidget* parent = nullptr);
+  ~SceneView() override;
+
+  /// A new scene: the system, its initial configuration, the reference and obstacles.
+  /// Frames the view on them.
+  void setScene(const Scenario& s, const std::vector<Vector2d>& reference_path);
+  void setConfiguration(const VectorXd& q, double t);
+  void setPredicted(std::vector<Vector2d> predicted);
+  void appendTrace(int lane, const std::vector<Vector2d>& points);
+  void clearTraces();
+  void setLaneLabels(const QString& lane0, const QString& lane1);
+
+  /// True when frames come from the shared OSMesa renderer.
+  bool usesRenderer() const;
+  /// The last frame drawn (for tests and screenshots).
+  QImage frame() const { return frame_; }
+  double lastRenderMs() const { return render_ms_; }
+
+ protected:
+  void paintEvent(QPaintEvent* event) override;
+  void resizeEvent(QResizeEvent* event) override;
+  QSize sizeHint() const override { return {520, 420}; }
+
+ private:
+  void scheduleRender();
+  void renderNow();
+  void refit();
+  void paintFallback(QPainter& p, const QSize& size);
+  QTransform worldToPixels(const QSize& size) const;
+
+  void onFrame(const QImage& image, double ms);
+  void onRenderFailed(const QString& why);
+
+  QThread* render_thread_ = nullptr;
+  QObject* render_worker_ = nullptr;
+  bool render_busy_ = false, render_pending_ = false;
+  SystemParams system_;
+  VectorXd q_;
+  double t_ = 0;
+  std::vector<Vector2d> reference_, predicted_, trace_[2];
+  std::vector<Obstacle> obstacles_;
+  std::optional<Reach> reach_;
+  QString labels_[2];
+  Vector2d view_centre_ = Vector2d(0.6, 0.2);
+  double view_width_ = 3.0;
+  double fit_w_ = 3.0, fit_h_ = 2.0;  ///< what must stay in view [m]
+  QImage frame_;
+  QTimer render_timer_;
+  double render_ms_ = 0;
+  bool renderer_failed_ = false;
+};
+
+}  // namespace spacearm::ui

@@ -1,0 +1,40 @@
+#pragma once
+/// The studio's look: a dark theme matched to the scene renderer's palette, the styling
+/// of every QCustomPlot, the colours of runs, and the toolbar icons (drawn as vectors).
+#include <QColor>
+#include <QIcon>
+#include <QString>
+
+class QApplication;
+class QCustomPlot;
+
+namespace spacearm::ui::theme {
+
+/// Fusion style with the dark palette below.
+void apply(QApplication& app);
+
+QColor window();
+QColor base();
+QColor text();
+QColor dimText();
+QColor grid();
+QColor accent();
+/// Colour of the run in a lane: 0 = primary (cyan), 1 = the compared run (magenta).
+QColor run(int lane);
+QColor reference();
+QColor predicted();
+QColor limit();
+QColor warning();
+QColor error();
+/// 0xRRGGBBAA (the renderer's Palette) as a QColor.
+QColor fromRgba(unsigned rgba);
+
+/// Axes, grid, legend and background of a plot in the theme.
+void stylePlot(QCustomPlot* plot);
+
+/// Toolbar and designer icons by name: open, save, save-as, export, report, run, pause,
+/// stop, reset, compare, live, undo, redo, select, waypoint, obstacle, delete, fit, square,
+/// circle, app.
+QIcon icon(const QString& name);
+
+}  // namespace spacearm::ui::theme

@@ -1,0 +1,65 @@
+#pragma once
+/// Values that cross from the simulation thread to the GUI thread. Everything here is
+/// copied (sent by value through queued signals); nothing is shared and mutable except
+/// RunControl, whose members are atomics the running loop reads.
+#include <spacearm/simulation.hpp>
+
+#include <QMetaType>
+#include <QString>
+#include <QStringList>
+
+#include <atomic>
+#include <memory>
+#include <vector>
+
+namespace spacearm::ui {
+
+/// Flags the GUI sets and the worker's loop reads between control periods.
+struct RunControl {
+  std::atomic<bool> cancel{false};
+  std::atomic<bool> paused{false};
+  /// Simulated seconds per wall second; 0 runs as fast as the controller allows.
+  std::atomic<double> pace{0.0};
+  /// The run pauses itself when its time reaches this value (< 0: never).
+  std::atomic<double> pause_at{-1.0};
+};
+
+/// Sent once the simulation has been built (reference made, controller ready).
+struct RunInfo {
+  int total_steps = 0;
+  double duration = 0;
+  std::vector<Vector2d> reference_path;
+  std::vector<std::string> warnings;
+  std::string controller;
+};
+
+/// A batch of consecutive samples (at most one batch per ~40 ms).
+struct SampleBatch {
+  std::vector<Sample> samples;
+  int done_steps = 0;  ///< samples produced so far in the run
+};
+
+enum class RunOutcome { Completed, Cancelled, Failed };
+
+struct RunResult {
+  RunOutcome outcome = RunOutcome::Completed;
+  QString message;  ///< why it failed (the InputError's text), empty otherwise
+  Metrics metrics;
+  bool has_metrics = false;
+  double wall_s = 0;
+  /// The finished (or stopped) simulation, handed over whole for reports; nothing else
+  /// holds it once it is sent.
+  std::shared_ptr<const Simulation> simulation;
+};
+
+/// Registers the types above with Qt's meta-type system (idempotent).
+void registerMetaTypes();
+
+/// Short label of a scenario's controller: "NMPC", "MSAC J_Dyn⁻¹", …
+QString controllerLabel(const Scenario& s);
+
+}  // namespace spacearm::ui
+
+Q_DECLARE_METATYPE(spacearm::ui::RunInfo)
+Q_DECLARE_METATYPE(spacearm::ui::SampleBatch)
+Q_DECLARE_METATYPE(spacearm::ui::RunResult)

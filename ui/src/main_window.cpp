@@ -1,0 +1,877 @@
+#include <spacearm/ui/main_window.hpp>
+#include <spacearm/ui/designer_canvas.hpp>
+#include <spacearm/ui/metrics_table.hpp>
+#include <spacearm/ui/parameter_editor.hpp>
+#include <spacearm/ui/plot_panel.hpp>
+#include <spacearm/ui/scenario_document.hpp>
+#include <spacearm/ui/scene_view.hpp>
+#include <spacearm/ui/theme.hpp>
+#include <spacearm/ui/trajectory_designer.hpp>
+
+#include <QAction>
+#include <QActionGroup>
+#include <QApplication>
+#include <QCloseEvent>
+#include <QComboBox>
+#include <QDateTime>
+#include <QDesktopServices>
+#include <QDir>
+#include <QDockWidget>
+#include <QFileDialog>
+#include <QFileInfo>
+#include <QFutureWatcher>
+#include <QHBoxLayout>
+#include <QLabel>
+#include <QMenuBar>
+#include <QPlainTextEdit>
+#include <QProgressBar>
+#include <QSettings>
+#include <QSplitter>
+#include <QStatusBar>
+#include <QTabWidget>
+#include <QToolBar>
+#include <QToolButton>
+#include <QUndoStack>
+#include <QUrl>
+#include <QVBoxLayout>
+#include <QtConcurrent/QtConcurrentRun>
+
+#ifdef SPACEARM_HAVE_REPORT
+#include <spacearm/render/report.hpp>
+#endif
+
+#include <algorithm>
+
+namespace spacearm::ui {
+
+namespace {
+constexpr int kMaxRecent = 8;
+constexpr int kLiveTuningDelayMs = 600;
+
+std::vector<Vector2d> quickReferencePath(const Scenario& s) {
+  if (s.reference.type == "planned") return {};  // the worker's planner result arrives with prepared()
+  try {
+    return makeReference(s)->path();
+  } catch (const std::exception&) {
+    return {};
+  }
+}
+}  // namespace
+
+// ---------------------------------------------------------------------------------------
+EventLoopProbe::EventLoopProbe(QObject* parent) : QObject(parent) {
+  timer_.setTimerType(Qt::PreciseTimer);
+  timer_.setInterval(5);
+  connect(&timer_, &QTimer::timeout, this, &EventLoopProbe::tick);
+  clock_.start();
+  timer_.start();
+}
+
+void EventLoopProbe::restart() {
+  worst_ms_ = 0;
+  last_ns_ = clock_.nsecsElapsed();
+}
+
+void EventLoopProbe::tick() {
+  const qint64 now = clock_.nsecsElapsed();
+  if (last_ns_ > 0) worst_ms_ = std::max(worst_ms_, (now - last_ns_) / 1e6 - timer_.interval());
+  last_ns_ = now;
+}
+
+// ---------------------------------------------------------------------------------------
+MainWindow::MainWindow(QSettings* settings, QWidget* parent) : QMainWindow(parent), settings_(settings) {
+  registerMetaTypes();
+  if (!settings_) {
+    own_settings_ = std::make_unique<QSettings>();
+    settings_ = own_settings_.get();
+  }
+  setObjectName(QStringLiteral("spacearmMainWindow"));
+  setWindowIcon(theme::icon(QStringLiteral("app")));
+  setDockNestingEnabled(true);
+  doc_ = new ScenarioDocument(this);
+  doc_->setNormalizer(&TrajectoryDesigner::followReferenceDuration);
+  QString path;
+  const Scenario s = defaultScenario(&path);
+  doc_->reset(s);  // the paper's scenario as a template: Save asks for a file name
+  if (!path.isEmpty()) {
+    Scenario t = doc_->scenario();
+    t.base_dir = QFileInfo(path).absolutePath().toStdString();
+    doc_->reset(t);
+  }
+
+  for (int i = 0; i < 2; ++i) {
+    lanes_[i] = new RunSlot(i == 0 ? QStringLiteral("a") : QStringLiteral("b"), this);
+    connect(lanes_[i], &RunSlot::prepared, this, [this, i](const RunInfo& info) { onPrepared(i, info); });
+    connect(lanes_[i], &RunSlot::samplesArrived, this, [this, i](const SampleBatch& b) { onSamples(i, b); });
+    connect(lanes_[i], &RunSlot::finished, this, [this, i](const RunResult& r) { onFinished(i, r); });
+    connect(lanes_[i], &RunSlot::stateChanged, this, [this, i](RunSlot::State st) {
+      updateActions();
+      updateStatus();
+      if (st == RunSlot::State::Paused && i == 0) Q_EMIT runPaused();
+    });
+  }
+  probe_ = new EventLoopProbe(this);
+
+  // Central area: a banner for problems, then the live view and the designer as tabs.
+  scene_ = new SceneView(this);
+  scene_->setObjectName(QStringLiteral("sceneView"));
+  plots_ = new PlotPanel(this);
+  auto* live = new QSplitter(Qt::Horizontal, this);
+  live->setObjectName(QStringLiteral("liveSplitter"));
+  live->addWidget(scene_);
+  live->addWidget(plots_);
+  live->setStretchFactor(0, 2);
+  live->setStretchFactor(1, 3);
+  live->setSizes({420, 680});
+  designer_ = new TrajectoryDesigner(doc_, this);
+  tabs_ = new QTabWidget(this);
+  tabs_->setDocumentMode(true);
+  tabs_->addTab(live, theme::icon(QStringLiteral("run")), tr("Live"));
+  tabs_->addTab(designer_, theme::icon(QStringLiteral("waypoint")), tr("Trajectory designer"));
+  banner_ = new QLabel(this);
+  banner_->setObjectName(QStringLiteral("problemBanner"));
+  banner_->setWordWrap(true);
+  banner_->setTextInteractionFlags(Qt::TextSelectableByMouse);
+  banner_->setStyleSheet(QStringLiteral("QLabel { background: #3a1d20; color: #ffc9c9; border-bottom: 1px solid #7a2e33;"
+                                        " padding: 6px 10px; }"));
+  banner_->hide();
+  auto* central = new QWidget(this);
+  auto* cv = new QVBoxLayout(central);
+  cv->setContentsMargins(0, 0, 0, 0);
+  cv->setSpacing(0);
+  cv->addWidget(banner_);
+  cv->addWidget(tabs_, 1);
+  setCentralWidget(central);
+
+  buildActions();
+  buildDocks();
+  buildMenus();
+  buildToolBar();
+  buildStatusBar();
+
+  live_timer_.setSingleShot(true);
+  live_timer_.setInterval(kLiveTuningDelayMs);
+  connect(&live_timer_, &QTimer::timeout, this, [this] {
+    if (live_->isChecked()) startLanes(last_was_compare_);
+  });
+  connect(doc_, &ScenarioDocument::edited, this, [this] {
+    if (live_->isChecked()) live_timer_.start();  // debounced: typing several values runs once
+  });
+  connect(doc_, &ScenarioDocument::scenarioChanged, this, [this] {
+    updateTitle();
+    if (!isRunning()) showSceneAtRest();
+  });
+  connect(doc_, &ScenarioDocument::modifiedChanged, this, [this] { updateTitle(); });
+  connect(doc_, &ScenarioDocument::filePathChanged, this, [this] { updateTitle(); });
+  status_timer_.setInterval(250);
+  connect(&status_timer_, &QTimer::timeout, this, &MainWindow::updateStatus);
+  status_timer_.start();
+
+  restoreSettings();
+  showSceneAtRest();
+  updateTitle();
+  updateActions();
+  updateStatus();
+  log(tr("spacearm %1 ready; scenario \u201c%2\u201d, controllers: %3")
+          .arg(QStringLiteral(SPACEARM_VERSION), doc_->displayName(),
+               [] {
+                 QStringList l;
+                 for (const auto& c : registeredControllers()) l << QString::fromStdString(c);
+                 return l.isEmpty() ? QObject::tr("none registered") : l.join(QStringLiteral(", "));
+               }()));
+}
+
+MainWindow::~MainWindow() {
+  for (RunSlot* l : lanes_) l->stop();
+  // RunSlot destructors quit and wait for their threads.
+}
+
+void MainWindow::buildActions() {
+  auto make = [this](const QString& icon, const QString& text, const QKeySequence& key, const QString& tip) {
+    auto* a = new QAction(theme::icon(icon), text, this);
+    if (!key.isEmpty()) a->setShortcut(key);
+    a->setToolTip(tip.isEmpty() ? text : tip);
+    a->setStatusTip(tip);
+    return a;
+  };
+  new_ = make(QStringLiteral("square"), tr("&New from the paper's scenario"), QKeySequence::New,
+              tr("Start from the paper's reference scenario"));
+  open_ = make(QStringLiteral("open"), tr("&Open\u2026"), QKeySequence::Open, tr("Open a scenario file"));
+  save_ = make(QStringLiteral("save"), tr("&Save"), QKeySequence::Save, tr("Save the scenario"));
+  save_as_ = make(QStringLiteral("save-as"), tr("Save &as\u2026"), QKeySequence::SaveAs, tr("Save the scenario under a new name"));
+  export_plots_ = make(QStringLiteral("export"), tr("Export &plots\u2026"), QKeySequence(tr("Ctrl+E")),
+                       tr("Export the four plots as PNG or PDF"));
+  export_report_ = make(QStringLiteral("report"), tr("Export &report\u2026"), QKeySequence(tr("Ctrl+Shift+E")),
+                        tr("Write an HTML and PDF report of the runs"));
+  quit_ = make(QString(), tr("&Quit"), QKeySequence::Quit, QString());
+  undo_ = doc_->undoStack()->createUndoAction(this, tr("&Undo"));
+  undo_->setIcon(theme::icon(QStringLiteral("undo")));
+  undo_->setShortcut(QKeySequence::Undo);
+  redo_ = doc_->undoStack()->createRedoAction(this, tr("&Redo"));
+  redo_->setIcon(theme::icon(QStringLiteral("redo")));
+  redo_->setShortcut(QKeySequence::Redo);
+  run_ = make(QStringLiteral("run"), tr("&Run"), QKeySequence(tr("F5")), tr("Run the scenario (F5)"));
+  pause_ = make(QStringLiteral("pause"), tr("&Pause"), QKeySequence(tr("F6")), tr("Pause or resume the run (F6)"));
+  pause_->setCheckable(true);
+  stop_ = make(QStringLiteral("stop"), tr("&Stop"), QKeySequence(tr("Shift+F5")), tr("Stop the run (Shift+F5)"));
+  reset_ = make(QStringLiteral("reset"), tr("R&eset"), QKeySequence(tr("Ctrl+R")),
+                tr("Stop and clear the plots; show the initial state"));
+  compare_ = make(QStringLiteral("compare"), tr("&Compare"), QKeySequence(tr("F7")),
+                  tr("Run the scenario's controller and the chosen one side by side, overlaid (F7)"));
+  live_ = make(QStringLiteral("live"), tr("&Live tuning"), QKeySequence(tr("Ctrl+L")),
+               tr("Re-run automatically after every parameter or trajectory edit"));
+  live_->setCheckable(true);
+  for (QAction* a : {run_, pause_, stop_, reset_, compare_}) a->setObjectName(a->text().remove(QLatin1Char('&')).toLower());
+  live_->setObjectName(QStringLiteral("liveTuning"));
+
+  connect(new_, &QAction::triggered, this, &MainWindow::newScenario);
+  connect(open_, &QAction::triggered, this, &MainWindow::open);
+  connect(save_, &QAction::triggered, this, &MainWindow::save);
+  connect(save_as_, &QAction::triggered, this, &MainWindow::saveAs);
+  connect(export_plots_, &QAction::triggered, this, &MainWindow::exportPlots);
+  connect(export_report_, &QAction::triggered, this, &MainWindow::exportReport);
+  connect(quit_, &QAction::triggered, this, &QWidget::close);
+  connect(run_, &QAction::triggered, this, &MainWindow::run);
+  connect(pause_, &QAction::triggered, this, &MainWindow::togglePause);
+  connect(stop_, &QAction::triggered, this, &MainWindow::stop);
+  connect(reset_, &QAction::triggered, this, &MainWindow::reset);
+  connect(compare_, &QAction::triggered, this, &MainWindow::compare);
+  connect(live_, &QAction::toggled, this, [this](bool on) {
+    settings_->setValue(QStringLiteral("options/liveTuning"), on);
+    log(on ? tr("Live tuning on: edits re-run the scenario") : tr("Live tuning off"));
+  });
+}
+
+void MainWindow::buildDocks() {
+  editor_ = new ParameterEditor(doc_, ParameterEditor::Sections::Model, this);
+  editor_->setObjectName(QStringLiteral("parameterEditor"));
+  auto* params = new QDockWidget(tr("Parameters"), this);
+  params->setObjectName(QStringLiteral("parametersDock"));
+  params->setWidget(editor_);
+  params->setFeatures(QDockWidget::DockWidgetMovable | QDockWidget::DockWidgetFloatable | QDockWidget::DockWidgetClosable);
+  addDockWidget(Qt::LeftDockWidgetArea, params);
+  connect(editor_, &ParameterEditor::refused, this, [this](const QString&, const QString& msg) {
+    statusBar()->showMessage(msg, 8000);
+    log(msg, true);
+  });
+
+  metrics_ = new MetricsTable(this);
+  auto* runs = new QDockWidget(tr("Run metrics"), this);
+  runs->setObjectName(QStringLiteral("metricsDock"));
+  runs->setWidget(metrics_);
+  addDockWidget(Qt::BottomDockWidgetArea, runs);
+
+  log_ = new QPlainTextEdit(this);
+  log_->setObjectName(QStringLiteral("log"));
+  log_->setReadOnly(true);
+  log_->setMaximumBlockCount(2000);
+  QFont mono(QStringLiteral("DejaVu Sans Mono"));
+  mono.setPointSizeF(8.5);
+  log_->setFont(mono);
+  auto* logd = new QDockWidget(tr("Log"), this);
+  logd->setObjectName(QStringLiteral("logDock"));
+  logd->setWidget(log_);
+  addDockWidget(Qt::BottomDockWidgetArea, logd);
+  tabifyDockWidget(runs, logd);
+  runs->raise();
+  resizeDocks({params}, {360}, Qt::Horizontal);
+  resizeDocks({runs}, {230}, Qt::Vertical);
+}
+
+void MainWindow::buildMenus() {
+  QMenu* file = menuBar()->addMenu(tr("&File"));
+  file->addAction(new_);
+  file->addAction(open_);
+  recent_menu_ = file->addMenu(tr("Open &recent"));
+  file->addSeparator();
+  file->addAction(save_);
+  file->addAction(save_as_);
+  file->addSeparator();
+  file->addAction(export_plots_);
+  file->addAction(export_report_);
+  file->addSeparator();
+  file->addAction(quit_);
+  rebuildRecentMenu();
+
+  QMenu* edit = menuBar()->addMenu(tr("&Edit"));
+  edit->addAction(undo_);
+  edit->addAction(redo_);
+
+  QMenu* runm = menuBar()->addMenu(tr("&Run"));
+  runm->addAction(run_);
+  runm->addAction(pause_);
+  runm->addAction(stop_);
+  runm->addAction(reset_);
+  runm->addSeparator();
+  runm->addAction(compare_);
+  runm->addAction(live_);
+
+  QMenu* view = menuBar()->addMenu(tr("&View"));
+  auto* show_live = view->addAction(tr("&Live view"));
+  show_live->setShortcut(QKeySequence(tr("Ctrl+1")));
+  connect(show_live, &QAction::triggered, this, &MainWindow::showLive);
+  auto* show_designer = view->addAction(tr("Trajectory &designer"));
+  show_designer->setShortcut(QKeySequence(tr("Ctrl+2")));
+  connect(show_designer, &QAction::triggered, this, &MainWindow::showDesigner);
+  view->addSeparator();
+  for (QDockWidget* d : findChildren<QDockWidget*>()) view->addAction(d->toggleViewAction());
+  auto* fit = view->addAction(theme::icon(QStringLiteral("fit")), tr("&Fit path plot"));
+  connect(fit, &QAction::triggered, plots_, &PlotPanel::fitPath);
+
+  QMenu* help = menuBar()->addMenu(tr("&Help"));
+  help->addAction(tr("&About spacearm"), this, [this] {
+    QMessageBox::about(this, tr("About spacearm"),
+                       tr("<h3>spacearm %1</h3><p>Control design for a manipulator on a free-floating satellite: "
+                          "NMPC and MSAC tracking an end-effector reference, after Rybus, Seweryn and Sasiadek, "
+                          "<i>Application of predictive control for manipulator mounted on a satellite</i>, "
+                          "Archives of Control Sciences 28(1), 2018.</p>")
+                           .arg(QStringLiteral(SPACEARM_VERSION)));
+  });
+}
+
+void MainWindow::buildToolBar() {
+  QToolBar* tb = addToolBar(tr("Main"));
+  tb->setObjectName(QStringLiteral("mainToolBar"));
+  tb->setIconSize(QSize(22, 22));
+  tb->setToolButtonStyle(Qt::ToolButtonTextBesideIcon);
+  tb->setMovable(false);
+  tb->addAction(open_);
+  tb->addAction(save_);
+  tb->addSeparator();
+  tb->addAction(run_);
+  tb->addAction(pause_);
+  tb->addAction(stop_);
+  tb->addAction(reset_);
+  tb->addSeparator();
+  tb->addAction(compare_);
+  auto* vs = new QLabel(tr(" against "), this);
+  vs->setStyleSheet(QStringLiteral("color: #8a94a6;"));
+  tb->addWidget(vs);
+  compare_with_ = new QComboBox(this);
+  compare_with_->setObjectName(QStringLiteral("compareWith"));
+  compare_with_->setToolTip(tr("The controller the Compare action runs against the scenario's"));
+  compare_with_->addItem(tr("NMPC"), QStringLiteral("nmpc"));
+  compare_with_->addItem(tr("MSAC J_Dyn\u207b\u00b9"), QStringLiteral("msac:dynamic_inverse"));
+  compare_with_->addItem(tr("MSAC J_Dyn\u1d40"), QStringLiteral("msac:dynamic_transpose"));
+  compare_with_->addItem(tr("MSAC J_M\u207b\u00b9"), QStringLiteral("msac:geometric_inverse"));
+  compare_with_->addItem(tr("MSAC J_M\u1d40"), QStringLiteral("msac:geometric_transpose"));
+  compare_with_->setCurrentIndex(1);
+  tb->addWidget(compare_with_);
+  tb->addSeparator();
+  tb->addAction(live_);
+  auto* sp = new QLabel(tr("  Speed "), this);
+  sp->setStyleSheet(QStringLiteral("color: #8a94a6;"));
+  tb->addWidget(sp);
+  speed_ = new QComboBox(this);
+  speed_->setObjectName(QStringLiteral("speed"));
+  speed_->setToolTip(tr("Simulated time per wall time; \u201cmax\u201d runs as fast as the controller allows"));
+  speed_->addItem(tr("max"), 0.0);
+  for (double f : {0.5, 1.0, 2.0, 5.0}) speed_->addItem(tr("%1\u00d7").arg(f), f);
+  tb->addWidget(speed_);
+  connect(speed_, QOverload<int>::of(&QComboBox::currentIndexChanged), this, [this](int) {
+    const double f = speed_->currentData().toDouble();
+    for (RunSlot* l : lanes_) l->setPace(f);
+    settings_->setValue(QStringLiteral("options/pace"), f);
+  });
+  tb->addSeparator();
+  tb->addAction(export_plots_);
+  tb->addAction(export_report_);
+  auto* spacer = new QWidget(this);
+  spacer->setSizePolicy(QSizePolicy::Expanding, QSizePolicy::Preferred);
+  tb->addWidget(spacer);
+  tb->addAction(undo_);
+  tb->addAction(redo_);
+  for (QAction* a : {open_, save_, undo_, redo_, reset_, export_plots_, export_report_})
+    if (auto* b = qobject_cast<QToolButton*>(tb->widgetForAction(a))) b->setToolButtonStyle(Qt::ToolButtonIconOnly);
+}
+
+void MainWindow::buildStatusBar() {
+  state_label_ = new QLabel(tr("Ready"), this);
+  state_label_->setMinimumWidth(170);
+  time_label_ = new QLabel(this);
+  time_label_->setMinimumWidth(150);
+  ctrl_label_ = new QLabel(this);
+  ctrl_label_->setMinimumWidth(150);
+  stall_label_ = new QLabel(this);
+  stall_label_->setToolTip(tr("Longest the window went without processing events during the run"));
+  progress_ = new QProgressBar(this);
+  progress_->setObjectName(QStringLiteral("runProgress"));
+  progress_->setRange(0, 1000);
+  progress_->setMaximumWidth(240);
+  progress_->setMaximumHeight(16);
+  progress_->setTextVisible(true);
+  progress_->setFormat(QStringLiteral("%p%"));
+  statusBar()->addPermanentWidget(state_label_);
+  statusBar()->addPermanentWidget(time_label_);
+  statusBar()->addPermanentWidget(ctrl_label_);
+  statusBar()->addPermanentWidget(stall_label_);
+  statusBar()->addPermanentWidget(progress_);
+}
+
+void MainWindow::restoreSettings() {
+  const QByteArray geometry = settings_->value(QStringLiteral("window/geometry")).toByteArray();
+  if (geometry.isEmpty() || !restoreGeometry(geometry)) resize(1500, 920);
+  restoreState(settings_->value(QStringLiteral("window/state")).toByteArray());
+  live_->setChecked(settings_->value(QStringLiteral("options/liveTuning"), false).toBool());
+  const double pace = settings_->value(QStringLiteral("options/pace"), 0.0).toDouble();
+  const int pi = speed_->findData(pace);
+  speed_->setCurrentIndex(pi >= 0 ? pi : 0);
+  const int ci = compare_with_->findData(settings_->value(QStringLiteral("options/compareWith")).toString());
+  if (ci >= 0) compare_with_->setCurrentIndex(ci);
+  connect(compare_with_, QOverload<int>::of(&QComboBox::currentIndexChanged), this,
+          [this](int) { settings_->setValue(QStringLiteral("options/compareWith"), compare_with_->currentData()); });
+}
+
+void MainWindow::saveSettings() {
+  settings_->setValue(QStringLiteral("window/geometry"), saveGeometry());
+  settings_->setValue(QStringLiteral("window/state"), saveState());
+  settings_->sync();
+}
+
+void MainWindow::closeEvent(QCloseEvent* event) {
+  if (!maybeSave()) {
+    event->ignore();
+    return;
+  }
+  for (RunSlot* l : lanes_) l->stop();
+  saveSettings();
+  event->accept();
+}
+
+// --- files --------------------------------------------------------------------------------
+
+bool MainWindow::maybeSave() {
+  if (!doc_->isModified()) return true;
+  QMessageBox::StandardButton answer;
+  if (prompt_) {
+    answer = prompt_();
+  } else {
+    answer = QMessageBox::warning(this, tr("Unsaved changes"),
+                                  tr("The scenario \u201c%1\u201d has unsaved changes. Save them?").arg(doc_->displayName()),
+                                  QMessageBox::Save | QMessageBox::Discard | QMessageBox::Cancel, QMessageBox::Save);
+  }
+  if (answer == QMessageBox::Save) return save();
+  return answer == QMessageBox::Discard;
+}
+
+void MainWindow::newScenario() {
+  if (!maybeSave()) return;
+  reset();
+  QString path;
+  Scenario s = defaultScenario(&path);
+  if (!path.isEmpty()) s.base_dir = QFileInfo(path).absolutePath().toStdString();
+  doc_->reset(s);
+  log(tr("New scenario from the paper's"));
+}
+
+void MainWindow::open() {
+  if (!maybeSave()) return;
+  const QString dir = settings_->value(QStringLiteral("files/lastDir"), QDir::homePath()).toString();
+  const QString path = QFileDialog::getOpenFileName(this, tr("Open scenario"), dir, tr("Scenarios (*.json);;All files (*)"));
+  if (path.isEmpty()) return;
+  QString error;
+  if (!openFile(path, &error)) QMessageBox::warning(this, tr("Cannot open the scenario"), error);
+}
+
+bool MainWindow::openFile(const QString& path, QString* error, const std::vector<std::string>& overrides) {
+  QString why;
+  for (RunSlot* l : lanes_) l->stop();
+  if (!doc_->open(path, &why, overrides)) {
+    log(tr("Cannot open %1: %2").arg(path, why), true);
+    if (error) *error = why;
+    return false;
+  }
+  settings_->setValue(QStringLiteral("files/lastDir"), QFileInfo(path).absolutePath());
+  addRecent(doc_->filePath());
+  plots_->clearAll();
+  scene_->clearTraces();
+  banner_->hide();
+  log(tr("Opened %1").arg(doc_->filePath()));
+  return true;
+}
+
+bool MainWindow::save() {
+  if (doc_->filePath().isEmpty()) return saveAs();
+  QString error;
+  if (!saveFile(doc_->filePath(), &error)) {
+    QMessageBox::warning(this, tr("Cannot save the scenario"), error);
+    return false;
+  }
+  return true;
+}
+
+bool MainWindow::saveAs() {
+  const QString dir = settings_->value(QStringLiteral("files/lastDir"), QDir::homePath()).toString();
+  QString suggestion = QDir(dir).filePath(QString::fromStdString(doc_->scenario().name) + QStringLiteral(".json"));
+  QString path = QFileDialog::getSaveFileName(this, tr("Save scenario as"), suggestion, tr("Scenarios (*.json)"));
+  if (path.isEmpty()) return false;
+  if (QFileInfo(path).suffix().isEmpty()) path += QStringLiteral(".json");
+  QString error;
+  if (!saveFile(path, &error)) {
+    QMessageBox::warning(this, tr("Cannot save the scenario"), error);
+    return false;
+  }
+  return true;
+}
+
+bool MainWindow::saveFile(const QString& path, QString* error) {
+  QString why;
+  if (!doc_->save(path, &why)) {
+    log(tr("Cannot save %1: %2").arg(path, why), true);
+    if (error) *error = why;
+    return false;
+  }
+  settings_->setValue(QStringLiteral("files/lastDir"), QFileInfo(path).absolutePath());
+  addRecent(doc_->filePath());
+  statusBar()->showMessage(tr("Saved %1").arg(doc_->filePath()), 4000);
+  log(tr("Saved %1").arg(doc_->filePath()));
+  return true;
+}
+
+QStringList MainWindow::recentFiles() const {
+  return settings_->value(QStringLiteral("files/recent")).toStringList();
+}
+
+void MainWindow::addRecent(const QString& path) {
+  QStringList list = recentFiles();
+  list.removeAll(path);
+  list.prepend(path);
+  while (list.size() > kMaxRecent) list.removeLast();
+  settings_->setValue(QStringLiteral("files/recent"), list);
+  rebuildRecentMenu();
+}
+
+void MainWindow::rebuildRecentMenu() {
+  recent_menu_->clear();
+  const QStringList list = recentFiles();
+  for (int i = 0; i < list.size(); ++i) {
+    const QString path = list[i];
+    QAction* a = recent_menu_->addAction(QStringLiteral("&%1  %2").arg(i + 1).arg(QFileInfo(path).fileName()));
+    a->setToolTip(path);
+    a->setStatusTip(path);
+    connect(a, &QAction::triggered, this, [this, path] {
+      if (!maybeSave()) return;
+      QString error;
+      if (!openFile(path, &error)) QMessageBox::warning(this, tr("Cannot open the scenario"), error);
+    });
+  }
+  if (list.isEmpty()) recent_menu_->addAction(tr("(none)"))->setEnabled(false);
+  recent_menu_->addSeparator();
+  recent_menu_->addAction(tr("Clear the list"), this, [this] {
+    settings_->remove(QStringLiteral("files/recent"));
+    rebuildRecentMenu();
+  });
+}
+
+// --- runs ---------------------------------------------------------------------------------
+
+bool MainWindow::isRunning() const { return lanes_[0]->isActive() || lanes_[1]->isActive(); }
+
+void MainWindow::setCompareWith(const QString& key) {
+  const int i = compare_with_->findData(key);
+  if (i >= 0) compare_with_->setCurrentIndex(i);
+}
+
+void MainWindow::setLiveTuning(bool on) { live_->setChecked(on); }
+bool MainWindow::liveTuning() const { return live_->isChecked(); }
+
+void MainWindow::setPace(double pace) {
+  const int i = speed_->findData(pace);
+  if (i >= 0) {
+    speed_->setCurrentIndex(i);
+  } else {
+    for (RunSlot* l : lanes_) l->setPace(pace);
+  }
+}
+
+void MainWindow::showDesigner() { tabs_->setCurrentWidget(designer_); }
+void MainWindow::showLive() { tabs_->setCurrentIndex(0); }
+
+void MainWindow::run() { startLanes(false); }
+void MainWindow::compare() { startLanes(true); }
+
+Scenario MainWindow::compareScenario(const Scenario& base) const {
+  Scenario other = base;
+  QString key = compare_with_->currentData().toString();
+  auto keyOf = [](const Scenario& s) {
+    return s.controller.type == "msac" ? QStringLiteral("msac:") + QString::fromStdString(s.controller.jacobian)
+                                       : QString::fromStdString(s.controller.type);
+  };
+  if (key == keyOf(base)) key = base.controller.type == "nmpc" ? QStringLiteral("msac:dynamic_inverse") : QStringLiteral("nmpc");
+  if (key.startsWith(QLatin1String("msac:"))) {
+    other.controller.type = "msac";
+    other.controller.jacobian = key.mid(5).toStdString();
+  } else {
+    other.controller.type = key.toStdString();
+  }
+  return other;
+}
+
+void MainWindow::prepareLane(int lane, const Scenario& s, const QString& label) {
+  plots_->beginRun(lane, label, s.system.joints());
+  last_t_[lane] = 0;
+  lanes_[lane]->setPace(speed_->currentData().toDouble());
+  lanes_[lane]->start(s, label);
+}
+
+void MainWindow::startLanes(bool compare) {
+  live_timer_.stop();
+  last_was_compare_ = compare;
+  banner_->hide();
+  const Scenario s = doc_->scenario();
+  plots_->clearAll();
+  scene_->clearTraces();
+  const auto path = quickReferencePath(s);
+  plots_->setScenario(s, path);
+  scene_->setScene(s, path);
+  probe_->restart();
+  QString label0 = controllerLabel(s);
+  if (compare) {
+    const Scenario other = compareScenario(s);
+    QString label1 = controllerLabel(other);
+    if (label1 == label0) label1 += tr(" (2)");
+    scene_->setLaneLabels(label0, label1);
+    prepareLane(0, s, label0);
+    prepareLane(1, other, label1);
+    log(tr("Compare: %1 against %2").arg(label0, label1));
+  } else {
+    lanes_[1]->stop();
+    scene_->setLaneLabels(label0, QString());
+    prepareLane(0, s, label0);
+    log(tr("Run: %1, %2 s").arg(label0).arg(s.simulation.duration));
+  }
+  pause_->setChecked(false);
+  showLive();
+  updateActions();
+  updateStatus();
+}
+
+void MainWindow::stop() {
+  for (RunSlot* l : lanes_) l->stop();
+  updateActions();
+}
+
+void MainWindow::togglePause() {
+  const bool pause = lanes_[0]->state() != RunSlot::State::Paused && lanes_[1]->state() != RunSlot::State::Paused;
+  for (RunSlot* l : lanes_) l->setPaused(pause);
+  pause_->setChecked(pause && isRunning());
+  updateActions();
+}
+
+void MainWindow::reset() {
+  live_timer_.stop();
+  for (RunSlot* l : lanes_) l->stop();
+  plots_->clearAll();
+  scene_->clearTraces();
+  scene_->setLaneLabels(QString(), QString());
+  banner_->hide();
+  showSceneAtRest();
+  progress_->setValue(0);
+  updateActions();
+  updateStatus();
+}
+
+void MainWindow::showSceneAtRest() {
+  const Scenario& s = doc_->scenario();
+  const auto path = quickReferencePath(s);
+  scene_->setScene(s, path);
+  if (!lanes_[0]->isActive() && !lanes_[1]->isActive() && plots_->seriesCount() == 0) plots_->setScenario(s, path);
+}
+
+void MainWindow::onPrepared(int lane, const RunInfo& info) {
+  if (lane == 0) {
+    // The simulation's own reference (e.g. the planner's) replaces the quick preview.
+    plots_->setScenario(lanes_[0]->scenario(), info.reference_path);
+    scene_->setScene(lanes_[0]->scenario(), info.reference_path);
+  }
+  for (const auto& w : info.warnings) log(tr("%1: %2").arg(lanes_[lane]->label(), QString::fromStdString(w)), true);
+}
+
+void MainWindow::onSamples(int lane, const SampleBatch& batch) {
+  if (batch.samples.empty()) return;
+  plots_->appendSamples(lane, batch.samples);
+  std::vector<Vector2d> ee;
+  ee.reserve(batch.samples.size());
+  for (const Sample& s : batch.samples) ee.push_back(s.ee);
+  scene_->appendTrace(lane, ee);
+  const Sample& last = batch.samples.back();
+  last_t_[lane] = last.t;
+  if (lane == 0) {
+    scene_->setConfiguration(last.x.q, last.t);
+    scene_->setPredicted(last.predicted_ee);
+    last_ctrl_ms_ = last.ctrl_ms;
+  }
+}
+
+void MainWindow::onFinished(int lane, const RunResult& r) {
+  RunSlot* l = lanes_[lane];
+  const QString label = l->label();
+  switch (r.outcome) {
+    case RunOutcome::Completed:
+      log(tr("%1 finished in %2 s wall time").arg(label).arg(r.wall_s, 0, 'f', 2));
+      break;
+    case RunOutcome::Cancelled: log(tr("%1 stopped at t = %2 s").arg(label).arg(last_t_[lane], 0, 'f', 2)); break;
+    case RunOutcome::Failed:
+      log(tr("%1 failed: %2").arg(label, r.message), true);
+      showBanner(tr("%1 could not run: %2").arg(label, r.message));
+      break;
+  }
+  if (r.has_metrics && r.metrics.steps > 0) {
+    metrics_->addRun(label, r.metrics, theme::run(lane),
+                     r.outcome == RunOutcome::Cancelled ? tr("stopped") : QString());
+  }
+  last_results_[lane] = r;
+  if (!isRunning()) {
+    stall_label_->setText(tr("UI stall max %1 ms").arg(probe_->worstStallMs(), 0, 'f', 1));
+    log(tr("Worst event-loop stall during the run: %1 ms").arg(probe_->worstStallMs(), 0, 'f', 1));
+    Q_EMIT runsFinished();
+  }
+  updateActions();
+  updateStatus();
+}
+
+void MainWindow::updateActions() {
+  const bool active = isRunning();
+  const bool paused = lanes_[0]->state() == RunSlot::State::Paused || lanes_[1]->state() == RunSlot::State::Paused;
+  pause_->setEnabled(active);
+  pause_->setChecked(paused);
+  pause_->setText(paused ? tr("Resume") : tr("Pause"));
+  stop_->setEnabled(active);
+  run_->setText(active ? tr("Restart") : tr("Run"));
+}
+
+void MainWindow::updateTitle() {
+  setWindowTitle(tr("%1[*] \u2014 spacearm").arg(doc_->displayName()));
+  setWindowModified(doc_->isModified());
+}
+
+void MainWindow::updateStatus() {
+  const RunSlot* a = lanes_[0];
+  const RunSlot* b = lanes_[1];
+  QString state;
+  auto name = [](RunSlot::State s) {
+    switch (s) {
+      case RunSlot::State::Running: return tr("running");
+      case RunSlot::State::Paused: return tr("paused");
+      case RunSlot::State::Stopping: return tr("stopping");
+      case RunSlot::State::Idle: break;
+    }
+    return tr("idle");
+  };
+  if (!isRunning()) {
+    state = tr("Ready");
+  } else if (b->isActive()) {
+    state = tr("%1 %2 \u00b7 %3 %4").arg(a->label(), name(a->state()), b->label(), name(b->state()));
+  } else {
+    state = tr("%1 %2").arg(a->label(), name(a->state()));
+  }
+  state_label_->setText(state);
+  const double duration = a->scenario().simulation.duration;
+  if (a->isActive() || a->doneSteps() > 0)
+    time_label_->setText(tr("t = %1 / %2 s").arg(last_t_[0], 0, 'f', 2).arg(duration, 0, 'f', 1));
+  ctrl_label_->setText(a->doneSteps() > 0 ? tr("ctrl %1 ms/call").arg(last_ctrl_ms_, 0, 'g', 3) : QString());
+  double progress = a->progress();
+  if (b->isActive() || (last_was_compare_ && b->doneSteps() > 0)) progress = std::min(progress, b->progress());
+  progress_->setValue(int(progress * 1000));
+  if (isRunning()) stall_label_->setText(tr("UI stall max %1 ms").arg(probe_->worstStallMs(), 0, 'f', 1));
+}
+
+void MainWindow::showBanner(const QString& text) {
+  banner_->setText(text);
+  banner_->show();
+}
+
+void MainWindow::log(const QString& text, bool error) {
+  const QString stamp = QDateTime::currentDateTime().toString(QStringLiteral("HH:mm:ss"));
+  const QString colour = error ? QStringLiteral("#ff8a8a") : QStringLiteral("#c9d1dc");
+  log_->appendHtml(QStringLiteral("<span style='color:#6b7585'>%1</span> <span style='color:%2'>%3</span>")
+                       .arg(stamp, colour, text.toHtmlEscaped()));
+}
+
+// --- exports ------------------------------------------------------------------------------
+
+void MainWindow::exportPlots() {
+  const QString dir = settings_->value(QStringLiteral("files/exportDir"), QDir::homePath()).toString();
+  QString filter;
+  QString path = QFileDialog::getSaveFileName(this, tr("Export plots"), QDir(dir).filePath(QStringLiteral("plots.png")),
+                                              tr("PNG image (*.png);;PDF document (*.pdf)"), &filter);
+  if (path.isEmpty()) return;
+  if (QFileInfo(path).suffix().isEmpty()) path += filter.contains(QLatin1String("pdf")) ? QStringLiteral(".pdf") : QStringLiteral(".png");
+  settings_->setValue(QStringLiteral("files/exportDir"), QFileInfo(path).absolutePath());
+  QString error;
+  const bool pdf = QFileInfo(path).suffix().compare(QLatin1String("pdf"), Qt::CaseInsensitive) == 0;
+  const bool ok = pdf ? plots_->exportPdf(path, &error) : plots_->exportPng(path, &error);
+  if (!ok) {
+    QMessageBox::warning(this, tr("Cannot export the plots"), error);
+    return;
+  }
+  log(tr("Plots written to %1").arg(path));
+  statusBar()->showMessage(tr("Plots written to %1").arg(path), 5000);
+}
+
+void MainWindow::exportReport() {
+#ifdef SPACEARM_HAVE_REPORT
+  const QString start = settings_->value(QStringLiteral("files/reportDir"), QDir::homePath()).toString();
+  const QString dir = QFileDialog::getExistingDirectory(this, tr("Folder for the report"), start);
+  if (dir.isEmpty()) return;
+  settings_->setValue(QStringLiteral("files/reportDir"), dir);
+  // The latest runs if they are of the current scenario, else a fresh run of it.
+  const Scenario s = doc_->scenario();
+  std::vector<std::pair<std::string, std::shared_ptr<const Simulation>>> runs;
+  const std::string now = scenarioToJson(s);
+  for (int i = 0; i < 2; ++i) {
+    const RunResult& r = last_results_[i];
+    if (!r.simulation || lanes_[i]->isActive()) continue;
+    if (i == 0 && scenarioToJson(r.simulation->scenario()) != now) continue;
+    runs.emplace_back(lanes_[i]->label().toStdString(), r.simulation);
+  }
+  if (!runs.empty() && runs.front().second && scenarioToJson(runs.front().second->scenario()) != now) runs.clear();
+  const std::string label = controllerLabel(s).toStdString();
+  export_report_->setEnabled(false);
+  statusBar()->showMessage(tr("Writing the report\u2026"));
+  log(runs.empty() ? tr("Report: running the scenario first, then writing to %1").arg(dir)
+                   : tr("Report: writing %1 run(s) to %2").arg(runs.size()).arg(dir));
+  auto* watcher = new QFutureWatcher<QString>(this);
+  connect(watcher, &QFutureWatcher<QString>::finished, this, [this, watcher, dir] {
+    const QString error = watcher->result();
+    watcher->deleteLater();
+    export_report_->setEnabled(true);
+    if (!error.isEmpty()) {
+      log(tr("Report failed: %1").arg(error), true);
+      QMessageBox::warning(this, tr("Cannot write the report"), error);
+      return;
+    }
+    const QString html = QDir(dir).filePath(QStringLiteral("report.html"));
+    log(tr("Report written: %1").arg(html));
+    statusBar()->showMessage(tr("Report written: %1").arg(html), 8000);
+    if (!qEnvironmentVariableIsSet("SPACEARM_NO_OPEN")) QDesktopServices::openUrl(QUrl::fromLocalFile(html));
+  });
+  watcher->setFuture(QtConcurrent::run([s, runs, label, dir]() -> QString {
+    try {
+      std::vector<std::shared_ptr<const Simulation>> keep;
+      std::vector<render::ReportRun> rr;
+      if (runs.empty()) {
+        auto sim = std::make_shared<Simulation>(s);
+        sim->run();
+        keep.push_back(sim);
+        rr.push_back({label, sim.get()});
+      } else {
+        for (const auto& [name, sim] : runs) {
+          keep.push_back(sim);
+          rr.push_back({name, sim.get()});
+        }
+      }
+      render::writeReport(dir.toStdString(), s, rr);
+      return {};
+    } catch (const std::exception& e) {
+      return QString::fromStdString(e.what());
+    }
+  }));
+#else
+  QMessageBox::information(this, tr("Report"),
+                           tr("This build has no report writer (the OSMesa renderer was not built). "
+                              "Export the plots instead, or use spacearm-cli report."));
+#endif
+}
+
+}  // namespace spacearm::ui

@@ -1,0 +1,403 @@
+#include <spacearm/ui/plot_panel.hpp>
+#include <spacearm/ui/theme.hpp>
+
+#include <QFileInfo>
+#include <QGridLayout>
+#include <QPageSize>
+#include <QPdfWriter>
+#include <qcustomplot.h>
+
+#include <algorithm>
+#include <cmath>
+
+namespace spacearm::ui {
+
+namespace {
+constexpr double kPathResolution = 2e-4;  // [m]
+const Qt::PenStyle kJointStyles[] = {Qt::SolidLine, Qt::DashLine, Qt::DotLine, Qt::DashDotLine};
+}
+
+PlotPanel::PlotPanel(QWidget* parent) : QWidget(parent) {
+  xy_ = makePlot(tr("End-effector path"), tr("x [m]"), tr("y [m]"));
+  torque_ = makePlot(tr("Joint torques"), tr("t [s]"), tr("u [N\u00b7m]"));
+  error_ = makePlot(tr("End-effector error"), tr("t [s]"), tr("|r_ref \u2212 r_ee| [mm]"));
+  timing_ = makePlot(tr("Controller time per call"), tr("t [s]"), tr("[ms]"));
+  xy_->setObjectName(QStringLiteral("pathPlot"));
+  torque_->setObjectName(QStringLiteral("torquePlot"));
+  error_->setObjectName(QStringLiteral("errorPlot"));
+  timing_->setObjectName(QStringLiteral("timingPlot"));
+
+  timing_->yAxis->setScaleType(QCPAxis::stLogarithmic);
+  QSharedPointer<QCPAxisTickerLog> log(new QCPAxisTickerLog);
+  log->setLogBase(10);
+  log->setSubTickCount(8);
+  timing_->yAxis->setTicker(log);
+  timing_->yAxis->setNumberFormat(QStringLiteral("gb"));
+  timing_->yAxis->setNumberPrecision(3);
+  timing_->yAxis->setRange(0.001, 100);
+
+  reference_ = new QCPCurve(xy_->xAxis, xy_->yAxis);
+  reference_->setName(tr("Reference"));
+  reference_->setPen(QPen(theme::reference(), 1.6, Qt::DashLine));
+
+  // Legends below the axes, in a row, so they never hide data.
+  for (QCustomPlot* p : {xy_, torque_, error_, timing_}) {
+    p->axisRect()->insetLayout()->take(p->legend);
+    p->plotLayout()->addElement(2, 0, p->legend);
+    p->plotLayout()->setRowStretchFactor(2, 0.001);
+    p->legend->setFillOrder(QCPLayoutGrid::foColumnsFirst);
+    p->legend->setWrap(3);
+    p->legend->setBorderPen(Qt::NoPen);
+    p->legend->setBrush(Qt::NoBrush);
+    p->legend->setMargins(QMargins(4, 0, 4, 2));
+    p->legend->setVisible(true);
+  }
+  torque_->legend->setWrap(4);
+  updateLegends();
+  xy_->installEventFilter(this);
+  // Double-click frames the path again after zooming or dragging.
+  connect(xy_, &QCustomPlot::mouseDoubleClick, this, [this] { fitPath(); });
+
+  auto* grid = new QGridLayout(this);
+  grid->setContentsMargins(0, 0, 0, 0);
+  grid->setSpacing(2);
+  grid->addWidget(xy_, 0, 0);
+  grid->addWidget(torque_, 0, 1);
+  grid->addWidget(error_, 1, 0);
+  grid->addWidget(timing_, 1, 1);
+  setMinimumSize(480, 360);
+}
+
+QCustomPlot* PlotPanel::makePlot(const QString& title, const QString& xlabel, const QString& ylabel) {
+  auto* plot = new QCustomPlot(this);
+  theme::stylePlot(plot);
+  plot->setMinimumSize(220, 160);
+  plot->xAxis->setLabel(xlabel);
+  plot->yAxis->setLabel(ylabel);
+  QFont lf = plot->font();
+  lf.setPointSizeF(8.5);
+  plot->xAxis->setLabelFont(lf);
+  plot->yAxis->setLabelFont(lf);
+  plot->plotLayout()->insertRow(0);
+  QFont tf = plot->font();
+  tf.setPointSizeF(9.5);
+  tf.setBold(true);
+  auto* t = new QCPTextElement(plot, title, tf);
+  t->setTextColor(theme::text());
+  t->setMargins(QMargins(0, 4, 0, 0));
+  plot->plotLayout()->addElement(0, 0, t);
+  plot->setInteractions(QCP::iRangeDrag | QCP::iRangeZoom);
+  plot->xAxis->setRange(0, duration_);
+  return plot;
+}
+
+void PlotPanel::setScenario(const Scenario& s, const std::vector<Vector2d>& reference_path) {
+  duration_ = s.simulation.duration;
+  reference_->data()->clear();
+  for (size_t i = 0; i < reference_path.size(); ++i)
+    reference_->addData(double(i), reference_path[i].x(), reference_path[i].y());
+
+  for (auto* line : limit_lines_) torque_->removeItem(line);
+  limit_lines_.clear();
+  torque_limit_ = 0;
+  const VectorXd& lim = s.system.torque_limit;
+  std::vector<double> levels;
+  for (int i = 0; i < lim.size(); ++i)
+    if (std::isfinite(lim(i)) && lim(i) > 0 && std::find(levels.begin(), levels.end(), lim(i)) == levels.end())
+      levels.push_back(lim(i));
+  for (double l : levels) {
+    torque_limit_ = std::max(torque_limit_, l);
+    for (double sign : {1.0, -1.0}) {
+      auto* line = new QCPItemStraightLine(torque_);
+      line->point1->setCoords(0, sign * l);
+      line->point2->setCoords(1, sign * l);
+      line->setPen(QPen(theme::limit(), 1.2, Qt::DashLine));
+      limit_lines_.push_back(line);
+    }
+  }
+  if (torque_limit_ <= 0) torque_limit_ = 1.0;
+  for (QCustomPlot* p : {torque_, error_, timing_}) p->xAxis->setRange(0, duration_);
+  torque_->yAxis->setRange(-1.15 * torque_limit_, 1.15 * torque_limit_);
+  fitPath();
+  updateValueRanges();
+  replotAll();
+}
+
+void PlotPanel::clearLane(int lane) {
+  Lane& l = lanes_.at(lane);
+  auto drop = [](QCustomPlot* plot, QCPAbstractPlottable* p) {
+    if (p) plot->removePlottable(p);
+  };
+  drop(xy_, l.path);
+  drop(xy_, l.predicted);
+  drop(xy_, l.marker);
+  drop(error_, l.error);
+  drop(timing_, l.timing);
+  for (auto* g : l.torques) drop(torque_, g);
+  l = Lane{};
+  updateLegends();
+  updateValueRanges();
+  replotAll();
+}
+
+void PlotPanel::clearAll() {
+  for (int i = 0; i < kLanes; ++i) clearLane(i);
+}
+
+void PlotPanel::beginRun(int lane, const QString& label, int joints) {
+  clearLane(lane);
+  Lane& l = lanes_.at(lane);
+  l.label = label;
+  const QColor c = theme::run(lane);
+  l.path = new QCPCurve(xy_->xAxis, xy_->yAxis);
+  l.path->setName(label);
+  l.path->setPen(QPen(c, 2.0));
+  l.predicted = new QCPCurve(xy_->xAxis, xy_->yAxis);
+  l.predicted->setName(tr("%1 predicted (horizon)").arg(label));
+  l.predicted->setPen(QPen(lane == 0 ? theme::predicted() : theme::predicted().darker(135), 1.6));
+  l.predicted->setScatterStyle(QCPScatterStyle(QCPScatterStyle::ssDisc, 3.5));
+  l.predicted->removeFromLegend();  // added to the legend when it first has points
+  l.marker = xy_->addGraph();
+  l.marker->setLineStyle(QCPGraph::lsNone);
+  l.marker->setScatterStyle(QCPScatterStyle(QCPScatterStyle::ssCircle, QPen(Qt::white, 1.5), QBrush(c), 9));
+  l.marker->removeFromLegend();
+
+  l.error = error_->addGraph();
+  l.error->setName(label);
+  l.error->setPen(QPen(c, 1.6));
+  l.timing = timing_->addGraph();
+  l.timing->setName(label);
+  l.timing->setPen(QPen(c, 1.2));
+  l.timing->setLineStyle(QCPGraph::lsNone);
+  l.timing->setScatterStyle(QCPScatterStyle(QCPScatterStyle::ssDisc, c, 3));
+  for (int j = 0; j < joints; ++j) {
+    QCPGraph* g = torque_->addGraph();
+    g->setName(tr("%1 u%2").arg(label).arg(j + 1));
+    QColor cj = j == 0 ? c : (j == 1 ? c.lighter(125) : c.darker(120));
+    g->setPen(QPen(cj, 1.6, kJointStyles[j % 4]));
+    l.torques.push_back(g);
+  }
+  updateLegends();
+  replotAll();
+}
+
+void PlotPanel::appendSamples(int lane, const std::vector<Sample>& samples) {
+  Lane& l = lanes_.at(lane);
+  if (!l.path || samples.empty()) return;
+  const int n = int(samples.size());
+  QVector<double> t(n), e(n), ms(n), idx, x, y;
+  idx.reserve(n);
+  x.reserve(n);
+  y.reserve(n);
+  for (int i = 0; i < n; ++i) {
+    const Sample& s = samples[i];
+    t[i] = s.t;
+    // The path keeps a point only once it moved a fraction of a millimetre: a curve cannot
+    // be thinned by the plot itself, and fast controllers send thousands of samples.
+    if (l.received == 0 || (s.ee - l.last_kept).norm() >= kPathResolution || i == n - 1) {
+      idx.push_back(double(l.received));
+      x.push_back(s.ee.x());
+      y.push_back(s.ee.y());
+      l.last_kept = s.ee;
+    }
+    ++l.received;
+    e[i] = s.has_ee_ref ? (s.ee_ref - s.ee).norm() * 1000.0 : 0.0;
+    ms[i] = std::max(s.ctrl_ms, 1e-3);
+    l.max_error_mm = std::max(l.max_error_mm, e[i]);
+    l.max_ms = std::max(l.max_ms, ms[i]);
+    l.min_ms = std::min(l.min_ms, ms[i]);
+  }
+  l.path->addData(idx, x, y, true);
+  l.error->addData(t, e, true);
+  l.timing->addData(t, ms, true);
+  for (size_t j = 0; j < l.torques.size(); ++j) {
+    QVector<double> u(n);
+    for (int i = 0; i < n; ++i) u[i] = j < size_t(samples[i].u.size()) ? samples[i].u(j) : 0.0;
+    l.torques[j]->addData(t, u, true);
+  }
+  const Sample& last = samples.back();
+  l.marker->setData(QVector<double>{last.ee.x()}, QVector<double>{last.ee.y()});
+  l.predicted->data()->clear();
+  if (!last.predicted_ee.empty()) {
+    for (size_t k = 0; k < last.predicted_ee.size(); ++k)
+      l.predicted->addData(double(k), last.predicted_ee[k].x(), last.predicted_ee[k].y());
+    if (!xy_->legend->hasItemWithPlottable(l.predicted)) l.predicted->addToLegend();
+  }
+  // Keep the current point in view if the run wanders off the reference.
+  const double m = 0.05;
+  if (std::abs(last.ee.x() - xy_cx_) > xy_w_ / 2 - m || std::abs(last.ee.y() - xy_cy_) > xy_h_ / 2 - m) {
+    const double x0 = std::min(xy_cx_ - xy_w_ / 2, last.ee.x() - m), x1 = std::max(xy_cx_ + xy_w_ / 2, last.ee.x() + m);
+    const double y0 = std::min(xy_cy_ - xy_h_ / 2, last.ee.y() - m), y1 = std::max(xy_cy_ + xy_h_ / 2, last.ee.y() + m);
+    xy_cx_ = (x0 + x1) / 2;
+    xy_cy_ = (y0 + y1) / 2;
+    xy_w_ = x1 - x0;
+    xy_h_ = y1 - y0;
+    applyEqualAspect();
+  }
+  updateValueRanges();
+  replotAll();
+}
+
+void PlotPanel::fitPath() {
+  double x0 = 1e300, x1 = -1e300, y0 = 1e300, y1 = -1e300;
+  auto take = [&](QCPCurve* c) {
+    if (!c) return;
+    for (auto it = c->data()->constBegin(); it != c->data()->constEnd(); ++it) {
+      x0 = std::min(x0, it->key);
+      x1 = std::max(x1, it->key);
+      y0 = std::min(y0, it->value);
+      y1 = std::max(y1, it->value);
+    }
+  };
+  take(reference_);
+  for (auto& l : lanes_) take(l.path);
+  if (x0 > x1) {
+    x0 = 0;
+    x1 = 1;
+    y0 = 0;
+    y1 = 1;
+  }
+  const double span = std::max({x1 - x0, y1 - y0, 0.05});
+  const double margin = 0.18 * span;
+  xy_cx_ = (x0 + x1) / 2;
+  xy_cy_ = (y0 + y1) / 2;
+  xy_w_ = (x1 - x0) + 2 * margin;
+  xy_h_ = (y1 - y0) + 2 * margin;
+  applyEqualAspect();
+  xy_->replot(QCustomPlot::rpQueuedReplot);
+}
+
+void PlotPanel::applyEqualAspect() {
+  const QRect r = xy_->axisRect()->rect();
+  const double pw = std::max(r.width(), 10), ph = std::max(r.height(), 10);
+  const double scale = std::max(xy_w_ / pw, xy_h_ / ph);  // metres per pixel, the same on both axes
+  xy_->xAxis->setRange(xy_cx_ - scale * pw / 2, xy_cx_ + scale * pw / 2);
+  xy_->yAxis->setRange(xy_cy_ - scale * ph / 2, xy_cy_ + scale * ph / 2);
+}
+
+bool PlotPanel::eventFilter(QObject* watched, QEvent* event) {
+  if (watched == xy_ && event->type() == QEvent::Resize) {
+    // The axis rect takes its new size at the next layout pass; frame after it.
+    QMetaObject::invokeMethod(this, [this] {
+      xy_->plotLayout()->update(QCPLayoutElement::upLayout);
+      applyEqualAspect();
+      xy_->replot(QCustomPlot::rpQueuedReplot);
+    }, Qt::QueuedConnection);
+  }
+  return QWidget::eventFilter(watched, event);
+}
+
+void PlotPanel::updateValueRanges() {
+  double emax = 1.0, tmax = 0.0, tmin = 1e9;
+  bool any = false;
+  for (auto& l : lanes_) {
+    if (!l.path) continue;
+    emax = std::max(emax, l.max_error_mm);
+    if (l.max_ms > 0) {
+      tmax = std::max(tmax, l.max_ms);
+      tmin = std::min(tmin, l.min_ms);
+      any = true;
+    }
+  }
+  error_->yAxis->setRange(0, emax * 1.12);
+  if (any) {
+    const double lo = std::pow(10.0, std::floor(std::log10(std::max(tmin, 1e-3))));
+    const double hi = std::pow(10.0, std::ceil(std::log10(std::max(tmax * 1.05, lo * 10))));
+    timing_->yAxis->setRange(lo, hi);
+  }
+}
+
+void PlotPanel::updateLegends() {
+  // A legend row only where it names something: the path plot always (reference), the
+  // torques when a run exists, error and timing when two runs are overlaid.
+  const int runs = seriesCount();
+  auto show = [](QCustomPlot* p, bool on) {
+    if (p->legend->visible() == on) return;
+    p->legend->setVisible(on);
+    // An invisible legend still takes its row's height: remove it from the layout.
+    if (on) {
+      p->plotLayout()->addElement(2, 0, p->legend);
+      p->plotLayout()->setRowStretchFactor(2, 0.001);
+    } else {
+      p->plotLayout()->take(p->legend);
+      p->plotLayout()->simplify();
+    }
+  };
+  show(torque_, runs > 0);
+  show(error_, runs > 1);
+  show(timing_, runs > 1);
+}
+
+void PlotPanel::replotAll() {
+  for (QCustomPlot* p : {xy_, torque_, error_, timing_}) p->replot(QCustomPlot::rpQueuedReplot);
+}
+
+int PlotPanel::pointCount(int lane) const { return lanes_.at(lane).received; }
+
+int PlotPanel::seriesCount() const {
+  return int(std::count_if(lanes_.begin(), lanes_.end(), [](const Lane& l) { return l.path != nullptr; }));
+}
+
+QString PlotPanel::laneLabel(int lane) const { return lanes_.at(lane).label; }
+
+bool PlotPanel::exportPng(const QString& path, QString* error, int width, int height) {
+  QImage sheet(width, height, QImage::Format_ARGB32);
+  sheet.fill(theme::window());
+  QPainter p(&sheet);
+  const int w = width / 2, h = height / 2;
+  const QCustomPlot* plots[4] = {xy_, torque_, error_, timing_};
+  for (int i = 0; i < 4; ++i) {
+    auto* plot = const_cast<QCustomPlot*>(plots[i]);
+    p.drawPixmap((i % 2) * w + 2, (i / 2) * h + 2, plot->toPixmap(w - 4, h - 4));
+  }
+  p.end();
+  const QString tmp = path + QStringLiteral(".part");
+  if (!sheet.save(tmp, "PNG")) {
+    if (error) *error = tr("Cannot write %1").arg(path);
+    QFile::remove(tmp);
+    return false;
+  }
+  QFile::remove(path);
+  if (!QFile::rename(tmp, path)) {
+    if (error) *error = tr("Cannot write %1").arg(path);
+    return false;
+  }
+  return true;
+}
+
+bool PlotPanel::exportPdf(const QString& path, QString* error) {
+  const QString tmp = path + QStringLiteral(".part");
+  {
+    QPdfWriter writer(tmp);
+    writer.setPageSize(QPageSize(QPageSize::A4));
+    writer.setPageOrientation(QPageLayout::Landscape);
+    writer.setResolution(96);
+    writer.setCreator(QStringLiteral("spacearm"));
+    writer.setTitle(tr("spacearm plots"));
+    QCPPainter painter(&writer);
+    if (!painter.isActive()) {
+      if (error) *error = tr("Cannot write %1").arg(path);
+      return false;
+    }
+    painter.setMode(QCPPainter::pmVectorized);
+    painter.setMode(QCPPainter::pmNoCaching);
+    const QRect page = writer.pageLayout().paintRectPixels(writer.resolution());
+    const int w = page.width() / 2, h = page.height() / 2;
+    QCustomPlot* plots[4] = {xy_, torque_, error_, timing_};
+    for (int i = 0; i < 4; ++i) {
+      painter.save();
+      painter.translate((i % 2) * w, (i / 2) * h);
+      plots[i]->toPainter(&painter, w - 6, h - 6);
+      painter.restore();
+    }
+    painter.end();
+  }
+  QFile::remove(path);
+  if (!QFile::rename(tmp, path)) {
+    if (error) *error = tr("Cannot write %1").arg(path);
+    return false;
+  }
+  return true;
+}
+
+}  // namespace spacearm::ui
