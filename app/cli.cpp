@@ -4,6 +4,11 @@
 #include <spacearm/scenario.hpp>
 #include <spacearm/simulation.hpp>
 #include <spacearm/study.hpp>
+#ifdef SPACEARM_HAVE_RENDER
+#include <spacearm/render/report.hpp>
+#endif
+
+#include <cmath>
 
 #include <atomic>
 #include <mutex>
@@ -32,12 +37,20 @@ usage:
   spacearm-cli compare SCENARIO --out DIR [--controllers nmpc,msac:dynamic_inverse,...] [--set ...]
   spacearm-cli sweep SCENARIO --out DIR --grid key.path=v1,v2,... [--grid ...] [--jobs N] [--set ...]
   spacearm-cli model SCENARIO --states FILE [--set key.path=value]...
-  spacearm-cli help
+)"
+#ifdef SPACEARM_HAVE_RENDER
+R"(  spacearm-cli snapshot SCENARIO --out FILE.png [--t TIME] [--size WxH] [--set ...]
+  spacearm-cli report SCENARIO --out DIR [--controllers nmpc,msac:dynamic_inverse,...] [--set ...]
+)"
+#endif
+R"(  spacearm-cli help
 
 run     simulates the scenario and writes DIR/timeseries.csv, DIR/metrics.json, DIR/scenario.json
 compare runs the same plant and reference under each controller (default: nmpc and the four
         MSAC variants), each into DIR/<controller>/, and tabulates them in DIR/compare.csv and .md
 sweep   runs every combination of the --grid values on all cores into DIR/sweep.csv and .md
+snapshot renders the scene (OSMesa, no display needed) at TIME, or at the start, to a PNG
+report  runs the scenario (or compares the controllers) and writes DIR/report.html and DIR/report.pdf
 model   for each row x_s,y_s,th_s,q1..qn,vx_s,vy_s,w_s,dq1..dqn,u1..un of FILE prints the
         accelerations, bias forces C(q,q̇)q̇, mass matrix, end effector and momenta
 --set   overrides a scenario value, e.g. --set controller.horizon=0.5 --set system.links.1.mass=2
@@ -124,6 +137,15 @@ void printMetrics(const Metrics& m, std::ostream& os) {
   if (m.failures) os << "failed steps     " << m.failures << " of " << m.steps << "\n";
 }
 
+/// Refuses, before a long run, an output folder that could not be created or written
+/// (checked on its nearest existing ancestor; nothing is created here).
+void checkOutputDir(const std::string& dir) {
+  fs::path p = fs::absolute(dir);
+  while (!p.empty() && !fs::exists(p)) p = p.parent_path();
+  if (p.empty() || !fs::is_directory(p) || ::access(p.c_str(), W_OK) != 0)
+    throw InputError(dir + ": cannot write the results there (" + (p.empty() ? std::string("no such place") : p.string() + " is not a writable folder") + ")");
+}
+
 /// Runs a simulation to its end with a progress line; warnings go to stderr.
 void runSimulation(Simulation& sim, const std::string& label) {
   for (const auto& w : sim.warnings()) std::cerr << "warning: " << w << "\n";
@@ -138,6 +160,7 @@ int cmdRun(int argc, char** argv) {
   const std::string out = a.need("out");
   Scenario s = loadScenario(a.scenarioPath(), a.sets);
   Simulation sim(s);
+  checkOutputDir(out);
   runSimulation(sim, s.name);
   writeResults(out, sim);
   std::cout << s.name << " (" << sim.controller().name() << ")\n";
@@ -146,26 +169,90 @@ int cmdRun(int argc, char** argv) {
   return 0;
 }
 
+/// The runs of a comparison, in the order asked.
+struct Comparison {
+  std::vector<ControllerChoice> choices;
+  std::vector<std::unique_ptr<Simulation>> sims;
+  std::vector<StudyRow> rows;
+};
+
+/// Runs the base scenario under each controller, one after another so that controller
+/// timings stay comparable. Every simulation is built first, so a bad choice is refused
+/// before anything runs.
+Comparison runComparison(const Scenario& base, std::vector<ControllerChoice> choices) {
+  Comparison c;
+  c.choices = std::move(choices);
+  for (const auto& ch : c.choices) c.sims.push_back(std::make_unique<Simulation>(withController(base, ch)));
+  for (size_t i = 0; i < c.choices.size(); ++i) {
+    runSimulation(*c.sims[i], c.choices[i].label);
+    c.rows.push_back({c.choices[i].label, c.sims[i]->metrics()});
+  }
+  return c;
+}
+
+/// Writes each run's results into DIR/<controller>/ and the tables compare.csv and .md.
+std::string writeComparison(const std::string& out, const Scenario& base, const Comparison& c) {
+  for (size_t i = 0; i < c.choices.size(); ++i) writeResults((fs::path(out) / c.choices[i].folder()).string(), *c.sims[i]);
+  const std::string md = metricsTableMarkdown(c.rows);
+  writeFileAtomic((fs::path(out) / "compare.csv").string(), metricsTableCsv(c.rows));
+  writeFileAtomic((fs::path(out) / "compare.md").string(), "# " + base.name + "\n\n" + md);
+  return md;
+}
+
+std::vector<ControllerChoice> controllerChoices(const Args& a, const std::vector<ControllerChoice>& fallback) {
+  return a.options.count("controllers") ? parseControllerList(a.options.at("controllers")) : fallback;
+}
+
 int cmdCompare(int argc, char** argv) {
   const Args a = Args::parse(argc, argv, {"out", "set", "controllers"}, {});
   const std::string out = a.need("out");
   const Scenario base = loadScenario(a.scenarioPath(), a.sets);
-  const auto choices = a.options.count("controllers") ? parseControllerList(a.options.at("controllers")) : paperControllers();
-  // Build every simulation first, so a bad choice is refused before anything runs or is written.
-  std::vector<std::unique_ptr<Simulation>> sims;
-  for (const auto& c : choices) sims.push_back(std::make_unique<Simulation>(withController(base, c)));
-  std::vector<StudyRow> rows;
-  for (size_t i = 0; i < choices.size(); ++i) {
-    runSimulation(*sims[i], choices[i].label);  // one after another: controller timings stay comparable
-    rows.push_back({choices[i].label, sims[i]->metrics()});
-  }
-  for (size_t i = 0; i < choices.size(); ++i) writeResults((fs::path(out) / choices[i].folder()).string(), *sims[i]);
-  const std::string md = metricsTableMarkdown(rows);
-  writeFileAtomic((fs::path(out) / "compare.csv").string(), metricsTableCsv(rows));
-  writeFileAtomic((fs::path(out) / "compare.md").string(), "# " + base.name + "\n\n" + md);
+  checkOutputDir(out);
+  const Comparison c = runComparison(base, controllerChoices(a, paperControllers()));
+  const std::string md = writeComparison(out, base, c);
   std::cout << base.name << "\n\n" << md << "\nresults in " << out << "\n";
   return 0;
 }
+
+#ifdef SPACEARM_HAVE_RENDER
+int cmdSnapshot(int argc, char** argv) {
+  const Args a = Args::parse(argc, argv, {"out", "set", "t", "size"}, {});
+  const std::string out = a.need("out");
+  const Scenario s = loadScenario(a.scenarioPath(), a.sets);
+  const auto [w, h] = render::parseSize(a.options.count("size") ? a.options.at("size") : "1200x800");
+  double t = -1;
+  if (a.options.count("t")) {
+    char* end = nullptr;
+    const std::string& text = a.options.at("t");
+    t = std::strtod(text.c_str(), &end);
+    if (text.empty() || *end || !std::isfinite(t)) throw InputError("--t: expected a time in seconds, got \"" + text + "\"");
+  }
+  render::writeSnapshot(s, t, w, h, out);
+  std::cout << "snapshot of " << s.name << (t >= 0 ? " at t = " + std::to_string(t) + " s" : " at the start")
+            << " in " << out << "\n";
+  return 0;
+}
+
+int cmdReport(int argc, char** argv) {
+  const Args a = Args::parse(argc, argv, {"out", "set", "controllers"}, {});
+  const std::string out = a.need("out");
+  const Scenario base = loadScenario(a.scenarioPath(), a.sets);
+  ControllerChoice own;
+  own.label = own.type = base.controller.type;
+  own.jacobian = base.controller.jacobian;
+  if (own.type == "msac") own.label += ":" + own.jacobian;
+  checkOutputDir(out);
+  render::checkReportDir(out);
+  const Comparison c = runComparison(base, controllerChoices(a, {own}));
+  const std::string md = writeComparison(out, base, c);
+  std::vector<render::ReportRun> runs;
+  for (size_t i = 0; i < c.choices.size(); ++i) runs.push_back({c.choices[i].label, c.sims[i].get()});
+  const render::ReportFiles files = render::writeReport(out, base, runs);
+  std::cout << base.name << "\n\n" << md << "\nreport in " << files.html << " and " << files.pdf << " ("
+            << files.pdf_pages << " pages)\n";
+  return 0;
+}
+#endif
 
 int cmdSweep(int argc, char** argv) {
   const Args a = Args::parse(argc, argv, {"out", "set", "grid", "jobs"}, {});
@@ -188,6 +275,7 @@ int cmdSweep(int argc, char** argv) {
   }
   std::vector<std::unique_ptr<Simulation>> sims;
   for (const auto& s : scenarios) sims.push_back(std::make_unique<Simulation>(s));
+  checkOutputDir(out);
   int jobs = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   if (a.options.count("jobs")) {
     jobs = std::atoi(a.options.at("jobs").c_str());
@@ -319,6 +407,10 @@ int main(int argc, char** argv) {
     if (cmd == "model") return cmdModel(argc, argv);
     if (cmd == "compare") return cmdCompare(argc, argv);
     if (cmd == "sweep") return cmdSweep(argc, argv);
+#ifdef SPACEARM_HAVE_RENDER
+    if (cmd == "snapshot") return cmdSnapshot(argc, argv);
+    if (cmd == "report") return cmdReport(argc, argv);
+#endif
     if (cmd == "help" || cmd == "--help" || cmd == "-h") {
       std::cout << kUsage;
       return 0;

@@ -14,6 +14,9 @@ target_link_libraries(spacearm_cli_tests PRIVATE GTest::gtest_main nlohmann_json
 target_compile_definitions(spacearm_cli_tests PRIVATE SPACEARM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   SPACEARM_CLI="$<TARGET_FILE:spacearm-cli>")
 add_dependencies(spacearm_cli_tests spacearm-cli)
+if(TARGET spacearm::render)
+  target_compile_definitions(spacearm_cli_tests PRIVATE SPACEARM_HAVE_RENDER=1)
+endif()
 gtest_discover_tests(spacearm_cli_tests DISCOVERY_TIMEOUT 60)
 
 if(TARGET spacearm::render AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/render/CMakeLists.txt)

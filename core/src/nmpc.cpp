@@ -263,6 +263,12 @@ ControlOutput NmpcController::compute(const ControlInput& in) {
   budget.max_iterations = spec_.solver.max_iterations;
   budget.max_time_ms = spec_.solver.max_time_ms;
   budget.tolerance = spec_.solver.tolerance;
+  if (!have_previous_) {
+    // The first solve starts cold, before the motion does (the system is at rest): it gets
+    // ten times the budget, as an initialisation solve would on board.
+    budget.max_iterations *= 10;
+    budget.max_time_ms *= 10;
+  }
   const OcpResult res = solver_->solve(p, guess, budget);
 
   ControlOutput out;

@@ -82,7 +82,6 @@ bool Simulation::finished() const { return k_ >= total_steps_; }
 
 const Sample& Simulation::step() {
   const auto wall0 = Clock::now();
-  const SimulationSpec& sim = scenario_.simulation;
   const SystemParams& model = scenario_.system;
   const SystemParams& real = scenario_.plantSystem();
   const DisturbanceSpec& dist = scenario_.disturbances;

@@ -143,3 +143,45 @@ TEST(Cli, ModelPrintsDynamicsPerStateRow) {
   EXPECT_EQ(cli("model " + source("resources/scenarios/paper_square_open_loop.json") + " --states " + states.string()).status, 2);
   fs::remove(states);
 }
+
+#ifdef SPACEARM_HAVE_RENDER
+TEST(Cli, SnapshotWritesAPngWithoutADisplay) {
+  const fs::path png = fs::temp_directory_path() / ("spacearm_snap_" + std::to_string(::getpid()) + ".png");
+  const Result r = cli("snapshot " + source("resources/scenarios/paper_square_open_loop.json") + " --out " + png.string() +
+                       " --t 1.0 --size 320x200");
+  ASSERT_EQ(r.status, 0) << r.output;
+  const std::string bytes = slurp(png);
+  ASSERT_GT(bytes.size(), 100u);
+  EXPECT_EQ(bytes.substr(1, 3), "PNG");
+  fs::remove(png);
+}
+
+TEST(Cli, SnapshotAndReportRefuseBadInputAndWriteNothing) {
+  const std::string scen = source("resources/scenarios/paper_square_open_loop.json");
+  const fs::path png = fs::temp_directory_path() / ("spacearm_bad_" + std::to_string(::getpid()) + ".png");
+  for (const std::string size : {"0x100", "100", "axb", "100000x10"}) {
+    const Result r = cli("snapshot " + scen + " --out " + png.string() + " --size " + size);
+    EXPECT_EQ(r.status, 2) << size << "\n" << r.output;
+    EXPECT_NE(r.output.find(size), std::string::npos) << r.output;
+    EXPECT_FALSE(fs::exists(png));
+  }
+  EXPECT_EQ(cli("snapshot " + scen + " --out " + png.string() + " --t soon").status, 2);
+  const Result r = cli("report " + scen + " --out /proc/spacearm_report");
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("/proc/spacearm_report"), std::string::npos) << r.output;
+}
+
+TEST(Cli, ReportComparesControllersIntoHtmlAndPdf) {
+  const fs::path out = freshDir("report");
+  const Result r = cli("report " + source("resources/scenarios/paper_square.json") + " --out " + out.string() +
+                       " --controllers nmpc,msac:dynamic_inverse --set simulation.duration=2 --set reference.side_duration=1 --set reference.hold=0");
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_TRUE(fs::exists(out / "report.html"));
+  const std::string pdf = slurp(out / "report.pdf");
+  EXPECT_EQ(pdf.substr(0, 5), "%PDF-");
+  EXPECT_TRUE(fs::exists(out / "compare.md"));
+  EXPECT_TRUE(fs::exists(out / "nmpc" / "timeseries.csv"));
+  EXPECT_TRUE(fs::exists(out / "msac_dynamic_inverse" / "metrics.json"));
+  fs::remove_all(out);
+}
+#endif
