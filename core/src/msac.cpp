@@ -82,7 +82,7 @@ ControlOutput MsacController::compute(const ControlInput& in) {
   const Eigen::Matrix2d Kd = g.kd0 * I + g.gamma_dp * ye * ev.transpose() + kd_i_;
   const Vector2d command = Kp * ep + Kd * ev;
   out.torque += msacMapping(sys_, x.q, variant_, g.damping) * command;  // eq. (20)
-  out.extras = {{"kp_norm", Kp.norm()}, {"kd_norm", Kd.norm()}};
+  out.extras = {Kp.norm(), Kd.norm()};
   return out;
 }
 

@@ -266,9 +266,7 @@ std::string timeseriesCsv(const Simulation& sim) {
   os << ",x_ee,y_ee,x_ref,y_ref";
   for (int i = 1; i <= n; ++i) os << ",u" << i;
   os << ",error_m,px,py,Lz,ctrl_ms,iterations,cost,status";
-  std::vector<std::string> extras;
-  if (!sim.samples().empty())
-    for (const auto& e : sim.samples().front().extras) extras.push_back(e.first);
+  const std::vector<std::string> extras = sim.controller().extraNames();
   for (const auto& e : extras) os << "," << e;
   os << "\n";
   for (const Sample& s : sim.samples()) {
@@ -283,7 +281,7 @@ std::string timeseriesCsv(const Simulation& sim) {
     else os << ",";
     os << "," << s.momentum.linear.x() << "," << s.momentum.linear.y() << "," << s.momentum.angular;
     os << "," << s.ctrl_ms << "," << s.iterations << "," << s.cost << "," << toString(s.status);
-    for (size_t i = 0; i < extras.size(); ++i) os << "," << (i < s.extras.size() ? s.extras[i].second : NAN);
+    for (size_t i = 0; i < extras.size(); ++i) os << "," << (i < s.extras.size() ? s.extras[i] : NAN);
     os << "\n";
   }
   return os.str();

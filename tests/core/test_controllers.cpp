@@ -265,7 +265,7 @@ TEST(Msac, AdaptiveGainsStayBoundedOver200Seconds) {
   auto maxGain = [&](double from, double to) {
     double g = 0;
     for (const Sample& smp : sim.samples())
-      if (smp.t >= from && smp.t < to) g = std::max(g, smp.extras.at(0).second);
+      if (smp.t >= from && smp.t < to) g = std::max(g, smp.extras.at(0));
     return g;
   };
   const double early = maxGain(20, 100), late = maxGain(100, 200);

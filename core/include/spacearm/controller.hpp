@@ -39,8 +39,8 @@ struct ControlOutput {
   std::vector<Vector2d> predicted_ee;
   /// Predicted states over the horizon (NMPC), empty otherwise.
   std::vector<State> predicted_states;
-  /// Named scalars a controller wants recorded (e.g. adaptive gains).
-  std::vector<std::pair<std::string, double>> extras;
+  /// Scalars a controller wants recorded (e.g. adaptive gains), named by extraNames().
+  std::vector<double> extras;
 };
 
 class Controller {

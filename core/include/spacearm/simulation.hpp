@@ -29,7 +29,7 @@ struct Sample {
   double cost = 0;
   double ctrl_ms = 0;
   std::vector<Vector2d> predicted_ee;
-  std::vector<std::pair<std::string, double>> extras;
+  std::vector<double> extras;  ///< named by Controller::extraNames()
   /// End-effector error over the plant steps of this control period (between instants too).
   double error_sq_sum = 0, error_max = 0;
   int error_count = 0;
