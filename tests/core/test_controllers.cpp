@@ -111,6 +111,28 @@ Scenario paperForTests() {
   return s;
 }
 
+/// A small OCP of the paper's system for derivative checks: N intervals, every output
+/// weighted, a reference drifting away from the start by `drift` per node.
+OcpProblem satelliteProblem(const Scenario& s, SatelliteShootingModel& model, int N, double weight, const Vector2d& drift,
+                            double u_ref, double u_prev) {
+  const int nx = model.nx(), nu = model.nu();
+  OcpProblem p;
+  p.model = &model;
+  p.N = N;
+  p.x0 = VectorXd::Zero(nx);
+  p.x0 << s.initial.q, s.initial.v;
+  p.y_ref.assign(N + 1, VectorXd::Zero(model.ny()));
+  p.wy.assign(N + 1, VectorXd::Constant(model.ny(), weight));
+  for (int k = 1; k <= N; ++k) p.y_ref[k].head<2>() = endEffector(s.system, s.initial.q) + k * drift;
+  p.wu = VectorXd::Constant(nu, 0.01);
+  p.wdu = VectorXd::Constant(nu, 0.02);
+  p.u_ref.assign(N, VectorXd::Constant(nu, u_ref));
+  p.u_prev = VectorXd::Constant(nu, u_prev);
+  p.u_min = -s.system.torque_limit;
+  p.u_max = s.system.torque_limit;
+  return p;
+}
+
 }  // namespace
 
 TEST(Ocp, LinearSystemMatchesBatchLeastSquares) {
@@ -155,20 +177,7 @@ TEST(Ocp, ShootingConstraintJacobianAndGradientEqualFiniteDifferences) {
   const Scenario s = paperForTests();
   SatelliteShootingModel model(s.system, 0.05, 1, true);
   const int N = 6, nx = model.nx(), nu = model.nu();
-  OcpProblem p;
-  p.model = &model;
-  p.N = N;
-  p.x0 = VectorXd::Zero(nx);
-  p.x0 << s.initial.q, s.initial.v;
-  p.y_ref.assign(N + 1, VectorXd::Zero(model.ny()));
-  p.wy.assign(N + 1, VectorXd::Constant(model.ny(), 0.7));
-  for (int k = 1; k <= N; ++k) p.y_ref[k].head<2>() = endEffector(s.system, s.initial.q) + Vector2d(-0.01 * k, 0.002 * k);
-  p.wu = VectorXd::Constant(nu, 0.01);
-  p.wdu = VectorXd::Constant(nu, 0.02);
-  p.u_ref.assign(N, VectorXd::Constant(nu, 0.1));
-  p.u_prev = VectorXd::Constant(nu, 0.2);
-  p.u_min = -s.system.torque_limit;
-  p.u_max = s.system.torque_limit;
+  const OcpProblem p = satelliteProblem(s, model, N, 0.7, Vector2d(-0.01, 0.002), 0.1, 0.2);
   const int n = ocp::variables(N, nx, nu);
   const VectorXd z = randomVector(n, 500, 0.3) + VectorXd::Constant(n, 0.2);
   const VectorXd lambda = randomVector(N * nx, 501);
@@ -332,20 +341,7 @@ TEST(Ocp, ExactHessianEqualsFiniteDifferencesOfTheLagrangianGradient) {
   const Scenario s = paperForTests();
   SatelliteShootingModel model(s.system, 0.05, 1, true);
   const int N = 4, nx = model.nx(), nu = model.nu();
-  OcpProblem p;
-  p.model = &model;
-  p.N = N;
-  p.x0 = VectorXd::Zero(nx);
-  p.x0 << s.initial.q, s.initial.v;
-  p.y_ref.assign(N + 1, VectorXd::Zero(model.ny()));
-  p.wy.assign(N + 1, VectorXd::Constant(model.ny(), 0.9));
-  for (int k = 1; k <= N; ++k) p.y_ref[k].head<2>() = endEffector(s.system, s.initial.q) + Vector2d(-0.05 * k, 0.01 * k);
-  p.wu = VectorXd::Constant(nu, 0.01);
-  p.wdu = VectorXd::Constant(nu, 0.02);
-  p.u_ref.assign(N, VectorXd::Zero(nu));
-  p.u_prev = VectorXd::Zero(nu);
-  p.u_min = -s.system.torque_limit;
-  p.u_max = s.system.torque_limit;
+  const OcpProblem p = satelliteProblem(s, model, N, 0.9, Vector2d(-0.05, 0.01), 0.0, 0.0);
   auto sc = [&](const VectorXd& x, const VectorXd& u, const VectorXd& l, MatrixXd& H) { model.stepCurvature(x, u, l, H); };
   auto oc = [&](const VectorXd& x, const VectorXd& w, MatrixXd& H) { model.outputCurvature(x, w, H); };
   const int n = ocp::variables(N, nx, nu);
