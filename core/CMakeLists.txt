@@ -12,6 +12,9 @@ add_library(spacearm_core
   src/nmpc.cpp
   src/msac.cpp
   src/study.cpp
+  src/planner.cpp
+  src/planner_transcription.cpp
+  src/planner_ipopt.cpp
 )
 add_library(spacearm::core ALIAS spacearm_core)
 target_include_directories(spacearm_core PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)

@@ -1,0 +1,660 @@
+// The optimal trajectory planner: checks the request, builds the multiple-shooting
+// transcription and its starting point, solves it (planner_ipopt.cpp), and turns the
+// solution into a reference, margins and result files.
+#include <spacearm/planner.hpp>
+
+#include "planner_transcription.hpp"
+
+#include <spacearm/dynamics_impl.hpp>
+#include <spacearm/reach.hpp>
+#include <spacearm/simulation.hpp>
+
+#include <nlohmann/json.hpp>
+
+#include <Eigen/Cholesky>
+#include <Eigen/LU>
+
+#include <algorithm>
+#include <cmath>
+#include <deque>
+#include <filesystem>
+#include <iomanip>
+#include <mutex>
+#include <random>
+#include <sstream>
+
+namespace spacearm {
+
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string fmt(double x, int digits = 3) {
+  std::ostringstream os;
+  os << std::fixed << std::setprecision(digits) << x;
+  return os.str();
+}
+std::string fmt(const Vector2d& p, int digits = 3) { return "(" + fmt(p.x(), digits) + ", " + fmt(p.y(), digits) + ")"; }
+
+const char* kKey = "reference.planner";
+
+/// The link segments [a_i, b_i] of configuration q.
+std::vector<std::pair<Vector2d, Vector2d>> linkSegments(const SystemParams& sys, const VectorXd& q) {
+  const Kinematics k = kinematics(sys, q);
+  std::vector<std::pair<Vector2d, Vector2d>> seg;
+  for (int i = 0; i < sys.joints(); ++i) seg.emplace_back(k.joints[i], i + 1 < sys.joints() ? k.joints[i + 1] : k.ee);
+  return seg;
+}
+
+/// Refuses requests that cannot be met, naming the cause (InputError).
+void checkRequest(const Scenario& s) {
+  const SystemParams& sys = s.system;
+  const PlannerSpec& P = s.reference.planner;
+  const int n = sys.joints(), nv = sys.dofs();
+  try {
+    sys.validate();
+  } catch (const std::invalid_argument& e) {
+    throw InputError(std::string("system: ") + e.what());
+  }
+  if (s.initial.q.size() != nv || s.initial.v.size() != nv)
+    throw InputError("initial_state: expected " + std::to_string(nv) + " positions and velocities, got " +
+                     std::to_string(s.initial.q.size()) + " and " + std::to_string(s.initial.v.size()));
+  if (sys.torque_limit.size() != n)
+    throw InputError("system.torque_limit: expected " + std::to_string(n) + " values, got " + std::to_string(sys.torque_limit.size()));
+  if (!(P.duration > 0) || !std::isfinite(P.duration)) throw InputError(std::string(kKey) + ".duration: expected a positive number of seconds");
+  if (P.intervals < 1) throw InputError(std::string(kKey) + ".intervals: expected at least 1");
+  if (P.obstacle_margin < 0) throw InputError(std::string(kKey) + ".obstacle_margin: expected a non-negative clearance");
+  const VectorXd& q0 = s.initial.q;
+  if (P.target_is_ee) {
+    const Momentum p0 = momentum(sys, q0, s.initial.v);
+    if (p0.linear.norm() < 1e-9 && std::abs(p0.angular) < 1e-9) {
+      const Reach reach = computeReach(sys, q0);
+      const double d = (P.target_ee - reach.centre).norm();
+      if (!reach.contains(P.target_ee))
+        throw InputError(std::string(kKey) + ".target.ee: " + fmt(P.target_ee) + " m is out of reach: it is " + fmt(d) +
+                         " m from the system's centre of mass " + fmt(reach.centre) +
+                         ", and the free-floating arm reaches only " + fmt(reach.r_min) + " to " + fmt(reach.r_max) + " m from it");
+    }
+  } else if (P.target_joints.size() != n) {
+    throw InputError(std::string(kKey) + ".target.joints: expected " + std::to_string(n) + " joint angles, got " +
+                     std::to_string(P.target_joints.size()));
+  }
+  const auto seg = linkSegments(sys, q0);
+  for (size_t o = 0; o < P.obstacles.size(); ++o) {
+    const Obstacle& ob = P.obstacles[o];
+    const double R = ob.radius + P.obstacle_margin;
+    const std::string key = std::string(kKey) + ".obstacles." + std::to_string(o);
+    for (int i = 0; i < n; ++i) {
+      const double d = pointSegmentDistance(seg[i].first, seg[i].second, ob.centre);
+      if (d < R)
+        throw InputError(key + ": the keep-out zone at " + fmt(ob.centre) + " (radius " + fmt(ob.radius) + " m + margin " +
+                         fmt(P.obstacle_margin) + " m) covers link " + std::to_string(i + 1) +
+                         " in the start configuration (" + fmt(d) + " m from its centre)");
+    }
+    if (P.target_is_ee && (P.target_ee - ob.centre).norm() < R)
+      throw InputError(key + ": the target " + fmt(P.target_ee) + " m lies inside the keep-out zone at " + fmt(ob.centre) +
+                       " (radius " + fmt(ob.radius) + " m + margin " + fmt(P.obstacle_margin) + " m)");
+  }
+  if (P.min_manipulability > 0) {
+    const double w0 = manipulability(sys, q0);
+    if (w0 < P.min_manipulability)
+      throw InputError(std::string(kKey) + ".min_manipulability: " + fmt(P.min_manipulability, 4) +
+                       " cannot be met: the start configuration's manipulability is only " + fmt(w0, 4));
+    if (!P.target_is_ee) {
+      VectorXd qT = q0;
+      qT.tail(n) = P.target_joints;
+      const double wT = manipulability(sys, qT);
+      if (wT < P.min_manipulability)
+        throw InputError(std::string(kKey) + ".min_manipulability: " + fmt(P.min_manipulability, 4) +
+                         " cannot be met: the target configuration's manipulability is only " + fmt(wT, 4));
+    }
+  }
+}
+
+planning::ProblemSpec problemSpec(const Scenario& s, int substeps) {
+  const PlannerSpec& P = s.reference.planner;
+  planning::ProblemSpec p;
+  p.duration = P.duration;
+  p.intervals = P.intervals;
+  p.substeps = substeps;
+  p.target_is_ee = P.target_is_ee;
+  p.target_ee = P.target_ee;
+  p.target_joints = P.target_joints;
+  p.obstacles = P.obstacles;
+  for (Obstacle& o : p.obstacles) o.radius += P.obstacle_margin;
+  p.min_manipulability = P.min_manipulability;
+  return p;
+}
+
+int defaultSubsteps(const PlannerSpec& P, int requested) {
+  if (requested > 0) return requested;
+  const double h = P.duration / P.intervals;
+  return std::max(2, static_cast<int>(std::ceil(h / 0.04 - 1e-9)));
+}
+
+/// Base velocities that keep the momentum zero for joint rates dq: H2 v_b + H3 dq = 0,
+/// the base rows of M q̇ (linear momentum and angular momentum about the base).
+VectorXd zeroMomentumVelocity(const SystemParams& sys, const VectorXd& q, const VectorXd& dq) {
+  const MatrixXd M = massMatrix(sys, q);
+  const int n = sys.joints();
+  VectorXd v(3 + n);
+  v.head<3>() = -M.topLeftCorner<3, 3>().ldlt().solve(M.topRightCorner(3, n) * dq);
+  v.tail(n) = dq;
+  return v;
+}
+
+/// A piecewise-linear path in joint space through waypoints, by its normalized arc length σ ∈ [0, 1].
+struct JointPath {
+  std::vector<VectorXd> pts;
+  std::vector<double> cum;  ///< arc length at each waypoint, normalized to end at 1
+  explicit JointPath(std::vector<VectorXd> p) : pts(std::move(p)) {
+    cum.assign(pts.size(), 0.0);
+    for (size_t i = 1; i < pts.size(); ++i) cum[i] = cum[i - 1] + (pts[i] - pts[i - 1]).norm();
+    const double L = cum.back();
+    for (double& c : cum) c = L > 0 ? c / L : 0.0;
+    if (L == 0 && cum.size() > 1) cum.back() = 1.0;
+  }
+  size_t segment(double sigma) const {
+    size_t i = 1;
+    while (i + 1 < pts.size() && sigma > cum[i]) ++i;
+    return i;
+  }
+  VectorXd at(double sigma) const {
+    const size_t i = segment(sigma);
+    const double len = cum[i] - cum[i - 1];
+    const double w = len > 0 ? std::clamp((sigma - cum[i - 1]) / len, 0.0, 1.0) : 1.0;
+    return pts[i - 1] + w * (pts[i] - pts[i - 1]);
+  }
+  /// dθ/dσ on the segment holding σ.
+  VectorXd tangent(double sigma) const {
+    const size_t i = segment(sigma);
+    const double len = cum[i] - cum[i - 1];
+    return len > 0 ? VectorXd((pts[i] - pts[i - 1]) / len) : VectorXd(VectorXd::Zero(pts[0].size()));
+  }
+};
+
+/// The configurations along a joint path with the base moving so that the momentum stays
+/// zero (its pose is a geometric phase of the path), at σ = i/S, i = 0..S.
+std::vector<VectorXd> followPath(const SystemParams& sys, const VectorXd& q0, const JointPath& path, int S) {
+  std::vector<VectorXd> qs(S + 1);
+  qs[0] = q0;
+  VectorXd q = q0;
+  const double ds = 1.0 / S;
+  for (int i = 0; i < S; ++i) {
+    const double sg = i * ds;
+    const VectorXd k1 = zeroMomentumVelocity(sys, q, path.tangent(sg + 0.25 * ds));
+    const VectorXd k2 = zeroMomentumVelocity(sys, q + 0.5 * ds * k1, path.tangent(sg + 0.5 * ds));
+    q += ds * k2;
+    q.tail(sys.joints()) = path.at(sg + ds);
+    qs[i + 1] = q;
+  }
+  return qs;
+}
+
+/// Adjusts the last waypoint (the final joint angles) so that the end effector ends at the
+/// target: Levenberg-Marquardt with finite-difference Jacobians of the whole path (the base's
+/// final pose depends on the path, so this is not the fixed-base inverse kinematics).
+void solveFinalJoints(const SystemParams& sys, const VectorXd& q0, std::vector<VectorXd>& pts, const Vector2d& target,
+                      int iterations, int S) {
+  const int n = sys.joints();
+  auto endAt = [&](const std::vector<VectorXd>& p) { return endEffector(sys, followPath(sys, q0, JointPath(p), S).back()); };
+  Vector2d e = target - endAt(pts);
+  double lambda2 = 1e-3;
+  for (int it = 0; it < iterations && e.norm() > 1e-7; ++it) {
+    MatrixXd J(2, n);
+    for (int j = 0; j < n; ++j) {
+      std::vector<VectorXd> p = pts;
+      p.back()[j] += 1e-6;
+      J.col(j) = (endAt(p) - (target - e)) / 1e-6;
+    }
+    for (int tries = 0; tries < 8; ++tries) {
+      const Eigen::Matrix2d JJt = J * J.transpose() + lambda2 * Eigen::Matrix2d::Identity();
+      VectorXd step = J.transpose() * JJt.ldlt().solve(e);
+      const double mx = step.cwiseAbs().maxCoeff();
+      if (mx > 0.5) step *= 0.5 / mx;
+      std::vector<VectorXd> p = pts;
+      p.back() += step;
+      const Vector2d e2 = target - endAt(p);
+      if (e2.norm() < e.norm()) {
+        pts = p;
+        e = e2;
+        lambda2 = std::max(1e-12, lambda2 / 10);
+        break;
+      }
+      lambda2 *= 10;
+    }
+  }
+}
+
+/// How badly a path violates the keep-out zones and the manipulability bound (0 if not at all).
+double pathPenalty(const SystemParams& sys, const planning::ProblemSpec& spec, const std::vector<VectorXd>& qs) {
+  double pen = 0;
+  VectorXd c;
+  const int nobs = static_cast<int>(spec.obstacles.size()) * sys.joints();
+  for (size_t i = 1; i < qs.size(); ++i) {
+    planning::pathConstraints(sys, spec, qs[i], c);
+    for (int r = 0; r < c.size(); ++r) {
+      const double weight = r < nobs ? 1.0 : 10.0;
+      if (c[r] < 0.02) pen += weight * (0.02 - c[r]) * (0.02 - c[r]);
+    }
+  }
+  return pen / qs.size();
+}
+
+/// The starting point: a joint-space path from the start (straight, or through one via point
+/// if the straight path enters a keep-out zone or a low-manipulability region), its final
+/// angles adjusted so that the end effector reaches an ee target, followed with a quintic
+/// time law while the base moves so that the momentum stays zero; torques by inverse
+/// dynamics along it.
+VectorXd initialGuess(const Scenario& s, const planning::Transcription& tr, const planning::ProblemSpec& spec) {
+  const SystemParams& sys = s.system;
+  const PlannerSpec& P = s.reference.planner;
+  const int n = sys.joints(), nv = sys.dofs(), K = tr.K();
+  const double T = P.duration, h = tr.h();
+  const VectorXd& q0 = s.initial.q;
+  const VectorXd th0 = q0.tail(n);
+  constexpr int S = 200;
+  std::vector<VectorXd> pts{th0, P.target_is_ee ? th0 : P.target_joints};
+  if (P.target_is_ee) solveFinalJoints(sys, q0, pts, P.target_ee, 40, S);
+  double best = pathPenalty(sys, spec, followPath(sys, q0, JointPath(pts), S / 4));
+  if (best > 0) {
+    // Via points: the midpoint moved along a deterministic set of directions and distances.
+    std::vector<VectorXd> bestPts = pts;
+    const VectorXd mid = 0.5 * (pts.front() + pts.back());
+    std::mt19937 rng(7);
+    std::uniform_real_distribution<double> uni(-1.0, 1.0);
+    for (int c = 0; c < 60 && best > 0; ++c) {
+      VectorXd dir(n);
+      for (int i = 0; i < n; ++i) dir[i] = uni(rng);
+      const double scale = 0.3 + 1.7 * (c / 60.0);
+      std::vector<VectorXd> cand{pts.front(), mid + scale * dir, pts.back()};
+      if (P.target_is_ee) solveFinalJoints(sys, q0, cand, P.target_ee, 6, S / 4);
+      const double pen = pathPenalty(sys, spec, followPath(sys, q0, JointPath(cand), S / 4));
+      if (pen < best) {
+        best = pen;
+        bestPts = cand;
+      }
+    }
+    pts = bestPts;
+    if (P.target_is_ee) solveFinalJoints(sys, q0, pts, P.target_ee, 20, S);
+  }
+  const JointPath path(pts);
+  const std::vector<VectorXd> qs = followPath(sys, q0, path, S);
+  auto configAt = [&](double sigma) {
+    const double x = std::clamp(sigma, 0.0, 1.0) * S;
+    const int i = std::min(S - 1, static_cast<int>(x));
+    return VectorXd(qs[i] + (x - i) * (qs[i + 1] - qs[i]));
+  };
+  std::vector<VectorXd> nq(K + 1), nvel(K + 1);
+  for (int k = 0; k <= K; ++k) {
+    const TimeLawSample law = evaluateTimeLaw(TimeLaw::Quintic, std::clamp(k * h / T, 0.0, 1.0));
+    nq[k] = configAt(law.s);
+    nvel[k] = zeroMomentumVelocity(sys, nq[k], path.tangent(std::min(law.s, 1.0 - 1e-9)) * (law.ds / T));
+  }
+  nq[0] = q0;
+  nvel[0] = s.initial.v;
+  if (!P.target_is_ee) nq[K].tail(n) = P.target_joints;
+  nvel[K].setZero();
+  VectorXd z = VectorXd::Zero(tr.variables());
+  for (int k = 0; k <= K; ++k) {
+    z.segment(tr.stateOffset(k), nv) = nq[k];
+    z.segment(tr.stateOffset(k) + nv, nv) = nvel[k];
+  }
+  for (int k = 0; k < K; ++k) {
+    const VectorXd qm = 0.5 * (nq[k] + nq[k + 1]), vm = 0.5 * (nvel[k] + nvel[k + 1]);
+    const VectorXd acc = (nvel[k + 1] - nvel[k]) / h;
+    const VectorXd Q = massMatrix(sys, qm) * acc + biasForces(sys, qm, vm);
+    z.segment(tr.controlOffset(k), n) = Q.tail(n).cwiseMax(-sys.torque_limit).cwiseMin(sys.torque_limit);
+  }
+  return z;
+}
+
+/// Largest violation of the transcription's constraints and variable bounds at z, by group.
+struct Violation {
+  double dynamics = 0, terminal = 0, obstacles = 0, manipulability = 0;
+  double worst() const { return std::max({dynamics, terminal, obstacles, manipulability}); }
+};
+
+Violation violations(planning::Transcription& tr, const planning::ProblemSpec& spec, const SystemParams& sys,
+                     const VectorXd& z) {
+  Violation v;
+  const int m = tr.constraints(), nvar = tr.variables();
+  VectorXd g(m), gl(m), gu(m), xl(nvar), xu(nvar);
+  tr.bounds(xl.data(), xu.data(), gl.data(), gu.data());
+  if (!tr.constraintValues(z.data(), g.data())) {
+    v.dynamics = INFINITY;
+    return v;
+  }
+  auto viol = [&](int r) { return std::max({0.0, gl[r] - g[r], g[r] - gu[r]}); };
+  for (int r = 0; r < tr.continuityRows(); ++r) v.dynamics = std::max(v.dynamics, viol(r));
+  for (int r = tr.terminalRow(); r < tr.pathRow(); ++r) v.terminal = std::max(v.terminal, viol(r));
+  for (int i = 0; i < nvar; ++i) v.terminal = std::max({v.terminal, xl[i] - z[i], z[i] - xu[i]});
+  const int P = tr.pathPerPoint(), nobs = static_cast<int>(spec.obstacles.size()) * sys.joints();
+  for (int r = tr.pathRow(); r < m; ++r) {
+    const int which = (r - tr.pathRow()) % std::max(1, P);
+    if (which < nobs) v.obstacles = std::max(v.obstacles, viol(r));
+    else v.manipulability = std::max(v.manipulability, viol(r));
+  }
+  return v;
+}
+
+/// ee acceleration d/dt v_ee(q, v) = ∂v_ee/∂q v + ∂v_ee/∂v q̈, by a one-direction dual number.
+Vector2d endEffectorAcceleration(const SystemParams& sys, const VectorXd& q, const VectorXd& v, const VectorXd& qdd) {
+  using D1 = ad::Dual<1>;
+  const int nv = sys.dofs();
+  detail::Workspace<D1> ws(sys.joints());
+  detail::Vec<D1> qd(nv), vd(nv);
+  for (int i = 0; i < nv; ++i) {
+    qd[i] = D1(q[i]);
+    qd[i].der[0] = v[i];
+    vd[i] = D1(v[i]);
+    vd[i].der[0] = qdd[i];
+  }
+  const detail::V2<D1> ve = detail::endEffectorVelocity(sys, ws, qd, vd);
+  return Vector2d(ve.x().der[0], ve.y().der[0]);
+}
+
+}  // namespace
+
+double manipulability(const SystemParams& sys, const VectorXd& q) { return planning::manipulabilityMeasure(sys, q); }
+
+double pointSegmentDistance(const Vector2d& a, const Vector2d& b, const Vector2d& c) {
+  return planning::segmentDistance(a, b, c);
+}
+
+PlanResult planTrajectory(const Scenario& s, const PlannerOptions& options) {
+  checkRequest(s);
+  const SystemParams& sys = s.system;
+  const PlannerSpec& P = s.reference.planner;
+  const int n = sys.joints(), nv = sys.dofs(), K = P.intervals;
+  const int M = defaultSubsteps(P, options.substeps);
+  const planning::ProblemSpec spec = problemSpec(s, M);
+  VectorXd x0(2 * nv);
+  x0 << s.initial.q, s.initial.v;
+  planning::Transcription tr(sys, spec, x0);
+  const VectorXd z0 = initialGuess(s, tr, spec);
+
+  planning::SolveSettings settings;
+  settings.max_iterations = P.max_iterations;
+  settings.max_time_s = options.max_time_s;
+  settings.tolerance = options.tolerance;
+  settings.progress = options.progress;
+  const planning::SolveOutcome sol = planning::solveIpopt(tr, z0, settings);
+
+  const Violation viol = violations(tr, spec, sys, sol.z);
+  constexpr double kFeasible = 1e-6;
+  if (!sol.converged && !(viol.worst() <= kFeasible)) {
+    // Name the likeliest cause from the final point.
+    int saturated = 0;
+    for (int k = 0; k < K; ++k)
+      for (int i = 0; i < n; ++i)
+        if (std::abs(sol.z[tr.controlOffset(k) + i]) > 0.98 * sys.torque_limit[i]) ++saturated;
+    const double frac = static_cast<double>(saturated) / (K * n);
+    std::string cause;
+    if (sol.stopped_for_time) cause = "the solve ran out of its " + fmt(options.max_time_s, 0) + " s budget";
+    else if (viol.obstacles > kFeasible && viol.obstacles >= viol.manipulability)
+      cause = "the keep-out zones leave no free path (a link enters one by " + fmt(viol.obstacles) + " m)";
+    else if (viol.manipulability > kFeasible)
+      cause = "min_manipulability " + fmt(P.min_manipulability, 4) + " cannot be held along the way (short by " +
+              fmt(viol.manipulability, 4) + ")";
+    else if (frac > 0.25)
+      cause = "the torque limit (" + fmt(sys.torque_limit.maxCoeff(), 2) + " N m) is too low to reach the target in " +
+              fmt(P.duration, 2) + " s (" + fmt(100 * frac, 0) + " % of the torques at the limit)";
+    else
+      cause = "the dynamics and the target cannot be met together (residual " + fmt(viol.worst(), 6) + ")";
+    throw InputError(std::string(kKey) + ": no feasible plan: " + cause + "; Ipopt: " + sol.status + " after " +
+                     std::to_string(sol.iterations) + " iterations");
+  }
+
+  PlanResult r;
+  r.status = sol.status;
+  r.converged = sol.converged;
+  r.iterations = sol.iterations;
+  r.solve_ms = sol.solve_ms;
+  r.intervals = K;
+  r.substeps = M;
+  const double h = tr.h();
+  for (int k = 0; k <= K; ++k) {
+    r.times.push_back(k * h);
+    const VectorXd xk = sol.z.segment(tr.stateOffset(k), 2 * nv);
+    r.states.push_back(State{xk.head(nv), xk.tail(nv)});
+    if (k < K) r.torques.push_back(sol.z.segment(tr.controlOffset(k), n));
+  }
+  r.cost = tr.objective(sol.z.data());
+  r.effort = 2 * r.cost;
+  std::vector<VectorXd> sub;
+  for (int k = 0; k < K; ++k) {
+    r.dense_times.push_back(r.times[k]);
+    r.dense_states.push_back(r.states[k]);
+    VectorXd xk(2 * nv);
+    xk << r.states[k].q, r.states[k].v;
+    tr.integrateInterval(xk, r.torques[k], sub);
+    for (int j = 0; j + 1 < M; ++j) {
+      r.dense_times.push_back(r.times[k] + (j + 1) * h / M);
+      r.dense_states.push_back(State{sub[j].head(nv), sub[j].tail(nv)});
+    }
+  }
+  r.dense_times.push_back(r.times[K]);
+  r.dense_states.push_back(r.states[K]);
+  r.margins = planMargins(s, r);
+  return r;
+}
+
+PlanMargins planMargins(const Scenario& s, const PlanResult& plan, int refine) {
+  const SystemParams& sys = s.system;
+  const PlannerSpec& P = s.reference.planner;
+  const int n = sys.joints();
+  PlanMargins mg;
+  if (plan.states.empty()) return mg;
+  mg.manipulability_min = INFINITY;
+  ForwardDynamics fd(sys);
+  auto check = [&](double t, const VectorXd& q) {
+    const auto seg = linkSegments(sys, q);
+    for (size_t o = 0; o < P.obstacles.size(); ++o)
+      for (int i = 0; i < n; ++i) {
+        const double c = pointSegmentDistance(seg[i].first, seg[i].second, P.obstacles[o].centre) - P.obstacles[o].radius;
+        if (c < mg.obstacle_clearance_m) {
+          mg.obstacle_clearance_m = c;
+          mg.obstacle_index = static_cast<int>(o);
+          mg.obstacle_link = i;
+          mg.obstacle_time_s = t;
+        }
+      }
+    const double w = manipulability(sys, q);
+    if (w < mg.manipulability_min) {
+      mg.manipulability_min = w;
+      mg.manipulability_time_s = t;
+    }
+  };
+  const int K = static_cast<int>(plan.torques.size());
+  const int steps = std::max(1, plan.substeps) * std::max(1, refine);
+  for (int k = 0; k < K; ++k) {
+    const double h = plan.times[k + 1] - plan.times[k], dt = h / steps;
+    State x = plan.states[k];
+    for (int j = 0; j < steps; ++j) {
+      check(plan.times[k] + j * dt, x.q);
+      rk4Step(fd, x, plan.torques[k], dt);
+    }
+    const double gap = std::max((x.q - plan.states[k + 1].q).cwiseAbs().maxCoeff(),
+                                (x.v - plan.states[k + 1].v).cwiseAbs().maxCoeff());
+    mg.continuity_error = std::max(mg.continuity_error, gap);
+  }
+  const State& xT = plan.states.back();
+  check(plan.times.back(), xT.q);
+  mg.manipulability_margin = P.min_manipulability > 0 ? mg.manipulability_min - P.min_manipulability : INFINITY;
+  mg.torque_margin_Nm = INFINITY;
+  for (const VectorXd& u : plan.torques)
+    for (int i = 0; i < n; ++i) {
+      mg.torque_margin_Nm = std::min(mg.torque_margin_Nm, sys.torque_limit[i] - std::abs(u[i]));
+      mg.max_abs_torque_Nm = std::max(mg.max_abs_torque_Nm, std::abs(u[i]));
+    }
+  if (P.target_is_ee) mg.terminal_position_error_m = (endEffector(sys, xT.q) - P.target_ee).norm();
+  else if (P.target_joints.size() == n) mg.terminal_joint_error_rad = (xT.q.tail(n) - P.target_joints).cwiseAbs().maxCoeff();
+  mg.terminal_velocity = xT.v.cwiseAbs().maxCoeff();
+  return mg;
+}
+
+std::unique_ptr<Reference> plannedReference(const PlanResult& plan, const Scenario& s) {
+  const SystemParams& sys = s.system;
+  const int n = sys.joints(), K = static_cast<int>(plan.torques.size());
+  if (plan.dense_states.size() < 2 || K < 1) throw InputError("reference: the plan is empty");
+  ForwardDynamics fd(sys);
+  std::vector<ReferencePoint> pts;
+  pts.reserve(plan.dense_states.size() + 1);
+  const double T = plan.times.back();
+  int k = 0;
+  VectorXd qdd;
+  for (size_t i = 0; i < plan.dense_states.size(); ++i) {
+    const double t = plan.dense_times[i];
+    while (k + 1 < K && t >= plan.times[k + 1] - 1e-12) ++k;
+    const bool last = i + 1 == plan.dense_states.size();
+    const State& x = plan.dense_states[i];
+    const VectorXd u = last ? VectorXd::Zero(n) : plan.torques[k];
+    fd.compute(x.q, x.v, u, qdd);
+    ReferencePoint p;
+    p.t = t;
+    p.has_ee = true;
+    p.p = endEffector(sys, x.q);
+    p.v = endEffectorVelocity(sys, x.q, x.v);
+    p.a = last ? Vector2d::Zero() : endEffectorAcceleration(sys, x.q, x.v, qdd);
+    p.has_joints = true;
+    p.q = x.q.tail(n);
+    p.dq = x.v.tail(n);
+    p.ddq = last ? VectorXd::Zero(n) : VectorXd(qdd.tail(n));
+    p.u_ff = u;
+    pts.push_back(std::move(p));
+  }
+  if (s.reference.hold > 0) {
+    ReferencePoint p = pts.back();
+    p.t = T + s.reference.hold;
+    p.v.setZero();
+    p.dq.setZero();
+    pts.push_back(std::move(p));
+  }
+  return std::make_unique<SampledReference>(std::move(pts));
+}
+
+std::string planCsv(const Scenario& s, const PlanResult& plan) {
+  const SystemParams& sys = s.system;
+  const int n = sys.joints(), K = static_cast<int>(plan.torques.size());
+  std::ostringstream os;
+  os << std::setprecision(10);
+  os << "t,x_s,y_s,th_s";
+  for (int i = 1; i <= n; ++i) os << ",q" << i;
+  os << ",vx_s,vy_s,w_s";
+  for (int i = 1; i <= n; ++i) os << ",dq" << i;
+  os << ",x_ee,y_ee";
+  for (int i = 1; i <= n; ++i) os << ",u" << i;
+  os << "\n";
+  for (size_t k = 0; k < plan.states.size(); ++k) {
+    const State& x = plan.states[k];
+    os << plan.times[k];
+    for (int i = 0; i < 3 + n; ++i) os << "," << x.q[i];
+    for (int i = 0; i < 3 + n; ++i) os << "," << x.v[i];
+    const Vector2d ee = endEffector(sys, x.q);
+    os << "," << ee.x() << "," << ee.y();
+    for (int i = 0; i < n; ++i) os << "," << (static_cast<int>(k) < K ? plan.torques[k][i] : 0.0);
+    os << "\n";
+  }
+  return os.str();
+}
+
+std::string planJson(const Scenario& s, const PlanResult& plan) {
+  using nlohmann::json;
+  const PlannerSpec& P = s.reference.planner;
+  const PlanMargins& m = plan.margins;
+  auto num = [](double x) { return std::isfinite(x) ? json(x) : json(nullptr); };
+  json j;
+  j["schema"] = "spacearm.plan/1";
+  j["scenario"] = s.name;
+  j["cost"] = plan.cost;
+  j["effort"] = plan.effort;
+  j["status"] = plan.status;
+  j["converged"] = plan.converged;
+  j["iterations"] = plan.iterations;
+  j["solve_ms"] = plan.solve_ms;
+  j["duration_s"] = plan.times.empty() ? 0.0 : plan.times.back();
+  j["intervals"] = plan.intervals;
+  j["substeps"] = plan.substeps;
+  j["hessian"] = plan.hessian;
+  j["target"] = P.target_is_ee ? json{{"ee", {P.target_ee.x(), P.target_ee.y()}}}
+                               : json{{"joints", std::vector<double>(P.target_joints.data(), P.target_joints.data() + P.target_joints.size())}};
+  json margins = {
+      {"obstacle_clearance_m", num(m.obstacle_clearance_m)},
+      {"obstacle_margin_required_m", P.obstacle_margin},
+      {"manipulability_min", num(m.manipulability_min)},
+      {"manipulability_bound", P.min_manipulability},
+      {"manipulability_margin", num(m.manipulability_margin)},
+      {"torque_margin_Nm", num(m.torque_margin_Nm)},
+      {"max_abs_torque_Nm", m.max_abs_torque_Nm},
+      {"terminal_position_error_m", m.terminal_position_error_m},
+      {"terminal_joint_error_rad", m.terminal_joint_error_rad},
+      {"terminal_velocity", m.terminal_velocity},
+      {"continuity_error", m.continuity_error}};
+  if (m.obstacle_index >= 0) {
+    margins["obstacle_worst"] = {{"obstacle", m.obstacle_index}, {"link", m.obstacle_link + 1}, {"t_s", m.obstacle_time_s}};
+  }
+  margins["manipulability_worst_t_s"] = m.manipulability_time_s;
+  j["margins"] = margins;
+  return j.dump(2) + "\n";
+}
+
+void writePlan(const std::string& dir, const Scenario& s, const PlanResult& plan) {
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec || !fs::is_directory(dir)) throw InputError(dir + ": cannot create the results folder" + (ec ? ": " + ec.message() : ""));
+  const std::string csv = planCsv(s, plan), js = planJson(s, plan);
+  writeFileAtomic((fs::path(dir) / "plan.csv").string(), csv);
+  writeFileAtomic((fs::path(dir) / "plan.json").string(), js);
+}
+
+namespace {
+
+/// The last few plans, keyed by what determines them (system, start, planner settings).
+struct PlanCache {
+  std::mutex mutex;
+  std::deque<std::pair<std::string, std::shared_ptr<const PlanResult>>> entries;
+  static constexpr size_t kSize = 4;
+};
+PlanCache& planCache() {
+  static PlanCache c;
+  return c;
+}
+
+std::string planKey(const Scenario& s) {
+  Scenario k;
+  k.name = "";
+  k.system = s.system;
+  k.initial = s.initial;
+  k.reference = s.reference;
+  k.reference.hold = 0;
+  k.reference.feedforward = true;
+  return scenarioToJson(k);
+}
+
+}  // namespace
+
+void registerPlanner() {
+  static std::once_flag once;
+  std::call_once(once, [] {
+    setPlannerHook([](const Scenario& s) -> std::unique_ptr<Reference> {
+      const std::string key = planKey(s);
+      PlanCache& c = planCache();
+      std::shared_ptr<const PlanResult> plan;
+      {
+        std::lock_guard<std::mutex> lock(c.mutex);
+        for (const auto& e : c.entries)
+          if (e.first == key) plan = e.second;
+      }
+      if (!plan) {
+        plan = std::make_shared<const PlanResult>(planTrajectory(s));
+        std::lock_guard<std::mutex> lock(c.mutex);
+        c.entries.emplace_back(key, plan);
+        if (c.entries.size() > PlanCache::kSize) c.entries.pop_front();
+      }
+      return plannedReference(*plan, s);
+    });
+  });
+}
+
+}  // namespace spacearm

@@ -1,0 +1,121 @@
+#pragma once
+/// The optimal planner's direct multiple-shooting transcription (internal to core):
+///
+///   min  Σ_k ½ h u_kᵀ u_k                                   (eq. 16, exact for piecewise-constant u)
+///   s.t. s_0 = x̂                                            (the initial state, fixed)
+///        s_{k+1} − F(s_k, u_k) = 0,  k = 0..K-1              (eq. 15, M RK4 substeps per interval)
+///        ee(q_K) − r_target = 0  or  θ_K = θ_target           (terminal target)
+///        θ̇_K = 0                                             (rest at the end; with zero momentum the
+///                                                              base comes to rest with the joints)
+///        −u_max ≤ u_k ≤ u_max
+///        d(c_o, segment_i) − (r_o + margin) ≥ 0               (every obstacle o, every link i)
+///        √det(J Jᵀ) − w_min ≥ 0                               (translational rows of J_Dyn, eq. 21)
+///
+/// The path constraints hold at every node k = 1..K and at the M − 1 substep states inside each
+/// interval (functions of s_k and u_k through the integrator). All first derivatives are exact,
+/// by forward AD (ad::Dual) through the templated dynamics. Variables are laid out
+/// [s_0, u_0, s_1, u_1, …, s_K] like the NMPC's OCP. No solver header here: planner_ipopt.cpp
+/// adapts this to Ipopt.
+#include <spacearm/dynamics.hpp>
+#include <spacearm/scenario.hpp>
+
+#include <functional>
+#include <string>
+#include <vector>
+
+namespace spacearm::planning {
+
+/// The constraint set the transcription enforces.
+struct ProblemSpec {
+  double duration = 1.0;
+  int intervals = 10;
+  int substeps = 2;  ///< RK4 steps per interval (the path constraints are checked at each)
+  bool target_is_ee = true;
+  Vector2d target_ee = Vector2d::Zero();
+  VectorXd target_joints;  ///< n
+  std::vector<Obstacle> obstacles;  ///< radius already includes the margin
+  double min_manipulability = 0;    ///< 0: no singularity constraint
+};
+
+/// Values of the path constraints at one configuration q (size nv): first one per obstacle and
+/// link (distance minus radius, obstacle-major), then the manipulability minus its bound.
+int pathConstraintCount(const SystemParams& sys, const ProblemSpec& spec);
+void pathConstraints(const SystemParams& sys, const ProblemSpec& spec, const VectorXd& q, VectorXd& out);
+
+/// Manipulability √det(J Jᵀ) of the translational rows J (2 x n) of the dynamic Jacobian
+/// (√(JᵀJ) = |J| for one joint).
+double manipulabilityMeasure(const SystemParams& sys, const VectorXd& q);
+
+/// Distance from point c to the segment [a, b].
+double segmentDistance(const Vector2d& a, const Vector2d& b, const Vector2d& c);
+
+class Transcription {
+ public:
+  Transcription(const SystemParams& sys, const ProblemSpec& spec, const VectorXd& x0);
+  ~Transcription();
+
+  int nv() const { return nv_; }
+  int nx() const { return nx_; }
+  int nu() const { return nu_; }
+  int K() const { return K_; }
+  double h() const { return h_; }
+  int variables() const { return K_ * (nx_ + nu_) + nx_; }
+  int constraints() const { return rows_; }
+  int jacobianNonzeros() const { return nnz_; }
+  int stateOffset(int k) const { return k * (nx_ + nu_); }
+  int controlOffset(int k) const { return k * (nx_ + nu_) + nx_; }
+
+  /// Row ranges of the constraint groups.
+  int continuityRows() const { return K_ * nx_; }
+  int terminalRow() const { return K_ * nx_; }
+  int terminalRows() const { return spec_.target_is_ee ? 2 : 0; }
+  int pathRow() const { return terminalRow() + terminalRows(); }
+  int pathPerPoint() const { return P_; }
+
+  void bounds(double* xl, double* xu, double* gl, double* gu) const;
+  double objective(const double* z) const;
+  void objectiveGradient(const double* z, double* g) const;
+  /// false if a value is not finite.
+  bool constraintValues(const double* z, double* g);
+  void jacobianStructure(int* rows, int* cols) const;
+  bool jacobianValues(const double* z, double* values);
+
+  /// Integrates interval k from s with torque u: the state after each of the M substeps
+  /// (M states; the last is F(s, u)).
+  void integrateInterval(const VectorXd& s, const VectorXd& u, std::vector<VectorXd>& substates) const;
+
+ private:
+  struct Impl;
+  SystemParams sys_;
+  ProblemSpec spec_;
+  VectorXd x0_;
+  int nv_, nx_, nu_, K_, M_, P_;
+  double h_;
+  int rows_ = 0, nnz_ = 0;
+  std::unique_ptr<Impl> impl_;
+};
+
+/// Settings of one NLP solve.
+struct SolveSettings {
+  int max_iterations = 500;
+  double max_time_s = 120.0;
+  double tolerance = 1e-8;
+  /// Called after each iteration with (iteration, objective, primal infeasibility);
+  /// returning false stops the solve.
+  std::function<bool(int, double, double)> progress;
+};
+
+struct SolveOutcome {
+  VectorXd z;
+  std::string status;          ///< Ipopt's status name
+  bool converged = false;      ///< Solve_Succeeded or Solved_To_Acceptable_Level
+  bool stopped_for_time = false;
+  int iterations = 0;
+  double objective = 0;
+  double solve_ms = 0;
+};
+
+/// Ipopt (interior point, MUMPS) on the transcription from the starting point z0.
+SolveOutcome solveIpopt(Transcription& problem, const VectorXd& z0, const SolveSettings& settings);
+
+}  // namespace spacearm::planning
