@@ -1,18 +1,18 @@
 // spacearm: the desktop studio. `spacearm [SCENARIO] [--run | --compare] [--designer]`
-#include <spacearm/ui/main_window.hpp>
-#include <spacearm/ui/parameter_editor.hpp>
-#include <spacearm/ui/run_slot.hpp>
-#include <spacearm/ui/scenario_document.hpp>
-#include <spacearm/ui/theme.hpp>
-
 #include <QApplication>
 #include <QCommandLineParser>
 #include <QFile>
 #include <QSettings>
 #include <QTimer>
-
 #include <cstdio>
 #include <memory>
+#include <spacearm/ui/designer_canvas.hpp>
+#include <spacearm/ui/main_window.hpp>
+#include <spacearm/ui/parameter_editor.hpp>
+#include <spacearm/ui/run_slot.hpp>
+#include <spacearm/ui/scenario_document.hpp>
+#include <spacearm/ui/theme.hpp>
+#include <spacearm/ui/trajectory_designer.hpp>
 
 namespace {
 
@@ -37,7 +37,8 @@ int main(int argc, char** argv) {
   spacearm::ui::theme::apply(app);
 
   QCommandLineParser cli;
-  cli.setApplicationDescription(QStringLiteral("Control design studio for a manipulator on a free-floating satellite."));
+  cli.setApplicationDescription(
+      QStringLiteral("Control design studio for a manipulator on a free-floating satellite."));
   cli.addHelpOption();
   cli.addVersionOption();
   cli.addPositionalArgument(QStringLiteral("scenario"), QStringLiteral("Scenario file (default: the paper's square)."),
@@ -46,11 +47,14 @@ int main(int argc, char** argv) {
   QCommandLineOption compare_opt(QStringLiteral("compare"),
                                  QStringLiteral("Run the scenario's controller against another one (see --against)."));
   QCommandLineOption against_opt(QStringLiteral("against"),
-                                 QStringLiteral("Controller to compare with: nmpc or msac:<jacobian>."), QStringLiteral("KEY"));
-  QCommandLineOption set_opt(QStringLiteral("set"), QStringLiteral("Override a scenario value, key.path=value (repeatable)."),
+                                 QStringLiteral("Controller to compare with: nmpc or msac:<jacobian>."),
+                                 QStringLiteral("KEY"));
+  QCommandLineOption set_opt(QStringLiteral("set"),
+                             QStringLiteral("Override a scenario value, key.path=value (repeatable)."),
                              QStringLiteral("KEY=VALUE"));
   QCommandLineOption designer_opt(QStringLiteral("designer"), QStringLiteral("Open on the trajectory designer."));
-  QCommandLineOption speed_opt(QStringLiteral("speed"), QStringLiteral("Simulated time per wall time (0 = as fast as possible)."),
+  QCommandLineOption speed_opt(QStringLiteral("speed"),
+                               QStringLiteral("Simulated time per wall time (0 = as fast as possible)."),
                                QStringLiteral("FACTOR"));
   QCommandLineOption settings_opt(QStringLiteral("settings"), QStringLiteral("Keep settings in this INI file."),
                                   QStringLiteral("FILE"));
@@ -59,13 +63,16 @@ int main(int argc, char** argv) {
   QCommandLineOption pause_at_opt(QStringLiteral("pause-at"), QStringLiteral("Pause the run at this time [s]."),
                                   QStringLiteral("SECONDS"));
   QCommandLineOption ready_opt(QStringLiteral("ready-file"),
-                               QStringLiteral("Write FILE once the requested state is on screen."), QStringLiteral("FILE"));
+                               QStringLiteral("Write FILE once the requested state is on screen."),
+                               QStringLiteral("FILE"));
   QCommandLineOption size_opt(QStringLiteral("window-size"), QStringLiteral("Window size WxH."), QStringLiteral("WxH"));
+  QCommandLineOption zoom_opt(QStringLiteral("zoom-reference"), QStringLiteral("Designer: zoom onto the reference."));
+  zoom_opt.setFlags(QCommandLineOption::HiddenFromHelp);
   pause_at_opt.setFlags(QCommandLineOption::HiddenFromHelp);
   ready_opt.setFlags(QCommandLineOption::HiddenFromHelp);
   size_opt.setFlags(QCommandLineOption::HiddenFromHelp);
-  cli.addOptions({run_opt, compare_opt, against_opt, set_opt, designer_opt, speed_opt, settings_opt, pause_at_opt, ready_opt,
-                  size_opt});
+  cli.addOptions({run_opt, compare_opt, against_opt, set_opt, designer_opt, speed_opt, settings_opt, pause_at_opt,
+                  ready_opt, size_opt, zoom_opt});
   cli.process(app);
 
   std::unique_ptr<QSettings> settings;
@@ -104,11 +111,14 @@ int main(int argc, char** argv) {
   }
   if (cli.isSet(designer_opt)) {
     window.showDesigner();
+    if (cli.isSet(zoom_opt))
+      QTimer::singleShot(600, &window, [&window] { window.designer()->canvas()->fitReference(); });
     if (!cli.isSet(run_opt) && !cli.isSet(compare_opt)) signalReady(ready, 2500);
   }
   if (cli.isSet(run_opt) || cli.isSet(compare_opt)) {
     if (!cli.isSet(pause_at_opt))
-      QObject::connect(&window, &spacearm::ui::MainWindow::runsFinished, &window, [ready] { signalReady(ready, 1200); });
+      QObject::connect(&window, &spacearm::ui::MainWindow::runsFinished, &window,
+                       [ready] { signalReady(ready, 1200); });
     const bool compare = cli.isSet(compare_opt);
     QTimer::singleShot(300, &window, [&window, compare] { compare ? window.compare() : window.run(); });
   } else if (!cli.isSet(designer_opt)) {

@@ -1,14 +1,14 @@
 // The trajectory designer: adding and dragging a waypoint changes the reference; undo
 // restores it; obstacles are placed, moved and deleted; presets apply.
-#include "ui_test_support.hpp"
+#include <qcustomplot.h>
 
+#include <QUndoStack>
 #include <spacearm/dynamics.hpp>
 #include <spacearm/ui/designer_canvas.hpp>
 #include <spacearm/ui/parameter_editor.hpp>
 #include <spacearm/ui/trajectory_designer.hpp>
 
-#include <QUndoStack>
-#include <qcustomplot.h>
+#include "ui_test_support.hpp"
 
 using namespace spacearm;
 using namespace spacearm::ui;
@@ -59,8 +59,7 @@ class TestDesigner : public QObject {
     // The square's timing survives the conversion: the same motion up to the last corner.
     auto ref_square = makeReference(original);
     auto ref_added = makeReference(added);
-    for (double t : {2.5, 7.5, 12.5, 17.5})
-      QVERIFY((ref_square->at(t).p - ref_added->at(t).p).norm() < 1e-9);
+    for (double t : {2.5, 7.5, 12.5, 17.5}) QVERIFY((ref_square->at(t).p - ref_added->at(t).p).norm() < 1e-9);
     QVERIFY(ref_added->duration() > ref_square->duration());
     QCOMPARE(f.doc().scenario().simulation.duration, ref_added->duration());  // the run covers it
 
@@ -80,7 +79,8 @@ class TestDesigner : public QObject {
     undo->undo();
     QCOMPARE(QString::fromStdString(scenarioToJson(f.doc().scenario())), QString::fromStdString(scenarioToJson(added)));
     undo->undo();
-    QCOMPARE(QString::fromStdString(scenarioToJson(f.doc().scenario())), QString::fromStdString(scenarioToJson(original)));
+    QCOMPARE(QString::fromStdString(scenarioToJson(f.doc().scenario())),
+             QString::fromStdString(scenarioToJson(original)));
     QCOMPARE(canvas->scenario().reference.type, std::string("square"));
     QVERIFY(!f.doc().isModified());
     undo->redo();

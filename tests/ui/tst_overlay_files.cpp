@@ -1,16 +1,16 @@
 // Two runs overlaid (NMPC against MSAC when NMPC is available, else two MSAC variants) show
 // two series; save then open gives the same scenario; recent files and the unsaved-changes
 // prompt; plots export to PNG and PDF.
-#include "ui_test_support.hpp"
-
-#include <spacearm/ui/metrics_table.hpp>
-#include <spacearm/ui/parameter_editor.hpp>
-#include <spacearm/ui/plot_panel.hpp>
+#include <qcustomplot.h>
 
 #include <QFileInfo>
 #include <QImage>
 #include <QUndoStack>
-#include <qcustomplot.h>
+#include <spacearm/ui/metrics_table.hpp>
+#include <spacearm/ui/parameter_editor.hpp>
+#include <spacearm/ui/plot_panel.hpp>
+
+#include "ui_test_support.hpp"
 
 using namespace spacearm;
 using namespace spacearm::ui;

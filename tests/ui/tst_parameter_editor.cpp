@@ -1,13 +1,12 @@
 // The parameter editor: edits reach the scenario; invalid values are refused with a message
 // and the scenario stays valid.
-#include "ui_test_support.hpp"
-
-#include <spacearm/ui/parameter_editor.hpp>
-
 #include <QComboBox>
 #include <QLabel>
 #include <QLineEdit>
 #include <QUndoStack>
+#include <spacearm/ui/parameter_editor.hpp>
+
+#include "ui_test_support.hpp"
 
 using namespace spacearm;
 using namespace spacearm::ui;

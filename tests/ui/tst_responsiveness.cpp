@@ -1,11 +1,10 @@
 // The window never freezes: the worst event-loop stall (a 5 ms timer probe) during an NMPC
 // run of the paper scenario, and during MSAC runs, stays under a loose bound. The figure is
 // printed for the record.
-#include "ui_test_support.hpp"
-
+#include <QElapsedTimer>
 #include <spacearm/ui/plot_panel.hpp>
 
-#include <QElapsedTimer>
+#include "ui_test_support.hpp"
 
 using namespace spacearm;
 using namespace spacearm::ui;

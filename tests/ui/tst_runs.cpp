@@ -1,16 +1,16 @@
 // Runs on the worker thread: the plots receive data and the run finishes; a stop in the
 // middle returns promptly and a new run starts clean; repeated start/stop leaks no threads.
-#include "ui_test_support.hpp"
+#include <qcustomplot.h>
 
+#include <QElapsedTimer>
+#include <QLabel>
+#include <QRandomGenerator>
 #include <spacearm/ui/metrics_table.hpp>
 #include <spacearm/ui/plot_panel.hpp>
 #include <spacearm/ui/run_slot.hpp>
 #include <spacearm/ui/simulation_worker.hpp>
 
-#include <QElapsedTimer>
-#include <QLabel>
-#include <QRandomGenerator>
-#include <qcustomplot.h>
+#include "ui_test_support.hpp"
 
 using namespace spacearm;
 using namespace spacearm::ui;
@@ -57,7 +57,8 @@ class TestRuns : public QObject {
     QCOMPARE(result.outcome, RunOutcome::Completed);
     QVERIFY(batches >= 3);
     qint64 min_gap = 1 << 30;
-    for (size_t i = 1; i + 1 < at.size(); ++i) min_gap = std::min(min_gap, at[i] - at[i - 1]);  // the last may follow at once
+    for (size_t i = 1; i + 1 < at.size(); ++i)
+      min_gap = std::min(min_gap, at[i] - at[i - 1]);  // the last may follow at once
     QVERIFY2(min_gap >= SimulationWorker::kBatchIntervalMs - 5, qPrintable(QString::number(min_gap)));
     QVERIFY(std::is_sorted(times.begin(), times.end()));
     QCOMPARE(int(times.size()), result.metrics.steps);

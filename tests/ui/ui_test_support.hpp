@@ -1,18 +1,16 @@
 #pragma once
 // Shared set-up of the UI tests: a main window with settings in a temporary INI file (never
 // the user's), the paper scenario, short scenarios, and a count of the process's threads.
-#include <spacearm/controller.hpp>
-#include <spacearm/scenario.hpp>
-#include <spacearm/ui/main_window.hpp>
-#include <spacearm/ui/scenario_document.hpp>
-
 #include <QDir>
 #include <QSettings>
 #include <QTemporaryDir>
 #include <QtTest>
-
 #include <algorithm>
 #include <memory>
+#include <spacearm/controller.hpp>
+#include <spacearm/scenario.hpp>
+#include <spacearm/ui/main_window.hpp>
+#include <spacearm/ui/scenario_document.hpp>
 
 namespace spacearm::ui::test {
 
@@ -61,6 +59,8 @@ inline Scenario shortScenario(const std::string& controller, double duration) {
 }
 
 /// Threads of this process (Linux: entries of /proc/self/task).
-inline int threadCount() { return int(QDir(QStringLiteral("/proc/self/task")).entryList(QDir::Dirs | QDir::NoDotAndDotDot).size()); }
+inline int threadCount() {
+  return int(QDir(QStringLiteral("/proc/self/task")).entryList(QDir::Dirs | QDir::NoDotAndDotDot).size());
+}
 
 }  // namespace spacearm::ui::test

@@ -1,9 +1,3 @@
-#include <spacearm/ui/designer_canvas.hpp>
-#include <spacearm/ui/scene_view.hpp>
-#include <spacearm/ui/theme.hpp>
-
-#include <spacearm/dynamics.hpp>
-
 #include <QContextMenuEvent>
 #include <QKeyEvent>
 #include <QMenu>
@@ -11,9 +5,12 @@
 #include <QPainter>
 #include <QPainterPath>
 #include <QWheelEvent>
-
 #include <algorithm>
 #include <cmath>
+#include <spacearm/dynamics.hpp>
+#include <spacearm/ui/designer_canvas.hpp>
+#include <spacearm/ui/scene_view.hpp>
+#include <spacearm/ui/theme.hpp>
 
 namespace spacearm::ui {
 
@@ -358,12 +355,17 @@ void DesignerCanvas::mouseReleaseEvent(QMouseEvent* event) {
   moved_ = false;
   QString what;
   switch (selected_.kind) {
-    case ItemKind::Waypoint: what = tr("Move waypoint %1").arg(selected_.index + 1); break;
+    case ItemKind::Waypoint:
+      what = tr("Move waypoint %1").arg(selected_.index + 1);
+      break;
     case ItemKind::Obstacle:
       what = hover_.kind == ItemKind::ObstacleRim ? tr("Resize obstacle") : tr("Move obstacle");
       break;
-    case ItemKind::Target: what = tr("Move planner target"); break;
-    default: return;
+    case ItemKind::Target:
+      what = tr("Move planner target");
+      break;
+    default:
+      return;
   }
   const Scenario s = shown_;
   Q_EMIT editRequested(s, what);
@@ -429,8 +431,10 @@ void DesignerCanvas::contextMenuEvent(QContextMenuEvent* event) {
                    this, [this] { deleteSelection(); });
     menu.addSeparator();
   }
-  menu.addAction(theme::icon(QStringLiteral("waypoint")), tr("Add waypoint here"), this, [this, w] { addWaypointAt(w); });
-  menu.addAction(theme::icon(QStringLiteral("obstacle")), tr("Add obstacle here"), this, [this, w] { addObstacleAt(w); });
+  menu.addAction(theme::icon(QStringLiteral("waypoint")), tr("Add waypoint here"), this,
+                 [this, w] { addWaypointAt(w); });
+  menu.addAction(theme::icon(QStringLiteral("obstacle")), tr("Add obstacle here"), this,
+                 [this, w] { addObstacleAt(w); });
   menu.addSeparator();
   menu.addAction(theme::icon(QStringLiteral("fit")), tr("Fit the workspace"), this, [this] { fitView(); });
   menu.addAction(tr("Zoom to the reference"), this, [this] { fitReference(); });
@@ -494,7 +498,8 @@ void DesignerCanvas::paintEvent(QPaintEvent*) {
     p.drawLine(c + QPointF(0, -6), c + QPointF(0, 6));
     p.setFont(small);
     p.drawText(c + QPointF(8, -6), tr("CoM"));
-    const QPointF label = toScreen(reach_->centre + Vector2d(reach_->r_max * std::cos(2.4), reach_->r_max * std::sin(2.4)));
+    const QPointF label =
+        toScreen(reach_->centre + Vector2d(reach_->r_max * std::cos(2.4), reach_->r_max * std::sin(2.4)));
     p.drawText(label + QPointF(-40, -6),
                tr("reach r \u2264 %1 m").arg(reach_->r_max, 0, 'f', 3) +
                    (reach_->r_min > 0 ? tr(", \u2265 %1 m").arg(reach_->r_min, 0, 'f', 3) : QString()));
@@ -534,7 +539,7 @@ void DesignerCanvas::paintEvent(QPaintEvent*) {
   to_px.translate(-centre_.x(), -centre_.y());
   if (shown_.initial.q.size() == shown_.system.dofs()) {
     try {
-      paintSystem(p, to_px, shown_.system, shown_.initial.q, 0.92);
+      paintSystem(p, to_px, shown_.system, shown_.initial.q, 0.55);
     } catch (const std::exception&) {
     }
   }
@@ -608,15 +613,21 @@ void DesignerCanvas::paintEvent(QPaintEvent*) {
   p.setFont(normal);
   QString hint;
   switch (mode_) {
-    case Mode::Select: hint = tr("Drag waypoints and obstacles \u00b7 drag the rim to resize \u00b7 Del deletes \u00b7 wheel zooms"); break;
-    case Mode::AddWaypoint: hint = tr("Click to add a waypoint \u00b7 double-click a segment to insert one"); break;
-    case Mode::AddObstacle: hint = tr("Click to place an obstacle (a keep-out zone for the planner)"); break;
+    case Mode::Select:
+      hint = tr("Drag waypoints and obstacles \u00b7 drag the rim to resize \u00b7 Del deletes \u00b7 wheel zooms");
+      break;
+    case Mode::AddWaypoint:
+      hint = tr("Click to add a waypoint \u00b7 double-click a segment to insert one");
+      break;
+    case Mode::AddObstacle:
+      hint = tr("Click to place an obstacle (a keep-out zone for the planner)");
+      break;
   }
   p.setPen(theme::dimText());
-  p.drawText(QRect(10, 6, width() - 20, 18), Qt::AlignLeft | Qt::AlignVCenter, hint);
+  p.drawText(QRect(46, 6, width() - 56, 18), Qt::AlignLeft | Qt::AlignVCenter, hint);
   int y = 26;
   auto banner = [&](const QString& text, const QColor& colour) {
-    const QRect r(10, y, width() - 20, 20);
+    const QRect r(46, y, width() - 56, 20);
     p.setPen(Qt::NoPen);
     p.setBrush(QColor(colour.red(), colour.green(), colour.blue(), 40));
     p.drawRoundedRect(QRectF(r).adjusted(-4, 0, 4, 0), 3, 3);
@@ -635,6 +646,10 @@ void DesignerCanvas::paintEvent(QPaintEvent*) {
   else if (reference_ && reach_)
     banner(tr("Reference inside the reachable set"), theme::reference());
   if (planning_) banner(tr("Planning the optimal trajectory\u2026"), theme::warning());
+  if (!shown_.reference.planner.obstacles.empty() && shown_.reference.type != "planned")
+    banner(tr("Obstacles are keep-out zones for the optimal planner: they take effect, and are saved, with an "
+              "\u201cOptimal plan\u201d reference"),
+           theme::warning());
 }
 
 }  // namespace spacearm::ui

@@ -1,13 +1,3 @@
-#include <spacearm/ui/main_window.hpp>
-#include <spacearm/ui/designer_canvas.hpp>
-#include <spacearm/ui/metrics_table.hpp>
-#include <spacearm/ui/parameter_editor.hpp>
-#include <spacearm/ui/plot_panel.hpp>
-#include <spacearm/ui/scenario_document.hpp>
-#include <spacearm/ui/scene_view.hpp>
-#include <spacearm/ui/theme.hpp>
-#include <spacearm/ui/trajectory_designer.hpp>
-
 #include <QAction>
 #include <QActionGroup>
 #include <QApplication>
@@ -35,6 +25,15 @@
 #include <QUrl>
 #include <QVBoxLayout>
 #include <QtConcurrent/QtConcurrentRun>
+#include <spacearm/ui/designer_canvas.hpp>
+#include <spacearm/ui/main_window.hpp>
+#include <spacearm/ui/metrics_table.hpp>
+#include <spacearm/ui/parameter_editor.hpp>
+#include <spacearm/ui/plot_panel.hpp>
+#include <spacearm/ui/scenario_document.hpp>
+#include <spacearm/ui/scene_view.hpp>
+#include <spacearm/ui/theme.hpp>
+#include <spacearm/ui/trajectory_designer.hpp>
 
 #ifdef SPACEARM_HAVE_REPORT
 #include <spacearm/render/report.hpp>
@@ -132,8 +131,9 @@ MainWindow::MainWindow(QSettings* settings, QWidget* parent) : QMainWindow(paren
   banner_->setObjectName(QStringLiteral("problemBanner"));
   banner_->setWordWrap(true);
   banner_->setTextInteractionFlags(Qt::TextSelectableByMouse);
-  banner_->setStyleSheet(QStringLiteral("QLabel { background: #3a1d20; color: #ffc9c9; border-bottom: 1px solid #7a2e33;"
-                                        " padding: 6px 10px; }"));
+  banner_->setStyleSheet(
+      QStringLiteral("QLabel { background: #3a1d20; color: #ffc9c9; border-bottom: 1px solid #7a2e33;"
+                     " padding: 6px 10px; }"));
   banner_->hide();
   auto* central = new QWidget(this);
   auto* cv = new QVBoxLayout(central);
@@ -173,12 +173,11 @@ MainWindow::MainWindow(QSettings* settings, QWidget* parent) : QMainWindow(paren
   updateActions();
   updateStatus();
   log(tr("spacearm %1 ready; scenario \u201c%2\u201d, controllers: %3")
-          .arg(QStringLiteral(SPACEARM_VERSION), doc_->displayName(),
-               [] {
-                 QStringList l;
-                 for (const auto& c : registeredControllers()) l << QString::fromStdString(c);
-                 return l.isEmpty() ? QObject::tr("none registered") : l.join(QStringLiteral(", "));
-               }()));
+          .arg(QStringLiteral(SPACEARM_VERSION), doc_->displayName(), [] {
+            QStringList l;
+            for (const auto& c : registeredControllers()) l << QString::fromStdString(c);
+            return l.isEmpty() ? QObject::tr("none registered") : l.join(QStringLiteral(", "));
+          }()));
 }
 
 MainWindow::~MainWindow() {
@@ -198,7 +197,8 @@ void MainWindow::buildActions() {
               tr("Start from the paper's reference scenario"));
   open_ = make(QStringLiteral("open"), tr("&Open\u2026"), QKeySequence::Open, tr("Open a scenario file"));
   save_ = make(QStringLiteral("save"), tr("&Save"), QKeySequence::Save, tr("Save the scenario"));
-  save_as_ = make(QStringLiteral("save-as"), tr("Save &as\u2026"), QKeySequence::SaveAs, tr("Save the scenario under a new name"));
+  save_as_ = make(QStringLiteral("save-as"), tr("Save &as\u2026"), QKeySequence::SaveAs,
+                  tr("Save the scenario under a new name"));
   export_plots_ = make(QStringLiteral("export"), tr("Export &plots\u2026"), QKeySequence(tr("Ctrl+E")),
                        tr("Export the four plots as PNG or PDF"));
   export_report_ = make(QStringLiteral("report"), tr("Export &report\u2026"), QKeySequence(tr("Ctrl+Shift+E")),
@@ -221,7 +221,8 @@ void MainWindow::buildActions() {
   live_ = make(QStringLiteral("live"), tr("&Live tuning"), QKeySequence(tr("Ctrl+L")),
                tr("Re-run automatically after every parameter or trajectory edit"));
   live_->setCheckable(true);
-  for (QAction* a : {run_, pause_, stop_, reset_, compare_}) a->setObjectName(a->text().remove(QLatin1Char('&')).toLower());
+  for (QAction* a : {run_, pause_, stop_, reset_, compare_})
+    a->setObjectName(a->text().remove(QLatin1Char('&')).toLower());
   live_->setObjectName(QStringLiteral("liveTuning"));
 
   connect(new_, &QAction::triggered, this, &MainWindow::newScenario);
@@ -248,7 +249,8 @@ void MainWindow::buildDocks() {
   auto* params = new QDockWidget(tr("Parameters"), this);
   params->setObjectName(QStringLiteral("parametersDock"));
   params->setWidget(editor_);
-  params->setFeatures(QDockWidget::DockWidgetMovable | QDockWidget::DockWidgetFloatable | QDockWidget::DockWidgetClosable);
+  params->setFeatures(QDockWidget::DockWidgetMovable | QDockWidget::DockWidgetFloatable |
+                      QDockWidget::DockWidgetClosable);
   addDockWidget(Qt::LeftDockWidgetArea, params);
   connect(editor_, &ParameterEditor::refused, this, [this](const QString&, const QString& msg) {
     statusBar()->showMessage(msg, 8000);
@@ -275,7 +277,7 @@ void MainWindow::buildDocks() {
   tabifyDockWidget(runs, logd);
   runs->raise();
   resizeDocks({params}, {360}, Qt::Horizontal);
-  resizeDocks({runs}, {230}, Qt::Vertical);
+  resizeDocks({runs}, {200}, Qt::Vertical);
 }
 
 void MainWindow::buildMenus() {
@@ -446,9 +448,10 @@ bool MainWindow::maybeSave() {
   if (prompt_) {
     answer = prompt_();
   } else {
-    answer = QMessageBox::warning(this, tr("Unsaved changes"),
-                                  tr("The scenario \u201c%1\u201d has unsaved changes. Save them?").arg(doc_->displayName()),
-                                  QMessageBox::Save | QMessageBox::Discard | QMessageBox::Cancel, QMessageBox::Save);
+    answer =
+        QMessageBox::warning(this, tr("Unsaved changes"),
+                             tr("The scenario \u201c%1\u201d has unsaved changes. Save them?").arg(doc_->displayName()),
+                             QMessageBox::Save | QMessageBox::Discard | QMessageBox::Cancel, QMessageBox::Save);
   }
   if (answer == QMessageBox::Save) return save();
   return answer == QMessageBox::Discard;
@@ -467,7 +470,8 @@ void MainWindow::newScenario() {
 void MainWindow::open() {
   if (!maybeSave()) return;
   const QString dir = settings_->value(QStringLiteral("files/lastDir"), QDir::homePath()).toString();
-  const QString path = QFileDialog::getOpenFileName(this, tr("Open scenario"), dir, tr("Scenarios (*.json);;All files (*)"));
+  const QString path =
+      QFileDialog::getOpenFileName(this, tr("Open scenario"), dir, tr("Scenarios (*.json);;All files (*)"));
   if (path.isEmpty()) return;
   QString error;
   if (!openFile(path, &error)) QMessageBox::warning(this, tr("Cannot open the scenario"), error);
@@ -528,9 +532,7 @@ bool MainWindow::saveFile(const QString& path, QString* error) {
   return true;
 }
 
-QStringList MainWindow::recentFiles() const {
-  return settings_->value(QStringLiteral("files/recent")).toStringList();
-}
+QStringList MainWindow::recentFiles() const { return settings_->value(QStringLiteral("files/recent")).toStringList(); }
 
 void MainWindow::addRecent(const QString& path) {
   QStringList list = recentFiles();
@@ -597,7 +599,8 @@ Scenario MainWindow::compareScenario(const Scenario& base) const {
     return s.controller.type == "msac" ? QStringLiteral("msac:") + QString::fromStdString(s.controller.jacobian)
                                        : QString::fromStdString(s.controller.type);
   };
-  if (key == keyOf(base)) key = base.controller.type == "nmpc" ? QStringLiteral("msac:dynamic_inverse") : QStringLiteral("nmpc");
+  if (key == keyOf(base))
+    key = base.controller.type == "nmpc" ? QStringLiteral("msac:dynamic_inverse") : QStringLiteral("nmpc");
   if (key.startsWith(QLatin1String("msac:"))) {
     other.controller.type = "msac";
     other.controller.jacobian = key.mid(5).toStdString();
@@ -710,7 +713,9 @@ void MainWindow::onFinished(int lane, const RunResult& r) {
     case RunOutcome::Completed:
       log(tr("%1 finished in %2 s wall time").arg(label).arg(r.wall_s, 0, 'f', 2));
       break;
-    case RunOutcome::Cancelled: log(tr("%1 stopped at t = %2 s").arg(label).arg(last_t_[lane], 0, 'f', 2)); break;
+    case RunOutcome::Cancelled:
+      log(tr("%1 stopped at t = %2 s").arg(label).arg(last_t_[lane], 0, 'f', 2));
+      break;
     case RunOutcome::Failed:
       log(tr("%1 failed: %2").arg(label, r.message), true);
       showBanner(tr("%1 could not run: %2").arg(label, r.message));
@@ -751,10 +756,14 @@ void MainWindow::updateStatus() {
   QString state;
   auto name = [](RunSlot::State s) {
     switch (s) {
-      case RunSlot::State::Running: return tr("running");
-      case RunSlot::State::Paused: return tr("paused");
-      case RunSlot::State::Stopping: return tr("stopping");
-      case RunSlot::State::Idle: break;
+      case RunSlot::State::Running:
+        return tr("running");
+      case RunSlot::State::Paused:
+        return tr("paused");
+      case RunSlot::State::Stopping:
+        return tr("stopping");
+      case RunSlot::State::Idle:
+        break;
     }
     return tr("idle");
   };
@@ -796,7 +805,8 @@ void MainWindow::exportPlots() {
   QString path = QFileDialog::getSaveFileName(this, tr("Export plots"), QDir(dir).filePath(QStringLiteral("plots.png")),
                                               tr("PNG image (*.png);;PDF document (*.pdf)"), &filter);
   if (path.isEmpty()) return;
-  if (QFileInfo(path).suffix().isEmpty()) path += filter.contains(QLatin1String("pdf")) ? QStringLiteral(".pdf") : QStringLiteral(".png");
+  if (QFileInfo(path).suffix().isEmpty())
+    path += filter.contains(QLatin1String("pdf")) ? QStringLiteral(".pdf") : QStringLiteral(".png");
   settings_->setValue(QStringLiteral("files/exportDir"), QFileInfo(path).absolutePath());
   QString error;
   const bool pdf = QFileInfo(path).suffix().compare(QLatin1String("pdf"), Qt::CaseInsensitive) == 0;

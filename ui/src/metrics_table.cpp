@@ -1,6 +1,3 @@
-#include <spacearm/ui/metrics_table.hpp>
-#include <spacearm/ui/theme.hpp>
-
 #include <QApplication>
 #include <QClipboard>
 #include <QHBoxLayout>
@@ -8,6 +5,8 @@
 #include <QTableWidget>
 #include <QToolButton>
 #include <QVBoxLayout>
+#include <spacearm/ui/metrics_table.hpp>
+#include <spacearm/ui/theme.hpp>
 
 namespace spacearm::ui {
 
@@ -113,7 +112,8 @@ QString MetricsTable::toCsv() const {
   lines << head.join(QLatin1Char(','));
   for (int r = 0; r < table_->rowCount(); ++r) {
     QStringList row{table_->verticalHeaderItem(r) ? table_->verticalHeaderItem(r)->text() : QString()};
-    for (int c = 0; c < table_->columnCount(); ++c) row << (table_->item(r, c) ? table_->item(r, c)->text() : QString());
+    for (int c = 0; c < table_->columnCount(); ++c)
+      row << (table_->item(r, c) ? table_->item(r, c)->text() : QString());
     for (auto& cell : row)
       if (cell.contains(QLatin1Char(','))) cell = QLatin1Char('"') + cell + QLatin1Char('"');
     lines << row.join(QLatin1Char(','));

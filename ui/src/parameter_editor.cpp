@@ -1,7 +1,3 @@
-#include <spacearm/ui/parameter_editor.hpp>
-#include <spacearm/ui/scenario_document.hpp>
-#include <spacearm/ui/theme.hpp>
-
 #include <QCheckBox>
 #include <QComboBox>
 #include <QHeaderView>
@@ -11,8 +7,10 @@
 #include <QStyle>
 #include <QTreeWidget>
 #include <QVBoxLayout>
-
 #include <cmath>
+#include <spacearm/ui/parameter_editor.hpp>
+#include <spacearm/ui/scenario_document.hpp>
+#include <spacearm/ui/theme.hpp>
 
 namespace spacearm::ui {
 
@@ -54,9 +52,9 @@ ParamSpec flag(const QString& key, const QString& group, const QString& label,
   return p;
 }
 
-ParamSpec choice(const QString& key, const QString& group, const QString& label, QStringList values,
-                 QStringList labels, std::function<QString(const Scenario&)> get,
-                 std::function<void(Scenario&, const QString&)> set, const QString& help = {}) {
+ParamSpec choice(const QString& key, const QString& group, const QString& label, QStringList values, QStringList labels,
+                 std::function<QString(const Scenario&)> get, std::function<void(Scenario&, const QString&)> set,
+                 const QString& help = {}) {
   ParamSpec p;
   p.key = key;
   p.group = group;
@@ -90,54 +88,59 @@ void systemSpecs(std::vector<ParamSpec>& out, const Scenario& s, bool plant) {
   auto sys = [plant](Scenario& sc) -> SystemParams& { return plant ? *sc.plant : sc.system; };
   auto csys = [plant](const Scenario& sc) -> const SystemParams& { return plant ? *sc.plant : sc.system; };
   const QString who = plant ? QObject::tr("Plant ") : QString();
-  out.push_back(real(prefix + ".satellite.mass", gsat, who + QObject::tr("Satellite mass m_s"), kKg, 0, 1e6, true,
-                     [=](const Scenario& sc) { return csys(sc).satellite.mass; },
-                     [=](Scenario& sc, double v) { sys(sc).satellite.mass = v; }));
-  out.push_back(real(prefix + ".satellite.inertia", gsat, who + QObject::tr("Satellite inertia I_s"), kKgM2, 0, 1e6,
-                     true, [=](const Scenario& sc) { return csys(sc).satellite.inertia; },
-                     [=](Scenario& sc, double v) { sys(sc).satellite.inertia = v; }, QObject::tr("About the satellite's centre of mass")));
+  out.push_back(real(
+      prefix + ".satellite.mass", gsat, who + QObject::tr("Satellite mass m_s"), kKg, 0, 1e6, true,
+      [=](const Scenario& sc) { return csys(sc).satellite.mass; },
+      [=](Scenario& sc, double v) { sys(sc).satellite.mass = v; }));
+  out.push_back(real(
+      prefix + ".satellite.inertia", gsat, who + QObject::tr("Satellite inertia I_s"), kKgM2, 0, 1e6, true,
+      [=](const Scenario& sc) { return csys(sc).satellite.inertia; },
+      [=](Scenario& sc, double v) { sys(sc).satellite.inertia = v; },
+      QObject::tr("About the satellite's centre of mass")));
   if (!plant) {
-    out.push_back(real("system.satellite.mount.x", gsat, QObject::tr("Mount r_g x"), kM, -20, 20, false,
-                       [](const Scenario& sc) { return sc.system.satellite.mount.x(); },
-                       [](Scenario& sc, double v) { sc.system.satellite.mount.x() = v; },
-                       QObject::tr("First joint in the satellite frame")));
-    out.push_back(real("system.satellite.mount.y", gsat, QObject::tr("Mount r_g y"), kM, -20, 20, false,
-                       [](const Scenario& sc) { return sc.system.satellite.mount.y(); },
-                       [](Scenario& sc, double v) { sc.system.satellite.mount.y() = v; }));
+    out.push_back(real(
+        "system.satellite.mount.x", gsat, QObject::tr("Mount r_g x"), kM, -20, 20, false,
+        [](const Scenario& sc) { return sc.system.satellite.mount.x(); },
+        [](Scenario& sc, double v) { sc.system.satellite.mount.x() = v; },
+        QObject::tr("First joint in the satellite frame")));
+    out.push_back(real(
+        "system.satellite.mount.y", gsat, QObject::tr("Mount r_g y"), kM, -20, 20, false,
+        [](const Scenario& sc) { return sc.system.satellite.mount.y(); },
+        [](Scenario& sc, double v) { sc.system.satellite.mount.y() = v; }));
   }
   const int n = plant ? s.plant->joints() : s.system.joints();
   for (int i = 0; i < n; ++i) {
     const QString g = plant ? gsat : QObject::tr("Link %1").arg(i + 1);
     const QString k = QStringLiteral("%1.links.%2").arg(prefix).arg(i);
     const QString l = plant ? QObject::tr("Link %1 ").arg(i + 1) : QString();
-    out.push_back(real(k + ".mass", g, who + l + QObject::tr("mass m_%1").arg(i + 1), kKg, 0, 1e6, true,
-                       [=](const Scenario& sc) { return csys(sc).links[i].mass; },
-                       [=](Scenario& sc, double v) { sys(sc).links[i].mass = v; }));
-    out.push_back(real(k + ".inertia", g, who + l + QObject::tr("inertia I_%1").arg(i + 1), kKgM2, 0, 1e6, true,
-                       [=](const Scenario& sc) { return csys(sc).links[i].inertia; },
-                       [=](Scenario& sc, double v) { sys(sc).links[i].inertia = v; },
-                       QObject::tr("About the link's centre of mass")));
+    out.push_back(real(
+        k + ".mass", g, who + l + QObject::tr("mass m_%1").arg(i + 1), kKg, 0, 1e6, true,
+        [=](const Scenario& sc) { return csys(sc).links[i].mass; },
+        [=](Scenario& sc, double v) { sys(sc).links[i].mass = v; }));
+    out.push_back(real(
+        k + ".inertia", g, who + l + QObject::tr("inertia I_%1").arg(i + 1), kKgM2, 0, 1e6, true,
+        [=](const Scenario& sc) { return csys(sc).links[i].inertia; },
+        [=](Scenario& sc, double v) { sys(sc).links[i].inertia = v; }, QObject::tr("About the link's centre of mass")));
     if (plant) continue;
-    out.push_back(real(k + ".length", g, QObject::tr("length l_%1").arg(i + 1), kM, 0, 50, true,
-                       [=](const Scenario& sc) { return sc.system.links[i].length; },
-                       [=](Scenario& sc, double v) { sc.system.links[i].length = v; },
-                       QObject::tr("Joint to the next joint (or the end effector)")));
-    out.push_back(real(k + ".com", g, QObject::tr("centre of mass c_%1").arg(i + 1), kM, 0, 50, false,
-                       [=](const Scenario& sc) { return sc.system.links[i].com; },
-                       [=](Scenario& sc, double v) { sc.system.links[i].com = v; },
-                       QObject::tr("Distance of the centre of mass from the link's own joint")));
-    out.push_back(real(QStringLiteral("system.torque_limit.%1").arg(i), g, QObject::tr("torque limit |u_%1|").arg(i + 1),
-                       kNm, 0, 1e5, true,
-                       [=](const Scenario& sc) {
-                         return i < sc.system.torque_limit.size() ? sc.system.torque_limit(i) : 0.0;
-                       },
-                       [=](Scenario& sc, double v) {
-                         if (sc.system.torque_limit.size() != sc.system.joints())
-                           sc.system.torque_limit = VectorXd::Constant(sc.system.joints(), v);
-                         sc.system.torque_limit(i) = v;
-                         if (sc.plant && sc.plant->torque_limit.size() == sc.system.torque_limit.size())
-                           sc.plant->torque_limit(i) = v;
-                       }));
+    out.push_back(real(
+        k + ".length", g, QObject::tr("length l_%1").arg(i + 1), kM, 0, 50, true,
+        [=](const Scenario& sc) { return sc.system.links[i].length; },
+        [=](Scenario& sc, double v) { sc.system.links[i].length = v; },
+        QObject::tr("Joint to the next joint (or the end effector)")));
+    out.push_back(real(
+        k + ".com", g, QObject::tr("centre of mass c_%1").arg(i + 1), kM, 0, 50, false,
+        [=](const Scenario& sc) { return sc.system.links[i].com; },
+        [=](Scenario& sc, double v) { sc.system.links[i].com = v; },
+        QObject::tr("Distance of the centre of mass from the link's own joint")));
+    out.push_back(real(
+        QStringLiteral("system.torque_limit.%1").arg(i), g, QObject::tr("torque limit |u_%1|").arg(i + 1), kNm, 0, 1e5,
+        true, [=](const Scenario& sc) { return i < sc.system.torque_limit.size() ? sc.system.torque_limit(i) : 0.0; },
+        [=](Scenario& sc, double v) {
+          if (sc.system.torque_limit.size() != sc.system.joints())
+            sc.system.torque_limit = VectorXd::Constant(sc.system.joints(), v);
+          sc.system.torque_limit(i) = v;
+          if (sc.plant && sc.plant->torque_limit.size() == sc.system.torque_limit.size()) sc.plant->torque_limit(i) = v;
+        }));
   }
 }
 
@@ -149,101 +152,113 @@ std::vector<ParamSpec> ParameterEditor::specs(const Scenario& s, Sections sectio
     systemSpecs(out, s, false);
 
     const QString gp = tr("Plant mismatch");
-    out.push_back(flag("plant", gp, tr("Plant differs from model"),
-                       [](const Scenario& sc) { return sc.plant ? 1.0 : 0.0; },
-                       [](Scenario& sc, double v) {
-                         if (v > 0.5 && !sc.plant) sc.plant = sc.system;
-                         if (v < 0.5) sc.plant.reset();
-                       },
-                       tr("Simulate a real system whose masses and inertias differ from the controller's model")));
+    out.push_back(flag(
+        "plant", gp, tr("Plant differs from model"), [](const Scenario& sc) { return sc.plant ? 1.0 : 0.0; },
+        [](Scenario& sc, double v) {
+          if (v > 0.5 && !sc.plant) sc.plant = sc.system;
+          if (v < 0.5) sc.plant.reset();
+        },
+        tr("Simulate a real system whose masses and inertias differ from the controller's model")));
     if (s.plant) systemSpecs(out, s, true);
 
     const QString gi = tr("Initial state");
     const char* base_names[3] = {"x_s", "y_s", "\u0398_s"};
     for (int k = 0; k < s.system.dofs(); ++k) {
       const bool angle = k >= 2;
-      QString label = k < 3 ? tr("Satellite %1").arg(QString::fromUtf8(base_names[k]))
-                            : tr("Joint angle \u03b8_%1").arg(k - 2);
-      const QString key = k < 3 ? QStringLiteral("initial_state.base.%1").arg(k)
-                                : QStringLiteral("initial_state.joints.%1").arg(k - 3);
-      out.push_back(real(key, gi, label, angle ? kRad : kM,
-                         angle ? -2 * M_PI : -1e3, angle ? 2 * M_PI : 1e3, false,
-                         [k](const Scenario& sc) { return k < sc.initial.q.size() ? sc.initial.q(k) : 0.0; },
-                         [k](Scenario& sc, double v) {
-                           if (sc.initial.q.size() != sc.system.dofs()) sc.initial.q = VectorXd::Zero(sc.system.dofs());
-                           sc.initial.q(k) = v;
-                         },
-                         tr("Generalized position at t = 0 (the system starts at rest)")));
+      QString label =
+          k < 3 ? tr("Satellite %1").arg(QString::fromUtf8(base_names[k])) : tr("Joint angle \u03b8_%1").arg(k - 2);
+      const QString key =
+          k < 3 ? QStringLiteral("initial_state.base.%1").arg(k) : QStringLiteral("initial_state.joints.%1").arg(k - 3);
+      out.push_back(real(
+          key, gi, label, angle ? kRad : kM, angle ? -2 * M_PI : -1e3, angle ? 2 * M_PI : 1e3, false,
+          [k](const Scenario& sc) { return k < sc.initial.q.size() ? sc.initial.q(k) : 0.0; },
+          [k](Scenario& sc, double v) {
+            if (sc.initial.q.size() != sc.system.dofs()) sc.initial.q = VectorXd::Zero(sc.system.dofs());
+            sc.initial.q(k) = v;
+          },
+          tr("Generalized position at t = 0 (the system starts at rest)")));
     }
 
     const QString gc = tr("Controller");
-    out.push_back(choice("controller.type", gc, tr("Controller"), {"nmpc", "msac", "open_loop", "none"},
-                         {tr("NMPC"), tr("MSAC"), tr("Open loop (CSV)"), tr("None (zero torque)")},
-                         [](const Scenario& sc) { return qs(sc.controller.type); },
-                         [](Scenario& sc, const QString& v) { sc.controller.type = v.toStdString(); }));
+    out.push_back(choice(
+        "controller.type", gc, tr("Controller"), {"nmpc", "msac", "open_loop", "none"},
+        {tr("NMPC"), tr("MSAC"), tr("Open loop (CSV)"), tr("None (zero torque)")},
+        [](const Scenario& sc) { return qs(sc.controller.type); },
+        [](Scenario& sc, const QString& v) { sc.controller.type = v.toStdString(); }));
 
     const QString gn = tr("NMPC");
-    out.push_back(real("controller.horizon", gn, tr("Horizon T"), kS, 0, 30, true,
-                       [](const Scenario& sc) { return sc.controller.horizon; },
-                       [](Scenario& sc, double v) { sc.controller.horizon = v; },
-                       tr("Prediction horizon (the paper: 1 s)")));
-    out.push_back(integer("controller.intervals", gn, tr("Intervals N"), 1, 500,
-                          [](const Scenario& sc) { return double(sc.controller.intervals); },
-                          [](Scenario& sc, double v) { sc.controller.intervals = int(v); },
-                          tr("Shooting intervals over the horizon (the paper: 20)")));
+    out.push_back(real(
+        "controller.horizon", gn, tr("Horizon T"), kS, 0, 30, true,
+        [](const Scenario& sc) { return sc.controller.horizon; },
+        [](Scenario& sc, double v) { sc.controller.horizon = v; }, tr("Prediction horizon (the paper: 1 s)")));
+    out.push_back(integer(
+        "controller.intervals", gn, tr("Intervals N"), 1, 500,
+        [](const Scenario& sc) { return double(sc.controller.intervals); },
+        [](Scenario& sc, double v) { sc.controller.intervals = int(v); },
+        tr("Shooting intervals over the horizon (the paper: 20)")));
     auto w = [&](const QString& key, const QString& label, double NmpcWeights::*field) {
-      out.push_back(real("controller.weights." + key, gn, label, QString(), 0, 1e9, false,
-                         [field](const Scenario& sc) { return sc.controller.weights.*field; },
-                         [field](Scenario& sc, double v) { sc.controller.weights.*field = v; }));
+      out.push_back(real(
+          "controller.weights." + key, gn, label, QString(), 0, 1e9, false,
+          [field](const Scenario& sc) { return sc.controller.weights.*field; },
+          [field](Scenario& sc, double v) { sc.controller.weights.*field = v; }));
     };
-    out.push_back(real("controller.weights.ee_position.x", gn, tr("Weight e.e. position x"), tr("1/m\u00b2"), 0, 1e9, false,
-                       [](const Scenario& sc) { return sc.controller.weights.ee_position.x(); },
-                       [](Scenario& sc, double v) { sc.controller.weights.ee_position.x() = v; },
-                       tr("The paper's W (10)")));
-    out.push_back(real("controller.weights.ee_position.y", gn, tr("Weight e.e. position y"), tr("1/m\u00b2"), 0, 1e9, false,
-                       [](const Scenario& sc) { return sc.controller.weights.ee_position.y(); },
-                       [](Scenario& sc, double v) { sc.controller.weights.ee_position.y() = v; }));
-    out.push_back(real("controller.weights.ee_velocity.x", gn, tr("Weight e.e. velocity x"), tr("s\u00b2/m\u00b2"), 0, 1e9, false,
-                       [](const Scenario& sc) { return sc.controller.weights.ee_velocity.x(); },
-                       [](Scenario& sc, double v) { sc.controller.weights.ee_velocity.x() = v; }));
-    out.push_back(real("controller.weights.ee_velocity.y", gn, tr("Weight e.e. velocity y"), tr("s\u00b2/m\u00b2"), 0, 1e9, false,
-                       [](const Scenario& sc) { return sc.controller.weights.ee_velocity.y(); },
-                       [](Scenario& sc, double v) { sc.controller.weights.ee_velocity.y() = v; }));
+    out.push_back(real(
+        "controller.weights.ee_position.x", gn, tr("Weight e.e. position x"), tr("1/m\u00b2"), 0, 1e9, false,
+        [](const Scenario& sc) { return sc.controller.weights.ee_position.x(); },
+        [](Scenario& sc, double v) { sc.controller.weights.ee_position.x() = v; }, tr("The paper's W (10)")));
+    out.push_back(real(
+        "controller.weights.ee_position.y", gn, tr("Weight e.e. position y"), tr("1/m\u00b2"), 0, 1e9, false,
+        [](const Scenario& sc) { return sc.controller.weights.ee_position.y(); },
+        [](Scenario& sc, double v) { sc.controller.weights.ee_position.y() = v; }));
+    out.push_back(real(
+        "controller.weights.ee_velocity.x", gn, tr("Weight e.e. velocity x"), tr("s\u00b2/m\u00b2"), 0, 1e9, false,
+        [](const Scenario& sc) { return sc.controller.weights.ee_velocity.x(); },
+        [](Scenario& sc, double v) { sc.controller.weights.ee_velocity.x() = v; }));
+    out.push_back(real(
+        "controller.weights.ee_velocity.y", gn, tr("Weight e.e. velocity y"), tr("s\u00b2/m\u00b2"), 0, 1e9, false,
+        [](const Scenario& sc) { return sc.controller.weights.ee_velocity.y(); },
+        [](Scenario& sc, double v) { sc.controller.weights.ee_velocity.y() = v; }));
     w("base_attitude", tr("Weight satellite attitude"), &NmpcWeights::base_attitude);
     w("base_rate", tr("Weight satellite rate"), &NmpcWeights::base_rate);
     w("joint_rates", tr("Weight joint rates"), &NmpcWeights::joint_rates);
     w("torques", tr("Weight torques"), &NmpcWeights::torques);
     w("torque_increments", tr("Weight torque increments"), &NmpcWeights::torque_increments);
     w("terminal", tr("Terminal weight factor"), &NmpcWeights::terminal);
-    out.push_back(integer("controller.solver.max_iterations", gn, tr("Solver iterations per call"), 1, 10000,
-                          [](const Scenario& sc) { return double(sc.controller.solver.max_iterations); },
-                          [](Scenario& sc, double v) { sc.controller.solver.max_iterations = int(v); }));
-    out.push_back(real("controller.solver.max_time_ms", gn, tr("Solver time per call"), tr("ms"), 0, 1e6, true,
-                       [](const Scenario& sc) { return sc.controller.solver.max_time_ms; },
-                       [](Scenario& sc, double v) { sc.controller.solver.max_time_ms = v; }));
-    out.push_back(choice("controller.solver.hessian", gn, tr("Hessian"), {"gauss_newton", "exact"},
-                         {tr("Gauss\u2013Newton"), tr("Exact")},
-                         [](const Scenario& sc) { return qs(sc.controller.solver.hessian); },
-                         [](Scenario& sc, const QString& v) { sc.controller.solver.hessian = v.toStdString(); }));
-    out.push_back(integer("controller.solver.substeps", gn, tr("RK4 substeps per interval"), 1, 100,
-                          [](const Scenario& sc) { return double(sc.controller.solver.substeps); },
-                          [](Scenario& sc, double v) { sc.controller.solver.substeps = int(v); }));
-    out.push_back(real("controller.solver.tolerance", gn, tr("Solver tolerance"), QString(), 0, 1, true,
-                       [](const Scenario& sc) { return sc.controller.solver.tolerance; },
-                       [](Scenario& sc, double v) { sc.controller.solver.tolerance = v; }));
+    out.push_back(integer(
+        "controller.solver.max_iterations", gn, tr("Solver iterations per call"), 1, 10000,
+        [](const Scenario& sc) { return double(sc.controller.solver.max_iterations); },
+        [](Scenario& sc, double v) { sc.controller.solver.max_iterations = int(v); }));
+    out.push_back(real(
+        "controller.solver.max_time_ms", gn, tr("Solver time per call"), tr("ms"), 0, 1e6, true,
+        [](const Scenario& sc) { return sc.controller.solver.max_time_ms; },
+        [](Scenario& sc, double v) { sc.controller.solver.max_time_ms = v; }));
+    out.push_back(choice(
+        "controller.solver.hessian", gn, tr("Hessian"), {"gauss_newton", "exact"},
+        {tr("Gauss\u2013Newton"), tr("Exact")}, [](const Scenario& sc) { return qs(sc.controller.solver.hessian); },
+        [](Scenario& sc, const QString& v) { sc.controller.solver.hessian = v.toStdString(); }));
+    out.push_back(integer(
+        "controller.solver.substeps", gn, tr("RK4 substeps per interval"), 1, 100,
+        [](const Scenario& sc) { return double(sc.controller.solver.substeps); },
+        [](Scenario& sc, double v) { sc.controller.solver.substeps = int(v); }));
+    out.push_back(real(
+        "controller.solver.tolerance", gn, tr("Solver tolerance"), QString(), 0, 1, true,
+        [](const Scenario& sc) { return sc.controller.solver.tolerance; },
+        [](Scenario& sc, double v) { sc.controller.solver.tolerance = v; }));
 
     const QString gm = tr("MSAC");
-    out.push_back(choice("controller.jacobian", gm, tr("Jacobian variant"),
-                         {"dynamic_inverse", "dynamic_transpose", "geometric_inverse", "geometric_transpose"},
-                         {tr("J_Dyn\u207b\u00b9  dynamic, inverse"), tr("J_Dyn\u1d40  dynamic, transpose"),
-                          tr("J_M\u207b\u00b9  geometric, inverse"), tr("J_M\u1d40  geometric, transpose")},
-                         [](const Scenario& sc) { return qs(sc.controller.jacobian); },
-                         [](Scenario& sc, const QString& v) { sc.controller.jacobian = v.toStdString(); }));
+    out.push_back(choice(
+        "controller.jacobian", gm, tr("Jacobian variant"),
+        {"dynamic_inverse", "dynamic_transpose", "geometric_inverse", "geometric_transpose"},
+        {tr("J_Dyn\u207b\u00b9  dynamic, inverse"), tr("J_Dyn\u1d40  dynamic, transpose"),
+         tr("J_M\u207b\u00b9  geometric, inverse"), tr("J_M\u1d40  geometric, transpose")},
+        [](const Scenario& sc) { return qs(sc.controller.jacobian); },
+        [](Scenario& sc, const QString& v) { sc.controller.jacobian = v.toStdString(); }));
     auto g = [&](const QString& key, const QString& label, const QString& unit, double MsacGains::*field,
                  const QString& help = {}) {
-      out.push_back(real("controller.gains." + key, gm, label, unit, 0, 1e9, false,
-                         [field](const Scenario& sc) { return sc.controller.gains.*field; },
-                         [field](Scenario& sc, double v) { sc.controller.gains.*field = v; }, help));
+      out.push_back(real(
+          "controller.gains." + key, gm, label, unit, 0, 1e9, false,
+          [field](const Scenario& sc) { return sc.controller.gains.*field; },
+          [field](Scenario& sc, double v) { sc.controller.gains.*field = v; }, help));
     };
     g("kp0", tr("K_p0"), QString(), &MsacGains::kp0, tr("Fixed proportional gain"));
     g("kd0", tr("K_d0"), QString(), &MsacGains::kd0, tr("Fixed derivative gain"));
@@ -256,116 +271,138 @@ std::vector<ParamSpec> ParameterEditor::specs(const Scenario& s, Sections sectio
     g("damping", tr("DLS damping"), kM, &MsacGains::damping, tr("Damped least squares near singularities"));
 
     const QString gs = tr("Simulation");
-    out.push_back(real("simulation.duration", gs, tr("Duration"), kS, 0, 1e5, true,
-                       [](const Scenario& sc) { return sc.simulation.duration; },
-                       [](Scenario& sc, double v) { sc.simulation.duration = v; }));
-    out.push_back(real("simulation.step", gs, tr("Plant step (RK4)"), kS, 0, 1, true,
-                       [](const Scenario& sc) { return sc.simulation.step; },
-                       [](Scenario& sc, double v) { sc.simulation.step = v; }));
-    out.push_back(real("simulation.control_period", gs, tr("Control period"), kS, 0, 10, true,
-                       [](const Scenario& sc) { return sc.simulation.control_period; },
-                       [](Scenario& sc, double v) { sc.simulation.control_period = v; },
-                       tr("Zero-order hold between controller calls")));
-    out.push_back(flag("simulation.allow_unreachable", gs, tr("Allow unreachable reference"),
-                       [](const Scenario& sc) { return sc.simulation.allow_unreachable ? 1.0 : 0.0; },
-                       [](Scenario& sc, double v) { sc.simulation.allow_unreachable = v > 0.5; },
-                       tr("Run (with a warning) even if the reference leaves the reachable annulus")));
+    out.push_back(real(
+        "simulation.duration", gs, tr("Duration"), kS, 0, 1e5, true,
+        [](const Scenario& sc) { return sc.simulation.duration; },
+        [](Scenario& sc, double v) { sc.simulation.duration = v; }));
+    out.push_back(real(
+        "simulation.step", gs, tr("Plant step (RK4)"), kS, 0, 1, true,
+        [](const Scenario& sc) { return sc.simulation.step; }, [](Scenario& sc, double v) { sc.simulation.step = v; }));
+    out.push_back(real(
+        "simulation.control_period", gs, tr("Control period"), kS, 0, 10, true,
+        [](const Scenario& sc) { return sc.simulation.control_period; },
+        [](Scenario& sc, double v) { sc.simulation.control_period = v; },
+        tr("Zero-order hold between controller calls")));
+    out.push_back(flag(
+        "simulation.allow_unreachable", gs, tr("Allow unreachable reference"),
+        [](const Scenario& sc) { return sc.simulation.allow_unreachable ? 1.0 : 0.0; },
+        [](Scenario& sc, double v) { sc.simulation.allow_unreachable = v > 0.5; },
+        tr("Run (with a warning) even if the reference leaves the reachable annulus")));
   } else {
     const QString gr = tr("Reference");
-    out.push_back(choice("reference.type", gr, tr("Type"), {"square", "circle", "polyline", "joint", "planned"},
-                         {tr("Square"), tr("Circle"), tr("Polyline (waypoints)"), tr("Joint-space motion"),
-                          tr("Optimal plan")},
-                         [](const Scenario& sc) { return qs(sc.reference.type); },
-                         [](Scenario& sc, const QString& v) { sc.reference.type = v.toStdString(); }));
-    out.push_back(real("reference.hold", gr, tr("Hold at the end"), kS, 0, 1e4, false,
-                       [](const Scenario& sc) { return sc.reference.hold; },
-                       [](Scenario& sc, double v) { sc.reference.hold = v; }));
+    out.push_back(choice(
+        "reference.type", gr, tr("Type"), {"square", "circle", "polyline", "joint", "planned"},
+        {tr("Square"), tr("Circle"), tr("Polyline"), tr("Joint motion"), tr("Optimal plan")},
+        [](const Scenario& sc) { return qs(sc.reference.type); },
+        [](Scenario& sc, const QString& v) { sc.reference.type = v.toStdString(); }));
+    out.push_back(real(
+        "reference.hold", gr, tr("Hold at the end"), kS, 0, 1e4, false,
+        [](const Scenario& sc) { return sc.reference.hold; }, [](Scenario& sc, double v) { sc.reference.hold = v; }));
     const std::string& t = s.reference.type;
     if (t == "square") {
-      out.push_back(real("reference.side", gr, tr("Side"), kM, 0, 10, true,
-                         [](const Scenario& sc) { return sc.reference.side; },
-                         [](Scenario& sc, double v) { sc.reference.side = v; }));
-      out.push_back(real("reference.side_duration", gr, tr("Time per side"), kS, 0, 1e4, true,
-                         [](const Scenario& sc) { return sc.reference.side_duration; },
-                         [](Scenario& sc, double v) { sc.reference.side_duration = v; }));
-      out.push_back(real("reference.heading_deg", gr, tr("First side heading"), tr("deg"), -360, 360, false,
-                         [](const Scenario& sc) { return sc.reference.heading_deg; },
-                         [](Scenario& sc, double v) { sc.reference.heading_deg = v; }, tr("180 = along \u2212x")));
-      out.push_back(flag("reference.direction", gr, tr("Counter-clockwise"),
-                         [](const Scenario& sc) { return sc.reference.ccw ? 1.0 : 0.0; },
-                         [](Scenario& sc, double v) { sc.reference.ccw = v > 0.5; }));
+      out.push_back(real(
+          "reference.side", gr, tr("Side"), kM, 0, 10, true, [](const Scenario& sc) { return sc.reference.side; },
+          [](Scenario& sc, double v) { sc.reference.side = v; }));
+      out.push_back(real(
+          "reference.side_duration", gr, tr("Time per side"), kS, 0, 1e4, true,
+          [](const Scenario& sc) { return sc.reference.side_duration; },
+          [](Scenario& sc, double v) { sc.reference.side_duration = v; }));
+      out.push_back(real(
+          "reference.heading_deg", gr, tr("First side heading"), tr("deg"), -360, 360, false,
+          [](const Scenario& sc) { return sc.reference.heading_deg; },
+          [](Scenario& sc, double v) { sc.reference.heading_deg = v; }, tr("180 = along \u2212x")));
+      out.push_back(flag(
+          "reference.direction", gr, tr("Counter-clockwise"),
+          [](const Scenario& sc) { return sc.reference.ccw ? 1.0 : 0.0; },
+          [](Scenario& sc, double v) { sc.reference.ccw = v > 0.5; }));
     } else if (t == "circle") {
-      out.push_back(real("reference.radius", gr, tr("Radius"), kM, 0, 10, true,
-                         [](const Scenario& sc) { return sc.reference.radius; },
-                         [](Scenario& sc, double v) { sc.reference.radius = v; }));
-      out.push_back(real("reference.period", gr, tr("Period"), kS, 0, 1e4, true,
-                         [](const Scenario& sc) { return sc.reference.period; },
-                         [](Scenario& sc, double v) { sc.reference.period = v; }));
-      out.push_back(real("reference.centre_deg", gr, tr("Centre direction"), tr("deg"), -360, 360, false,
-                         [](const Scenario& sc) { return sc.reference.centre_deg; },
-                         [](Scenario& sc, double v) { sc.reference.centre_deg = v; },
-                         tr("Direction from the start point to the circle's centre")));
-      out.push_back(flag("reference.direction", gr, tr("Counter-clockwise"),
-                         [](const Scenario& sc) { return sc.reference.ccw ? 1.0 : 0.0; },
-                         [](Scenario& sc, double v) { sc.reference.ccw = v > 0.5; }));
+      out.push_back(real(
+          "reference.radius", gr, tr("Radius"), kM, 0, 10, true, [](const Scenario& sc) { return sc.reference.radius; },
+          [](Scenario& sc, double v) { sc.reference.radius = v; }));
+      out.push_back(real(
+          "reference.period", gr, tr("Period"), kS, 0, 1e4, true,
+          [](const Scenario& sc) { return sc.reference.period; },
+          [](Scenario& sc, double v) { sc.reference.period = v; }));
+      out.push_back(real(
+          "reference.centre_deg", gr, tr("Centre direction"), tr("deg"), -360, 360, false,
+          [](const Scenario& sc) { return sc.reference.centre_deg; },
+          [](Scenario& sc, double v) { sc.reference.centre_deg = v; },
+          tr("Direction from the start point to the circle's centre")));
+      out.push_back(flag(
+          "reference.direction", gr, tr("Counter-clockwise"),
+          [](const Scenario& sc) { return sc.reference.ccw ? 1.0 : 0.0; },
+          [](Scenario& sc, double v) { sc.reference.ccw = v > 0.5; }));
     } else if (t == "polyline") {
-      out.push_back(real("reference.speed", gr, tr("Speed"), tr("m/s"), 0, 100, true,
-                         [](const Scenario& sc) { return sc.reference.speed; },
-                         [](Scenario& sc, double v) {
-                           sc.reference.speed = v;
-                           sc.reference.segment_durations.clear();
-                         },
-                         tr("Each segment takes its length divided by this speed")));
-      out.push_back(choice("reference.time_law", gr, tr("Time law"), {"constant", "trapezoidal", "quintic"},
-                           {tr("Constant speed"), tr("Trapezoidal"), tr("Quintic (smooth)")},
-                           [](const Scenario& sc) { return qs(toString(sc.reference.time_law)); },
-                           [](Scenario& sc, const QString& v) { sc.reference.time_law = timeLawFromString(v.toStdString()); }));
+      out.push_back(real(
+          "reference.speed", gr, tr("Speed"), tr("m/s"), 0, 100, true,
+          [](const Scenario& sc) { return sc.reference.speed; },
+          [](Scenario& sc, double v) {
+            sc.reference.speed = v;
+            sc.reference.segment_durations.clear();
+          },
+          tr("Each segment takes its length divided by this speed")));
+      out.push_back(choice(
+          "reference.time_law", gr, tr("Time law"), {"constant", "trapezoidal", "quintic"},
+          {tr("Constant"), tr("Trapezoidal"), tr("Quintic")},
+          [](const Scenario& sc) { return qs(toString(sc.reference.time_law)); },
+          [](Scenario& sc, const QString& v) { sc.reference.time_law = timeLawFromString(v.toStdString()); }));
     } else if (t == "joint") {
-      out.push_back(real("reference.duration", gr, tr("Motion time"), kS, 0, 1e4, true,
-                         [](const Scenario& sc) { return sc.reference.duration; },
-                         [](Scenario& sc, double v) { sc.reference.duration = v; }));
-      out.push_back(choice("reference.time_law", gr, tr("Time law"), {"constant", "trapezoidal", "quintic"},
-                           {tr("Constant speed"), tr("Trapezoidal"), tr("Quintic (smooth)")},
-                           [](const Scenario& sc) { return qs(toString(sc.reference.time_law)); },
-                           [](Scenario& sc, const QString& v) { sc.reference.time_law = timeLawFromString(v.toStdString()); }));
+      out.push_back(real(
+          "reference.duration", gr, tr("Motion time"), kS, 0, 1e4, true,
+          [](const Scenario& sc) { return sc.reference.duration; },
+          [](Scenario& sc, double v) { sc.reference.duration = v; }));
+      out.push_back(choice(
+          "reference.time_law", gr, tr("Time law"), {"constant", "trapezoidal", "quintic"},
+          {tr("Constant"), tr("Trapezoidal"), tr("Quintic")},
+          [](const Scenario& sc) { return qs(toString(sc.reference.time_law)); },
+          [](Scenario& sc, const QString& v) { sc.reference.time_law = timeLawFromString(v.toStdString()); }));
       for (int i = 0; i < s.system.joints(); ++i)
-        out.push_back(real(QStringLiteral("reference.target_joints.%1").arg(i), gr, tr("Target \u03b8_%1").arg(i + 1), kRad,
-                           -2 * M_PI, 2 * M_PI, false,
-                           [i](const Scenario& sc) {
-                             return i < sc.reference.target_joints.size() ? sc.reference.target_joints(i) : 0.0;
-                           },
-                           [i](Scenario& sc, double v) {
-                             if (sc.reference.target_joints.size() != sc.system.joints())
-                               sc.reference.target_joints = sc.initial.q.tail(sc.system.joints());
-                             sc.reference.target_joints(i) = v;
-                           }));
+        out.push_back(real(
+            QStringLiteral("reference.target_joints.%1").arg(i), gr, tr("Target \u03b8_%1").arg(i + 1), kRad, -2 * M_PI,
+            2 * M_PI, false,
+            [i](const Scenario& sc) {
+              return i < sc.reference.target_joints.size() ? sc.reference.target_joints(i) : 0.0;
+            },
+            [i](Scenario& sc, double v) {
+              if (sc.reference.target_joints.size() != sc.system.joints())
+                sc.reference.target_joints = sc.initial.q.tail(sc.system.joints());
+              sc.reference.target_joints(i) = v;
+            }));
     } else if (t == "planned") {
       const QString gpl = tr("Planner");
-      out.push_back(real("reference.planner.duration", gpl, tr("Manoeuvre time"), kS, 0, 1e4, true,
-                         [](const Scenario& sc) { return sc.reference.planner.duration; },
-                         [](Scenario& sc, double v) { sc.reference.planner.duration = v; }));
-      out.push_back(integer("reference.planner.intervals", gpl, tr("Intervals"), 1, 2000,
-                            [](const Scenario& sc) { return double(sc.reference.planner.intervals); },
-                            [](Scenario& sc, double v) { sc.reference.planner.intervals = int(v); }));
-      out.push_back(real("reference.planner.target_ee.x", gpl, tr("Target x"), kM, -1e3, 1e3, false,
-                         [](const Scenario& sc) { return sc.reference.planner.target_ee.x(); },
-                         [](Scenario& sc, double v) { sc.reference.planner.target_ee.x() = v; }));
-      out.push_back(real("reference.planner.target_ee.y", gpl, tr("Target y"), kM, -1e3, 1e3, false,
-                         [](const Scenario& sc) { return sc.reference.planner.target_ee.y(); },
-                         [](Scenario& sc, double v) { sc.reference.planner.target_ee.y() = v; }));
-      out.push_back(real("reference.planner.obstacle_margin", gpl, tr("Obstacle margin"), kM, 0, 10, false,
-                         [](const Scenario& sc) { return sc.reference.planner.obstacle_margin; },
-                         [](Scenario& sc, double v) { sc.reference.planner.obstacle_margin = v; }));
-      out.push_back(real("reference.planner.min_manipulability", gpl, tr("Min. manipulability"), QString(), 0, 1e3,
-                         false, [](const Scenario& sc) { return sc.reference.planner.min_manipulability; },
-                         [](Scenario& sc, double v) { sc.reference.planner.min_manipulability = v; }));
-      out.push_back(integer("reference.planner.max_iterations", gpl, tr("Planner iterations"), 1, 100000,
-                            [](const Scenario& sc) { return double(sc.reference.planner.max_iterations); },
-                            [](Scenario& sc, double v) { sc.reference.planner.max_iterations = int(v); }));
-      out.push_back(flag("reference.feedforward", gpl, tr("Feed-forward u_ref"),
-                         [](const Scenario& sc) { return sc.reference.feedforward ? 1.0 : 0.0; },
-                         [](Scenario& sc, double v) { sc.reference.feedforward = v > 0.5; },
-                         tr("Add the plan's torques to the controller's (eq. 13)")));
+      out.push_back(real(
+          "reference.planner.duration", gpl, tr("Manoeuvre time"), kS, 0, 1e4, true,
+          [](const Scenario& sc) { return sc.reference.planner.duration; },
+          [](Scenario& sc, double v) { sc.reference.planner.duration = v; }));
+      out.push_back(integer(
+          "reference.planner.intervals", gpl, tr("Intervals"), 1, 2000,
+          [](const Scenario& sc) { return double(sc.reference.planner.intervals); },
+          [](Scenario& sc, double v) { sc.reference.planner.intervals = int(v); }));
+      out.push_back(real(
+          "reference.planner.target_ee.x", gpl, tr("Target x"), kM, -1e3, 1e3, false,
+          [](const Scenario& sc) { return sc.reference.planner.target_ee.x(); },
+          [](Scenario& sc, double v) { sc.reference.planner.target_ee.x() = v; }));
+      out.push_back(real(
+          "reference.planner.target_ee.y", gpl, tr("Target y"), kM, -1e3, 1e3, false,
+          [](const Scenario& sc) { return sc.reference.planner.target_ee.y(); },
+          [](Scenario& sc, double v) { sc.reference.planner.target_ee.y() = v; }));
+      out.push_back(real(
+          "reference.planner.obstacle_margin", gpl, tr("Obstacle margin"), kM, 0, 10, false,
+          [](const Scenario& sc) { return sc.reference.planner.obstacle_margin; },
+          [](Scenario& sc, double v) { sc.reference.planner.obstacle_margin = v; }));
+      out.push_back(real(
+          "reference.planner.min_manipulability", gpl, tr("Min. manipulability"), QString(), 0, 1e3, false,
+          [](const Scenario& sc) { return sc.reference.planner.min_manipulability; },
+          [](Scenario& sc, double v) { sc.reference.planner.min_manipulability = v; }));
+      out.push_back(integer(
+          "reference.planner.max_iterations", gpl, tr("Planner iterations"), 1, 100000,
+          [](const Scenario& sc) { return double(sc.reference.planner.max_iterations); },
+          [](Scenario& sc, double v) { sc.reference.planner.max_iterations = int(v); }));
+      out.push_back(flag(
+          "reference.feedforward", gpl, tr("Feed-forward u_ref"),
+          [](const Scenario& sc) { return sc.reference.feedforward ? 1.0 : 0.0; },
+          [](Scenario& sc, double v) { sc.reference.feedforward = v > 0.5; },
+          tr("Add the plan's torques to the controller's (eq. 13)")));
     }
   }
   return out;
@@ -374,7 +411,8 @@ std::vector<ParamSpec> ParameterEditor::specs(const Scenario& s, Sections sectio
 QString ParameterEditor::checkValue(const ParamSpec& spec, const QString& raw, double* value) {
   QString text = raw.trimmed();
   text.replace(QChar(0x2212), QLatin1Char('-'));
-  if (!text.contains(QLatin1Char('.')) && text.count(QLatin1Char(',')) == 1) text.replace(QLatin1Char(','), QLatin1Char('.'));
+  if (!text.contains(QLatin1Char('.')) && text.count(QLatin1Char(',')) == 1)
+    text.replace(QLatin1Char(','), QLatin1Char('.'));
   const QString unit = spec.unit.isEmpty() ? QString() : QStringLiteral(" ") + spec.unit;
   if (text.isEmpty()) return tr("%1 needs a value.").arg(spec.label);
   bool ok = false;
@@ -479,8 +517,8 @@ void ParameterEditor::rebuild() {
     item->setForeground(2, theme::dimText());
     QString tip = p.help;
     if (p.kind == Kind::Real || p.kind == Kind::Integer) {
-      const QString range = tr("Range: %1 %2 \u2026 %3 %4")
-                                .arg(p.min_exclusive ? tr(">") : tr("\u2265"), fmt(p.min), fmt(p.max), p.unit);
+      const QString range =
+          tr("Range: %1 %2 \u2026 %3 %4").arg(p.min_exclusive ? tr(">") : tr("\u2265"), fmt(p.min), fmt(p.max), p.unit);
       tip = tip.isEmpty() ? range : tip + QStringLiteral("\n") + range;
     }
     tip += QStringLiteral("\n") + tr("Key: %1").arg(p.key);
@@ -621,9 +659,10 @@ void ParameterEditor::showMessage(const QString& text, bool error) {
     return;
   }
   message_label_->setText(text);
-  message_label_->setStyleSheet(error ? QStringLiteral("QLabel { background: #3a1d20; color: #ffb3b3; border: 1px solid #7a2e33;"
-                                                       " border-radius: 3px; }")
-                                      : QStringLiteral("QLabel { color: #c9d1dc; }"));
+  message_label_->setStyleSheet(
+      error ? QStringLiteral("QLabel { background: #3a1d20; color: #ffb3b3; border: 1px solid #7a2e33;"
+                             " border-radius: 3px; }")
+            : QStringLiteral("QLabel { color: #c9d1dc; }"));
   message_label_->show();
 }
 

@@ -1,21 +1,20 @@
-#include <spacearm/ui/plot_panel.hpp>
-#include <spacearm/ui/theme.hpp>
+#include <qcustomplot.h>
 
 #include <QFileInfo>
 #include <QGridLayout>
 #include <QPageSize>
 #include <QPdfWriter>
-#include <qcustomplot.h>
-
 #include <algorithm>
 #include <cmath>
+#include <spacearm/ui/plot_panel.hpp>
+#include <spacearm/ui/theme.hpp>
 
 namespace spacearm::ui {
 
 namespace {
-constexpr double kPathResolution = 2e-4;  // [m]
+constexpr double kPathResolution = 4e-4;  // [m]
 const Qt::PenStyle kJointStyles[] = {Qt::SolidLine, Qt::DashLine, Qt::DotLine, Qt::DashDotLine};
-}
+}  // namespace
 
 PlotPanel::PlotPanel(QWidget* parent) : QWidget(parent) {
   xy_ = makePlot(tr("End-effector path"), tr("x [m]"), tr("y [m]"));
@@ -54,7 +53,19 @@ PlotPanel::PlotPanel(QWidget* parent) : QWidget(parent) {
   }
   torque_->legend->setWrap(4);
   updateLegends();
-  xy_->installEventFilter(this);
+  for (QCustomPlot* p : {xy_, torque_, error_, timing_}) p->installEventFilter(this);
+  limit_note_ = new QCPItemText(torque_);
+  limit_note_->position->setType(QCPItemPosition::ptAxisRectRatio);
+  limit_note_->position->setCoords(0.98, 0.03);
+  limit_note_->setPositionAlignment(Qt::AlignTop | Qt::AlignRight);
+  limit_note_->setColor(theme::limit());
+  limit_note_->setClipToAxisRect(false);
+  {
+    QFont f = torque_->font();
+    f.setPointSizeF(8);
+    limit_note_->setFont(f);
+  }
+  limit_note_->setVisible(false);
   // Double-click frames the path again after zooming or dragging.
   connect(xy_, &QCustomPlot::mouseDoubleClick, this, [this] { fitPath(); });
 
@@ -117,7 +128,6 @@ void PlotPanel::setScenario(const Scenario& s, const std::vector<Vector2d>& refe
   }
   if (torque_limit_ <= 0) torque_limit_ = 1.0;
   for (QCustomPlot* p : {torque_, error_, timing_}) p->xAxis->setRange(0, duration_);
-  torque_->yAxis->setRange(-1.15 * torque_limit_, 1.15 * torque_limit_);
   fitPath();
   updateValueRanges();
   replotAll();
@@ -149,9 +159,11 @@ void PlotPanel::beginRun(int lane, const QString& label, int joints) {
   Lane& l = lanes_.at(lane);
   l.label = label;
   const QColor c = theme::run(lane);
+  // The compared run goes underneath, wider: where the two paths coincide both stay visible.
+  const double width = lane == 0 ? 1.7 : 3.4;
   l.path = new QCPCurve(xy_->xAxis, xy_->yAxis);
   l.path->setName(label);
-  l.path->setPen(QPen(c, 2.0));
+  l.path->setPen(QPen(c, width));
   l.predicted = new QCPCurve(xy_->xAxis, xy_->yAxis);
   l.predicted->setName(tr("%1 predicted (horizon)").arg(label));
   l.predicted->setPen(QPen(lane == 0 ? theme::predicted() : theme::predicted().darker(135), 1.6));
@@ -164,7 +176,7 @@ void PlotPanel::beginRun(int lane, const QString& label, int joints) {
 
   l.error = error_->addGraph();
   l.error->setName(label);
-  l.error->setPen(QPen(c, 1.6));
+  l.error->setPen(QPen(c, lane == 0 ? 1.5 : 2.6));
   l.timing = timing_->addGraph();
   l.timing->setName(label);
   l.timing->setPen(QPen(c, 1.2));
@@ -174,8 +186,16 @@ void PlotPanel::beginRun(int lane, const QString& label, int joints) {
     QCPGraph* g = torque_->addGraph();
     g->setName(tr("%1 u%2").arg(label).arg(j + 1));
     QColor cj = j == 0 ? c : (j == 1 ? c.lighter(125) : c.darker(120));
-    g->setPen(QPen(cj, 1.6, kJointStyles[j % 4]));
+    g->setPen(QPen(cj, lane == 0 ? 1.5 : 2.4, kJointStyles[j % 4]));
     l.torques.push_back(g);
+  }
+  if (lane > 0) {
+    for (QCustomPlot* p : {xy_, torque_, error_, timing_})
+      if (!p->layer(QStringLiteral("under")))
+        p->addLayer(QStringLiteral("under"), p->layer(QStringLiteral("main")), QCustomPlot::limBelow);
+    for (QCPAbstractPlottable* pl : std::initializer_list<QCPAbstractPlottable*>{l.path, l.error, l.timing})
+      pl->setLayer(QStringLiteral("under"));
+    for (auto* g : l.torques) g->setLayer(QStringLiteral("under"));
   }
   updateLegends();
   replotAll();
@@ -205,6 +225,7 @@ void PlotPanel::appendSamples(int lane, const std::vector<Sample>& samples) {
     ms[i] = std::max(s.ctrl_ms, 1e-3);
     l.max_error_mm = std::max(l.max_error_mm, e[i]);
     l.max_ms = std::max(l.max_ms, ms[i]);
+    for (int j = 0; j < s.u.size(); ++j) l.max_u = std::max(l.max_u, std::abs(s.u(j)));
     l.min_ms = std::min(l.min_ms, ms[i]);
   }
   l.path->addData(idx, x, y, true);
@@ -276,13 +297,18 @@ void PlotPanel::applyEqualAspect() {
 }
 
 bool PlotPanel::eventFilter(QObject* watched, QEvent* event) {
+  if (event->type() == QEvent::Resize)
+    if (auto* plot = qobject_cast<QCustomPlot*>(watched)) fitLegend(plot);
   if (watched == xy_ && event->type() == QEvent::Resize) {
     // The axis rect takes its new size at the next layout pass; frame after it.
-    QMetaObject::invokeMethod(this, [this] {
-      xy_->plotLayout()->update(QCPLayoutElement::upLayout);
-      applyEqualAspect();
-      xy_->replot(QCustomPlot::rpQueuedReplot);
-    }, Qt::QueuedConnection);
+    QMetaObject::invokeMethod(
+        this,
+        [this] {
+          xy_->plotLayout()->update(QCPLayoutElement::upLayout);
+          applyEqualAspect();
+          xy_->replot(QCustomPlot::rpQueuedReplot);
+        },
+        Qt::QueuedConnection);
   }
   return QWidget::eventFilter(watched, event);
 }
@@ -300,10 +326,35 @@ void PlotPanel::updateValueRanges() {
     }
   }
   error_->yAxis->setRange(0, emax * 1.12);
+  // Torques: the limit lines in view when the torques come near them, else a range that
+  // shows the torques themselves (gentle NMPC torques would be flat lines otherwise).
+  double umax = 0;
+  for (auto& l : lanes_)
+    if (l.path) umax = std::max(umax, l.max_u);
+  const bool limits_in_view = umax <= 0 || umax > 0.4 * torque_limit_;
+  const double urange = limits_in_view ? 1.15 * torque_limit_ : std::max(1.25 * umax, 1e-3);
+  torque_->yAxis->setRange(-urange, urange);
+  limit_note_->setText(tr("limit ±%1 N·m off scale").arg(torque_limit_));
+  limit_note_->setVisible(!limits_in_view);
   if (any) {
     const double lo = std::pow(10.0, std::floor(std::log10(std::max(tmin, 1e-3))));
     const double hi = std::pow(10.0, std::ceil(std::log10(std::max(tmax * 1.05, lo * 10))));
     timing_->yAxis->setRange(lo, hi);
+  }
+}
+
+void PlotPanel::fitLegend(QCustomPlot* plot) {
+  // As many columns as the plot's width holds, so no name is cut.
+  QCPLegend* legend = plot->legend;
+  const int n = legend->itemCount();
+  if (n == 0) return;
+  int widest = 1;
+  for (int i = 0; i < legend->elementCount(); ++i)
+    if (QCPLayoutElement* el = legend->elementAt(i)) widest = std::max(widest, el->minimumOuterSizeHint().width());
+  const int cols = std::clamp((plot->width() - 16) / (widest + legend->columnSpacing()), 1, n);
+  if (legend->wrap() != cols) {
+    legend->setWrap(cols);
+    legend->setFillOrder(QCPLayoutGrid::foColumnsFirst, true);
   }
 }
 
@@ -326,6 +377,7 @@ void PlotPanel::updateLegends() {
   show(torque_, runs > 0);
   show(error_, runs > 1);
   show(timing_, runs > 1);
+  for (QCustomPlot* p : {xy_, torque_, error_, timing_}) fitLegend(p);
 }
 
 void PlotPanel::replotAll() {

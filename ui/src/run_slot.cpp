@@ -1,9 +1,22 @@
+#include <algorithm>
 #include <spacearm/ui/run_slot.hpp>
 #include <spacearm/ui/simulation_worker.hpp>
 
-#include <algorithm>
+#ifdef __linux__
+#include <sys/resource.h>
+#include <sys/syscall.h>
+#include <unistd.h>
+#endif
 
 namespace spacearm::ui {
+
+void lowerCurrentThreadPriority() {
+#ifdef __linux__
+  const auto tid = static_cast<id_t>(::syscall(SYS_gettid));
+  const int now = ::getpriority(PRIO_PROCESS, tid);
+  ::setpriority(PRIO_PROCESS, tid, std::min(now + 5, 19));
+#endif
+}
 
 RunSlot::RunSlot(const QString& name, QObject* parent) : QObject(parent) {
   registerMetaTypes();
@@ -17,6 +30,10 @@ RunSlot::RunSlot(const QString& name, QObject* parent) : QObject(parent) {
   connect(worker_, &SimulationWorker::pausedChanged, this, &RunSlot::onPaused, Qt::QueuedConnection);
   connect(worker_, &SimulationWorker::finished, this, &RunSlot::onFinished, Qt::QueuedConnection);
   thread_.start();
+  // The simulation yields to the GUI when they compete for a core (Linux: a per-thread
+  // nice value; raising it needs no privilege).
+  QMetaObject::invokeMethod(
+      worker_, [] { lowerCurrentThreadPriority(); }, Qt::QueuedConnection);
 }
 
 RunSlot::~RunSlot() {

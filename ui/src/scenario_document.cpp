@@ -1,9 +1,8 @@
-#include <spacearm/ui/scenario_document.hpp>
-
 #include <QCoreApplication>
 #include <QDir>
 #include <QFileInfo>
 #include <QUndoCommand>
+#include <spacearm/ui/scenario_document.hpp>
 
 namespace spacearm::ui {
 

@@ -1,13 +1,12 @@
-#include <spacearm/ui/scene_view.hpp>
-#include <spacearm/ui/theme.hpp>
-
 #include <QElapsedTimer>
 #include <QPainter>
 #include <QPainterPath>
 #include <QResizeEvent>
-
 #include <algorithm>
 #include <cmath>
+#include <spacearm/ui/run_slot.hpp>
+#include <spacearm/ui/scene_view.hpp>
+#include <spacearm/ui/theme.hpp>
 
 #ifdef SPACEARM_HAVE_RENDER
 #include <spacearm/render/scene.hpp>
@@ -88,7 +87,7 @@ void paintSystem(QPainter& p, const QTransform& to_px, const SystemParams& sys, 
   std::vector<QPointF> pts;
   for (const auto& j : k.joints) pts.push_back(to_px.map(pt(j)));
   pts.push_back(to_px.map(pt(k.ee)));
-  const double link_w = std::clamp(0.05 * px_per_m, 3.0, 14.0);
+  const double link_w = std::clamp(0.05 * px_per_m, 3.0, 11.0);
   p.setPen(QPen(c.link.darker(150), link_w + 2, Qt::SolidLine, Qt::RoundCap, Qt::RoundJoin));
   for (size_t i = 0; i + 1 < pts.size(); ++i) p.drawLine(pts[i], pts[i + 1]);
   p.setPen(QPen(c.link, link_w, Qt::SolidLine, Qt::RoundCap, Qt::RoundJoin));
@@ -148,6 +147,8 @@ SceneView::SceneView(QWidget* parent) : QWidget(parent) {
   connect(worker, &SceneRenderWorker::failed, this, &SceneView::onRenderFailed, Qt::QueuedConnection);
   render_worker_ = worker;
   render_thread_->start();
+  QMetaObject::invokeMethod(
+      worker, [] { lowerCurrentThreadPriority(); }, Qt::QueuedConnection);
 #endif
 }
 
@@ -189,6 +190,7 @@ void SceneView::setScene(const Scenario& s, const std::vector<Vector2d>& referen
   t_ = 0;
   reference_ = reference_path;
   obstacles_ = s.reference.planner.obstacles;
+  inset_corner_ = -1;
   predicted_.clear();
   try {
     reach_ = computeReach(s.system, s.initial.q);
@@ -376,6 +378,7 @@ void SceneView::paintEvent(QPaintEvent*) {
   p.drawLine(12, y + 7, 30, y + 7);
   p.setPen(theme::text());
   p.drawText(QRect(36, y, 260, 16), Qt::AlignLeft | Qt::AlignVCenter, tr("reference"));
+  paintInset(p);
   if (usesRenderer()) return;  // the renderer draws its own scale bar
   // Scale bar: a round length near a fifth of the width.
   const double m_per_px = view_width_ / std::max(width(), 1);
@@ -390,8 +393,133 @@ void SceneView::paintEvent(QPaintEvent*) {
   p.drawLine(bx, by, bx + bar, by);
   p.drawLine(bx, by - 4, bx, by + 1);
   p.drawLine(bx + bar, by - 4, bx + bar, by + 1);
-  p.drawText(QRect(bx, by - 20, bar, 16), Qt::AlignCenter,
-             len >= 1 ? tr("%1 m").arg(len) : tr("%1 cm").arg(len * 100));
+  p.drawText(QRect(bx, by - 20, bar, 16), Qt::AlignCenter, len >= 1 ? tr("%1 m").arg(len) : tr("%1 cm").arg(len * 100));
+}
+
+void SceneView::paintInset(QPainter& p) {
+  // A close-up of the reference and the traces: the path is small beside the satellite.
+  double x0 = 1e300, x1 = -1e300, y0 = 1e300, y1 = -1e300;
+  auto grow = [&](const Vector2d& v) {
+    x0 = std::min(x0, v.x());
+    x1 = std::max(x1, v.x());
+    y0 = std::min(y0, v.y());
+    y1 = std::max(y1, v.y());
+  };
+  for (const auto& v : reference_) grow(v);
+  if (reference_.empty())
+    for (const auto& tr : trace_)
+      for (const auto& v : tr) grow(v);
+  if (x0 > x1) return;
+  const double span = std::max({x1 - x0, y1 - y0, 0.02});
+  if (span > 0.3 * view_width_) return;  // large enough in the main view
+  const int side = int(std::min(width() * 0.40, height() * 0.48));
+  if (side < 90) return;
+  // The corner (bar the legend's) farthest from the arm's tip and the satellite.
+  const QTransform main = worldToPixels(size());
+  std::vector<QPointF> avoid;
+  if (q_.size() == system_.dofs()) {
+    try {
+      const Kinematics k = kinematics(system_, q_);
+      avoid.push_back(main.map(QPointF(k.ee.x(), k.ee.y())));
+      avoid.push_back(main.map(QPointF(k.base.x(), k.base.y())));
+      for (const auto& j : k.joints) avoid.push_back(main.map(QPointF(j.x(), j.y())));
+    } catch (const std::exception&) {
+    }
+  }
+  const QRect corners[3] = {QRect(width() - side - 10, height() - side - 34, side, side),
+                            QRect(10, height() - side - 34, side, side), QRect(width() - side - 10, 10, side, side)};
+  // Chosen once per scene (the initial configuration), so it does not jump during a run.
+  if (inset_corner_ < 0 || inset_size_ != size()) {
+    inset_size_ = size();
+    inset_corner_ = 0;
+    double best = -1;
+    for (int i = 0; i < 3; ++i) {
+      const QRect& r = corners[i];
+      double d = 1e300;
+      for (const QPointF& a : avoid) {
+        const double dx = std::max({r.left() - a.x(), 0.0, a.x() - r.right()});
+        const double dy = std::max({r.top() - a.y(), 0.0, a.y() - r.bottom()});
+        d = std::min(d, std::hypot(dx, dy));
+      }
+      if (d > best + 1) {
+        best = d;
+        inset_corner_ = i;
+      }
+    }
+  }
+  const QRect box = corners[inset_corner_];
+  const double s = (side - 16) / (span * 1.3);  // px per metre
+  const Vector2d c((x0 + x1) / 2, (y0 + y1) / 2);
+  QTransform to_px;
+  to_px.translate(box.center().x(), box.center().y());
+  to_px.scale(s, -s);
+  to_px.translate(-c.x(), -c.y());
+
+  // Where the close-up sits in the main view.
+  const double half = span * 1.3 / 2;
+  const QRectF area(main.map(QPointF(c.x() - half, c.y() + half)), main.map(QPointF(c.x() + half, c.y() - half)));
+  p.setPen(QPen(QColor(0xd8, 0xdd, 0xe6, 140), 1, Qt::DashLine));
+  p.setBrush(Qt::NoBrush);
+  p.drawRect(area.normalized());
+
+  p.save();
+  p.setPen(QPen(QColor(0x3a, 0x44, 0x54), 1));
+  p.setBrush(QColor(0x0b, 0x0e, 0x14, 235));
+  p.drawRoundedRect(QRectF(box).adjusted(-0.5, -0.5, 0.5, 0.5), 4, 4);
+  p.setClipRect(box.adjusted(1, 1, -1, -1));
+  const Colours& col = colours();
+  auto polyline = [&](const std::vector<Vector2d>& pts, const QPen& pen) {
+    if (pts.size() < 2) return;
+    QPolygonF poly;
+    poly.reserve(int(pts.size()));
+    for (const auto& v : pts) poly << to_px.map(QPointF(v.x(), v.y()));
+    p.setPen(pen);
+    p.drawPolyline(poly);
+  };
+  for (const auto& o : obstacles_) {
+    QColor fill = col.obstacle;
+    fill.setAlpha(90);
+    p.setPen(QPen(col.obstacle.lighter(130), 1.2));
+    p.setBrush(fill);
+    p.drawEllipse(to_px.map(QPointF(o.centre.x(), o.centre.y())), o.radius * s, o.radius * s);
+  }
+  p.setBrush(Qt::NoBrush);
+  polyline(reference_, QPen(col.reference, 1.4, Qt::DashLine));
+  polyline(trace_[1], QPen(col.trace_overlay, 1.8));
+  polyline(trace_[0], QPen(col.trace, 1.8));
+  polyline(predicted_, QPen(col.predicted, 2.0));
+  if (q_.size() == system_.dofs()) {
+    try {
+      const Vector2d ee = endEffector(system_, q_);
+      const QPointF e = to_px.map(QPointF(ee.x(), ee.y()));
+      p.setPen(QPen(Qt::white, 1.2));
+      p.setBrush(col.end_effector);
+      p.drawEllipse(e, 4.5, 4.5);
+    } catch (const std::exception&) {
+    }
+  }
+  p.setClipping(false);
+  // Its own scale bar and title.
+  const double target = (side * 0.3) / s;
+  const double mag = std::pow(10.0, std::floor(std::log10(target)));
+  double len = mag;
+  for (double k : {1.0, 2.0, 5.0})
+    if (k * mag <= target) len = k * mag;
+  const int bar = int(len * s);
+  const int bx = box.right() - bar - 10, by = box.bottom() - 10;
+  p.setPen(QPen(theme::text(), 1.3));
+  p.drawLine(bx, by, bx + bar, by);
+  p.drawLine(bx, by - 3, bx, by + 1);
+  p.drawLine(bx + bar, by - 3, bx + bar, by + 1);
+  QFont f = font();
+  f.setPointSizeF(8);
+  p.setFont(f);
+  p.drawText(QRect(bx - 20, by - 17, bar + 40, 14), Qt::AlignCenter,
+             len >= 0.01 ? tr("%1 cm").arg(len * 100) : tr("%1 mm").arg(len * 1000));
+  p.setPen(theme::dimText());
+  p.drawText(QRect(box.left() + 8, box.top() + 4, side - 16, 14), Qt::AlignLeft | Qt::AlignVCenter,
+             tr("end effector, close-up ×%1").arg(int(std::round(s / (width() / view_width_)))));
+  p.restore();
 }
 
 void SceneView::refit() {

@@ -1,9 +1,7 @@
-#include <spacearm/ui/simulation_worker.hpp>
-
 #include <QElapsedTimer>
 #include <QThread>
-
 #include <exception>
+#include <spacearm/ui/simulation_worker.hpp>
 
 namespace spacearm::ui {
 
@@ -87,8 +85,7 @@ void SimulationWorker::run(int id, const Scenario& scenario, std::shared_ptr<Run
         // Sleep in short slices so a stop still lands within one control period.
         for (;;) {
           const double ahead_ms = (sim->time() - anchor_sim) / pace * 1000.0 - pace_clock.elapsed();
-          if (ahead_ms <= 0.5 || control->cancel.load() || control->paused.load() ||
-              control->pace.load() != pace)
+          if (ahead_ms <= 0.5 || control->cancel.load() || control->paused.load() || control->pace.load() != pace)
             break;
           if (since_batch.elapsed() >= kBatchIntervalMs) flush();
           QThread::usleep(static_cast<unsigned long>(std::min(ahead_ms, 5.0) * 1000.0));

@@ -1,13 +1,12 @@
-#include <spacearm/ui/theme.hpp>
+#include <qcustomplot.h>
 
 #include <QApplication>
 #include <QPainter>
 #include <QPainterPath>
 #include <QPalette>
 #include <QStyleFactory>
-#include <qcustomplot.h>
-
 #include <cmath>
+#include <spacearm/ui/theme.hpp>
 
 namespace spacearm::ui::theme {
 

@@ -1,10 +1,4 @@
-#include <spacearm/ui/trajectory_designer.hpp>
-#include <spacearm/ui/designer_canvas.hpp>
-#include <spacearm/ui/parameter_editor.hpp>
-#include <spacearm/ui/scenario_document.hpp>
-#include <spacearm/ui/theme.hpp>
-
-#include <spacearm/dynamics.hpp>
+#include <qcustomplot.h>
 
 #include <QButtonGroup>
 #include <QGroupBox>
@@ -18,9 +12,13 @@
 #include <QUndoStack>
 #include <QVBoxLayout>
 #include <QtConcurrent/QtConcurrentRun>
-#include <qcustomplot.h>
-
 #include <cmath>
+#include <spacearm/dynamics.hpp>
+#include <spacearm/ui/designer_canvas.hpp>
+#include <spacearm/ui/parameter_editor.hpp>
+#include <spacearm/ui/scenario_document.hpp>
+#include <spacearm/ui/theme.hpp>
+#include <spacearm/ui/trajectory_designer.hpp>
 
 namespace spacearm::ui {
 
@@ -79,7 +77,8 @@ TrajectoryDesigner::TrajectoryDesigner(ScenarioDocument* doc, QWidget* parent) :
   tool_buttons_[0]->setChecked(true);
   connect(group, &QButtonGroup::idClicked, this,
           [this](int id) { canvas_->setMode(static_cast<DesignerCanvas::Mode>(id)); });
-  auto* del = toolButton(QStringLiteral("delete"), tr("Delete"), tr("Delete the selected waypoint or obstacle (Del)"), this);
+  auto* del =
+      toolButton(QStringLiteral("delete"), tr("Delete"), tr("Delete the selected waypoint or obstacle (Del)"), this);
   connect(del, &QToolButton::clicked, canvas_, &DesignerCanvas::deleteSelection);
   tools->addWidget(del);
   tools->addSpacing(10);
@@ -105,9 +104,11 @@ TrajectoryDesigner::TrajectoryDesigner(ScenarioDocument* doc, QWidget* parent) :
   auto* presets = new QLabel(tr("Presets:"), this);
   presets->setStyleSheet(QStringLiteral("color: #8a94a6;"));
   tools->addWidget(presets);
-  auto* square = toolButton(QStringLiteral("square"), tr("Paper square"),
-                            tr("The paper's 0.2 m square: \u2212x first, counter-clockwise, 5 s per side, 2 s hold"), this);
-  auto* circle = toolButton(QStringLiteral("circle"), tr("Circle"), tr("A 0.1 m circle through the start, 20 s per turn"), this);
+  auto* square =
+      toolButton(QStringLiteral("square"), tr("Paper square"),
+                 tr("The paper's 0.2 m square: \u2212x first, counter-clockwise, 5 s per side, 2 s hold"), this);
+  auto* circle =
+      toolButton(QStringLiteral("circle"), tr("Circle"), tr("A 0.1 m circle through the start, 20 s per turn"), this);
   square->setObjectName(QStringLiteral("presetSquare"));
   circle->setObjectName(QStringLiteral("presetCircle"));
   connect(square, &QToolButton::clicked, this, [this] { applyPreset(QStringLiteral("paper_square")); });
@@ -162,7 +163,8 @@ TrajectoryDesigner::TrajectoryDesigner(ScenarioDocument* doc, QWidget* parent) :
   summary_->setWordWrap(true);
   summary_->setTextFormat(Qt::RichText);
   summary_->setMargin(6);
-  summary_->setStyleSheet(QStringLiteral("QLabel { background: #161b23; border: 1px solid #2a313d; border-radius: 3px; }"));
+  summary_->setStyleSheet(
+      QStringLiteral("QLabel { background: #161b23; border: 1px solid #2a313d; border-radius: 3px; }"));
   editor_ = new ParameterEditor(doc_, ParameterEditor::Sections::Reference, this);
 
   waypoints_ = new QTableWidget(0, 2, this);
@@ -183,7 +185,8 @@ TrajectoryDesigner::TrajectoryDesigner(ScenarioDocument* doc, QWidget* parent) :
     QString what;
     if (!ok || !std::isfinite(v)) {
       updateTables();
-      summary_->setText(tr("<span style='color:#ff6b6b'>\u201c%1\u201d is not a number.</span>").arg(table->item(row, col)->text()));
+      summary_->setText(
+          tr("<span style='color:#ff6b6b'>\u201c%1\u201d is not a number.</span>").arg(table->item(row, col)->text()));
       return;
     }
     if (table == waypoints_ && row < int(s.reference.waypoints.size())) {
@@ -192,8 +195,10 @@ TrajectoryDesigner::TrajectoryDesigner(ScenarioDocument* doc, QWidget* parent) :
       what = tr("Edit waypoint %1").arg(row + 1);
     } else if (table == obstacles_ && row < int(s.reference.planner.obstacles.size())) {
       Obstacle& o = s.reference.planner.obstacles[row];
-      if (col < 2) o.centre[col] = v;
-      else o.radius = v;
+      if (col < 2)
+        o.centre[col] = v;
+      else
+        o.radius = v;
       what = tr("Edit obstacle %1").arg(row + 1);
     } else {
       return;
@@ -321,8 +326,7 @@ void TrajectoryDesigner::updateTables() {
   const auto& w = s.reference.waypoints;
   waypoints_->setRowCount(int(w.size()));
   for (int i = 0; i < int(w.size()); ++i)
-    for (int c = 0; c < 2; ++c)
-      waypoints_->setItem(i, c, new QTableWidgetItem(QLocale::c().toString(w[i][c], 'f', 4)));
+    for (int c = 0; c < 2; ++c) waypoints_->setItem(i, c, new QTableWidgetItem(QLocale::c().toString(w[i][c], 'f', 4)));
   waypoints_->setEnabled(s.reference.type == "polyline");
   const auto& o = s.reference.planner.obstacles;
   obstacles_->setRowCount(int(o.size()));

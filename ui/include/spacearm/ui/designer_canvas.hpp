@@ -6,15 +6,13 @@
 /// by clicking, dragged, and deleted; obstacles likewise, and resized by dragging their rim.
 /// Edits are reported as whole scenarios through editRequested (the designer turns each
 /// into one undoable step); a drag is one edit, reported when the button is released.
-#include <spacearm/reach.hpp>
-#include <spacearm/scenario.hpp>
-
 #include <QPointF>
 #include <QString>
 #include <QWidget>
-
 #include <memory>
 #include <optional>
+#include <spacearm/reach.hpp>
+#include <spacearm/scenario.hpp>
 #include <vector>
 
 namespace spacearm::ui {
@@ -104,7 +102,7 @@ class DesignerCanvas : public QWidget {
   QPointF press_pos_, last_pos_;
   Vector2d grab_offset_ = Vector2d::Zero();
   Vector2d centre_ = Vector2d(0.6, 0.2);
-  double scale_ = 200;  ///< pixels per metre
+  double scale_ = 200;      ///< pixels per metre
   bool user_view_ = false;  ///< zoomed or panned by the user: keep it
 };
 

@@ -2,16 +2,14 @@
 /// The studio's main window (SPEC §10): parameters (left dock), the live view (scene and
 /// plots) and the trajectory designer (central tabs), run metrics and a log (bottom docks),
 /// a toolbar for files, runs and exports, and a status bar with the run's progress.
-#include <spacearm/ui/run_slot.hpp>
-
 #include <QElapsedTimer>
 #include <QMainWindow>
 #include <QMessageBox>
 #include <QPointer>
 #include <QTimer>
-
 #include <functional>
 #include <memory>
+#include <spacearm/ui/run_slot.hpp>
 
 class QAction;
 class QComboBox;

@@ -1,11 +1,10 @@
 #pragma once
 /// The metrics of finished runs side by side: one column per run (newest first, the
 /// compared pair together), one row per figure of SPEC §8.
-#include <spacearm/simulation.hpp>
-
 #include <QColor>
 #include <QString>
 #include <QWidget>
+#include <spacearm/simulation.hpp>
 
 class QTableWidget;
 

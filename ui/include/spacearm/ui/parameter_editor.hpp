@@ -4,14 +4,12 @@
 /// reference). An entry is checked when it is committed (Return or leaving the field):
 /// first against its own range, then by the core's scenario reader; a refused value leaves
 /// the scenario unchanged and the field marked, with a message saying what is wrong.
-#include <spacearm/scenario.hpp>
-
 #include <QHash>
 #include <QString>
 #include <QStringList>
 #include <QWidget>
-
 #include <functional>
+#include <spacearm/scenario.hpp>
 #include <vector>
 
 class QLabel;
@@ -37,7 +35,7 @@ struct ParamSpec {
   QString help;
   std::function<double(const Scenario&)> get;
   std::function<void(Scenario&, double)> set;
-  std::function<QString(const Scenario&)> get_text;       ///< Choice
+  std::function<QString(const Scenario&)> get_text;         ///< Choice
   std::function<void(Scenario&, const QString&)> set_text;  ///< Choice
 };
 

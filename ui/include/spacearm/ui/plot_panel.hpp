@@ -5,18 +5,17 @@
 /// Two lanes: the run (lane 0) and the run it is compared with (lane 1), each in its
 /// own colour and named in the legends. Data arrive in batches; every batch ends with one
 /// queued replot, so bursts merge into one repaint.
-#include <spacearm/simulation.hpp>
-
 #include <QString>
 #include <QWidget>
-
 #include <array>
+#include <spacearm/simulation.hpp>
 #include <vector>
 
 class QCustomPlot;
 class QCPCurve;
 class QCPGraph;
 class QCPItemStraightLine;
+class QCPItemText;
 
 namespace spacearm::ui {
 
@@ -66,6 +65,7 @@ class PlotPanel : public QWidget {
     QCPGraph* timing = nullptr;
     std::vector<QCPGraph*> torques;
     double max_error_mm = 0, max_ms = 0, min_ms = 1e9;
+    double max_u = 0;
     int received = 0;  ///< samples received (the path keeps fewer points)
     Vector2d last_kept = Vector2d::Zero();
   };
@@ -73,6 +73,7 @@ class PlotPanel : public QWidget {
   void applyEqualAspect();
   void replotAll();
   void updateLegends();
+  void fitLegend(QCustomPlot* plot);
   void updateValueRanges();
 
   QCustomPlot* xy_ = nullptr;
@@ -81,6 +82,7 @@ class PlotPanel : public QWidget {
   QCustomPlot* timing_ = nullptr;
   QCPCurve* reference_ = nullptr;
   std::vector<QCPItemStraightLine*> limit_lines_;
+  QCPItemText* limit_note_ = nullptr;
   std::array<Lane, kLanes> lanes_;
   double duration_ = 22.0;
   double torque_limit_ = 50.0;

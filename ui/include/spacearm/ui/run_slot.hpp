@@ -3,14 +3,16 @@
 /// run in progress (if any) and queues a new one; batches of a superseded run are dropped,
 /// so a new run always starts clean. The thread lives as long as the slot; the destructor
 /// cancels, then quit() and wait().
-#include <spacearm/ui/types.hpp>
-
 #include <QObject>
 #include <QThread>
+#include <spacearm/ui/types.hpp>
 
 namespace spacearm::ui {
 
 class SimulationWorker;
+
+/// Lets the calling thread give way to the GUI thread on a busy machine (Linux: nice +5).
+void lowerCurrentThreadPriority();
 
 class RunSlot : public QObject {
   Q_OBJECT

@@ -3,13 +3,11 @@
 /// change (parameter editor, trajectory designer, presets) goes through apply(), which
 /// checks the new scenario with the core's own reader before accepting it, so the
 /// document always holds a valid scenario.
-#include <spacearm/scenario.hpp>
-
 #include <QObject>
 #include <QString>
 #include <QUndoStack>
-
 #include <functional>
+#include <spacearm/scenario.hpp>
 
 namespace spacearm::ui {
 

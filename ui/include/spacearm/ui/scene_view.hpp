@@ -4,19 +4,17 @@
 /// annulus. Frames are drawn by the same off-screen renderer as the CLI's snapshots and the
 /// reports (spacearm::render, OSMesa) and shown as a QImage; without that renderer the
 /// view draws the same content with QPainter.
-#include <spacearm/dynamics.hpp>
-#include <spacearm/reach.hpp>
-#include <spacearm/scenario.hpp>
-
 #include <QImage>
-#include <QThread>
 #include <QString>
+#include <QThread>
 #include <QTimer>
 #include <QTransform>
 #include <QWidget>
-
 #include <memory>
 #include <optional>
+#include <spacearm/dynamics.hpp>
+#include <spacearm/reach.hpp>
+#include <spacearm/scenario.hpp>
 #include <vector>
 
 class QPainter;
@@ -25,8 +23,7 @@ namespace spacearm::ui {
 
 /// QPainter drawing of the system in a configuration (shared by the scene view's
 /// fallback and the trajectory designer). `to_px` maps metres to pixels (y up).
-void paintSystem(QPainter& p, const QTransform& to_px, const SystemParams& sys, const VectorXd& q,
-                 double alpha = 1.0);
+void paintSystem(QPainter& p, const QTransform& to_px, const SystemParams& sys, const VectorXd& q, double alpha = 1.0);
 /// Body half-size and panel size the drawings use for a system [m].
 struct SatelliteShape {
   double half = 0.3, panel_length = 0.6, panel_width = 0.22;
@@ -63,6 +60,7 @@ class SceneView : public QWidget {
   void scheduleRender();
   void renderNow();
   void refit();
+  void paintInset(QPainter& p);
   void paintFallback(QPainter& p, const QSize& size);
   QTransform worldToPixels(const QSize& size) const;
 
@@ -86,6 +84,8 @@ class SceneView : public QWidget {
   QTimer render_timer_;
   double render_ms_ = 0;
   bool renderer_failed_ = false;
+  int inset_corner_ = -1;  ///< where the close-up goes (chosen per scene)
+  QSize inset_size_;
 };
 
 }  // namespace spacearm::ui

@@ -2,9 +2,8 @@
 /// The object that runs a Simulation on its own QThread. It is moved to the thread and
 /// started by a queued call (RunSlot::start); it sends samples by value in batches at a
 /// bounded rate and stops between control periods when RunControl::cancel is set.
-#include <spacearm/ui/types.hpp>
-
 #include <QObject>
+#include <spacearm/ui/types.hpp>
 
 namespace spacearm::ui {
 

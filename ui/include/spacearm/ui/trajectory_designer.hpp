@@ -4,12 +4,10 @@
 /// parameters, tables of waypoints and obstacles, and a preview of the time law (speed and
 /// acceleration along the reference against time). Every edit becomes one step of the
 /// document's undo stack. Planned references are computed off the GUI thread.
-#include <spacearm/scenario.hpp>
-
 #include <QFutureWatcher>
 #include <QWidget>
-
 #include <memory>
+#include <spacearm/scenario.hpp>
 
 class QCustomPlot;
 class QLabel;

@@ -2,14 +2,12 @@
 /// Values that cross from the simulation thread to the GUI thread. Everything here is
 /// copied (sent by value through queued signals); nothing is shared and mutable except
 /// RunControl, whose members are atomics the running loop reads.
-#include <spacearm/simulation.hpp>
-
 #include <QMetaType>
 #include <QString>
 #include <QStringList>
-
 #include <atomic>
 #include <memory>
+#include <spacearm/simulation.hpp>
 #include <vector>
 
 namespace spacearm::ui {

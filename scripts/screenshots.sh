@@ -1,0 +1,103 @@
+#!/usr/bin/env bash
+# Takes the README's screenshots of the real spacearm window under Xvfb.
+#
+#   scripts/screenshots.sh BUILD_DIR [OUT_DIR]
+#
+# BUILD_DIR holds a built app/spacearm (this script builds nothing); OUT_DIR defaults to
+# the repository's screenshots/. Writes main-window.png (the paper's square mid-run with
+# NMPC), compare.png (NMPC against MSAC, overlaid) and designer.png (the trajectory
+# designer with waypoints and obstacles). Needs Xvfb and ImageMagick's `import`.
+set -euo pipefail
+
+here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+build="${1:?usage: scripts/screenshots.sh BUILD_DIR [OUT_DIR]}"
+out="${2:-$here/screenshots}"
+app="$build/app/spacearm"
+[ -x "$app" ] || { echo "screenshots: no executable at $app (build the 'spacearm' target first)" >&2; exit 2; }
+command -v Xvfb >/dev/null || { echo "screenshots: Xvfb is not installed" >&2; exit 2; }
+command -v import >/dev/null || { echo "screenshots: ImageMagick's import is not installed" >&2; exit 2; }
+mkdir -p "$out"
+work="$(mktemp -d)"
+size="1600x1000"
+
+# A display of our own: Xvfb picks a free number and writes it to fd 3.
+exec 3> "$work/display"
+Xvfb -displayfd 3 -screen 0 "${size}x24" -nolisten tcp >"$work/xvfb.log" 2>&1 &
+xvfb_pid=$!
+app_pid=""
+cleanup() {
+  [ -n "$app_pid" ] && kill "$app_pid" 2>/dev/null && wait "$app_pid" 2>/dev/null || true
+  kill "$xvfb_pid" 2>/dev/null || true
+  wait "$xvfb_pid" 2>/dev/null || true
+  rm -rf "$work"
+}
+trap cleanup EXIT
+for _ in $(seq 1 50); do [ -s "$work/display" ] && break; sleep 0.1; done
+export DISPLAY=":$(head -n1 "$work/display")"
+export QT_QPA_PLATFORM=xcb SPACEARM_NO_OPEN=1
+
+# shot NAME TIMEOUT_S ARGS... : starts the app with fresh settings, waits until it reports
+# the requested state, captures the screen, closes the app.
+shot() {
+  local name="$1" timeout="$2"
+  shift 2
+  local ready="$work/$name.ready"
+  rm -f "$ready" "$work/settings.ini"
+  "$app" --settings "$work/settings.ini" --window-size "$size" --ready-file "$ready" "$@" >"$work/$name.log" 2>&1 &
+  app_pid=$!
+  local waited=0
+  while [ ! -f "$ready" ]; do
+    if ! kill -0 "$app_pid" 2>/dev/null; then
+      echo "screenshots: spacearm exited early for $name:" >&2
+      cat "$work/$name.log" >&2
+      exit 1
+    fi
+    sleep 0.5
+    waited=$((waited + 1))
+    if [ "$waited" -gt $((timeout * 2)) ]; then
+      echo "screenshots: $name did not reach its state in ${timeout}s" >&2
+      exit 1
+    fi
+  done
+  import -window root "$out/$name.png"
+  kill "$app_pid" 2>/dev/null || true
+  wait "$app_pid" 2>/dev/null || true
+  app_pid=""
+  echo "screenshots: wrote $out/$name.png"
+}
+
+paper="$here/resources/scenarios/paper_square.json"
+
+# 1. The paper's square with NMPC, paused mid-run (in the second side's middle).
+shot main-window 300 "$paper" --run --speed 1 --pause-at 7.5
+
+# 2. NMPC against MSAC (inverse of the dynamic Jacobian), both runs to the end.
+shot compare 600 "$paper" --compare --against msac:dynamic_inverse
+
+# 3. The designer: a polyline through five waypoints with a quintic time law.
+cat > "$work/designer.json" <<'JSON'
+{
+  "schema": "spacearm.scenario/1",
+  "name": "designer_demo",
+  "system": {
+    "dimension": "planar",
+    "satellite": { "mass": 12.9, "inertia": 0.208, "mount": [0.327, 0.0] },
+    "links": [
+      { "mass": 4.5, "inertia": 0.32,  "length": 0.62, "com": 0.31 },
+      { "mass": 1.5, "inertia": 0.049, "length": 0.60, "com": 0.30 }
+    ],
+    "torque_limit": 50.0
+  },
+  "initial_state": { "base": [0, 0, 0], "joints": [0.4, -0.2], "base_velocity": [0, 0, 0], "joint_velocity": [0, 0] },
+  "reference": {
+    "type": "polyline",
+    "waypoints": [[1.40, 0.46], [1.26, 0.50], [1.16, 0.34], [1.24, 0.18], [1.42, 0.22]],
+    "speed": 0.05,
+    "time_law": "quintic",
+    "hold": 2.0
+  },
+  "controller": { "type": "nmpc", "horizon": 1.0, "intervals": 20, "weights": { "ee_position": [10, 10] } },
+  "simulation": { "duration": 22.0, "step": 0.001, "control_period": 0.05 }
+}
+JSON
+shot designer 60 "$work/designer.json" --designer --zoom-reference
