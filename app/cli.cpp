@@ -1,6 +1,7 @@
 #include "cli.hpp"
 
 #include <spacearm/dynamics.hpp>
+#include <spacearm/planner.hpp>
 #include <spacearm/scenario.hpp>
 #include <spacearm/simulation.hpp>
 #include <spacearm/study.hpp>
@@ -36,6 +37,7 @@ usage:
   spacearm-cli run SCENARIO --out DIR [--set key.path=value]...
   spacearm-cli compare SCENARIO --out DIR [--controllers nmpc,msac:dynamic_inverse,...] [--set ...]
   spacearm-cli sweep SCENARIO --out DIR --grid key.path=v1,v2,... [--grid ...] [--jobs N] [--set ...]
+  spacearm-cli plan SCENARIO --out DIR [--set key.path=value]...
   spacearm-cli model SCENARIO --states FILE [--set key.path=value]...
 )"
 #ifdef SPACEARM_HAVE_RENDER
@@ -51,6 +53,7 @@ compare runs the same plant and reference under each controller (default: nmpc a
 sweep   runs every combination of the --grid values on all cores into DIR/sweep.csv and .md
 snapshot renders the scene (OSMesa, no display needed) at TIME, or at the start, to a PNG
 report  runs the scenario (or compares the controllers) and writes DIR/report.html and DIR/report.pdf
+plan    runs the optimal planner of a "planned" reference into DIR/plan.csv and DIR/plan.json
 model   for each row x_s,y_s,th_s,q1..qn,vx_s,vy_s,w_s,dq1..dqn,u1..un of FILE prints the
         accelerations, bias forces C(q,q̇)q̇, mass matrix, end effector and momenta
 --set   overrides a scenario value, e.g. --set controller.horizon=0.5 --set system.links.1.mass=2
@@ -319,6 +322,27 @@ int cmdSweep(int argc, char** argv) {
   return 0;
 }
 
+int cmdPlan(int argc, char** argv) {
+  const Args a = Args::parse(argc, argv, {"out", "set"}, {});
+  const std::string out = a.need("out");
+  const Scenario s = loadScenario(a.scenarioPath(), a.sets);
+  if (s.reference.type != "planned")
+    throw InputError("reference.type: expected \"planned\" (with a reference.planner section), got \"" + s.reference.type + "\"");
+  checkOutputDir(out);
+  const PlanResult plan = planTrajectory(s);
+  writePlan(out, s, plan);
+  const PlanMargins& m = plan.margins;
+  std::cout << std::setprecision(4) << s.name << ": " << plan.status << " after " << plan.iterations << " iterations, "
+            << plan.solve_ms / 1e3 << " s\n"
+            << "cost ∫½uᵀu dt   " << plan.cost << " N² m² s\n"
+            << "max |u|          " << m.max_abs_torque_Nm << " N m (margin " << m.torque_margin_Nm << " N m)\n"
+            << "clearance        " << m.obstacle_clearance_m << " m\n"
+            << "manipulability   min " << m.manipulability_min << " (margin " << m.manipulability_margin << ")\n"
+            << "terminal error   " << m.terminal_position_error_m << " m, velocity " << m.terminal_velocity << "\n"
+            << "plan in " << out << "\n";
+  return 0;
+}
+
 std::vector<std::vector<double>> readNumericCsv(const std::string& path, int columns, std::vector<std::string>& header) {
   std::ifstream f(path);
   if (!f) throw InputError(path + ": cannot open the file");
@@ -407,6 +431,7 @@ int main(int argc, char** argv) {
     if (cmd == "model") return cmdModel(argc, argv);
     if (cmd == "compare") return cmdCompare(argc, argv);
     if (cmd == "sweep") return cmdSweep(argc, argv);
+    if (cmd == "plan") return cmdPlan(argc, argv);
 #ifdef SPACEARM_HAVE_RENDER
     if (cmd == "snapshot") return cmdSnapshot(argc, argv);
     if (cmd == "report") return cmdReport(argc, argv);

@@ -1,6 +1,8 @@
 // The one file that knows Ipopt: the multiple-shooting OCP as an Ipopt::TNLP.
 #include <spacearm/ocp.hpp>
 
+#include "ipopt_status.hpp"
+
 #include <IpIpoptApplication.hpp>
 #include <IpTNLP.hpp>
 
@@ -341,7 +343,7 @@ class IpoptOcpSolver : public OcpSolver {
 
     OcpResult r;
     r.iterations = nlp_->iterations;
-    r.message = statusName(st);
+    r.message = ipoptStatusName(st);
     switch (st) {
       case Ipopt::Solve_Succeeded: r.status = OcpStatus::Solved; break;
       case Ipopt::Solved_To_Acceptable_Level: r.status = OcpStatus::Acceptable; break;
@@ -368,30 +370,6 @@ class IpoptOcpSolver : public OcpSolver {
   }
 
  private:
-  static std::string statusName(Ipopt::ApplicationReturnStatus st) {
-    switch (st) {
-      case Ipopt::Solve_Succeeded: return "Solve_Succeeded";
-      case Ipopt::Solved_To_Acceptable_Level: return "Solved_To_Acceptable_Level";
-      case Ipopt::Infeasible_Problem_Detected: return "Infeasible_Problem_Detected";
-      case Ipopt::Search_Direction_Becomes_Too_Small: return "Search_Direction_Becomes_Too_Small";
-      case Ipopt::Diverging_Iterates: return "Diverging_Iterates";
-      case Ipopt::User_Requested_Stop: return "User_Requested_Stop";
-      case Ipopt::Feasible_Point_Found: return "Feasible_Point_Found";
-      case Ipopt::Maximum_Iterations_Exceeded: return "Maximum_Iterations_Exceeded";
-      case Ipopt::Restoration_Failed: return "Restoration_Failed";
-      case Ipopt::Error_In_Step_Computation: return "Error_In_Step_Computation";
-      case Ipopt::Maximum_CpuTime_Exceeded: return "Maximum_CpuTime_Exceeded";
-      case Ipopt::Not_Enough_Degrees_Of_Freedom: return "Not_Enough_Degrees_Of_Freedom";
-      case Ipopt::Invalid_Problem_Definition: return "Invalid_Problem_Definition";
-      case Ipopt::Invalid_Option: return "Invalid_Option";
-      case Ipopt::Invalid_Number_Detected: return "Invalid_Number_Detected";
-      case Ipopt::Unrecoverable_Exception: return "Unrecoverable_Exception";
-      case Ipopt::NonIpopt_Exception_Thrown: return "NonIpopt_Exception_Thrown";
-      case Ipopt::Insufficient_Memory: return "Insufficient_Memory";
-      case Ipopt::Internal_Error: return "Internal_Error";
-    }
-    return "Unknown";
-  }
 
   Ipopt::SmartPtr<Ipopt::IpoptApplication> app_;
   Ipopt::SmartPtr<ShootingNlp> nlp_;
@@ -399,6 +377,31 @@ class IpoptOcpSolver : public OcpSolver {
 };
 
 }  // namespace
+
+std::string ipoptStatusName(Ipopt::ApplicationReturnStatus st) {
+  switch (st) {
+    case Ipopt::Solve_Succeeded: return "Solve_Succeeded";
+    case Ipopt::Solved_To_Acceptable_Level: return "Solved_To_Acceptable_Level";
+    case Ipopt::Infeasible_Problem_Detected: return "Infeasible_Problem_Detected";
+    case Ipopt::Search_Direction_Becomes_Too_Small: return "Search_Direction_Becomes_Too_Small";
+    case Ipopt::Diverging_Iterates: return "Diverging_Iterates";
+    case Ipopt::User_Requested_Stop: return "User_Requested_Stop";
+    case Ipopt::Feasible_Point_Found: return "Feasible_Point_Found";
+    case Ipopt::Maximum_Iterations_Exceeded: return "Maximum_Iterations_Exceeded";
+    case Ipopt::Restoration_Failed: return "Restoration_Failed";
+    case Ipopt::Error_In_Step_Computation: return "Error_In_Step_Computation";
+    case Ipopt::Maximum_CpuTime_Exceeded: return "Maximum_CpuTime_Exceeded";
+    case Ipopt::Not_Enough_Degrees_Of_Freedom: return "Not_Enough_Degrees_Of_Freedom";
+    case Ipopt::Invalid_Problem_Definition: return "Invalid_Problem_Definition";
+    case Ipopt::Invalid_Option: return "Invalid_Option";
+    case Ipopt::Invalid_Number_Detected: return "Invalid_Number_Detected";
+    case Ipopt::Unrecoverable_Exception: return "Unrecoverable_Exception";
+    case Ipopt::NonIpopt_Exception_Thrown: return "NonIpopt_Exception_Thrown";
+    case Ipopt::Insufficient_Memory: return "Insufficient_Memory";
+    case Ipopt::Internal_Error: return "Internal_Error";
+  }
+  return "Unknown";
+}
 
 NlpEvaluation evaluateShootingNlp(const OcpProblem& problem, const VectorXd& z, const VectorXd& lambda,
                                   HessianKind hessian, StepCurvature sc, OutputCurvature oc) {

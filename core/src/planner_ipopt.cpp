@@ -1,6 +1,7 @@
 // The planner's transcription as an Ipopt::TNLP (the one planner file that knows Ipopt).
 // Exact sparse first derivatives; the Hessian of the Lagrangian by Ipopt's limited-memory
 // quasi-Newton update.
+#include "ipopt_status.hpp"
 #include "planner_transcription.hpp"
 
 #include <IpIpoptApplication.hpp>
@@ -95,30 +96,6 @@ class PlannerNlp : public Ipopt::TNLP {
   const SolveSettings& settings_;
 };
 
-std::string statusName(Ipopt::ApplicationReturnStatus st) {
-  switch (st) {
-    case Ipopt::Solve_Succeeded: return "Solve_Succeeded";
-    case Ipopt::Solved_To_Acceptable_Level: return "Solved_To_Acceptable_Level";
-    case Ipopt::Infeasible_Problem_Detected: return "Infeasible_Problem_Detected";
-    case Ipopt::Search_Direction_Becomes_Too_Small: return "Search_Direction_Becomes_Too_Small";
-    case Ipopt::Diverging_Iterates: return "Diverging_Iterates";
-    case Ipopt::User_Requested_Stop: return "User_Requested_Stop";
-    case Ipopt::Feasible_Point_Found: return "Feasible_Point_Found";
-    case Ipopt::Maximum_Iterations_Exceeded: return "Maximum_Iterations_Exceeded";
-    case Ipopt::Restoration_Failed: return "Restoration_Failed";
-    case Ipopt::Error_In_Step_Computation: return "Error_In_Step_Computation";
-    case Ipopt::Maximum_CpuTime_Exceeded: return "Maximum_CpuTime_Exceeded";
-    case Ipopt::Not_Enough_Degrees_Of_Freedom: return "Not_Enough_Degrees_Of_Freedom";
-    case Ipopt::Invalid_Problem_Definition: return "Invalid_Problem_Definition";
-    case Ipopt::Invalid_Option: return "Invalid_Option";
-    case Ipopt::Invalid_Number_Detected: return "Invalid_Number_Detected";
-    case Ipopt::Unrecoverable_Exception: return "Unrecoverable_Exception";
-    case Ipopt::NonIpopt_Exception_Thrown: return "NonIpopt_Exception_Thrown";
-    case Ipopt::Insufficient_Memory: return "Insufficient_Memory";
-    case Ipopt::Internal_Error: return "Internal_Error";
-  }
-  return "Unknown";
-}
 
 }  // namespace
 
@@ -161,7 +138,7 @@ SolveOutcome solveIpopt(Transcription& problem, const VectorXd& z0, const SolveS
       st = Ipopt::Unrecoverable_Exception;
     }
   }
-  out.status = statusName(st);
+  out.status = ipoptStatusName(st);
   out.converged = st == Ipopt::Solve_Succeeded || st == Ipopt::Solved_To_Acceptable_Level;
   out.stopped_for_time = nlp->stopped_for_time;
   out.iterations = nlp->iterations;

@@ -1,4 +1,5 @@
 #include <spacearm/dynamics.hpp>
+#include <spacearm/planner.hpp>
 #include <spacearm/scenario.hpp>
 
 #include <nlohmann/json.hpp>
@@ -615,7 +616,7 @@ std::unique_ptr<Reference> makeReference(const Scenario& s) {
       return std::make_unique<JointReference>(s.initial.q.tail(s.system.joints()), R.target_joints, R.duration,
                                               R.time_law, R.hold);
     if (R.type == "planned") {
-      if (!plannerHook()) throw InputError("reference.type: \"planned\" needs the optimal planner, not in this build");
+      registerPlanner();
       return plannerHook()(s);
     }
   } catch (const std::invalid_argument& e) {

@@ -185,3 +185,15 @@ TEST(Cli, ReportComparesControllersIntoHtmlAndPdf) {
   fs::remove_all(out);
 }
 #endif
+
+TEST(Cli, PlanRefusesWhatItCannotPlan) {
+  const fs::path out = freshDir("plan");
+  Result r = cli("plan " + source("resources/scenarios/plan_around_panel.json") + " --out " + out.string() +
+                 " --set reference.planner.target.ee=[3,0]");
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("reach"), std::string::npos) << r.output;
+  r = cli("plan " + source("resources/scenarios/paper_square.json") + " --out " + out.string());
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("reference.type"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(out));
+}

@@ -221,6 +221,7 @@ TEST(Nmpc, IterationLimitIsSurvivedWithTheShiftedPlan) {
   Scenario s = paperForTests();
   s.simulation.duration = 2.0;
   s.controller.solver.max_iterations = 1;
+  s.controller.solver.tolerance = 1e-15;  // out of reach in one iteration, so every call hits the limit
   Simulation sim(s);
   sim.run();
   const Metrics m = sim.metrics();
@@ -234,7 +235,7 @@ TEST(Nmpc, IterationLimitIsSurvivedWithTheShiftedPlan) {
     }
     EXPECT_TRUE(smp.u.allFinite());
   }
-  EXPECT_GT(limited, 0);
+  EXPECT_GT(limited, 30);
   EXPECT_TRUE(sim.state().q.allFinite());
 }
 
