@@ -43,6 +43,8 @@ class NmpcController : public Controller {
   NmpcController(const SystemParams& model, const ControllerSpec& spec, bool use_feedforward = true);
   ~NmpcController() override;
   std::string name() const override { return "nmpc"; }
+  /// The receding horizon moves one shooting interval per call: the NMPC runs every T/N.
+  double period() const override { return spec_.horizon / spec_.intervals; }
   ControlOutput compute(const ControlInput& in) override;
   void reset() override;
   std::vector<std::string> extraNames() const override { return {}; }
