@@ -111,9 +111,18 @@ int main(int argc, char** argv) {
   }
   if (cli.isSet(designer_opt)) {
     window.showDesigner();
-    if (cli.isSet(zoom_opt))
+    if (cli.isSet(zoom_opt)) {
       QTimer::singleShot(600, &window, [&window] { window.designer()->canvas()->fitReference(); });
-    if (!cli.isSet(run_opt) && !cli.isSet(compare_opt)) signalReady(ready, 2500);
+      QObject::connect(window.designer(), &spacearm::ui::TrajectoryDesigner::planReady, &window,
+                       [&window] { window.designer()->canvas()->fitReference(); });
+    }
+    if (!cli.isSet(run_opt) && !cli.isSet(compare_opt)) {
+      if (window.document()->scenario().reference.type == "planned")
+        QObject::connect(window.designer(), &spacearm::ui::TrajectoryDesigner::planReady, &window,
+                         [ready] { signalReady(ready, 1000); });
+      else
+        signalReady(ready, 2500);
+    }
   }
   if (cli.isSet(run_opt) || cli.isSet(compare_opt)) {
     if (!cli.isSet(pause_at_opt))

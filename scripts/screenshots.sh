@@ -6,7 +6,7 @@
 # BUILD_DIR holds a built app/spacearm (this script builds nothing); OUT_DIR defaults to
 # the repository's screenshots/. Writes main-window.png (the paper's square mid-run with
 # NMPC), compare.png (NMPC against MSAC, overlaid) and designer.png (the trajectory
-# designer with waypoints and obstacles). Needs Xvfb and ImageMagick's `import`.
+# designer with the planner's path around obstacles). Needs Xvfb and ImageMagick's `import`.
 set -euo pipefail
 
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -74,30 +74,6 @@ shot main-window 300 "$paper" --run --speed 1 --pause-at 7.5
 # 2. NMPC against MSAC (inverse of the dynamic Jacobian), both runs to the end.
 shot compare 600 "$paper" --compare --against msac:dynamic_inverse
 
-# 3. The designer: a polyline through five waypoints with a quintic time law.
-cat > "$work/designer.json" <<'JSON'
-{
-  "schema": "spacearm.scenario/1",
-  "name": "designer_demo",
-  "system": {
-    "dimension": "planar",
-    "satellite": { "mass": 12.9, "inertia": 0.208, "mount": [0.327, 0.0] },
-    "links": [
-      { "mass": 4.5, "inertia": 0.32,  "length": 0.62, "com": 0.31 },
-      { "mass": 1.5, "inertia": 0.049, "length": 0.60, "com": 0.30 }
-    ],
-    "torque_limit": 50.0
-  },
-  "initial_state": { "base": [0, 0, 0], "joints": [0.4, -0.2], "base_velocity": [0, 0, 0], "joint_velocity": [0, 0] },
-  "reference": {
-    "type": "polyline",
-    "waypoints": [[1.40, 0.46], [1.26, 0.50], [1.16, 0.34], [1.24, 0.18], [1.42, 0.22]],
-    "speed": 0.05,
-    "time_law": "quintic",
-    "hold": 2.0
-  },
-  "controller": { "type": "nmpc", "horizon": 1.0, "intervals": 20, "weights": { "ee_position": [10, 10] } },
-  "simulation": { "duration": 22.0, "step": 0.001, "control_period": 0.05 }
-}
-JSON
-shot designer 60 "$work/designer.json" --designer --zoom-reference
+# 3. The designer: the optimal planner's path around three keep-out zones (a solar panel
+#    of the target), over the reachable workspace, with its time law.
+shot designer 300 "$here/resources/scenarios/plan_around_panel.json" --designer --zoom-reference

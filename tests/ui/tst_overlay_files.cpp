@@ -62,6 +62,21 @@ class TestOverlayFiles : public QObject {
     QVERIFY(pf.open(QIODevice::ReadOnly));
     QVERIFY(pf.read(5) == "%PDF-");
     QVERIFY(QFileInfo(pdf).size() > 5000);
+
+    // The report of both runs, written off the GUI thread.
+    const QString rdir = f.dir.filePath(QStringLiteral("report"));
+    QSignalSpy written(&f.w(), &MainWindow::reportWritten);
+    f.w().writeReportTo(rdir);
+    QVERIFY(written.wait(240000));
+    const QString rerror = written.at(0).at(1).toString();
+    if (rerror.contains(QStringLiteral("no report writer"))) QSKIP("this build has no report writer");
+    QVERIFY2(rerror.isEmpty(), qPrintable(rerror));
+    QVERIFY(QFileInfo(QDir(rdir).filePath(QStringLiteral("report.html"))).size() > 1000);
+    QVERIFY(QFileInfo(QDir(rdir).filePath(QStringLiteral("report.pdf"))).size() > 1000);
+    QFile html(QDir(rdir).filePath(QStringLiteral("report.html")));
+    QVERIFY(html.open(QIODevice::ReadOnly));
+    const QByteArray text = html.readAll();
+    QVERIFY(text.contains(p->laneLabel(1).toUtf8()));
   }
 
   void saveThenOpenGivesTheSameScenario() {

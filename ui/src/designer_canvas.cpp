@@ -184,6 +184,8 @@ void DesignerCanvas::fitReference() {
     y1 = std::max(y1, p.y() + r);
   };
   grow(startPoint(shown_));
+  if (shown_.reference.type == "planned" && shown_.reference.planner.target_is_ee)
+    grow(shown_.reference.planner.target_ee);
   if (reference_)
     for (const auto& p : reference_->path()) grow(p);
   for (const auto& w : shown_.reference.waypoints) grow(w);

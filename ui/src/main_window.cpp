@@ -35,6 +35,10 @@
 #include <spacearm/ui/theme.hpp>
 #include <spacearm/ui/trajectory_designer.hpp>
 
+#if __has_include(<spacearm/planner.hpp>)
+#include <spacearm/planner.hpp>
+#define SPACEARM_HAVE_PLANNER 1
+#endif
 #ifdef SPACEARM_HAVE_REPORT
 #include <spacearm/render/report.hpp>
 #endif
@@ -80,6 +84,9 @@ void EventLoopProbe::tick() {
 // ---------------------------------------------------------------------------------------
 MainWindow::MainWindow(QSettings* settings, QWidget* parent) : QMainWindow(parent), settings_(settings) {
   registerMetaTypes();
+#ifdef SPACEARM_HAVE_PLANNER
+  registerPlanner();  // "planned" references for the designer and the runs
+#endif
   if (!settings_) {
     own_settings_ = std::make_unique<QSettings>();
     settings_ = own_settings_.get();
@@ -162,6 +169,13 @@ MainWindow::MainWindow(QSettings* settings, QWidget* parent) : QMainWindow(paren
     if (!isRunning()) showSceneAtRest();
   });
   connect(doc_, &ScenarioDocument::modifiedChanged, this, [this] { updateTitle(); });
+  // A planned reference, once the designer has it, is shown in the live view before the run.
+  connect(designer_, &TrajectoryDesigner::planReady, this, [this](bool ok) {
+    if (!ok || isRunning() || plots_->seriesCount() > 0 || !designer_->canvas()->reference()) return;
+    const auto path = designer_->canvas()->reference()->path();
+    scene_->setScene(doc_->scenario(), path);
+    plots_->setScenario(doc_->scenario(), path);
+  });
   connect(doc_, &ScenarioDocument::filePathChanged, this, [this] { updateTitle(); });
   status_timer_.setInterval(250);
   connect(&status_timer_, &QTimer::timeout, this, &MainWindow::updateStatus);
@@ -277,7 +291,7 @@ void MainWindow::buildDocks() {
   tabifyDockWidget(runs, logd);
   runs->raise();
   resizeDocks({params}, {360}, Qt::Horizontal);
-  resizeDocks({runs}, {200}, Qt::Vertical);
+  resizeDocks({runs}, {150}, Qt::Vertical);
 }
 
 void MainWindow::buildMenus() {
@@ -612,6 +626,7 @@ Scenario MainWindow::compareScenario(const Scenario& base) const {
 
 void MainWindow::prepareLane(int lane, const Scenario& s, const QString& label) {
   plots_->beginRun(lane, label, s.system.joints());
+  metrics_->beginRun(lane, label, theme::run(lane), s.simulation.control_period);
   last_t_[lane] = 0;
   lanes_[lane]->setPace(speed_->currentData().toDouble());
   lanes_[lane]->start(s, label);
@@ -693,6 +708,7 @@ void MainWindow::onPrepared(int lane, const RunInfo& info) {
 void MainWindow::onSamples(int lane, const SampleBatch& batch) {
   if (batch.samples.empty()) return;
   plots_->appendSamples(lane, batch.samples);
+  metrics_->addSamples(lane, batch.samples);
   std::vector<Vector2d> ee;
   ee.reserve(batch.samples.size());
   for (const Sample& s : batch.samples) ee.push_back(s.ee);
@@ -721,10 +737,10 @@ void MainWindow::onFinished(int lane, const RunResult& r) {
       showBanner(tr("%1 could not run: %2").arg(label, r.message));
       break;
   }
-  if (r.has_metrics && r.metrics.steps > 0) {
-    metrics_->addRun(label, r.metrics, theme::run(lane),
-                     r.outcome == RunOutcome::Cancelled ? tr("stopped") : QString());
-  }
+  if (r.has_metrics && r.metrics.steps > 0)
+    metrics_->finishRun(lane, r.metrics, r.outcome == RunOutcome::Cancelled ? tr("stopped") : QString());
+  else
+    metrics_->dropRun(lane);
   last_results_[lane] = r;
   if (!isRunning()) {
     stall_label_->setText(tr("UI stall max %1 ms").arg(probe_->worstStallMs(), 0, 'f', 1));
@@ -825,37 +841,61 @@ void MainWindow::exportReport() {
   const QString dir = QFileDialog::getExistingDirectory(this, tr("Folder for the report"), start);
   if (dir.isEmpty()) return;
   settings_->setValue(QStringLiteral("files/reportDir"), dir);
+  connect(
+      this, &MainWindow::reportWritten, this,
+      [this](const QString& html, const QString& error) {
+        if (!error.isEmpty()) {
+          QMessageBox::warning(this, tr("Cannot write the report"), error);
+        } else if (!qEnvironmentVariableIsSet("SPACEARM_NO_OPEN")) {
+          QDesktopServices::openUrl(QUrl::fromLocalFile(html));
+        }
+      },
+      Qt::SingleShotConnection);
+  writeReportTo(dir);
+#else
+  QMessageBox::information(this, tr("Report"),
+                           tr("This build has no report writer (the OSMesa renderer was not built). "
+                              "Export the plots instead, or use spacearm-cli report."));
+#endif
+}
+
+bool MainWindow::writeReportTo(const QString& dir) {
+#ifdef SPACEARM_HAVE_REPORT
+  if (report_busy_) return false;
   // The latest runs if they are of the current scenario, else a fresh run of it.
   const Scenario s = doc_->scenario();
-  std::vector<std::pair<std::string, std::shared_ptr<const Simulation>>> runs;
   const std::string now = scenarioToJson(s);
-  for (int i = 0; i < 2; ++i) {
-    const RunResult& r = last_results_[i];
-    if (!r.simulation || lanes_[i]->isActive()) continue;
-    if (i == 0 && scenarioToJson(r.simulation->scenario()) != now) continue;
-    runs.emplace_back(lanes_[i]->label().toStdString(), r.simulation);
+  std::vector<std::pair<std::string, std::shared_ptr<const Simulation>>> runs;
+  const RunResult& first = last_results_[0];
+  if (first.simulation && !lanes_[0]->isActive() && scenarioToJson(first.simulation->scenario()) == now) {
+    runs.emplace_back(lanes_[0]->label().toStdString(), first.simulation);
+    const RunResult& second = last_results_[1];
+    if (last_was_compare_ && second.simulation && !lanes_[1]->isActive())
+      runs.emplace_back(lanes_[1]->label().toStdString(), second.simulation);
   }
-  if (!runs.empty() && runs.front().second && scenarioToJson(runs.front().second->scenario()) != now) runs.clear();
   const std::string label = controllerLabel(s).toStdString();
+  report_busy_ = true;
   export_report_->setEnabled(false);
   statusBar()->showMessage(tr("Writing the report\u2026"));
-  log(runs.empty() ? tr("Report: running the scenario first, then writing to %1").arg(dir)
+  log(runs.empty() ? tr("Report: running the scenario, then writing to %1").arg(dir)
                    : tr("Report: writing %1 run(s) to %2").arg(runs.size()).arg(dir));
   auto* watcher = new QFutureWatcher<QString>(this);
   connect(watcher, &QFutureWatcher<QString>::finished, this, [this, watcher, dir] {
     const QString error = watcher->result();
     watcher->deleteLater();
+    report_busy_ = false;
     export_report_->setEnabled(true);
+    const QString html = QDir(dir).filePath(QStringLiteral("report.html"));
     if (!error.isEmpty()) {
       log(tr("Report failed: %1").arg(error), true);
-      QMessageBox::warning(this, tr("Cannot write the report"), error);
-      return;
+      statusBar()->showMessage(tr("Report failed: %1").arg(error), 8000);
+    } else {
+      log(tr("Report written: %1").arg(html));
+      statusBar()->showMessage(tr("Report written: %1").arg(html), 8000);
     }
-    const QString html = QDir(dir).filePath(QStringLiteral("report.html"));
-    log(tr("Report written: %1").arg(html));
-    statusBar()->showMessage(tr("Report written: %1").arg(html), 8000);
-    if (!qEnvironmentVariableIsSet("SPACEARM_NO_OPEN")) QDesktopServices::openUrl(QUrl::fromLocalFile(html));
+    Q_EMIT reportWritten(html, error);
   });
+  // Off the GUI thread: the report renders snapshots and may have to simulate.
   watcher->setFuture(QtConcurrent::run([s, runs, label, dir]() -> QString {
     try {
       std::vector<std::shared_ptr<const Simulation>> keep;
@@ -877,10 +917,10 @@ void MainWindow::exportReport() {
       return QString::fromStdString(e.what());
     }
   }));
+  return true;
 #else
-  QMessageBox::information(this, tr("Report"),
-                           tr("This build has no report writer (the OSMesa renderer was not built). "
-                              "Export the plots instead, or use spacearm-cli report."));
+  Q_EMIT reportWritten(QString(), tr("This build has no report writer"));
+  return false;
 #endif
 }
 

@@ -141,6 +141,7 @@ void PlotPanel::clearLane(int lane) {
   drop(xy_, l.path);
   drop(xy_, l.predicted);
   drop(xy_, l.marker);
+  drop(xy_, l.ref_marker);
   drop(error_, l.error);
   drop(timing_, l.timing);
   for (auto* g : l.torques) drop(torque_, g);
@@ -173,6 +174,11 @@ void PlotPanel::beginRun(int lane, const QString& label, int joints) {
   l.marker->setLineStyle(QCPGraph::lsNone);
   l.marker->setScatterStyle(QCPScatterStyle(QCPScatterStyle::ssCircle, QPen(Qt::white, 1.5), QBrush(c), 9));
   l.marker->removeFromLegend();
+  l.ref_marker = xy_->addGraph();
+  l.ref_marker->setLineStyle(QCPGraph::lsNone);
+  l.ref_marker->setScatterStyle(
+      QCPScatterStyle(QCPScatterStyle::ssCrossCircle, QPen(theme::reference(), 1.4), Qt::NoBrush, 10));
+  l.ref_marker->removeFromLegend();
 
   l.error = error_->addGraph();
   l.error->setName(label);
@@ -238,6 +244,8 @@ void PlotPanel::appendSamples(int lane, const std::vector<Sample>& samples) {
   }
   const Sample& last = samples.back();
   l.marker->setData(QVector<double>{last.ee.x()}, QVector<double>{last.ee.y()});
+  if (last.has_ee_ref && lane == 0)
+    l.ref_marker->setData(QVector<double>{last.ee_ref.x()}, QVector<double>{last.ee_ref.y()});
   l.predicted->data()->clear();
   if (!last.predicted_ee.empty()) {
     for (size_t k = 0; k < last.predicted_ee.size(); ++k)

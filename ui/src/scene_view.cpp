@@ -485,8 +485,8 @@ void SceneView::paintInset(QPainter& p) {
   }
   p.setBrush(Qt::NoBrush);
   polyline(reference_, QPen(col.reference, 1.4, Qt::DashLine));
-  polyline(trace_[1], QPen(col.trace_overlay, 1.8));
-  polyline(trace_[0], QPen(col.trace, 1.8));
+  polyline(trace_[1], QPen(col.trace_overlay, 3.4));  // underneath, wider: both show where they coincide
+  polyline(trace_[0], QPen(col.trace, 1.6));
   polyline(predicted_, QPen(col.predicted, 2.0));
   if (q_.size() == system_.dofs()) {
     try {

@@ -214,7 +214,8 @@ TrajectoryDesigner::TrajectoryDesigner(ScenarioDocument* doc, QWidget* parent) :
   sv->setSpacing(6);
   sv->addWidget(summary_);
   sv->addWidget(editor_, 3);
-  auto* wbox = new QGroupBox(tr("Waypoints (after the start)"), side);
+  wbox_ = new QGroupBox(tr("Waypoints (after the start)"), side);
+  auto* wbox = wbox_;
   auto* wl = new QVBoxLayout(wbox);
   wl->setContentsMargins(4, 4, 4, 4);
   wl->addWidget(waypoints_);
@@ -252,6 +253,8 @@ TrajectoryDesigner::TrajectoryDesigner(ScenarioDocument* doc, QWidget* parent) :
     if (planned_for_ == QString::fromStdString(scenarioToJson(doc_->scenario()))) {
       canvas_->setPlanning(false);
       canvas_->setPlannedReference(r.reference);
+      updateSummary();
+      Q_EMIT planReady(r.reference != nullptr);
     } else {
       startPlanning();  // the scenario moved on while planning
     }
@@ -260,6 +263,8 @@ TrajectoryDesigner::TrajectoryDesigner(ScenarioDocument* doc, QWidget* parent) :
 }
 
 TrajectoryDesigner::~TrajectoryDesigner() { planner_.waitForFinished(); }
+
+bool TrajectoryDesigner::isPlanning() const { return planner_.isRunning(); }
 
 void TrajectoryDesigner::onEdit(const Scenario& s, const QString& what) {
   QString why;
@@ -327,7 +332,7 @@ void TrajectoryDesigner::updateTables() {
   waypoints_->setRowCount(int(w.size()));
   for (int i = 0; i < int(w.size()); ++i)
     for (int c = 0; c < 2; ++c) waypoints_->setItem(i, c, new QTableWidgetItem(QLocale::c().toString(w[i][c], 'f', 4)));
-  waypoints_->setEnabled(s.reference.type == "polyline");
+  wbox_->setVisible(s.reference.type == "polyline");
   const auto& o = s.reference.planner.obstacles;
   obstacles_->setRowCount(int(o.size()));
   for (int i = 0; i < int(o.size()); ++i) {

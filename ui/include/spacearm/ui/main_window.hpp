@@ -85,6 +85,10 @@ class MainWindow : public QMainWindow {
   void setUnsavedPrompt(std::function<QMessageBox::StandardButton()> prompt) { prompt_ = std::move(prompt); }
   /// Asks about unsaved changes; true if it is fine to discard the current scenario.
   bool maybeSave();
+  /// Writes report.html and report.pdf of the latest runs (or of a fresh run of the
+  /// scenario) into `dir`, off the GUI thread; reportWritten follows. False if a report
+  /// is already being written.
+  bool writeReportTo(const QString& dir);
 
  public Q_SLOTS:
   void run();
@@ -103,6 +107,8 @@ class MainWindow : public QMainWindow {
   /// Every lane is idle after a run (completed, stopped or failed).
   void runsFinished();
   void runPaused();
+  /// A report was written (error empty) or could not be (error says why).
+  void reportWritten(const QString& html, const QString& error);
 
  protected:
   void closeEvent(QCloseEvent* event) override;
@@ -157,6 +163,7 @@ class MainWindow : public QMainWindow {
   QTimer live_timer_;
   QTimer status_timer_;
   bool last_was_compare_ = false;
+  bool report_busy_ = false;
   double last_t_[2] = {0, 0};
   double last_ctrl_ms_ = 0;
   RunResult last_results_[2];  ///< the latest finished run of each lane (for the report)

@@ -1,10 +1,13 @@
 #pragma once
-/// The metrics of finished runs side by side: one column per run (newest first, the
-/// compared pair together), one row per figure of SPEC §8.
+/// The metrics of the runs side by side: one row per run (newest first, a compared pair
+/// together), one column per figure of SPEC §8. A run in progress has a live row, worked
+/// out from the samples received so far, which the core's own metrics replace when the run
+/// ends.
 #include <QColor>
 #include <QString>
 #include <QWidget>
 #include <spacearm/simulation.hpp>
+#include <vector>
 
 class QTableWidget;
 
@@ -13,20 +16,48 @@ namespace spacearm::ui {
 class MetricsTable : public QWidget {
   Q_OBJECT
  public:
-  static constexpr int kMaxRuns = 8;
+  static constexpr int kMaxRuns = 12;
 
   explicit MetricsTable(QWidget* parent = nullptr);
 
-  /// Adds a finished (or stopped) run; the oldest column goes beyond kMaxRuns.
+  /// Starts the live row of a run in `lane` (replacing that lane's previous live row).
+  void beginRun(int lane, const QString& label, const QColor& colour, double control_period);
+  /// Folds samples into the lane's live row (refreshed at most every 250 ms).
+  void addSamples(int lane, const std::vector<Sample>& samples);
+  /// Replaces the lane's live row by the finished (or stopped) run's metrics.
+  void finishRun(int lane, const Metrics& m, const QString& note = {});
+  /// Drops the lane's live row (the run failed before it produced anything).
+  void dropRun(int lane);
+  /// Adds a finished run directly.
   void addRun(const QString& label, const Metrics& m, const QColor& colour, const QString& note = {});
   void clear();
+  /// Rows of finished runs (live rows not counted).
   int runCount() const;
   QTableWidget* table() const { return table_; }
-  /// The table as CSV text (rows = figures, columns = runs).
+  /// The table as CSV text (one row per run).
   QString toCsv() const;
 
  private:
+  struct Live {
+    bool active = false;
+    int row = -1;
+    QString label;
+    QColor colour;
+    double dt = 0.05;
+    Metrics m;
+    double sum_e2 = 0;
+    std::vector<double> ctrl_ms;
+    VectorXd last_u;
+    double last_t = -1;
+    qint64 shown_ms = 0;
+  };
+  int insertRow(const QString& label, const QColor& colour, bool live, int at);
+  void fill(int row, const Metrics& m, bool live);
+  void updateLiveRows();
+
   QTableWidget* table_ = nullptr;
+  Live live_[2];
+  int joints_ = 2;
 };
 
 }  // namespace spacearm::ui

@@ -61,6 +61,7 @@ class PlotPanel : public QWidget {
     QCPCurve* path = nullptr;
     QCPCurve* predicted = nullptr;
     QCPGraph* marker = nullptr;
+    QCPGraph* ref_marker = nullptr;  ///< where the reference is now
     QCPGraph* error = nullptr;
     QCPGraph* timing = nullptr;
     std::vector<QCPGraph*> torques;

@@ -11,6 +11,7 @@
 
 class QCustomPlot;
 class QLabel;
+class QGroupBox;
 class QTableWidget;
 class QToolButton;
 
@@ -36,10 +37,17 @@ class TrajectoryDesigner : public QWidget {
   /// reference changes (the document calls this on every edit).
   static void followReferenceDuration(const Scenario& before, Scenario& after);
 
+  /// True while a planned reference is being computed.
+  bool isPlanning() const;
+
   struct PlanResult {
     std::shared_ptr<const Reference> reference;
     QString error;
   };
+
+ Q_SIGNALS:
+  /// A planned reference arrived (ok) or the planner refused the scenario.
+  void planReady(bool ok);
 
  private:
   void onEdit(const Scenario& s, const QString& what);
@@ -54,6 +62,7 @@ class TrajectoryDesigner : public QWidget {
   ParameterEditor* editor_ = nullptr;
   QCustomPlot* preview_ = nullptr;
   QTableWidget* waypoints_ = nullptr;
+  QGroupBox* wbox_ = nullptr;
   QTableWidget* obstacles_ = nullptr;
   QLabel* summary_ = nullptr;
   QToolButton* tool_buttons_[3] = {nullptr, nullptr, nullptr};
