@@ -8,6 +8,7 @@
 #include <spacearm/ui/metrics_table.hpp>
 #include <spacearm/ui/plot_panel.hpp>
 #include <spacearm/ui/run_slot.hpp>
+#include <spacearm/ui/scene_view.hpp>
 #include <spacearm/ui/simulation_worker.hpp>
 
 #include "ui_test_support.hpp"
@@ -34,6 +35,10 @@ class TestRuns : public QObject {
     QVERIFY(f.w().plots()->torquePlot()->graphCount() >= 2);
     QVERIFY(f.w().plots()->torquePlot()->graph(0)->dataCount() == lane->totalSteps());
     QCOMPARE(f.w().metrics()->runCount(), 1);
+    // The scene view shows the run's last frame (drawn by the shared renderer when built).
+    QTRY_VERIFY_WITH_TIMEOUT(!f.w().scene()->frame().isNull(), 10000);
+    qInfo("scene view: %s, last frame %.1f ms", f.w().scene()->usesRenderer() ? "OSMesa renderer" : "QPainter",
+          f.w().scene()->lastRenderMs());
   }
 
   void batchesAreBoundedInRate() {

@@ -45,6 +45,9 @@
 
 #include <algorithm>
 
+// The icons resource lives in a static library: make sure its registration is linked in.
+static void initUiResources() { Q_INIT_RESOURCE(icons); }
+
 namespace spacearm::ui {
 
 namespace {
@@ -67,12 +70,17 @@ EventLoopProbe::EventLoopProbe(QObject* parent) : QObject(parent) {
   timer_.setInterval(5);
   connect(&timer_, &QTimer::timeout, this, &EventLoopProbe::tick);
   clock_.start();
-  timer_.start();
 }
 
 void EventLoopProbe::restart() {
   worst_ms_ = 0;
   last_ns_ = clock_.nsecsElapsed();
+  timer_.start();
+}
+
+void EventLoopProbe::stop() {
+  tick();  // a stall that ends now still counts
+  timer_.stop();
 }
 
 void EventLoopProbe::tick() {
@@ -92,7 +100,9 @@ MainWindow::MainWindow(QSettings* settings, QWidget* parent) : QMainWindow(paren
     settings_ = own_settings_.get();
   }
   setObjectName(QStringLiteral("spacearmMainWindow"));
-  setWindowIcon(theme::icon(QStringLiteral("app")));
+  initUiResources();
+  const QIcon app_icon(QStringLiteral(":/icons/spacearm.png"));
+  setWindowIcon(app_icon.isNull() ? theme::icon(QStringLiteral("app")) : app_icon);
   setDockNestingEnabled(true);
   doc_ = new ScenarioDocument(this);
   doc_->setNormalizer(&TrajectoryDesigner::followReferenceDuration);
@@ -626,6 +636,10 @@ Scenario MainWindow::compareScenario(const Scenario& base) const {
 
 void MainWindow::prepareLane(int lane, const Scenario& s, const QString& label) {
   plots_->beginRun(lane, label, s.system.joints());
+  if (lane == 0) {
+    not_ok_ = 0;
+    last_iterations_ = 0;
+  }
   metrics_->beginRun(lane, label, theme::run(lane), s.simulation.control_period);
   last_t_[lane] = 0;
   lanes_[lane]->setPace(speed_->currentData().toDouble());
@@ -719,6 +733,10 @@ void MainWindow::onSamples(int lane, const SampleBatch& batch) {
     scene_->setConfiguration(last.x.q, last.t);
     scene_->setPredicted(last.predicted_ee);
     last_ctrl_ms_ = last.ctrl_ms;
+    last_iterations_ = last.iterations;
+    last_status_ = QString::fromStdString(toString(last.status));
+    for (const Sample& smp : batch.samples)
+      if (smp.status != ControlStatus::Ok) ++not_ok_;
   }
 }
 
@@ -743,6 +761,7 @@ void MainWindow::onFinished(int lane, const RunResult& r) {
     metrics_->dropRun(lane);
   last_results_[lane] = r;
   if (!isRunning()) {
+    probe_->stop();
     stall_label_->setText(tr("UI stall max %1 ms").arg(probe_->worstStallMs(), 0, 'f', 1));
     log(tr("Worst event-loop stall during the run: %1 ms").arg(probe_->worstStallMs(), 0, 'f', 1));
     Q_EMIT runsFinished();
@@ -794,7 +813,16 @@ void MainWindow::updateStatus() {
   const double duration = a->scenario().simulation.duration;
   if (a->isActive() || a->doneSteps() > 0)
     time_label_->setText(tr("t = %1 / %2 s").arg(last_t_[0], 0, 'f', 2).arg(duration, 0, 'f', 1));
-  ctrl_label_->setText(a->doneSteps() > 0 ? tr("ctrl %1 ms/call").arg(last_ctrl_ms_, 0, 'g', 3) : QString());
+  if (a->doneSteps() > 0) {
+    QString c = tr("ctrl %1 ms").arg(last_ctrl_ms_, 0, 'g', 3);
+    if (last_iterations_ > 0) c += tr(" \u00b7 %1 it").arg(last_iterations_);
+    c += tr(" \u00b7 %1").arg(last_status_);
+    if (not_ok_ > 0) c += tr(" (%1 not ok)").arg(not_ok_);
+    ctrl_label_->setText(c);
+    ctrl_label_->setStyleSheet(not_ok_ > 0 ? QStringLiteral("color: #ffb84d;") : QString());
+  } else {
+    ctrl_label_->clear();
+  }
   double progress = a->progress();
   if (b->isActive() || (last_was_compare_ && b->doneSteps() > 0)) progress = std::min(progress, b->progress());
   progress_->setValue(int(progress * 1000));

@@ -29,13 +29,17 @@ class ScenarioDocument;
 class SceneView;
 class TrajectoryDesigner;
 
-/// Measures how long the event loop goes without running a timer: a 5 ms timer notes the
-/// longest gap between its ticks beyond the interval. A frozen window shows as a long gap.
+/// Measures how long the event loop goes without running a timer: during a run, a 5 ms
+/// timer notes the longest gap between its ticks beyond the interval. A frozen window
+/// shows as a long gap.
 class EventLoopProbe : public QObject {
   Q_OBJECT
  public:
   explicit EventLoopProbe(QObject* parent = nullptr);
+  /// Starts measuring afresh (at the start of a run).
   void restart();
+  /// Stops the timer (between runs the window is idle); the figure stays.
+  void stop();
   /// Worst extra delay since restart() [ms].
   double worstStallMs() const { return worst_ms_; }
 
@@ -166,6 +170,8 @@ class MainWindow : public QMainWindow {
   bool report_busy_ = false;
   double last_t_[2] = {0, 0};
   double last_ctrl_ms_ = 0;
+  int last_iterations_ = 0, not_ok_ = 0;
+  QString last_status_;
   RunResult last_results_[2];  ///< the latest finished run of each lane (for the report)
   std::function<QMessageBox::StandardButton()> prompt_;
 };
