@@ -13,6 +13,7 @@ out="${SPACEARM_OUT:-$root/results/paper_square}"
 echo "No display: running the paper scenario headlessly into $out" >&2
 cli="$build/app/spacearm-cli"
 if "$cli" help | grep -q "^  spacearm-cli report"; then
-  exec "$cli" report "$scenario" --out "$out"
+  exec "$cli" report "$scenario" --out "$out" \
+    --controllers nmpc,msac:geometric_transpose,msac:geometric_inverse,msac:dynamic_transpose,msac:dynamic_inverse
 fi
 exec "$cli" run "$scenario" --out "$out"

@@ -70,9 +70,12 @@ void Simulation::init() {
   if (ratio < 1 - 1e-9 || std::abs(ratio - std::round(ratio)) > 1e-6)
     throw InputError("the controller's period (" + std::to_string(period_) +
                      " s) must be a whole multiple of simulation.step (" + std::to_string(sim.step) + " s)");
-  if (std::abs(period_ - sim.control_period) > 1e-12)
-    warnings_.push_back(controller_->name() + " runs every " + std::to_string(period_) +
-                        " s (its own period), not every simulation.control_period = " + std::to_string(sim.control_period) + " s");
+  if (std::abs(period_ - sim.control_period) > 1e-12) {
+    std::ostringstream os;
+    os << controller_->name() << " runs every " << period_ << " s (its own period), not every simulation.control_period = "
+       << sim.control_period << " s";
+    warnings_.push_back(os.str());
+  }
   substeps_ = std::max(1, static_cast<int>(std::lround(period_ / sim.step)));
   total_steps_ = static_cast<int>(std::ceil(sim.duration / period_ - 1e-9));
   samples_.clear();

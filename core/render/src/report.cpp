@@ -942,15 +942,39 @@ double drawTable(PdfLayout& L, const Table& t) {
   for (double w : t.widths) total += w;
   std::vector<double> cx{x0};
   for (double w : t.widths) cx.push_back(cx.back() + W * w / total);
+  // Header cells too wide for their column break after a ':' (e.g. "msac:" over
+  // "dynamic_inverse"), then shrink until they fit.
+  const double headerRoom = 8;
+  std::vector<std::vector<std::string>> headerLines;
+  bool twoLines = false;
+  for (std::size_t i = 0; i < t.header.size(); ++i) {
+    const std::string& text = t.header[i].text;
+    const double room = cx[i + 1] - cx[i] - headerRoom;
+    const auto colon = text.find(':');
+    if (i > 0 && textWidth(text, size, true) > room && colon != std::string::npos && colon + 1 < text.size()) {
+      headerLines.push_back({text.substr(0, colon + 1), text.substr(colon + 1)});
+      twoLines = true;
+    } else {
+      headerLines.push_back({text});
+    }
+  }
+  const double headerH = twoLines ? 2 * rowH - 3 : rowH;
   auto header = [&]() {
     PdfPage& pg = L.page();
-    pg.rect(x0, L.y(), W, rowH, kHeaderBg);
+    pg.rect(x0, L.y(), W, headerH, kHeaderBg);
     for (std::size_t i = 0; i < t.header.size(); ++i) {
       const Cell& c = t.header[i];
-      if (i == 0) pg.text({cx[i] + 4, L.y() + 9.5}, c.text, size, c.colour, Align::Left, true);
-      else pg.text({cx[i + 1] - 4, L.y() + 9.5}, c.text, size, c.colour, Align::Right, true);
+      const double room = cx[i + 1] - cx[i] - headerRoom;
+      const auto& lines = headerLines[i];
+      for (std::size_t k = 0; k < lines.size(); ++k) {
+        double s = size;
+        while (s > 5.5 && textWidth(lines[k], s, true) > room) s -= 0.25;
+        const double y = L.y() + 9.5 + (headerH - rowH) * (lines.size() == 1 ? 1.0 : static_cast<double>(k));
+        if (i == 0) pg.text({cx[i] + 4, y}, lines[k], s, c.colour, Align::Left, true);
+        else pg.text({cx[i + 1] - 4, y}, lines[k], s, c.colour, Align::Right, true);
+      }
     }
-    L.y() += rowH;
+    L.y() += headerH;
   };
   L.ensure(rowH * std::min<std::size_t>(4, t.rows.size() + 1));
   header();
@@ -1091,8 +1115,20 @@ int pdf(PdfDocument& doc, const Document& d, const std::string& footer) {
     PdfPage& pg = doc.page(i);
     const double y = PdfDocument::kA4Height - 30;
     pg.line({x0, y - 10}, {x0 + W, y - 10}, Stroke{kRule, 0.5, {}});
-    pg.text({x0, y}, footer, 7.5, kMutedInk);
-    pg.text({x0 + W, y}, "page " + std::to_string(i + 1) + " of " + std::to_string(pages), 7.5, kMutedInk, Align::Right);
+    const std::string page = "page " + std::to_string(i + 1) + " of " + std::to_string(pages);
+    // The footer gives way to the page number: cut with an ellipsis where it would overlap.
+    std::string left = footer;
+    const double room = W - textWidth(page, 7.5) - 12;
+    if (textWidth(left, 7.5) > room) {
+      while (!left.empty() && textWidth(left + "...", 7.5) > room) {
+        left.pop_back();
+        while (!left.empty() && (static_cast<unsigned char>(left.back()) & 0xC0) == 0x80) left.pop_back();  // whole UTF-8 characters
+        if (!left.empty() && (static_cast<unsigned char>(left.back()) & 0x80)) left.pop_back();
+      }
+      left += "...";
+    }
+    pg.text({x0, y}, left, 7.5, kMutedInk);
+    pg.text({x0 + W, y}, page, 7.5, kMutedInk, Align::Right);
   }
   return pages;
 }
