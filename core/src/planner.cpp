@@ -539,18 +539,12 @@ std::string planCsv(const Scenario& s, const PlanResult& plan) {
   const int n = sys.joints(), K = static_cast<int>(plan.torques.size());
   std::ostringstream os;
   os << std::setprecision(10);
-  os << "t,x_s,y_s,th_s";
-  for (int i = 1; i <= n; ++i) os << ",q" << i;
-  os << ",vx_s,vy_s,w_s";
-  for (int i = 1; i <= n; ++i) os << ",dq" << i;
-  os << ",x_ee,y_ee";
+  os << stateCsvColumns(n) << ",x_ee,y_ee";
   for (int i = 1; i <= n; ++i) os << ",u" << i;
   os << "\n";
   for (size_t k = 0; k < plan.states.size(); ++k) {
     const State& x = plan.states[k];
-    os << plan.times[k];
-    for (int i = 0; i < 3 + n; ++i) os << "," << x.q[i];
-    for (int i = 0; i < 3 + n; ++i) os << "," << x.v[i];
+    writeStateCsv(os, plan.times[k], x);
     const Vector2d ee = endEffector(sys, x.q);
     os << "," << ee.x() << "," << ee.y();
     for (int i = 0; i < n; ++i) os << "," << (static_cast<int>(k) < K ? plan.torques[k][i] : 0.0);

@@ -260,25 +260,34 @@ std::string Metrics::json() const {
   return j.dump(2) + "\n";
 }
 
+std::string stateCsvColumns(int n) {
+  std::ostringstream os;
+  os << "t,x_s,y_s,th_s";
+  for (int i = 1; i <= n; ++i) os << ",q" << i;
+  os << ",vx_s,vy_s,w_s";
+  for (int i = 1; i <= n; ++i) os << ",dq" << i;
+  return os.str();
+}
+
+void writeStateCsv(std::ostream& os, double t, const State& x) {
+  os << t;
+  for (int i = 0; i < x.q.size(); ++i) os << "," << x.q[i];
+  for (int i = 0; i < x.v.size(); ++i) os << "," << x.v[i];
+}
+
 std::string timeseriesCsv(const Simulation& sim) {
   const SystemParams& sys = sim.scenario().system;
   const int n = sys.joints();
   std::ostringstream os;
   os << std::setprecision(10);
-  os << "t,x_s,y_s,th_s";
-  for (int i = 1; i <= n; ++i) os << ",q" << i;
-  os << ",vx_s,vy_s,w_s";
-  for (int i = 1; i <= n; ++i) os << ",dq" << i;
-  os << ",x_ee,y_ee,x_ref,y_ref";
+  os << stateCsvColumns(n) << ",x_ee,y_ee,x_ref,y_ref";
   for (int i = 1; i <= n; ++i) os << ",u" << i;
   os << ",error_m,px,py,Lz,ctrl_ms,iterations,cost,status";
   const std::vector<std::string> extras = sim.controller().extraNames();
   for (const auto& e : extras) os << "," << e;
   os << "\n";
   for (const Sample& s : sim.samples()) {
-    os << s.t;
-    for (int i = 0; i < 3 + n; ++i) os << "," << s.x.q[i];
-    for (int i = 0; i < 3 + n; ++i) os << "," << s.x.v[i];
+    writeStateCsv(os, s.t, s.x);
     os << "," << s.ee.x() << "," << s.ee.y();
     if (s.has_ee_ref) os << "," << s.ee_ref.x() << "," << s.ee_ref.y();
     else os << ",,";

@@ -1,6 +1,7 @@
 // Golden images of fixed scenes: the fraction of pixels that differ noticeably must stay
 // small. On failure the actual and a diff image go to the test's output folder;
 // SPACEARM_UPDATE_GOLDEN=1 rewrites the golden files instead.
+#include <spacearm/scenario.hpp>
 #include <spacearm/dynamics.hpp>
 #include <spacearm/reach.hpp>
 #include <spacearm/render/scene.hpp>
@@ -17,15 +18,7 @@ using namespace spacearm::render;
 
 namespace {
 
-SystemParams paperSystem() {
-  SystemParams sys;
-  sys.satellite.mass = 12.9;
-  sys.satellite.inertia = 0.208;
-  sys.satellite.mount = Vector2d(0.327, 0);
-  sys.links = {{4.5, 0.32, 0.62, 0.31}, {1.5, 0.049, 0.6, 0.3}};
-  sys.torque_limit = Eigen::Vector2d(50, 50);
-  return sys;
-}
+SystemParams paperSystem() { return paperScenario().system; }
 
 std::vector<Vector2d> square(const Vector2d& s, double side) {
   return {s, s + Vector2d(-side, 0), s + Vector2d(-side, -side), s + Vector2d(0, -side), s};

@@ -1,4 +1,5 @@
 // Pixels of rendered scenes against the kinematics, and golden images of fixed scenes.
+#include <spacearm/scenario.hpp>
 #include <spacearm/dynamics.hpp>
 #include <spacearm/reach.hpp>
 #include <spacearm/render/scene.hpp>
@@ -16,15 +17,7 @@ using namespace spacearm::render;
 
 namespace {
 
-SystemParams paperSystem() {
-  SystemParams sys;
-  sys.satellite.mass = 12.9;
-  sys.satellite.inertia = 0.208;
-  sys.satellite.mount = Vector2d(0.327, 0);
-  sys.links = {{4.5, 0.32, 0.62, 0.31}, {1.5, 0.049, 0.6, 0.3}};
-  sys.torque_limit = Eigen::Vector2d(50, 50);
-  return sys;
-}
+SystemParams paperSystem() { return paperScenario().system; }
 
 SystemParams threeLinkSystem() {
   SystemParams sys;

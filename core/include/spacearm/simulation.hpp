@@ -8,6 +8,7 @@
 
 #include <atomic>
 #include <functional>
+#include <iosfwd>
 #include <memory>
 #include <random>
 
@@ -106,5 +107,9 @@ class Simulation {
 /// (created if missing), each atomically. Throws InputError if dir cannot be written.
 void writeResults(const std::string& dir, const Simulation& sim);
 std::string timeseriesCsv(const Simulation& sim);
+/// The state's CSV columns, "t,x_s,y_s,th_s,q1…qn,vx_s,vy_s,w_s,dq1…dqn", shared by
+/// timeseries.csv and the planner's plan.csv; and one row's values in that order.
+std::string stateCsvColumns(int joints);
+void writeStateCsv(std::ostream& os, double t, const State& x);
 
 }  // namespace spacearm
