@@ -210,6 +210,18 @@ void readReference(ObjectReader& r, ReferenceSpec& ref, int n) {
   auto readStart = [&] {
     if (r.has("start")) ref.start = r.vec2("start", Vector2d::Zero());
   };
+  auto readObstacles = [](ObjectReader& owner, std::vector<Obstacle>& out) {
+    out.clear();
+    owner.objects("obstacles", [&](ObjectReader& o) {
+      Obstacle ob;
+      ob.centre = o.vec2("center", Vector2d::Zero());
+      ob.radius = o.requiredNumber("radius", Range::Positive);
+      out.push_back(ob);
+    });
+  };
+  // Keep-out zones: the planner's constraints with a planned reference, otherwise drawn in
+  // the scene and checked after the run (the metrics' obstacle clearance).
+  if (ref.type != "planned") readObstacles(r, ref.planner.obstacles);
   if (ref.type == "square") {
     ref.side = r.number("side", ref.side, Range::Positive);
     ref.side_duration = r.number("side_duration", ref.side_duration, Range::Positive);
@@ -271,13 +283,7 @@ void readReference(ObjectReader& r, ReferenceSpec& ref, int n) {
         else ps.target_joints = t.vector("joints", VectorXd(), n);
       });
       if (!have_target) ObjectReader::fail(p.key("target"), "missing (expected { \"ee\": [x, y] } or { \"joints\": [...] })");
-      ps.obstacles.clear();
-      p.objects("obstacles", [&](ObjectReader& o) {
-        Obstacle ob;
-        ob.centre = o.vec2("center", Vector2d::Zero());
-        ob.radius = o.requiredNumber("radius", Range::Positive);
-        ps.obstacles.push_back(ob);
-      });
+      readObstacles(p, ps.obstacles);
     });
     if (!have_planner) ObjectReader::fail(r.key("planner"), "missing (expected the planner's settings)");
   }
@@ -515,6 +521,11 @@ std::string scenarioToJson(const Scenario& s) {
                       {"obstacle_margin", P.obstacle_margin}};
   }
   if (R.start && (R.type == "square" || R.type == "circle" || R.type == "polyline")) ref["start"] = vec2(*R.start);
+  if (R.type != "planned" && !R.planner.obstacles.empty()) {
+    json obstacles = json::array();
+    for (const auto& o : R.planner.obstacles) obstacles.push_back({{"center", vec2(o.centre)}, {"radius", o.radius}});
+    ref["obstacles"] = obstacles;
+  }
   j["reference"] = ref;
   const ControllerSpec& C = s.controller;
   json c = {{"type", C.type}};

@@ -1,3 +1,4 @@
+#include <spacearm/planner.hpp>
 #include <spacearm/reach.hpp>
 #include <spacearm/simulation.hpp>
 
@@ -203,6 +204,7 @@ Metrics Simulation::metrics() const {
   double sq = 0;
   int count = 0;
   std::vector<double> ctrl;
+  const std::vector<Obstacle>& obstacles = scenario_.reference.planner.obstacles;
   const Momentum p0 = samples_.front().momentum;
   const Vector2d c0 = centreOfMass(real, samples_.front().x.q);
   auto momentumDrift = [&](const Momentum& p) {
@@ -219,6 +221,14 @@ Metrics Simulation::metrics() const {
     m.effort += s.u.squaredNorm() * dt;
     if (k > 0) m.max_torque_rate = std::max(m.max_torque_rate, (s.u - samples_[k - 1].u).cwiseAbs().maxCoeff() / dt);
     momentumDrift(s.momentum);
+    if (!obstacles.empty()) {
+      const Kinematics kin = kinematics(real, s.x.q);
+      for (size_t i = 0; i < kin.joints.size(); ++i) {
+        const Vector2d a = kin.joints[i], b = i + 1 < kin.joints.size() ? kin.joints[i + 1] : kin.ee;
+        for (const Obstacle& o : obstacles)
+          m.obstacle_clearance_m = std::min(m.obstacle_clearance_m, pointSegmentDistance(a, b, o.centre) - o.radius);
+      }
+    }
     m.com_drift_m = std::max(m.com_drift_m, (centreOfMass(real, s.x.q) - c0).norm());
     ctrl.push_back(s.ctrl_ms);
     m.iterations_mean += s.iterations;
@@ -250,6 +260,7 @@ std::string Metrics::json() const {
   j["linear_momentum_drift"] = linear_momentum_drift;
   j["angular_momentum_drift"] = angular_momentum_drift;
   j["com_drift_m"] = com_drift_m;
+  if (std::isfinite(obstacle_clearance_m)) j["min_obstacle_clearance_m"] = obstacle_clearance_m;
   j["controller_time_ms"] = {{"median", ctrl_median_ms}, {"p95", ctrl_p95_ms}, {"max", ctrl_max_ms}};
   j["wall_time_s"] = wall_time_s;
   j["real_time_factor"] = real_time_factor;

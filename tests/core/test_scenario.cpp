@@ -14,12 +14,6 @@ using namespace spacearm;
 using namespace spacearm::test;
 
 namespace {
-std::string readText(const std::string& path) {
-  std::ifstream f(path);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
 const std::string kExample = R"({
   "schema": "spacearm.scenario/1",
   "name": "paper_square",
@@ -65,8 +59,11 @@ TEST(Scenario, IssueExampleLoadsAsIs) {
 TEST(Scenario, ShippedPaperScenarioMatchesTheBuiltInOne) {
   const Scenario file = loadScenario(sourcePath("resources/scenarios/paper_square.json"));
   const Scenario code = paperScenario();
-  EXPECT_EQ(scenarioToJson(file).substr(0, 0), "");
   EXPECT_TRUE(massMatrix(file.system, file.initial.q).isApprox(massMatrix(code.system, code.initial.q)));
+  EXPECT_TRUE(file.initial.q.isApprox(code.initial.q));
+  EXPECT_EQ(file.reference.type, code.reference.type);
+  EXPECT_DOUBLE_EQ(file.reference.side, code.reference.side);
+  EXPECT_DOUBLE_EQ(file.simulation.duration, code.simulation.duration);
   EXPECT_EQ(file.controller.type, "nmpc");
   EXPECT_DOUBLE_EQ(file.controller.horizon, 1.0);
   EXPECT_EQ(file.controller.intervals, 20);
@@ -221,4 +218,31 @@ TEST(References, VelocityAndAccelerationAreDerivativesOfPosition) {
   EXPECT_TRUE(j.at(4.0).q.isApprox(Eigen::Vector2d(1.0, 0.3)));
   EXPECT_LT((j.at(2.0).dq - (j.at(2.0 + h).q - j.at(2.0 - h).q) / (2 * h)).norm(), 1e-6);
   EXPECT_TRUE(j.at(0.0).dq.isZero());
+}
+
+TEST(Scenario, KeepOutZonesOfAnyReferenceAreKeptAndTheirClearanceMeasured) {
+  Scenario s = parseScenario(kExample, "/data",
+                             {"reference.obstacles=[{\"center\": [0.6, 0.5], \"radius\": 0.05}]", "controller={\"type\": \"none\"}",
+                              "simulation.duration=0.5"});
+  ASSERT_EQ(s.reference.planner.obstacles.size(), 1u);
+  const Scenario back = parseScenario(scenarioToJson(s), "/data");
+  ASSERT_EQ(back.reference.planner.obstacles.size(), 1u);
+  EXPECT_DOUBLE_EQ(back.reference.planner.obstacles[0].radius, 0.05);
+  // At rest the arm stays put: the clearance is the distance of link 1 (from r_g along 0.4
+  // rad) or link 2 to (0.6, 0.5), less the radius, by hand.
+  Simulation sim(s);
+  sim.run();
+  const Vector2d c(0.6, 0.5), j1(0.327, 0), j2 = j1 + 0.62 * Vector2d(std::cos(0.4), std::sin(0.4)),
+                 ee = j2 + 0.6 * Vector2d(std::cos(0.2), std::sin(0.2));
+  auto dist = [](const Vector2d& a, const Vector2d& b, const Vector2d& p) {
+    const double t = std::clamp((p - a).dot(b - a) / (b - a).squaredNorm(), 0.0, 1.0);
+    return (a + t * (b - a) - p).norm();
+  };
+  const double expected = std::min(dist(j1, j2, c), dist(j2, ee, c)) - 0.05;
+  EXPECT_NEAR(sim.metrics().obstacle_clearance_m, expected, 1e-9);
+  EXPECT_NE(sim.metrics().json().find("min_obstacle_clearance_m"), std::string::npos);
+  // A planned reference keeps them in its planner section, and the other key is unknown there.
+  EXPECT_NE(errorOf(kExample, {"reference={\"type\": \"planned\", \"planner\": {\"target\": {\"ee\": [1.4, 0.3]}}, \"obstacles\": []}"})
+                .find("reference.obstacles: unknown key"),
+            std::string::npos);
 }

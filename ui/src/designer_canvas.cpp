@@ -649,9 +649,9 @@ void DesignerCanvas::paintEvent(QPaintEvent*) {
     banner(tr("Reference inside the reachable set"), theme::reference());
   if (planning_) banner(tr("Planning the optimal trajectory\u2026"), theme::warning());
   if (!shown_.reference.planner.obstacles.empty() && shown_.reference.type != "planned")
-    banner(tr("Obstacles are keep-out zones for the optimal planner: they take effect, and are saved, with an "
-              "\u201cOptimal plan\u201d reference"),
-           theme::warning());
+    banner(tr("Keep-out zones: avoided by an \u201cOptimal plan\u201d reference; with this one, their clearance is "
+              "measured after the run"),
+           theme::reference());
 }
 
 }  // namespace spacearm::ui

@@ -31,6 +31,8 @@ struct PlannerSpec {
   bool target_is_ee = true;
   Vector2d target_ee = Vector2d::Zero();
   VectorXd target_joints;
+  /// Keep-out zones: the planner's constraints; with other references drawn and checked
+  /// after the run (JSON: reference.planner.obstacles, or reference.obstacles).
   std::vector<Obstacle> obstacles;
   double min_manipulability = 0.0;
   int max_iterations = 500;

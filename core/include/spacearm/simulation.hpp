@@ -8,6 +8,7 @@
 
 #include <atomic>
 #include <functional>
+#include <limits>
 #include <iosfwd>
 #include <memory>
 #include <random>
@@ -45,6 +46,9 @@ struct Metrics {
   double base_drift_attitude = 0;
   double linear_momentum_drift = 0, angular_momentum_drift = 0;
   double com_drift_m = 0;
+  /// Smallest distance of any link segment from any keep-out zone's rim over the run
+  /// (negative inside), +inf without zones.
+  double obstacle_clearance_m = std::numeric_limits<double>::infinity();
   double ctrl_median_ms = 0, ctrl_p95_ms = 0, ctrl_max_ms = 0;
   double wall_time_s = 0, real_time_factor = 0;  ///< simulated time / wall time
   double iterations_mean = 0;  ///< solver iterations per control call
