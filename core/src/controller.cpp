@@ -72,6 +72,7 @@ std::unique_ptr<OpenLoopController> OpenLoopController::fromCsv(const std::strin
   std::vector<double> times;
   std::vector<VectorXd> torques;
   int lineno = 0;
+  bool header_seen = false;
   while (std::getline(f, line)) {
     ++lineno;
     if (!line.empty() && line.back() == '\r') line.pop_back();
@@ -87,7 +88,10 @@ std::unique_ptr<OpenLoopController> OpenLoopController::fromCsv(const std::strin
       vals.push_back(x);
     }
     if (!numeric) {
-      if (times.empty() && lineno == 1) continue;  // header
+      if (times.empty() && !header_seen) {  // the header, before any row
+        header_seen = true;
+        continue;
+      }
       throw InputError(path + ":" + std::to_string(lineno) + ": expected numbers t,u1,...,u" + std::to_string(joints));
     }
     if (static_cast<int>(vals.size()) != joints + 1)

@@ -66,8 +66,11 @@ TEST(Cli, RunsThePaperSquareOpenLoopAndWritesTheThreeFiles) {
   int rows = 0;
   while (std::getline(csv, line)) ++rows;
   EXPECT_EQ(rows, 440);  // 22 s at 0.05 s
-  // The torque file is applied with zero-order hold: the row at t = 1.00 carries u(1.00).
-  // The resolved scenario reads back and names the torque file absolutely.
+  // The file holds the NMPC's torques on this square: replayed with zero-order hold on the
+  // same plant they retrace the closed-loop run (rms 0.044 mm, max 0.67 mm there).
+  EXPECT_LT(m["rms_error_m"].get<double>(), 0.05e-3);
+  EXPECT_LT(m["max_error_m"].get<double>(), 0.7e-3);
+  // The resolved scenario names the torque file absolutely.
   const auto sc = nlohmann::json::parse(slurp(out / "scenario.json"));
   EXPECT_TRUE(fs::path(sc["controller"]["torques"].get<std::string>()).is_absolute());
   // The files are in place, with no temporaries left beside them.
