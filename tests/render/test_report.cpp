@@ -159,7 +159,7 @@ TEST(Snapshot, InitialStatePutsTheArmWhereKinematicsSays) {
 }
 
 TEST(Snapshot, LaterTimeShowsAMovedArm) {
-  // The open-loop torque pulse moves the arm within the first seconds.
+  // The open-loop torques (the NMPC's on the square) move the arm 0.12 m within 3 s.
   const Scenario pulse = loadScenario(std::string(SPACEARM_SOURCE_DIR) + "/resources/scenarios/paper_square_open_loop.json");
   const fs::path dir = freshDir("snapshot_later");
   fs::create_directories(dir);
