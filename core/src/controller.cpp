@@ -16,7 +16,6 @@ std::string toString(ControlStatus s) {
     case ControlStatus::TimeLimit: return "time_limit";
     case ControlStatus::SolverFailure: return "solver_failure";
     case ControlStatus::NonFinite: return "non_finite";
-    case ControlStatus::Fallback: return "fallback";
   }
   return "?";
 }

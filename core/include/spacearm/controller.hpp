@@ -25,7 +25,7 @@ struct ControlInput {
 };
 
 /// Solver outcome as a value (never a print).
-enum class ControlStatus { Ok, IterationLimit, TimeLimit, SolverFailure, NonFinite, Fallback };
+enum class ControlStatus { Ok, IterationLimit, TimeLimit, SolverFailure, NonFinite };
 std::string toString(ControlStatus s);
 
 struct ControlOutput {
