@@ -15,6 +15,8 @@ void registerBuiltinControllers() {
       return std::make_unique<NmpcController>(s.system, s.controller, ff);
     });
     registerController("msac", [](const Scenario& s) {
+      if (s.reference.type == "joint")
+        throw InputError("controller.type: \"msac\" tracks end-effector references; reference.type \"joint\" needs \"nmpc\"");
       const bool ff = s.reference.type == "planned" && s.reference.feedforward;
       return std::make_unique<MsacController>(s.system, s.controller.gains, msacJacobianFromString(s.controller.jacobian), ff);
     });

@@ -381,3 +381,22 @@ TEST(Nmpc, ExactHessianTracksTheSquareLikeGaussNewton) {
   EXPECT_EQ(ex.metrics().failures, 0);
   EXPECT_NEAR(ex.metrics().rms_error_m, gn.metrics().rms_error_m, 0.1 * gn.metrics().rms_error_m);
 }
+
+TEST(Msac, AJointSpaceReferenceIsRefusedBeforeTheRun) {
+  Scenario s = paperScenario();
+  s.controller.type = "msac";
+  s.reference.type = "joint";
+  s.reference.target_joints = Eigen::Vector2d(0.6, -0.4);
+  try {
+    Simulation sim(s);
+    FAIL() << "accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("reference.type"), std::string::npos) << e.what();
+  }
+  s.controller.type = "nmpc";  // NMPC tracks it in joint space
+  s.simulation.duration = 6.0;
+  s.controller.solver.max_time_ms = 2000;
+  Simulation sim(s);
+  sim.run();
+  EXPECT_LT((sim.state().q.tail<2>() - s.reference.target_joints).norm(), 1e-3);
+}
