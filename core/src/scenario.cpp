@@ -601,6 +601,56 @@ Scenario paperScenario() {
 }
 
 namespace {
+/// Resizes every per-joint quantity of a scenario to n joints; new entries copy the last
+/// link, with zero joint angle and rate.
+Scenario resizeJoints(Scenario s, int n) {
+  auto resizeSystem = [n](SystemParams& sys) {
+    const LinkParams last = sys.links.back();
+    const double limit = sys.torque_limit.size() ? sys.torque_limit[sys.torque_limit.size() - 1] : 50.0;
+    sys.links.resize(n, last);
+    VectorXd tl = VectorXd::Constant(n, limit);
+    tl.head(std::min<int>(n, sys.torque_limit.size())) = sys.torque_limit.head(std::min<int>(n, sys.torque_limit.size()));
+    sys.torque_limit = tl;
+  };
+  auto resizeVector = [n](VectorXd& v, double fill) {
+    if (v.size() == 0) return;
+    VectorXd r = VectorXd::Constant(n, fill);
+    r.head(std::min<int>(n, v.size())) = v.head(std::min<int>(n, v.size()));
+    v = r;
+  };
+  const int old = s.system.joints();
+  resizeSystem(s.system);
+  if (s.plant) resizeSystem(*s.plant);
+  auto resizeState = [&](VectorXd& x) {
+    VectorXd r = VectorXd::Zero(3 + n);
+    r.head(3 + std::min(n, old)) = x.head(3 + std::min(n, old));
+    x = r;
+  };
+  resizeState(s.initial.q);
+  resizeState(s.initial.v);
+  resizeVector(s.disturbances.torque_noise_std, s.disturbances.torque_noise_std.size() ? s.disturbances.torque_noise_std[old - 1] : 0.0);
+  if (s.disturbances.measurement_noise_std.size()) {
+    const VectorXd& m = s.disturbances.measurement_noise_std;
+    VectorXd q = m.head(3 + old), v = m.tail(3 + old);
+    resizeState(q);
+    resizeState(v);
+    s.disturbances.measurement_noise_std.resize(2 * (3 + n));
+    s.disturbances.measurement_noise_std << q, v;
+  }
+  resizeVector(s.reference.target_joints, 0.0);
+  resizeVector(s.reference.planner.target_joints, 0.0);
+  return s;
+}
+}  // namespace
+
+Scenario withLinkAdded(const Scenario& s) { return resizeJoints(s, s.system.joints() + 1); }
+
+Scenario withLastLinkRemoved(const Scenario& s) {
+  if (s.system.joints() <= 1) throw InputError("system.links: the arm needs at least one link");
+  return resizeJoints(s, s.system.joints() - 1);
+}
+
+namespace {
 std::function<std::unique_ptr<Reference>(const Scenario&)>& plannerHook() {
   static std::function<std::unique_ptr<Reference>(const Scenario&)> hook;
   return hook;

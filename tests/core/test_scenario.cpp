@@ -246,3 +246,31 @@ TEST(Scenario, KeepOutZonesOfAnyReferenceAreKeptAndTheirClearanceMeasured) {
                 .find("reference.obstacles: unknown key"),
             std::string::npos);
 }
+
+TEST(Scenario, LinksAreAddedAndRemovedWithEveryPerJointValue) {
+  Scenario s = parseScenario(kExample, "/data",
+                             {"plant.links=[{\"mass\": 5}, {}]", "disturbances.torque_noise_std=[0.1, 0.2]",
+                              "system.torque_limit=[40, 30]"});
+  const Scenario three = withLinkAdded(s);
+  EXPECT_EQ(three.system.joints(), 3);
+  EXPECT_EQ(three.plant->joints(), 3);
+  EXPECT_DOUBLE_EQ(three.system.links[2].length, s.system.links[1].length);
+  EXPECT_DOUBLE_EQ(three.system.torque_limit[0], 40);
+  EXPECT_DOUBLE_EQ(three.system.torque_limit[2], 30);
+  EXPECT_EQ(three.initial.q.size(), 6);
+  EXPECT_DOUBLE_EQ(three.initial.q[3], 0.4);
+  EXPECT_DOUBLE_EQ(three.initial.q[5], 0.0);
+  EXPECT_EQ(three.disturbances.torque_noise_std.size(), 3);
+  // The result is a valid scenario: it reads back and simulates.
+  Scenario back = parseScenario(scenarioToJson(three), "/data");
+  EXPECT_EQ(scenarioToJson(back), scenarioToJson(three));
+  back.controller.type = "none";
+  back.simulation.duration = 0.1;
+  back.simulation.allow_unreachable = true;
+  EXPECT_NO_THROW(Simulation{back});
+  const Scenario two = withLastLinkRemoved(three);
+  EXPECT_EQ(scenarioToJson(two), scenarioToJson(s));
+  const Scenario one = withLastLinkRemoved(two);
+  EXPECT_EQ(one.system.joints(), 1);
+  EXPECT_THROW(withLastLinkRemoved(one), InputError);
+}

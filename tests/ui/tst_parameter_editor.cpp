@@ -1,5 +1,6 @@
 // The parameter editor: edits reach the scenario; invalid values are refused with a message
 // and the scenario stays valid.
+#include <QAction>
 #include <QComboBox>
 #include <QLabel>
 #include <QLineEdit>
@@ -34,6 +35,25 @@ class TestParameterEditor : public QObject {
     QVERIFY(edit);
     QCOMPARE(edit->text(), QStringLiteral("1"));
     QVERIFY(!f.doc().isModified());
+  }
+
+  void linksAreAddedAndRemovedAsUndoableSteps() {
+    test::Fixture f(true);
+    QVERIFY(f.w().openFile(test::paperPath()));
+    auto* add = f.w().findChild<QAction*>(QStringLiteral("addLinkAction"));
+    auto* remove = f.w().findChild<QAction*>(QStringLiteral("removeLinkAction"));
+    QVERIFY(add && remove);
+    add->trigger();
+    QCOMPARE(f.doc().scenario().system.joints(), 3);
+    QCOMPARE(int(f.doc().scenario().initial.q.size()), 6);
+    QVERIFY(f.w().editor()->field(QStringLiteral("system.links.2.mass")));
+    f.doc().undoStack()->undo();
+    QCOMPARE(f.doc().scenario().system.joints(), 2);
+    QVERIFY(!f.w().editor()->field(QStringLiteral("system.links.2.mass")));
+    remove->trigger();
+    QCOMPARE(f.doc().scenario().system.joints(), 1);
+    remove->trigger();  // the last link stays, with a message
+    QCOMPARE(f.doc().scenario().system.joints(), 1);
   }
 
   void horizonEditChangesTheScenario() {

@@ -234,6 +234,23 @@ void MainWindow::buildActions() {
   redo_ = doc_->undoStack()->createRedoAction(this, tr("&Redo"));
   redo_->setIcon(theme::icon(QStringLiteral("redo")));
   redo_->setShortcut(QKeySequence::Redo);
+  add_link_ = make(QString(), tr("Add a &link"), QKeySequence(), tr("Add a link at the tip of the arm (a copy of the last)"));
+  add_link_->setObjectName(QStringLiteral("addLinkAction"));
+  remove_link_ = make(QString(), tr("Remove the last lin&k"), QKeySequence(), tr("Remove the link at the tip of the arm"));
+  remove_link_->setObjectName(QStringLiteral("removeLinkAction"));
+  auto changeLinks = [this](bool add) {
+    QString error;
+    try {
+      const Scenario s = add ? withLinkAdded(doc_->scenario()) : withLastLinkRemoved(doc_->scenario());
+      if (doc_->apply(s, add ? tr("Add a link") : tr("Remove the last link"), &error)) return;
+    } catch (const std::exception& e) {
+      error = QString::fromStdString(e.what());
+    }
+    statusBar()->showMessage(error, 8000);
+    log(error, true);
+  };
+  connect(add_link_, &QAction::triggered, this, [changeLinks] { changeLinks(true); });
+  connect(remove_link_, &QAction::triggered, this, [changeLinks] { changeLinks(false); });
   run_ = make(QStringLiteral("run"), tr("&Run"), QKeySequence(tr("F5")), tr("Run the scenario (F5)"));
   pause_ = make(QStringLiteral("pause"), tr("&Pause"), QKeySequence(tr("F6")), tr("Pause or resume the run (F6)"));
   pause_->setCheckable(true);
@@ -322,6 +339,9 @@ void MainWindow::buildMenus() {
   QMenu* edit = menuBar()->addMenu(tr("&Edit"));
   edit->addAction(undo_);
   edit->addAction(redo_);
+  edit->addSeparator();
+  edit->addAction(add_link_);
+  edit->addAction(remove_link_);
 
   QMenu* runm = menuBar()->addMenu(tr("&Run"));
   runm->addAction(run_);

@@ -155,6 +155,12 @@ void saveScenario(const Scenario& s, const std::string& path);
 /// The paper's reference scenario (SPEC §4) built in code.
 Scenario paperScenario();
 
+/// The scenario with one more link at the tip (a copy of the last, joint at 0 rad) or one
+/// fewer (at least one stays): every per-joint value (initial state, torque limits, plant,
+/// noise, joint targets) follows. Throws InputError when removing the only link.
+Scenario withLinkAdded(const Scenario& s);
+Scenario withLastLinkRemoved(const Scenario& s);
+
 /// Builds the reference of a scenario (the planner runs for "planned"). Throws InputError.
 std::unique_ptr<Reference> makeReference(const Scenario& s);
 

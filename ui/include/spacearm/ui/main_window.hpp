@@ -162,7 +162,8 @@ class MainWindow : public QMainWindow {
   QMenu* recent_menu_ = nullptr;
   QAction *new_ = nullptr, *open_ = nullptr, *save_ = nullptr, *save_as_ = nullptr, *export_plots_ = nullptr,
           *export_report_ = nullptr, *quit_ = nullptr, *undo_ = nullptr, *redo_ = nullptr, *run_ = nullptr,
-          *pause_ = nullptr, *stop_ = nullptr, *reset_ = nullptr, *compare_ = nullptr, *live_ = nullptr;
+          *pause_ = nullptr, *stop_ = nullptr, *reset_ = nullptr, *compare_ = nullptr, *live_ = nullptr,
+          *add_link_ = nullptr, *remove_link_ = nullptr;
   EventLoopProbe* probe_ = nullptr;
   QTimer live_timer_;
   QTimer status_timer_;
