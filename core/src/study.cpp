@@ -131,8 +131,6 @@ SweepAxis parseSweepAxis(const std::string& spec) {
     throw InputError("--grid " + spec + ": expected key.path=v1,v2,...");
   SweepAxis a;
   a.key = spec.substr(0, eq);
-  std::stringstream ss(spec.substr(eq + 1));
-  std::string v;
   // Values split at commas outside brackets, so [1,2] stays one value.
   std::string cur;
   int depth = 0;

@@ -146,14 +146,26 @@ void DesignerCanvas::select(Hit h) {
   Q_EMIT selectionChanged();
 }
 
-void DesignerCanvas::fitView() {
+namespace {
+/// An axis-aligned box in the inertial plane that grows around points and discs.
+struct Bounds {
   double x0 = 1e300, x1 = -1e300, y0 = 1e300, y1 = -1e300;
-  auto grow = [&](const Vector2d& p, double r = 0) {
+  void grow(const Vector2d& p, double r) {
     x0 = std::min(x0, p.x() - r);
     x1 = std::max(x1, p.x() + r);
     y0 = std::min(y0, p.y() - r);
     y1 = std::max(y1, p.y() + r);
-  };
+  }
+  bool empty() const { return x0 > x1; }
+  Vector2d centre() const { return Vector2d((x0 + x1) / 2, (y0 + y1) / 2); }
+  double width() const { return x1 - x0; }
+  double height() const { return y1 - y0; }
+};
+}  // namespace
+
+void DesignerCanvas::fitView() {
+  Bounds b;
+  auto grow = [&](const Vector2d& p, double r = 0) { b.grow(p, r); };
   if (reach_) grow(reach_->centre, reach_->r_max);
   if (shown_.initial.q.size() >= 3) {
     const SatelliteShape sh = satelliteShape(shown_.system);
@@ -162,27 +174,17 @@ void DesignerCanvas::fitView() {
   if (reference_)
     for (const auto& p : reference_->path()) grow(p);
   for (const auto& o : shown_.reference.planner.obstacles) grow(o.centre, o.radius);
-  if (x0 > x1) {
-    x0 = -1;
-    x1 = 2;
-    y0 = -1;
-    y1 = 1;
-  }
-  centre_ = Vector2d((x0 + x1) / 2, (y0 + y1) / 2);
-  const double w = std::max(x1 - x0, 0.1) * 1.1, h = std::max(y1 - y0, 0.1) * 1.1;
+  if (b.empty()) b = Bounds{-1, 2, -1, 1};
+  centre_ = b.centre();
+  const double w = std::max(b.width(), 0.1) * 1.1, h = std::max(b.height(), 0.1) * 1.1;
   scale_ = std::min(std::max(width(), 50) / w, std::max(height(), 50) / h);
   user_view_ = false;
   update();
 }
 
 void DesignerCanvas::fitReference() {
-  double x0 = 1e300, x1 = -1e300, y0 = 1e300, y1 = -1e300;
-  auto grow = [&](const Vector2d& p, double r = 0) {
-    x0 = std::min(x0, p.x() - r);
-    x1 = std::max(x1, p.x() + r);
-    y0 = std::min(y0, p.y() - r);
-    y1 = std::max(y1, p.y() + r);
-  };
+  Bounds b;
+  auto grow = [&](const Vector2d& p, double r = 0) { b.grow(p, r); };
   grow(startPoint(shown_));
   if (shown_.reference.type == "planned" && shown_.reference.planner.target_is_ee)
     grow(shown_.reference.planner.target_ee);
@@ -190,8 +192,8 @@ void DesignerCanvas::fitReference() {
     for (const auto& p : reference_->path()) grow(p);
   for (const auto& w : shown_.reference.waypoints) grow(w);
   for (const auto& o : shown_.reference.planner.obstacles) grow(o.centre, o.radius);
-  centre_ = Vector2d((x0 + x1) / 2, (y0 + y1) / 2);
-  const double w = std::max(x1 - x0, 0.05) * 1.6, h = std::max(y1 - y0, 0.05) * 1.6;
+  centre_ = b.centre();
+  const double w = std::max(b.width(), 0.05) * 1.6, h = std::max(b.height(), 0.05) * 1.6;
   scale_ = std::min(std::max(width(), 50) / w, std::max(height(), 50) / h);
   user_view_ = true;
   update();

@@ -64,13 +64,7 @@ MetricsTable::MetricsTable(QWidget* parent) : QWidget(parent) {
   table_->verticalHeader()->setSectionResizeMode(QHeaderView::Fixed);
   table_->horizontalHeader()->setDefaultAlignment(Qt::AlignCenter);
   table_->horizontalHeader()->setMinimumSectionSize(54);
-  const auto cols = columns(joints_);
-  table_->setColumnCount(int(cols.size()));
-  for (int c = 0; c < int(cols.size()); ++c) {
-    auto* h = new QTableWidgetItem(cols[c].head);
-    h->setToolTip(cols[c].tip);
-    table_->setHorizontalHeaderItem(c, h);
-  }
+  setHeaders();
   table_->horizontalHeader()->setSectionResizeMode(QHeaderView::Stretch);
 
   auto* copy = new QToolButton(this);
@@ -117,17 +111,21 @@ int MetricsTable::insertRow(const QString& label, const QColor& colour, bool liv
   return at;
 }
 
+void MetricsTable::setHeaders() {
+  const auto cols = columns(joints_);
+  table_->setColumnCount(int(cols.size()));
+  for (int c = 0; c < int(cols.size()); ++c) {
+    auto* h = new QTableWidgetItem(cols[c].head);
+    h->setToolTip(cols[c].tip);
+    table_->setHorizontalHeaderItem(c, h);
+  }
+}
+
 void MetricsTable::fill(int row, const Metrics& m, bool live) {
   const int joints = std::max<int>(joints_, int(m.max_abs_torque_Nm.size()));
   if (joints != joints_) {
     joints_ = joints;
-    const auto cols = columns(joints_);
-    table_->setColumnCount(int(cols.size()));
-    for (int c = 0; c < int(cols.size()); ++c) {
-      auto* h = new QTableWidgetItem(cols[c].head);
-      h->setToolTip(cols[c].tip);
-      table_->setHorizontalHeaderItem(c, h);
-    }
+    setHeaders();
   }
   QStringList v{num(m.rms_error_m * 1000.0, 2), num(m.max_error_m * 1000.0, 2)};
   for (int j = 0; j < joints_; ++j) v << (j < m.max_abs_torque_Nm.size() ? num(m.max_abs_torque_Nm(j), 2) : QString());

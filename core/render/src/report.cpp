@@ -508,6 +508,16 @@ void parameterTables(Document& doc, const Scenario& sc, const std::vector<RunDat
 
 Stroke runStroke(const RunData& r, double width = 1.1) { return Stroke{r.colour, width, {}}; }
 
+/// One run's curve y(x) in the run's colour, labelled with its name.
+Series runSeries(const RunData& r, const std::vector<double>& x, const std::vector<double>& y, double width = 1.1) {
+  Series s;
+  s.x = x;
+  s.y = y;
+  s.stroke = runStroke(r, width);
+  s.label = r.label;
+  return s;
+}
+
 std::vector<double> keyTimesOf(const RunData& r) {
   std::vector<double> k = r.sim->reference().keyTimes();
   return k;
@@ -588,12 +598,7 @@ void plots(Document& doc, const std::vector<RunData>& runs) {
     ref.label = "reference";
     if (!ref.x.empty()) p.series.push_back(ref);
     for (const auto& r : runs) {
-      Series s;
-      s.x = r.ex;
-      s.y = r.ey;
-      s.stroke = runStroke(r, 1.3);
-      s.label = r.label;
-      p.series.push_back(s);
+      p.series.push_back(runSeries(r, r.ex, r.ey, 1.3));
     }
     if (!runs.front().ex.empty()) {
       Series start;
@@ -614,12 +619,7 @@ void plots(Document& doc, const std::vector<RunData>& runs) {
     p.ylabel = "|r_ee - r_ref| [mm]";
     p.vlines = corners;
     for (const auto& r : runs) {
-      Series s;
-      s.x = r.t;
-      s.y = r.err_mm;
-      s.stroke = runStroke(r);
-      s.label = r.label;
-      p.series.push_back(s);
+      p.series.push_back(runSeries(r, r.t, r.err_mm));
     }
     p.y_padding = 0.04;
     doc.plot(p, 170);
@@ -675,12 +675,7 @@ void plots(Document& doc, const std::vector<RunData>& runs) {
     p.ylabel = "wall time per control call [ms], log scale";
     p.log_y = true;
     for (const auto& r : runs) {
-      Series s;
-      s.x = r.t;
-      s.y = r.ctrl_ms;
-      s.stroke = runStroke(r, 0.9);
-      s.label = r.label;
-      p.series.push_back(s);
+      p.series.push_back(runSeries(r, r.t, r.ctrl_ms, 0.9));
     }
     const double period = 1000 * first.scenario().simulation.control_period;
     p.hlines.push_back({period, Stroke{kMutedInk, 0.8, {5, 3}}, "control period " + sig(period) + " ms"});

@@ -53,6 +53,8 @@ class MetricsTable : public QWidget {
   };
   int insertRow(const QString& label, const QColor& colour, bool live, int at);
   void fill(int row, const Metrics& m, bool live);
+  /// The column headers for the current joint count.
+  void setHeaders();
   void updateLiveRows();
 
   QTableWidget* table_ = nullptr;
