@@ -9,6 +9,7 @@ add_library(spacearm_core
   src/derivatives.cpp
   src/ocp.cpp
   src/ocp_ipopt.cpp
+  src/reduced_model.cpp
   src/nmpc.cpp
   src/msac.cpp
   src/study.cpp

@@ -35,6 +35,10 @@ struct ControlOutput {
   int iterations = 0;
   double cost = 0;
   double wall_ms = 0;       ///< filled in by the simulator
+  /// The two phases of a real-time iteration [ms]: preparation (linearise, condense and
+  /// factorise, before the state is known) and feedback (embed the state, solve the QP).
+  /// Zero for controllers without the split.
+  double prep_ms = 0, feedback_ms = 0;
   /// Predicted end-effector path over the horizon (NMPC), empty otherwise.
   std::vector<Vector2d> predicted_ee;
   /// Predicted states over the horizon (NMPC), empty otherwise.

@@ -75,6 +75,16 @@ struct NmpcWeights {
 };
 
 struct NmpcSolverSpec {
+  /// ipopt: interior point to convergence; rti: one Gauss-Newton SQP iteration per call
+  /// (real-time iteration, split into preparation and feedback); sqp: the same QP iterated
+  /// to convergence.
+  std::string method = "ipopt";
+  /// iterations: results never depend on the machine (time is measured, not enforced);
+  /// wall_clock: max_time_ms is enforced, as on a flight computer.
+  std::string budget = "iterations";
+  /// reduced: the prediction runs on (base attitude, joint angles, joint rates) with the
+  /// momenta held (exact for a free-floating system); full: on all 2(n+3) states.
+  std::string prediction = "reduced";
   int max_iterations = 50;
   double max_time_ms = 40.0;
   std::string hessian = "gauss_newton";  ///< gauss_newton | exact
@@ -112,6 +122,15 @@ struct SimulationSpec {
   double step = 0.001;
   double control_period = 0.05;
   bool allow_unreachable = false;
+  /// Actuation delay: the torque computed from the state at t_k acts from t_k + delay.
+  /// "none", "one_period" (the controller's period in force) or "seconds" (delay_seconds,
+  /// a whole multiple of step).
+  std::string delay = "none";
+  double delay_seconds = 0.0;
+  /// The delay in seconds for a controller running every `period` seconds.
+  double delayFor(double period) const {
+    return delay == "one_period" ? period : delay == "seconds" ? delay_seconds : 0.0;
+  }
 };
 
 struct Impulse {
@@ -148,6 +167,10 @@ Scenario loadScenario(const std::string& path, const std::vector<std::string>& o
 /// Parses scenario JSON text; relative paths resolve against base_dir. Throws InputError.
 Scenario parseScenario(const std::string& json_text, const std::string& base_dir = ".",
                        const std::vector<std::string>& overrides = {});
+/// The checks across sections that parseScenario makes once everything is read, for
+/// scenarios built in code: NMPC's control period may not exceed its shooting interval
+/// T/N, and a wall-clock budget must fit in the control period. Throws InputError.
+void checkControllerTiming(const Scenario& s);
 /// The resolved scenario (all defaults filled in) as JSON text that parseScenario reads back.
 std::string scenarioToJson(const Scenario& s);
 /// Writes the scenario atomically (temporary name, then rename). Throws InputError on I/O failure.
