@@ -56,7 +56,7 @@ report  runs the scenario (or compares the controllers) and writes DIR/report.ht
 plan    runs the optimal planner of a "planned" reference into DIR/plan.csv and DIR/plan.json
 model   for each row x_s,y_s,th_s,q1..qn,vx_s,vy_s,w_s,dq1..dqn,u1..un of FILE prints the
         accelerations, bias forces C(q,q̇)q̇, mass matrix, end effector and momenta
---set   overrides a scenario value, e.g. --set controller.horizon=0.5 --set system.links.1.mass=2
+--set   overrides a scenario value, e.g. --set controller.horizon=2 --set system.links.1.mass=2
 
 exit status: 0 success, 2 bad input (the message names the problem), 1 internal failure
 )";

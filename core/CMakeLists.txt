@@ -10,6 +10,8 @@ add_library(spacearm_core
   src/ocp.cpp
   src/ocp_ipopt.cpp
   src/reduced_model.cpp
+  src/box_qp.cpp
+  src/ocp_sqp.cpp
   src/nmpc.cpp
   src/msac.cpp
   src/study.cpp

@@ -223,6 +223,9 @@ class ShootingNlp : public Ipopt::TNLP {
   bool intermediate_callback(Ipopt::AlgorithmMode, Index iter, Number, Number, Number, Number, Number, Number,
                              Number, Number, Index, const Ipopt::IpoptData*, Ipopt::IpoptCalculatedQuantities*) override {
     iterations = iter;
+    // Only a wall-clock budget stops for time; under an iterations budget the result must
+    // not depend on the machine (the time is still measured, in solve_ms).
+    if (!budget.enforce_time) return true;
     const double ms = std::chrono::duration<double, std::milli>(Clock::now() - start).count();
     if (ms > budget.max_time_ms) {
       stopped_for_time = true;
@@ -316,7 +319,7 @@ class IpoptOcpSolver : public OcpSolver {
     opt->SetIntegerValue("max_iter", budget.max_iterations);
     opt->SetNumericValue("tol", budget.tolerance);
     opt->SetNumericValue("acceptable_tol", 100 * budget.tolerance);
-    // The wall-time budget is enforced in intermediate_callback (Ipopt 3.11 times CPU from Initialize).
+    // A wall-clock budget is enforced in intermediate_callback (Ipopt 3.11 times CPU from Initialize).
     const bool warm = guess.has_multipliers;
     opt->SetStringValue("warm_start_init_point", warm ? "yes" : "no");
     opt->SetNumericValue("mu_init", warm ? 1e-6 : 1e-1);

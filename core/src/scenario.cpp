@@ -311,11 +311,20 @@ void readController(ObjectReader& r, ControllerSpec& c, const std::string& base_
     });
     r.object("solver", [&](ObjectReader& s) {
       NmpcSolverSpec& S = c.solver;
+      S.method = s.string("method", S.method, {"ipopt", "rti", "sqp"});
+      S.budget = s.string("budget", S.budget, {"iterations", "wall_clock"});
+      S.prediction = s.string("prediction", S.prediction, {"reduced", "full"});
       S.max_iterations = s.integer("max_iterations", S.max_iterations, 1);
       S.max_time_ms = s.number("max_time_ms", S.max_time_ms, Range::Positive);
       S.hessian = s.string("hessian", S.hessian, {"gauss_newton", "exact"});
       S.substeps = s.integer("substeps", S.substeps, 1);
       S.tolerance = s.number("tolerance", S.tolerance, Range::Positive);
+      // The second derivatives are those of the full model's integrator: the reduced
+      // prediction has none to offer.
+      if (S.hessian == "exact" && S.prediction == "reduced")
+        ObjectReader::fail(s.key("hessian"), "\"exact\" needs the full model's second derivatives, but "
+                                             "controller.solver.prediction is \"reduced\"; set prediction to \"full\" "
+                                             "or use \"gauss_newton\"");
     });
   } else if (c.type == "msac") {
     c.jacobian = r.string("jacobian", c.jacobian,
@@ -335,6 +344,53 @@ void readController(ObjectReader& r, ControllerSpec& c, const std::string& base_
     });
   }
 }
+
+/// simulation.delay: "none", "one_period" or a non-negative number of seconds (0 is none),
+/// a whole multiple of simulation.step so that it falls on a plant step.
+void readDelay(ObjectReader& r, SimulationSpec& S) {
+  const json* d = r.get("delay");
+  if (!d) return;
+  const std::string key = r.key("delay");
+  const std::string expected = "expected \"none\", \"one_period\" or a non-negative number of seconds";
+  if (d->is_string()) {
+    const std::string v = d->get<std::string>();
+    if (v != "none" && v != "one_period") ObjectReader::fail(key, expected + ", got \"" + v + "\"");
+    S.delay = v;
+    S.delay_seconds = 0.0;
+    return;
+  }
+  if (!d->is_number()) ObjectReader::fail(key, expected + ", got " + typeName(*d) + " " + show(*d));
+  const double x = ObjectReader::toNumber(*d, key, Range::NonNegative);
+  const double ratio = x / S.step;
+  if (std::abs(ratio - std::round(ratio)) > 1e-6)
+    ObjectReader::fail(key, "expected a whole multiple of simulation.step (" + show(json(S.step)) + " s), got " +
+                                show(json(x)) + " s");
+  S.delay = x > 0 ? "seconds" : "none";
+  S.delay_seconds = x > 0 ? x : 0.0;
+}
+
+}  // namespace
+
+void checkControllerTiming(const Scenario& s) {
+  const ControllerSpec& C = s.controller;
+  if (C.type != "nmpc") return;
+  const double period = s.simulation.control_period;
+  const double interval = C.horizon / C.intervals;
+  // NMPC re-plans every control period and holds the plan's first torque meanwhile: that
+  // torque is only planned for one shooting interval.
+  if (period > interval * (1 + 1e-9))
+    ObjectReader::fail("simulation.control_period",
+                       "NMPC holds the plan's first torque for one control period, which may not exceed its shooting "
+                       "interval controller.horizon / controller.intervals = " + show(json(C.horizon)) + " / " +
+                           std::to_string(C.intervals) + " = " + show(json(interval)) + " s; got " + show(json(period)) +
+                           " s (shorten the control period, lengthen the horizon or use fewer intervals)");
+  if (C.solver.budget == "wall_clock" && C.solver.max_time_ms > 1e3 * period * (1 + 1e-9))
+    ObjectReader::fail("controller.solver.max_time_ms",
+                       "with budget \"wall_clock\" the solver must return within the control period (" +
+                           show(json(1e3 * period)) + " ms), got " + show(json(C.solver.max_time_ms)) + " ms");
+}
+
+namespace {
 
 void applyOverride(json& root, const std::string& assignment) {
   const auto eq = assignment.find('=');
@@ -447,6 +503,7 @@ Scenario parseScenario(const std::string& text, const std::string& base_dir, con
     if (ratio < 1 - 1e-9 || std::abs(ratio - std::round(ratio)) > 1e-6)
       ObjectReader::fail("simulation.control_period", "expected a whole multiple of simulation.step (" +
                                                           show(json(S.step)) + "), got " + show(json(S.control_period)));
+    readDelay(sr, S);
   });
   r.object("disturbances", [&](ObjectReader& dr) {
     DisturbanceSpec& D = s.disturbances;
@@ -469,6 +526,7 @@ Scenario parseScenario(const std::string& text, const std::string& base_dir, con
   } catch (const std::invalid_argument& e) {
     throw InputError(std::string("system.") + e.what());
   }
+  checkControllerTiming(s);
   return s;
 }
 
@@ -538,7 +596,8 @@ std::string scenarioToJson(const Scenario& s) {
     c["weights"] = {{"ee_position", vec2(W.ee_position)}, {"ee_velocity", vec2(W.ee_velocity)},
                     {"base_attitude", W.base_attitude}, {"base_rate", W.base_rate}, {"joint_rates", W.joint_rates},
                     {"torques", W.torques}, {"torque_increments", W.torque_increments}, {"terminal", W.terminal}};
-    c["solver"] = {{"max_iterations", C.solver.max_iterations}, {"max_time_ms", C.solver.max_time_ms},
+    c["solver"] = {{"method", C.solver.method}, {"budget", C.solver.budget}, {"prediction", C.solver.prediction},
+                   {"max_iterations", C.solver.max_iterations}, {"max_time_ms", C.solver.max_time_ms},
                    {"hessian", C.solver.hessian}, {"substeps", C.solver.substeps}, {"tolerance", C.solver.tolerance}};
   } else if (C.type == "msac") {
     const MsacGains& G = C.gains;
@@ -547,8 +606,13 @@ std::string scenarioToJson(const Scenario& s) {
                   {"gamma_pi", G.gamma_pi}, {"gamma_dp", G.gamma_dp}, {"gamma_di", G.gamma_di}, {"damping", G.damping}, {"period", G.period}};
   }
   j["controller"] = c;
-  j["simulation"] = {{"duration", s.simulation.duration}, {"step", s.simulation.step},
-                     {"control_period", s.simulation.control_period}, {"allow_unreachable", s.simulation.allow_unreachable}};
+  const SimulationSpec& S = s.simulation;
+  // The delay as the reader takes it: a word for none and one_period, else the seconds.
+  const json delay = S.delay == "seconds" && S.delay_seconds > 0 ? json(S.delay_seconds)
+                     : S.delay == "one_period"                   ? json("one_period")
+                                                                 : json("none");
+  j["simulation"] = {{"duration", S.duration}, {"step", S.step}, {"control_period", S.control_period},
+                     {"allow_unreachable", S.allow_unreachable}, {"delay", delay}};
   const DisturbanceSpec& D = s.disturbances;
   if (D.any()) {
     json d = {{"seed", D.seed}};

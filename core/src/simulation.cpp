@@ -78,6 +78,19 @@ void Simulation::init() {
     warnings_.push_back(os.str());
   }
   substeps_ = std::max(1, static_cast<int>(std::lround(period_ / sim.step)));
+  // The delay must fall on a plant step: torques only change between steps.
+  const double h = period_ / substeps_;
+  delay_ = sim.delayFor(period_);
+  const double delay_in_steps = delay_ / h;
+  if (!std::isfinite(delay_) || delay_ < 0 || std::abs(delay_in_steps - std::round(delay_in_steps)) > 1e-6) {
+    std::ostringstream os;
+    os << "simulation.delay: expected a non-negative whole multiple of the plant step (" << h << " s), got " << delay_
+       << " s";
+    throw InputError(os.str());
+  }
+  delay_steps_ = static_cast<int>(std::lround(delay_in_steps));
+  in_flight_.clear();
+  acting_ = VectorXd::Zero(scenario_.system.joints());
   total_steps_ = static_cast<int>(std::ceil(sim.duration / period_ - 1e-9));
   samples_.clear();
   samples_.reserve(total_steps_);
@@ -128,6 +141,8 @@ const Sample& Simulation::step() {
   smp.iterations = out.iterations;
   smp.cost = out.cost;
   smp.ctrl_ms = ctrl_ms;
+  smp.prep_ms = out.prep_ms;
+  smp.feedback_ms = out.feedback_ms;
   smp.predicted_ee = std::move(out.predicted_ee);
   smp.extras = std::move(out.extras);
   VectorXd u = out.torque.size() == n ? out.torque : VectorXd::Zero(n);
@@ -141,15 +156,29 @@ const Sample& Simulation::step() {
   }
   const VectorXd& lim = real.torque_limit;
   for (int i = 0; i < n; ++i) u[i] = std::clamp(u[i], -lim[i], lim[i]);
-  smp.u = u;
 
-  // The plant, with the torque held over the control period.
+  // The torque reaches the plant delay_steps_ plant steps from now and is held until the
+  // next one arrives; before the first arrives the joints are unactuated (zero torque).
+  const long first_step = static_cast<long>(k_) * substeps_;
+  in_flight_.emplace_back(first_step + delay_steps_, std::move(u));
+  auto arrivals = [this](long plant_step) {
+    while (!in_flight_.empty() && in_flight_.front().first <= plant_step) {
+      acting_ = std::move(in_flight_.front().second);
+      in_flight_.pop_front();
+    }
+  };
+  arrivals(first_step);
+  smp.u = acting_;
+
+  // The plant, with the torque in force at each plant step.
   const double h = period_ / substeps_;
-  VectorXd u_plant = u;
+  VectorXd u_plant;
   for (int s = 0; s < substeps_; ++s) {
     const double ts = t_ + s * h;
+    arrivals(first_step + s);
+    u_plant = acting_;
     if (dist.torque_noise_std.size())
-      for (int i = 0; i < n; ++i) u_plant[i] = u[i] + std::normal_distribution<double>(0.0, dist.torque_noise_std[i])(rng_);
+      for (int i = 0; i < n; ++i) u_plant[i] = acting_[i] + std::normal_distribution<double>(0.0, dist.torque_noise_std[i])(rng_);
     Wrench w;
     for (const Impulse& im : dist.impulses)
       if (ts >= im.t - 1e-12 && ts < im.t + im.duration - 1e-12) {
@@ -198,12 +227,14 @@ Metrics Simulation::metrics() const {
   const int n = model.joints();
   const double dt = period_;
   m.max_abs_torque_Nm = VectorXd::Zero(n);
+  m.control_period_s = period_;
+  m.delay_s = delay_;
   m.steps = static_cast<int>(samples_.size());
   m.completed = finished();
   if (samples_.empty()) return m;
   double sq = 0;
   int count = 0;
-  std::vector<double> ctrl;
+  std::vector<double> ctrl, prep, feedback;
   const std::vector<Obstacle>& obstacles = scenario_.reference.planner.obstacles;
   const Momentum p0 = samples_.front().momentum;
   const Vector2d c0 = centreOfMass(real, samples_.front().x.q);
@@ -231,6 +262,8 @@ Metrics Simulation::metrics() const {
     }
     m.com_drift_m = std::max(m.com_drift_m, (centreOfMass(real, s.x.q) - c0).norm());
     ctrl.push_back(s.ctrl_ms);
+    prep.push_back(s.prep_ms);
+    feedback.push_back(s.feedback_ms);
     m.iterations_mean += s.iterations;
     m.iterations_max = std::max(m.iterations_max, s.iterations);
     if (s.status != ControlStatus::Ok) ++m.failures;
@@ -244,6 +277,8 @@ Metrics Simulation::metrics() const {
   m.ctrl_median_ms = percentile(ctrl, 0.5);
   m.ctrl_p95_ms = percentile(ctrl, 0.95);
   m.ctrl_max_ms = *std::max_element(ctrl.begin(), ctrl.end());
+  m.ctrl_prep_median_ms = percentile(prep, 0.5);
+  m.ctrl_feedback_median_ms = percentile(feedback, 0.5);
   m.wall_time_s = wall_s_;
   m.real_time_factor = wall_s_ > 0 ? t_ / wall_s_ : 0.0;
   return m;
@@ -261,7 +296,10 @@ std::string Metrics::json() const {
   j["angular_momentum_drift"] = angular_momentum_drift;
   j["com_drift_m"] = com_drift_m;
   if (std::isfinite(obstacle_clearance_m)) j["min_obstacle_clearance_m"] = obstacle_clearance_m;
-  j["controller_time_ms"] = {{"median", ctrl_median_ms}, {"p95", ctrl_p95_ms}, {"max", ctrl_max_ms}};
+  j["controller_time_ms"] = {{"median", ctrl_median_ms}, {"p95", ctrl_p95_ms}, {"max", ctrl_max_ms},
+                             {"preparation_median", ctrl_prep_median_ms}, {"feedback_median", ctrl_feedback_median_ms}};
+  j["control_period_s"] = control_period_s;
+  j["delay_s"] = delay_s;
   j["wall_time_s"] = wall_time_s;
   j["real_time_factor"] = real_time_factor;
   j["solver_iterations"] = {{"mean", iterations_mean}, {"max", iterations_max}};
@@ -293,7 +331,7 @@ std::string timeseriesCsv(const Simulation& sim) {
   os << std::setprecision(10);
   os << stateCsvColumns(n) << ",x_ee,y_ee,x_ref,y_ref";
   for (int i = 1; i <= n; ++i) os << ",u" << i;
-  os << ",error_m,px,py,Lz,ctrl_ms,iterations,cost,status";
+  os << ",error_m,px,py,Lz,ctrl_ms,ctrl_prep_ms,ctrl_feedback_ms,iterations,cost,status";
   const std::vector<std::string> extras = sim.controller().extraNames();
   for (const auto& e : extras) os << "," << e;
   os << "\n";
@@ -306,7 +344,8 @@ std::string timeseriesCsv(const Simulation& sim) {
     if (s.has_ee_ref) os << "," << (s.ee - s.ee_ref).norm();
     else os << ",";
     os << "," << s.momentum.linear.x() << "," << s.momentum.linear.y() << "," << s.momentum.angular;
-    os << "," << s.ctrl_ms << "," << s.iterations << "," << s.cost << "," << toString(s.status);
+    os << "," << s.ctrl_ms << "," << s.prep_ms << "," << s.feedback_ms << "," << s.iterations << "," << s.cost << ","
+       << toString(s.status);
     for (size_t i = 0; i < extras.size(); ++i) os << "," << (i < s.extras.size() ? s.extras[i] : NAN);
     os << "\n";
   }

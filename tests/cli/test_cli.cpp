@@ -3,6 +3,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <array>
 #include <cstdio>
 #include <filesystem>
@@ -116,6 +117,89 @@ TEST(Cli, BadInputExitsTwoNamesTheProblemAndWritesNothing) {
   EXPECT_EQ(r.status, 2);
   EXPECT_NE(r.output.find("malformed JSON"), std::string::npos) << r.output;
   fs::remove(bad_json);
+}
+
+TEST(Cli, BadSolverDelayAndTimingExitTwoNamingTheKeyAndWriteNothing) {
+  const std::string nmpc = source("resources/scenarios/paper_square.json");
+  const std::string open_loop = source("resources/scenarios/paper_square_open_loop.json");
+  struct Case { std::string args, mention; };
+  const std::vector<Case> cases = {
+      {"run " + nmpc + " --set controller.solver.method=newton", "controller.solver.method: expected one of"},
+      {"run " + nmpc + " --set controller.solver.budget=cpu", "controller.solver.budget: expected one of"},
+      {"run " + nmpc + " --set controller.solver.prediction=partial", "controller.solver.prediction: expected one of"},
+      {"run " + nmpc + " --set controller.solver.hessian=exact", "controller.solver.hessian"},
+      {"run " + nmpc + " --set controller.intervals=40", "simulation.control_period"},
+      {"run " + nmpc + " --set controller.solver.budget=wall_clock --set controller.solver.max_time_ms=60",
+       "controller.solver.max_time_ms"},
+      {"run " + open_loop + " --set simulation.delay=0.0015", "simulation.delay: expected a whole multiple"},
+      {"run " + open_loop + " --set simulation.delay=-0.001", "simulation.delay: expected a non-negative number"},
+      {"run " + open_loop + " --set simulation.delay=later", "simulation.delay"},
+  };
+  for (const auto& c : cases) {
+    const fs::path out = freshDir("bad_timing");
+    const Result r = cli(c.args + " --out " + out.string());
+    EXPECT_EQ(r.status, 2) << c.args << "\n" << r.output;
+    EXPECT_NE(r.output.find(c.mention), std::string::npos) << c.args << "\n" << r.output;
+    EXPECT_FALSE(fs::exists(out)) << c.args;
+  }
+}
+
+TEST(Cli, DelayIsSetFromTheCommandLineAndReportedInTheMetrics) {
+  struct Case { std::string value; nlohmann::json written; double seconds; };
+  for (const Case& c : {Case{"one_period", "one_period", 0.05}, Case{"0.004", 0.004, 0.004}}) {
+    const fs::path out = freshDir("delay");
+    const Result r = cli("run " + source("resources/scenarios/paper_square_open_loop.json") + " --out " + out.string() +
+                         " --set simulation.duration=0.5 --set simulation.delay=" + c.value);
+    ASSERT_EQ(r.status, 0) << r.output;
+    const auto sc = nlohmann::json::parse(slurp(out / "scenario.json"));
+    EXPECT_EQ(sc["simulation"]["delay"], c.written) << c.value;
+    const auto m = nlohmann::json::parse(slurp(out / "metrics.json"));
+    EXPECT_DOUBLE_EQ(m["delay_s"].get<double>(), c.seconds);
+    EXPECT_DOUBLE_EQ(m["control_period_s"].get<double>(), 0.05);
+    EXPECT_TRUE(m["controller_time_ms"].contains("preparation_median"));
+    EXPECT_TRUE(m["controller_time_ms"].contains("feedback_median"));
+    fs::remove_all(out);
+  }
+}
+
+namespace {
+/// The rows of a CSV file as cells, without the columns named in `skip`.
+std::vector<std::vector<std::string>> csvWithout(const std::string& text, const std::vector<std::string>& skip) {
+  std::istringstream in(text);
+  std::vector<std::vector<std::string>> rows;
+  std::vector<bool> keep;
+  for (std::string line; std::getline(in, line);) {
+    std::vector<std::string> cells, kept;
+    std::stringstream ss(line);
+    for (std::string cell; std::getline(ss, cell, ',');) cells.push_back(cell);
+    if (keep.empty())
+      for (const auto& name : cells) keep.push_back(std::find(skip.begin(), skip.end(), name) == skip.end());
+    for (size_t i = 0; i < cells.size(); ++i)
+      if (i >= keep.size() || keep[i]) kept.push_back(cells[i]);
+    rows.push_back(kept);
+  }
+  return rows;
+}
+}  // namespace
+
+TEST(Cli, TwoRunsGiveTheSameTimeSeriesApartFromTheTimes) {
+  // Nothing in a run depends on the machine but the measured controller times.
+  std::vector<std::vector<std::vector<std::string>>> runs;
+  for (int i = 0; i < 2; ++i) {
+    const fs::path out = freshDir("repeat" + std::to_string(i));
+    const Result r = cli("run " + source("resources/scenarios/paper_square.json") + " --out " + out.string() +
+                         " --set 'controller={\"type\": \"msac\"}'");
+    ASSERT_EQ(r.status, 0) << r.output;
+    const std::string csv = slurp(out / "timeseries.csv");
+    EXPECT_NE(csv.find(",ctrl_ms,ctrl_prep_ms,ctrl_feedback_ms,"), std::string::npos);
+    runs.push_back(csvWithout(csv, {"ctrl_ms", "ctrl_prep_ms", "ctrl_feedback_ms"}));
+    fs::remove_all(out);
+  }
+  ASSERT_EQ(runs[0].size(), 11001u);  // the header and 22 s at MSAC's 2 ms
+  const auto& header = runs[0][0];
+  EXPECT_NE(std::find(header.begin(), header.end(), "iterations"), header.end());
+  EXPECT_EQ(std::find(header.begin(), header.end(), "ctrl_ms"), header.end());
+  for (size_t k = 0; k < runs[0].size(); ++k) ASSERT_EQ(runs[0][k], runs[1][k]) << "row " << k;
 }
 
 TEST(Cli, ModelPrintsDynamicsPerStateRow) {

@@ -274,3 +274,131 @@ TEST(Scenario, LinksAreAddedAndRemovedWithEveryPerJointValue) {
   EXPECT_EQ(one.system.joints(), 1);
   EXPECT_THROW(withLastLinkRemoved(one), InputError);
 }
+
+namespace {
+/// kExample under NMPC with the given solver settings (JSON object text).
+std::string nmpcWithSolver(const std::string& solver) {
+  return "controller={\"type\": \"nmpc\", \"solver\": " + solver + "}";
+}
+}  // namespace
+
+TEST(Scenario, SolverMethodBudgetAndPredictionAreStrict) {
+  const std::vector<BadInput> cases = {
+      {nmpcWithSolver("{\"method\": \"newton\"}"), "controller.solver.method: expected one of \"ipopt\", \"rti\", \"sqp\""},
+      {nmpcWithSolver("{\"budget\": \"cpu\"}"), "controller.solver.budget: expected one of \"iterations\", \"wall_clock\""},
+      {nmpcWithSolver("{\"prediction\": \"partial\"}"), "controller.solver.prediction: expected one of \"reduced\", \"full\""},
+      {nmpcWithSolver("{\"method\": 1}"), "controller.solver.method: expected a string"},
+      {nmpcWithSolver("{\"hessian\": \"exact\"}"), "controller.solver.hessian: \"exact\""},
+      {nmpcWithSolver("{\"hessian\": \"exact\", \"prediction\": \"reduced\"}"), "set prediction to \"full\""},
+  };
+  for (const auto& c : cases) {
+    const std::string e = errorOf(kExample, {c.override_or_text});
+    EXPECT_NE(e.find(c.must_mention), std::string::npos) << c.override_or_text << " gave: \"" << e << "\"";
+  }
+  const Scenario s = parseScenario(kExample, "/data", {nmpcWithSolver("{\"hessian\": \"exact\", \"prediction\": \"full\"}")});
+  EXPECT_EQ(s.controller.solver.hessian, "exact");
+  EXPECT_EQ(s.controller.solver.prediction, "full");
+  const Scenario d = parseScenario(kExample, "/data", {"controller={\"type\": \"nmpc\"}"});
+  EXPECT_EQ(d.controller.solver.method, "ipopt");
+  EXPECT_EQ(d.controller.solver.budget, "iterations");
+  EXPECT_EQ(d.controller.solver.prediction, "reduced");
+}
+
+TEST(Scenario, NmpcControlPeriodMayNotExceedTheShootingInterval) {
+  // T/N = 1 / 40 = 0.025 s against a 0.05 s control period: both numbers are named.
+  const std::string e = errorOf(kExample, {"controller={\"type\": \"nmpc\", \"horizon\": 1, \"intervals\": 40}"});
+  EXPECT_EQ(e.rfind("simulation.control_period: ", 0), 0u) << e;
+  EXPECT_NE(e.find("0.025"), std::string::npos) << e;
+  EXPECT_NE(e.find("0.05"), std::string::npos) << e;
+  // Equal (up to rounding: 0.3 / 6 is 0.049999999999999996) and shorter periods are kept.
+  EXPECT_EQ(errorOf(kExample, {"controller={\"type\": \"nmpc\", \"horizon\": 0.3, \"intervals\": 6}"}), "");
+  EXPECT_EQ(errorOf(kExample, {"controller={\"type\": \"nmpc\", \"horizon\": 1, \"intervals\": 40}",
+                               "simulation.control_period=0.025"}),
+            "");
+  EXPECT_EQ(errorOf(kExample, {"controller={\"type\": \"nmpc\", \"horizon\": 2, \"intervals\": 20}"}), "");
+  // Other controllers keep their own timing.
+  EXPECT_EQ(errorOf(kExample, {"controller={\"type\": \"msac\"}", "simulation.control_period=0.2"}), "");
+  // A scenario built in code gets the same check.
+  Scenario s = paperScenario();
+  s.controller.intervals = 40;
+  EXPECT_THROW(checkControllerTiming(s), InputError);
+  s.simulation.control_period = 0.025;
+  EXPECT_NO_THROW(checkControllerTiming(s));
+}
+
+TEST(Scenario, WallClockBudgetMustFitInTheControlPeriod) {
+  const std::string e = errorOf(kExample, {nmpcWithSolver("{\"budget\": \"wall_clock\", \"max_time_ms\": 60}")});
+  EXPECT_EQ(e.rfind("controller.solver.max_time_ms: ", 0), 0u) << e;
+  EXPECT_NE(e.find("60"), std::string::npos) << e;
+  EXPECT_NE(e.find("50"), std::string::npos) << e;
+  EXPECT_EQ(errorOf(kExample, {nmpcWithSolver("{\"budget\": \"wall_clock\", \"max_time_ms\": 50}")}), "");
+  // An iterations budget never stops for time, so any max_time_ms is allowed.
+  EXPECT_EQ(errorOf(kExample, {nmpcWithSolver("{\"budget\": \"iterations\", \"max_time_ms\": 60}")}), "");
+}
+
+TEST(Scenario, DelayIsNoneOnePeriodOrSecondsOnThePlantGrid) {
+  const Scenario none = parseScenario(kExample, "/data");
+  EXPECT_EQ(none.simulation.delay, "none");
+  EXPECT_DOUBLE_EQ(none.simulation.delayFor(0.05), 0.0);
+  // --set takes a bare word as a string and a number as a number.
+  const Scenario one = parseScenario(kExample, "/data", {"simulation.delay=one_period"});
+  EXPECT_EQ(one.simulation.delay, "one_period");
+  EXPECT_DOUBLE_EQ(one.simulation.delayFor(0.05), 0.05);
+  const Scenario secs = parseScenario(kExample, "/data", {"simulation.delay=0.004"});
+  EXPECT_EQ(secs.simulation.delay, "seconds");
+  EXPECT_DOUBLE_EQ(secs.simulation.delay_seconds, 0.004);
+  EXPECT_DOUBLE_EQ(secs.simulation.delayFor(0.05), 0.004);
+  EXPECT_EQ(parseScenario(kExample, "/data", {"simulation.delay=0"}).simulation.delay, "none");
+  EXPECT_EQ(parseScenario(kExample, "/data", {"simulation.delay=none"}).simulation.delay, "none");
+  const std::vector<BadInput> cases = {
+      {"simulation.delay=0.0015", "simulation.delay: expected a whole multiple of simulation.step"},
+      {"simulation.delay=-0.001", "simulation.delay: expected a non-negative number"},
+      {"simulation.delay=two_periods", "simulation.delay: expected \"none\", \"one_period\" or a non-negative number"},
+      {"simulation.delay=true", "simulation.delay: expected \"none\", \"one_period\" or a non-negative number"},
+      {"simulation.delay=[0.001]", "simulation.delay: expected \"none\""},
+  };
+  for (const auto& c : cases) {
+    const std::string e = errorOf(kExample, {c.override_or_text});
+    EXPECT_NE(e.find(c.must_mention), std::string::npos) << c.override_or_text << " gave: \"" << e << "\"";
+  }
+  // A multiple of a finer step is fine.
+  EXPECT_EQ(errorOf(kExample, {"simulation.step=0.0005", "simulation.delay=0.0015"}), "");
+}
+
+TEST(Scenario, NewSolverAndDelayKeysRoundTrip) {
+  Scenario s = paperScenario();
+  s.controller.solver.method = "rti";
+  s.controller.solver.budget = "wall_clock";
+  s.controller.solver.prediction = "full";
+  s.controller.solver.hessian = "exact";
+  s.simulation.delay = "seconds";
+  s.simulation.delay_seconds = 0.004;
+  const std::string once = scenarioToJson(s);
+  const Scenario back = parseScenario(once);
+  EXPECT_EQ(scenarioToJson(back), once);
+  EXPECT_EQ(back.controller.solver.method, "rti");
+  EXPECT_EQ(back.controller.solver.budget, "wall_clock");
+  EXPECT_EQ(back.controller.solver.prediction, "full");
+  EXPECT_EQ(back.controller.solver.hessian, "exact");
+  EXPECT_EQ(back.simulation.delay, "seconds");
+  EXPECT_DOUBLE_EQ(back.simulation.delay_seconds, 0.004);
+  // Written back as the reader takes it: a number of seconds, or a word.
+  EXPECT_NE(once.find("\"delay\": 0.004"), std::string::npos) << once;
+  for (const std::string delay : {"none", "one_period"}) {
+    Scenario w = paperScenario();
+    w.controller.solver.method = "sqp";
+    w.simulation.delay = delay;
+    const std::string text = scenarioToJson(w);
+    EXPECT_NE(text.find("\"delay\": \"" + delay + "\""), std::string::npos) << text;
+    const Scenario r = parseScenario(text);
+    EXPECT_EQ(r.simulation.delay, delay);
+    EXPECT_EQ(r.controller.solver.method, "sqp");
+    EXPECT_EQ(scenarioToJson(r), text);
+  }
+}
+
+TEST(Scenario, ShippedScenariosStillLoad) {
+  for (const char* f : {"paper_square.json", "paper_square_msac_high_gain.json", "paper_square_open_loop.json",
+                        "paper_square_plant_30pc.json", "paper_square_torque_noise.json", "plan_around_panel.json"})
+    EXPECT_NO_THROW(loadScenario(sourcePath(std::string("resources/scenarios/") + f))) << f;
+}

@@ -95,6 +95,37 @@ class OcpSolver {
 std::unique_ptr<OcpSolver> makeIpoptSolver(HessianKind hessian = HessianKind::GaussNewton,
                                            StepCurvature step_curvature = {}, OutputCurvature output_curvature = {});
 
+/// Gauss-Newton SQP condensed onto the controls, in two phases per iteration, as a
+/// real-time iteration (RTI) splits them:
+///  - prepare(): linearise F and the outputs around a guess (the shifted previous plan),
+///    condense the shooting gaps and sensitivities into a dense QP in the control steps
+///    (H, and the gradient as an affine function g0 + G δx0 of the initial state's
+///    deviation), and factorise H. It needs everything in the problem but x0.
+///  - feedback(): embed the measured x0 (one matrix-vector product), solve the box QP,
+///    expand the states: the new iterate is the full Gauss-Newton step.
+/// Iterating both to convergence is SQP, whose fixed point is the OCP's solution.
+class RtiSolver {
+ public:
+  RtiSolver();
+  ~RtiSolver();
+  /// Returns Failed if the model's values or derivatives are not finite, NonFinite for
+  /// a non-finite guess, Solved otherwise.
+  OcpStatus prepare(const OcpProblem& problem, const OcpIterate& guess);
+  /// \param x0 the measured state (nx). The result's solution is the new iterate; its
+  /// cost is the Gauss-Newton model's value there. Never returns a non-finite iterate as
+  /// a success.
+  OcpResult feedback(const OcpProblem& problem, const VectorXd& x0, int max_qp_iterations = 200);
+  /// Largest |step| of the last feedback, over states and controls.
+  double lastStepNorm() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+/// SQP iterated to convergence (step below the tolerance), behind the OcpSolver seam.
+std::unique_ptr<OcpSolver> makeSqpSolver();
+
 /// The NLP exactly as the Ipopt adaptor evaluates it at z (for checks of its derivatives):
 /// objective, gradient, continuity residuals, their Jacobian and the Lagrangian's Hessian
 /// (σ = 1, multipliers lambda), dense.

@@ -1,12 +1,14 @@
 #pragma once
 /// The simulator (SPEC §7): the plant integrated by RK4 at a fixed step between control
 /// instants, the controller called every control period with zero-order hold, torques
-/// clamped to the limit. A run yields a time series and a metrics summary.
+/// clamped to the limit, and acting on the plant from the control instant plus the
+/// actuation delay (simulation.delay). A run yields a time series and a metrics summary.
 #include <spacearm/controller.hpp>
 #include <spacearm/dynamics.hpp>
 #include <spacearm/scenario.hpp>
 
 #include <atomic>
+#include <deque>
 #include <functional>
 #include <limits>
 #include <iosfwd>
@@ -15,21 +17,24 @@
 
 namespace spacearm {
 
-/// One row per control instant: the state at that instant and the torque applied from it
-/// until the next.
+/// One row per control instant: the state at that instant and the torque acting on the
+/// plant from it (with a delay, one computed earlier).
 struct Sample {
   double t = 0;
   State x;
   Vector2d ee = Vector2d::Zero(), ee_ref = Vector2d::Zero();
   Vector2d ee_vel = Vector2d::Zero();
   bool has_ee_ref = true;
-  VectorXd u;       ///< applied (saturated) torque
+  /// The (saturated) torque acting on the plant at this instant: the one computed here
+  /// without a delay, an earlier one with it (zero before the first arrives).
+  VectorXd u;
   Momentum momentum;
   ControlStatus status = ControlStatus::Ok;
   std::string message;
   int iterations = 0;
   double cost = 0;
   double ctrl_ms = 0;
+  double prep_ms = 0, feedback_ms = 0;  ///< the controller's own split of its time (real-time iteration)
   std::vector<Vector2d> predicted_ee;
   std::vector<double> extras;  ///< named by Controller::extraNames()
   /// End-effector error over the plant steps of this control period (between instants too).
@@ -50,6 +55,8 @@ struct Metrics {
   /// (negative inside), +inf without zones.
   double obstacle_clearance_m = std::numeric_limits<double>::infinity();
   double ctrl_median_ms = 0, ctrl_p95_ms = 0, ctrl_max_ms = 0;
+  double ctrl_prep_median_ms = 0, ctrl_feedback_median_ms = 0;  ///< medians of the two phases
+  double control_period_s = 0, delay_s = 0;  ///< the values in force for the run
   double wall_time_s = 0, real_time_factor = 0;  ///< simulated time / wall time
   double iterations_mean = 0;  ///< solver iterations per control call
   int iterations_max = 0;
@@ -90,6 +97,8 @@ class Simulation {
   int totalSteps() const { return total_steps_; }
   /// The control period in force: the controller's own, else the scenario's.
   double controlPeriod() const { return period_; }
+  /// The actuation delay in force [s] (simulation.delay for that period).
+  double delay() const { return delay_; }
 
  private:
   void init();
@@ -105,6 +114,11 @@ class Simulation {
   std::mt19937 rng_;
   double wall_s_ = 0;
   double period_ = 0.05;
+  double delay_ = 0;
+  int delay_steps_ = 0;  ///< the delay in plant steps
+  /// Computed torques on their way to the plant: (first plant step they act at, torque).
+  std::deque<std::pair<long, VectorXd>> in_flight_;
+  VectorXd acting_;  ///< the torque in force on the plant
 };
 
 /// Writes timeseries.csv, metrics.json and the resolved scenario.json into dir
