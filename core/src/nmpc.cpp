@@ -2,6 +2,7 @@
 #include <spacearm/derivatives.hpp>
 #include <spacearm/dynamics_impl.hpp>
 #include <spacearm/nmpc.hpp>
+#include <spacearm/reduced_model.hpp>
 
 #include <chrono>
 #include <cmath>
@@ -124,6 +125,10 @@ void SatelliteShootingModel::outputCurvature(const VectorXd& x, const VectorXd& 
 // The controller.
 
 namespace {
+using Clock = std::chrono::steady_clock;
+
+double msSince(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
+
 ControlStatus controlStatus(OcpStatus s) {
   switch (s) {
     case OcpStatus::Solved:
@@ -136,16 +141,22 @@ ControlStatus controlStatus(OcpStatus s) {
   return ControlStatus::SolverFailure;
 }
 
-/// Shifts a solution by m intervals: the states and controls move forward, the tail is
-/// extended by holding the last control and integrating the model.
-void shift(OcpIterate& it, int m, ShootingModel& model) {
+/// Shifts a solution forward by `intervals` shooting intervals (any non-negative real):
+/// whole intervals move the nodes, the tail is extended by holding the last control and
+/// integrating the model; a fraction interpolates the states between nodes (the controls
+/// are piecewise constant, so the one in force at each new node is kept).
+void shift(OcpIterate& it, double intervals, ShootingModel& model) {
   const int N = static_cast<int>(it.u.size()), nx = model.nx(), nu = model.nu();
-  for (int s = 0; s < m; ++s) {
+  int whole = static_cast<int>(std::floor(intervals + 1e-9));
+  double fraction = intervals - whole;
+  if (fraction < 1e-9) fraction = 0;
+  whole = std::min(whole, N + 1);
+  VectorXd next;
+  for (int s = 0; s < whole; ++s) {
     for (int k = 0; k < N; ++k) {
       it.s[k] = it.s[k + 1];
       if (k + 1 < N) it.u[k] = it.u[k + 1];
     }
-    VectorXd next;
     model.step(it.s[N - 1], it.u[N - 1], next, nullptr, nullptr);
     it.s[N] = next.allFinite() ? next : it.s[N - 1];
     if (it.has_multipliers) {
@@ -157,20 +168,45 @@ void shift(OcpIterate& it, int m, ShootingModel& model) {
       it.z_upper.head(nz - blk) = VectorXd(it.z_upper.tail(nz - blk));
     }
   }
+  if (fraction > 0) {
+    model.step(it.s[N], it.u[N - 1], next, nullptr, nullptr);
+    for (int k = 0; k < N; ++k) it.s[k] = (1 - fraction) * it.s[k] + fraction * it.s[k + 1];
+    if (next.allFinite()) it.s[N] = (1 - fraction) * it.s[N] + fraction * next;
+  }
 }
 }  // namespace
 
 NmpcController::NmpcController(const SystemParams& model, const ControllerSpec& spec, bool use_feedforward)
     : sys_(model), spec_(spec), feedforward_(use_feedforward) {
   const NmpcWeights& w = spec.weights;
-  const bool need_velocity = w.ee_velocity.maxCoeff() > 0;
-  model_ = std::make_unique<SatelliteShootingModel>(model, spec.horizon / spec.intervals, spec.solver.substeps,
-                                                    need_velocity);
-  if (spec.solver.hessian == "exact") {
-    if (!model_->supportsExactHessian())
+  const NmpcSolverSpec& S = spec.solver;
+  const double interval = spec.horizon / spec.intervals;
+  reduced_ = S.prediction == "reduced";
+  if (S.method != "ipopt" && S.method != "rti" && S.method != "sqp")
+    throw InputError("controller.solver.method: expected one of \"ipopt\", \"rti\", \"sqp\", got \"" + S.method + "\"");
+  if (S.hessian == "exact" && (reduced_ || S.method != "ipopt"))
+    throw InputError("controller.solver.hessian: \"exact\" needs method \"ipopt\" and prediction \"full\" "
+                     "(second derivatives of the full model); use \"gauss_newton\"");
+  if (reduced_) {
+    if (model.joints() > BarycentricModel::kMaxJoints)
+      throw InputError("controller.solver.prediction: \"reduced\" takes at most " +
+                       std::to_string(BarycentricModel::kMaxJoints) + " joints, got " + std::to_string(model.joints()) +
+                       "; use \"full\"");
+    auto m = std::make_unique<ReducedShootingModel>(model, interval, S.substeps);
+    reduced_model_ = m.get();
+    model_ = std::move(m);
+  } else {
+    model_ = std::make_unique<SatelliteShootingModel>(model, interval, S.substeps, w.ee_velocity.maxCoeff() > 0);
+  }
+  if (S.method == "rti") {
+    rti_ = std::make_unique<RtiSolver>();
+  } else if (S.method == "sqp") {
+    solver_ = makeSqpSolver();
+  } else if (S.hessian == "exact") {
+    auto* m = static_cast<SatelliteShootingModel*>(model_.get());
+    if (!m->supportsExactHessian())
       throw InputError("controller.solver.hessian: \"exact\" is available for up to two links (nx + nu <= 12), got " +
-                       std::to_string(model_->nx() + model_->nu()) + "; use \"gauss_newton\"");
-    SatelliteShootingModel* m = model_.get();
+                       std::to_string(m->nx() + m->nu()) + "; use \"gauss_newton\"");
     solver_ = makeIpoptSolver(
         HessianKind::Exact,
         [m](const VectorXd& x, const VectorXd& u, const VectorXd& l, MatrixXd& H) { m->stepCurvature(x, u, l, H); },
@@ -189,6 +225,13 @@ void NmpcController::reset() {
   u_applied_ = VectorXd::Zero(sys_.joints());
 }
 
+VectorXd NmpcController::predictionState(const State& x) const {
+  if (reduced_) return reducedState(x);
+  VectorXd x0(2 * sys_.dofs());
+  x0 << x.q, x.v;
+  return x0;
+}
+
 OcpIterate NmpcController::initialGuess(const VectorXd& x0, const std::vector<VectorXd>& u_ref) {
   OcpIterate g;
   const int N = spec_.intervals;
@@ -202,23 +245,17 @@ OcpIterate NmpcController::initialGuess(const VectorXd& x0, const std::vector<Ve
   return g;
 }
 
-ControlOutput NmpcController::compute(const ControlInput& in) {
-  const int N = spec_.intervals, n = sys_.joints(), nv = sys_.dofs(), ny = model_->ny();
+void NmpcController::buildProblem(double t, const ControlInput& in, OcpProblem& p) {
+  const int N = spec_.intervals, n = sys_.joints(), ny = model_->ny();
   const double dt = spec_.horizon / N;
   const NmpcWeights& W = spec_.weights;
-  VectorXd x0(2 * nv);
-  x0 << in.state->q, in.state->v;
-  if (!have_previous_) attitude_ref_ = in.state->q[2];
-
-  OcpProblem p;
   p.model = model_.get();
   p.N = N;
-  p.x0 = x0;
   p.y_ref.assign(N + 1, VectorXd::Zero(ny));
   p.wy.assign(N + 1, VectorXd::Zero(ny));
   p.u_ref.assign(N, VectorXd::Zero(n));
   for (int k = 0; k <= N; ++k) {
-    const double tk = in.t + k * dt;
+    const double tk = t + k * dt;
     const ReferencePoint r = in.reference ? in.reference->at(tk) : in.preview->at(std::min<size_t>(k, in.preview->size() - 1));
     if (k < N && feedforward_ && r.u_ff.size() == n) p.u_ref[k] = r.u_ff;
     if (k == 0) continue;
@@ -228,6 +265,11 @@ ControlOutput NmpcController::compute(const ControlInput& in) {
     if (r.has_ee) {
       yr.head<2>() = r.p;
       yr.segment<2>(2) = r.v;
+      if (reduced_) {
+        // The reduced outputs are about the centre of mass, which drifts at constant velocity.
+        yr.head<2>() -= com_ + (tk - momenta_time_) * com_velocity_;
+        yr.segment<2>(2) -= com_velocity_;
+      }
       w.head<2>() = W.ee_position * factor;
       w.segment<2>(2) = W.ee_velocity * factor;
     }
@@ -247,41 +289,93 @@ ControlOutput NmpcController::compute(const ControlInput& in) {
   p.u_prev = u_applied_;
   p.u_max = sys_.torque_limit;
   p.u_min = -sys_.torque_limit;
+}
 
+OcpIterate NmpcController::warmGuess(double t, const VectorXd& x0, const OcpProblem& p) {
   OcpIterate guess;
   if (have_previous_ && warm_start_) {
     guess = previous_;
-    const int m = std::max(0, static_cast<int>(std::lround((in.t - previous_time_) / dt)));
-    shift(guess, m, *model_);
+    shift(guess, std::max(0.0, (t - previous_time_) / (spec_.horizon / spec_.intervals)), *model_);
     guess.s[0] = x0;
   } else {
     guess = initialGuess(x0, p.u_ref);
   }
-  for (int k = 0; k < N; ++k) guess.u[k] = guess.u[k].cwiseMax(p.u_min).cwiseMin(p.u_max);
+  for (int k = 0; k < p.N; ++k) guess.u[k] = guess.u[k].cwiseMax(p.u_min).cwiseMin(p.u_max);
+  return guess;
+}
+
+ControlOutput NmpcController::compute(const ControlInput& in) {
+  const auto t_start = Clock::now();
+  const int N = spec_.intervals;
+  const double dt = spec_.horizon / N;
+  const State& measured = *in.state;
+  const bool finite = measured.q.allFinite() && measured.v.allFinite();
+  const VectorXd x0 = predictionState(measured);
+  const bool first = !have_previous_;
+  if (first) attitude_ref_ = measured.q[2];
+  if (reduced_ && first) {
+    // Before the first plan the momenta come from this measurement; afterwards from the
+    // previous one (a real-time iteration prepares before the state is known).
+    const ConservedMomenta m = conservedMomenta(sys_, measured);
+    if (finite) {
+      com_ = m.com;
+      com_velocity_ = m.com_velocity;
+      angular_momentum_ = m.angular;
+      momenta_time_ = in.t;
+    }
+  }
+  if (reduced_model_) reduced_model_->setAngularMomentum(angular_momentum_);
+
+  OcpProblem p;
+  buildProblem(in.t, in, p);
+  p.x0 = x0;
+  // A non-finite measurement cannot seed the guess; the solver then refuses it.
+  OcpIterate guess = warmGuess(in.t, finite ? x0 : (have_previous_ ? previous_.s[0] : x0), p);
 
   OcpBudget budget;
   budget.max_iterations = spec_.solver.max_iterations;
   budget.max_time_ms = spec_.solver.max_time_ms;
   budget.tolerance = spec_.solver.tolerance;
-  if (!have_previous_) {
+  budget.enforce_time = spec_.solver.budget == "wall_clock";
+  if (first) {
     // The first solve starts cold, before the motion does (the system is at rest): it gets
-    // ten times the budget, as an initialisation solve would on board.
+    // ten times the iterations, as an initialisation solve would on board.
     budget.max_iterations *= 10;
     budget.max_time_ms *= 10;
   }
-  const OcpResult res = solver_->solve(p, guess, budget);
 
+  OcpResult res;
   ControlOutput out;
+  if (rti_ && !first) {
+    // Real-time iteration: preparation on the shifted plan, then feedback on the state.
+    const OcpStatus ps = rti_->prepare(p, guess);
+    out.prep_ms = msSince(t_start);
+    const auto t_feedback = Clock::now();
+    if (ps == OcpStatus::Solved) {
+      res = rti_->feedback(p, x0);
+    } else {
+      res.status = ps;
+      res.message = "preparation " + toString(ps);
+    }
+    out.feedback_ms = msSince(t_feedback);
+  } else if (rti_) {
+    // The first real-time iteration converges from the cold start (SQP on the same QP).
+    if (!solver_) solver_ = makeSqpSolver();
+    res = solver_->solve(p, guess, budget);
+  } else {
+    res = solver_->solve(p, guess, budget);
+  }
+
   out.status = controlStatus(res.status);
   out.message = res.message;
   out.iterations = res.iterations;
   out.cost = res.cost;
   const OcpIterate* plan = &res.solution;
-  if (out.status != ControlStatus::Ok) {
+  if (out.status != ControlStatus::Ok || res.solution.u.empty()) {
     // Never stop the run: apply the shifted previous plan (or the initial guess).
+    if (out.status == ControlStatus::Ok) out.status = ControlStatus::SolverFailure;
     out.message += "; applied the shifted previous plan";
     previous_ = guess;
-    previous_.has_multipliers = guess.has_multipliers;
     plan = &previous_;
   } else {
     previous_ = res.solution;
@@ -290,10 +384,22 @@ ControlOutput NmpcController::compute(const ControlInput& in) {
   previous_time_ = in.t;
   out.torque = plan->u[0];
   u_applied_ = out.torque.cwiseMax(p.u_min).cwiseMin(p.u_max);
+  if (reduced_ && finite) {
+    // The momenta for the next preparation.
+    const ConservedMomenta m = conservedMomenta(sys_, measured);
+    com_ = m.com;
+    com_velocity_ = m.com_velocity;
+    angular_momentum_ = m.angular;
+    momenta_time_ = in.t;
+  }
   out.predicted_ee.reserve(N + 1);
   for (int k = 0; k <= N; ++k) {
-    out.predicted_ee.push_back(endEffector(sys_, plan->s[k].head(nv)));
-    out.predicted_states.push_back(State{plan->s[k].head(nv), plan->s[k].tail(nv)});
+    if (reduced_) {
+      out.predicted_ee.push_back(endEffectorAboutCentreOfMass(reduced_model_->barycentric(), plan->s[k]) + com_ +
+                                 (in.t + k * dt - momenta_time_) * com_velocity_);
+    } else {
+      out.predicted_ee.push_back(endEffector(sys_, plan->s[k].head(sys_.dofs())));
+    }
   }
   return out;
 }

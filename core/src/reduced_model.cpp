@@ -258,6 +258,18 @@ State fullState(const BarycentricModel& m, const VectorXd& xr, const ConservedMo
   return x;
 }
 
+Vector2d endEffectorAboutCentreOfMass(const BarycentricModel& m, const VectorXd& xr) {
+  Vector2d p = Vector2d::Zero();
+  double phi = xr[0];
+  for (int j = 0; j <= m.joints; ++j) {
+    if (j > 0) phi += xr[j];
+    const double c = cos(phi), s = sin(phi);
+    const Vector2d& e = m.ee_offset[j];
+    p += Vector2d(c * e.x() - s * e.y(), s * e.x() + c * e.y());
+  }
+  return p;
+}
+
 VectorXd reducedDerivative(const BarycentricModel& m, const VectorXd& xr, const VectorXd& u, double L) {
   const int n = m.joints;
   detail::ReducedWork<double> w;

@@ -41,8 +41,6 @@ struct ControlOutput {
   double prep_ms = 0, feedback_ms = 0;
   /// Predicted end-effector path over the horizon (NMPC), empty otherwise.
   std::vector<Vector2d> predicted_ee;
-  /// Predicted states over the horizon (NMPC), empty otherwise.
-  std::vector<State> predicted_states;
   /// Scalars a controller wants recorded (e.g. adaptive gains), named by extraNames().
   std::vector<double> extras;
 };

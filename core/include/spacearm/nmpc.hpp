@@ -37,36 +37,52 @@ class SatelliteShootingModel : public ShootingModel {
   std::unique_ptr<Impl> impl_;
 };
 
+class ReducedShootingModel;
+
+/// The NMPC re-plans at every control instant (the scenario's control period) on a
+/// shooting grid of T/N, warm-started from the previous plan shifted by the elapsed time.
+/// controller.solver.method picks Ipopt (converged), converged SQP, or the real-time
+/// iteration (one Gauss-Newton SQP step per call, split into preparation and feedback).
 class NmpcController : public Controller {
  public:
   /// \param model the controller's model of the system; \param spec its settings.
+  /// Throws InputError for settings the model cannot serve.
   NmpcController(const SystemParams& model, const ControllerSpec& spec, bool use_feedforward = true);
   ~NmpcController() override;
   std::string name() const override { return "nmpc"; }
-  /// The receding horizon moves one shooting interval per call: the NMPC runs every T/N.
-  double period() const override { return spec_.horizon / spec_.intervals; }
   ControlOutput compute(const ControlInput& in) override;
   void reset() override;
   std::vector<std::string> extraNames() const override { return {}; }
 
   /// Warm starting from the shifted previous solution (on by default).
   void setWarmStart(bool on) { warm_start_ = on; }
-  /// The last OCP solution (states and torques over the horizon).
+  /// The last OCP solution (states and torques over the horizon), in the prediction
+  /// model's states.
   const OcpIterate& lastSolution() const { return previous_; }
+  /// The prediction model's state of a full state.
+  VectorXd predictionState(const State& x) const;
 
  private:
+  void buildProblem(double t, const ControlInput& in, OcpProblem& p);
   OcpIterate initialGuess(const VectorXd& x0, const std::vector<VectorXd>& u_ref);
+  OcpIterate warmGuess(double t, const VectorXd& x0, const OcpProblem& p);
   SystemParams sys_;
   ControllerSpec spec_;
   bool feedforward_;
   bool warm_start_ = true;
-  std::unique_ptr<SatelliteShootingModel> model_;
-  std::unique_ptr<OcpSolver> solver_;
+  bool reduced_ = true;
+  std::unique_ptr<ShootingModel> model_;
+  ReducedShootingModel* reduced_model_ = nullptr;
+  std::unique_ptr<OcpSolver> solver_;       ///< ipopt or sqp
+  std::unique_ptr<RtiSolver> rti_;          ///< rti
   OcpIterate previous_;
   bool have_previous_ = false;
   double previous_time_ = 0;
   VectorXd u_applied_;
   double attitude_ref_ = 0;
+  // The momenta the reduced prediction holds, from the last finite measurement.
+  Vector2d com_ = Vector2d::Zero(), com_velocity_ = Vector2d::Zero();
+  double angular_momentum_ = 0, momenta_time_ = 0;
 };
 
 }  // namespace spacearm

@@ -48,6 +48,8 @@ VectorXd reducedState(const State& x);
 ConservedMomenta conservedMomenta(const SystemParams& sys, const State& x);
 /// The full state of a reduced one, t seconds after the momenta were taken.
 State fullState(const BarycentricModel& m, const VectorXd& xr, const ConservedMomenta& p, double t = 0);
+/// The end effector about the centre of mass for a reduced state.
+Vector2d endEffectorAboutCentreOfMass(const BarycentricModel& m, const VectorXd& xr);
 /// ẋ_r = [ω_s, θ̇, θ̈] under the joint torques u (size n), for the angular momentum L about
 /// the centre of mass.
 VectorXd reducedDerivative(const BarycentricModel& m, const VectorXd& xr, const VectorXd& u, double L);
