@@ -24,13 +24,22 @@ QpStatus BoxQp::setHessian(const MatrixXd& H) {
   if (H.rows() != H.cols()) return QpStatus::NotConvex;
   if (!H.allFinite()) return QpStatus::NonFinite;
   H_ = H;
-  full_.compute(H_);
-  if (full_.info() != Eigen::Success) return QpStatus::NotConvex;
-  // LLT succeeds on some indefinite matrices with tiny pivots' signs lost to rounding: check
-  // the factor's diagonal is positive.
-  const auto& L = full_.matrixLLT();
-  for (int i = 0; i < L.rows(); ++i)
-    if (!(L(i, i) > 0)) return QpStatus::NotConvex;
+  // Unblocked Cholesky, column by column (the blocked one loses at these sizes): any
+  // non-positive pivot means H is not positive definite.
+  const int m = static_cast<int>(H.rows());
+  L_ = H;
+  for (int j = 0; j < m; ++j) {
+    double d = L_(j, j);
+    for (int k = 0; k < j; ++k) d -= L_(j, k) * L_(j, k);
+    if (!(d > 0)) return QpStatus::NotConvex;
+    const double ljj = std::sqrt(d);
+    L_(j, j) = ljj;
+    for (int k = 0; k < j; ++k) {
+      const double ljk = L_(j, k);
+      for (int i = j + 1; i < m; ++i) L_(i, j) -= L_(i, k) * ljk;
+    }
+    for (int i = j + 1; i < m; ++i) L_(i, j) /= ljj;
+  }
   factorised_ = true;
   active_.assign(H_.rows(), 0);
   return QpStatus::Solved;
@@ -47,7 +56,9 @@ QpStatus BoxQp::solve(const VectorXd& g, const VectorXd& lo, const VectorXd& hi,
     if (lo[i] > hi[i]) return QpStatus::Infeasible;
   }
   // The unconstrained minimiser; if it is inside the box, it is the answer.
-  x_ = full_.solve(-g);
+  x_ = -g;
+  L_.triangularView<Eigen::Lower>().solveInPlace(x_);
+  L_.triangularView<Eigen::Lower>().transpose().solveInPlace(x_);
   bool inside = true;
   for (int i = 0; i < m; ++i) {
     active_[i] = 0;

@@ -151,7 +151,7 @@ void shift(OcpIterate& it, double intervals, ShootingModel& model) {
   double fraction = intervals - whole;
   if (fraction < 1e-9) fraction = 0;
   whole = std::min(whole, N + 1);
-  VectorXd next;
+  thread_local VectorXd next;
   for (int s = 0; s < whole; ++s) {
     for (int k = 0; k < N; ++k) {
       it.s[k] = it.s[k + 1];
@@ -291,8 +291,7 @@ void NmpcController::buildProblem(double t, const ControlInput& in, OcpProblem& 
   p.u_min = -sys_.torque_limit;
 }
 
-OcpIterate NmpcController::warmGuess(double t, const VectorXd& x0, const OcpProblem& p) {
-  OcpIterate guess;
+void NmpcController::warmGuess(double t, const VectorXd& x0, const OcpProblem& p, OcpIterate& guess) {
   if (have_previous_ && warm_start_) {
     guess = previous_;
     shift(guess, std::max(0.0, (t - previous_time_) / (spec_.horizon / spec_.intervals)), *model_);
@@ -301,7 +300,6 @@ OcpIterate NmpcController::warmGuess(double t, const VectorXd& x0, const OcpProb
     guess = initialGuess(x0, p.u_ref);
   }
   for (int k = 0; k < p.N; ++k) guess.u[k] = guess.u[k].cwiseMax(p.u_min).cwiseMin(p.u_max);
-  return guess;
 }
 
 ControlOutput NmpcController::compute(const ControlInput& in) {
@@ -326,11 +324,12 @@ ControlOutput NmpcController::compute(const ControlInput& in) {
   }
   if (reduced_model_) reduced_model_->setAngularMomentum(angular_momentum_);
 
-  OcpProblem p;
+  OcpProblem& p = problem_;
   buildProblem(in.t, in, p);
   p.x0 = x0;
   // A non-finite measurement cannot seed the guess; the solver then refuses it.
-  OcpIterate guess = warmGuess(in.t, finite ? x0 : (have_previous_ ? previous_.s[0] : x0), p);
+  OcpIterate& guess = guess_;
+  warmGuess(in.t, finite ? x0 : (have_previous_ ? previous_.s[0] : x0), p, guess);
 
   OcpBudget budget;
   budget.max_iterations = spec_.solver.max_iterations;
@@ -344,7 +343,8 @@ ControlOutput NmpcController::compute(const ControlInput& in) {
     budget.max_time_ms *= 10;
   }
 
-  OcpResult res;
+  OcpResult owned;
+  const OcpResult* result = &owned;
   ControlOutput out;
   if (rti_ && !first) {
     // Real-time iteration: preparation on the shifted plan, then feedback on the state.
@@ -352,19 +352,18 @@ ControlOutput NmpcController::compute(const ControlInput& in) {
     out.prep_ms = msSince(t_start);
     const auto t_feedback = Clock::now();
     if (ps == OcpStatus::Solved) {
-      res = rti_->feedback(p, x0);
+      result = &rti_->feedback(p, x0);
     } else {
-      res.status = ps;
-      res.message = "preparation " + toString(ps);
+      owned.status = ps;
+      owned.message = "preparation " + toString(ps);
     }
     out.feedback_ms = msSince(t_feedback);
-  } else if (rti_) {
+  } else {
     // The first real-time iteration converges from the cold start (SQP on the same QP).
     if (!solver_) solver_ = makeSqpSolver();
-    res = solver_->solve(p, guess, budget);
-  } else {
-    res = solver_->solve(p, guess, budget);
+    owned = solver_->solve(p, guess, budget);
   }
+  const OcpResult& res = *result;
 
   out.status = controlStatus(res.status);
   out.message = res.message;
@@ -376,10 +375,10 @@ ControlOutput NmpcController::compute(const ControlInput& in) {
     if (out.status == ControlStatus::Ok) out.status = ControlStatus::SolverFailure;
     out.message += "; applied the shifted previous plan";
     previous_ = guess;
-    plan = &previous_;
   } else {
     previous_ = res.solution;
   }
+  plan = &previous_;
   have_previous_ = true;
   previous_time_ = in.t;
   out.torque = plan->u[0];

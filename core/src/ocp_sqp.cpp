@@ -20,12 +20,15 @@ struct RtiSolver::Impl {
   std::vector<VectorXd> rho;        ///< weighted output residual at δx0 = 0, δu = 0 (N)
   OcpIterate point;                 ///< the linearisation point
   MatrixXd T, T_next;               ///< [Φ_k | e_k | Γ_k,0 … Γ_k,k−1]: δs_k in δx0, 1, δu
-  MatrixXd M, Yk, H, G;             ///< weighted output Jacobian, its condensed image, QP data
-  VectorXd g0, y, r, g, lo, hi, du, ds, next;
-  MatrixXd Jy;
+  VectorXd M, Y;                    ///< weighted output Jacobian (nw x nx) and its image M T_k, column-major
+  MatrixXd H, G;                    ///< QP data
+  VectorXd g0, r, g, lo, hi, du, ds, next, dx0;
+  std::vector<VectorXd> ys;         ///< outputs at the nodes (N + 1, index 0 unused)
+  std::vector<MatrixXd> Jys;        ///< and their Jacobians
   std::vector<int> weighted;        ///< output rows with a non-zero weight at the node
   double control_cost = 0;          ///< the control terms' value at the linearisation point
   BoxQp qp;
+  OcpResult result;
   bool prepared = false;
   double last_step = 0;
 
@@ -37,16 +40,60 @@ struct RtiSolver::Impl {
     c.assign(N, VectorXd(nx));
     X.assign(N, MatrixXd());
     rho.assign(N, VectorXd());
+    ys.assign(N + 1, VectorXd());
+    Jys.assign(N + 1, MatrixXd());
     T.resize(nx, nx + 1 + N * nu);
     T_next.resize(nx, nx + 1 + N * nu);
+    Y.resize(ny * (nx + 1 + N * nu));
     H.resize(N * nu, N * nu);
     G.resize(N * nu, nx);
     g0.resize(N * nu);
   }
 };
 
+namespace {
+
+/// One node of the forward condensing: T_k = A_{k−1} T_{k−1} (+ gap, + B_{k−1} columns),
+/// then the node's weighted output image Y = M T_k = [X | ρ − r | Z] accumulated into
+/// H += Zᵀ Z, G += Zᵀ X, g0 += Zᵀ ρ. NX, NW fixed where known: the small products then
+/// unroll (the blocked GEMM kernels lose at these sizes).
+template <int NX, int NW>
+void condenseNode(RtiSolver::Impl& m, int k, int cols, int nw);
+
+}  // namespace
+
 RtiSolver::RtiSolver() : impl_(new Impl) {}
 RtiSolver::~RtiSolver() = default;
+
+namespace {
+
+template <int NX, int NW>
+void condenseNode(RtiSolver::Impl& m, int k, int cols, int nw) {
+  using Eigen::Dynamic;
+  using Eigen::Map;
+  using Eigen::Matrix;
+  const int nx = m.nx, nu = m.nu;
+  Map<const Matrix<double, NX, NX>> A(m.A[k - 1].data(), nx, nx);
+  Map<Matrix<double, NX, Dynamic>> T(m.T.data(), nx, m.T.cols());
+  Map<Matrix<double, NX, Dynamic>> Tn(m.T_next.data(), nx, m.T_next.cols());
+  Tn.leftCols(cols).noalias() = A.lazyProduct(T.leftCols(cols));
+  T.leftCols(cols) = Tn.leftCols(cols);
+  T.col(nx) += m.c[k - 1];
+  T.middleCols(cols, nu) = m.B[k - 1];
+  if (nw == 0) return;
+  const int ncols = cols + nu;
+  Map<const Matrix<double, NW, NX>> M(m.M.data(), nw, nx);
+  Map<Matrix<double, NW, Dynamic>> Y(m.Y.data(), nw, ncols);
+  Y.noalias() = M.lazyProduct(T.leftCols(ncols));
+  m.X[k - 1] = Y.leftCols(nx);
+  m.rho[k - 1] = Y.col(nx) + m.r;
+  const auto Z = Y.middleCols(nx + 1, k * nu);
+  m.H.topLeftCorner(k * nu, k * nu).template triangularView<Eigen::Lower>() += Z.transpose().lazyProduct(Z);
+  m.G.topRows(k * nu).noalias() += Z.transpose().lazyProduct(m.X[k - 1]);
+  m.g0.head(k * nu).noalias() += Z.transpose() * m.rho[k - 1];
+}
+
+}  // namespace
 double RtiSolver::lastStepNorm() const { return impl_->last_step; }
 
 OcpStatus RtiSolver::prepare(const OcpProblem& p, const OcpIterate& guess) {
@@ -59,12 +106,19 @@ OcpStatus RtiSolver::prepare(const OcpProblem& p, const OcpIterate& guess) {
   for (int k = 0; k <= N; ++k)
     if (!guess.s[k].allFinite() || (k < N && !guess.u[k].allFinite())) return OcpStatus::NonFinite;
 
-  // Sensitivities of every interval and the gaps (multiple shooting).
+  // Sensitivities of every interval, the gaps (multiple shooting) and the outputs of the
+  // weighted nodes (sharing the step's work where the model can).
+  auto weightedNode = [&](int k) { return p.wy[k].maxCoeff() > 0; };
   for (int k = 0; k < N; ++k) {
-    model.step(guess.s[k], guess.u[k], m.next, &m.A[k], &m.B[k]);
+    if (k > 0 && weightedNode(k)) {
+      model.stepWithOutput(guess.s[k], guess.u[k], m.next, m.A[k], m.B[k], m.ys[k], m.Jys[k]);
+    } else {
+      model.step(guess.s[k], guess.u[k], m.next, &m.A[k], &m.B[k]);
+    }
     m.c[k] = m.next - guess.s[k + 1];
     if (!m.c[k].allFinite() || !m.A[k].allFinite() || !m.B[k].allFinite()) return OcpStatus::Failed;
   }
+  if (weightedNode(N)) model.output(guess.s[N], m.ys[N], m.Jys[N]);
 
   // Condensing, forward: δs_k = Φ_k δx0 + e_k + Σ_{j<k} Γ_kj δu_j, and each node's weighted
   // output residual L_k (y_k + Jy_k δs_k − r_k) with L_k = √W_k, accumulated into
@@ -76,11 +130,6 @@ OcpStatus RtiSolver::prepare(const OcpProblem& p, const OcpIterate& guess) {
   m.g0.setZero();
   for (int k = 1; k <= N; ++k) {
     const int cols = nx + 1 + (k - 1) * nu;
-    m.T_next.leftCols(cols).noalias() = m.A[k - 1] * m.T.leftCols(cols);
-    m.T.leftCols(cols) = m.T_next.leftCols(cols);
-    m.T.col(nx) += m.c[k - 1];
-    m.T.middleCols(cols, nu) = m.B[k - 1];
-
     const VectorXd& w = p.wy[k];
     m.weighted.clear();
     for (int i = 0; i < ny; ++i)
@@ -88,30 +137,28 @@ OcpStatus RtiSolver::prepare(const OcpProblem& p, const OcpIterate& guess) {
     const int nw = static_cast<int>(m.weighted.size());
     VectorXd& rho = m.rho[k - 1];
     MatrixXd& X = m.X[k - 1];
-    if (nw == 0) {
-      X.setZero(0, nx);
+    const VectorXd& y = m.ys[k];
+    const MatrixXd& Jy = m.Jys[k];
+    if (nw > 0) {
+      if (!y.allFinite() || !Jy.allFinite()) return OcpStatus::Failed;
+      m.M.resize(nw * nx);
+      m.r.resize(nw);
+      for (int a = 0; a < nw; ++a) {
+        const int i = m.weighted[a];
+        const double l = std::sqrt(w[i]);
+        for (int j = 0; j < nx; ++j) m.M[j * nw + a] = l * Jy(i, j);
+        m.r[a] = l * (y[i] - p.y_ref[k][i]);
+      }
+      X.resize(nw, nx);
+      rho.resize(nw);
+    } else {
+      X.resize(0, nx);
       rho.resize(0);
-      continue;
     }
-    model.output(guess.s[k], m.y, m.Jy);
-    if (!m.y.allFinite() || !m.Jy.allFinite()) return OcpStatus::Failed;
-    m.M.resize(nw, nx);
-    m.r.resize(nw);
-    for (int a = 0; a < nw; ++a) {
-      const int i = m.weighted[a];
-      const double l = std::sqrt(w[i]);
-      m.M.row(a) = l * m.Jy.row(i);
-      m.r[a] = l * (m.y[i] - p.y_ref[k][i]);
-    }
-    const int ncols = nx + 1 + k * nu;
-    m.Yk.resize(nw, ncols);
-    m.Yk.noalias() = m.M * m.T.leftCols(ncols);
-    X = m.Yk.leftCols(nx);
-    rho = m.Yk.col(nx) + m.r;
-    const auto Z = m.Yk.middleCols(nx + 1, k * nu);
-    m.H.topLeftCorner(k * nu, k * nu).selfadjointView<Eigen::Lower>().rankUpdate(Z.transpose());
-    m.G.topRows(k * nu).noalias() += Z.transpose() * X;
-    m.g0.head(k * nu).noalias() += Z.transpose() * rho;
+    // Fixed-size kernels for the paper's arm (5 reduced states; 4 or 2 weighted outputs).
+    if (nx == 5 && nw == 4) condenseNode<5, 4>(m, k, cols, nw);
+    else if (nx == 5 && nw == 2) condenseNode<5, 2>(m, k, cols, nw);
+    else condenseNode<Eigen::Dynamic, Eigen::Dynamic>(m, k, cols, nw);
   }
 
   // Control terms: ½|u_k − ū_k|²_Wu and ½|u_k − u_{k−1}|²_WΔu (u_{−1} applied before).
@@ -139,9 +186,13 @@ OcpStatus RtiSolver::prepare(const OcpProblem& p, const OcpIterate& guess) {
   return OcpStatus::Solved;
 }
 
-OcpResult RtiSolver::feedback(const OcpProblem& p, const VectorXd& x0, int max_qp_iterations) {
+const OcpResult& RtiSolver::feedback(const OcpProblem& p, const VectorXd& x0, int max_qp_iterations) {
   Impl& m = *impl_;
-  OcpResult res;
+  OcpResult& res = m.result;  // reused: its vectors keep their storage between calls
+  res.status = OcpStatus::Failed;
+  res.message.clear();
+  res.cost = 0;
+  res.iterations = 0;
   if (!m.prepared) {
     res.status = OcpStatus::Failed;
     res.message = "not prepared";
@@ -153,7 +204,8 @@ OcpResult RtiSolver::feedback(const OcpProblem& p, const VectorXd& x0, int max_q
     res.message = "non-finite initial state";
     return res;
   }
-  const VectorXd dx0 = x0 - m.point.s[0];
+  m.dx0 = x0 - m.point.s[0];
+  const VectorXd& dx0 = m.dx0;
   m.g.noalias() = m.G * dx0;
   m.g += m.g0;
   m.lo.resize(N * nu);
@@ -165,7 +217,7 @@ OcpResult RtiSolver::feedback(const OcpProblem& p, const VectorXd& x0, int max_q
   m.du.setZero(N * nu);
   const QpStatus qs = m.qp.solve(m.g, m.lo, m.hi, m.du, max_qp_iterations);
   res.iterations = 1;
-  res.message = "qp " + toString(qs);
+  res.message = toString(qs);
   if (qs != QpStatus::Solved) {
     res.status = qs == QpStatus::NonFinite ? OcpStatus::NonFinite
                  : qs == QpStatus::IterationLimit ? OcpStatus::IterationLimit
@@ -220,14 +272,14 @@ class SqpSolver : public OcpSolver {
         res.message = "linearisation " + toString(ps);
         break;
       }
-      OcpResult step = rti_.feedback(p, p.x0);
+      const OcpResult& step = rti_.feedback(p, p.x0);
       ++iterations;
       if (step.status != OcpStatus::Solved) {
         res.status = step.status;
         res.message = step.message;
         break;
       }
-      current = std::move(step.solution);
+      current = step.solution;
       res.cost = step.cost;
       // Converged when the full step is below the tolerance (relative to the iterate).
       double scale = 1.0;

@@ -198,13 +198,20 @@ struct ReducedRk4 {
     for (int i = 0; i < n; ++i) dx[1 + i] = x[1 + n + i];
   }
 
+  /// The outputs at the interval's start, from its first stage (when asked for).
+  S ee_pos[2], ee_vel[2], omega0;
+
   void interval(const BarycentricModel& m, std::array<S, 2 * kMaxBodies>& x, const S* tau, double L, double h,
-                int substeps) {
+                int substeps, bool with_outputs = false) {
     const int nx = 2 * m.joints + 1;
     const double dt = h / substeps;
     for (int st = 0; st < substeps; ++st) {
       x0 = x;
       field(m, x0, tau, L, k1);
+      if (with_outputs && st == 0) {
+        omega0 = k1[0];
+        endEffectorInBaseFrame(m, omega0, w, ee_pos, ee_vel);
+      }
       for (int i = 0; i < nx; ++i) xs[i] = x0[i] + (0.5 * dt) * k1[i];
       field(m, xs, tau, L, k2);
       for (int i = 0; i < nx; ++i) xs[i] = x0[i] + (0.5 * dt) * k2[i];
@@ -291,7 +298,44 @@ class StepperBase {
   virtual void step(const BarycentricModel& m, double L, double h, int substeps, const VectorXd& x, const VectorXd& u,
                     VectorXd& next, MatrixXd* Fx, MatrixXd* Fu) = 0;
   virtual void output(const BarycentricModel& m, double L, const VectorXd& x, VectorXd& y, MatrixXd& Jy) = 0;
+  /// step() with the sensitivities and output() at x, sharing the first stage's work.
+  virtual void stepWithOutput(const BarycentricModel& m, double L, double h, int substeps, const VectorXd& x,
+                              const VectorXd& u, VectorXd& next, MatrixXd& Fx, MatrixXd& Fu, VectorXd& y,
+                              MatrixXd& Jy) = 0;
 };
+
+/// The outputs' rows other than r_ee, v_ee and ω_s: Θ_s, θ̇, θ (exact, linear).
+inline void linearOutputs(int n, const VectorXd& x, VectorXd& y, MatrixXd& Jy) {
+  y[4] = x[0];
+  Jy(4, 0) = 1.0;
+  for (int i = 0; i < n; ++i) {
+    y[6 + i] = x[1 + n + i];
+    Jy(6 + i, 1 + n + i) = 1.0;
+    y[6 + n + i] = x[1 + i];
+    Jy(6 + n + i, 1 + i) = 1.0;
+  }
+}
+
+/// Writes r_ee, v_ee (rotated by Θ_s) and ω_s with their derivatives in directions
+/// base … base + K − 1 of (θ, θ̇) (directions beyond 2n are ignored).
+template <typename D>
+void curvedOutputs(int n, double th, const D* pos, const D* vel, const D& omega, int base, int K, VectorXd& y,
+                   MatrixXd& Jy) {
+  const double c0 = cos(th), s0 = sin(th);
+  // Rotate by Θ_s; ∂/∂Θ_s of a rotated vector is k × it.
+  const D px = c0 * pos[0] - s0 * pos[1], py = s0 * pos[0] + c0 * pos[1];
+  const D vx = c0 * vel[0] - s0 * vel[1], vy = s0 * vel[0] + c0 * vel[1];
+  const D* rows[5] = {&px, &py, &vx, &vy, &omega};
+  for (int r = 0; r < 5; ++r) {
+    const int row = r < 4 ? r : 5;
+    y[row] = rows[r]->val;
+    for (int d = 0; d < K && base + d < 2 * n; ++d) Jy(row, 1 + base + d) = rows[r]->der[d];
+  }
+  Jy(0, 0) = -py.val;
+  Jy(1, 0) = px.val;
+  Jy(2, 0) = -vy.val;
+  Jy(3, 0) = vx.val;
+}
 
 template <int K>
 class Stepper final : public StepperBase {
@@ -300,49 +344,18 @@ class Stepper final : public StepperBase {
 
   void step(const BarycentricModel& m, double L, double h, int substeps, const VectorXd& x, const VectorXd& u,
             VectorXd& next, MatrixXd* Fx, MatrixXd* Fu) override {
-    const int n = m.joints, nx = 2 * n + 1, ndir = 3 * n;
-    if (!Fx && !Fu) {
-      for (int i = 0; i < nx; ++i) plain_.x0[i] = x[i];
-      std::array<double, detail::kMaxBodies> tau;
-      for (int i = 0; i < n; ++i) tau[i] = u[i];
-      std::array<double, 2 * detail::kMaxBodies> xv;
-      for (int i = 0; i < nx; ++i) xv[i] = x[i];
-      plain_.interval(m, xv, tau.data(), L, h, substeps);
-      for (int i = 0; i < nx; ++i) next[i] = xv[i];
-      return;
-    }
-    if (Fx) {
-      Fx->setZero();
-      (*Fx)(0, 0) = 1.0;  // Θ_s enters nothing but itself
-    }
-    for (int base = 0; base < ndir; base += K) {
-      // Directions: θ_i → i, θ̇_i → n + i, u_i → 2n + i (Θ_s has none).
-      for (int i = 0; i < nx; ++i) xd_[i] = D(x[i]);
-      for (int i = 0; i < n; ++i) ud_[i] = D(u[i]);
-      for (int d = 0; d < K && base + d < ndir; ++d) {
-        const int dir = base + d;
-        if (dir < 2 * n) xd_[1 + dir].der[d] = 1.0;
-        else ud_[dir - 2 * n].der[d] = 1.0;
-      }
-      dual_.interval(m, xd_, ud_.data(), L, h, substeps);
-      for (int r = 0; r < nx; ++r) {
-        next[r] = xd_[r].val;
-        for (int d = 0; d < K && base + d < ndir; ++d) {
-          const int dir = base + d;
-          if (dir < 2 * n) {
-            if (Fx) (*Fx)(r, 1 + dir) = xd_[r].der[d];
-          } else if (Fu) {
-            (*Fu)(r, dir - 2 * n) = xd_[r].der[d];
-          }
-        }
-      }
-    }
+    run(m, L, h, substeps, x, u, next, Fx, Fu, nullptr, nullptr);
+  }
+
+  void stepWithOutput(const BarycentricModel& m, double L, double h, int substeps, const VectorXd& x,
+                      const VectorXd& u, VectorXd& next, MatrixXd& Fx, MatrixXd& Fu, VectorXd& y,
+                      MatrixXd& Jy) override {
+    run(m, L, h, substeps, x, u, next, &Fx, &Fu, &y, &Jy);
   }
 
   void output(const BarycentricModel& m, double L, const VectorXd& x, VectorXd& y, MatrixXd& Jy) override {
     const int n = m.joints, nstate = 2 * n;  // directions θ, θ̇
     Jy.setZero();
-    const double th = x[0], c0 = cos(th), s0 = sin(th);
     for (int base = 0; base < nstate; base += K) {
       std::array<D, detail::kMaxBodies> theta, dtheta;
       for (int i = 0; i < n; ++i) {
@@ -360,30 +373,55 @@ class Stepper final : public StepperBase {
       const D omega = detail::baseRate(m, dtheta, L, w);
       D pos[2], vel[2];
       detail::endEffectorInBaseFrame(m, omega, w, pos, vel);
-      // Rotate by Θ_s; ∂/∂Θ_s of a rotated vector is k × it.
-      const D px = c0 * pos[0] - s0 * pos[1], py = s0 * pos[0] + c0 * pos[1];
-      const D vx = c0 * vel[0] - s0 * vel[1], vy = s0 * vel[0] + c0 * vel[1];
-      const D* rows[5] = {&px, &py, &vx, &vy, &omega};
-      for (int r = 0; r < 5; ++r) {
-        y[r < 4 ? r : 5] = rows[r]->val;
-        for (int d = 0; d < K && base + d < nstate; ++d) Jy(r < 4 ? r : 5, 1 + base + d) = rows[r]->der[d];
-      }
-      Jy(0, 0) = -py.val;
-      Jy(1, 0) = px.val;
-      Jy(2, 0) = -vy.val;
-      Jy(3, 0) = vx.val;
+      curvedOutputs(n, x[0], pos, vel, omega, base, K, y, Jy);
     }
-    y[4] = th;
-    Jy(4, 0) = 1.0;
-    for (int i = 0; i < n; ++i) {
-      y[6 + i] = x[1 + n + i];
-      Jy(6 + i, 1 + n + i) = 1.0;
-      y[6 + n + i] = x[1 + i];
-      Jy(6 + n + i, 1 + i) = 1.0;
-    }
+    linearOutputs(n, x, y, Jy);
   }
 
  private:
+  void run(const BarycentricModel& m, double L, double h, int substeps, const VectorXd& x, const VectorXd& u,
+           VectorXd& next, MatrixXd* Fx, MatrixXd* Fu, VectorXd* y, MatrixXd* Jy) {
+    const int n = m.joints, nx = 2 * n + 1, ndir = 3 * n;
+    if (!Fx && !Fu) {
+      std::array<double, detail::kMaxBodies> tau;
+      for (int i = 0; i < n; ++i) tau[i] = u[i];
+      std::array<double, 2 * detail::kMaxBodies> xv;
+      for (int i = 0; i < nx; ++i) xv[i] = x[i];
+      plain_.interval(m, xv, tau.data(), L, h, substeps);
+      for (int i = 0; i < nx; ++i) next[i] = xv[i];
+      return;
+    }
+    if (Fx) {
+      Fx->setZero();
+      (*Fx)(0, 0) = 1.0;  // Θ_s enters nothing but itself
+    }
+    if (Jy) Jy->setZero();
+    for (int base = 0; base < ndir; base += K) {
+      // Directions: θ_i → i, θ̇_i → n + i, u_i → 2n + i (Θ_s has none).
+      for (int i = 0; i < nx; ++i) xd_[i] = D(x[i]);
+      for (int i = 0; i < n; ++i) ud_[i] = D(u[i]);
+      for (int d = 0; d < K && base + d < ndir; ++d) {
+        const int dir = base + d;
+        if (dir < 2 * n) xd_[1 + dir].der[d] = 1.0;
+        else ud_[dir - 2 * n].der[d] = 1.0;
+      }
+      dual_.interval(m, xd_, ud_.data(), L, h, substeps, y != nullptr);
+      if (y) curvedOutputs(n, x[0], dual_.ee_pos, dual_.ee_vel, dual_.omega0, base, K, *y, *Jy);
+      for (int r = 0; r < nx; ++r) {
+        next[r] = xd_[r].val;
+        for (int d = 0; d < K && base + d < ndir; ++d) {
+          const int dir = base + d;
+          if (dir < 2 * n) {
+            if (Fx) (*Fx)(r, 1 + dir) = xd_[r].der[d];
+          } else if (Fu) {
+            (*Fu)(r, dir - 2 * n) = xd_[r].der[d];
+          }
+        }
+      }
+    }
+    if (y) linearOutputs(n, x, *y, *Jy);
+  }
+
   detail::ReducedRk4<D> dual_;
   detail::ReducedRk4<double> plain_;
   std::array<D, 2 * detail::kMaxBodies> xd_;
@@ -428,6 +466,17 @@ void ReducedShootingModel::step(const VectorXd& x, const VectorXd& u, VectorXd& 
   if (Fx && (Fx->rows() != nx || Fx->cols() != nx)) Fx->resize(nx, nx);
   if (Fu && (Fu->rows() != nx || Fu->cols() != nu)) Fu->resize(nx, nu);
   impl_->stepper->step(impl_->model, impl_->angular, impl_->h, impl_->substeps, x, u, next, Fx, Fu);
+}
+
+void ReducedShootingModel::stepWithOutput(const VectorXd& x, const VectorXd& u, VectorXd& next, MatrixXd& Fx,
+                                          MatrixXd& Fu, VectorXd& y, MatrixXd& Jy) {
+  const int nx = this->nx(), nu = this->nu(), ny = this->ny();
+  if (next.size() != nx) next.resize(nx);
+  if (Fx.rows() != nx || Fx.cols() != nx) Fx.resize(nx, nx);
+  if (Fu.rows() != nx || Fu.cols() != nu) Fu.resize(nx, nu);
+  if (y.size() != ny) y.resize(ny);
+  if (Jy.rows() != ny || Jy.cols() != nx) Jy.resize(ny, nx);
+  impl_->stepper->stepWithOutput(impl_->model, impl_->angular, impl_->h, impl_->substeps, x, u, next, Fx, Fu, y, Jy);
 }
 
 void ReducedShootingModel::output(const VectorXd& x, VectorXd& y, MatrixXd& Jy) {

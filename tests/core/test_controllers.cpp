@@ -370,9 +370,17 @@ TEST(Ocp, ExactHessianEqualsFiniteDifferencesOfTheLagrangianGradient) {
   EXPECT_GT((gn.hess - e.hess).cwiseAbs().maxCoeff(), 1e-3);
 }
 
+TEST(Nmpc, ExactHessianNeedsTheFullPredictionModel) {
+  Scenario s = paperForTests();
+  s.controller.solver.hessian = "exact";
+  s.controller.solver.prediction = "reduced";
+  EXPECT_THROW(NmpcController(s.system, s.controller), InputError);
+}
+
 TEST(Nmpc, ExactHessianTracksTheSquareLikeGaussNewton) {
   Scenario s = paperForTests();
   s.simulation.duration = 6.0;
+  s.controller.solver.prediction = "full";  // the exact Hessian is the full model's
   Simulation gn(s);
   gn.run();
   s.controller.solver.hessian = "exact";

@@ -36,7 +36,7 @@ class BoxQp {
 
  private:
   Eigen::MatrixXd H_;
-  Eigen::LLT<Eigen::MatrixXd> full_;
+  Eigen::MatrixXd L_;  ///< Cholesky factor of H (lower triangle)
   Eigen::LLT<Eigen::MatrixXd> reduced_;
   Eigen::MatrixXd Hff_;
   Eigen::VectorXd x_, rhs_, step_, grad_;

@@ -65,7 +65,7 @@ class NmpcController : public Controller {
  private:
   void buildProblem(double t, const ControlInput& in, OcpProblem& p);
   OcpIterate initialGuess(const VectorXd& x0, const std::vector<VectorXd>& u_ref);
-  OcpIterate warmGuess(double t, const VectorXd& x0, const OcpProblem& p);
+  void warmGuess(double t, const VectorXd& x0, const OcpProblem& p, OcpIterate& guess);
   SystemParams sys_;
   ControllerSpec spec_;
   bool feedforward_;
@@ -76,6 +76,9 @@ class NmpcController : public Controller {
   std::unique_ptr<OcpSolver> solver_;       ///< ipopt or sqp
   std::unique_ptr<RtiSolver> rti_;          ///< rti
   OcpIterate previous_;
+  // Reused every call, so their vectors keep their storage.
+  OcpProblem problem_;
+  OcpIterate guess_;
   bool have_previous_ = false;
   double previous_time_ = 0;
   VectorXd u_applied_;

@@ -31,6 +31,13 @@ class ShootingModel {
   virtual void step(const VectorXd& x, const VectorXd& u, VectorXd& next, MatrixXd* Fx, MatrixXd* Fu) = 0;
   /// y = h(x) and its Jacobian Jy (ny x nx).
   virtual void output(const VectorXd& x, VectorXd& y, MatrixXd& Jy) = 0;
+  /// step() with both Jacobians and output() at the same x; models whose outputs fall out
+  /// of the step's first stage override it to share the work.
+  virtual void stepWithOutput(const VectorXd& x, const VectorXd& u, VectorXd& next, MatrixXd& Fx, MatrixXd& Fu,
+                              VectorXd& y, MatrixXd& Jy) {
+    step(x, u, next, &Fx, &Fu);
+    output(x, y, Jy);
+  }
 };
 
 struct OcpProblem {
@@ -114,12 +121,14 @@ class RtiSolver {
   /// \param x0 the measured state (nx). The result's solution is the new iterate; its
   /// cost is the Gauss-Newton model's value there. Never returns a non-finite iterate as
   /// a success.
-  OcpResult feedback(const OcpProblem& problem, const VectorXd& x0, int max_qp_iterations = 200);
+  /// The result lives in the solver until the next feedback.
+  const OcpResult& feedback(const OcpProblem& problem, const VectorXd& x0, int max_qp_iterations = 200);
   /// Largest |step| of the last feedback, over states and controls.
   double lastStepNorm() const;
 
- private:
   struct Impl;
+
+ private:
   std::unique_ptr<Impl> impl_;
 };
 

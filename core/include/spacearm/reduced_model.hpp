@@ -68,6 +68,8 @@ class ReducedShootingModel : public ShootingModel {
   int ny() const override;
   void step(const VectorXd& x, const VectorXd& u, VectorXd& next, MatrixXd* Fx, MatrixXd* Fu) override;
   void output(const VectorXd& x, VectorXd& y, MatrixXd& Jy) override;
+  void stepWithOutput(const VectorXd& x, const VectorXd& u, VectorXd& next, MatrixXd& Fx, MatrixXd& Fu, VectorXd& y,
+                      MatrixXd& Jy) override;
   /// The angular momentum about the centre of mass the prediction holds.
   void setAngularMomentum(double L);
   const BarycentricModel& barycentric() const;
