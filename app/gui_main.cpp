@@ -67,12 +67,16 @@ int main(int argc, char** argv) {
                                QStringLiteral("FILE"));
   QCommandLineOption size_opt(QStringLiteral("window-size"), QStringLiteral("Window size WxH."), QStringLiteral("WxH"));
   QCommandLineOption zoom_opt(QStringLiteral("zoom-reference"), QStringLiteral("Designer: zoom onto the reference."));
+  QCommandLineOption show_param_opt(QStringLiteral("show-parameter"),
+                                    QStringLiteral("Scroll the parameter editor to this key path."),
+                                    QStringLiteral("KEY"));
   zoom_opt.setFlags(QCommandLineOption::HiddenFromHelp);
+  show_param_opt.setFlags(QCommandLineOption::HiddenFromHelp);
   pause_at_opt.setFlags(QCommandLineOption::HiddenFromHelp);
   ready_opt.setFlags(QCommandLineOption::HiddenFromHelp);
   size_opt.setFlags(QCommandLineOption::HiddenFromHelp);
   cli.addOptions({run_opt, compare_opt, against_opt, set_opt, designer_opt, speed_opt, settings_opt, pause_at_opt,
-                  ready_opt, size_opt, zoom_opt});
+                  ready_opt, size_opt, zoom_opt, show_param_opt});
   cli.process(app);
 
   std::unique_ptr<QSettings> settings;
@@ -102,6 +106,14 @@ int main(int argc, char** argv) {
     if (wh.size() == 2) window.resize(wh[0].toInt(), wh[1].toInt());
   }
   window.show();
+  if (cli.isSet(show_param_opt)) {
+    // Once the docks have their size, so the field lands where it can be seen.
+    const QString key = cli.value(show_param_opt);
+    QTimer::singleShot(200, &window, [&window, key] {
+      if (!window.editor()->showField(key))
+        std::fprintf(stderr, "spacearm: --show-parameter: no field %s\n", key.toLocal8Bit().constData());
+    });
+  }
 
   const QString ready = cli.value(ready_opt);
   if (cli.isSet(pause_at_opt)) {

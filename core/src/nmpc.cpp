@@ -295,7 +295,9 @@ void NmpcController::warmGuess(double t, const VectorXd& x0, const OcpProblem& p
   if (have_previous_ && warm_start_) {
     guess = previous_;
     shift(guess, std::max(0.0, (t - previous_time_) / (spec_.horizon / spec_.intervals)), *model_);
-    guess.s[0] = x0;
+    // The real-time iteration prepares on the predicted initial state and embeds the
+    // measured one in its feedback; the converged solvers start from the measurement.
+    if (!rti_) guess.s[0] = x0;
   } else {
     guess = initialGuess(x0, p.u_ref);
   }

@@ -22,7 +22,7 @@ struct RtiSolver::Impl {
   MatrixXd T, T_next;               ///< [Φ_k | e_k | Γ_k,0 … Γ_k,k−1]: δs_k in δx0, 1, δu
   VectorXd M, Y;                    ///< weighted output Jacobian (nw x nx) and its image M T_k, column-major
   MatrixXd H, G;                    ///< QP data
-  VectorXd g0, r, g, lo, hi, du, ds, next, dx0;
+  VectorXd g0, r, g, lo, hi, du, ds, next, dx0, Hdu;
   std::vector<VectorXd> ys;         ///< outputs at the nodes (N + 1, index 0 unused)
   std::vector<MatrixXd> Jys;        ///< and their Jacobians
   std::vector<int> weighted;        ///< output rows with a non-zero weight at the node
@@ -164,18 +164,18 @@ OcpStatus RtiSolver::prepare(const OcpProblem& p, const OcpIterate& guess) {
   // Control terms: ½|u_k − ū_k|²_Wu and ½|u_k − u_{k−1}|²_WΔu (u_{−1} applied before).
   m.control_cost = 0;
   for (int k = 0; k < N; ++k) {
-    const VectorXd eu = guess.u[k] - p.u_ref[k];
-    const VectorXd du = guess.u[k] - (k == 0 ? p.u_prev : guess.u[k - 1]);
-    m.control_cost += 0.5 * eu.dot(p.wu.cwiseProduct(eu)) + 0.5 * du.dot(p.wdu.cwiseProduct(du));
+    const VectorXd& before = k == 0 ? p.u_prev : guess.u[k - 1];
     for (int i = 0; i < nu; ++i) {
+      const double eu = guess.u[k][i] - p.u_ref[k][i], du = guess.u[k][i] - before[i];
+      m.control_cost += 0.5 * (p.wu[i] * eu * eu + p.wdu[i] * du * du);
       const int a = k * nu + i;
       m.H(a, a) += p.wu[i] + p.wdu[i];
-      m.g0[a] += p.wu[i] * eu[i] + p.wdu[i] * du[i];
+      m.g0[a] += p.wu[i] * eu + p.wdu[i] * du;
       if (k > 0) {
         const int b = (k - 1) * nu + i;
         m.H(b, b) += p.wdu[i];
         m.H(a, b) -= p.wdu[i];
-        m.g0[b] -= p.wdu[i] * du[i];
+        m.g0[b] -= p.wdu[i] * du;
       }
     }
   }
@@ -241,9 +241,13 @@ const OcpResult& RtiSolver::feedback(const OcpProblem& p, const VectorXd& x0, in
   }
   m.last_step = step;
   // The Gauss-Newton model's cost at the new iterate.
-  double cost = m.control_cost + m.g.dot(m.du) + 0.5 * m.du.dot(m.H * m.du);
+  m.Hdu.noalias() = m.H * m.du;
+  double cost = m.control_cost + m.g.dot(m.du) + 0.5 * m.du.dot(m.Hdu);
   for (int k = 0; k < N; ++k)
-    if (m.rho[k].size()) cost += 0.5 * (m.rho[k] + m.X[k] * dx0).squaredNorm();
+    for (int a = 0; a < m.rho[k].size(); ++a) {
+      const double e = m.rho[k][a] + m.X[k].row(a).dot(dx0);
+      cost += 0.5 * e * e;
+    }
   res.cost = cost;
   for (int k = 0; k <= N; ++k)
     if (!it.s[k].allFinite() || (k < N && !it.u[k].allFinite())) {

@@ -49,7 +49,9 @@ TEST(ReducedModel, MomentaAndStateRoundTrip) {
       EXPECT_LT((back.v - x.v).cwiseAbs().maxCoeff(), 1e-12) << label;
       // The kinetic energy splits into the centre of mass's and ½ φ̇ᵀ D φ̇ (checked through ω_s
       // above); the angular momentum about the centre of mass is the full one minus c × p.
-      if (!with_momentum) EXPECT_NEAR(p.angular, 0.0, 1e-12) << label;
+      if (!with_momentum) {
+        EXPECT_NEAR(p.angular, 0.0, 1e-12) << label;
+      }
     }
 }
 
@@ -106,7 +108,9 @@ TEST(ReducedModel, TrajectoriesEqualTheFullModel) {
       const double coarse = trajectoryGap(sys, with_momentum, 2e-3), fine = trajectoryGap(sys, with_momentum, 1e-3);
       const std::string what = label + (with_momentum ? " with momentum" : " at zero momentum");
       EXPECT_LT(fine, 1e-10) << what;
-      if (coarse > 1e-12) EXPECT_GT(coarse / fine, 10.0) << what << ": " << coarse << " vs " << fine;
+      if (coarse > 1e-12) {
+        EXPECT_GT(coarse / fine, 10.0) << what << ": " << coarse << " vs " << fine;
+      }
     }
 }
 

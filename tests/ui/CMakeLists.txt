@@ -8,6 +8,7 @@ set(SPACEARM_UI_TESTS
   tst_designer
   tst_overlay_files
   tst_responsiveness
+  tst_live_tuning
 )
 foreach(name ${SPACEARM_UI_TESTS})
   add_executable(${name} ${name}.cpp ui_test_support.hpp)

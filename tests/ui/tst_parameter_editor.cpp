@@ -2,6 +2,9 @@
 // and the scenario stays valid.
 #include <QAction>
 #include <QComboBox>
+#include <QJsonArray>
+#include <QJsonDocument>
+#include <QJsonObject>
 #include <QLabel>
 #include <QLineEdit>
 #include <QUndoStack>
@@ -11,6 +14,58 @@
 
 using namespace spacearm;
 using namespace spacearm::ui;
+
+namespace {
+
+/// The leaf key paths under `prefix` of a scenario's JSON, arrays by index.
+void leafKeys(const QJsonValue& v, const QString& prefix, QStringList& out) {
+  if (v.isObject()) {
+    const QJsonObject o = v.toObject();
+    for (auto it = o.begin(); it != o.end(); ++it) leafKeys(it.value(), prefix + QLatin1Char('.') + it.key(), out);
+  } else if (v.isArray()) {
+    const QJsonArray a = v.toArray();
+    for (int i = 0; i < a.size(); ++i) leafKeys(a[i], prefix + QLatin1Char('.') + QString::number(i), out);
+  } else {
+    out << prefix;
+  }
+}
+
+QStringList scenarioKeys(const Scenario& s, const QString& section) {
+  const QJsonObject root = QJsonDocument::fromJson(QByteArray::fromStdString(scenarioToJson(s))).object();
+  QStringList keys;
+  leafKeys(root.value(section), section, keys);
+  return keys;
+}
+
+/// The editor names a 2-vector's elements x and y; every other array by index.
+bool editorHasKey(const QStringList& editor_keys, const QString& key) {
+  if (editor_keys.contains(key)) return true;
+  for (const auto& [index, axis] : {std::pair{".0", ".x"}, std::pair{".1", ".y"}}) {
+    const QString suffix = QLatin1String(index);
+    if (key.endsWith(suffix) && editor_keys.contains(key.chopped(suffix.size()) + QLatin1String(axis))) return true;
+  }
+  return false;
+}
+
+/// Picks a value in a choice field as the user does: the combo box's entry, then activated.
+bool pick(ParameterEditor* e, const QString& key, const QString& value) {
+  auto* combo = qobject_cast<QComboBox*>(e->field(key));
+  if (!combo) return false;
+  const int i = combo->findData(value);
+  if (i < 0) return false;
+  combo->setCurrentIndex(i);
+  Q_EMIT combo->activated(i);
+  return true;
+}
+
+QStringList choiceValues(ParameterEditor* e, const QString& key) {
+  QStringList values;
+  if (auto* combo = qobject_cast<QComboBox*>(e->field(key)))
+    for (int i = 0; i < combo->count(); ++i) values << combo->itemData(i).toString();
+  return values;
+}
+
+}  // namespace
 
 class TestParameterEditor : public QObject {
   Q_OBJECT
@@ -146,6 +201,175 @@ class TestParameterEditor : public QObject {
     QCOMPARE(f.doc().scenario().plant->satellite.mass, 14.0);
     QCOMPARE(f.doc().scenario().system.satellite.mass, 12.9);
     QVERIFY(!e->commit(QStringLiteral("plant.links.0.mass"), QStringLiteral("0")));
+  }
+
+  void solverChoicesReachTheScenario() {
+    test::Fixture f(true);
+    QVERIFY(f.w().openFile(test::paperPath()));
+    ParameterEditor* e = f.w().editor();
+    QCOMPARE(choiceValues(e, QStringLiteral("controller.solver.method")),
+             QStringList({QStringLiteral("ipopt"), QStringLiteral("rti"), QStringLiteral("sqp")}));
+    QCOMPARE(choiceValues(e, QStringLiteral("controller.solver.budget")),
+             QStringList({QStringLiteral("iterations"), QStringLiteral("wall_clock")}));
+    QCOMPARE(choiceValues(e, QStringLiteral("controller.solver.prediction")),
+             QStringList({QStringLiteral("reduced"), QStringLiteral("full")}));
+    auto solver = [&f]() -> const NmpcSolverSpec& { return f.doc().scenario().controller.solver; };
+    for (const char* method : {"rti", "sqp", "ipopt"}) {
+      QVERIFY2(pick(e, QStringLiteral("controller.solver.method"), QLatin1String(method)), method);
+      QCOMPARE(solver().method, std::string(method));
+      QVERIFY2(QString::fromStdString(scenarioToJson(f.doc().scenario()))
+                   .contains(QStringLiteral("\"method\": \"%1\"").arg(QLatin1String(method))),
+               method);
+    }
+    QVERIFY(pick(e, QStringLiteral("controller.solver.budget"), QStringLiteral("wall_clock")));
+    QCOMPARE(solver().budget, std::string("wall_clock"));
+    QVERIFY(pick(e, QStringLiteral("controller.solver.budget"), QStringLiteral("iterations")));
+    QCOMPARE(solver().budget, std::string("iterations"));
+    QVERIFY(pick(e, QStringLiteral("controller.solver.prediction"), QStringLiteral("full")));
+    QCOMPARE(solver().prediction, std::string("full"));
+    QVERIFY(pick(e, QStringLiteral("controller.solver.prediction"), QStringLiteral("reduced")));
+    QCOMPARE(solver().prediction, std::string("reduced"));
+    QVERIFY(!e->commit(QStringLiteral("controller.solver.method"), QStringLiteral("newton")));
+    QVERIFY2(e->message().contains(QStringLiteral("ipopt, rti, sqp")), qPrintable(e->message()));
+    // Each pick is one undoable step.
+    f.doc().undoStack()->undo();
+    QCOMPARE(solver().prediction, std::string("full"));
+  }
+
+  void solverCombinationsAreCheckedByTheCore() {
+    test::Fixture f(true);
+    QVERIFY(f.w().openFile(test::paperPath()));
+    ParameterEditor* e = f.w().editor();
+    // The exact Hessian needs the full prediction model: the core says so, the combo stays.
+    QCOMPARE(f.doc().scenario().controller.solver.prediction, std::string("reduced"));
+    QSignalSpy refused(e, &ParameterEditor::refused);
+    QVERIFY(pick(e, QStringLiteral("controller.solver.hessian"), QStringLiteral("exact")));
+    QCOMPARE(refused.count(), 1);
+    QCOMPARE(f.doc().scenario().controller.solver.hessian, std::string("gauss_newton"));
+    QVERIFY2(e->message().contains(QStringLiteral("prediction")) && e->message().contains(QStringLiteral("full")),
+             qPrintable(e->message()));
+    auto* hessian = qobject_cast<QComboBox*>(e->field(QStringLiteral("controller.solver.hessian")));
+    QCOMPARE(hessian->currentData().toString(), QStringLiteral("gauss_newton"));
+    QVERIFY(e->commit(QStringLiteral("controller.solver.prediction"), QStringLiteral("full")));
+    QVERIFY(e->commit(QStringLiteral("controller.solver.hessian"), QStringLiteral("exact")));
+    QCOMPARE(f.doc().scenario().controller.solver.hessian, std::string("exact"));
+    // A wall-clock budget must fit in the control period (50 ms).
+    QVERIFY(e->commit(QStringLiteral("controller.solver.budget"), QStringLiteral("wall_clock")));
+    QVERIFY(!e->commit(QStringLiteral("controller.solver.max_time_ms"), QStringLiteral("80")));
+    QVERIFY2(e->message().contains(QStringLiteral("control period")), qPrintable(e->message()));
+    QCOMPARE(f.doc().scenario().controller.solver.max_time_ms, 40.0);
+    // NMPC refuses a control period longer than its shooting interval T/N = 0.05 s.
+    QVERIFY(!e->commit(QStringLiteral("simulation.control_period"), QStringLiteral("0.1")));
+    QVERIFY2(e->message().contains(QStringLiteral("shooting interval")), qPrintable(e->message()));
+    QCOMPARE(f.doc().scenario().simulation.control_period, 0.05);
+    qInfo("refused: %s", qPrintable(e->message()));
+  }
+
+  void delayChoicesReachTheScenario() {
+    test::Fixture f(true);
+    QVERIFY(f.w().openFile(test::paperPath()));
+    ParameterEditor* e = f.w().editor();
+    auto sim = [&f]() -> const SimulationSpec& { return f.doc().scenario().simulation; };
+    QCOMPARE(choiceValues(e, QStringLiteral("simulation.delay")),
+             QStringList({QStringLiteral("none"), QStringLiteral("one_period"), QStringLiteral("seconds")}));
+    auto* seconds = qobject_cast<QLineEdit*>(e->field(QStringLiteral("simulation.delay_seconds")));
+    QVERIFY(seconds);
+    QCOMPARE(sim().delay, std::string("none"));
+
+    QVERIFY(pick(e, QStringLiteral("simulation.delay"), QStringLiteral("one_period")));
+    QCOMPARE(sim().delay, std::string("one_period"));
+    QVERIFY(QString::fromStdString(scenarioToJson(f.doc().scenario()))
+                .contains(QStringLiteral("\"delay\": \"one_period\"")));
+
+    // A fixed delay starts at one control period and is edited in seconds.
+    QVERIFY(pick(e, QStringLiteral("simulation.delay"), QStringLiteral("seconds")));
+    QCOMPARE(sim().delay, std::string("seconds"));
+    QCOMPARE(sim().delay_seconds, 0.05);
+    QCOMPARE(seconds->text(), QStringLiteral("0.05"));
+    type(seconds, QStringLiteral("0.02"));
+    QCOMPARE(sim().delay_seconds, 0.02);
+    QVERIFY(QString::fromStdString(scenarioToJson(f.doc().scenario())).contains(QStringLiteral("\"delay\": 0.02")));
+    // Off the plant step: refused with the core's reason.
+    type(seconds, QStringLiteral("0.0015"));
+    QCOMPARE(sim().delay_seconds, 0.02);
+    QVERIFY2(e->message().contains(QStringLiteral("multiple of simulation.step")), qPrintable(e->message()));
+    QVERIFY(seconds->property("invalid").toBool());
+    // Zero seconds is no delay, as in the file.
+    type(seconds, QStringLiteral("0"));
+    QCOMPARE(sim().delay, std::string("none"));
+    auto* delay = qobject_cast<QComboBox*>(e->field(QStringLiteral("simulation.delay")));
+    QCOMPARE(delay->currentData().toString(), QStringLiteral("none"));
+    // Typing seconds while the choice is none selects a fixed delay.
+    type(seconds, QStringLiteral("0.1"));
+    QCOMPARE(sim().delay, std::string("seconds"));
+    QCOMPARE(delay->currentData().toString(), QStringLiteral("seconds"));
+    QVERIFY(pick(e, QStringLiteral("simulation.delay"), QStringLiteral("none")));
+    QCOMPARE(sim().delay_seconds, 0.0);
+    QCOMPARE(seconds->text(), QStringLiteral("0"));
+  }
+
+  void msacPeriodReachesTheScenario() {
+    test::Fixture f;
+    QVERIFY(f.w().openFile(test::paperPath()));
+    ParameterEditor* e = f.w().editor();
+    auto* period = qobject_cast<QLineEdit*>(e->field(QStringLiteral("controller.gains.period")));
+    QVERIFY(period);
+    QCOMPARE(period->text(), QStringLiteral("0.002"));
+    QVERIFY(e->commit(QStringLiteral("controller.type"), QStringLiteral("msac")));
+    QVERIFY(e->commit(QStringLiteral("controller.gains.period"), QStringLiteral("0.005")));
+    QCOMPARE(f.doc().scenario().controller.gains.period, 0.005);
+    QVERIFY(!e->commit(QStringLiteral("controller.gains.period"), QStringLiteral("0")));
+    QVERIFY2(e->message().contains(QStringLiteral("MSAC period must be greater than 0")), qPrintable(e->message()));
+  }
+
+  void everyScenarioKeyHasAField() {
+    // Every key the scenario file holds for NMPC, MSAC and the simulation can be edited in
+    // the studio.
+    test::Fixture f;
+    const QStringList editor_keys = f.w().editor()->keys();
+    Scenario nmpc = paperScenario();
+    nmpc.controller.type = "nmpc";
+    Scenario msac = paperScenario();
+    msac.controller.type = "msac";
+    QStringList keys = scenarioKeys(nmpc, QStringLiteral("controller")) +
+                       scenarioKeys(msac, QStringLiteral("controller")) +
+                       scenarioKeys(nmpc, QStringLiteral("simulation"));
+    keys.removeDuplicates();
+    QVERIFY(keys.contains(QStringLiteral("controller.solver.method")));
+    QVERIFY(keys.contains(QStringLiteral("controller.gains.period")));
+    QVERIFY(keys.contains(QStringLiteral("simulation.delay")));
+    QStringList missing;
+    for (const QString& k : keys)
+      if (!editorHasKey(editor_keys, k)) missing << k;
+    QVERIFY2(missing.isEmpty(),
+             qPrintable(QStringLiteral("no editor field for ") + missing.join(QStringLiteral(", "))));
+    // And every field of these sections stands for a key of the file.
+    for (const QString& k : editor_keys) {
+      if (!k.startsWith(QLatin1String("controller.")) && !k.startsWith(QLatin1String("simulation."))) continue;
+      if (k == QLatin1String("simulation.delay_seconds")) continue;  // the number of simulation.delay
+      bool found = false;
+      for (const QString& file_key : keys) found = found || editorHasKey({k}, file_key);
+      QVERIFY2(found, qPrintable(k));
+    }
+    qInfo("%lld file keys of controller and simulation, all in the editor", qint64(keys.size()));
+  }
+
+  void statusBarShowsTheSolverInForce() {
+    test::Fixture f(true);
+    QVERIFY(f.w().openFile(test::paperPath()));
+    auto* label = f.w().findChild<QLabel*>(QStringLiteral("solverLabel"));
+    QVERIFY(label);
+    QVERIFY2(label->text().contains(QStringLiteral("Ipopt")), qPrintable(label->text()));
+    QVERIFY2(label->text().contains(QStringLiteral("budget: iterations")), qPrintable(label->text()));
+    ParameterEditor* e = f.w().editor();
+    QVERIFY(e->commit(QStringLiteral("controller.solver.method"), QStringLiteral("rti")));
+    QVERIFY(e->commit(QStringLiteral("controller.solver.budget"), QStringLiteral("wall_clock")));
+    QVERIFY2(label->text().contains(QStringLiteral("RTI")), qPrintable(label->text()));
+    QVERIFY2(label->text().contains(QStringLiteral("wall clock 40 ms")), qPrintable(label->text()));
+    QVERIFY(label->isVisible());
+    // MSAC has no solver to show.
+    QVERIFY(e->commit(QStringLiteral("controller.type"), QStringLiteral("msac")));
+    QVERIFY(!label->isVisible());
   }
 
   void everyFieldShowsItsUnitAndRange() {

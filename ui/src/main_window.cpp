@@ -176,6 +176,7 @@ MainWindow::MainWindow(QSettings* settings, QWidget* parent) : QMainWindow(paren
   });
   connect(doc_, &ScenarioDocument::scenarioChanged, this, [this] {
     updateTitle();
+    updateStatus();  // the solver method and budget shown follow the edit
     if (!isRunning()) showSceneAtRest();
   });
   connect(doc_, &ScenarioDocument::modifiedChanged, this, [this] { updateTitle(); });
@@ -436,7 +437,12 @@ void MainWindow::buildStatusBar() {
   state_label_->setMinimumWidth(170);
   time_label_ = new QLabel(this);
   time_label_->setMinimumWidth(150);
+  solver_label_ = new QLabel(this);
+  solver_label_->setObjectName(QStringLiteral("solverLabel"));
+  solver_label_->setToolTip(tr("NMPC's solver method and the budget that bounds each call"));
+  solver_label_->setStyleSheet(QStringLiteral("color: #8a94a6;"));
   ctrl_label_ = new QLabel(this);
+  ctrl_label_->setObjectName(QStringLiteral("controllerStatus"));
   ctrl_label_->setMinimumWidth(150);
   stall_label_ = new QLabel(this);
   stall_label_->setToolTip(tr("Longest the window went without processing events during the run"));
@@ -449,6 +455,7 @@ void MainWindow::buildStatusBar() {
   progress_->setFormat(QStringLiteral("%p%"));
   statusBar()->addPermanentWidget(state_label_);
   statusBar()->addPermanentWidget(time_label_);
+  statusBar()->addPermanentWidget(solver_label_);
   statusBar()->addPermanentWidget(ctrl_label_);
   statusBar()->addPermanentWidget(stall_label_);
   statusBar()->addPermanentWidget(progress_);
@@ -659,6 +666,7 @@ void MainWindow::prepareLane(int lane, const Scenario& s, const QString& label) 
   if (lane == 0) {
     not_ok_ = 0;
     last_iterations_ = 0;
+    last_prep_ms_ = last_feedback_ms_ = 0;
   }
   metrics_->beginRun(lane, label, theme::run(lane), s.simulation.control_period);
   last_t_[lane] = 0;
@@ -753,6 +761,8 @@ void MainWindow::onSamples(int lane, const SampleBatch& batch) {
     scene_->setConfiguration(last.x.q, last.t);
     scene_->setPredicted(last.predicted_ee);
     last_ctrl_ms_ = last.ctrl_ms;
+    last_prep_ms_ = last.prep_ms;
+    last_feedback_ms_ = last.feedback_ms;
     last_iterations_ = last.iterations;
     last_status_ = QString::fromStdString(toString(last.status));
     for (const Sample& smp : batch.samples)
@@ -833,8 +843,14 @@ void MainWindow::updateStatus() {
   const double duration = a->scenario().simulation.duration;
   if (a->isActive() || a->doneSteps() > 0)
     time_label_->setText(tr("t = %1 / %2 s").arg(last_t_[0], 0, 'f', 2).arg(duration, 0, 'f', 1));
+  // The solver of the run on screen while it runs, else the one the next run will use.
+  const QString solver = solverSummary(a->isActive() ? a->scenario() : doc_->scenario());
+  solver_label_->setText(solver);
+  solver_label_->setVisible(!solver.isEmpty());
   if (a->doneSteps() > 0) {
     QString c = tr("ctrl %1 ms").arg(last_ctrl_ms_, 0, 'g', 3);
+    if (last_prep_ms_ > 0 || last_feedback_ms_ > 0)
+      c += tr(" (prep %1 + feedback %2)").arg(last_prep_ms_, 0, 'g', 3).arg(last_feedback_ms_, 0, 'g', 3);
     if (last_iterations_ > 0) c += tr(" \u00b7 %1 it").arg(last_iterations_);
     c += tr(" \u00b7 %1").arg(last_status_);
     if (not_ok_ > 0) c += tr(" (%1 not ok)").arg(not_ok_);

@@ -7,6 +7,7 @@
 #include <QStyle>
 #include <QTreeWidget>
 #include <QVBoxLayout>
+#include <algorithm>
 #include <cmath>
 #include <spacearm/ui/parameter_editor.hpp>
 #include <spacearm/ui/scenario_document.hpp>
@@ -224,6 +225,27 @@ std::vector<ParamSpec> ParameterEditor::specs(const Scenario& s, Sections sectio
     w("torques", tr("Weight torques"), &NmpcWeights::torques);
     w("torque_increments", tr("Weight torque increments"), &NmpcWeights::torque_increments);
     w("terminal", tr("Terminal weight factor"), &NmpcWeights::terminal);
+    out.push_back(choice(
+        "controller.solver.method", gn, tr("Solver method"), {"ipopt", "rti", "sqp"},
+        {tr("Ipopt"), tr("RTI"), tr("SQP")},
+        [](const Scenario& sc) { return qs(sc.controller.solver.method); },
+        [](Scenario& sc, const QString& v) { sc.controller.solver.method = v.toStdString(); },
+        tr("Ipopt: interior point, each call to convergence; RTI: real-time iteration, one Gauss\u2013Newton SQP "
+           "iteration per call, split into a preparation before the state is measured and a feedback once it is; "
+           "SQP: the same QP iterated to convergence")));
+    out.push_back(choice(
+        "controller.solver.budget", gn, tr("Solver budget"), {"iterations", "wall_clock"},
+        {tr("Iterations"), tr("Wall clock")}, [](const Scenario& sc) { return qs(sc.controller.solver.budget); },
+        [](Scenario& sc, const QString& v) { sc.controller.solver.budget = v.toStdString(); },
+        tr("Iterations: the iteration limit bounds a call and the time is only measured, so a run does not "
+           "depend on the machine; wall clock: the time per call is enforced (at most the control period)")));
+    out.push_back(choice(
+        "controller.solver.prediction", gn, tr("Prediction model"), {"reduced", "full"},
+        {tr("Reduced"), tr("Full")},
+        [](const Scenario& sc) { return qs(sc.controller.solver.prediction); },
+        [](Scenario& sc, const QString& v) { sc.controller.solver.prediction = v.toStdString(); },
+        tr("Reduced: base attitude, joint angles and rates with the momenta held (exact for a free-floating "
+           "system); full: all states. The exact Hessian needs the full model")));
     out.push_back(integer(
         "controller.solver.max_iterations", gn, tr("Solver iterations per call"), 1, 10000,
         [](const Scenario& sc) { return double(sc.controller.solver.max_iterations); },
@@ -231,7 +253,8 @@ std::vector<ParamSpec> ParameterEditor::specs(const Scenario& s, Sections sectio
     out.push_back(real(
         "controller.solver.max_time_ms", gn, tr("Solver time per call"), tr("ms"), 0, 1e6, true,
         [](const Scenario& sc) { return sc.controller.solver.max_time_ms; },
-        [](Scenario& sc, double v) { sc.controller.solver.max_time_ms = v; }));
+        [](Scenario& sc, double v) { sc.controller.solver.max_time_ms = v; },
+        tr("Enforced with the wall-clock budget, else only a guide")));
     out.push_back(choice(
         "controller.solver.hessian", gn, tr("Hessian"), {"gauss_newton", "exact"},
         {tr("Gauss\u2013Newton"), tr("Exact")}, [](const Scenario& sc) { return qs(sc.controller.solver.hessian); },
@@ -269,6 +292,11 @@ std::vector<ParamSpec> ParameterEditor::specs(const Scenario& s, Sections sectio
     g("gamma_dp", tr("\u0393_dP"), QString(), &MsacGains::gamma_dp, tr("Proportional adaptation of K_d"));
     g("gamma_di", tr("\u0393_dI"), QString(), &MsacGains::gamma_di, tr("Integral adaptation of K_d"));
     g("damping", tr("DLS damping"), kM, &MsacGains::damping, tr("Damped least squares near singularities"));
+    out.push_back(real(
+        "controller.gains.period", gm, tr("MSAC period"), kS, 0, 10, true,
+        [](const Scenario& sc) { return sc.controller.gains.period; },
+        [](Scenario& sc, double v) { sc.controller.gains.period = v; },
+        tr("MSAC's own update period (it runs faster than the control period)")));
 
     const QString gs = tr("Simulation");
     out.push_back(real(
@@ -282,7 +310,33 @@ std::vector<ParamSpec> ParameterEditor::specs(const Scenario& s, Sections sectio
         "simulation.control_period", gs, tr("Control period"), kS, 0, 10, true,
         [](const Scenario& sc) { return sc.simulation.control_period; },
         [](Scenario& sc, double v) { sc.simulation.control_period = v; },
-        tr("Zero-order hold between controller calls")));
+        tr("Zero-order hold between controller calls; NMPC re-plans every period")));
+    out.push_back(choice(
+        "simulation.delay", gs, tr("Actuation delay"), {"none", "one_period", "seconds"},
+        {tr("None"), tr("One period"), tr("Fixed (below)")},
+        [](const Scenario& sc) { return qs(sc.simulation.delay); },
+        [](Scenario& sc, const QString& v) {
+          sc.simulation.delay = v.toStdString();
+          if (v != QLatin1String("seconds")) {
+            sc.simulation.delay_seconds = 0.0;
+          } else if (sc.simulation.delay_seconds <= 0) {
+            // A fixed delay of zero is no delay: start from one control period, on a plant step.
+            const double step = sc.simulation.step;
+            sc.simulation.delay_seconds = std::max(1.0, std::round(sc.simulation.control_period / step)) * step;
+          }
+        },
+        tr("The torque computed at a control instant acts from that instant plus the delay; one controller "
+           "period is MSAC's own period under MSAC, else the control period")));
+    out.push_back(real(
+        "simulation.delay_seconds", gs, tr("Delay"), kS, 0, 10, false,
+        [](const Scenario& sc) { return sc.simulation.delay == "seconds" ? sc.simulation.delay_seconds : 0.0; },
+        [](Scenario& sc, double v) {
+          // As in the file: a number of seconds is a fixed delay, and zero is none.
+          sc.simulation.delay = v > 0 ? "seconds" : "none";
+          sc.simulation.delay_seconds = v > 0 ? v : 0.0;
+        },
+        tr("The fixed actuation delay (a whole multiple of the plant step); in the file, simulation.delay "
+           "as a number")));
     out.push_back(flag(
         "simulation.allow_unreachable", gs, tr("Allow unreachable reference"),
         [](const Scenario& sc) { return sc.simulation.allow_unreachable ? 1.0 : 0.0; },
@@ -486,6 +540,14 @@ QStringList ParameterEditor::keys() const {
 
 QWidget* ParameterEditor::field(const QString& key) const { return fields_.value(key, nullptr); }
 
+bool ParameterEditor::showField(const QString& key) {
+  QTreeWidgetItem* item = items_.value(key, nullptr);
+  if (!item) return false;
+  if (item->parent()) item->parent()->setExpanded(true);
+  tree_->scrollToItem(item, QAbstractItemView::PositionAtCenter);
+  return true;
+}
+
 const ParamSpec* ParameterEditor::spec(const QString& key) const {
   for (const auto& s : specs_)
     if (s.key == key) return &s;
@@ -498,6 +560,7 @@ void ParameterEditor::rebuild() {
   for (auto it = groups_.begin(); it != groups_.end(); ++it) expanded[it.key()] = it.value()->isExpanded();
   tree_->clear();
   fields_.clear();
+  items_.clear();
   groups_.clear();
   const Scenario& s = doc_->scenario();
   specs_ = specs(s, sections_);
@@ -555,6 +618,7 @@ void ParameterEditor::rebuild() {
     w->setAutoFillBackground(p.kind != Kind::Flag);
     tree_->setItemWidget(item, 1, w);
     fields_.insert(key, w);
+    items_.insert(key, item);
   }
   for (auto it = groups_.begin(); it != groups_.end(); ++it) {
     bool open = expanded.value(it.key(), true);

@@ -144,6 +144,8 @@ void PlotPanel::clearLane(int lane) {
   drop(xy_, l.ref_marker);
   drop(error_, l.error);
   drop(timing_, l.timing);
+  drop(timing_, l.prep);
+  drop(timing_, l.feedback);
   for (auto* g : l.torques) drop(torque_, g);
   l = Lane{};
   updateLegends();
@@ -212,6 +214,7 @@ void PlotPanel::appendSamples(int lane, const std::vector<Sample>& samples) {
   if (!l.path || samples.empty()) return;
   const int n = int(samples.size());
   QVector<double> t(n), e(n), ms(n), idx, x, y;
+  QVector<double> phase_t, prep_ms, feedback_ms;  // only the calls that report their phases
   idx.reserve(n);
   x.reserve(n);
   y.reserve(n);
@@ -233,6 +236,17 @@ void PlotPanel::appendSamples(int lane, const std::vector<Sample>& samples) {
     l.max_ms = std::max(l.max_ms, ms[i]);
     for (int j = 0; j < s.u.size(); ++j) l.max_u = std::max(l.max_u, std::abs(s.u(j)));
     l.min_ms = std::min(l.min_ms, ms[i]);
+    if (s.prep_ms > 0 || s.feedback_ms > 0) {
+      phase_t.push_back(s.t);
+      prep_ms.push_back(std::max(s.prep_ms, 1e-3));
+      feedback_ms.push_back(std::max(s.feedback_ms, 1e-3));
+      l.min_ms = std::min({l.min_ms, prep_ms.back(), feedback_ms.back()});
+    }
+  }
+  if (!phase_t.isEmpty()) {
+    addPhaseGraphs(lane);
+    l.prep->addData(phase_t, prep_ms, true);
+    l.feedback->addData(phase_t, feedback_ms, true);
   }
   l.path->addData(idx, x, y, true);
   l.error->addData(t, e, true);
@@ -265,6 +279,34 @@ void PlotPanel::appendSamples(int lane, const std::vector<Sample>& samples) {
   }
   updateValueRanges();
   replotAll();
+}
+
+void PlotPanel::addPhaseGraphs(int lane) {
+  Lane& l = lanes_.at(lane);
+  if (l.prep) return;
+  // The two phases of a real-time iteration, under the total: preparation (before the state
+  // is measured) and feedback (the delay the controller adds once it is).
+  const double size = lane == 0 ? 4.5 : 5.5;
+  const QColor prep = lane == 0 ? theme::warning() : theme::warning().darker(135);
+  const QColor feedback = lane == 0 ? theme::reference() : theme::reference().darker(135);
+  l.prep = timing_->addGraph();
+  l.prep->setName(tr("%1 preparation").arg(l.label));
+  l.prep->setPen(QPen(prep, 1.0));
+  l.prep->setLineStyle(QCPGraph::lsNone);
+  l.prep->setScatterStyle(QCPScatterStyle(QCPScatterStyle::ssTriangle, prep, size));
+  l.feedback = timing_->addGraph();
+  l.feedback->setName(tr("%1 feedback").arg(l.label));
+  l.feedback->setPen(QPen(feedback, 1.0));
+  l.feedback->setLineStyle(QCPGraph::lsNone);
+  l.feedback->setScatterStyle(QCPScatterStyle(QCPScatterStyle::ssCross, feedback, size));
+  l.timing->setName(tr("%1 total").arg(l.label));
+  if (lane > 0) {
+    l.prep->setLayer(QStringLiteral("under"));
+    l.feedback->setLayer(QStringLiteral("under"));
+  }
+  // Re-adding the total to its layer draws it last, over its parts.
+  l.timing->setLayer(l.timing->layer());
+  updateLegends();
 }
 
 void PlotPanel::fitPath() {
@@ -384,7 +426,8 @@ void PlotPanel::updateLegends() {
   };
   show(torque_, runs > 0);
   show(error_, runs > 1);
-  show(timing_, runs > 1);
+  const bool phases = std::any_of(lanes_.begin(), lanes_.end(), [](const Lane& l) { return l.prep != nullptr; });
+  show(timing_, runs > 1 || phases);
   for (QCustomPlot* p : {xy_, torque_, error_, timing_}) fitLegend(p);
 }
 
@@ -393,6 +436,11 @@ void PlotPanel::replotAll() {
 }
 
 int PlotPanel::pointCount(int lane) const { return lanes_.at(lane).received; }
+
+int PlotPanel::phasePointCount(int lane) const {
+  const Lane& l = lanes_.at(lane);
+  return l.prep ? l.prep->dataCount() : 0;
+}
 
 int PlotPanel::seriesCount() const {
   return int(std::count_if(lanes_.begin(), lanes_.end(), [](const Lane& l) { return l.path != nullptr; }));

@@ -154,6 +154,7 @@ class MainWindow : public QMainWindow {
   QLabel* banner_ = nullptr;
   QLabel* state_label_ = nullptr;
   QLabel* time_label_ = nullptr;
+  QLabel* solver_label_ = nullptr;  ///< NMPC's method and budget in force
   QLabel* ctrl_label_ = nullptr;
   QLabel* stall_label_ = nullptr;
   QProgressBar* progress_ = nullptr;
@@ -171,6 +172,7 @@ class MainWindow : public QMainWindow {
   bool report_busy_ = false;
   double last_t_[2] = {0, 0};
   double last_ctrl_ms_ = 0;
+  double last_prep_ms_ = 0, last_feedback_ms_ = 0;
   int last_iterations_ = 0, not_ok_ = 0;
   QString last_status_;
   RunResult last_results_[2];  ///< the latest finished run of each lane (for the report)

@@ -23,7 +23,9 @@ class ScenarioDocument;
 /// One editable parameter: where it lives in the scenario, how it is shown and its range.
 struct ParamSpec {
   enum class Kind { Real, Integer, Choice, Flag };
-  QString key;    ///< key path as in the scenario file, e.g. "controller.horizon"
+  /// Key path as in the scenario file, e.g. "controller.horizon"; array elements by index
+  /// ("system.torque_limit.0") or, for a 2-vector, by component ("...ee_position.x").
+  QString key;
   QString group;  ///< tree group, e.g. "Controller · NMPC"
   QString label;
   QString unit;
@@ -53,7 +55,11 @@ class ParameterEditor : public QWidget {
   bool commit(const QString& key, const QString& text);
   /// The message shown for the last refused value (empty after an accepted one).
   QString message() const { return message_; }
+  /// The key paths of every field, in the order shown (the scenario file's keys, plus
+  /// "simulation.delay_seconds": the seconds of a fixed simulation.delay).
   QStringList keys() const;
+  /// Unfolds the field's group and scrolls the field into view; false for an unknown key.
+  bool showField(const QString& key);
 
   /// The parameter list for a scenario (its number of links decides the rows).
   static std::vector<ParamSpec> specs(const Scenario& s, Sections sections);
@@ -79,6 +85,7 @@ class ParameterEditor : public QWidget {
   QLabel* message_label_ = nullptr;
   std::vector<ParamSpec> specs_;
   QHash<QString, QWidget*> fields_;
+  QHash<QString, QTreeWidgetItem*> items_;
   QHash<QString, QTreeWidgetItem*> groups_;
   QString structure_;
   QString message_;

@@ -1,7 +1,8 @@
 #pragma once
 /// The live plots (QCustomPlot): end-effector path against the reference (XY, equal
 /// aspect) with the NMPC's predicted path over the horizon, joint torques against time
-/// with the limit lines, end-effector error against time, and controller time per call.
+/// with the limit lines, end-effector error against time, and controller time per call
+/// (with its preparation and feedback phases when the controller reports them).
 /// Two lanes: the run (lane 0) and the run it is compared with (lane 1), each in its
 /// own colour and named in the legends. Data arrive in batches; every batch ends with one
 /// queued replot, so bursts merge into one repaint.
@@ -39,6 +40,9 @@ class PlotPanel : public QWidget {
 
   /// Samples a lane has received (every one reaches the time plots).
   int pointCount(int lane) const;
+  /// Calls of a lane that reported their preparation and feedback times (real-time
+  /// iteration); 0 when the controller reports none (no phase curves are drawn).
+  int phasePointCount(int lane) const;
   /// Number of lanes that currently hold a run.
   int seriesCount() const;
   QString laneLabel(int lane) const;
@@ -64,6 +68,8 @@ class PlotPanel : public QWidget {
     QCPGraph* ref_marker = nullptr;  ///< where the reference is now
     QCPGraph* error = nullptr;
     QCPGraph* timing = nullptr;
+    QCPGraph* prep = nullptr;      ///< preparation phase per call, once a call reports one
+    QCPGraph* feedback = nullptr;  ///< feedback phase per call
     std::vector<QCPGraph*> torques;
     double max_error_mm = 0, max_ms = 0, min_ms = 1e9;
     double max_u = 0;
@@ -76,6 +82,9 @@ class PlotPanel : public QWidget {
   void updateLegends();
   void fitLegend(QCustomPlot* plot);
   void updateValueRanges();
+  /// The preparation and feedback curves of a lane in the timing plot, created when the
+  /// first call reports its phases.
+  void addPhaseGraphs(int lane);
 
   QCustomPlot* xy_ = nullptr;
   QCustomPlot* torque_ = nullptr;

@@ -56,6 +56,13 @@ void registerMetaTypes();
 /// Short label of a scenario's controller: "NMPC", "MSAC J_Dyn⁻¹", …
 QString controllerLabel(const Scenario& s);
 
+/// NMPC's solver method as the user reads it: "Ipopt", "RTI", "SQP".
+QString solverMethodLabel(const std::string& method);
+/// The solver budget in force: "budget: iterations (max 50)" or "wall clock 40 ms".
+QString solverBudgetLabel(const NmpcSolverSpec& solver);
+/// Method and budget of a scenario's NMPC ("RTI · wall clock 40 ms"); empty for other controllers.
+QString solverSummary(const Scenario& s);
+
 }  // namespace spacearm::ui
 
 Q_DECLARE_METATYPE(spacearm::ui::RunInfo)
