@@ -107,6 +107,7 @@ OcpIterate zeroGuess(const OcpProblem& p) {
 /// how busy the machine is.
 Scenario paperForTests() {
   Scenario s = loadScenario(sourcePath("resources/scenarios/paper_square.json"));
+  s.controller.solver.method = "ipopt";  // these tests are about the interior-point solver
   s.controller.solver.max_time_ms = 2000;
   return s;
 }

@@ -168,3 +168,74 @@ TEST(ReducedModel, OutputsAreTheFullModelsAboutTheCentreOfMass) {
     EXPECT_LT((yr.tail(2 + 2 * n) - yf.tail(2 + 2 * n)).cwiseAbs().maxCoeff(), 1e-12) << label;
   }
 }
+
+namespace {
+
+/// max |a − b| over max |b|: relative to the matrix's scale (entries that cancel to ~0 are
+/// held to the same absolute accuracy as the largest).
+double relativeGap(const MatrixXd& a, const MatrixXd& b) {
+  return (a - b).cwiseAbs().maxCoeff() / std::max(b.cwiseAbs().maxCoeff(), 1e-300);
+}
+
+}  // namespace
+
+TEST(ReducedModel, ClosedFormDerivativesEqualForwardAd) {
+  // The closed-form Jacobians and the AD ones are the same numbers computed in different
+  // orders, so they agree to rounding. The closed form's values are the plain step's
+  // arithmetic, so they equal it bit for bit; AD's differ by an ulp (ad::Dual divides by
+  // multiplying with the reciprocal). Nine joints take the kernels sized at run time (the
+  // closed form fixes 1 to 6 at compile time) and AD in two passes of 24 directions.
+  auto systems = systemVariants();
+  systems.emplace_back("n9", randomSystem(9, 14));
+  for (const auto& [label, sys] : systems) {
+    const int n = sys.joints(), nx = 2 * n + 1;
+    for (int substeps : {1, 2})
+      for (double L : {0.0, 0.03, -0.7}) {
+        ReducedShootingModel analytic(sys, 0.05, substeps), automatic(sys, 0.05, substeps);
+        automatic.setAnalyticDerivatives(false);
+        ASSERT_TRUE(analytic.analyticDerivatives());
+        ASSERT_FALSE(automatic.analyticDerivatives());
+        analytic.setAngularMomentum(L);
+        automatic.setAngularMomentum(L);
+        for (unsigned seed = 1; seed <= 4; ++seed) {
+          const std::string what = label + " substeps " + std::to_string(substeps) + " L " + std::to_string(L) +
+                                   " seed " + std::to_string(seed);
+          const VectorXd x = randomVector(nx, 300 + seed, 1.2), u = randomVector(n, 400 + seed, 3.0);
+          VectorXd plain, next_a, next_d, y_a, y_d;
+          MatrixXd Fx_a, Fu_a, Fx_d, Fu_d, Jy_a, Jy_d;
+          analytic.step(x, u, plain, nullptr, nullptr);
+          analytic.step(x, u, next_a, &Fx_a, &Fu_a);
+          automatic.step(x, u, next_d, &Fx_d, &Fu_d);
+          EXPECT_EQ((next_a - plain).cwiseAbs().maxCoeff(), 0.0) << what;
+          EXPECT_LT(relativeGap(next_d, next_a), 1e-14) << what;
+          EXPECT_LT(relativeGap(Fx_a, Fx_d), 1e-12) << what;
+          EXPECT_LT(relativeGap(Fu_a, Fu_d), 1e-12) << what;
+
+          analytic.stepWithOutput(x, u, next_a, Fx_a, Fu_a, y_a, Jy_a);
+          automatic.stepWithOutput(x, u, next_d, Fx_d, Fu_d, y_d, Jy_d);
+          EXPECT_EQ((next_a - plain).cwiseAbs().maxCoeff(), 0.0) << what;
+          EXPECT_LT(relativeGap(Fx_a, Fx_d), 1e-12) << what;
+          EXPECT_LT(relativeGap(Fu_a, Fu_d), 1e-12) << what;
+          EXPECT_LT(relativeGap(y_d, y_a), 1e-14) << what;
+          EXPECT_LT(relativeGap(Jy_a, Jy_d), 1e-12) << what;
+
+          VectorXd y_out;
+          MatrixXd Jy_out;
+          analytic.output(x, y_out, Jy_out);
+          EXPECT_EQ((y_out - y_a).cwiseAbs().maxCoeff(), 0.0) << what;
+          EXPECT_LT(relativeGap(Jy_out, Jy_d), 1e-12) << what;
+          automatic.output(x, y_out, Jy_out);
+          EXPECT_LT(relativeGap(Jy_out, Jy_d), 1e-12) << what;
+
+          // Only ∂F/∂x, or only ∂F/∂u, asked for.
+          MatrixXd Fx_only, Fu_only;
+          analytic.step(x, u, next_a, &Fx_only, nullptr);
+          EXPECT_EQ((Fx_only - Fx_a).cwiseAbs().maxCoeff(), 0.0) << what;
+          analytic.step(x, u, next_a, nullptr, &Fu_only);
+          EXPECT_EQ((Fu_only - Fu_a).cwiseAbs().maxCoeff(), 0.0) << what;
+        }
+        automatic.setAnalyticDerivatives(true);
+        EXPECT_TRUE(automatic.analyticDerivatives());
+      }
+  }
+}

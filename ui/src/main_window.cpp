@@ -52,7 +52,9 @@ namespace spacearm::ui {
 
 namespace {
 constexpr int kMaxRecent = 8;
-constexpr int kLiveTuningDelayMs = 600;
+// Edits are committed one value at a time (Enter), so a short pause is enough to merge a
+// burst of them into one run.
+constexpr int kLiveTuningDelayMs = 150;
 
 std::vector<Vector2d> quickReferencePath(const Scenario& s) {
   if (s.reference.type == "planned") return {};  // the worker's planner result arrives with prepared()

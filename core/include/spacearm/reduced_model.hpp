@@ -55,7 +55,9 @@ Vector2d endEffectorAboutCentreOfMass(const BarycentricModel& m, const VectorXd&
 VectorXd reducedDerivative(const BarycentricModel& m, const VectorXd& xr, const VectorXd& u, double L);
 
 /// One shooting interval of the reduced model (RK4, `substeps` steps, torque held) with
-/// exact ∂F/∂x, ∂F/∂u by forward AD over (θ, θ̇, u) only: the dynamics do not depend on Θ_s.
+/// exact ∂F/∂x, ∂F/∂u over (θ, θ̇, u) only (the dynamics do not depend on Θ_s): by default
+/// in closed form, the vector field's Jacobian chained through RK4's stages by hand; by
+/// forward AD as the reference (setAnalyticDerivatives(false)), equal to rounding.
 /// Outputs as SatelliteShootingModel's, y = [r_ee (2), v_ee (2), Θ_s, ω_s, θ̇ (n), θ (n)], but
 /// r_ee and v_ee relative to the centre of mass and its velocity: the caller subtracts the
 /// centre of mass's motion from the references. No heap allocation per call.
@@ -72,6 +74,10 @@ class ReducedShootingModel : public ShootingModel {
                       MatrixXd& Jy) override;
   /// The angular momentum about the centre of mass the prediction holds.
   void setAngularMomentum(double L);
+  /// Closed-form derivatives (true, the default; for the paper's arm about 2.8x fewer
+  /// instructions per interval) or forward AD (false, the reference).
+  void setAnalyticDerivatives(bool analytic);
+  bool analyticDerivatives() const;
   const BarycentricModel& barycentric() const;
 
   struct Impl;
