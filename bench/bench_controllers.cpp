@@ -123,6 +123,9 @@ static void BM_NmpcRtiScaling(benchmark::State& st) {
   s.simulation.control_period = 0.01;
   s.simulation.duration = 4.0;
   s.simulation.allow_unreachable = true;
+  // Beyond two joints the end effector leaves torque directions free: a light torque
+  // weight makes the optimum unique.
+  if (s.system.joints() > 2) s.controller.weights.torques = 1e-6;
   reportControllerCalls(st, s);
 }
 BENCHMARK(BM_NmpcRtiScaling)

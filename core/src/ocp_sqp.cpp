@@ -43,6 +43,11 @@ struct RtiSolver::Impl {
   std::vector<int> weighted;
   bool prepared = false;
   double last_step = 0;
+  /// Levenberg-Marquardt term on every torque step, used only when the QP is not strictly
+  /// convex without it (a torque direction no weighted output sees): it does not move the
+  /// SQP's fixed point, where the step is zero.
+  double levenberg = 0;
+  static constexpr double kLevenbergRelative = 1e-9;
 
   void resize(int N_, int nx_, int nu_, int ny_, bool inc) {
     if (N_ == N && nx_ == nx && nu_ == nu && ny_ == ny && inc == increments) return;
@@ -129,7 +134,7 @@ bool riccatiSized(Impl& m, const OcpProblem& p) {
     }
     // Stage k's own terms: W_u and W_Δu on the torques.
     for (int i = 0; i < nu; ++i) {
-      Huu(i, i) += p.wu[i] + p.wdu[i];
+      Huu(i, i) += p.wu[i] + p.wdu[i] + m.levenberg;
       hu[i] += p.wu[i] * m.eu[k][i] + p.wdu[i] * m.du[k][i];
       if (m.increments) Huz(i, nx + i) -= p.wdu[i];  // −W_Δu δu_{k−1}
     }
@@ -215,7 +220,7 @@ QpStatus condense(Impl& m, const OcpProblem& p) {
   for (int k = 0; k < N; ++k)
     for (int i = 0; i < nu; ++i) {
       const int a = k * nu + i;
-      m.H(a, a) += p.wu[i] + p.wdu[i];
+      m.H(a, a) += p.wu[i] + p.wdu[i] + m.levenberg;
       m.g0[a] += p.wu[i] * m.eu[k][i] + p.wdu[i] * m.du[k][i];
       if (k > 0) {
         const int b = (k - 1) * nu + i;
@@ -285,12 +290,22 @@ OcpStatus RtiSolver::prepare(const OcpProblem& p, const OcpIterate& guess) {
       m.rw[k][a] = l * (y[i] - p.y_ref[k][i]);
     }
   }
+  // Its scale: the torques' direct effect on the next node's weighted outputs, ‖M_{k+1} B_k‖².
+  double scale = 0;
+  for (int k = 0; k < N; ++k)
+    if (m.Mw[k + 1].rows()) scale = std::max(scale, (m.Mw[k + 1] * m.B[k]).squaredNorm());
+  m.levenberg = 0;
   for (int k = 0; k < N; ++k) {
     m.eu[k] = guess.u[k] - p.u_ref[k];
     m.du[k] = guess.u[k] - (k == 0 ? p.u_prev : guess.u[k - 1]);
   }
 
   m.riccati_ok = riccati(m, p);
+  if (!m.riccati_ok) {
+    // Not strictly convex: retry with the Levenberg-Marquardt term.
+    m.levenberg = Impl::kLevenbergRelative * scale;
+    m.riccati_ok = m.levenberg > 0 && riccati(m, p);
+  }
   if (!m.riccati_ok) {
     const QpStatus hs = condense(m, p);
     if (hs != QpStatus::Solved) return hs == QpStatus::NonFinite ? OcpStatus::NonFinite : OcpStatus::Failed;

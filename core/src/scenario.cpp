@@ -384,6 +384,18 @@ void checkControllerTiming(const Scenario& s) {
                        "interval controller.horizon / controller.intervals = " + show(json(C.horizon)) + " / " +
                            std::to_string(C.intervals) + " = " + show(json(interval)) + " s; got " + show(json(period)) +
                            " s (shorten the control period, lengthen the horizon or use fewer intervals)");
+  // An arm with more joints than the weighted position-like outputs (the end effector's two
+  // coordinates, and the attitude if weighted) leaves torque directions that no term of the
+  // cost sees: the optimal torques are not unique and the solvers wander along them.
+  const NmpcWeights& W = C.weights;
+  const int determined = 2 + (W.base_attitude > 0 ? 1 : 0);
+  if (s.reference.type != "joint" && s.system.joints() > determined && W.torques == 0 &&
+      W.torque_increments == 0 && W.joint_rates == 0)
+    ObjectReader::fail("controller.weights",
+                       "an arm of " + std::to_string(s.system.joints()) + " joints tracking " +
+                           std::to_string(determined) +
+                           " weighted coordinates leaves torque directions unweighted; set weights.torques, "
+                           "weights.torque_increments or weights.joint_rates above zero");
   if (C.solver.budget == "wall_clock" && C.solver.max_time_ms > 1e3 * period * (1 + 1e-9))
     ObjectReader::fail("controller.solver.max_time_ms",
                        "with budget \"wall_clock\" the solver must return within the control period (" +
