@@ -113,8 +113,9 @@ static void BM_NmpcIpopt(benchmark::State& st) {
 }
 BENCHMARK(BM_NmpcIpopt)->UseManualTime()->Unit(benchmark::kMicrosecond)->Iterations(1);
 
-/// Args: intervals N, joints n. The paper's arm with copies of its last link, T = 1 s,
-/// re-planning every 10 ms over 4 s of the square.
+/// Args: intervals N, joints n. The paper's arm with copies of its last link (which bring
+/// a light torque weight beyond two joints), T = 1 s, re-planning every 10 ms over 4 s of
+/// the square.
 static void BM_NmpcRtiScaling(benchmark::State& st) {
   Scenario s = paperFile();
   while (s.system.joints() < st.range(1)) s = withLinkAdded(s);
@@ -123,9 +124,6 @@ static void BM_NmpcRtiScaling(benchmark::State& st) {
   s.simulation.control_period = 0.01;
   s.simulation.duration = 4.0;
   s.simulation.allow_unreachable = true;
-  // Beyond two joints the end effector leaves torque directions free: a light torque
-  // weight makes the optimum unique.
-  if (s.system.joints() > 2) s.controller.weights.torques = 1e-6;
   reportControllerCalls(st, s);
 }
 BENCHMARK(BM_NmpcRtiScaling)

@@ -719,7 +719,17 @@ Scenario resizeJoints(Scenario s, int n) {
 }
 }  // namespace
 
-Scenario withLinkAdded(const Scenario& s) { return resizeJoints(s, s.system.joints() + 1); }
+Scenario withLinkAdded(const Scenario& s) {
+  Scenario r = resizeJoints(s, s.system.joints() + 1);
+  // Beyond the end effector's two coordinates the arm is redundant: with only end-effector
+  // weights NMPC's torques would be undetermined (checkControllerTiming refuses that), so
+  // the new link brings a light torque weight, far below the position weight's effect.
+  NmpcWeights& W = r.controller.weights;
+  if (r.controller.type == "nmpc" && r.system.joints() > 2 && W.torques == 0 && W.torque_increments == 0 &&
+      W.joint_rates == 0)
+    W.torques = kRedundancyTorqueWeight;
+  return r;
+}
 
 Scenario withLastLinkRemoved(const Scenario& s) {
   if (s.system.joints() <= 1) throw InputError("system.links: the arm needs at least one link");

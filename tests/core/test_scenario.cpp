@@ -402,3 +402,30 @@ TEST(Scenario, ShippedScenariosStillLoad) {
                         "paper_square_plant_30pc.json", "paper_square_torque_noise.json", "plan_around_panel.json"})
     EXPECT_NO_THROW(loadScenario(sourcePath(std::string("resources/scenarios/") + f))) << f;
 }
+
+TEST(Scenario, RedundantNmpcNeedsAWeightBeyondTheEndEffector) {
+  // Three joints, the end effector's two coordinates weighted and nothing else: the optimal
+  // torques are not unique, so the scenario is refused naming the weights.
+  Scenario s = loadScenario(sourcePath("resources/scenarios/paper_square.json"));
+  Scenario three = s;
+  three.system.links.push_back(three.system.links.back());
+  three.system.torque_limit = VectorXd::Constant(3, 50.0);
+  try {
+    checkControllerTiming(three);
+    FAIL() << "expected an InputError";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("controller.weights"), std::string::npos) << e.what();
+  }
+  // A torque, increment or joint-rate weight, or a weighted attitude, settles it.
+  for (int which = 0; which < 4; ++which) {
+    Scenario ok = three;
+    NmpcWeights& W = ok.controller.weights;
+    (which == 0 ? W.torques : which == 1 ? W.torque_increments : which == 2 ? W.joint_rates : W.base_attitude) = 1e-6;
+    EXPECT_NO_THROW(checkControllerTiming(ok)) << which;
+  }
+  // Adding a link in code gives the light torque weight, and the result runs.
+  const Scenario added = withLinkAdded(s);
+  EXPECT_EQ(added.controller.weights.torques, kRedundancyTorqueWeight);
+  EXPECT_NO_THROW(checkControllerTiming(added));
+  EXPECT_EQ(withLinkAdded(withLastLinkRemoved(s)).controller.weights.torques, 0.0);  // two joints: none needed
+}

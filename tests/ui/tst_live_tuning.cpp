@@ -59,7 +59,12 @@ class TestLiveTuning : public QObject {
     f.w().setPace(0.0);  // as fast as the controller allows
     f.w().setLiveTuning(true);
 
-    // Choosing RTI is itself an edit: the scenario re-runs with no Run pressed.
+    // The shipped scenario already runs the real-time iteration: choose another method
+    // first (live tuning off), then choosing RTI is itself an edit that re-runs the scenario
+    // with no Run pressed.
+    f.w().setLiveTuning(false);
+    QVERIFY(f.w().editor()->commit(QStringLiteral("controller.solver.method"), QStringLiteral("sqp")));
+    f.w().setLiveTuning(true);
     const LiveRun first = editAndWait(f, QStringLiteral("controller.solver.method"), QStringLiteral("rti"), 300000);
     QVERIFY2(first.edit_to_end_s > 0, "the edit started a run that finished");
     RunSlot* lane = f.w().lane(0);

@@ -359,9 +359,11 @@ class TestParameterEditor : public QObject {
     QVERIFY(f.w().openFile(test::paperPath()));
     auto* label = f.w().findChild<QLabel*>(QStringLiteral("solverLabel"));
     QVERIFY(label);
-    QVERIFY2(label->text().contains(QStringLiteral("Ipopt")), qPrintable(label->text()));
+    QVERIFY2(label->text().contains(QStringLiteral("RTI")), qPrintable(label->text()));
     QVERIFY2(label->text().contains(QStringLiteral("budget: iterations")), qPrintable(label->text()));
     ParameterEditor* e = f.w().editor();
+    QVERIFY(e->commit(QStringLiteral("controller.solver.method"), QStringLiteral("ipopt")));
+    QVERIFY2(label->text().contains(QStringLiteral("Ipopt")), qPrintable(label->text()));
     QVERIFY(e->commit(QStringLiteral("controller.solver.method"), QStringLiteral("rti")));
     QVERIFY(e->commit(QStringLiteral("controller.solver.budget"), QStringLiteral("wall_clock")));
     QVERIFY2(label->text().contains(QStringLiteral("RTI")), qPrintable(label->text()));

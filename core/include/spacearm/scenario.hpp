@@ -178,9 +178,14 @@ void saveScenario(const Scenario& s, const std::string& path);
 /// The paper's reference scenario (SPEC §4) built in code.
 Scenario paperScenario();
 
+/// The torque weight a redundant NMPC gets from withLinkAdded.
+constexpr double kRedundancyTorqueWeight = 1e-6;
+
 /// The scenario with one more link at the tip (a copy of the last, joint at 0 rad) or one
 /// fewer (at least one stays): every per-joint value (initial state, torque limits, plant,
-/// noise, joint targets) follows. Throws InputError when removing the only link.
+/// noise, joint targets) follows. An NMPC that becomes redundant (more than two joints, no
+/// torque, increment or joint-rate weight) gets the torque weight kRedundancyTorqueWeight.
+/// Throws InputError when removing the only link.
 Scenario withLinkAdded(const Scenario& s);
 Scenario withLastLinkRemoved(const Scenario& s);
 
