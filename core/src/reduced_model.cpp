@@ -568,6 +568,29 @@ void plainInterval(const BarycentricModel& m, double L, double h, int substeps, 
   for (int i = 0; i < nx; ++i) next[i] = xv[i];
 }
 
+/// step() and stepWithOutput() of a stepper whose `run` computes the interval with its
+/// derivatives (and the outputs when asked) and whose `plain_` integrates without them.
+template <class Derived, int NJ>
+class StepperWith : public StepperBase {
+ public:
+  void step(const BarycentricModel& m, double L, double h, int substeps, const VectorXd& x, const VectorXd& u,
+            VectorXd& next, MatrixXd* Fx, MatrixXd* Fu) override {
+    if (!Fx && !Fu) return plainInterval(m, L, h, substeps, x, u, next, plain_);
+    self().run(m, L, h, substeps, x, u, next, Fx, Fu, nullptr, nullptr);
+  }
+  void stepWithOutput(const BarycentricModel& m, double L, double h, int substeps, const VectorXd& x,
+                      const VectorXd& u, VectorXd& next, MatrixXd& Fx, MatrixXd& Fu, VectorXd& y,
+                      MatrixXd& Jy) override {
+    self().run(m, L, h, substeps, x, u, next, &Fx, &Fu, &y, &Jy);
+  }
+
+ protected:
+  detail::ReducedRk4<double, NJ> plain_;
+
+ private:
+  Derived& self() { return static_cast<Derived&>(*this); }
+};
+
 /// The outputs' rows other than r_ee, v_ee and ω_s: Θ_s, θ̇, θ (exact, linear).
 inline void linearOutputs(int n, const VectorXd& x, VectorXd& y, MatrixXd& Jy) {
   y[4] = x[0];
@@ -630,20 +653,10 @@ inline void curvedOutputs(int n, double th, const double* pos, const double* vel
 /// Exact derivatives in closed form (detail::fieldJacobian chained through RK4's stages),
 /// for NJ joints (0: any number, at run time).
 template <int NJ>
-class AnalyticStepper final : public StepperBase {
+class AnalyticStepper final : public StepperWith<AnalyticStepper<NJ>, NJ> {
+  friend class StepperWith<AnalyticStepper<NJ>, NJ>;
+
  public:
-  void step(const BarycentricModel& m, double L, double h, int substeps, const VectorXd& x, const VectorXd& u,
-            VectorXd& next, MatrixXd* Fx, MatrixXd* Fu) override {
-    if (!Fx && !Fu) return plainInterval(m, L, h, substeps, x, u, next, plain_);
-    run(m, L, h, substeps, x, u, next, Fx, Fu, nullptr, nullptr);
-  }
-
-  void stepWithOutput(const BarycentricModel& m, double L, double h, int substeps, const VectorXd& x,
-                      const VectorXd& u, VectorXd& next, MatrixXd& Fx, MatrixXd& Fu, VectorXd& y,
-                      MatrixXd& Jy) override {
-    run(m, L, h, substeps, x, u, next, &Fx, &Fu, &y, &Jy);
-  }
-
   void output(const BarycentricModel& m, double L, const VectorXd& x, VectorXd& y, MatrixXd& Jy) override {
     const int n = m.joints, nb = n + 1;
     detail::ReducedRk4Tangent<NJ>& t = tangent_;
@@ -688,28 +701,17 @@ class AnalyticStepper final : public StepperBase {
     }
   }
 
-  detail::ReducedRk4<double, NJ> plain_;
   detail::ReducedRk4Tangent<NJ> tangent_;
 };
 
 /// Exact derivatives by forward AD for one derivative width K (directions θ, θ̇, u: 3n ≤ K,
 /// else in chunks): the reference the closed form is tested against.
 template <int K>
-class AdStepper final : public StepperBase {
+class AdStepper final : public StepperWith<AdStepper<K>, 0> {
+  friend class StepperWith<AdStepper<K>, 0>;
+
  public:
   using D = ad::Dual<K>;
-
-  void step(const BarycentricModel& m, double L, double h, int substeps, const VectorXd& x, const VectorXd& u,
-            VectorXd& next, MatrixXd* Fx, MatrixXd* Fu) override {
-    if (!Fx && !Fu) return plainInterval(m, L, h, substeps, x, u, next, plain_);
-    run(m, L, h, substeps, x, u, next, Fx, Fu, nullptr, nullptr);
-  }
-
-  void stepWithOutput(const BarycentricModel& m, double L, double h, int substeps, const VectorXd& x,
-                      const VectorXd& u, VectorXd& next, MatrixXd& Fx, MatrixXd& Fu, VectorXd& y,
-                      MatrixXd& Jy) override {
-    run(m, L, h, substeps, x, u, next, &Fx, &Fu, &y, &Jy);
-  }
 
   void output(const BarycentricModel& m, double L, const VectorXd& x, VectorXd& y, MatrixXd& Jy) override {
     const int n = m.joints, nstate = 2 * n;  // directions θ, θ̇
@@ -772,7 +774,6 @@ class AdStepper final : public StepperBase {
   }
 
   detail::ReducedRk4<D> dual_;
-  detail::ReducedRk4<double> plain_;
   std::array<D, 2 * detail::kMaxBodies> xd_;
   std::array<D, detail::kMaxBodies> ud_;
 };
