@@ -225,6 +225,14 @@ void NmpcController::reset() {
   u_applied_ = VectorXd::Zero(sys_.joints());
 }
 
+void NmpcController::takeMomenta(const State& measured, double t) {
+  const ConservedMomenta m = conservedMomenta(sys_, measured);
+  com_ = m.com;
+  com_velocity_ = m.com_velocity;
+  angular_momentum_ = m.angular;
+  momenta_time_ = t;
+}
+
 VectorXd NmpcController::predictionState(const State& x) const {
   if (reduced_) return reducedState(x);
   VectorXd x0(2 * sys_.dofs());
@@ -313,17 +321,9 @@ ControlOutput NmpcController::compute(const ControlInput& in) {
   const VectorXd x0 = predictionState(measured);
   const bool first = !have_previous_;
   if (first) attitude_ref_ = measured.q[2];
-  if (reduced_ && first) {
-    // Before the first plan the momenta come from this measurement; afterwards from the
-    // previous one (a real-time iteration prepares before the state is known).
-    const ConservedMomenta m = conservedMomenta(sys_, measured);
-    if (finite) {
-      com_ = m.com;
-      com_velocity_ = m.com_velocity;
-      angular_momentum_ = m.angular;
-      momenta_time_ = in.t;
-    }
-  }
+  // Before the first plan the momenta come from this measurement; afterwards from the
+  // previous one (a real-time iteration prepares before the state is known).
+  if (reduced_ && first && finite) takeMomenta(measured, in.t);
   if (reduced_model_) reduced_model_->setAngularMomentum(angular_momentum_);
 
   OcpProblem& p = problem_;
@@ -361,7 +361,8 @@ ControlOutput NmpcController::compute(const ControlInput& in) {
     }
     out.feedback_ms = msSince(t_feedback);
   } else {
-    // The first real-time iteration converges from the cold start (SQP on the same QP).
+    // Ipopt and SQP solve every call; the real-time iteration's first call converges from
+    // the cold start by SQP on the same QP.
     if (!solver_) solver_ = makeSqpSolver();
     owned = solver_->solve(p, guess, budget);
   }
@@ -371,7 +372,6 @@ ControlOutput NmpcController::compute(const ControlInput& in) {
   out.message = res.message;
   out.iterations = res.iterations;
   out.cost = res.cost;
-  const OcpIterate* plan = &res.solution;
   if (out.status != ControlStatus::Ok || res.solution.u.empty()) {
     // Never stop the run: apply the shifted previous plan (or the initial guess).
     if (out.status == ControlStatus::Ok) out.status = ControlStatus::SolverFailure;
@@ -380,19 +380,12 @@ ControlOutput NmpcController::compute(const ControlInput& in) {
   } else {
     previous_ = res.solution;
   }
-  plan = &previous_;
+  const OcpIterate* plan = &previous_;
   have_previous_ = true;
   previous_time_ = in.t;
   out.torque = plan->u[0];
   u_applied_ = out.torque.cwiseMax(p.u_min).cwiseMin(p.u_max);
-  if (reduced_ && finite) {
-    // The momenta for the next preparation.
-    const ConservedMomenta m = conservedMomenta(sys_, measured);
-    com_ = m.com;
-    com_velocity_ = m.com_velocity;
-    angular_momentum_ = m.angular;
-    momenta_time_ = in.t;
-  }
+  if (reduced_ && finite) takeMomenta(measured, in.t);  // for the next preparation
   out.predicted_ee.reserve(N + 1);
   for (int k = 0; k <= N; ++k) {
     if (reduced_) {

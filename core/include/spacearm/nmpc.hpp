@@ -64,6 +64,9 @@ class NmpcController : public Controller {
 
  private:
   void buildProblem(double t, const ControlInput& in, OcpProblem& p);
+  /// The centre of mass's motion and the angular momentum of a measured state, for the
+  /// reduced prediction.
+  void takeMomenta(const State& measured, double t);
   OcpIterate initialGuess(const VectorXd& x0, const std::vector<VectorXd>& u_ref);
   void warmGuess(double t, const VectorXd& x0, const OcpProblem& p, OcpIterate& guess);
   SystemParams sys_;
