@@ -121,21 +121,19 @@ std::string controllerSummary(const Scenario& s) {
   const ControllerSpec& c = s.controller;
   std::ostringstream os;
   if (c.type == "nmpc") {
-    os << "NMPC: horizon " << sig(c.horizon) << " s, " << c.intervals << " intervals, W = diag(" << sig(c.weights.ee_position.x())
+    os << "NMPC: T " << sig(c.horizon) << " s, N " << c.intervals << ", W diag(" << sig(c.weights.ee_position.x())
        << ", " << sig(c.weights.ee_position.y()) << ")";
     if (c.weights.torques > 0) os << ", torque weight " << sig(c.weights.torques);
     if (c.weights.torque_increments > 0) os << ", increment weight " << sig(c.weights.torque_increments);
     if (c.weights.ee_velocity.maxCoeff() > 0)
-      os << ", velocity weight diag(" << sig(c.weights.ee_velocity.x()) << ", " << sig(c.weights.ee_velocity.y()) << ")";
-    const std::string method = c.solver.method == "rti"   ? "real-time iteration (one Gauss-Newton SQP step per call)"
-                               : c.solver.method == "sqp" ? "Gauss-Newton SQP to convergence"
-                                                          : "Ipopt to convergence";
-    os << "; " << method << ", " << c.solver.prediction << " prediction model, ";
-    if (c.solver.method != "rti") os << c.solver.hessian << " Hessian, ";
+      os << ", velocity diag(" << sig(c.weights.ee_velocity.x()) << ", " << sig(c.weights.ee_velocity.y()) << ")";
+    // Kept short: the table does not wrap.
+    os << "; " << (c.solver.method == "rti" ? "RTI" : c.solver.method == "sqp" ? "SQP" : "Ipopt") << ", "
+       << c.solver.prediction << " model, ";
     if (c.solver.budget == "wall_clock")
-      os << "at most " << c.solver.max_iterations << " iterations / " << sig(c.solver.max_time_ms) << " ms per call";
+      os << "<= " << c.solver.max_iterations << " it. / " << sig(c.solver.max_time_ms) << " ms";
     else
-      os << "at most " << c.solver.max_iterations << " iterations per call (time measured, not enforced)";
+      os << "<= " << c.solver.max_iterations << " iterations";
   } else if (c.type == "msac") {
     os << "MSAC (" << jacobianName(c.jacobian) << "): Kp0 " << sig(c.gains.kp0) << ", Kd0 " << sig(c.gains.kd0)
        << ", alpha " << sig(c.gains.alpha) << ", sigma " << sig(c.gains.sigma);
