@@ -673,6 +673,11 @@ Scenario paperScenario() {
   s.initial.q[3] = 0.4;
   s.initial.q[4] = -0.2;
   s.initial.v = VectorXd::Zero(5);
+  // As resources/scenarios/paper_square.json: the paper's W on the end-effector position,
+  // plus a light weight on its velocity that damps the node-only problem's alternating
+  // torques, solved by the real-time iteration.
+  s.controller.weights.ee_velocity = Vector2d(0.005, 0.005);
+  s.controller.solver.method = "rti";
   return s;
 }
 

@@ -429,3 +429,10 @@ TEST(Scenario, RedundantNmpcNeedsAWeightBeyondTheEndEffector) {
   EXPECT_NO_THROW(checkControllerTiming(added));
   EXPECT_EQ(withLinkAdded(withLastLinkRemoved(s)).controller.weights.torques, 0.0);  // two joints: none needed
 }
+
+TEST(Scenario, BuiltInPaperScenarioIsTheShippedFileKeyForKey) {
+  // The studio's fallback and many tests use the built-in scenario: it must be the file,
+  // weights and solver included.
+  const Scenario file = loadScenario(sourcePath("resources/scenarios/paper_square.json"));
+  EXPECT_EQ(scenarioToJson(paperScenario()), scenarioToJson(file));
+}
