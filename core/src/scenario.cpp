@@ -511,6 +511,7 @@ Scenario parseScenario(const std::string& text, const std::string& base_dir, con
     S.step = sr.number("step", S.step, Range::Positive);
     S.control_period = sr.number("control_period", S.control_period, Range::Positive);
     S.allow_unreachable = sr.boolean("allow_unreachable", S.allow_unreachable);
+    S.corner_window = sr.number("corner_window", S.corner_window, Range::Positive);
     const double ratio = S.control_period / S.step;
     if (ratio < 1 - 1e-9 || std::abs(ratio - std::round(ratio)) > 1e-6)
       ObjectReader::fail("simulation.control_period", "expected a whole multiple of simulation.step (" +
@@ -624,7 +625,7 @@ std::string scenarioToJson(const Scenario& s) {
                      : S.delay == "one_period"                   ? json("one_period")
                                                                  : json("none");
   j["simulation"] = {{"duration", S.duration}, {"step", S.step}, {"control_period", S.control_period},
-                     {"allow_unreachable", S.allow_unreachable}, {"delay", delay}};
+                     {"allow_unreachable", S.allow_unreachable}, {"corner_window", S.corner_window}, {"delay", delay}};
   const DisturbanceSpec& D = s.disturbances;
   if (D.any()) {
     json d = {{"seed", D.seed}};

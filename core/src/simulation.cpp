@@ -63,6 +63,12 @@ void Simulation::init() {
       warnings_.push_back(os.str());
     }
   }
+  // Corners: the reference's key times after its start, up to the end of its motion (the
+  // hold that follows changes nothing).
+  corners_.clear();
+  const double motion_end = reference_->duration() - scenario_.reference.hold;
+  for (double t : reference_->keyTimes())
+    if (t > 1e-9 && t <= motion_end + 1e-9) corners_.push_back(t);
   x_ = scenario_.initial;
   t_ = 0;
   k_ = 0;
@@ -105,6 +111,7 @@ const Sample& Simulation::step() {
   const SystemParams& model = scenario_.system;
   const SystemParams& real = scenario_.plantSystem();
   const DisturbanceSpec& dist = scenario_.disturbances;
+  const SimulationSpec& sim_spec = scenario_.simulation;
   const int n = model.joints();
 
   State measured = x_;
@@ -191,6 +198,17 @@ const Sample& Simulation::step() {
       smp.error_sq_sum += e * e;
       smp.error_max = std::max(smp.error_max, e);
       ++smp.error_count;
+      const double w = sim_spec.corner_window;
+      if (std::any_of(corners_.begin(), corners_.end(), [&](double c) { return std::abs(ts - c) <= w + 1e-12; })) {
+        smp.corner_sq_sum += e * e;
+        smp.corner_max = std::max(smp.corner_max, e);
+        ++smp.corner_count;
+      }
+      if (ts >= w - 1e-12) {
+        smp.late_sq_sum += e * e;
+        smp.late_max = std::max(smp.late_max, e);
+        ++smp.late_count;
+      }
     }
     rk4Step(plant_, x_, u_plant, h, w);
   }
@@ -228,12 +246,14 @@ Metrics Simulation::metrics() const {
   const double dt = period_;
   m.max_abs_torque_Nm = VectorXd::Zero(n);
   m.control_period_s = period_;
+  m.corner_window_s = scenario_.simulation.corner_window;
+  m.corner_times_s = corners_;
   m.delay_s = delay_;
   m.steps = static_cast<int>(samples_.size());
   m.completed = finished();
   if (samples_.empty()) return m;
-  double sq = 0;
-  int count = 0;
+  double sq = 0, corner_sq = 0, late_sq = 0;
+  int count = 0, corner_count = 0, late_count = 0;
   std::vector<double> ctrl, prep, feedback;
   const std::vector<Obstacle>& obstacles = scenario_.reference.planner.obstacles;
   const Momentum p0 = samples_.front().momentum;
@@ -248,6 +268,12 @@ Metrics Simulation::metrics() const {
     sq += s.error_sq_sum;
     count += s.error_count;
     m.max_error_m = std::max(m.max_error_m, s.error_max);
+    corner_sq += s.corner_sq_sum;
+    corner_count += s.corner_count;
+    m.corner_max_error_m = std::max(m.corner_max_error_m, s.corner_max);
+    late_sq += s.late_sq_sum;
+    late_count += s.late_count;
+    m.late_max_error_m = std::max(m.late_max_error_m, s.late_max);
     m.max_abs_torque_Nm = m.max_abs_torque_Nm.cwiseMax(s.u.cwiseAbs());
     m.effort += s.u.squaredNorm() * dt;
     if (k > 0) m.max_torque_rate = std::max(m.max_torque_rate, (s.u - samples_[k - 1].u).cwiseAbs().maxCoeff() / dt);
@@ -271,6 +297,8 @@ Metrics Simulation::metrics() const {
   momentumDrift(momentum(real, x_.q, x_.v));
   m.com_drift_m = std::max(m.com_drift_m, (centreOfMass(real, x_.q) - c0).norm());
   m.rms_error_m = count ? std::sqrt(sq / count) : 0.0;
+  m.corner_rms_error_m = corner_count ? std::sqrt(corner_sq / corner_count) : 0.0;
+  m.late_rms_error_m = late_count ? std::sqrt(late_sq / late_count) : 0.0;
   m.iterations_mean /= samples_.size();
   m.base_drift_position = x_.q.head<2>() - scenario_.initial.q.head<2>();
   m.base_drift_attitude = x_.q[2] - scenario_.initial.q[2];
@@ -288,6 +316,9 @@ std::string Metrics::json() const {
   nlohmann::json j;
   j["rms_error_m"] = rms_error_m;
   j["max_error_m"] = max_error_m;
+  j["corner_error"] = {{"rms_m", corner_rms_error_m}, {"max_m", corner_max_error_m}, {"window_s", corner_window_s},
+                       {"corners_s", corner_times_s}};
+  j["error_after_start"] = {{"rms_m", late_rms_error_m}, {"max_m", late_max_error_m}, {"from_s", corner_window_s}};
   j["max_abs_torque_Nm"] = std::vector<double>(max_abs_torque_Nm.data(), max_abs_torque_Nm.data() + max_abs_torque_Nm.size());
   j["effort"] = effort;
   j["max_torque_rate"] = max_torque_rate;

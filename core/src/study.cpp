@@ -69,6 +69,9 @@ std::vector<Column> columns(int joints) {
   std::vector<Column> c = {
       {"rms_error_mm", "rms error [mm]", [](const Metrics& m) { return fmt(m.rms_error_m * 1e3); }},
       {"max_error_mm", "max error [mm]", [](const Metrics& m) { return fmt(m.max_error_m * 1e3); }},
+      {"corner_rms_error_mm", "corner rms [mm]", [](const Metrics& m) { return fmt(m.corner_rms_error_m * 1e3); }},
+      {"corner_max_error_mm", "corner max [mm]", [](const Metrics& m) { return fmt(m.corner_max_error_m * 1e3); }},
+      {"late_max_error_mm", "max after start [mm]", [](const Metrics& m) { return fmt(m.late_max_error_m * 1e3); }},
   };
   for (int i = 0; i < joints; ++i)
     c.push_back({"max_abs_u" + std::to_string(i + 1) + "_Nm", "max abs(u" + std::to_string(i + 1) + ") [N m]",

@@ -2,6 +2,7 @@
 #include "test_support.hpp"
 
 #include <spacearm/controller.hpp>
+#include <spacearm/dynamics.hpp>
 #include <spacearm/scenario.hpp>
 #include <spacearm/simulation.hpp>
 
@@ -183,4 +184,46 @@ TEST(Delay, PhasesOfTheControllersTimeAreRecordedAndSummarised) {
   EXPECT_DOUBLE_EQ(j["delay_s"].get<double>(), 0.002);
   const std::string csv = timeseriesCsv(sim);
   EXPECT_NE(csv.substr(0, csv.find('\n')).find(",ctrl_ms,ctrl_prep_ms,ctrl_feedback_ms,iterations,"), std::string::npos);
+}
+
+TEST(ErrorWindows, CornerAndAfterStartErrorsOfAStillArm) {
+  // With no torque and no momentum the arm stays still, so the error at each plant step is
+  // the reference's distance from the start point: the metrics' windows are checked against
+  // that profile, summed here independently.
+  Scenario s = loadScenario(sourcePath("resources/scenarios/paper_square.json"));
+  s.controller.type = "none";
+  s.simulation.corner_window = 0.3;
+  Simulation sim(s);
+  sim.run();
+  const Metrics m = sim.metrics();
+  ASSERT_EQ(m.corner_times_s.size(), 4u);
+  for (int i = 0; i < 4; ++i) EXPECT_NEAR(m.corner_times_s[i], 5.0 * (i + 1), 1e-12);
+  const auto ref = makeReference(s);
+  const Vector2d start = endEffector(s.system, s.initial.q);
+  const double h = s.simulation.step;
+  double corner_sq = 0, corner_max = 0, late_sq = 0, late_max = 0;
+  int corner_n = 0, late_n = 0;
+  const int steps = static_cast<int>(std::lround(s.simulation.duration / h));
+  for (int k = 0; k < steps; ++k) {
+    const double t = k * h, e = (ref->at(t).p - start).norm();
+    bool near_corner = false;
+    for (double c : {5.0, 10.0, 15.0, 20.0}) near_corner = near_corner || std::abs(t - c) <= 0.3 + 1e-12;
+    if (near_corner) {
+      corner_sq += e * e;
+      corner_max = std::max(corner_max, e);
+      ++corner_n;
+    }
+    if (t >= 0.3 - 1e-12) {
+      late_sq += e * e;
+      late_max = std::max(late_max, e);
+      ++late_n;
+    }
+  }
+  EXPECT_EQ(corner_n, 4 * 601);  // ±0.3 s at 1 ms, both ends included
+  EXPECT_NEAR(m.corner_rms_error_m, std::sqrt(corner_sq / corner_n), 1e-12);
+  EXPECT_NEAR(m.corner_max_error_m, corner_max, 1e-12);
+  EXPECT_NEAR(m.late_rms_error_m, std::sqrt(late_sq / late_n), 1e-12);
+  EXPECT_NEAR(m.late_max_error_m, late_max, 1e-12);
+  // The corner at 10 s is the square's far corner, √2 · 0.2 m from the start.
+  EXPECT_NEAR(m.corner_max_error_m, std::sqrt(2.0) * 0.2, 1e-6);
 }

@@ -311,6 +311,12 @@ std::vector<ParamSpec> ParameterEditor::specs(const Scenario& s, Sections sectio
         [](const Scenario& sc) { return sc.simulation.control_period; },
         [](Scenario& sc, double v) { sc.simulation.control_period = v; },
         tr("Zero-order hold between controller calls; NMPC re-plans every period")));
+    out.push_back(real(
+        "simulation.corner_window", gs, tr("Corner window"), kS, 0, 100, true,
+        [](const Scenario& sc) { return sc.simulation.corner_window; },
+        [](Scenario& sc, double v) { sc.simulation.corner_window = v; },
+        tr("Half-width of the windows around the reference's corners where the corner error is measured; "
+           "also the start transient left out of the error after the start")));
     out.push_back(choice(
         "simulation.delay", gs, tr("Actuation delay"), {"none", "one_period", "seconds"},
         {tr("None"), tr("One period"), tr("Fixed (below)")},

@@ -122,6 +122,10 @@ struct SimulationSpec {
   double step = 0.001;
   double control_period = 0.05;
   bool allow_unreachable = false;
+  /// Half-width of the windows around the reference's corners (its key times after the
+  /// start) over which the corner error is measured, and the length of the start
+  /// transient left out of the error after the start [s].
+  double corner_window = 0.5;
   /// Actuation delay: the torque computed from the state at t_k acts from t_k + delay.
   /// "none", "one_period" (the controller's period in force) or "seconds" (delay_seconds,
   /// a whole multiple of step).

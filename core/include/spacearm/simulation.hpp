@@ -40,10 +40,18 @@ struct Sample {
   /// End-effector error over the plant steps of this control period (between instants too).
   double error_sq_sum = 0, error_max = 0;
   int error_count = 0;
+  /// The same within the corner windows, and after the start transient.
+  double corner_sq_sum = 0, corner_max = 0, late_sq_sum = 0, late_max = 0;
+  int corner_count = 0, late_count = 0;
 };
 
 struct Metrics {
   double rms_error_m = 0, max_error_m = 0;
+  /// Over the windows of ±corner_window_s around each corner (corner_times_s) and over
+  /// the run after the start transient (t ≥ corner_window_s), every plant step.
+  double corner_rms_error_m = 0, corner_max_error_m = 0, late_rms_error_m = 0, late_max_error_m = 0;
+  double corner_window_s = 0;
+  std::vector<double> corner_times_s;
   VectorXd max_abs_torque_Nm;
   double effort = 0;           ///< ∫ uᵀu dt [N² m² s]
   double max_torque_rate = 0;  ///< max over joints and instants of |Δu|/Δt [N m/s]
@@ -114,6 +122,7 @@ class Simulation {
   std::mt19937 rng_;
   double wall_s_ = 0;
   double period_ = 0.05;
+  std::vector<double> corners_;  ///< the reference's corners, where the corner error is measured
   double delay_ = 0;
   int delay_steps_ = 0;  ///< the delay in plant steps
   /// Computed torques on their way to the plant: (first plant step they act at, torque).
