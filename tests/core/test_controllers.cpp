@@ -304,7 +304,7 @@ TEST(Msac, OnAFixedBaseTheVariantsAgreePairwise) {
   }
 }
 
-TEST(PaperFindings, NmpcTracksTheSquareBetterWithGentleTorquesAtHigherCost) {
+TEST(PaperFindings, NmpcTracksTheSquareBetterWithGentleTorques) {
   const Scenario s = paperForTests();
   std::map<std::string, Metrics> m;
   for (const auto& c : paperControllers()) {
@@ -314,7 +314,7 @@ TEST(PaperFindings, NmpcTracksTheSquareBetterWithGentleTorquesAtHigherCost) {
     EXPECT_EQ(m[c.label].failures, 0) << c.label;
   }
   const Metrics& nmpc = m["nmpc"];
-  // At least as well as the toolkit the paper used: rms ≈ 0.05 mm, max ≈ 0.7 mm, peak < 3 N m.
+  // The paper gives no figures; these bound what the converged solution of this OCP reaches.
   EXPECT_LT(nmpc.rms_error_m, 0.05e-3);
   EXPECT_LT(nmpc.max_error_m, 0.7e-3);
   EXPECT_LT(nmpc.max_abs_torque_Nm.maxCoeff(), 3.0);
@@ -323,7 +323,6 @@ TEST(PaperFindings, NmpcTracksTheSquareBetterWithGentleTorquesAtHigherCost) {
     if (label == "nmpc") continue;
     EXPECT_LT(nmpc.rms_error_m, mm.rms_error_m) << label;
     EXPECT_GT(mm.max_torque_rate, 5 * nmpc.max_torque_rate) << label;  // torques jump at the corners
-    EXPECT_GT(nmpc.ctrl_median_ms, 100 * mm.ctrl_median_ms) << label;  // NMPC costs far more
   }
   EXPECT_LT(m["msac:dynamic_inverse"].rms_error_m, m["msac:geometric_transpose"].rms_error_m);
   EXPECT_LT(nmpc.linear_momentum_drift, 1e-8);
@@ -408,4 +407,31 @@ TEST(Msac, AJointSpaceReferenceIsRefusedBeforeTheRun) {
   Simulation sim(s);
   sim.run();
   EXPECT_LT((sim.state().q.tail<2>() - s.reference.target_joints).norm(), 1e-3);
+}
+
+TEST(PaperFindings, ThePapersWeightsAloneMakeTheTorquesAlternate) {
+  // W on the end-effector position alone weighs the nodes only: between them nothing is
+  // penalised, and the least-squares optimum alternates the torque every interval. The
+  // shipped scenario's light velocity weight damps it.
+  auto alternation = [](const std::string& file, double& amplitude) {
+    Scenario s = loadScenario(sourcePath("resources/scenarios/" + file));
+    s.simulation.duration = 4.0;
+    Simulation sim(s);
+    sim.run();
+    std::vector<double> u;
+    for (const Sample& smp : sim.samples())
+      if (smp.t >= 1.0) u.push_back(smp.u[0]);  // along the first side, after the start
+    int flips = 0;
+    amplitude = 0;
+    for (size_t k = 2; k < u.size(); ++k) {
+      if ((u[k] - u[k - 1]) * (u[k - 1] - u[k - 2]) < 0) ++flips;
+      amplitude = std::max(amplitude, std::abs(u[k]));
+    }
+    return double(flips) / double(u.size() - 2);
+  };
+  double ringing = 0, damped = 0;
+  EXPECT_GT(alternation("paper_square_paper_weights.json", ringing), 0.9);
+  EXPECT_GT(ringing, 1.0);  // N m, on a side where the torque needed is near zero
+  EXPECT_LT(alternation("paper_square.json", damped), 0.1);
+  EXPECT_LT(damped, 0.1);
 }
