@@ -102,14 +102,14 @@ class OcpSolver {
 std::unique_ptr<OcpSolver> makeIpoptSolver(HessianKind hessian = HessianKind::GaussNewton,
                                            StepCurvature step_curvature = {}, OutputCurvature output_curvature = {});
 
-/// Gauss-Newton SQP condensed onto the controls, in two phases per iteration, as a
-/// real-time iteration (RTI) splits them:
-///  - prepare(): linearise F and the outputs around a guess (the shifted previous plan),
-///    condense the shooting gaps and sensitivities into a dense QP in the control steps
-///    (H, and the gradient as an affine function g0 + G δx0 of the initial state's
-///    deviation), and factorise H. It needs everything in the problem but x0.
-///  - feedback(): embed the measured x0 (one matrix-vector product), solve the box QP,
-///    expand the states: the new iterate is the full Gauss-Newton step.
+/// Gauss-Newton SQP in two phases per iteration, as a real-time iteration (RTI) splits them:
+///  - prepare(): linearise F and the outputs around a guess (the shifted previous plan,
+///    gaps allowed: multiple shooting) and run the Riccati recursion of the QP in the
+///    steps (δs, δu), backward, which needs everything in the problem but x0.
+///  - feedback(): embed the measured x0 and sweep the Riccati gains forward (linear in N).
+///    If that step would cross a torque bound, the QP is condensed onto the torques
+///    (½ δuᵀ H δu + (g0 + G δx0)ᵀ δu) and solved by BoxQp instead. The new iterate is the
+///    full Gauss-Newton step.
 /// Iterating both to convergence is SQP, whose fixed point is the OCP's solution.
 class RtiSolver {
  public:
