@@ -214,6 +214,9 @@ TEST(Report, TwoRunsGivePdfWithExpectedPagesAndSelfContainedHtml) {
   EXPECT_NE(html.find("<svg"), std::string::npos);
   EXPECT_NE(html.find("data:image/png;base64,"), std::string::npos);
   EXPECT_NE(html.find("PD gentle"), std::string::npos);
+  // The square has corners: the headline compares the corner error, and the table has it.
+  EXPECT_NE(html.find("Best tracking at the corners (\xC2\xB1" "0.5 s)"), std::string::npos);
+  EXPECT_NE(html.find("Corner RMS error"), std::string::npos);
   // Inline SVG plots: every tag's attribute quotes balance (a cheap well-formedness check).
   int svgs = 0;
   for (std::size_t at = html.find("<svg"); at != std::string::npos; at = html.find("<svg", at + 1)) {

@@ -277,6 +277,15 @@ Table metricsTable(const std::vector<RunData>& runs) {
   section("Tracking");
   row("RMS end-effector error [mm]", -1, [](const RunData& r) { return 1000 * r.m.rms_error_m; }, plain("%.2f"));
   row("Max end-effector error [mm]", -1, [](const RunData& r) { return 1000 * r.m.max_error_m; }, plain("%.2f"));
+  if (!runs.front().m.corner_times_s.empty()) {
+    const std::string w = fmt("%.2g", runs.front().m.corner_window_s);
+    row("Corner RMS error, \xC2\xB1" + w + " s [mm]", -1, [](const RunData& r) { return 1000 * r.m.corner_rms_error_m; },
+        plain("%.2f"));
+    row("Corner max error, \xC2\xB1" + w + " s [mm]", -1, [](const RunData& r) { return 1000 * r.m.corner_max_error_m; },
+        plain("%.2f"));
+    row("Max error after " + w + " s [mm]", -1, [](const RunData& r) { return 1000 * r.m.late_max_error_m; },
+        plain("%.2f"));
+  }
   section("Torques");
   const int n = runs.front().sim->scenario().system.joints();
   for (int j = 0; j < n; ++j) {
@@ -342,27 +351,35 @@ Table metricsTable(const std::vector<RunData>& runs) {
 
 std::vector<Line> summary(const std::vector<RunData>& runs) {
   std::vector<Line> out;
+  // The comparison is about the corners where the reference has them (the start's velocity
+  // step would dominate a whole-run maximum); the whole run's rms follows.
+  const bool corners = !runs.front().m.corner_times_s.empty();
+  auto headlineRms = [corners](const RunData& r) { return corners ? r.m.corner_rms_error_m : r.m.rms_error_m; };
+  auto headlineMax = [corners](const RunData& r) { return corners ? r.m.corner_max_error_m : r.m.max_error_m; };
+  const std::string where =
+      corners ? "at the corners (\xC2\xB1" + fmt("%.2g", runs.front().m.corner_window_s) + " s)" : "over the run";
   const RunData* best = &runs.front();
   for (const auto& r : runs)
-    if (r.m.rms_error_m < best->m.rms_error_m) best = &r;
+    if (headlineRms(r) < headlineRms(*best)) best = &r;
   if (runs.size() > 1) {
-    Line l{{"Best tracking: "}, {best->label, best->colour, true},
-           {" \xE2\x80\x94 RMS end-effector error " + fmt("%.2f", 1000 * best->m.rms_error_m) + " mm (max " +
-            fmt("%.2f", 1000 * best->m.max_error_m) + " mm)."}};
+    Line l{{"Best tracking " + where + ": "}, {best->label, best->colour, true},
+           {" \xE2\x80\x94 RMS end-effector error " + fmt("%.2f", 1000 * headlineRms(*best)) + " mm (max " +
+            fmt("%.2f", 1000 * headlineMax(*best)) + " mm; whole run " + fmt("%.2f", 1000 * best->m.rms_error_m) + " mm)."}};
     std::vector<const RunData*> others;
     for (const auto& r : runs)
       if (&r != best) others.push_back(&r);
-    std::sort(others.begin(), others.end(), [](auto* a, auto* b) { return a->m.rms_error_m < b->m.rms_error_m; });
+    std::sort(others.begin(), others.end(), [&](auto* a, auto* b) { return headlineRms(*a) < headlineRms(*b); });
     for (const auto* r : others) {
       l.push_back({" "});
       l.push_back({r->label, r->colour, true});
-      const double ratio = best->m.rms_error_m > 0 ? r->m.rms_error_m / best->m.rms_error_m : 0;
-      l.push_back({": " + fmt("%.2f", 1000 * r->m.rms_error_m) + " mm" + (ratio > 0 ? " (" + fmt("%.1f", ratio) + "\xC3\x97)" : "") + "."});
+      const double ratio = headlineRms(*best) > 0 ? headlineRms(*r) / headlineRms(*best) : 0;
+      l.push_back({": " + fmt("%.2f", 1000 * headlineRms(*r)) + " mm" + (ratio > 0 ? " (" + fmt("%.1f", ratio) + "\xC3\x97)" : "") + "."});
     }
     out.push_back(l);
   } else {
-    out.push_back({{"Tracking: RMS end-effector error " + fmt("%.2f", 1000 * best->m.rms_error_m) + " mm, max " +
-                    fmt("%.2f", 1000 * best->m.max_error_m) + " mm."}});
+    out.push_back({{"Tracking " + where + ": RMS end-effector error " + fmt("%.2f", 1000 * headlineRms(*best)) + " mm, max " +
+                    fmt("%.2f", 1000 * headlineMax(*best)) + " mm (whole run: rms " + fmt("%.2f", 1000 * best->m.rms_error_m) +
+                    " mm, max " + fmt("%.2f", 1000 * best->m.max_error_m) + " mm)."}});
   }
   for (const auto& r : runs) {
     Line l{{r.label, r.colour, true}, {": "}};
