@@ -521,6 +521,7 @@ Scenario parseScenario(const std::string& text, const std::string& base_dir, con
   r.object("disturbances", [&](ObjectReader& dr) {
     DisturbanceSpec& D = s.disturbances;
     D.torque_noise_std = dr.vector("torque_noise_std", D.torque_noise_std, n, Range::NonNegative);
+    D.torque_rate_limit = dr.vector("torque_rate_limit", D.torque_rate_limit, n, Range::Positive);
     D.measurement_noise_std = dr.vector("measurement_noise_std", D.measurement_noise_std, 2 * (3 + n), Range::NonNegative);
     D.seed = static_cast<unsigned>(dr.integer("seed", static_cast<int>(D.seed), 0));
     dr.objects("impulses", [&](ObjectReader& ir) {
@@ -630,6 +631,7 @@ std::string scenarioToJson(const Scenario& s) {
   if (D.any()) {
     json d = {{"seed", D.seed}};
     if (D.torque_noise_std.size()) d["torque_noise_std"] = vec(D.torque_noise_std);
+    if (D.torque_rate_limit.size()) d["torque_rate_limit"] = vec(D.torque_rate_limit);
     if (D.measurement_noise_std.size()) d["measurement_noise_std"] = vec(D.measurement_noise_std);
     json imp = json::array();
     for (const auto& i : D.impulses)
@@ -711,6 +713,8 @@ Scenario resizeJoints(Scenario s, int n) {
   resizeState(s.initial.q);
   resizeState(s.initial.v);
   resizeVector(s.disturbances.torque_noise_std, s.disturbances.torque_noise_std.size() ? s.disturbances.torque_noise_std[old - 1] : 0.0);
+  resizeVector(s.disturbances.torque_rate_limit,
+               s.disturbances.torque_rate_limit.size() ? s.disturbances.torque_rate_limit[old - 1] : 0.0);
   if (s.disturbances.measurement_noise_std.size()) {
     const VectorXd& m = s.disturbances.measurement_noise_std;
     VectorXd q = m.head(3 + old), v = m.tail(3 + old);

@@ -97,6 +97,7 @@ void Simulation::init() {
   delay_steps_ = static_cast<int>(std::lround(delay_in_steps));
   in_flight_.clear();
   acting_ = VectorXd::Zero(scenario_.system.joints());
+  actuator_ = acting_;
   total_steps_ = static_cast<int>(std::ceil(sim.duration / period_ - 1e-9));
   samples_.clear();
   samples_.reserve(total_steps_);
@@ -175,17 +176,22 @@ const Sample& Simulation::step() {
     }
   };
   arrivals(first_step);
-  smp.u = acting_;
 
-  // The plant, with the torque in force at each plant step.
+  // The plant, with the torque in force at each plant step: the actuators follow the
+  // command at their slew rate, if limited.
   const double h = period_ / substeps_;
+  const VectorXd& slew = dist.torque_rate_limit;
   VectorXd u_plant;
   for (int s = 0; s < substeps_; ++s) {
     const double ts = t_ + s * h;
     arrivals(first_step + s);
-    u_plant = acting_;
+    for (int i = 0; i < n; ++i)
+      actuator_[i] = slew.size() ? actuator_[i] + std::clamp(acting_[i] - actuator_[i], -slew[i] * h, slew[i] * h)
+                                 : acting_[i];
+    if (s == 0) smp.u = actuator_;
+    u_plant = actuator_;
     if (dist.torque_noise_std.size())
-      for (int i = 0; i < n; ++i) u_plant[i] = acting_[i] + std::normal_distribution<double>(0.0, dist.torque_noise_std[i])(rng_);
+      for (int i = 0; i < n; ++i) u_plant[i] = actuator_[i] + std::normal_distribution<double>(0.0, dist.torque_noise_std[i])(rng_);
     Wrench w;
     for (const Impulse& im : dist.impulses)
       if (ts >= im.t - 1e-12 && ts < im.t + im.duration - 1e-12) {

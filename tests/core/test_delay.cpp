@@ -227,3 +227,57 @@ TEST(ErrorWindows, CornerAndAfterStartErrorsOfAStillArm) {
   // The corner at 10 s is the square's far corner, √2 · 0.2 m from the start.
   EXPECT_NEAR(m.corner_max_error_m, std::sqrt(2.0) * 0.2, 1e-6);
 }
+
+TEST(Actuators, ASlewRateLimitRampsTheTorqueAtThatRate) {
+  // The command jumps to 1 N m (and −0.5) at t = 0; the actuators may change by 10 N m/s:
+  // 0.01 N m per 1 ms plant step, so the torque reads min(1, 10 (t + h)) at each instant.
+  Scenario s = shortRun();
+  s.disturbances.torque_rate_limit = Eigen::Vector2d(10.0, 10.0);
+  class Step : public Controller {
+   public:
+    std::string name() const override { return "step"; }
+    ControlOutput compute(const ControlInput&) override {
+      ControlOutput out;
+      out.torque = Eigen::Vector2d(1.0, -0.5);
+      return out;
+    }
+  };
+  const std::vector<Sample> samples = runWith(s, std::make_unique<Step>());
+  for (const Sample& smp : samples) {
+    EXPECT_NEAR(smp.u[0], std::min(1.0, 10.0 * (smp.t + 0.001)), 1e-12) << smp.t;
+    EXPECT_NEAR(smp.u[1], -std::min(0.5, 10.0 * (smp.t + 0.001)), 1e-12) << smp.t;
+  }
+  // Without the limit the command acts at once.
+  s.disturbances.torque_rate_limit.resize(0);
+  for (const Sample& smp : runWith(s, std::make_unique<Step>())) EXPECT_EQ(smp.u[0], 1.0);
+}
+
+TEST(Actuators, ZeroNoiseIsTheNoiseFreeRunAndASeedReproducesARun) {
+  Scenario s = loadScenario(sourcePath("resources/scenarios/paper_square.json"));
+  s.controller.type = "msac";
+  s.simulation.duration = 2.0;
+  auto columns = [](const Scenario& sc) {
+    Simulation sim(sc);
+    sim.run();
+    std::vector<double> v;
+    for (const Sample& smp : sim.samples()) {
+      v.insert(v.end(), smp.x.q.data(), smp.x.q.data() + smp.x.q.size());
+      v.insert(v.end(), smp.u.data(), smp.u.data() + smp.u.size());
+    }
+    return v;
+  };
+  const std::vector<double> clean = columns(s);
+  Scenario zero = s;
+  zero.disturbances.torque_noise_std = VectorXd::Zero(2);
+  zero.disturbances.measurement_noise_std = VectorXd::Zero(10);
+  EXPECT_EQ(columns(zero), clean);  // bit for bit
+  Scenario noisy = s;
+  noisy.disturbances.torque_noise_std = VectorXd::Constant(2, 0.2);
+  noisy.disturbances.measurement_noise_std = VectorXd::Constant(10, 1e-4);
+  noisy.disturbances.seed = 7;
+  const std::vector<double> a = columns(noisy), b = columns(noisy);
+  EXPECT_EQ(a, b);
+  EXPECT_NE(a, clean);
+  noisy.disturbances.seed = 8;
+  EXPECT_NE(columns(noisy), a);
+}

@@ -436,3 +436,20 @@ TEST(Scenario, BuiltInPaperScenarioIsTheShippedFileKeyForKey) {
   const Scenario file = loadScenario(sourcePath("resources/scenarios/paper_square.json"));
   EXPECT_EQ(scenarioToJson(paperScenario()), scenarioToJson(file));
 }
+
+TEST(Scenario, TorqueRateLimitIsReadCheckedAndWritten) {
+  const std::string file = sourcePath("resources/scenarios/paper_square.json");
+  const Scenario s = loadScenario(file, {"disturbances.torque_rate_limit=[100, 200]"});
+  ASSERT_EQ(s.disturbances.torque_rate_limit.size(), 2);
+  EXPECT_EQ(s.disturbances.torque_rate_limit[1], 200.0);
+  const Scenario back = parseScenario(scenarioToJson(s));
+  EXPECT_EQ(back.disturbances.torque_rate_limit, s.disturbances.torque_rate_limit);
+  for (const std::string bad : {"[0, 100]", "[100]", "[-1, 5]"}) {
+    try {
+      loadScenario(file, {"disturbances.torque_rate_limit=" + bad});
+      FAIL() << bad;
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find("disturbances.torque_rate_limit"), std::string::npos) << e.what();
+    }
+  }
+}

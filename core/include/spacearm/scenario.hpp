@@ -145,10 +145,15 @@ struct Impulse {
 
 struct DisturbanceSpec {
   VectorXd torque_noise_std;       ///< per joint, white noise held over each plant step [N m]
+  /// Per joint, the fastest the actuators change their torque [N m/s]; empty = unlimited.
+  /// The commanded torque is reached at this slew rate, step by plant step.
+  VectorXd torque_rate_limit;
   VectorXd measurement_noise_std;  ///< on q and v as the controller sees them (size 2 nv), empty = none
   std::vector<Impulse> impulses;
   unsigned seed = 1;
-  bool any() const { return torque_noise_std.size() || measurement_noise_std.size() || !impulses.empty(); }
+  bool any() const {
+    return torque_noise_std.size() || torque_rate_limit.size() || measurement_noise_std.size() || !impulses.empty();
+  }
 };
 
 struct Scenario {

@@ -127,7 +127,8 @@ class Simulation {
   int delay_steps_ = 0;  ///< the delay in plant steps
   /// Computed torques on their way to the plant: (first plant step they act at, torque).
   std::deque<std::pair<long, VectorXd>> in_flight_;
-  VectorXd acting_;  ///< the torque in force on the plant
+  VectorXd acting_;    ///< the commanded torque in force (after the delay)
+  VectorXd actuator_;  ///< the torque the actuators deliver (the command, slew-limited)
 };
 
 /// Writes timeseries.csv, metrics.json and the resolved scenario.json into dir
