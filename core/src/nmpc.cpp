@@ -181,13 +181,13 @@ NmpcController::NmpcController(const SystemParams& model, const ControllerSpec& 
   const NmpcWeights& w = spec.weights;
   const NmpcSolverSpec& S = spec.solver;
   const double interval = spec.horizon / spec.intervals;
-  reduced_ = S.prediction == "reduced";
+  const bool reduced = S.prediction == "reduced";
   if (S.method != "ipopt" && S.method != "rti" && S.method != "sqp")
     throw InputError("controller.solver.method: expected one of \"ipopt\", \"rti\", \"sqp\", got \"" + S.method + "\"");
-  if (S.hessian == "exact" && (reduced_ || S.method != "ipopt"))
+  if (S.hessian == "exact" && (reduced || S.method != "ipopt"))
     throw InputError("controller.solver.hessian: \"exact\" needs method \"ipopt\" and prediction \"full\" "
                      "(second derivatives of the full model); use \"gauss_newton\"");
-  if (reduced_) {
+  if (reduced) {
     if (model.joints() > BarycentricModel::kMaxJoints)
       throw InputError("controller.solver.prediction: \"reduced\" takes at most " +
                        std::to_string(BarycentricModel::kMaxJoints) + " joints, got " + std::to_string(model.joints()) +
@@ -200,6 +200,7 @@ NmpcController::NmpcController(const SystemParams& model, const ControllerSpec& 
   }
   if (S.method == "rti") {
     rti_ = std::make_unique<RtiSolver>();
+    solver_ = makeSqpSolver();  // the first call converges from the cold start
   } else if (S.method == "sqp") {
     solver_ = makeSqpSolver();
   } else if (S.hessian == "exact") {
@@ -234,7 +235,7 @@ void NmpcController::takeMomenta(const State& measured, double t) {
 }
 
 VectorXd NmpcController::predictionState(const State& x) const {
-  if (reduced_) return reducedState(x);
+  if (reduced_model_) return reducedState(x);
   VectorXd x0(2 * sys_.dofs());
   x0 << x.q, x.v;
   return x0;
@@ -273,7 +274,7 @@ void NmpcController::buildProblem(double t, const ControlInput& in, OcpProblem& 
     if (r.has_ee) {
       yr.head<2>() = r.p;
       yr.segment<2>(2) = r.v;
-      if (reduced_) {
+      if (reduced_model_) {
         // The reduced outputs are about the centre of mass, which drifts at constant velocity.
         yr.head<2>() -= com_ + (tk - momenta_time_) * com_velocity_;
         yr.segment<2>(2) -= com_velocity_;
@@ -323,7 +324,7 @@ ControlOutput NmpcController::compute(const ControlInput& in) {
   if (first) attitude_ref_ = measured.q[2];
   // Before the first plan the momenta come from this measurement; afterwards from the
   // previous one (a real-time iteration prepares before the state is known).
-  if (reduced_ && first && finite) takeMomenta(measured, in.t);
+  if (reduced_model_ && first && finite) takeMomenta(measured, in.t);
   if (reduced_model_) reduced_model_->setAngularMomentum(angular_momentum_);
 
   OcpProblem& p = problem_;
@@ -363,7 +364,6 @@ ControlOutput NmpcController::compute(const ControlInput& in) {
   } else {
     // Ipopt and SQP solve every call; the real-time iteration's first call converges from
     // the cold start by SQP on the same QP.
-    if (!solver_) solver_ = makeSqpSolver();
     owned = solver_->solve(p, guess, budget);
   }
   const OcpResult& res = *result;
@@ -385,10 +385,10 @@ ControlOutput NmpcController::compute(const ControlInput& in) {
   previous_time_ = in.t;
   out.torque = plan->u[0];
   u_applied_ = out.torque.cwiseMax(p.u_min).cwiseMin(p.u_max);
-  if (reduced_ && finite) takeMomenta(measured, in.t);  // for the next preparation
+  if (reduced_model_ && finite) takeMomenta(measured, in.t);  // for the next preparation
   out.predicted_ee.reserve(N + 1);
   for (int k = 0; k <= N; ++k) {
-    if (reduced_) {
+    if (reduced_model_) {
       out.predicted_ee.push_back(endEffectorAboutCentreOfMass(reduced_model_->barycentric(), plan->s[k]) + com_ +
                                  (in.t + k * dt - momenta_time_) * com_velocity_);
     } else {

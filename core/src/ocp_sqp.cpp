@@ -290,10 +290,6 @@ OcpStatus RtiSolver::prepare(const OcpProblem& p, const OcpIterate& guess) {
       m.rw[k][a] = l * (y[i] - p.y_ref[k][i]);
     }
   }
-  // Its scale: the torques' direct effect on the next node's weighted outputs, ‖M_{k+1} B_k‖².
-  double scale = 0;
-  for (int k = 0; k < N; ++k)
-    if (m.Mw[k + 1].rows()) scale = std::max(scale, (m.Mw[k + 1] * m.B[k]).squaredNorm());
   m.levenberg = 0;
   for (int k = 0; k < N; ++k) {
     m.eu[k] = guess.u[k] - p.u_ref[k];
@@ -302,7 +298,11 @@ OcpStatus RtiSolver::prepare(const OcpProblem& p, const OcpIterate& guess) {
 
   m.riccati_ok = riccati(m, p);
   if (!m.riccati_ok) {
-    // Not strictly convex: retry with the Levenberg-Marquardt term.
+    // Not strictly convex: retry with the Levenberg-Marquardt term, scaled by the torques'
+    // direct effect on the next node's weighted outputs, ‖M_{k+1} B_k‖².
+    double scale = 0;
+    for (int k = 0; k < N; ++k)
+      if (m.Mw[k + 1].rows()) scale = std::max(scale, (m.Mw[k + 1] * m.B[k]).squaredNorm());
     m.levenberg = Impl::kLevenbergRelative * scale;
     m.riccati_ok = m.levenberg > 0 && riccati(m, p);
   }

@@ -32,7 +32,6 @@ class BoxQp {
   int iterations() const { return iterations_; }
   /// Bounds active at the last solution: −1 lower, +1 upper, 0 free.
   const std::vector<int>& activeSet() const { return active_; }
-  int size() const { return static_cast<int>(H_.rows()); }
 
  private:
   Eigen::MatrixXd H_;

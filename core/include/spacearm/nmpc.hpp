@@ -73,11 +73,10 @@ class NmpcController : public Controller {
   ControllerSpec spec_;
   bool feedforward_;
   bool warm_start_ = true;
-  bool reduced_ = true;
   std::unique_ptr<ShootingModel> model_;
-  ReducedShootingModel* reduced_model_ = nullptr;
-  std::unique_ptr<OcpSolver> solver_;       ///< ipopt or sqp
-  std::unique_ptr<RtiSolver> rti_;          ///< rti
+  ReducedShootingModel* reduced_model_ = nullptr;  ///< model_, when the prediction is reduced
+  std::unique_ptr<OcpSolver> solver_;  ///< ipopt or sqp; for rti, its first (cold) call
+  std::unique_ptr<RtiSolver> rti_;     ///< rti
   OcpIterate previous_;
   // Reused every call, so their vectors keep their storage.
   OcpProblem problem_;
