@@ -294,7 +294,11 @@ void NmpcController::buildProblem(double t, const ControlInput& in, OcpProblem& 
     }
   }
   p.wu = VectorXd::Constant(n, W.torques);
-  p.wdu = VectorXd::Constant(n, W.torque_increments);
+  // The rate weight on (u_k − u_{k−1})/Δt_k: Δt_0 is the control period (the step of the
+  // applied torque), the later ones the shooting interval.
+  const double interval = spec_.horizon / spec_.intervals;
+  p.wdu = VectorXd::Constant(n, W.torque_increments + W.torque_rate / (interval * interval));
+  p.wdu_first = VectorXd::Constant(n, W.torque_increments + W.torque_rate / (in.control_period * in.control_period));
   p.u_prev = u_applied_;
   p.u_max = sys_.torque_limit;
   p.u_min = -sys_.torque_limit;

@@ -51,7 +51,7 @@ double objective(const OcpProblem& p, const VectorXd& z) {
     const VectorXd u = z.segment(controlOffset(k, nx, nu), nu);
     const VectorXd du = u - (k == 0 ? p.u_prev : VectorXd(z.segment(controlOffset(k - 1, nx, nu), nu)));
     const VectorXd eu = u - p.u_ref[k];
-    f += 0.5 * eu.dot(p.wu.cwiseProduct(eu)) + 0.5 * du.dot(p.wdu.cwiseProduct(du));
+    f += 0.5 * eu.dot(p.wu.cwiseProduct(eu)) + 0.5 * du.dot(p.incrementWeight(k).cwiseProduct(du));
   }
   return f;
 }

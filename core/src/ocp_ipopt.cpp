@@ -102,7 +102,7 @@ class ShootingNlp : public Ipopt::TNLP {
     for (int k = 0; k < N; ++k) {
       const auto u = control(x, k);
       const VectorXd eu = u - p->u_ref[k], du = u - previousControl(x, k);
-      f += 0.5 * eu.dot(p->wu.cwiseProduct(eu)) + 0.5 * du.dot(p->wdu.cwiseProduct(du));
+      f += 0.5 * eu.dot(p->wu.cwiseProduct(eu)) + 0.5 * du.dot(p->incrementWeight(k).cwiseProduct(du));
     }
     return std::isfinite(f);
   }
@@ -116,7 +116,7 @@ class ShootingNlp : public Ipopt::TNLP {
       g.segment(ocp::stateOffset(k, nx, nu), nx) = Jy[k].transpose() * p->wy[k].cwiseProduct(y[k] - p->y_ref[k]);
     for (int k = 0; k < N; ++k) {
       const auto u = control(x, k);
-      const VectorXd du = p->wdu.cwiseProduct(u - previousControl(x, k));
+      const VectorXd du = p->incrementWeight(k).cwiseProduct(u - previousControl(x, k));
       g.segment(ocp::controlOffset(k, nx, nu), nu) += p->wu.cwiseProduct(u - p->u_ref[k]) + du;
       if (k > 0) g.segment(ocp::controlOffset(k - 1, nx, nu), nu) -= du;
     }
@@ -202,11 +202,11 @@ class ShootingNlp : public Ipopt::TNLP {
     for (int k = 0; k < N; ++k)
       for (int i = 0; i < nu; ++i) {
         // u_k appears in the increments to u_{k−1} and (except the last) to u_{k+1}.
-        const double inc = p->wdu[i] * (k + 1 < N ? 2.0 : 1.0);
+        const double inc = p->incrementWeight(k)[i] + (k + 1 < N ? p->incrementWeight(k + 1)[i] : 0.0);
         values_out[e++] = obj_factor * (p->wu[i] + inc);
       }
     for (int k = 1; k < N; ++k)
-      for (int i = 0; i < nu; ++i) values_out[e++] = -obj_factor * p->wdu[i];
+      for (int i = 0; i < nu; ++i) values_out[e++] = -obj_factor * p->incrementWeight(k)[i];
     if (hessian == HessianKind::Exact) {
       MatrixXd Hs;
       for (int k = 0; k < N; ++k) {

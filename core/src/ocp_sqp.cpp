@@ -133,10 +133,11 @@ bool riccatiSized(Impl& m, const OcpProblem& p) {
       hu += Pc.tail(nu);
     }
     // Stage k's own terms: W_u and W_Δu on the torques.
+    const VectorXd& wdu = p.incrementWeight(k);
     for (int i = 0; i < nu; ++i) {
-      Huu(i, i) += p.wu[i] + p.wdu[i] + m.levenberg;
-      hu[i] += p.wu[i] * m.eu[k][i] + p.wdu[i] * m.du[k][i];
-      if (m.increments) Huz(i, nx + i) -= p.wdu[i];  // −W_Δu δu_{k−1}
+      Huu(i, i) += p.wu[i] + wdu[i] + m.levenberg;
+      hu[i] += p.wu[i] * m.eu[k][i] + wdu[i] * m.du[k][i];
+      if (m.increments) Huz(i, nx + i) -= wdu[i];  // −W_Δu δu_{k−1}
     }
     const Eigen::LLT<MatUU> llt(Huu);
     if (llt.info() != Eigen::Success) return false;
@@ -154,8 +155,8 @@ bool riccatiSized(Impl& m, const OcpProblem& p) {
     if (k > 0) addOutputCost(k, Pn, pn);
     if (m.increments)
       for (int i = 0; i < nu; ++i) {
-        Pn(nx + i, nx + i) += p.wdu[i];
-        pn[nx + i] -= p.wdu[i] * m.du[k][i];
+        Pn(nx + i, nx + i) += wdu[i];
+        pn[nx + i] -= wdu[i] * m.du[k][i];
       }
     P = Pn;
     pv = pn;
@@ -217,18 +218,20 @@ QpStatus condense(Impl& m, const OcpProblem& p) {
     else condenseNode<Eigen::Dynamic, Eigen::Dynamic>(m, k, cols);
   }
   // Control terms: ½|u_k − ū_k|²_Wu and ½|u_k − u_{k−1}|²_WΔu (u_{−1} applied before).
-  for (int k = 0; k < N; ++k)
+  for (int k = 0; k < N; ++k) {
+    const VectorXd& wdu = p.incrementWeight(k);
     for (int i = 0; i < nu; ++i) {
       const int a = k * nu + i;
-      m.H(a, a) += p.wu[i] + p.wdu[i] + m.levenberg;
-      m.g0[a] += p.wu[i] * m.eu[k][i] + p.wdu[i] * m.du[k][i];
+      m.H(a, a) += p.wu[i] + wdu[i] + m.levenberg;
+      m.g0[a] += p.wu[i] * m.eu[k][i] + wdu[i] * m.du[k][i];
       if (k > 0) {
         const int b = (k - 1) * nu + i;
-        m.H(b, b) += p.wdu[i];
-        m.H(a, b) -= p.wdu[i];
-        m.g0[b] -= p.wdu[i] * m.du[k][i];
+        m.H(b, b) += wdu[i];
+        m.H(a, b) -= wdu[i];
+        m.g0[b] -= wdu[i] * m.du[k][i];
       }
     }
+  }
   m.H.triangularView<Eigen::StrictlyUpper>() = m.H.transpose();
   m.condensed = true;
   return m.qp.setHessian(m.H);
@@ -251,7 +254,7 @@ OcpStatus RtiSolver::prepare(const OcpProblem& p, const OcpIterate& guess) {
   m.condensed = false;
   ShootingModel& model = *p.model;
   const int N = p.N, nx = model.nx(), nu = model.nu(), ny = model.ny();
-  m.resize(N, nx, nu, ny, p.wdu.maxCoeff() > 0);
+  m.resize(N, nx, nu, ny, p.wdu.maxCoeff() > 0 || (p.wdu_first.size() > 0 && p.wdu_first.maxCoeff() > 0));
   m.point = guess;
   for (int k = 0; k <= N; ++k)
     if (!guess.s[k].allFinite() || (k < N && !guess.u[k].allFinite())) return OcpStatus::NonFinite;
@@ -395,7 +398,7 @@ const OcpResult& RtiSolver::feedback(const OcpProblem& p, const VectorXd& x0, in
     for (int i = 0; i < nu; ++i) {
       const double eu = m.eu[k][i] + du[i];
       const double inc = m.du[k][i] + du[i] - (k > 0 ? m.dus[(k - 1) * nu + i] : 0.0);
-      cost += 0.5 * (p.wu[i] * eu * eu + p.wdu[i] * inc * inc);
+      cost += 0.5 * (p.incrementWeight(k)[i] * inc * inc + p.wu[i] * eu * eu);
     }
     m.next.noalias() = m.A[k] * m.ds;
     m.next.noalias() += m.B[k] * du;

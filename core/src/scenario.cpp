@@ -307,6 +307,7 @@ void readController(ObjectReader& r, ControllerSpec& c, const std::string& base_
       W.joint_rates = w.number("joint_rates", W.joint_rates, Range::NonNegative);
       W.torques = w.number("torques", W.torques, Range::NonNegative);
       W.torque_increments = w.number("torque_increments", W.torque_increments, Range::NonNegative);
+      W.torque_rate = w.number("torque_rate", W.torque_rate, Range::NonNegative);
       W.terminal = w.number("terminal", W.terminal, Range::NonNegative);
     });
     r.object("solver", [&](ObjectReader& s) {
@@ -389,13 +390,12 @@ void checkControllerTiming(const Scenario& s) {
   // cost sees: the optimal torques are not unique and the solvers wander along them.
   const NmpcWeights& W = C.weights;
   const int determined = 2 + (W.base_attitude > 0 ? 1 : 0);
-  if (s.reference.type != "joint" && s.system.joints() > determined && W.torques == 0 &&
-      W.torque_increments == 0 && W.joint_rates == 0)
+  if (s.reference.type != "joint" && s.system.joints() > determined && !W.weighsEveryTorque())
     ObjectReader::fail("controller.weights",
                        "an arm of " + std::to_string(s.system.joints()) + " joints tracking " +
                            std::to_string(determined) +
                            " weighted coordinates leaves torque directions unweighted; set weights.torques, "
-                           "weights.torque_increments or weights.joint_rates above zero");
+                           "weights.torque_increments, weights.torque_rate or weights.joint_rates above zero");
   if (C.solver.budget == "wall_clock" && C.solver.max_time_ms > 1e3 * period * (1 + 1e-9))
     ObjectReader::fail("controller.solver.max_time_ms",
                        "with budget \"wall_clock\" the solver must return within the control period (" +
@@ -609,7 +609,8 @@ std::string scenarioToJson(const Scenario& s) {
     c["intervals"] = C.intervals;
     c["weights"] = {{"ee_position", vec2(W.ee_position)}, {"ee_velocity", vec2(W.ee_velocity)},
                     {"base_attitude", W.base_attitude}, {"base_rate", W.base_rate}, {"joint_rates", W.joint_rates},
-                    {"torques", W.torques}, {"torque_increments", W.torque_increments}, {"terminal", W.terminal}};
+                    {"torques", W.torques}, {"torque_increments", W.torque_increments},
+                    {"torque_rate", W.torque_rate}, {"terminal", W.terminal}};
     c["solver"] = {{"method", C.solver.method}, {"budget", C.solver.budget}, {"prediction", C.solver.prediction},
                    {"max_iterations", C.solver.max_iterations}, {"max_time_ms", C.solver.max_time_ms},
                    {"hessian", C.solver.hessian}, {"substeps", C.solver.substeps}, {"tolerance", C.solver.tolerance}};
@@ -735,8 +736,7 @@ Scenario withLinkAdded(const Scenario& s) {
   // weights NMPC's torques would be undetermined (checkControllerTiming refuses that), so
   // the new link brings a light torque weight, far below the position weight's effect.
   NmpcWeights& W = r.controller.weights;
-  if (r.controller.type == "nmpc" && r.system.joints() > 2 && W.torques == 0 && W.torque_increments == 0 &&
-      W.joint_rates == 0)
+  if (r.controller.type == "nmpc" && r.system.joints() > 2 && !W.weighsEveryTorque())
     W.torques = kRedundancyTorqueWeight;
   return r;
 }

@@ -146,6 +146,12 @@ RandomOcp randomLinearOcp(unsigned seed) {
   for (int i = 0; i < nu; ++i) p.wu[i] = uni(1e-3, 0.1);
   if (uni(0, 1) < 0.5)
     for (int i = 0; i < nu; ++i) p.wdu[i] = uni(0.0, 0.5);
+  // A heavier weight on the applied torque's own step (a rate weight re-planned faster
+  // than the intervals last), with or without the others.
+  if (uni(0, 1) < 0.3) {
+    p.wdu_first.resize(nu);
+    for (int i = 0; i < nu; ++i) p.wdu_first[i] = uni(0.0, 20.0);
+  }
   const bool with_plan = uni(0, 1) < 0.5;
   p.u_ref.assign(N, VectorXd::Zero(nu));
   if (with_plan)
@@ -192,7 +198,7 @@ DenseQp condenseByHand(const LinearModel& model, const OcpProblem& p) {
   d.head(nu) = p.u_prev;
   for (int k = 0; k < N; ++k) {
     wu.segment(k * nu, nu) = p.wu;
-    wdu.segment(k * nu, nu) = p.wdu;
+    wdu.segment(k * nu, nu) = p.incrementWeight(k);
     uref.segment(k * nu, nu) = p.u_ref[k];
   }
   qp.H += MatrixXd(wu.asDiagonal()) + D.transpose() * wdu.asDiagonal() * D;
@@ -876,4 +882,34 @@ TEST(Rti, TracksThePaperSquareLikeTheConvergedNmpc) {
   std::cout << "[ rti     ] rms " << m.rms_error_m * 1e3 << " mm (ipopt " << mi.rms_error_m * 1e3 << "), max "
             << m.max_error_m * 1e3 << " mm, peak " << m.max_abs_torque_Nm.maxCoeff() << " N m, median prep "
             << m.ctrl_prep_median_ms << " ms, feedback " << m.ctrl_feedback_median_ms << " ms\n";
+}
+
+// ---------------------------------------------------------------------------------------
+// 8. The torque-rate weight smooths the applied torques, re-planning every 2 ms.
+
+TEST(Rti, TorqueRateWeightLowersTheTorqueRate) {
+  Scenario s = paperSquare();
+  s.controller.solver.method = "rti";
+  s.controller.intervals = 40;
+  s.simulation.control_period = 0.002;
+  s.simulation.delay = "one_period";
+  s.simulation.duration = 5.5;  // the start and the first corner
+  double previous_rate = 0;
+  const double weights[] = {0.0, 1e-11, 1e-10};
+  for (const double w : weights) {
+    s.controller.weights.torque_rate = w;
+    Simulation sim(s);
+    sim.run();
+    const Metrics m = sim.metrics();
+    EXPECT_EQ(m.failures, 0) << w;
+    // Each tenfold weight at least halves the steepest torque step; tracking stays well
+    // inside a tenth of a millimetre after the start.
+    if (w > 0) {
+      EXPECT_LT(m.max_torque_rate, 0.5 * previous_rate) << w;
+    }
+    EXPECT_LT(m.late_rms_error_m, 0.1e-3) << w;
+    std::cout << "[ rate    ] weight " << w << ": max torque rate " << m.max_torque_rate << " N m/s, rms after start "
+              << m.late_rms_error_m * 1e3 << " mm\n";
+    previous_rate = m.max_torque_rate;
+  }
 }

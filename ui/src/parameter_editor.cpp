@@ -224,6 +224,12 @@ std::vector<ParamSpec> ParameterEditor::specs(const Scenario& s, Sections sectio
     w("joint_rates", tr("Weight joint rates"), &NmpcWeights::joint_rates);
     w("torques", tr("Weight torques"), &NmpcWeights::torques);
     w("torque_increments", tr("Weight torque increments"), &NmpcWeights::torque_increments);
+    out.push_back(real(
+        "controller.weights.torque_rate", gn, tr("Weight torque rate"), tr("s\u00b2/(N\u00b7m)\u00b2"), 0, 1e9, false,
+        [](const Scenario& sc) { return sc.controller.weights.torque_rate; },
+        [](Scenario& sc, double v) { sc.controller.weights.torque_rate = v; },
+        tr("On the torque's rate of change: the applied torque's step over one control period, then each "
+           "interval's step over T/N; smooths the torques at some cost in tracking")));
     w("terminal", tr("Terminal weight factor"), &NmpcWeights::terminal);
     out.push_back(choice(
         "controller.solver.method", gn, tr("Solver method"), {"ipopt", "rti", "sqp"},

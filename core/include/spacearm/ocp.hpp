@@ -47,9 +47,15 @@ struct OcpProblem {
   std::vector<VectorXd> y_ref;  ///< N + 1 references (index 0 unused), each ny
   std::vector<VectorXd> wy;     ///< N + 1 diagonal output weights W_k (index 0 unused; W_N carries the terminal factor)
   VectorXd wu, wdu;             ///< nu diagonal weights on torques and increments
+  /// nu weights on the first increment u_0 − u_prev, the step of the applied torque (empty:
+  /// wdu); they differ when the plan is re-made more often than its intervals last.
+  VectorXd wdu_first;
   std::vector<VectorXd> u_ref;  ///< N feed-forward torques ū_k (zero without a plan)
   VectorXd u_prev;              ///< nu, the torque applied before
   VectorXd u_min, u_max;        ///< nu
+
+  /// The weight on u_k − u_{k−1}.
+  const VectorXd& incrementWeight(int k) const { return k == 0 && wdu_first.size() > 0 ? wdu_first : wdu; }
 };
 
 /// A primal-dual point of the OCP.

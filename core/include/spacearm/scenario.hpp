@@ -71,7 +71,11 @@ struct NmpcWeights {
   Vector2d ee_velocity = Vector2d::Zero();
   double base_attitude = 0, base_rate = 0, joint_rates = 0;
   double torques = 0, torque_increments = 0;
+  double torque_rate = 0;  ///< on ((u_k − u_{k−1})/Δt_k)², (N·m/s)⁻²: Δt_0 the control period, then T/N
   double terminal = 1.0;  ///< factor on the last node's position/velocity weights
+  /// Some weight acts on every torque direction (torques, their increments or rates, or the
+  /// joint rates), so a redundant arm's torques are unique.
+  bool weighsEveryTorque() const { return torques > 0 || torque_increments > 0 || torque_rate > 0 || joint_rates > 0; }
 };
 
 struct NmpcSolverSpec {

@@ -125,6 +125,7 @@ std::string controllerSummary(const Scenario& s) {
        << ", " << sig(c.weights.ee_position.y()) << ")";
     if (c.weights.torques > 0) os << ", torque weight " << sig(c.weights.torques);
     if (c.weights.torque_increments > 0) os << ", increment weight " << sig(c.weights.torque_increments);
+    if (c.weights.torque_rate > 0) os << ", rate weight " << sig(c.weights.torque_rate);
     if (c.weights.ee_velocity.maxCoeff() > 0)
       os << ", velocity diag(" << sig(c.weights.ee_velocity.x()) << ", " << sig(c.weights.ee_velocity.y()) << ")";
     // Kept short: the table does not wrap.
