@@ -3,6 +3,7 @@ add_library(spacearm_core
   src/reference.cpp
   src/reach.cpp
   src/scenario.cpp
+  src/parameters.cpp
   src/controller.cpp
   src/simulation.cpp
   src/builtin_controllers.cpp

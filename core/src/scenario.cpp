@@ -1,4 +1,5 @@
 #include <spacearm/dynamics.hpp>
+#include <spacearm/parameters.hpp>
 #include <spacearm/planner.hpp>
 #include <spacearm/scenario.hpp>
 
@@ -52,6 +53,7 @@ class ObjectReader {
   }
 
   std::string key(const std::string& k) const { return path_.empty() ? k : path_ + "." + k; }
+  const std::string& path() const { return path_; }
   bool has(const std::string& k) const { return j_.contains(k); }
   const json* get(const std::string& k) {
     used_.insert(k);
@@ -154,6 +156,69 @@ class ObjectReader {
 };
 using Range = ObjectReader::Range;
 
+/// A number checked against its declaration's range.
+double declaredNumber(const json& v, const std::string& path, const Parameter& p) {
+  const double x = ObjectReader::toNumber(v, path, Range::Any);
+  const std::string expected = p.checkRange(x);
+  if (!expected.empty()) ObjectReader::fail(path, "expected " + expected + ", got " + show(v));
+  return x;
+}
+
+/// Reads the declared parameters of the object r reads that apply to s, in the order of
+/// their declarations (a type before what depends on it).
+void readDeclared(ObjectReader& r, Scenario& s) {
+  for (const Parameter& p : scenarioParameters()) {
+    if (p.section() != r.path() || p.component() == 1 || !p.appliesTo(s)) continue;
+    const std::string name = p.name(), path = r.key(name);
+    switch (p.type) {
+      case Parameter::Type::Choice: p.set_text(s, r.string(name, p.get_text(s), p.choices)); break;
+      case Parameter::Type::Boolean: p.set(s, r.boolean(name, p.get(s) > 0.5) ? 1.0 : 0.0); break;
+      case Parameter::Type::Integer: {
+        const int x = r.integer(name, static_cast<int>(p.get(s)), static_cast<int>(p.min));
+        if (x > p.max) ObjectReader::fail(path, "expected an integer <= " + show(json(p.max)) + ", got " + std::to_string(x));
+        p.set(s, x);
+        break;
+      }
+      case Parameter::Type::Number: {
+        const json* v = r.get(name);
+        if (!v) break;
+        if (p.component() < 0) {
+          p.set(s, declaredNumber(*v, path, p));
+          break;
+        }
+        // A 2-vector: its components are declared one by one.
+        const Parameter* y = findParameter(p.section() + "." + name + ".y");
+        if (!v->is_array() || v->size() != 2)
+          ObjectReader::fail(path, "expected an array of 2 numbers, got " + typeName(*v) + " " + show(*v));
+        p.set(s, declaredNumber((*v)[0], path + ".0", p));
+        y->set(s, declaredNumber((*v)[1], path + ".1", *y));
+        break;
+      }
+    }
+  }
+}
+
+/// Writes the declared parameters of `section` that apply to s into j, the object of
+/// that section.
+void writeDeclared(json& j, const std::string& section, const Scenario& s) {
+  for (const Parameter& p : scenarioParameters()) {
+    if (p.section() != section || !p.appliesTo(s)) continue;
+    json& slot = j[p.name()];
+    switch (p.type) {
+      case Parameter::Type::Choice: slot = p.get_text(s); break;
+      case Parameter::Type::Boolean: slot = p.get(s) > 0.5; break;
+      case Parameter::Type::Integer: slot = static_cast<long long>(p.get(s)); break;
+      case Parameter::Type::Number:
+        if (p.component() < 0) slot = p.get(s);
+        else {
+          if (!slot.is_array()) slot = json::array({0.0, 0.0});
+          slot[p.component()] = p.get(s);
+        }
+        break;
+    }
+  }
+}
+
 void readSatellite(ObjectReader& r, SatelliteParams& s) {
   s.mass = r.number("mass", s.mass, Range::Positive);
   s.inertia = r.number("inertia", s.inertia, Range::Positive);
@@ -204,9 +269,10 @@ void readSystem(ObjectReader& r, SystemParams& sys, bool partial) {
   }
 }
 
-void readReference(ObjectReader& r, ReferenceSpec& ref, int n) {
-  ref.type = r.string("type", ref.type, {"square", "circle", "polyline", "joint", "planned"});
-  ref.hold = r.number("hold", ref.hold, Range::NonNegative);
+void readReference(ObjectReader& r, Scenario& s) {
+  ReferenceSpec& ref = s.reference;
+  const int n = s.system.joints();
+  readDeclared(r, s);
   auto readStart = [&] {
     if (r.has("start")) ref.start = r.vec2("start", Vector2d::Zero());
   };
@@ -222,17 +288,7 @@ void readReference(ObjectReader& r, ReferenceSpec& ref, int n) {
   // Keep-out zones: the planner's constraints with a planned reference, otherwise drawn in
   // the scene and checked after the run (the metrics' obstacle clearance).
   if (ref.type != "planned") readObstacles(r, ref.planner.obstacles);
-  if (ref.type == "square") {
-    ref.side = r.number("side", ref.side, Range::Positive);
-    ref.side_duration = r.number("side_duration", ref.side_duration, Range::Positive);
-    ref.heading_deg = r.number("heading_deg", ref.heading_deg);
-    ref.ccw = r.string("direction", ref.ccw ? "ccw" : "cw", {"ccw", "cw"}) == "ccw";
-    readStart();
-  } else if (ref.type == "circle") {
-    ref.radius = r.number("radius", ref.radius, Range::Positive);
-    ref.period = r.number("period", ref.period, Range::Positive);
-    ref.centre_deg = r.number("centre_deg", ref.centre_deg);
-    ref.ccw = r.string("direction", ref.ccw ? "ccw" : "cw", {"ccw", "cw"}) == "ccw";
+  if (ref.type == "square" || ref.type == "circle") {
     readStart();
   } else if (ref.type == "polyline") {
     readStart();
@@ -248,32 +304,15 @@ void readReference(ObjectReader& r, ReferenceSpec& ref, int n) {
       const VectorXd d = r.vector("segment_durations", VectorXd(), static_cast<int>(ref.waypoints.size()), Range::Positive);
       ref.segment_durations.assign(d.data(), d.data() + d.size());
     }
-    ref.speed = r.number("speed", ref.speed, Range::Positive);
-    try {
-      ref.time_law = timeLawFromString(r.string("time_law", toString(ref.time_law)));
-    } catch (const std::invalid_argument& e) {
-      ObjectReader::fail(r.key("time_law"), e.what());
-    }
   } else if (ref.type == "joint") {
     ref.target_joints = r.vector("target", ref.target_joints, n);
     if (ref.target_joints.size() != n) ObjectReader::fail(r.key("target"), "missing (expected " + std::to_string(n) + " joint angles)");
-    ref.duration = r.number("duration", ref.duration, Range::Positive);
-    try {
-      ref.time_law = timeLawFromString(r.string("time_law", toString(ref.time_law)));
-    } catch (const std::invalid_argument& e) {
-      ObjectReader::fail(r.key("time_law"), e.what());
-    }
   } else if (ref.type == "planned") {
-    ref.feedforward = r.boolean("feedforward", ref.feedforward);
     bool have_planner = false;
     r.object("planner", [&](ObjectReader& p) {
       have_planner = true;
       PlannerSpec& ps = ref.planner;
-      ps.duration = p.number("duration", ps.duration, Range::Positive);
-      ps.intervals = p.integer("intervals", ps.intervals, 1);
-      ps.max_iterations = p.integer("max_iterations", ps.max_iterations, 1);
-      ps.min_manipulability = p.number("min_manipulability", ps.min_manipulability, Range::NonNegative);
-      ps.obstacle_margin = p.number("obstacle_margin", ps.obstacle_margin, Range::NonNegative);
+      readDeclared(p, s);
       bool have_target = false;
       p.object("target", [&](ObjectReader& t) {
         have_target = true;
@@ -289,60 +328,27 @@ void readReference(ObjectReader& r, ReferenceSpec& ref, int n) {
   }
 }
 
-void readController(ObjectReader& r, ControllerSpec& c, const std::string& base_dir) {
-  c.type = r.string("type", c.type, {"nmpc", "msac", "open_loop", "none"});
+void readController(ObjectReader& r, Scenario& s, const std::string& base_dir) {
+  ControllerSpec& c = s.controller;
+  readDeclared(r, s);
   if (c.type == "open_loop") {
     const std::string f = r.string("torques", "");
     if (f.empty()) ObjectReader::fail(r.key("torques"), "missing (expected the path of a CSV file t,u1,...,un)");
     c.torques_file = fs::path(f).is_absolute() ? f : (fs::path(base_dir) / f).lexically_normal().string();
   } else if (c.type == "nmpc") {
-    c.horizon = r.number("horizon", c.horizon, Range::Positive);
-    c.intervals = r.integer("intervals", c.intervals, 1);
-    r.object("weights", [&](ObjectReader& w) {
-      NmpcWeights& W = c.weights;
-      W.ee_position = w.vector("ee_position", W.ee_position, 2, Range::NonNegative);
-      W.ee_velocity = w.vector("ee_velocity", W.ee_velocity, 2, Range::NonNegative);
-      W.base_attitude = w.number("base_attitude", W.base_attitude, Range::NonNegative);
-      W.base_rate = w.number("base_rate", W.base_rate, Range::NonNegative);
-      W.joint_rates = w.number("joint_rates", W.joint_rates, Range::NonNegative);
-      W.torques = w.number("torques", W.torques, Range::NonNegative);
-      W.torque_increments = w.number("torque_increments", W.torque_increments, Range::NonNegative);
-      W.torque_rate = w.number("torque_rate", W.torque_rate, Range::NonNegative);
-      W.terminal = w.number("terminal", W.terminal, Range::NonNegative);
-    });
-    r.object("solver", [&](ObjectReader& s) {
-      NmpcSolverSpec& S = c.solver;
-      S.method = s.string("method", S.method, {"ipopt", "rti", "sqp"});
-      S.budget = s.string("budget", S.budget, {"iterations", "wall_clock"});
-      S.prediction = s.string("prediction", S.prediction, {"reduced", "full"});
-      S.max_iterations = s.integer("max_iterations", S.max_iterations, 1);
-      S.max_time_ms = s.number("max_time_ms", S.max_time_ms, Range::Positive);
-      S.hessian = s.string("hessian", S.hessian, {"gauss_newton", "exact"});
-      S.substeps = s.integer("substeps", S.substeps, 1);
-      S.tolerance = s.number("tolerance", S.tolerance, Range::Positive);
+    r.object("weights", [&](ObjectReader& w) { readDeclared(w, s); });
+    r.object("solver", [&](ObjectReader& sr) {
+      readDeclared(sr, s);
       // The second derivatives are those of the full model's integrator: the reduced
       // prediction has none to offer.
+      const NmpcSolverSpec& S = c.solver;
       if (S.hessian == "exact" && S.prediction == "reduced")
-        ObjectReader::fail(s.key("hessian"), "\"exact\" needs the full model's second derivatives, but "
-                                             "controller.solver.prediction is \"reduced\"; set prediction to \"full\" "
-                                             "or use \"gauss_newton\"");
+        ObjectReader::fail(sr.key("hessian"), "\"exact\" needs the full model's second derivatives, but "
+                                              "controller.solver.prediction is \"reduced\"; set prediction to \"full\" "
+                                              "or use \"gauss_newton\"");
     });
   } else if (c.type == "msac") {
-    c.jacobian = r.string("jacobian", c.jacobian,
-                          {"geometric_transpose", "geometric_inverse", "dynamic_transpose", "dynamic_inverse"});
-    r.object("gains", [&](ObjectReader& g) {
-      MsacGains& G = c.gains;
-      G.kp0 = g.number("kp0", G.kp0, Range::NonNegative);
-      G.kd0 = g.number("kd0", G.kd0, Range::NonNegative);
-      G.alpha = g.number("alpha", G.alpha, Range::NonNegative);
-      G.sigma = g.number("sigma", G.sigma, Range::NonNegative);
-      G.gamma_pp = g.number("gamma_pp", G.gamma_pp, Range::NonNegative);
-      G.gamma_pi = g.number("gamma_pi", G.gamma_pi, Range::NonNegative);
-      G.gamma_dp = g.number("gamma_dp", G.gamma_dp, Range::NonNegative);
-      G.gamma_di = g.number("gamma_di", G.gamma_di, Range::NonNegative);
-      G.damping = g.number("damping", G.damping, Range::NonNegative);
-      G.period = g.number("period", G.period, Range::Positive);
-    });
+    r.object("gains", [&](ObjectReader& g) { readDeclared(g, s); });
   }
 }
 
@@ -503,15 +509,11 @@ Scenario parseScenario(const std::string& text, const std::string& base_dir, con
     s.initial.v.head<3>() = ir.vector("base_velocity", VectorXd::Zero(3), 3);
     s.initial.v.tail(n) = ir.vector("joint_velocity", VectorXd::Zero(n), n);
   });
-  r.object("reference", [&](ObjectReader& rr) { readReference(rr, s.reference, n); });
-  r.object("controller", [&](ObjectReader& cr) { readController(cr, s.controller, base_dir); });
+  r.object("reference", [&](ObjectReader& rr) { readReference(rr, s); });
+  r.object("controller", [&](ObjectReader& cr) { readController(cr, s, base_dir); });
   r.object("simulation", [&](ObjectReader& sr) {
     SimulationSpec& S = s.simulation;
-    S.duration = sr.number("duration", S.duration, Range::Positive);
-    S.step = sr.number("step", S.step, Range::Positive);
-    S.control_period = sr.number("control_period", S.control_period, Range::Positive);
-    S.allow_unreachable = sr.boolean("allow_unreachable", S.allow_unreachable);
-    S.corner_window = sr.number("corner_window", S.corner_window, Range::Positive);
+    readDeclared(sr, s);
     const double ratio = S.control_period / S.step;
     if (ratio < 1 - 1e-9 || std::abs(ratio - std::round(ratio)) > 1e-6)
       ObjectReader::fail("simulation.control_period", "expected a whole multiple of simulation.step (" +
@@ -567,30 +569,23 @@ std::string scenarioToJson(const Scenario& s) {
                         {"base_velocity", vec(s.initial.v.head<3>())},
                         {"joint_velocity", vec(s.initial.v.tail(n))}};
   const ReferenceSpec& R = s.reference;
-  json ref = {{"type", R.type}, {"hold", R.hold}};
-  if (R.type == "square") {
-    ref.update({{"side", R.side}, {"side_duration", R.side_duration}, {"heading_deg", R.heading_deg},
-                {"direction", R.ccw ? "ccw" : "cw"}});
-  } else if (R.type == "circle") {
-    ref.update({{"radius", R.radius}, {"period", R.period}, {"centre_deg", R.centre_deg}, {"direction", R.ccw ? "ccw" : "cw"}});
-  } else if (R.type == "polyline") {
+  json ref = json::object();
+  writeDeclared(ref, "reference", s);
+  if (R.type == "polyline") {
     json w = json::array();
     for (const auto& p : R.waypoints) w.push_back(vec2(p));
     ref["waypoints"] = w;
     if (!R.segment_durations.empty()) ref["segment_durations"] = R.segment_durations;
-    ref["speed"] = R.speed;
-    ref["time_law"] = toString(R.time_law);
   } else if (R.type == "joint") {
-    ref.update({{"target", vec(R.target_joints)}, {"duration", R.duration}, {"time_law", toString(R.time_law)}});
+    ref["target"] = vec(R.target_joints);
   } else if (R.type == "planned") {
     const PlannerSpec& P = R.planner;
     json obstacles = json::array();
     for (const auto& o : P.obstacles) obstacles.push_back({{"center", vec2(o.centre)}, {"radius", o.radius}});
-    json target = P.target_is_ee ? json{{"ee", vec2(P.target_ee)}} : json{{"joints", vec(P.target_joints)}};
-    ref["feedforward"] = R.feedforward;
-    ref["planner"] = {{"duration", P.duration}, {"intervals", P.intervals}, {"target", target}, {"obstacles", obstacles},
-                      {"min_manipulability", P.min_manipulability}, {"max_iterations", P.max_iterations},
-                      {"obstacle_margin", P.obstacle_margin}};
+    json planner = {{"target", P.target_is_ee ? json{{"ee", vec2(P.target_ee)}} : json{{"joints", vec(P.target_joints)}}},
+                    {"obstacles", obstacles}};
+    writeDeclared(planner, "reference.planner", s);
+    ref["planner"] = planner;
   }
   if (R.start && (R.type == "square" || R.type == "circle" || R.type == "polyline")) ref["start"] = vec2(*R.start);
   if (R.type != "planned" && !R.planner.obstacles.empty()) {
@@ -600,25 +595,13 @@ std::string scenarioToJson(const Scenario& s) {
   }
   j["reference"] = ref;
   const ControllerSpec& C = s.controller;
-  json c = {{"type", C.type}};
-  if (C.type == "open_loop") {
-    c["torques"] = C.torques_file;
-  } else if (C.type == "nmpc") {
-    const NmpcWeights& W = C.weights;
-    c["horizon"] = C.horizon;
-    c["intervals"] = C.intervals;
-    c["weights"] = {{"ee_position", vec2(W.ee_position)}, {"ee_velocity", vec2(W.ee_velocity)},
-                    {"base_attitude", W.base_attitude}, {"base_rate", W.base_rate}, {"joint_rates", W.joint_rates},
-                    {"torques", W.torques}, {"torque_increments", W.torque_increments},
-                    {"torque_rate", W.torque_rate}, {"terminal", W.terminal}};
-    c["solver"] = {{"method", C.solver.method}, {"budget", C.solver.budget}, {"prediction", C.solver.prediction},
-                   {"max_iterations", C.solver.max_iterations}, {"max_time_ms", C.solver.max_time_ms},
-                   {"hessian", C.solver.hessian}, {"substeps", C.solver.substeps}, {"tolerance", C.solver.tolerance}};
-  } else if (C.type == "msac") {
-    const MsacGains& G = C.gains;
-    c["jacobian"] = C.jacobian;
-    c["gains"] = {{"kp0", G.kp0}, {"kd0", G.kd0}, {"alpha", G.alpha}, {"sigma", G.sigma}, {"gamma_pp", G.gamma_pp},
-                  {"gamma_pi", G.gamma_pi}, {"gamma_dp", G.gamma_dp}, {"gamma_di", G.gamma_di}, {"damping", G.damping}, {"period", G.period}};
+  json c = json::object();
+  writeDeclared(c, "controller", s);
+  if (C.type == "open_loop") c["torques"] = C.torques_file;
+  for (const char* section : {"weights", "solver", "gains"}) {
+    json sub = json::object();
+    writeDeclared(sub, std::string("controller.") + section, s);
+    if (!sub.empty()) c[section] = sub;
   }
   j["controller"] = c;
   const SimulationSpec& S = s.simulation;
@@ -626,8 +609,9 @@ std::string scenarioToJson(const Scenario& s) {
   const json delay = S.delay == "seconds" && S.delay_seconds > 0 ? json(S.delay_seconds)
                      : S.delay == "one_period"                   ? json("one_period")
                                                                  : json("none");
-  j["simulation"] = {{"duration", S.duration}, {"step", S.step}, {"control_period", S.control_period},
-                     {"allow_unreachable", S.allow_unreachable}, {"corner_window", S.corner_window}, {"delay", delay}};
+  json sim = {{"delay", delay}};
+  writeDeclared(sim, "simulation", s);
+  j["simulation"] = sim;
   const DisturbanceSpec& D = s.disturbances;
   if (D.any()) {
     json d = {{"seed", D.seed}};

@@ -9,6 +9,7 @@
 #include <QVBoxLayout>
 #include <algorithm>
 #include <cmath>
+#include <spacearm/parameters.hpp>
 #include <spacearm/ui/parameter_editor.hpp>
 #include <spacearm/ui/scenario_document.hpp>
 #include <spacearm/ui/theme.hpp>
@@ -145,6 +146,41 @@ void systemSpecs(std::vector<ParamSpec>& out, const Scenario& s, bool plant) {
   }
 }
 
+/// The rows of the parameters declared in core for `groups`, in their declared order;
+/// with `applicable_only`, only those that apply to s (a reference type's own settings).
+void declared(std::vector<ParamSpec>& out, const Scenario& s, std::initializer_list<const char*> groups,
+              bool applicable_only) {
+  for (const char* group : groups)
+    for (const Parameter& d : scenarioParameters()) {
+      if (d.group != group || (applicable_only && !d.appliesTo(s))) continue;
+      ParamSpec p;
+      p.key = qs(d.key);
+      p.group = QObject::tr(group);
+      p.label = qs(d.label);
+      p.unit = qs(d.unit);
+      p.min = d.min;
+      p.max = d.max;
+      p.min_exclusive = d.min_exclusive;
+      p.help = qs(d.doc);
+      switch (d.type) {
+        case Parameter::Type::Number: p.kind = Kind::Real; break;
+        case Parameter::Type::Integer: p.kind = Kind::Integer; break;
+        case Parameter::Type::Boolean: p.kind = Kind::Flag; break;
+        case Parameter::Type::Choice: p.kind = Kind::Choice; break;
+      }
+      if (d.type == Parameter::Type::Choice) {
+        for (const auto& c : d.choices) p.choices << qs(c);
+        for (const auto& c : d.choice_labels) p.choice_labels << qs(c);
+        p.get_text = [&d](const Scenario& sc) { return qs(d.get_text(sc)); };
+        p.set_text = [&d](Scenario& sc, const QString& v) { d.set_text(sc, v.toStdString()); };
+      } else {
+        p.get = d.get;
+        p.set = d.set;
+      }
+      out.push_back(std::move(p));
+    }
+}
+
 }  // namespace
 
 std::vector<ParamSpec> ParameterEditor::specs(const Scenario& s, Sections sections) {
@@ -180,149 +216,8 @@ std::vector<ParamSpec> ParameterEditor::specs(const Scenario& s, Sections sectio
           tr("Generalized position at t = 0 (the system starts at rest)")));
     }
 
-    const QString gc = tr("Controller");
-    out.push_back(choice(
-        "controller.type", gc, tr("Controller"), {"nmpc", "msac", "open_loop", "none"},
-        {tr("NMPC"), tr("MSAC"), tr("Open loop (CSV)"), tr("None (zero torque)")},
-        [](const Scenario& sc) { return qs(sc.controller.type); },
-        [](Scenario& sc, const QString& v) { sc.controller.type = v.toStdString(); }));
-
-    const QString gn = tr("NMPC");
-    out.push_back(real(
-        "controller.horizon", gn, tr("Horizon T"), kS, 0, 30, true,
-        [](const Scenario& sc) { return sc.controller.horizon; },
-        [](Scenario& sc, double v) { sc.controller.horizon = v; }, tr("Prediction horizon (the paper: 1 s)")));
-    out.push_back(integer(
-        "controller.intervals", gn, tr("Intervals N"), 1, 500,
-        [](const Scenario& sc) { return double(sc.controller.intervals); },
-        [](Scenario& sc, double v) { sc.controller.intervals = int(v); },
-        tr("Shooting intervals over the horizon (the paper: 20)")));
-    auto w = [&](const QString& key, const QString& label, double NmpcWeights::*field) {
-      out.push_back(real(
-          "controller.weights." + key, gn, label, QString(), 0, 1e9, false,
-          [field](const Scenario& sc) { return sc.controller.weights.*field; },
-          [field](Scenario& sc, double v) { sc.controller.weights.*field = v; }));
-    };
-    out.push_back(real(
-        "controller.weights.ee_position.x", gn, tr("Weight e.e. position x"), tr("1/m\u00b2"), 0, 1e9, false,
-        [](const Scenario& sc) { return sc.controller.weights.ee_position.x(); },
-        [](Scenario& sc, double v) { sc.controller.weights.ee_position.x() = v; }, tr("The paper's W (10)")));
-    out.push_back(real(
-        "controller.weights.ee_position.y", gn, tr("Weight e.e. position y"), tr("1/m\u00b2"), 0, 1e9, false,
-        [](const Scenario& sc) { return sc.controller.weights.ee_position.y(); },
-        [](Scenario& sc, double v) { sc.controller.weights.ee_position.y() = v; }));
-    out.push_back(real(
-        "controller.weights.ee_velocity.x", gn, tr("Weight e.e. velocity x"), tr("s\u00b2/m\u00b2"), 0, 1e9, false,
-        [](const Scenario& sc) { return sc.controller.weights.ee_velocity.x(); },
-        [](Scenario& sc, double v) { sc.controller.weights.ee_velocity.x() = v; }));
-    out.push_back(real(
-        "controller.weights.ee_velocity.y", gn, tr("Weight e.e. velocity y"), tr("s\u00b2/m\u00b2"), 0, 1e9, false,
-        [](const Scenario& sc) { return sc.controller.weights.ee_velocity.y(); },
-        [](Scenario& sc, double v) { sc.controller.weights.ee_velocity.y() = v; }));
-    w("base_attitude", tr("Weight satellite attitude"), &NmpcWeights::base_attitude);
-    w("base_rate", tr("Weight satellite rate"), &NmpcWeights::base_rate);
-    w("joint_rates", tr("Weight joint rates"), &NmpcWeights::joint_rates);
-    w("torques", tr("Weight torques"), &NmpcWeights::torques);
-    w("torque_increments", tr("Weight torque increments"), &NmpcWeights::torque_increments);
-    out.push_back(real(
-        "controller.weights.torque_rate", gn, tr("Weight torque rate"), tr("s\u00b2/(N\u00b7m)\u00b2"), 0, 1e9, false,
-        [](const Scenario& sc) { return sc.controller.weights.torque_rate; },
-        [](Scenario& sc, double v) { sc.controller.weights.torque_rate = v; },
-        tr("On the torque's rate of change: the applied torque's step over one control period, then each "
-           "interval's step over T/N; smooths the torques at some cost in tracking")));
-    w("terminal", tr("Terminal weight factor"), &NmpcWeights::terminal);
-    out.push_back(choice(
-        "controller.solver.method", gn, tr("Solver method"), {"ipopt", "rti", "sqp"},
-        {tr("Ipopt"), tr("RTI"), tr("SQP")},
-        [](const Scenario& sc) { return qs(sc.controller.solver.method); },
-        [](Scenario& sc, const QString& v) { sc.controller.solver.method = v.toStdString(); },
-        tr("Ipopt: interior point, each call to convergence; RTI: real-time iteration, one Gauss\u2013Newton SQP "
-           "iteration per call, split into a preparation before the state is measured and a feedback once it is; "
-           "SQP: the same QP iterated to convergence")));
-    out.push_back(choice(
-        "controller.solver.budget", gn, tr("Solver budget"), {"iterations", "wall_clock"},
-        {tr("Iterations"), tr("Wall clock")}, [](const Scenario& sc) { return qs(sc.controller.solver.budget); },
-        [](Scenario& sc, const QString& v) { sc.controller.solver.budget = v.toStdString(); },
-        tr("Iterations: the iteration limit bounds a call and the time is only measured, so a run does not "
-           "depend on the machine; wall clock: the time per call is enforced (at most the control period)")));
-    out.push_back(choice(
-        "controller.solver.prediction", gn, tr("Prediction model"), {"reduced", "full"},
-        {tr("Reduced"), tr("Full")},
-        [](const Scenario& sc) { return qs(sc.controller.solver.prediction); },
-        [](Scenario& sc, const QString& v) { sc.controller.solver.prediction = v.toStdString(); },
-        tr("Reduced: base attitude, joint angles and rates with the momenta held (exact for a free-floating "
-           "system); full: all states. The exact Hessian needs the full model")));
-    out.push_back(integer(
-        "controller.solver.max_iterations", gn, tr("Solver iterations per call"), 1, 10000,
-        [](const Scenario& sc) { return double(sc.controller.solver.max_iterations); },
-        [](Scenario& sc, double v) { sc.controller.solver.max_iterations = int(v); }));
-    out.push_back(real(
-        "controller.solver.max_time_ms", gn, tr("Solver time per call"), tr("ms"), 0, 1e6, true,
-        [](const Scenario& sc) { return sc.controller.solver.max_time_ms; },
-        [](Scenario& sc, double v) { sc.controller.solver.max_time_ms = v; },
-        tr("Enforced with the wall-clock budget, else only a guide")));
-    out.push_back(choice(
-        "controller.solver.hessian", gn, tr("Hessian"), {"gauss_newton", "exact"},
-        {tr("Gauss\u2013Newton"), tr("Exact")}, [](const Scenario& sc) { return qs(sc.controller.solver.hessian); },
-        [](Scenario& sc, const QString& v) { sc.controller.solver.hessian = v.toStdString(); }));
-    out.push_back(integer(
-        "controller.solver.substeps", gn, tr("RK4 substeps per interval"), 1, 100,
-        [](const Scenario& sc) { return double(sc.controller.solver.substeps); },
-        [](Scenario& sc, double v) { sc.controller.solver.substeps = int(v); }));
-    out.push_back(real(
-        "controller.solver.tolerance", gn, tr("Solver tolerance"), QString(), 0, 1, true,
-        [](const Scenario& sc) { return sc.controller.solver.tolerance; },
-        [](Scenario& sc, double v) { sc.controller.solver.tolerance = v; }));
-
-    const QString gm = tr("MSAC");
-    out.push_back(choice(
-        "controller.jacobian", gm, tr("Jacobian variant"),
-        {"dynamic_inverse", "dynamic_transpose", "geometric_inverse", "geometric_transpose"},
-        {tr("J_Dyn\u207b\u00b9  dynamic, inverse"), tr("J_Dyn\u1d40  dynamic, transpose"),
-         tr("J_M\u207b\u00b9  geometric, inverse"), tr("J_M\u1d40  geometric, transpose")},
-        [](const Scenario& sc) { return qs(sc.controller.jacobian); },
-        [](Scenario& sc, const QString& v) { sc.controller.jacobian = v.toStdString(); }));
-    auto g = [&](const QString& key, const QString& label, const QString& unit, double MsacGains::*field,
-                 const QString& help = {}) {
-      out.push_back(real(
-          "controller.gains." + key, gm, label, unit, 0, 1e9, false,
-          [field](const Scenario& sc) { return sc.controller.gains.*field; },
-          [field](Scenario& sc, double v) { sc.controller.gains.*field = v; }, help));
-    };
-    g("kp0", tr("K_p0"), QString(), &MsacGains::kp0, tr("Fixed proportional gain"));
-    g("kd0", tr("K_d0"), QString(), &MsacGains::kd0, tr("Fixed derivative gain"));
-    g("alpha", tr("\u03b1 (y_e = e_v + \u03b1 e_p)"), tr("1/s"), &MsacGains::alpha);
-    g("sigma", tr("\u03c3-modification"), tr("1/s"), &MsacGains::sigma);
-    g("gamma_pp", tr("\u0393_pP"), QString(), &MsacGains::gamma_pp, tr("Proportional adaptation of K_p"));
-    g("gamma_pi", tr("\u0393_pI"), QString(), &MsacGains::gamma_pi, tr("Integral adaptation of K_p"));
-    g("gamma_dp", tr("\u0393_dP"), QString(), &MsacGains::gamma_dp, tr("Proportional adaptation of K_d"));
-    g("gamma_di", tr("\u0393_dI"), QString(), &MsacGains::gamma_di, tr("Integral adaptation of K_d"));
-    g("damping", tr("DLS damping"), kM, &MsacGains::damping, tr("Damped least squares near singularities"));
-    out.push_back(real(
-        "controller.gains.period", gm, tr("MSAC period"), kS, 0, 10, true,
-        [](const Scenario& sc) { return sc.controller.gains.period; },
-        [](Scenario& sc, double v) { sc.controller.gains.period = v; },
-        tr("MSAC's own update period (it runs faster than the control period)")));
-
+    declared(out, s, {"Controller", "NMPC", "MSAC", "Simulation"}, false);
     const QString gs = tr("Simulation");
-    out.push_back(real(
-        "simulation.duration", gs, tr("Duration"), kS, 0, 1e5, true,
-        [](const Scenario& sc) { return sc.simulation.duration; },
-        [](Scenario& sc, double v) { sc.simulation.duration = v; }));
-    out.push_back(real(
-        "simulation.step", gs, tr("Plant step (RK4)"), kS, 0, 1, true,
-        [](const Scenario& sc) { return sc.simulation.step; }, [](Scenario& sc, double v) { sc.simulation.step = v; }));
-    out.push_back(real(
-        "simulation.control_period", gs, tr("Control period"), kS, 0, 10, true,
-        [](const Scenario& sc) { return sc.simulation.control_period; },
-        [](Scenario& sc, double v) { sc.simulation.control_period = v; },
-        tr("Zero-order hold between controller calls; NMPC re-plans every period")));
-    out.push_back(real(
-        "simulation.corner_window", gs, tr("Corner window"), kS, 0, 100, true,
-        [](const Scenario& sc) { return sc.simulation.corner_window; },
-        [](Scenario& sc, double v) { sc.simulation.corner_window = v; },
-        tr("Half-width of the windows around the reference's corners where the corner error is measured; "
-           "also the start transient left out of the error after the start")));
     out.push_back(choice(
         "simulation.delay", gs, tr("Actuation delay"), {"none", "one_period", "seconds"},
         {tr("None"), tr("One period"), tr("Fixed (below)")},
@@ -349,79 +244,11 @@ std::vector<ParamSpec> ParameterEditor::specs(const Scenario& s, Sections sectio
         },
         tr("The fixed actuation delay (a whole multiple of the plant step); in the file, simulation.delay "
            "as a number")));
-    out.push_back(flag(
-        "simulation.allow_unreachable", gs, tr("Allow unreachable reference"),
-        [](const Scenario& sc) { return sc.simulation.allow_unreachable ? 1.0 : 0.0; },
-        [](Scenario& sc, double v) { sc.simulation.allow_unreachable = v > 0.5; },
-        tr("Run (with a warning) even if the reference leaves the reachable annulus")));
   } else {
+    declared(out, s, {"Reference", "Planner"}, true);
     const QString gr = tr("Reference");
-    out.push_back(choice(
-        "reference.type", gr, tr("Type"), {"square", "circle", "polyline", "joint", "planned"},
-        {tr("Square"), tr("Circle"), tr("Polyline"), tr("Joint motion"), tr("Optimal plan")},
-        [](const Scenario& sc) { return qs(sc.reference.type); },
-        [](Scenario& sc, const QString& v) { sc.reference.type = v.toStdString(); }));
-    out.push_back(real(
-        "reference.hold", gr, tr("Hold at the end"), kS, 0, 1e4, false,
-        [](const Scenario& sc) { return sc.reference.hold; }, [](Scenario& sc, double v) { sc.reference.hold = v; }));
     const std::string& t = s.reference.type;
-    if (t == "square") {
-      out.push_back(real(
-          "reference.side", gr, tr("Side"), kM, 0, 10, true, [](const Scenario& sc) { return sc.reference.side; },
-          [](Scenario& sc, double v) { sc.reference.side = v; }));
-      out.push_back(real(
-          "reference.side_duration", gr, tr("Time per side"), kS, 0, 1e4, true,
-          [](const Scenario& sc) { return sc.reference.side_duration; },
-          [](Scenario& sc, double v) { sc.reference.side_duration = v; }));
-      out.push_back(real(
-          "reference.heading_deg", gr, tr("First side heading"), tr("deg"), -360, 360, false,
-          [](const Scenario& sc) { return sc.reference.heading_deg; },
-          [](Scenario& sc, double v) { sc.reference.heading_deg = v; }, tr("180 = along \u2212x")));
-      out.push_back(flag(
-          "reference.direction", gr, tr("Counter-clockwise"),
-          [](const Scenario& sc) { return sc.reference.ccw ? 1.0 : 0.0; },
-          [](Scenario& sc, double v) { sc.reference.ccw = v > 0.5; }));
-    } else if (t == "circle") {
-      out.push_back(real(
-          "reference.radius", gr, tr("Radius"), kM, 0, 10, true, [](const Scenario& sc) { return sc.reference.radius; },
-          [](Scenario& sc, double v) { sc.reference.radius = v; }));
-      out.push_back(real(
-          "reference.period", gr, tr("Period"), kS, 0, 1e4, true,
-          [](const Scenario& sc) { return sc.reference.period; },
-          [](Scenario& sc, double v) { sc.reference.period = v; }));
-      out.push_back(real(
-          "reference.centre_deg", gr, tr("Centre direction"), tr("deg"), -360, 360, false,
-          [](const Scenario& sc) { return sc.reference.centre_deg; },
-          [](Scenario& sc, double v) { sc.reference.centre_deg = v; },
-          tr("Direction from the start point to the circle's centre")));
-      out.push_back(flag(
-          "reference.direction", gr, tr("Counter-clockwise"),
-          [](const Scenario& sc) { return sc.reference.ccw ? 1.0 : 0.0; },
-          [](Scenario& sc, double v) { sc.reference.ccw = v > 0.5; }));
-    } else if (t == "polyline") {
-      out.push_back(real(
-          "reference.speed", gr, tr("Speed"), tr("m/s"), 0, 100, true,
-          [](const Scenario& sc) { return sc.reference.speed; },
-          [](Scenario& sc, double v) {
-            sc.reference.speed = v;
-            sc.reference.segment_durations.clear();
-          },
-          tr("Each segment takes its length divided by this speed")));
-      out.push_back(choice(
-          "reference.time_law", gr, tr("Time law"), {"constant", "trapezoidal", "quintic"},
-          {tr("Constant"), tr("Trapezoidal"), tr("Quintic")},
-          [](const Scenario& sc) { return qs(toString(sc.reference.time_law)); },
-          [](Scenario& sc, const QString& v) { sc.reference.time_law = timeLawFromString(v.toStdString()); }));
-    } else if (t == "joint") {
-      out.push_back(real(
-          "reference.duration", gr, tr("Motion time"), kS, 0, 1e4, true,
-          [](const Scenario& sc) { return sc.reference.duration; },
-          [](Scenario& sc, double v) { sc.reference.duration = v; }));
-      out.push_back(choice(
-          "reference.time_law", gr, tr("Time law"), {"constant", "trapezoidal", "quintic"},
-          {tr("Constant"), tr("Trapezoidal"), tr("Quintic")},
-          [](const Scenario& sc) { return qs(toString(sc.reference.time_law)); },
-          [](Scenario& sc, const QString& v) { sc.reference.time_law = timeLawFromString(v.toStdString()); }));
+    if (t == "joint") {
       for (int i = 0; i < s.system.joints(); ++i)
         out.push_back(real(
             QStringLiteral("reference.target_joints.%1").arg(i), gr, tr("Target \u03b8_%1").arg(i + 1), kRad, -2 * M_PI,
@@ -437,14 +264,6 @@ std::vector<ParamSpec> ParameterEditor::specs(const Scenario& s, Sections sectio
     } else if (t == "planned") {
       const QString gpl = tr("Planner");
       out.push_back(real(
-          "reference.planner.duration", gpl, tr("Manoeuvre time"), kS, 0, 1e4, true,
-          [](const Scenario& sc) { return sc.reference.planner.duration; },
-          [](Scenario& sc, double v) { sc.reference.planner.duration = v; }));
-      out.push_back(integer(
-          "reference.planner.intervals", gpl, tr("Intervals"), 1, 2000,
-          [](const Scenario& sc) { return double(sc.reference.planner.intervals); },
-          [](Scenario& sc, double v) { sc.reference.planner.intervals = int(v); }));
-      out.push_back(real(
           "reference.planner.target_ee.x", gpl, tr("Target x"), kM, -1e3, 1e3, false,
           [](const Scenario& sc) { return sc.reference.planner.target_ee.x(); },
           [](Scenario& sc, double v) { sc.reference.planner.target_ee.x() = v; }));
@@ -452,23 +271,6 @@ std::vector<ParamSpec> ParameterEditor::specs(const Scenario& s, Sections sectio
           "reference.planner.target_ee.y", gpl, tr("Target y"), kM, -1e3, 1e3, false,
           [](const Scenario& sc) { return sc.reference.planner.target_ee.y(); },
           [](Scenario& sc, double v) { sc.reference.planner.target_ee.y() = v; }));
-      out.push_back(real(
-          "reference.planner.obstacle_margin", gpl, tr("Obstacle margin"), kM, 0, 10, false,
-          [](const Scenario& sc) { return sc.reference.planner.obstacle_margin; },
-          [](Scenario& sc, double v) { sc.reference.planner.obstacle_margin = v; }));
-      out.push_back(real(
-          "reference.planner.min_manipulability", gpl, tr("Min. manipulability"), QString(), 0, 1e3, false,
-          [](const Scenario& sc) { return sc.reference.planner.min_manipulability; },
-          [](Scenario& sc, double v) { sc.reference.planner.min_manipulability = v; }));
-      out.push_back(integer(
-          "reference.planner.max_iterations", gpl, tr("Planner iterations"), 1, 100000,
-          [](const Scenario& sc) { return double(sc.reference.planner.max_iterations); },
-          [](Scenario& sc, double v) { sc.reference.planner.max_iterations = int(v); }));
-      out.push_back(flag(
-          "reference.feedforward", gpl, tr("Feed-forward u_ref"),
-          [](const Scenario& sc) { return sc.reference.feedforward ? 1.0 : 0.0; },
-          [](Scenario& sc, double v) { sc.reference.feedforward = v > 0.5; },
-          tr("Add the plan's torques to the controller's (eq. 13)")));
     }
   }
   return out;
@@ -592,8 +394,10 @@ void ParameterEditor::rebuild() {
     item->setForeground(2, theme::dimText());
     QString tip = p.help;
     if (p.kind == Kind::Real || p.kind == Kind::Integer) {
-      const QString range =
-          tr("Range: %1 %2 \u2026 %3 %4").arg(p.min_exclusive ? tr(">") : tr("\u2265"), fmt(p.min), fmt(p.max), p.unit);
+      const QString low = p.min_exclusive ? tr(">") : tr("\u2265");
+      const QString range = std::isinf(p.min)   ? tr("Range: any %1").arg(p.unit)
+                            : std::isinf(p.max) ? tr("Range: %1 %2 %3").arg(low, fmt(p.min), p.unit)
+                                                : tr("Range: %1 %2 \u2026 %3 %4").arg(low, fmt(p.min), fmt(p.max), p.unit);
       tip = tip.isEmpty() ? range : tip + QStringLiteral("\n") + range;
     }
     tip += QStringLiteral("\n") + tr("Key: %1").arg(p.key);
