@@ -233,7 +233,7 @@ void declareSimulation(Declare& d) {
 
 void declareReference(Declare& d) {
   const std::string gr = "Reference";
-  doc(d.text([](Scenario& s) -> std::string& { return s.reference.type; }, "reference.type", gr, "Type",
+  doc(d.text([](Scenario& s) -> std::string& { return s.reference.type; }, "reference.type", gr, "Reference type",
              {"square", "circle", "polyline", "joint", "planned"},
              {"Square", "Circle", "Polyline", "Joint motion", "Optimal plan"}),
       "The end effector's path (square, circle, polyline), a joint motion, or the optimal planner's plan");

@@ -2,6 +2,7 @@
 // and bad input refused with InputError and nothing left behind.
 #include <spacearm/controller.hpp>
 #include <spacearm/dynamics.hpp>
+#include <spacearm/parameters.hpp>
 #include <spacearm/render/report.hpp>
 #include <spacearm/scenario.hpp>
 #include <spacearm/simulation.hpp>
@@ -92,6 +93,25 @@ int checkStreams(const std::string& pdf) {
     ++streams;
   }
   return streams;
+}
+
+/// The inflated content of every Flate stream, one after the other.
+std::string inflatedStreams(const std::string& pdf) {
+  std::string all;
+  for (std::size_t at = pdf.find("stream\n"); at != std::string::npos; at = pdf.find("stream\n", at + 1)) {
+    if (at >= 3 && pdf.compare(at - 3, 3, "end") == 0) continue;
+    const std::size_t dict = pdf.rfind("<<", at);
+    const std::string head = pdf.substr(dict, at - dict);
+    std::smatch m;
+    if (head.find("/FlateDecode") == std::string::npos || !std::regex_search(head, m, std::regex("/Length (\\d+)")))
+      continue;
+    const std::string data = pdf.substr(at + 7, std::stoul(m[1]));
+    std::vector<unsigned char> out(1 << 24);
+    uLongf outLen = out.size();
+    if (uncompress(out.data(), &outLen, reinterpret_cast<const Bytef*>(data.data()), data.size()) == Z_OK)
+      all.append(reinterpret_cast<const char*>(out.data()), outLen);
+  }
+  return all;
 }
 
 /// The local files an HTML page references (src= and href= values that are not data:,
@@ -291,4 +311,27 @@ TEST(Report, RunThatNeverStartedStillGivesAReport) {
   const ReportFiles files = writeReport(dir.string(), sc, {{"idle", &idle}, {"ran", &ran}});
   EXPECT_EQ(countPages(slurp(files.pdf)), files.pdf_pages);
   EXPECT_NE(slurp(files.html).find("no (stopped)"), std::string::npos);
+}
+
+TEST(Report, ListsTheControllersDeclaredSettingsAndSpellsOutGreekInThePdf) {
+  Scenario sc = paper();
+  sc.controller.type = "msac";
+  sc.controller.jacobian = "geometric_transpose";
+  sc.simulation.duration = 1.0;
+  Runs r = twoRuns(sc);
+  const fs::path dir = freshDir("report_settings");
+  writeReport(dir.string(), sc, r.runs);
+  const std::string html = slurp(dir / "report.html");
+  // Every MSAC setting the scenario declares, by its label, and no NMPC one.
+  for (const Parameter& p : scenarioParameters()) {
+    if (p.group != "MSAC") continue;
+    EXPECT_NE(html.find(p.label), std::string::npos) << p.key;
+  }
+  EXPECT_EQ(html.find("Horizon T"), std::string::npos);
+  EXPECT_NE(html.find("geometric_transpose"), std::string::npos);
+  // The PDF's base-14 fonts have no Greek: the letters are spelled out, not dropped.
+  const std::string text = inflatedStreams(slurp(dir / "report.pdf"));
+  EXPECT_NE(text.find("Gamma_pP"), std::string::npos);
+  EXPECT_NE(text.find("sigma-modification"), std::string::npos);
+  EXPECT_EQ(text.find("?_pP"), std::string::npos);
 }

@@ -64,6 +64,32 @@ std::u32string decodeUtf8(const std::string& utf8) {
   return out;
 }
 
+/// Greek letters, super- and subscripts the base-14 fonts lack, spelled out ("J_M^T",
+/// "Gamma_pP") rather than lost.
+static const char* transliteration(unsigned cp) {
+  switch (cp) {
+    case 0x0393: return "Gamma";
+    case 0x0394: return "Delta";
+    case 0x0398: return "Theta";
+    case 0x03A3: return "Sigma";
+    case 0x03A6: return "Phi";
+    case 0x03B1: return "alpha";
+    case 0x03B3: return "gamma";
+    case 0x03B4: return "delta";
+    case 0x03B8: return "theta";
+    case 0x03BB: return "lambda";
+    case 0x03C3: return "sigma";
+    case 0x03C4: return "tau";
+    case 0x03C6: return "phi";
+    case 0x03C9: return "omega";
+    case 0x1D40: return "^T";
+    case 0x207B: return "^-";
+    case 0x2070: return "0";
+    case 0x2192: return "->";
+    default: return nullptr;
+  }
+}
+
 std::string toWinAnsi(const std::string& utf8) {
   std::string out;
   for (std::size_t i = 0; i < utf8.size();) {
@@ -88,6 +114,8 @@ std::string toWinAnsi(const std::string& utf8) {
       out += ">=";
     else if (cp == 0x22C5)
       out += '\xB7';
+    else if (const char* latin = transliteration(cp))
+      out += latin;
     else
       out += '?';
   }

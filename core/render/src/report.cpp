@@ -3,6 +3,7 @@
 #include <spacearm/render/report.hpp>
 
 #include <spacearm/dynamics.hpp>
+#include <spacearm/parameters.hpp>
 
 #include "canvas.hpp"
 #include "files.hpp"
@@ -437,12 +438,38 @@ std::vector<Line> summary(const std::vector<RunData>& runs) {
   return out;
 }
 
+/// "label", "value unit" of every declared parameter of `groups` that applies to sc.
+std::vector<std::pair<std::string, std::string>> declaredRows(const Scenario& sc, std::initializer_list<const char*> groups) {
+  std::vector<std::pair<std::string, std::string>> rows;
+  for (const char* group : groups)
+    for (const Parameter& p : scenarioParameters())
+      if (p.group == group && p.appliesTo(sc))
+        rows.push_back({p.label, p.valueText(sc) + (p.unit.empty() ? "" : " " + p.unit)});
+  return rows;
+}
+
 void parameterTables(Document& doc, const Scenario& sc, const std::vector<RunData>& runs) {
   auto kv = [](std::vector<std::pair<std::string, std::string>> rows) {
     Table t;
     t.header = {{"Parameter", kInk, true}, {"Value", kInk, true}};
     t.widths = {1.4, 2.6};
     for (auto& [k, v] : rows) t.rows.push_back({{k}, {v}});
+    return t;
+  };
+  // Two parameters a row, for the long lists of declared settings.
+  auto kv2 = [](const std::vector<std::pair<std::string, std::string>>& rows) {
+    Table t;
+    t.header = {{"Parameter", kInk, true}, {"Value", kInk, true}, {"Parameter", kInk, true}, {"Value", kInk, true}};
+    t.widths = {1.5, 0.9, 1.5, 0.9};
+    const std::size_t half = (rows.size() + 1) / 2;
+    for (std::size_t i = 0; i < half; ++i) {
+      std::vector<Cell> row{{rows[i].first}, {rows[i].second}};
+      if (half + i < rows.size()) {
+        row.push_back({rows[half + i].first});
+        row.push_back({rows[half + i].second});
+      }
+      t.rows.push_back(row);
+    }
     return t;
   };
   auto vec = [](const VectorXd& v, const char* f = "%.3f") {
@@ -485,23 +512,7 @@ void parameterTables(Document& doc, const Scenario& sc, const std::vector<RunDat
       {"Initial q = [x_s, y_s, Theta_s, theta...]", vec(sc.initial.q)}, {"Initial velocities", vec(sc.initial.v)}};
   const Vector2d ee0 = endEffector(sys, sc.initial.q);
   rows.push_back({"Initial end effector", "(" + fmt("%.3f", ee0.x()) + ", " + fmt("%.3f", ee0.y()) + ") m"});
-  rows.push_back({"Reference", r.type});
-  if (r.type == "square") {
-    rows.push_back({"Square", "side " + sig(r.side) + " m, " + sig(r.side_duration) + " s per side, first side heading " +
-                                  sig(r.heading_deg) + " deg, " + (r.ccw ? "counter-clockwise" : "clockwise")});
-  } else if (r.type == "circle") {
-    rows.push_back({"Circle", "radius " + sig(r.radius) + " m, period " + sig(r.period) + " s, " + (r.ccw ? "counter-clockwise" : "clockwise")});
-  } else if (r.type == "polyline") {
-    rows.push_back({"Waypoints", std::to_string(r.waypoints.size()) + ", time law " + toString(r.time_law)});
-  } else if (r.type == "joint") {
-    rows.push_back({"Target joints", vec(r.target_joints) + " in " + sig(r.duration) + " s"});
-  } else if (r.type == "planned") {
-    rows.push_back({"Planner", sig(r.planner.duration) + " s, " + std::to_string(r.planner.intervals) + " intervals, " +
-                                   std::to_string(r.planner.obstacles.size()) + " obstacles"});
-  }
-  rows.push_back({"Hold at the end", sig(r.hold) + " s"});
-  rows.push_back({"Duration / plant step / control period", sig(sc.simulation.duration) + " s / " + sig(sc.simulation.step * 1000) +
-                                                               " ms / " + sig(sc.simulation.control_period * 1000) + " ms"});
+  if (r.type == "joint") rows.push_back({"Target joints", vec(r.target_joints) + " rad"});
   const SceneContent scene = sceneAt(*runs.front().sim, -1);
   if (scene.reach)
     rows.push_back({"Reachable annulus about the CoM", fmt("%.3f", scene.reach->r_min) + " to " + fmt("%.3f", scene.reach->r_max) +
@@ -514,12 +525,25 @@ void parameterTables(Document& doc, const Scenario& sc, const std::vector<RunDat
     rows.push_back({"Disturbances", d + "seed " + std::to_string(sc.disturbances.seed)});
   }
   doc.table(kv(rows));
+  auto settings = declaredRows(sc, {"Reference", "Planner"});
+  if (r.type == "polyline") settings.push_back({"Waypoints", std::to_string(r.waypoints.size())});
+  if (r.type == "planned") settings.push_back({"Keep-out zones", std::to_string(r.planner.obstacles.size())});
+  for (auto& row : declaredRows(sc, {"Simulation"})) settings.push_back(std::move(row));
+  const SimulationSpec& S = sc.simulation;
+  settings.push_back({"Actuation delay", S.delay == "none"         ? "none"
+                                         : S.delay == "one_period" ? "one controller period"
+                                                                   : sig(S.delay_seconds) + " s"});
+  doc.table(kv2(settings));
   doc.heading("Controllers", 3);
   Table ct;
   ct.header = {{"Run", kInk, true}, {"Controller", kInk, true}};
   ct.widths = {1.0, 3.6};
   for (const auto& run : runs) ct.rows.push_back({{run.label, run.colour, true}, {controllerSummary(run.sim->scenario())}});
   doc.table(ct);
+  if (sc.controller.type == "nmpc" || sc.controller.type == "msac") {
+    doc.heading("Settings of the scenario's controller", 3);
+    doc.table(kv2(declaredRows(sc, {"Controller", "NMPC", "MSAC"})));
+  }
   bool anyWarning = false;
   for (const auto& run : runs) anyWarning |= !run.sim->warnings().empty();
   if (anyWarning) {
