@@ -1,6 +1,7 @@
 #include "cli.hpp"
 
 #include <spacearm/dynamics.hpp>
+#include <spacearm/parameters.hpp>
 #include <spacearm/planner.hpp>
 #include <spacearm/scenario.hpp>
 #include <spacearm/simulation.hpp>
@@ -45,7 +46,8 @@ R"(  spacearm-cli snapshot SCENARIO --out FILE.png [--t TIME] [--size WxH] [--se
   spacearm-cli report SCENARIO --out DIR [--controllers nmpc,msac:dynamic_inverse,...] [--set ...]
 )"
 #endif
-R"(  spacearm-cli help
+R"(  spacearm-cli schema
+  spacearm-cli help
 
 run     simulates the scenario and writes DIR/timeseries.csv, DIR/metrics.json, DIR/scenario.json
 compare runs the same plant and reference under each controller (default: nmpc and the four
@@ -56,6 +58,7 @@ report  runs the scenario (or compares the controllers) and writes DIR/report.ht
 plan    runs the optimal planner of a "planned" reference into DIR/plan.csv and DIR/plan.json
 model   for each row x_s,y_s,th_s,q1..qn,vx_s,vy_s,w_s,dq1..dqn,u1..un of FILE prints the
         accelerations, bias forces C(q,q̇)q̇, mass matrix, end effector and momenta
+schema  prints the reference of the scenario's declared parameters (docs/scenario.md)
 --set   overrides a scenario value, e.g. --set controller.horizon=2 --set system.links.1.mass=2
 
 exit status: 0 success, 2 bad input (the message names the problem), 1 internal failure
@@ -436,6 +439,11 @@ int main(int argc, char** argv) {
     if (cmd == "snapshot") return cmdSnapshot(argc, argv);
     if (cmd == "report") return cmdReport(argc, argv);
 #endif
+    if (cmd == "schema") {
+      if (argc > 2) throw InputError(std::string("schema: unexpected argument '") + argv[2] + "'");
+      std::cout << parametersMarkdown();
+      return 0;
+    }
     if (cmd == "help" || cmd == "--help" || cmd == "-h") {
       std::cout << kUsage;
       return 0;

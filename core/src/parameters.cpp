@@ -197,7 +197,7 @@ void declareController(Declare& d) {
   gain("alpha", "α (y_e = e_v + α e_p)", "1/s", [](Scenario& s) -> double& { return s.controller.gains.alpha; },
        "Weight of the position error in the adaptation's output error");
   gain("sigma", "σ-modification", "1/s", [](Scenario& s) -> double& { return s.controller.gains.sigma; },
-       "Leakage of the integral gains");
+       "Leakage that keeps the adaptive gains bounded");
   gain("gamma_pp", "Γ_pP", "", [](Scenario& s) -> double& { return s.controller.gains.gamma_pp; },
        "Proportional adaptation of K_p");
   gain("gamma_pi", "Γ_pI", "", [](Scenario& s) -> double& { return s.controller.gains.gamma_pi; },
@@ -207,7 +207,7 @@ void declareController(Declare& d) {
   gain("gamma_di", "Γ_dI", "", [](Scenario& s) -> double& { return s.controller.gains.gamma_di; },
        "Integral adaptation of K_d");
   gain("damping", "DLS damping", "m", [](Scenario& s) -> double& { return s.controller.gains.damping; },
-       "Damped least squares below this smallest singular value");
+       "Damped least squares near singularities");
   msac(doc(positive(d.number("controller.gains.period", gm, "MSAC period", "s",
                              [](Scenario& s) -> double& { return s.controller.gains.period; })),
            "MSAC's own update period (it runs faster than the control period)"));

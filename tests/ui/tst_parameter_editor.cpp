@@ -8,6 +8,7 @@
 #include <QLabel>
 #include <QLineEdit>
 #include <QUndoStack>
+#include <spacearm/parameters.hpp>
 #include <spacearm/ui/parameter_editor.hpp>
 
 #include "ui_test_support.hpp"
@@ -372,6 +373,31 @@ class TestParameterEditor : public QObject {
     // MSAC has no solver to show.
     QVERIFY(e->commit(QStringLiteral("controller.type"), QStringLiteral("msac")));
     QVERIFY(!label->isVisible());
+  }
+
+  void declaredParametersHaveTheirFieldsAndRanges() {
+    // The controller's and the simulation's declared parameters, and the reference's that
+    // apply, are in the editor with the declaration's range, unit and kind.
+    test::Fixture f;
+    const Scenario& s = f.doc().scenario();
+    std::vector<ParamSpec> specs = ParameterEditor::specs(s, ParameterEditor::Sections::Model);
+    const auto reference = ParameterEditor::specs(s, ParameterEditor::Sections::Reference);
+    specs.insert(specs.end(), reference.begin(), reference.end());
+    int checked = 0;
+    for (const Parameter& d : scenarioParameters()) {
+      const bool reference_group = d.group == "Reference" || d.group == "Planner";
+      if (reference_group && !d.appliesTo(s)) continue;
+      const auto it = std::find_if(specs.begin(), specs.end(),
+                                   [&](const ParamSpec& p) { return p.key == QString::fromStdString(d.key); });
+      QVERIFY2(it != specs.end(), d.key.c_str());
+      QCOMPARE(it->unit, QString::fromStdString(d.unit));
+      QCOMPARE(it->min, d.min);
+      QCOMPARE(it->max, d.max);
+      QCOMPARE(it->min_exclusive, d.min_exclusive);
+      QCOMPARE(it->kind == ParamSpec::Kind::Choice, d.type == Parameter::Type::Choice);
+      ++checked;
+    }
+    QVERIFY(checked > 40);
   }
 
   void everyFieldShowsItsUnitAndRange() {

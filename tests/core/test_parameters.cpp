@@ -1,0 +1,207 @@
+// The declared parameters against the reader, the writer and the reference page: every
+// declaration is read, range-checked and written as it says, and docs/scenario.md is the
+// page the declarations make.
+#include <spacearm/parameters.hpp>
+#include <spacearm/scenario.hpp>
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+#include "test_support.hpp"
+
+using namespace spacearm;
+using spacearm::test::sourcePath;
+
+namespace {
+
+/// The paper's scenario and variants under which every section's parameters apply, as
+/// the files a user would write.
+const std::vector<std::string>& bases() {
+  static const std::vector<std::string> b = [] {
+    std::vector<Scenario> v(7, paperScenario());
+    v[1].controller.type = "msac";
+    v[2].reference.type = "circle";
+    v[3].reference.type = "polyline";
+    v[3].reference.waypoints = {Vector2d(-1.5, 0.4), Vector2d(-1.5, 0.3)};
+    v[4].reference.type = "joint";
+    v[4].reference.target_joints = Vector2d(0.5, -0.3);
+    v[5].reference.type = "planned";
+    v[5].reference.planner.target_ee = Vector2d(-1.5, 0.3);
+    v[6].controller.solver.prediction = "full";  // where the exact Hessian is admitted
+    std::vector<std::string> out;
+    for (const Scenario& s : v) out.push_back(scenarioToJson(s));
+    return out;
+  }();
+  return b;
+}
+
+Scenario read(const std::string& base, const std::vector<std::string>& overrides = {}) {
+  return parseScenario(base, sourcePath("resources/scenarios"), overrides);
+}
+
+/// A base under which p applies, and its scenario.
+bool baseFor(const Parameter& p, std::string& base, Scenario& s) {
+  for (const auto& b : bases()) {
+    Scenario candidate = read(b);
+    if (p.appliesTo(candidate)) {
+      base = b;
+      s = candidate;
+      return true;
+    }
+  }
+  return false;
+}
+
+std::string text(double v) {
+  std::ostringstream os;
+  os.precision(17);
+  os << v;
+  return os.str();
+}
+
+/// The file's key of p ("controller.weights.ee_position" for a component) and the value
+/// to write there for v (the other component kept).
+std::string assignment(const Parameter& p, const Scenario& s, double v) {
+  if (p.component() < 0) return p.key + "=" + text(v);
+  const std::string vec = p.section() + "." + p.name();
+  const double x = p.component() == 0 ? v : findParameter(vec + ".x")->get(s);
+  const double y = p.component() == 1 ? v : findParameter(vec + ".y")->get(s);
+  return vec + "=[" + text(x) + "," + text(y) + "]";
+}
+
+bool parses(const std::string& base, const std::string& extra, Scenario* out = nullptr) {
+  try {
+    Scenario s = read(base, {extra});
+    if (out) *out = s;
+    return true;
+  } catch (const InputError&) {
+    return false;
+  }
+}
+
+}  // namespace
+
+TEST(Parameters, KeysAreUniqueAndEachApplySomewhere) {
+  std::set<std::string> seen;
+  for (const Parameter& p : scenarioParameters()) {
+    EXPECT_TRUE(seen.insert(p.key).second) << p.key;
+    EXPECT_EQ(findParameter(p.key), &p) << p.key;
+    EXPECT_FALSE(p.label.empty()) << p.key;
+    EXPECT_FALSE(p.doc.empty()) << p.key;
+    std::string base;
+    Scenario s;
+    EXPECT_TRUE(baseFor(p, base, s)) << p.key;
+  }
+  EXPECT_EQ(findParameter("controller.no_such_key"), nullptr);
+}
+
+TEST(Parameters, EveryDeclarationIsReadRangeCheckedAndWrittenBack) {
+  int numbers = 0, choices = 0;
+  for (const Parameter& p : scenarioParameters()) {
+    std::string base;
+    Scenario s;
+    ASSERT_TRUE(baseFor(p, base, s)) << p.key;
+    if (p.type == Parameter::Type::Choice) {
+      // Every other choice the scenario's cross-checks admit is written and read back (set
+      // in the scenario: switching a type by --set leaves the old type's keys, which are
+      // then unknown); a word outside the choices is an error naming the key.
+      int others = 0;
+      for (const auto& b : bases()) {
+        const Scenario bs = read(b);
+        if (!p.appliesTo(bs)) continue;
+        for (const auto& c : p.choices) {
+          if (c == p.get_text(bs)) continue;
+          Scenario t = bs;
+          p.set_text(t, c);
+          Scenario r;
+          try {
+            r = read(scenarioToJson(t));
+          } catch (const InputError&) {
+            continue;  // e.g. the exact Hessian with the reduced model, open loop without a file
+          }
+          ++others;
+          EXPECT_EQ(p.get_text(r), c) << p.key;
+        }
+      }
+      EXPECT_GT(others, 0) << p.key;
+      try {
+        read(base, {p.key + "=not_a_choice"});
+        ADD_FAILURE() << p.key << " accepted a word outside its choices";
+      } catch (const InputError& e) {
+        EXPECT_NE(std::string(e.what()).find(p.key), std::string::npos) << e.what();
+      }
+      ++choices;
+      continue;
+    }
+    const double def = p.get(s);
+    // A value other than the default that the scenario's cross-checks admit.
+    std::vector<double> candidates;
+    if (p.type == Parameter::Type::Boolean) candidates = {def > 0.5 ? 0.0 : 1.0};
+    else if (p.type == Parameter::Type::Integer) candidates = {def * 2, std::floor(def / 2), def + 1};
+    else candidates = {def * 2, def / 2, def + 0.25, 0.5, 3.0};
+    bool found = false;
+    for (const double v : candidates) {
+      if (v == def || !p.checkRange(v).empty()) continue;
+      Scenario r;
+      const std::string set = p.type == Parameter::Type::Boolean ? p.key + "=" + (v > 0.5 ? "true" : "false")
+                                                                 : assignment(p, s, v);
+      if (!parses(base, set, &r)) continue;
+      found = true;
+      EXPECT_EQ(p.get(r), v) << p.key;
+      EXPECT_EQ(p.get(parseScenario(scenarioToJson(r), r.base_dir)), v) << p.key << " in the written file";
+      break;
+    }
+    EXPECT_TRUE(found) << p.key << ": no value other than the default was accepted";
+    // Below the range: an error that names the key.
+    if (std::isfinite(p.min) && p.type != Parameter::Type::Boolean) {
+      const double below = p.min_exclusive ? p.min : p.min - 1;
+      try {
+        read(base, {assignment(p, s, below)});
+        ADD_FAILURE() << p.key << " accepted " << below;
+      } catch (const InputError& e) {
+        const std::string file_key = p.component() < 0 ? p.key : p.section() + "." + p.name();
+        EXPECT_NE(std::string(e.what()).find(file_key), std::string::npos) << e.what();
+      }
+    }
+    ++numbers;
+  }
+  EXPECT_GT(numbers, 40);
+  EXPECT_GT(choices, 8);
+}
+
+TEST(Parameters, EveryApplicableDeclarationIsWrittenAndOthersAreUnknownKeys) {
+  for (const auto& b : bases()) {
+    const Scenario s = read(b);
+    const std::string json = scenarioToJson(s);
+    for (const Parameter& p : scenarioParameters()) {
+      if (!p.appliesTo(s)) continue;
+      EXPECT_NE(json.find("\"" + p.name() + "\""), std::string::npos) << p.key << " is declared but not written";
+    }
+  }
+  // A key that is not declared, or not for this controller, is refused by name.
+  const std::pair<std::string, std::string> bad[] = {{"controller.weights.torque_ratee=1", "controller.weights.torque_ratee"},
+                                                     {"controller.gains.kp0=1", "controller.gains"},
+                                                     {"simulation.stepp=1", "simulation.stepp"}};
+  for (const auto& [assignment, named] : bad) {
+    try {
+      read(bases().front(), {assignment});
+      ADD_FAILURE() << assignment;
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find(named), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("unknown key"), std::string::npos) << e.what();
+    }
+  }
+}
+
+TEST(Parameters, TheReferencePageIsCurrent) {
+  std::ifstream f(sourcePath("docs/scenario.md"));
+  ASSERT_TRUE(f) << "docs/scenario.md is missing";
+  std::stringstream ss;
+  ss << f.rdbuf();
+  EXPECT_EQ(ss.str(), parametersMarkdown())
+      << "docs/scenario.md is out of date: regenerate it with `build/app/spacearm-cli schema > docs/scenario.md`";
+}
