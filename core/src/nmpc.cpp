@@ -342,6 +342,7 @@ ControlOutput NmpcController::compute(const ControlInput& in) {
   budget.max_iterations = spec_.solver.max_iterations;
   budget.max_time_ms = spec_.solver.max_time_ms;
   budget.tolerance = spec_.solver.tolerance;
+  budget.max_qp_iterations = spec_.solver.qp_max_iterations;
   budget.enforce_time = spec_.solver.budget == "wall_clock";
   if (first) {
     // The first solve starts cold, before the motion does (the system is at rest): it gets
@@ -359,7 +360,7 @@ ControlOutput NmpcController::compute(const ControlInput& in) {
     out.prep_ms = msSince(t_start);
     const auto t_feedback = Clock::now();
     if (ps == OcpStatus::Solved) {
-      result = &rti_->feedback(p, x0);
+      result = &rti_->feedback(p, x0, budget.max_qp_iterations);
     } else {
       owned.status = ps;
       owned.message = "preparation " + toString(ps);

@@ -440,7 +440,7 @@ class SqpSolver : public OcpSolver {
         res.message = "linearisation " + toString(ps);
         break;
       }
-      const OcpResult& step = rti_.feedback(p, p.x0);
+      const OcpResult& step = rti_.feedback(p, p.x0, budget.max_qp_iterations);
       ++iterations;
       if (step.status != OcpStatus::Solved) {
         res.status = step.status;

@@ -165,6 +165,9 @@ void declareController(Declare& d) {
   nmpc(doc(d.integer("controller.solver.max_iterations", gn, "Solver iterations per call",
                      [](Scenario& s) -> int& { return s.controller.solver.max_iterations; }),
            "Iteration limit of one call"));
+  nmpc(doc(d.integer("controller.solver.qp_max_iterations", gn, "QP iterations per call",
+                     [](Scenario& s) -> int& { return s.controller.solver.qp_max_iterations; }),
+           "Active-set iterations of the box QP that RTI and SQP solve when a torque bound is active"));
   nmpc(doc(positive(d.number("controller.solver.max_time_ms", gn, "Solver time per call", "ms",
                              [](Scenario& s) -> double& { return s.controller.solver.max_time_ms; })),
            "Enforced with the wall-clock budget, else only measured"));

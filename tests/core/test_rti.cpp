@@ -913,3 +913,26 @@ TEST(Rti, TorqueRateWeightLowersTheTorqueRate) {
     previous_rate = m.max_torque_rate;
   }
 }
+
+// ---------------------------------------------------------------------------------------
+// 9. The box QP's iteration limit is the scenario's.
+
+TEST(Rti, TheQpIterationLimitIsTheScenarios) {
+  Scenario s = paperSquare();
+  s.controller.solver.method = "rti";
+  s.system.torque_limit = VectorXd::Constant(2, 1.0);  // the start needs more: bounds bind
+  s.simulation.duration = 1.0;
+  int failures[2] = {0, 0}, limits = 0;
+  const int qp_iterations[2] = {200, 1};
+  for (int i = 0; i < 2; ++i) {
+    s.controller.solver.qp_max_iterations = qp_iterations[i];
+    Simulation sim(s);
+    sim.run();
+    failures[i] = sim.metrics().failures;
+    if (i == 1)
+      for (const Sample& x : sim.samples()) limits += x.status == ControlStatus::IterationLimit;
+  }
+  EXPECT_EQ(failures[0], 0);
+  EXPECT_GT(failures[1], 0);
+  EXPECT_EQ(limits, failures[1]);  // every failure is the QP's iteration limit
+}

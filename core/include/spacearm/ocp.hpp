@@ -74,6 +74,7 @@ struct OcpBudget {
   int max_iterations = 50;
   double max_time_ms = 40.0;
   double tolerance = 1e-8;
+  int max_qp_iterations = 200;  ///< active-set iterations of one box QP (RTI and SQP)
   /// Stop at max_time_ms (a wall-clock budget, as on a flight computer); otherwise only
   /// iterations are counted and the results never depend on the machine's load.
   bool enforce_time = false;

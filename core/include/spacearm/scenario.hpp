@@ -90,6 +90,7 @@ struct NmpcSolverSpec {
   /// momenta held (exact for a free-floating system); full: on all 2(n+3) states.
   std::string prediction = "reduced";
   int max_iterations = 50;
+  int qp_max_iterations = 200;  ///< of the box QP in each RTI or SQP iteration
   double max_time_ms = 40.0;
   std::string hessian = "gauss_newton";  ///< gauss_newton | exact
   int substeps = 1;
