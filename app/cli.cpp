@@ -273,32 +273,43 @@ int cmdSweep(int argc, char** argv) {
   }
   if (axes.empty()) throw InputError("missing --grid key.path=v1,v2,...");
   const auto points = sweepPoints(axes);
-  std::vector<Scenario> scenarios;
-  for (const auto& p : points) {
+  // The scenario without the grid must be valid; a point the reader or the simulation
+  // refuses is marked invalid with the reason, and the others run.
+  loadScenario(path, a.sets);
+  std::vector<std::unique_ptr<Simulation>> sims(points.size());
+  std::vector<StudyRow> rows(points.size());
+  for (size_t i = 0; i < points.size(); ++i) {
     std::vector<std::string> sets = a.sets;
-    sets.insert(sets.end(), p.begin(), p.end());
-    scenarios.push_back(loadScenario(path, sets));
+    sets.insert(sets.end(), points[i].begin(), points[i].end());
+    rows[i].status = "ok";
+    try {
+      sims[i] = std::make_unique<Simulation>(loadScenario(path, sets));
+    } catch (const InputError& e) {
+      rows[i].status = "invalid";
+      rows[i].reason = e.what();
+      const std::string prefix = path + ": ";
+      if (rows[i].reason.rfind(prefix, 0) == 0) rows[i].reason.erase(0, prefix.size());
+    }
   }
-  std::vector<std::unique_ptr<Simulation>> sims;
-  for (const auto& s : scenarios) sims.push_back(std::make_unique<Simulation>(s));
   checkOutputDir(out);
   int jobs = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   if (a.options.count("jobs")) {
     jobs = std::atoi(a.options.at("jobs").c_str());
     if (jobs < 1) throw InputError("--jobs: expected a positive integer, got " + a.options.at("jobs"));
   }
+  // Threads share the process: Ipopt's solves (MUMPS is not thread-safe) take turns.
   std::atomic<size_t> next{0};
   std::atomic<int> done{0};
-  std::mutex mutex;
-  std::string failure;
   Progress progress("sweep");
   auto worker = [&] {
     for (size_t i = next++; i < sims.size(); i = next++) {
-      try {
-        sims[i]->run();
-      } catch (const std::exception& e) {
-        std::lock_guard<std::mutex> lock(mutex);
-        failure = e.what();
+      if (sims[i]) {
+        try {
+          sims[i]->run();
+        } catch (const std::exception& e) {
+          rows[i].status = "failed";
+          rows[i].reason = e.what();
+        }
       }
       progress.update(++done, static_cast<int>(sims.size()));
     }
@@ -306,22 +317,24 @@ int cmdSweep(int argc, char** argv) {
   std::vector<std::thread> pool;
   for (int j = 0; j < std::min<int>(jobs, static_cast<int>(sims.size())); ++j) pool.emplace_back(worker);
   for (auto& t : pool) t.join();
-  if (!failure.empty()) throw std::runtime_error(failure);
-  std::vector<StudyRow> rows;
   std::vector<std::string> keys;
   for (const auto& ax : axes) keys.push_back(ax.key);
   std::vector<std::vector<std::string>> values;
+  int ok = 0;
   for (size_t i = 0; i < sims.size(); ++i) {
-    rows.push_back({sims[i]->controller().name(), sims[i]->metrics()});
     std::vector<std::string> v;
     for (const auto& kv : points[i]) v.push_back(kv.substr(kv.find('=') + 1));
     values.push_back(v);
+    if (!sims[i]) continue;
+    rows[i].label = sims[i]->controller().name();
+    rows[i].metrics = sims[i]->metrics();
+    if (rows[i].status == "ok") ++ok;
     writeResults((fs::path(out) / ("point_" + std::to_string(i))).string(), *sims[i]);
   }
   const std::string md = metricsTableMarkdown(rows, keys, values);
   writeFileAtomic((fs::path(out) / "sweep.csv").string(), metricsTableCsv(rows, keys, values));
   writeFileAtomic((fs::path(out) / "sweep.md").string(), md);
-  std::cout << md << "\nresults in " << out << "\n";
+  std::cout << md << "\n" << ok << " of " << points.size() << " points ran; results in " << out << "\n";
   return 0;
 }
 

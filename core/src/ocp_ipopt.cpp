@@ -293,7 +293,9 @@ class ShootingNlp : public Ipopt::TNLP {
 
 class IpoptOcpSolver : public OcpSolver {
  public:
-  IpoptOcpSolver(HessianKind hessian, StepCurvature sc, OutputCurvature oc) : app_(IpoptApplicationFactory()) {
+  IpoptOcpSolver(HessianKind hessian, StepCurvature sc, OutputCurvature oc) {
+    std::lock_guard<std::mutex> lock(ipoptMutex());
+    app_ = IpoptApplicationFactory();
     nlp_ = new ShootingNlp;
     nlp_->hessian = hessian;
     nlp_->step_curvature = std::move(sc);
@@ -313,7 +315,15 @@ class IpoptOcpSolver : public OcpSolver {
     app_->Initialize();
   }
 
+  ~IpoptOcpSolver() override {
+    std::lock_guard<std::mutex> lock(ipoptMutex());
+    app_ = nullptr;
+    nlp_ = nullptr;
+  }
+
   OcpResult solve(const OcpProblem& problem, const OcpIterate& guess, const OcpBudget& budget) override {
+    // Waiting for another thread's solve is not this solve's time.
+    std::lock_guard<std::mutex> lock(ipoptMutex());
     const auto t0 = Clock::now();
     auto opt = app_->Options();
     opt->SetIntegerValue("max_iter", budget.max_iterations);
@@ -380,6 +390,11 @@ class IpoptOcpSolver : public OcpSolver {
 };
 
 }  // namespace
+
+std::mutex& ipoptMutex() {
+  static std::mutex m;
+  return m;
+}
 
 std::string ipoptStatusName(Ipopt::ApplicationReturnStatus st) {
   switch (st) {

@@ -100,6 +100,8 @@ class PlannerNlp : public Ipopt::TNLP {
 }  // namespace
 
 SolveOutcome solveIpopt(Transcription& problem, const VectorXd& z0, const SolveSettings& settings) {
+  // Declared before the application, so it is released after the application is gone.
+  std::lock_guard<std::mutex> lock(ipoptMutex());
   const auto t0 = Clock::now();
   Ipopt::SmartPtr<Ipopt::IpoptApplication> app = IpoptApplicationFactory();
   auto opt = app->Options();

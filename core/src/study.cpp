@@ -88,20 +88,50 @@ std::vector<Column> columns(int joints) {
 }
 }  // namespace
 
+namespace {
+
+int jointsOf(const std::vector<StudyRow>& rows) {
+  int n = 0;
+  for (const auto& r : rows) n = std::max(n, static_cast<int>(r.metrics.max_abs_torque_Nm.size()));
+  return n;
+}
+
+bool withStatus(const std::vector<StudyRow>& rows) {
+  for (const auto& r : rows)
+    if (!r.status.empty()) return true;
+  return false;
+}
+
+/// A metric's cell: empty for a point that did not run to its end.
+std::string cell(const Column& c, const StudyRow& r) {
+  return r.status.empty() || r.status == "ok" ? c.value(r.metrics) : std::string();
+}
+
+std::string csvQuoted(const std::string& s) {
+  if (s.find_first_of(",\"\n") == std::string::npos) return s;
+  std::string q = "\"";
+  for (const char ch : s) q += ch == '"' ? std::string("\"\"") : std::string(1, ch == '\n' ? ' ' : ch);
+  return q + "\"";
+}
+
+}  // namespace
+
 std::string metricsTableCsv(const std::vector<StudyRow>& rows, const std::vector<std::string>& keys,
                             const std::vector<std::vector<std::string>>& key_values) {
-  const int n = rows.empty() ? 0 : static_cast<int>(rows.front().metrics.max_abs_torque_Nm.size());
-  const auto cols = columns(n);
+  const auto cols = columns(jointsOf(rows));
+  const bool status = withStatus(rows);
   std::ostringstream os;
   os << "controller";
   for (const auto& k : keys) os << "," << k;
+  if (status) os << ",status,reason";
   for (const auto& c : cols) os << "," << c.header_csv;
   os << "\n";
   for (size_t r = 0; r < rows.size(); ++r) {
     os << rows[r].label;
     if (r < key_values.size())
       for (const auto& v : key_values[r]) os << "," << v;
-    for (const auto& c : cols) os << "," << c.value(rows[r].metrics);
+    if (status) os << "," << rows[r].status << "," << csvQuoted(rows[r].reason);
+    for (const auto& c : cols) os << "," << cell(c, rows[r]);
     os << "\n";
   }
   return os.str();
@@ -109,22 +139,28 @@ std::string metricsTableCsv(const std::vector<StudyRow>& rows, const std::vector
 
 std::string metricsTableMarkdown(const std::vector<StudyRow>& rows, const std::vector<std::string>& keys,
                                  const std::vector<std::vector<std::string>>& key_values) {
-  const int n = rows.empty() ? 0 : static_cast<int>(rows.front().metrics.max_abs_torque_Nm.size());
-  const auto cols = columns(n);
+  const auto cols = columns(jointsOf(rows));
+  const bool status = withStatus(rows);
   std::ostringstream os;
   os << "| controller |";
   for (const auto& k : keys) os << " " << k << " |";
+  if (status) os << " status |";
   for (const auto& c : cols) os << " " << c.header_md << " |";
   os << "\n|---|";
-  for (size_t i = 0; i < keys.size() + cols.size(); ++i) os << "---:|";
+  for (size_t i = 0; i < keys.size() + cols.size() + (status ? 1 : 0); ++i) os << "---:|";
   os << "\n";
   for (size_t r = 0; r < rows.size(); ++r) {
     os << "| " << rows[r].label << " |";
     if (r < key_values.size())
       for (const auto& v : key_values[r]) os << " " << v << " |";
-    for (const auto& c : cols) os << " " << c.value(rows[r].metrics) << " |";
+    if (status) os << " " << rows[r].status << " |";
+    for (const auto& c : cols) os << " " << cell(c, rows[r]) << " |";
     os << "\n";
   }
+  // Why the points that did not run to their end stopped.
+  if (status)
+    for (size_t r = 0; r < rows.size(); ++r)
+      if (rows[r].status != "ok") os << "\npoint " << r << " (" << rows[r].status << "): " << rows[r].reason << "\n";
   return os.str();
 }
 

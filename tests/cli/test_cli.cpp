@@ -284,3 +284,33 @@ TEST(Cli, PlanRefusesWhatItCannotPlan) {
   EXPECT_NE(r.output.find("reference.type"), std::string::npos) << r.output;
   EXPECT_FALSE(fs::exists(out));
 }
+
+TEST(Cli, SweepRunsIpoptPointsOnTwoThreadsAndMarksAnInvalidPoint) {
+  // Ipopt (with MUMPS, which is not thread-safe) on two threads, and a point whose shooting
+  // interval is shorter than the control period: the sweep finishes, the point is marked.
+  const fs::path out = freshDir("sweep");
+  const Result r = cli("sweep " + source("resources/scenarios/paper_square.json") + " --out " + out.string() +
+                       " --set controller.solver.method=ipopt --set simulation.duration=3 --jobs 2" +
+                       " --grid controller.intervals=10,20 --grid controller.horizon=0.5,1,2");
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("5 of 6 points ran"), std::string::npos) << r.output;
+  std::istringstream csv(slurp(out / "sweep.csv"));
+  std::string line;
+  std::getline(csv, line);
+  EXPECT_EQ(line.rfind("controller,controller.intervals,controller.horizon,status,reason,rms_error_mm", 0), 0u) << line;
+  int ok = 0, invalid = 0, rows = 0;
+  while (std::getline(csv, line)) {
+    ++rows;
+    if (line.find(",ok,") != std::string::npos) ++ok;
+    if (line.find(",20,0.5,invalid,") != std::string::npos) {
+      ++invalid;
+      EXPECT_NE(line.find("simulation.control_period"), std::string::npos) << line;
+    }
+  }
+  EXPECT_EQ(rows, 6);
+  EXPECT_EQ(ok, 5);
+  EXPECT_EQ(invalid, 1);
+  for (int i = 0; i < 6; ++i)
+    EXPECT_EQ(fs::exists(out / ("point_" + std::to_string(i)) / "metrics.json"), i != 3) << i;
+  fs::remove_all(out);
+}

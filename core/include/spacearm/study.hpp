@@ -26,6 +26,10 @@ Scenario withController(Scenario s, const ControllerChoice& c);
 struct StudyRow {
   std::string label;
   Metrics metrics;
+  /// In a sweep: "ok", "invalid" (the point's scenario was refused) or "failed" (the run
+  /// stopped with an error), and why; the tables then carry status and reason columns and
+  /// leave a point's metrics empty unless it is ok. Empty elsewhere.
+  std::string status, reason;
 };
 /// The metrics table: rms and max error, max |u_i|, effort, max torque rate, controller
 /// time per call (median, p95, max), solver iterations, real-time factor.
