@@ -191,7 +191,7 @@ Comparison runComparison(const Scenario& base, std::vector<ControllerChoice> cho
   for (const auto& ch : c.choices) c.sims.push_back(std::make_unique<Simulation>(withController(base, ch)));
   for (size_t i = 0; i < c.choices.size(); ++i) {
     runSimulation(*c.sims[i], c.choices[i].label);
-    c.rows.push_back({c.choices[i].label, c.sims[i]->metrics()});
+    c.rows.push_back({c.choices[i].label, c.sims[i]->metrics(), "", ""});
   }
   return c;
 }

@@ -1,3 +1,4 @@
+include(GNUInstallDirs)
 add_library(spacearm_core
   src/dynamics.cpp
   src/reference.cpp
@@ -21,9 +22,22 @@ add_library(spacearm_core
   src/planner_ipopt.cpp
 )
 add_library(spacearm::core ALIAS spacearm_core)
-target_include_directories(spacearm_core PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
+target_include_directories(spacearm_core PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+                                                $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(spacearm_core PUBLIC Eigen3::Eigen Threads::Threads PRIVATE nlohmann_json::nlohmann_json PkgConfig::IPOPT)
-set_target_properties(spacearm_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
+set_target_properties(spacearm_core PROPERTIES POSITION_INDEPENDENT_CODE ON EXPORT_NAME core)
+
+# The core as a CMake package: find_package(spacearm) gives spacearm::core.
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+install(TARGETS spacearm_core EXPORT spacearmTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(DIRECTORY include/spacearm DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} PATTERN render EXCLUDE)
+install(EXPORT spacearmTargets NAMESPACE spacearm:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/spacearm)
+configure_package_config_file(${PROJECT_SOURCE_DIR}/cmake/spacearmConfig.cmake.in
+  ${CMAKE_CURRENT_BINARY_DIR}/spacearmConfig.cmake INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/spacearm)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/spacearmConfigVersion.cmake COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/spacearmConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/spacearmConfigVersion.cmake
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/spacearm)
 
 if(SPACEARM_BUILD_RENDER AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/render/CMakeLists.txt)
   add_subdirectory(render)

@@ -25,3 +25,8 @@ endif()
 if(TARGET spacearm::ui AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/ui/CMakeLists.txt)
   add_subdirectory(ui)
 endif()
+
+# The installed package and the examples/ project built against it.
+add_test(NAME EmbeddedPackage.ExampleBuildsAgainstTheInstalledCoreAndRuns
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/embed_package.sh ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}
+          ${CMAKE_CURRENT_BINARY_DIR}/embed_package)
