@@ -22,7 +22,9 @@
 #include <fstream>
 #include <iomanip>
 #include <iostream>
+#include <functional>
 #include <map>
+#include <optional>
 #include <sstream>
 #include <unistd.h>
 
@@ -38,6 +40,7 @@ usage:
   spacearm-cli run SCENARIO --out DIR [--set key.path=value]...
   spacearm-cli compare SCENARIO --out DIR [--controllers nmpc,msac:dynamic_inverse,...] [--set ...]
   spacearm-cli sweep SCENARIO --out DIR --grid key.path=v1,v2,... [--grid ...] [--jobs N] [--set ...]
+  spacearm-cli montecarlo SCENARIO --out DIR [--runs N] [--seed S] [--controllers ...] [--jobs N] [--set ...]
   spacearm-cli plan SCENARIO --out DIR [--set key.path=value]...
   spacearm-cli model SCENARIO --states FILE [--set key.path=value]...
 )"
@@ -55,6 +58,9 @@ compare runs the same plant and reference under each controller (default: nmpc a
 sweep   runs every combination of the --grid values on all cores into DIR/sweep.csv and .md
 snapshot renders the scene (OSMesa, no display needed) at TIME, or at the start, to a PNG
 report  runs the scenario (or compares the controllers) and writes DIR/report.html and DIR/report.pdf
+montecarlo draws the scenario's "uncertainty" section N times (each run its own draw and
+        noise seed) under each controller: DIR/montecarlo.csv (one row per run: drawn values,
+        metrics) and DIR/montecarlo.json (p5, p50, p95 and max of every metric)
 plan    runs the optimal planner of a "planned" reference into DIR/plan.csv and DIR/plan.json
 model   for each row x_s,y_s,th_s,q1..qn,vx_s,vy_s,w_s,dq1..dqn,u1..un of FILE prints the
         accelerations, bias forces C(q,q̇)q̇, mass matrix, end effector and momenta
@@ -260,6 +266,60 @@ int cmdReport(int argc, char** argv) {
 }
 #endif
 
+/// --jobs, or every core.
+int jobsOption(const Args& a) {
+  if (!a.options.count("jobs")) return static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  const int jobs = std::atoi(a.options.at("jobs").c_str());
+  if (jobs < 1) throw InputError("--jobs: expected a positive integer, got " + a.options.at("jobs"));
+  return jobs;
+}
+
+/// Makes, runs and hands to `done` (on the worker's thread) the simulation of every point,
+/// on `jobs` threads, one point at a time per thread so that only `jobs` are alive at once.
+/// A point whose scenario is refused is marked invalid, a run that throws failed, each with
+/// the reason (the scenario file's name left out). Threads share the process: Ipopt's
+/// solves take turns (MUMPS is not thread-safe).
+void runAll(const std::vector<std::function<Scenario()>>& points, std::vector<StudyRow>& rows, int jobs,
+            const char* what, const std::string& path, const std::function<void(size_t, const Simulation&)>& done) {
+  const std::string prefix = path + ": ";
+  auto reason = [&](const std::exception& e) {
+    std::string r = e.what();
+    if (r.rfind(prefix, 0) == 0) r.erase(0, prefix.size());
+    return r;
+  };
+  std::atomic<size_t> next{0};
+  std::atomic<int> finished{0};
+  Progress progress(what);
+  auto worker = [&] {
+    for (size_t i = next++; i < points.size(); i = next++) {
+      StudyRow& row = rows[i];
+      row.status = "ok";
+      try {
+        Simulation sim(points[i]());
+        try {
+          sim.run();
+          row.metrics = sim.metrics();
+          done(i, sim);
+        } catch (const std::exception& e) {
+          row.status = "failed";
+          row.reason = reason(e);
+        }
+      } catch (const InputError& e) {
+        row.status = "invalid";
+        row.reason = reason(e);
+      }
+      progress.update(++finished, static_cast<int>(points.size()));
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int j = 0; j < std::min<int>(jobs, static_cast<int>(points.size())); ++j) pool.emplace_back(worker);
+  for (auto& t : pool) t.join();
+}
+
+int okRows(const std::vector<StudyRow>& rows) {
+  return static_cast<int>(std::count_if(rows.begin(), rows.end(), [](const StudyRow& r) { return r.status == "ok"; }));
+}
+
 int cmdSweep(int argc, char** argv) {
   const Args a = Args::parse(argc, argv, {"out", "set", "grid", "jobs"}, {});
   const std::string out = a.need("out");
@@ -276,65 +336,96 @@ int cmdSweep(int argc, char** argv) {
   // The scenario without the grid must be valid; a point the reader or the simulation
   // refuses is marked invalid with the reason, and the others run.
   loadScenario(path, a.sets);
-  std::vector<std::unique_ptr<Simulation>> sims(points.size());
-  std::vector<StudyRow> rows(points.size());
-  for (size_t i = 0; i < points.size(); ++i) {
+  std::vector<std::function<Scenario()>> make;
+  std::vector<std::vector<std::string>> values;
+  for (const auto& point : points) {
     std::vector<std::string> sets = a.sets;
-    sets.insert(sets.end(), points[i].begin(), points[i].end());
-    rows[i].status = "ok";
-    try {
-      sims[i] = std::make_unique<Simulation>(loadScenario(path, sets));
-    } catch (const InputError& e) {
-      rows[i].status = "invalid";
-      rows[i].reason = e.what();
-      const std::string prefix = path + ": ";
-      if (rows[i].reason.rfind(prefix, 0) == 0) rows[i].reason.erase(0, prefix.size());
-    }
+    sets.insert(sets.end(), point.begin(), point.end());
+    make.push_back([path, sets] { return loadScenario(path, sets); });
+    std::vector<std::string> v;
+    for (const auto& kv : point) v.push_back(kv.substr(kv.find('=') + 1));
+    values.push_back(v);
   }
+  const int jobs = jobsOption(a);
   checkOutputDir(out);
-  int jobs = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  if (a.options.count("jobs")) {
-    jobs = std::atoi(a.options.at("jobs").c_str());
-    if (jobs < 1) throw InputError("--jobs: expected a positive integer, got " + a.options.at("jobs"));
-  }
-  // Threads share the process: Ipopt's solves (MUMPS is not thread-safe) take turns.
-  std::atomic<size_t> next{0};
-  std::atomic<int> done{0};
-  Progress progress("sweep");
-  auto worker = [&] {
-    for (size_t i = next++; i < sims.size(); i = next++) {
-      if (sims[i]) {
-        try {
-          sims[i]->run();
-        } catch (const std::exception& e) {
-          rows[i].status = "failed";
-          rows[i].reason = e.what();
-        }
-      }
-      progress.update(++done, static_cast<int>(sims.size()));
-    }
-  };
-  std::vector<std::thread> pool;
-  for (int j = 0; j < std::min<int>(jobs, static_cast<int>(sims.size())); ++j) pool.emplace_back(worker);
-  for (auto& t : pool) t.join();
+  std::vector<StudyRow> rows(points.size());
+  runAll(make, rows, jobs, "sweep", path, [&](size_t i, const Simulation& sim) {
+    rows[i].label = sim.controller().name();
+    writeResults((fs::path(out) / ("point_" + std::to_string(i))).string(), sim);
+  });
   std::vector<std::string> keys;
   for (const auto& ax : axes) keys.push_back(ax.key);
-  std::vector<std::vector<std::string>> values;
-  int ok = 0;
-  for (size_t i = 0; i < sims.size(); ++i) {
-    std::vector<std::string> v;
-    for (const auto& kv : points[i]) v.push_back(kv.substr(kv.find('=') + 1));
-    values.push_back(v);
-    if (!sims[i]) continue;
-    rows[i].label = sims[i]->controller().name();
-    rows[i].metrics = sims[i]->metrics();
-    if (rows[i].status == "ok") ++ok;
-    writeResults((fs::path(out) / ("point_" + std::to_string(i))).string(), *sims[i]);
-  }
+  fs::create_directories(out);
   const std::string md = metricsTableMarkdown(rows, keys, values);
   writeFileAtomic((fs::path(out) / "sweep.csv").string(), metricsTableCsv(rows, keys, values));
   writeFileAtomic((fs::path(out) / "sweep.md").string(), md);
-  std::cout << md << "\n" << ok << " of " << points.size() << " points ran; results in " << out << "\n";
+  std::cout << md << "\n" << okRows(rows) << " of " << points.size() << " points ran; results in " << out << "\n";
+  return 0;
+}
+
+int cmdMonteCarlo(int argc, char** argv) {
+  const Args a = Args::parse(argc, argv, {"out", "set", "runs", "seed", "jobs", "controllers"}, {});
+  const std::string out = a.need("out");
+  const std::string path = a.scenarioPath();
+  const Scenario nominal = loadScenario(path, a.sets);
+  if (!nominal.uncertainty.any())
+    throw InputError("uncertainty: missing (expected the scenario's \"uncertainty\" section, with parameters)");
+  auto integerOption = [&](const char* name, long fallback, long min) {
+    if (!a.options.count(name)) return fallback;
+    const std::string& t = a.options.at(name);
+    char* end = nullptr;
+    const long v = std::strtol(t.c_str(), &end, 10);
+    if (t.empty() || *end || v < min)
+      throw InputError(std::string("--") + name + ": expected an integer >= " + std::to_string(min) + ", got " + t);
+    return v;
+  };
+  const int runs = static_cast<int>(integerOption("runs", nominal.uncertainty.runs, 1));
+  const unsigned seed = static_cast<unsigned>(integerOption("seed", nominal.uncertainty.seed, 0));
+  std::vector<ControllerChoice> controllers;
+  if (a.options.count("controllers")) controllers = parseControllerList(a.options.at("controllers"));
+  const int jobs = jobsOption(a);
+  // Every draw first: a key the scenario does not have fails before anything runs.
+  std::vector<MonteCarloDraw> draws;
+  for (int r = 0; r < runs; ++r) draws.push_back(monteCarloDraw(nominal, seed, r));
+  const size_t lanes = controllers.empty() ? 1 : controllers.size();
+  std::vector<std::function<Scenario()>> make;
+  std::vector<StudyRow> rows;
+  std::vector<std::vector<std::string>> values;
+  for (int r = 0; r < runs; ++r) {
+    std::vector<std::string> sets = a.sets;
+    sets.insert(sets.end(), draws[r].overrides.begin(), draws[r].overrides.end());
+    std::vector<std::string> v{std::to_string(r)};
+    for (const double x : draws[r].values) {
+      std::ostringstream os;
+      os << std::setprecision(6) << x;
+      v.push_back(os.str());
+    }
+    for (size_t c = 0; c < lanes; ++c) {
+      std::optional<ControllerChoice> choice;
+      if (!controllers.empty()) choice = controllers[c];
+      make.push_back([path, sets, choice] {
+        Scenario s = loadScenario(path, sets);
+        return choice ? withController(s, *choice) : s;
+      });
+      StudyRow row;
+      row.label = choice ? choice->label : nominal.controller.type;
+      rows.push_back(row);
+      values.push_back(v);
+    }
+  }
+  checkOutputDir(out);
+  runAll(make, rows, jobs, "montecarlo", path, [](size_t, const Simulation&) {});
+  std::vector<std::string> keys{"run"};
+  keys.insert(keys.end(), draws.front().keys.begin(), draws.front().keys.end());
+  fs::create_directories(out);
+  writeFileAtomic((fs::path(out) / "montecarlo.csv").string(), metricsTableCsv(rows, keys, values));
+  writeFileAtomic((fs::path(out) / "montecarlo.json").string(), metricsPercentilesJson(rows));
+  const std::string md = metricsPercentilesMarkdown(
+      rows, {"rms_error_mm", "corner_rms_error_mm", "max_abs_u1_Nm", "max_torque_rate"});
+  writeFileAtomic((fs::path(out) / "montecarlo.md").string(), md);
+  std::cout << md << "\n"
+            << okRows(rows) << " of " << rows.size() << " runs completed (" << runs << " draws, seed " << seed
+            << "); results in " << out << "\n";
   return 0;
 }
 
@@ -447,6 +538,7 @@ int main(int argc, char** argv) {
     if (cmd == "model") return cmdModel(argc, argv);
     if (cmd == "compare") return cmdCompare(argc, argv);
     if (cmd == "sweep") return cmdSweep(argc, argv);
+    if (cmd == "montecarlo") return cmdMonteCarlo(argc, argv);
     if (cmd == "plan") return cmdPlan(argc, argv);
 #ifdef SPACEARM_HAVE_RENDER
     if (cmd == "snapshot") return cmdSnapshot(argc, argv);

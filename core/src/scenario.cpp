@@ -535,6 +535,33 @@ Scenario parseScenario(const std::string& text, const std::string& base_dir, con
       D.impulses.push_back(im);
     });
   });
+  r.object("uncertainty", [&](ObjectReader& ur) {
+    UncertaintySpec& U = s.uncertainty;
+    U.runs = ur.integer("runs", U.runs, 1);
+    U.seed = static_cast<unsigned>(ur.integer("seed", static_cast<int>(U.seed), 0));
+    U.noise_seed = ur.boolean("noise_seed", U.noise_seed);
+    ur.objects("parameters", [&](ObjectReader& pr) {
+      UncertainParameter p;
+      p.key = pr.string("key", "");
+      if (p.key.empty()) ObjectReader::fail(pr.key("key"), "missing (expected a key path, e.g. plant.links.*.mass)");
+      p.distribution = pr.string("distribution", p.distribution, {"uniform", "normal", "lognormal"});
+      p.relative = pr.boolean("relative", p.relative);
+      if (p.distribution == "uniform") {
+        p.low = pr.requiredNumber("low");
+        p.high = pr.requiredNumber("high");
+        if (p.low > p.high)
+          ObjectReader::fail(pr.key("high"), "expected high >= low (" + show(json(p.low)) + "), got " + show(json(p.high)));
+      } else {
+        p.mean = pr.number("mean", p.mean);
+        p.std = pr.requiredNumber("std", Range::NonNegative);
+      }
+      if (p.relative && p.distribution == "uniform" && p.low <= -1)
+        ObjectReader::fail(pr.key("low"), "a relative spread must stay above -1 (the value would change sign), got " +
+                                              show(json(p.low)));
+      U.parameters.push_back(p);
+    });
+    if (U.parameters.empty()) ObjectReader::fail(ur.key("parameters"), "expected at least one uncertain parameter");
+  });
   r.finish();
   try {
     s.system.validate();
@@ -623,6 +650,17 @@ std::string scenarioToJson(const Scenario& s) {
       imp.push_back({{"t", i.t}, {"duration", i.duration}, {"force", vec2(i.force)}, {"torque", i.torque}});
     if (!D.impulses.empty()) d["impulses"] = imp;
     j["disturbances"] = d;
+  }
+  const UncertaintySpec& U = s.uncertainty;
+  if (U.any()) {
+    json params = json::array();
+    for (const auto& p : U.parameters) {
+      json q = {{"key", p.key}, {"distribution", p.distribution}, {"relative", p.relative}};
+      if (p.distribution == "uniform") q.update({{"low", p.low}, {"high", p.high}});
+      else q.update({{"mean", p.mean}, {"std", p.std}});
+      params.push_back(q);
+    }
+    j["uncertainty"] = {{"runs", U.runs}, {"seed", U.seed}, {"noise_seed", U.noise_seed}, {"parameters", params}};
   }
   return j.dump(2) + "\n";
 }

@@ -1,6 +1,11 @@
 #include <spacearm/study.hpp>
 
+#include <nlohmann/json.hpp>
+
 #include <algorithm>
+#include <cmath>
+#include <map>
+#include <random>
 #include <functional>
 #include <iomanip>
 #include <sstream>
@@ -54,36 +59,40 @@ Scenario withController(Scenario s, const ControllerChoice& c) {
 }
 
 namespace {
-struct Column {
-  std::string header_csv, header_md;
-  std::function<std::string(const Metrics&)> value;
-};
-
 std::string fmt(double x, int precision = 4) {
   std::ostringstream os;
   os << std::setprecision(precision) << x;
   return os.str();
 }
 
+struct Column {
+  std::string header_csv, header_md;
+  std::function<double(const Metrics&)> number;
+  int precision = 4;  ///< significant digits; 0 for a count
+  std::string value(const Metrics& m) const {
+    return precision == 0 ? std::to_string(static_cast<long long>(number(m))) : fmt(number(m), precision);
+  }
+};
+
 std::vector<Column> columns(int joints) {
   std::vector<Column> c = {
-      {"rms_error_mm", "rms error [mm]", [](const Metrics& m) { return fmt(m.rms_error_m * 1e3); }},
-      {"max_error_mm", "max error [mm]", [](const Metrics& m) { return fmt(m.max_error_m * 1e3); }},
-      {"corner_rms_error_mm", "corner rms [mm]", [](const Metrics& m) { return fmt(m.corner_rms_error_m * 1e3); }},
-      {"corner_max_error_mm", "corner max [mm]", [](const Metrics& m) { return fmt(m.corner_max_error_m * 1e3); }},
-      {"late_max_error_mm", "max after start [mm]", [](const Metrics& m) { return fmt(m.late_max_error_m * 1e3); }},
+      {"rms_error_mm", "rms error [mm]", [](const Metrics& m) { return m.rms_error_m * 1e3; }},
+      {"max_error_mm", "max error [mm]", [](const Metrics& m) { return m.max_error_m * 1e3; }},
+      {"corner_rms_error_mm", "corner rms [mm]", [](const Metrics& m) { return m.corner_rms_error_m * 1e3; }},
+      {"corner_max_error_mm", "corner max [mm]", [](const Metrics& m) { return m.corner_max_error_m * 1e3; }},
+      {"late_max_error_mm", "max after start [mm]", [](const Metrics& m) { return m.late_max_error_m * 1e3; }},
   };
   for (int i = 0; i < joints; ++i)
     c.push_back({"max_abs_u" + std::to_string(i + 1) + "_Nm", "max abs(u" + std::to_string(i + 1) + ") [N m]",
-                 [i](const Metrics& m) { return fmt(m.max_abs_torque_Nm[i]); }});
-  c.push_back({"effort", "effort [N² m² s]", [](const Metrics& m) { return fmt(m.effort); }});
-  c.push_back({"max_torque_rate", "max torque rate [N m/s]", [](const Metrics& m) { return fmt(m.max_torque_rate); }});
-  c.push_back({"ctrl_median_ms", "ctrl median [ms]", [](const Metrics& m) { return fmt(m.ctrl_median_ms, 3); }});
-  c.push_back({"ctrl_p95_ms", "ctrl p95 [ms]", [](const Metrics& m) { return fmt(m.ctrl_p95_ms, 3); }});
-  c.push_back({"ctrl_max_ms", "ctrl max [ms]", [](const Metrics& m) { return fmt(m.ctrl_max_ms, 3); }});
-  c.push_back({"iterations_mean", "iterations/call", [](const Metrics& m) { return fmt(m.iterations_mean, 3); }});
-  c.push_back({"failed_steps", "failed calls", [](const Metrics& m) { return std::to_string(m.failures); }});
-  c.push_back({"real_time_factor", "real-time factor", [](const Metrics& m) { return fmt(m.real_time_factor, 3); }});
+                 [i](const Metrics& m) { return i < m.max_abs_torque_Nm.size() ? m.max_abs_torque_Nm[i] : 0.0; }});
+  c.push_back({"effort", "effort [N² m² s]", [](const Metrics& m) { return m.effort; }});
+  c.push_back({"max_torque_rate", "max torque rate [N m/s]", [](const Metrics& m) { return m.max_torque_rate; }});
+  c.push_back({"ctrl_median_ms", "ctrl median [ms]", [](const Metrics& m) { return m.ctrl_median_ms; }, 3});
+  c.push_back({"ctrl_p95_ms", "ctrl p95 [ms]", [](const Metrics& m) { return m.ctrl_p95_ms; }, 3});
+  c.push_back({"ctrl_max_ms", "ctrl max [ms]", [](const Metrics& m) { return m.ctrl_max_ms; }, 3});
+  c.push_back({"iterations_mean", "iterations/call", [](const Metrics& m) { return m.iterations_mean; }, 3});
+  c.push_back({"failed_steps", "failed calls", [](const Metrics& m) { return double(m.failures); }, 0});
+  c.push_back({"real_time_factor", "real-time factor", [](const Metrics& m) { return m.real_time_factor; }, 3});
   return c;
 }
 }  // namespace
@@ -202,6 +211,157 @@ std::vector<std::vector<std::string>> sweepPoints(const std::vector<SweepAxis>& 
     points = next;
   }
   return points;
+}
+
+namespace {
+
+using nlohmann::json;
+
+std::string exact(double v) {
+  std::ostringstream os;
+  os << std::setprecision(17) << v;
+  return os.str();
+}
+
+/// Every numeric leaf of root at `path` ("*" for each index of an array), with its key.
+void expand(const json& node, const std::vector<std::string>& parts, size_t i, const std::string& done,
+            std::vector<std::pair<std::string, double>>& out, const std::string& what) {
+  auto fail = [&](const std::string& why) { throw InputError(what + ": " + why); };
+  if (i == parts.size()) {
+    if (!node.is_number()) fail(done + " is not a number in the scenario");
+    out.push_back({done, node.get<double>()});
+    return;
+  }
+  const std::string& p = parts[i];
+  const std::string prefix = done.empty() ? "" : done + ".";
+  if (node.is_array()) {
+    if (p == "*") {
+      for (size_t k = 0; k < node.size(); ++k) expand(node[k], parts, i + 1, prefix + std::to_string(k), out, what);
+      return;
+    }
+    char* end = nullptr;
+    const long k = std::strtol(p.c_str(), &end, 10);
+    if (*end || k < 0 || k >= static_cast<long>(node.size())) fail(prefix + p + ": no such index");
+    expand(node[k], parts, i + 1, prefix + p, out, what);
+  } else if (node.is_object() && node.contains(p)) {
+    expand(node[p], parts, i + 1, prefix + p, out, what);
+  } else {
+    fail(prefix + p + " is not a key of the scenario");
+  }
+}
+
+double percentile(std::vector<double> v, double q) {
+  std::sort(v.begin(), v.end());
+  const double pos = q * (v.size() - 1);
+  const size_t lo = static_cast<size_t>(std::floor(pos)), hi = std::min(lo + 1, v.size() - 1);
+  return v[lo] + (pos - lo) * (v[hi] - v[lo]);
+}
+
+}  // namespace
+
+MonteCarloDraw monteCarloDraw(const Scenario& s, unsigned seed, int run) {
+  json root = json::parse(scenarioToJson(s));
+  MonteCarloDraw d;
+  // Uncertainty of the plant without a plant section: the plant starts as the model.
+  bool needs_plant = false;
+  for (const auto& p : s.uncertainty.parameters) needs_plant = needs_plant || p.key.rfind("plant.", 0) == 0;
+  if (needs_plant && !root.contains("plant")) {
+    root["plant"] = root["system"];
+    d.overrides.push_back("plant=" + root["plant"].dump());
+  }
+  std::seed_seq seq{seed, static_cast<unsigned>(run), 0x5a17u};
+  std::mt19937_64 rng(seq);
+  for (size_t i = 0; i < s.uncertainty.parameters.size(); ++i) {
+    const UncertainParameter& p = s.uncertainty.parameters[i];
+    const std::string what = "uncertainty.parameters." + std::to_string(i) + ".key";
+    std::vector<std::string> parts;
+    std::stringstream ss(p.key);
+    for (std::string part; std::getline(ss, part, '.');) parts.push_back(part);
+    std::vector<std::pair<std::string, double>> leaves;
+    expand(root, parts, 0, "", leaves, what);
+    for (const auto& [key, nominal] : leaves) {
+      double x = 0;
+      if (p.distribution == "uniform") x = std::uniform_real_distribution<double>(p.low, p.high)(rng);
+      else x = std::normal_distribution<double>(p.mean, p.std)(rng);
+      if (p.relative && nominal == 0) throw InputError(what + ": a relative spread of " + key + ", which is 0");
+      const double v = p.distribution == "lognormal" ? (p.relative ? nominal * std::exp(x) : std::exp(x))
+                       : p.relative                  ? nominal * (1 + x)
+                                                     : nominal + x;
+      d.keys.push_back(key);
+      d.values.push_back(v);
+      d.overrides.push_back(key + "=" + exact(v));
+    }
+  }
+  if (s.uncertainty.noise_seed) d.overrides.push_back("disturbances.seed=" + std::to_string(s.disturbances.seed + run));
+  return d;
+}
+
+namespace {
+
+struct Spread {
+  double p5, p50, p95, max;
+};
+
+/// Per label (in the rows' order), the completed runs and each column's spread.
+std::vector<std::pair<std::string, std::pair<size_t, std::vector<Spread>>>> spreads(const std::vector<StudyRow>& rows,
+                                                                                    const std::vector<Column>& cols) {
+  std::vector<std::string> labels;
+  std::map<std::string, std::vector<const StudyRow*>> by_label;
+  for (const auto& r : rows) {
+    if (!by_label.count(r.label)) labels.push_back(r.label);
+    auto& runs = by_label[r.label];
+    if (r.status.empty() || r.status == "ok") runs.push_back(&r);
+  }
+  std::vector<std::pair<std::string, std::pair<size_t, std::vector<Spread>>>> out;
+  for (const auto& label : labels) {
+    const auto& runs = by_label[label];
+    std::vector<Spread> s;
+    for (const Column& c : cols) {
+      std::vector<double> v;
+      for (const StudyRow* r : runs) v.push_back(c.number(r->metrics));
+      if (v.empty()) v.push_back(std::nan(""));
+      s.push_back({percentile(v, 0.05), percentile(v, 0.5), percentile(v, 0.95), *std::max_element(v.begin(), v.end())});
+    }
+    out.push_back({label, {runs.size(), s}});
+  }
+  return out;
+}
+
+}  // namespace
+
+std::string metricsPercentilesJson(const std::vector<StudyRow>& rows) {
+  const auto cols = columns(jointsOf(rows));
+  json out = json::object();
+  for (const auto& [label, entry] : spreads(rows, cols)) {
+    json metrics = json::object();
+    for (size_t c = 0; c < cols.size(); ++c) {
+      const Spread& s = entry.second[c];
+      metrics[cols[c].header_csv] = {{"p5", s.p5}, {"p50", s.p50}, {"p95", s.p95}, {"max", s.max}};
+    }
+    out[label] = {{"runs", entry.first}, {"metrics", metrics}};
+  }
+  return out.dump(2) + "\n";
+}
+
+std::string metricsPercentilesMarkdown(const std::vector<StudyRow>& rows, const std::vector<std::string>& metrics) {
+  const auto cols = columns(jointsOf(rows));
+  std::ostringstream os;
+  os << "| controller | runs |";
+  for (const auto& m : metrics) os << " " << m << " p50 | p95 | max |";
+  os << "\n|---|---:|";
+  for (size_t i = 0; i < metrics.size(); ++i) os << "---:|---:|---:|";
+  os << "\n";
+  for (const auto& [label, entry] : spreads(rows, cols)) {
+    os << "| " << label << " | " << entry.first << " |";
+    for (const auto& m : metrics)
+      for (size_t c = 0; c < cols.size(); ++c)
+        if (cols[c].header_csv == m) {
+          const Spread& s = entry.second[c];
+          os << " " << fmt(s.p50) << " | " << fmt(s.p95) << " | " << fmt(s.max) << " |";
+        }
+    os << "\n";
+  }
+  return os.str();
 }
 
 }  // namespace spacearm

@@ -314,3 +314,62 @@ TEST(Cli, SweepRunsIpoptPointsOnTwoThreadsAndMarksAnInvalidPoint) {
     EXPECT_EQ(fs::exists(out / ("point_" + std::to_string(i)) / "metrics.json"), i != 3) << i;
   fs::remove_all(out);
 }
+
+TEST(Cli, MonteCarloRunsEveryDrawUnderEachControllerReproducibly) {
+  const fs::path a = freshDir("mc_a"), b = freshDir("mc_b");
+  const std::string args = "montecarlo " + source("resources/scenarios/paper_square_montecarlo.json") +
+                           " --runs 6 --seed 5 --jobs 2 --controllers nmpc,msac:dynamic_inverse --set simulation.duration=2";
+  const Result r = cli(args + " --out " + a.string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("12 of 12 runs completed"), std::string::npos) << r.output;
+  ASSERT_EQ(cli(args + " --out " + b.string()).status, 0);
+  // The same draws and metrics, apart from the timing columns.
+  auto untimed = [](const fs::path& csv) {
+    std::istringstream in(slurp(csv));
+    std::vector<std::vector<std::string>> table;
+    std::vector<int> keep;
+    std::string line;
+    for (bool header = true; std::getline(in, line); header = false) {
+      std::vector<std::string> cells;
+      std::stringstream ss(line);
+      for (std::string c; std::getline(ss, c, ',');) cells.push_back(c);
+      if (header)
+        for (int i = 0; i < static_cast<int>(cells.size()); ++i)
+          if (cells[i].rfind("ctrl_", 0) != 0 && cells[i] != "real_time_factor") keep.push_back(i);
+      std::vector<std::string> kept;
+      for (int i : keep) kept.push_back(i < static_cast<int>(cells.size()) ? cells[i] : "");
+      table.push_back(kept);
+    }
+    return table;
+  };
+  const auto ta = untimed(a / "montecarlo.csv");
+  EXPECT_EQ(ta.size(), 13u);
+  EXPECT_EQ(ta, untimed(b / "montecarlo.csv"));
+  EXPECT_EQ(ta[0][1], "run");
+  const auto summary = nlohmann::json::parse(slurp(a / "montecarlo.json"));
+  EXPECT_EQ(summary["nmpc"]["runs"].get<int>(), 6);
+  EXPECT_EQ(summary["msac:dynamic_inverse"]["runs"].get<int>(), 6);
+  const auto& rms = summary["nmpc"]["metrics"]["rms_error_mm"];
+  EXPECT_LE(rms["p5"].get<double>(), rms["p50"].get<double>());
+  EXPECT_LE(rms["p50"].get<double>(), rms["p95"].get<double>());
+  EXPECT_LE(rms["p95"].get<double>(), rms["max"].get<double>());
+  fs::remove_all(a);
+  fs::remove_all(b);
+}
+
+TEST(Cli, MonteCarloRefusesBadInputAndWritesNothing) {
+  const fs::path out = freshDir("mc_bad");
+  const std::string mc = source("resources/scenarios/paper_square_montecarlo.json");
+  const std::pair<std::string, std::string> bad[] = {
+      {"montecarlo " + mc + " --runs 0", "--runs"},
+      {"montecarlo " + source("resources/scenarios/paper_square.json"), "uncertainty"},
+      {"montecarlo " + mc + " --set uncertainty.parameters.0.key=plant.links.9.mass", "uncertainty.parameters.0.key"},
+      {"montecarlo " + mc + " --set uncertainty.parameters.1.distribution=normal --set uncertainty.parameters.1.std=-1",
+       "uncertainty.parameters.1"}};
+  for (const auto& [args, named] : bad) {
+    const Result r = cli(args + " --out " + out.string());
+    EXPECT_EQ(r.status, 2) << args << "\n" << r.output;
+    EXPECT_NE(r.output.find(named), std::string::npos) << r.output;
+    EXPECT_FALSE(fs::exists(out)) << args;
+  }
+}

@@ -38,14 +38,6 @@ ParamSpec real(const QString& key, const QString& group, const QString& label, c
   return p;
 }
 
-ParamSpec integer(const QString& key, const QString& group, const QString& label, double min, double max,
-                  std::function<double(const Scenario&)> get, std::function<void(Scenario&, double)> set,
-                  const QString& help = {}) {
-  ParamSpec p = real(key, group, label, QString(), min, max, false, std::move(get), std::move(set), help);
-  p.kind = Kind::Integer;
-  return p;
-}
-
 ParamSpec flag(const QString& key, const QString& group, const QString& label,
                std::function<double(const Scenario&)> get, std::function<void(Scenario&, double)> set,
                const QString& help = {}) {

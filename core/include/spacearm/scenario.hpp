@@ -161,6 +161,27 @@ struct DisturbanceSpec {
   }
 };
 
+/// One uncertain value of a Monte Carlo study: a scenario key path (as in --set; "*" for
+/// every index of an array, e.g. "plant.links.*.mass") and its distribution.
+struct UncertainParameter {
+  std::string key;
+  std::string distribution = "uniform";  ///< uniform | normal | lognormal
+  /// Relative: the draw scales the nominal value, v·(1 + x) (lognormal: v·eˣ); absolute:
+  /// it is added to it (lognormal: replaces it by eˣ).
+  bool relative = true;
+  double low = 0, high = 0;   ///< uniform: x in [low, high]
+  double mean = 0, std = 0;   ///< normal, lognormal: x ~ N(mean, std²)
+};
+
+/// The "uncertainty" section: what a Monte Carlo study draws for each run.
+struct UncertaintySpec {
+  std::vector<UncertainParameter> parameters;
+  int runs = 100;          ///< unless --runs says otherwise
+  unsigned seed = 1;       ///< of the draws, unless --seed says otherwise
+  bool noise_seed = true;  ///< each run its own disturbances.seed (seed + run)
+  bool any() const { return !parameters.empty(); }
+};
+
 struct Scenario {
   std::string name = "scenario";
   SystemParams system;                ///< the controller's model
@@ -170,6 +191,7 @@ struct Scenario {
   ControllerSpec controller;
   SimulationSpec simulation;
   DisturbanceSpec disturbances;
+  UncertaintySpec uncertainty;
   std::string base_dir = ".";  ///< folder relative paths resolve against
 
   const SystemParams& plantSystem() const { return plant ? *plant : system; }

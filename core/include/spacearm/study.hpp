@@ -47,4 +47,21 @@ SweepAxis parseSweepAxis(const std::string& spec);  ///< throws InputError
 /// All combinations, each as a list of "key=value" overrides.
 std::vector<std::vector<std::string>> sweepPoints(const std::vector<SweepAxis>& axes);
 
+/// One run of a Monte Carlo study: the drawn key paths ("*" expanded), their values, and
+/// the --set overrides that make the run's scenario from the nominal one.
+struct MonteCarloDraw {
+  std::vector<std::string> keys;
+  std::vector<double> values;
+  std::vector<std::string> overrides;
+};
+/// The draws of run `run` (from 0) of s.uncertainty with `seed`: a run's draws depend on
+/// the seed and its own index only, never on the other runs. Throws InputError naming an
+/// uncertain key that is not a number of the scenario, or a relative spread of a zero.
+MonteCarloDraw monteCarloDraw(const Scenario& s, unsigned seed, int run);
+
+/// p5, p50, p95 and max of every metric of the table, per label, as JSON text.
+std::string metricsPercentilesJson(const std::vector<StudyRow>& rows);
+/// The same for the named metrics (CSV column names, e.g. "rms_error_mm"), as Markdown.
+std::string metricsPercentilesMarkdown(const std::vector<StudyRow>& rows, const std::vector<std::string>& metrics);
+
 }  // namespace spacearm
