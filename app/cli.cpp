@@ -13,6 +13,7 @@
 #include <cmath>
 
 #include <atomic>
+#include <chrono>
 #include <mutex>
 #include <thread>
 
@@ -39,7 +40,7 @@ const char* kUsage = R"(spacearm-cli — headless runs of spacearm scenarios
 usage:
   spacearm-cli run SCENARIO --out DIR [--set key.path=value]...
   spacearm-cli compare SCENARIO --out DIR [--controllers nmpc,msac:dynamic_inverse,...] [--set ...]
-  spacearm-cli sweep SCENARIO --out DIR --grid key.path=v1,v2,... [--grid ...] [--jobs N] [--set ...]
+  spacearm-cli sweep SCENARIO --out DIR --grid key.path=v1,v2,... [--grid ...] [--jobs N] [--resume] [--set ...]
   spacearm-cli montecarlo SCENARIO --out DIR [--runs N] [--seed S] [--controllers ...] [--jobs N] [--set ...]
   spacearm-cli plan SCENARIO --out DIR [--set key.path=value]...
   spacearm-cli model SCENARIO --states FILE [--set key.path=value]...
@@ -55,7 +56,8 @@ R"(  spacearm-cli schema
 run     simulates the scenario and writes DIR/timeseries.csv, DIR/metrics.json, DIR/scenario.json
 compare runs the same plant and reference under each controller (default: nmpc and the four
         MSAC variants), each into DIR/<controller>/, and tabulates them in DIR/compare.csv and .md
-sweep   runs every combination of the --grid values on all cores into DIR/sweep.csv and .md
+sweep   runs every combination of the --grid values on all cores into DIR/sweep.csv and .md;
+        --resume keeps the points whose complete results are already in DIR
 snapshot renders the scene (OSMesa, no display needed) at TIME, or at the start, to a PNG
 report  runs the scenario (or compares the controllers) and writes DIR/report.html and DIR/report.pdf
 montecarlo draws the scenario's "uncertainty" section N times (each run its own draw and
@@ -279,8 +281,36 @@ int jobsOption(const Args& a) {
 /// A point whose scenario is refused is marked invalid, a run that throws failed, each with
 /// the reason (the scenario file's name left out). Threads share the process: Ipopt's
 /// solves take turns (MUMPS is not thread-safe).
+/// The progress of a study on a terminal: done/total, failures and the time left, from
+/// the mean time per point so far (quiet when stderr is not a terminal).
+class StudyProgress {
+ public:
+  StudyProgress(std::string label, int total) : label_(std::move(label)), total_(total), tty_(::isatty(2)) {}
+  void point(bool failed) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    ++done_;
+    failed_ += failed;
+    if (!tty_) return;
+    const double elapsed = std::chrono::duration<double>(Clock::now() - start_).count();
+    const int left = static_cast<int>(std::lround(elapsed / done_ * (total_ - done_)));
+    std::fprintf(stderr, "\r%s %d/%d, %d failed, %d:%02d left   ", label_.c_str(), done_, total_, failed_, left / 60,
+                 left % 60);
+    if (done_ == total_) std::fprintf(stderr, "\n");
+  }
+
+ private:
+  using Clock = std::chrono::steady_clock;
+  std::string label_;
+  int total_, done_ = 0, failed_ = 0;
+  bool tty_;
+  Clock::time_point start_ = Clock::now();
+  std::mutex mutex_;
+};
+
+/// `skip` may take a point's results from an earlier study (then it is not run).
 void runAll(const std::vector<std::function<Scenario()>>& points, std::vector<StudyRow>& rows, int jobs,
-            const char* what, const std::string& path, const std::function<void(size_t, const Simulation&)>& done) {
+            const char* what, const std::string& path, const std::function<void(size_t, const Simulation&)>& done,
+            const std::function<bool(size_t, const Simulation&)>& skip = {}) {
   const std::string prefix = path + ": ";
   auto reason = [&](const std::exception& e) {
     std::string r = e.what();
@@ -288,14 +318,17 @@ void runAll(const std::vector<std::function<Scenario()>>& points, std::vector<St
     return r;
   };
   std::atomic<size_t> next{0};
-  std::atomic<int> finished{0};
-  Progress progress(what);
+  StudyProgress progress(what, static_cast<int>(points.size()));
   auto worker = [&] {
     for (size_t i = next++; i < points.size(); i = next++) {
       StudyRow& row = rows[i];
       row.status = "ok";
       try {
         Simulation sim(points[i]());
+        if (skip && skip(i, sim)) {
+          progress.point(false);
+          continue;
+        }
         try {
           sim.run();
           row.metrics = sim.metrics();
@@ -308,7 +341,7 @@ void runAll(const std::vector<std::function<Scenario()>>& points, std::vector<St
         row.status = "invalid";
         row.reason = reason(e);
       }
-      progress.update(++finished, static_cast<int>(points.size()));
+      progress.point(row.status != "ok");
     }
   };
   std::vector<std::thread> pool;
@@ -321,7 +354,7 @@ int okRows(const std::vector<StudyRow>& rows) {
 }
 
 int cmdSweep(int argc, char** argv) {
-  const Args a = Args::parse(argc, argv, {"out", "set", "grid", "jobs"}, {});
+  const Args a = Args::parse(argc, argv, {"out", "set", "grid", "jobs"}, {"resume"});
   const std::string out = a.need("out");
   const std::string path = a.scenarioPath();
   std::vector<SweepAxis> axes;
@@ -349,10 +382,22 @@ int cmdSweep(int argc, char** argv) {
   const int jobs = jobsOption(a);
   checkOutputDir(out);
   std::vector<StudyRow> rows(points.size());
-  runAll(make, rows, jobs, "sweep", path, [&](size_t i, const Simulation& sim) {
-    rows[i].label = sim.controller().name();
-    writeResults((fs::path(out) / ("point_" + std::to_string(i))).string(), sim);
-  });
+  auto folder = [&](size_t i) { return (fs::path(out) / ("point_" + std::to_string(i))).string(); };
+  std::atomic<int> resumed{0};
+  runAll(
+      make, rows, jobs, "sweep", path,
+      [&](size_t i, const Simulation& sim) {
+        rows[i].label = sim.controller().name();
+        writeResults(folder(i), sim);
+      },
+      [&](size_t i, const Simulation& sim) {
+        // --resume: a point whose folder holds complete results of the same scenario.
+        if (!a.options.count("resume") || !completeResults(folder(i), sim.scenario(), &rows[i].metrics)) return false;
+        rows[i].label = sim.controller().name();
+        ++resumed;
+        return true;
+      });
+  if (resumed > 0) std::cerr << resumed << " points taken from the earlier results in " << out << "\n";
   std::vector<std::string> keys;
   for (const auto& ax : axes) keys.push_back(ax.key);
   fs::create_directories(out);

@@ -9,6 +9,7 @@
 #include <cmath>
 #include <filesystem>
 #include <iomanip>
+#include <fstream>
 #include <sstream>
 
 namespace spacearm {
@@ -346,6 +347,49 @@ std::string Metrics::json() const {
   return j.dump(2) + "\n";
 }
 
+Metrics Metrics::fromJson(const std::string& text) {
+  Metrics m;
+  try {
+    const nlohmann::json j = nlohmann::json::parse(text);
+    m.rms_error_m = j.at("rms_error_m");
+    m.max_error_m = j.at("max_error_m");
+    m.corner_rms_error_m = j.at("corner_error").at("rms_m");
+    m.corner_max_error_m = j.at("corner_error").at("max_m");
+    m.corner_window_s = j.at("corner_error").at("window_s");
+    m.corner_times_s = j.at("corner_error").at("corners_s").get<std::vector<double>>();
+    m.late_rms_error_m = j.at("error_after_start").at("rms_m");
+    m.late_max_error_m = j.at("error_after_start").at("max_m");
+    const auto u = j.at("max_abs_torque_Nm").get<std::vector<double>>();
+    m.max_abs_torque_Nm = Eigen::Map<const VectorXd>(u.data(), static_cast<Eigen::Index>(u.size()));
+    m.effort = j.at("effort");
+    m.max_torque_rate = j.at("max_torque_rate");
+    m.base_drift_position = Vector2d(j.at("base_drift").at("x_m"), j.at("base_drift").at("y_m"));
+    m.base_drift_attitude = j.at("base_drift").at("attitude_rad");
+    m.linear_momentum_drift = j.at("linear_momentum_drift");
+    m.angular_momentum_drift = j.at("angular_momentum_drift");
+    m.com_drift_m = j.at("com_drift_m");
+    if (j.contains("min_obstacle_clearance_m")) m.obstacle_clearance_m = j.at("min_obstacle_clearance_m");
+    const auto& c = j.at("controller_time_ms");
+    m.ctrl_median_ms = c.at("median");
+    m.ctrl_p95_ms = c.at("p95");
+    m.ctrl_max_ms = c.at("max");
+    m.ctrl_prep_median_ms = c.at("preparation_median");
+    m.ctrl_feedback_median_ms = c.at("feedback_median");
+    m.control_period_s = j.at("control_period_s");
+    m.delay_s = j.at("delay_s");
+    m.wall_time_s = j.at("wall_time_s");
+    m.real_time_factor = j.at("real_time_factor");
+    m.iterations_mean = j.at("solver_iterations").at("mean");
+    m.iterations_max = j.at("solver_iterations").at("max");
+    m.steps = j.at("control_steps");
+    m.failures = j.at("failed_steps");
+    m.completed = j.at("completed");
+  } catch (const nlohmann::json::exception& e) {
+    throw InputError(std::string("metrics.json: ") + e.what());
+  }
+  return m;
+}
+
 std::string stateCsvColumns(int n) {
   std::ostringstream os;
   os << "t,x_s,y_s,th_s";
@@ -387,6 +431,25 @@ std::string timeseriesCsv(const Simulation& sim) {
     os << "\n";
   }
   return os.str();
+}
+
+bool completeResults(const std::string& dir, const Scenario& scenario, Metrics* metrics) {
+  const fs::path d(dir);
+  if (!fs::exists(d / "timeseries.csv") || !fs::exists(d / "metrics.json") || !fs::exists(d / "scenario.json")) return false;
+  auto slurp = [](const fs::path& p) {
+    std::ifstream f(p, std::ios::binary);
+    std::ostringstream ss;
+    ss << f.rdbuf();
+    return ss.str();
+  };
+  if (slurp(d / "scenario.json") != scenarioToJson(scenario)) return false;
+  try {
+    const Metrics m = Metrics::fromJson(slurp(d / "metrics.json"));
+    if (metrics) *metrics = m;
+    return true;
+  } catch (const InputError&) {
+    return false;
+  }
 }
 
 void writeResults(const std::string& dir, const Simulation& sim) {

@@ -373,3 +373,37 @@ TEST(Cli, MonteCarloRefusesBadInputAndWritesNothing) {
     EXPECT_FALSE(fs::exists(out)) << args;
   }
 }
+
+TEST(Cli, SweepResumeKeepsCompletePointsAndRerunsTheOthers) {
+  const fs::path out = freshDir("resume");
+  const std::string args = "sweep " + source("resources/scenarios/paper_square.json") + " --out " + out.string() +
+                           " --set simulation.duration=2 --jobs 2 --grid controller.horizon=0.5,1 --grid controller.intervals=5,10";
+  ASSERT_EQ(cli(args).status, 0);
+  const std::string first = slurp(out / "sweep.csv");
+  const auto kept = fs::last_write_time(out / "point_0" / "timeseries.csv");
+  // A run killed before its last file, and one whose metrics were cut short.
+  fs::remove(out / "point_1" / "scenario.json");
+  { std::ofstream(out / "point_2" / "metrics.json") << "{\"rms_error_m\": 1"; }
+  const Result r = cli(args + " --resume");
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("2 points taken from the earlier results"), std::string::npos) << r.output;
+  EXPECT_EQ(fs::last_write_time(out / "point_0" / "timeseries.csv"), kept);
+  EXPECT_TRUE(fs::exists(out / "point_1" / "scenario.json"));
+  // The table is the first one but for the re-run points' timing columns.
+  std::istringstream a(first), b(slurp(out / "sweep.csv"));
+  std::string la, lb;
+  while (std::getline(a, la) && std::getline(b, lb)) {
+    // controller, the two keys, status, reason and the error columns: identical.
+    auto head = [](const std::string& l) {
+      std::string h;
+      int commas = 0;
+      for (char c : l) {
+        if (c == ',' && ++commas == 10) break;
+        h += c;
+      }
+      return h;
+    };
+    EXPECT_EQ(head(la), head(lb));
+  }
+  fs::remove_all(out);
+}

@@ -72,6 +72,8 @@ struct Metrics {
   int failures = 0;  ///< control instants whose status was not Ok
   bool completed = true;
   std::string json() const;
+  /// The metrics of a metrics.json that json() wrote. Throws InputError if it is not one.
+  static Metrics fromJson(const std::string& text);
 };
 
 /// RK4 step of the plant: x ← x + h·f(x, u, w) with the torque and wrench held.
@@ -134,6 +136,9 @@ class Simulation {
 /// Writes timeseries.csv, metrics.json and the resolved scenario.json into dir
 /// (created if missing), each atomically. Throws InputError if dir cannot be written.
 void writeResults(const std::string& dir, const Simulation& sim);
+/// Whether dir holds complete results of a run of exactly this scenario (the three files,
+/// scenario.json, written last, equal to this one's); then *metrics are its metrics.
+bool completeResults(const std::string& dir, const Scenario& scenario, Metrics* metrics);
 std::string timeseriesCsv(const Simulation& sim);
 /// The state's CSV columns, "t,x_s,y_s,th_s,q1…qn,vx_s,vy_s,w_s,dq1…dqn", shared by
 /// timeseries.csv and the planner's plan.csv; and one row's values in that order.
