@@ -9,7 +9,11 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <csignal>
+#include <fcntl.h>
+#include <random>
 #include <sys/wait.h>
+#include <unistd.h>
 
 namespace fs = std::filesystem;
 
@@ -406,4 +410,51 @@ TEST(Cli, SweepResumeKeepsCompletePointsAndRerunsTheOthers) {
     EXPECT_EQ(head(la), head(lb));
   }
   fs::remove_all(out);
+}
+
+TEST(Cli, ARunKilledAtAnyMomentLeavesNoResultOrACompleteOne) {
+  // SIGKILL at 20 moments spread over a run of about half a second: every result file is
+  // absent or whole, never cut short under its final name.
+  const std::string scenario = source("resources/scenarios/paper_square.json");
+  std::mt19937 rng(7);
+  std::uniform_int_distribution<int> delay_us(0, 700000);
+  int complete = 0, absent = 0;
+  for (int k = 0; k < 20; ++k) {
+    const fs::path out = freshDir("kill_" + std::to_string(k));
+    const pid_t pid = fork();
+    ASSERT_GE(pid, 0);
+    if (pid == 0) {
+      const int devnull = ::open("/dev/null", O_WRONLY);
+      ::dup2(devnull, 1);
+      ::dup2(devnull, 2);
+      ::execl(SPACEARM_CLI, SPACEARM_CLI, "run", scenario.c_str(), "--out", out.c_str(), "--set",
+              "simulation.control_period=0.002", "--set", "controller.intervals=40", "--set", "simulation.duration=10",
+              static_cast<char*>(nullptr));
+      ::_exit(127);
+    }
+    ::usleep(static_cast<useconds_t>(delay_us(rng)));
+    ::kill(pid, SIGKILL);
+    int status = 0;
+    ::waitpid(pid, &status, 0);
+    const fs::path ts = out / "timeseries.csv", metrics = out / "metrics.json", sc = out / "scenario.json";
+    if (fs::exists(metrics)) {
+      const auto m = nlohmann::json::parse(slurp(metrics));  // throws if cut short
+      EXPECT_TRUE(m.at("completed").get<bool>());
+      EXPECT_EQ(m.at("control_steps").get<int>(), 5000);
+    }
+    if (fs::exists(sc)) {
+      EXPECT_NO_THROW(nlohmann::json::parse(slurp(sc)));
+    }
+    if (fs::exists(ts)) {
+      const std::string csv = slurp(ts);
+      EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 5001) << k;  // header and every instant
+      EXPECT_EQ(csv.back(), '\n');
+    }
+    const bool all = fs::exists(ts) && fs::exists(metrics) && fs::exists(sc);
+    complete += all;
+    absent += !fs::exists(ts) && !fs::exists(metrics) && !fs::exists(sc);
+    fs::remove_all(out);
+  }
+  std::cout << "[ kill    ] 20 runs killed: " << absent << " left nothing, " << complete << " complete results\n";
+  EXPECT_GT(absent, 0);  // some kills landed before the results were written
 }
