@@ -40,8 +40,9 @@ const char* kUsage = R"(spacearm-cli — headless runs of spacearm scenarios
 usage:
   spacearm-cli run SCENARIO --out DIR [--set key.path=value]...
   spacearm-cli compare SCENARIO --out DIR [--controllers nmpc,msac:dynamic_inverse,...] [--set ...]
-  spacearm-cli sweep SCENARIO --out DIR --grid key.path=v1,v2,... [--grid ...] [--jobs N] [--resume] [--set ...]
-  spacearm-cli montecarlo SCENARIO --out DIR [--runs N] [--seed S] [--controllers ...] [--jobs N] [--set ...]
+  spacearm-cli sweep SCENARIO --out DIR --grid key.path=v1,v2,... [--grid ...] [--jobs N] [--resume] [--shard K/N] [--set ...]
+  spacearm-cli montecarlo SCENARIO --out DIR [--runs N] [--seed S] [--controllers ...] [--jobs N] [--shard K/N] [--set ...]
+  spacearm-cli merge DIR... --out DIR
   spacearm-cli plan SCENARIO --out DIR [--set key.path=value]...
   spacearm-cli model SCENARIO --states FILE [--set key.path=value]...
 )"
@@ -63,6 +64,8 @@ report  runs the scenario (or compares the controllers) and writes DIR/report.ht
 montecarlo draws the scenario's "uncertainty" section N times (each run its own draw and
         noise seed) under each controller: DIR/montecarlo.csv (one row per run: drawn values,
         metrics) and DIR/montecarlo.json (p5, p50, p95 and max of every metric)
+--shard K/N runs the K-th of N parts of a sweep or a Monte Carlo study (points or runs i
+        with i mod N = K-1); merge puts the parts' folders back together into one study
 plan    runs the optimal planner of a "planned" reference into DIR/plan.csv and DIR/plan.json
 model   for each row x_s,y_s,th_s,q1..qn,vx_s,vy_s,w_s,dq1..dqn,u1..un of FILE prints the
         accelerations, bias forces C(q,q̇)q̇, mass matrix, end effector and momenta
@@ -349,12 +352,36 @@ void runAll(const std::vector<std::function<Scenario()>>& points, std::vector<St
   for (auto& t : pool) t.join();
 }
 
+/// --shard K/N: this process runs the points i with i mod N = K − 1 (all of them without
+/// the option); the shards of a study together are the study.
+struct Shard {
+  int k = 1, n = 1;
+  bool has(size_t i) const { return static_cast<int>(i % n) == k - 1; }
+};
+Shard shardOption(const Args& a) {
+  Shard s;
+  if (!a.options.count("shard")) return s;
+  const std::string& t = a.options.at("shard");
+  const auto slash = t.find('/');
+  char* end = nullptr;
+  bool ok = slash != std::string::npos && slash > 0;
+  if (ok) {
+    s.k = static_cast<int>(std::strtol(t.substr(0, slash).c_str(), &end, 10));
+    ok = *end == 0;
+    s.n = static_cast<int>(std::strtol(t.substr(slash + 1).c_str(), &end, 10));
+    ok = ok && *end == 0 && slash + 1 < t.size() && s.n >= 1 && s.k >= 1 && s.k <= s.n;
+  }
+  if (!ok) throw InputError("--shard: expected K/N with 1 <= K <= N, got " + t);
+  return s;
+}
+
 int okRows(const std::vector<StudyRow>& rows) {
   return static_cast<int>(std::count_if(rows.begin(), rows.end(), [](const StudyRow& r) { return r.status == "ok"; }));
 }
 
 int cmdSweep(int argc, char** argv) {
-  const Args a = Args::parse(argc, argv, {"out", "set", "grid", "jobs"}, {"resume"});
+  const Args a = Args::parse(argc, argv, {"out", "set", "grid", "jobs", "shard"}, {"resume"});
+  const Shard shard = shardOption(a);
   const std::string out = a.need("out");
   const std::string path = a.scenarioPath();
   std::vector<SweepAxis> axes;
@@ -371,18 +398,21 @@ int cmdSweep(int argc, char** argv) {
   loadScenario(path, a.sets);
   std::vector<std::function<Scenario()>> make;
   std::vector<std::vector<std::string>> values;
-  for (const auto& point : points) {
+  std::vector<size_t> index;  // the points of this shard
+  for (size_t i = 0; i < points.size(); ++i) {
+    if (!shard.has(i)) continue;
     std::vector<std::string> sets = a.sets;
-    sets.insert(sets.end(), point.begin(), point.end());
+    sets.insert(sets.end(), points[i].begin(), points[i].end());
     make.push_back([path, sets] { return loadScenario(path, sets); });
-    std::vector<std::string> v;
-    for (const auto& kv : point) v.push_back(kv.substr(kv.find('=') + 1));
+    std::vector<std::string> v{std::to_string(i)};
+    for (const auto& kv : points[i]) v.push_back(kv.substr(kv.find('=') + 1));
     values.push_back(v);
+    index.push_back(i);
   }
   const int jobs = jobsOption(a);
   checkOutputDir(out);
-  std::vector<StudyRow> rows(points.size());
-  auto folder = [&](size_t i) { return (fs::path(out) / ("point_" + std::to_string(i))).string(); };
+  std::vector<StudyRow> rows(make.size());
+  auto folder = [&](size_t i) { return (fs::path(out) / ("point_" + std::to_string(index[i]))).string(); };
   std::atomic<int> resumed{0};
   runAll(
       make, rows, jobs, "sweep", path,
@@ -398,18 +428,27 @@ int cmdSweep(int argc, char** argv) {
         return true;
       });
   if (resumed > 0) std::cerr << resumed << " points taken from the earlier results in " << out << "\n";
-  std::vector<std::string> keys;
+  std::vector<std::string> keys{"point"};
   for (const auto& ax : axes) keys.push_back(ax.key);
   fs::create_directories(out);
   const std::string md = metricsTableMarkdown(rows, keys, values);
   writeFileAtomic((fs::path(out) / "sweep.csv").string(), metricsTableCsv(rows, keys, values));
   writeFileAtomic((fs::path(out) / "sweep.md").string(), md);
-  std::cout << md << "\n" << okRows(rows) << " of " << points.size() << " points ran; results in " << out << "\n";
+  std::cout << md << "\n" << okRows(rows) << " of " << rows.size() << " points ran"
+            << (shard.n > 1 ? " (shard " + std::to_string(shard.k) + "/" + std::to_string(shard.n) + " of " +
+                                  std::to_string(points.size()) + ")"
+                            : std::string())
+            << "; results in " << out << "\n";
   return 0;
 }
 
+/// The metrics a Monte Carlo study's summary table shows.
+const std::vector<std::string> kMonteCarloSummary = {"rms_error_mm", "corner_rms_error_mm", "max_abs_u1_Nm",
+                                                     "max_torque_rate"};
+
 int cmdMonteCarlo(int argc, char** argv) {
-  const Args a = Args::parse(argc, argv, {"out", "set", "runs", "seed", "jobs", "controllers"}, {});
+  const Args a = Args::parse(argc, argv, {"out", "set", "runs", "seed", "jobs", "controllers", "shard"}, {});
+  const Shard shard = shardOption(a);
   const std::string out = a.need("out");
   const std::string path = a.scenarioPath();
   const Scenario nominal = loadScenario(path, a.sets);
@@ -437,6 +476,7 @@ int cmdMonteCarlo(int argc, char** argv) {
   std::vector<StudyRow> rows;
   std::vector<std::vector<std::string>> values;
   for (int r = 0; r < runs; ++r) {
+    if (!shard.has(r)) continue;
     std::vector<std::string> sets = a.sets;
     sets.insert(sets.end(), draws[r].overrides.begin(), draws[r].overrides.end());
     std::vector<std::string> v{std::to_string(r)};
@@ -465,12 +505,68 @@ int cmdMonteCarlo(int argc, char** argv) {
   fs::create_directories(out);
   writeFileAtomic((fs::path(out) / "montecarlo.csv").string(), metricsTableCsv(rows, keys, values));
   writeFileAtomic((fs::path(out) / "montecarlo.json").string(), metricsPercentilesJson(rows));
-  const std::string md = metricsPercentilesMarkdown(
-      rows, {"rms_error_mm", "corner_rms_error_mm", "max_abs_u1_Nm", "max_torque_rate"});
+  const std::string md = metricsPercentilesMarkdown(rows, kMonteCarloSummary);
   writeFileAtomic((fs::path(out) / "montecarlo.md").string(), md);
   std::cout << md << "\n"
             << okRows(rows) << " of " << rows.size() << " runs completed (" << runs << " draws, seed " << seed
+            << (shard.n > 1 ? ", shard " + std::to_string(shard.k) + "/" + std::to_string(shard.n) : std::string())
             << "); results in " << out << "\n";
+  return 0;
+}
+
+int cmdMerge(int argc, char** argv) {
+  const Args a = Args::parse(argc, argv, {"out"}, {});
+  const std::string out = a.need("out");
+  if (a.positional.empty()) throw InputError("merge: expected the folders of a study's shards");
+  for (size_t i = 0; i < a.positional.size(); ++i)
+    for (size_t j = 0; j < i; ++j)
+      if (fs::weakly_canonical(a.positional[i]) == fs::weakly_canonical(a.positional[j]))
+        throw InputError(a.positional[i] + ": listed twice");
+  const bool sweep = fs::exists(fs::path(a.positional[0]) / "sweep.csv");
+  const std::string table = sweep ? "sweep.csv" : "montecarlo.csv";
+  std::string header;
+  // (index, order within the shard's table) → row; an index is the point or the run.
+  std::map<std::pair<long, int>, std::string> rows;
+  std::map<long, std::string> owner;
+  std::vector<fs::path> point_dirs;
+  for (const auto& dir : a.positional) {
+    const fs::path file = fs::path(dir) / table;
+    if (!fs::exists(file)) throw InputError(dir + ": no " + table + " (the shards must be of one kind of study)");
+    std::ifstream in(file);
+    std::string h, line;
+    std::getline(in, h);
+    if (header.empty()) header = h;
+    if (h != header) throw InputError(file.string() + ": its columns differ from " + a.positional[0] + "'s");
+    std::map<long, int> order;
+    while (std::getline(in, line)) {
+      if (line.empty()) continue;
+      const auto first = line.find(','), second = line.find(',', first + 1);
+      const long index = std::strtol(line.substr(first + 1, second - first - 1).c_str(), nullptr, 10);
+      if (owner.count(index) && owner[index] != dir)
+        throw InputError(dir + ": " + (sweep ? "point " : "run ") + std::to_string(index) + " is also in " + owner[index]);
+      owner[index] = dir;
+      rows[{index, order[index]++}] = line;
+    }
+    if (sweep)
+      for (const auto& e : fs::directory_iterator(dir))
+        if (e.is_directory() && e.path().filename().string().rfind("point_", 0) == 0) point_dirs.push_back(e.path());
+  }
+  // Every shard checked: now write.
+  std::string csv = header + "\n";
+  for (const auto& [key, line] : rows) csv += line + "\n";
+  checkOutputDir(out);
+  fs::create_directories(out);
+  for (const auto& d : point_dirs)
+    fs::copy(d, fs::path(out) / d.filename(), fs::copy_options::recursive | fs::copy_options::overwrite_existing);
+  writeFileAtomic((fs::path(out) / table).string(), csv);
+  if (!sweep) {
+    const StudySummary s = summariseStudyCsv(csv, kMonteCarloSummary);
+    writeFileAtomic((fs::path(out) / "montecarlo.json").string(), s.json);
+    writeFileAtomic((fs::path(out) / "montecarlo.md").string(), s.markdown);
+    std::cout << s.markdown << "\n";
+  }
+  std::cout << owner.size() << (sweep ? " points" : " runs") << " from " << a.positional.size() << " folders in " << out
+            << "\n";
   return 0;
 }
 
@@ -584,6 +680,7 @@ int main(int argc, char** argv) {
     if (cmd == "compare") return cmdCompare(argc, argv);
     if (cmd == "sweep") return cmdSweep(argc, argv);
     if (cmd == "montecarlo") return cmdMonteCarlo(argc, argv);
+    if (cmd == "merge") return cmdMerge(argc, argv);
     if (cmd == "plan") return cmdPlan(argc, argv);
 #ifdef SPACEARM_HAVE_RENDER
     if (cmd == "snapshot") return cmdSnapshot(argc, argv);

@@ -111,9 +111,14 @@ bool withStatus(const std::vector<StudyRow>& rows) {
   return false;
 }
 
-/// A metric's cell: empty for a point that did not run to its end.
-std::string cell(const Column& c, const StudyRow& r) {
-  return r.status.empty() || r.status == "ok" ? c.value(r.metrics) : std::string();
+/// A metric's cell: empty for a point that did not run to its end; in a CSV table, every
+/// digit (the table can be read back exactly).
+std::string cell(const Column& c, const StudyRow& r, bool exact = false) {
+  if (!(r.status.empty() || r.status == "ok")) return std::string();
+  if (!exact || c.precision == 0) return c.value(r.metrics);
+  std::ostringstream os;
+  os << std::setprecision(17) << c.number(r.metrics);
+  return os.str();
 }
 
 std::string csvQuoted(const std::string& s) {
@@ -140,7 +145,7 @@ std::string metricsTableCsv(const std::vector<StudyRow>& rows, const std::vector
     if (r < key_values.size())
       for (const auto& v : key_values[r]) os << "," << v;
     if (status) os << "," << rows[r].status << "," << csvQuoted(rows[r].reason);
-    for (const auto& c : cols) os << "," << cell(c, rows[r]);
+    for (const auto& c : cols) os << "," << cell(c, rows[r], true);
     os << "\n";
   }
   return os.str();
@@ -298,70 +303,137 @@ MonteCarloDraw monteCarloDraw(const Scenario& s, unsigned seed, int run) {
 
 namespace {
 
-struct Spread {
-  double p5, p50, p95, max;
+/// A label's completed runs: columns[c][k] is column c of run k.
+struct Labelled {
+  std::string label;
+  std::vector<std::vector<double>> columns;
+  size_t runs = 0;
 };
 
-/// Per label (in the rows' order), the completed runs and each column's spread.
-std::vector<std::pair<std::string, std::pair<size_t, std::vector<Spread>>>> spreads(const std::vector<StudyRow>& rows,
-                                                                                    const std::vector<Column>& cols) {
-  std::vector<std::string> labels;
-  std::map<std::string, std::vector<const StudyRow*>> by_label;
+std::vector<Labelled> labelled(const std::vector<StudyRow>& rows, const std::vector<Column>& cols) {
+  std::vector<Labelled> out;
   for (const auto& r : rows) {
-    if (!by_label.count(r.label)) labels.push_back(r.label);
-    auto& runs = by_label[r.label];
-    if (r.status.empty() || r.status == "ok") runs.push_back(&r);
-  }
-  std::vector<std::pair<std::string, std::pair<size_t, std::vector<Spread>>>> out;
-  for (const auto& label : labels) {
-    const auto& runs = by_label[label];
-    std::vector<Spread> s;
-    for (const Column& c : cols) {
-      std::vector<double> v;
-      for (const StudyRow* r : runs) v.push_back(c.number(r->metrics));
-      if (v.empty()) v.push_back(std::nan(""));
-      s.push_back({percentile(v, 0.05), percentile(v, 0.5), percentile(v, 0.95), *std::max_element(v.begin(), v.end())});
+    auto it = std::find_if(out.begin(), out.end(), [&](const Labelled& l) { return l.label == r.label; });
+    if (it == out.end()) {
+      out.push_back({r.label, std::vector<std::vector<double>>(cols.size()), 0});
+      it = out.end() - 1;
     }
-    out.push_back({label, {runs.size(), s}});
+    if (!(r.status.empty() || r.status == "ok")) continue;
+    for (size_t c = 0; c < cols.size(); ++c) it->columns[c].push_back(cols[c].number(r.metrics));
+    ++it->runs;
   }
   return out;
 }
 
-}  // namespace
+struct Spread {
+  double p5, p50, p95, max;
+};
 
-std::string metricsPercentilesJson(const std::vector<StudyRow>& rows) {
-  const auto cols = columns(jointsOf(rows));
+Spread spread(std::vector<double> v) {
+  if (v.empty()) v.push_back(std::nan(""));
+  return {percentile(v, 0.05), percentile(v, 0.5), percentile(v, 0.95), *std::max_element(v.begin(), v.end())};
+}
+
+std::string percentilesJson(const std::vector<std::string>& headers, const std::vector<Labelled>& groups) {
   json out = json::object();
-  for (const auto& [label, entry] : spreads(rows, cols)) {
+  for (const Labelled& g : groups) {
     json metrics = json::object();
-    for (size_t c = 0; c < cols.size(); ++c) {
-      const Spread& s = entry.second[c];
-      metrics[cols[c].header_csv] = {{"p5", s.p5}, {"p50", s.p50}, {"p95", s.p95}, {"max", s.max}};
+    for (size_t c = 0; c < headers.size(); ++c) {
+      const Spread s = spread(g.columns[c]);
+      metrics[headers[c]] = {{"p5", s.p5}, {"p50", s.p50}, {"p95", s.p95}, {"max", s.max}};
     }
-    out[label] = {{"runs", entry.first}, {"metrics", metrics}};
+    out[g.label] = {{"runs", g.runs}, {"metrics", metrics}};
   }
   return out.dump(2) + "\n";
 }
 
-std::string metricsPercentilesMarkdown(const std::vector<StudyRow>& rows, const std::vector<std::string>& metrics) {
-  const auto cols = columns(jointsOf(rows));
+std::string percentilesMarkdown(const std::vector<std::string>& headers, const std::vector<Labelled>& groups,
+                                const std::vector<std::string>& metrics) {
   std::ostringstream os;
   os << "| controller | runs |";
   for (const auto& m : metrics) os << " " << m << " p50 | p95 | max |";
   os << "\n|---|---:|";
   for (size_t i = 0; i < metrics.size(); ++i) os << "---:|---:|---:|";
   os << "\n";
-  for (const auto& [label, entry] : spreads(rows, cols)) {
-    os << "| " << label << " | " << entry.first << " |";
+  for (const Labelled& g : groups) {
+    os << "| " << g.label << " | " << g.runs << " |";
     for (const auto& m : metrics)
-      for (size_t c = 0; c < cols.size(); ++c)
-        if (cols[c].header_csv == m) {
-          const Spread& s = entry.second[c];
+      for (size_t c = 0; c < headers.size(); ++c)
+        if (headers[c] == m) {
+          const Spread s = spread(g.columns[c]);
           os << " " << fmt(s.p50) << " | " << fmt(s.p95) << " | " << fmt(s.max) << " |";
         }
     os << "\n";
   }
   return os.str();
+}
+
+std::vector<std::string> headersOf(const std::vector<Column>& cols) {
+  std::vector<std::string> h;
+  for (const auto& c : cols) h.push_back(c.header_csv);
+  return h;
+}
+
+/// The cells of one CSV line (quoted cells as metricsTableCsv writes them).
+std::vector<std::string> csvCells(const std::string& line) {
+  std::vector<std::string> cells(1);
+  bool quoted = false;
+  for (size_t i = 0; i < line.size(); ++i) {
+    const char ch = line[i];
+    if (quoted) {
+      if (ch == '"' && i + 1 < line.size() && line[i + 1] == '"') cells.back() += '"', ++i;
+      else if (ch == '"') quoted = false;
+      else cells.back() += ch;
+    } else if (ch == '"') {
+      quoted = true;
+    } else if (ch == ',') {
+      cells.emplace_back();
+    } else {
+      cells.back() += ch;
+    }
+  }
+  return cells;
+}
+
+}  // namespace
+
+std::string metricsPercentilesJson(const std::vector<StudyRow>& rows) {
+  const auto cols = columns(jointsOf(rows));
+  return percentilesJson(headersOf(cols), labelled(rows, cols));
+}
+
+std::string metricsPercentilesMarkdown(const std::vector<StudyRow>& rows, const std::vector<std::string>& metrics) {
+  const auto cols = columns(jointsOf(rows));
+  return percentilesMarkdown(headersOf(cols), labelled(rows, cols), metrics);
+}
+
+StudySummary summariseStudyCsv(const std::string& csv, const std::vector<std::string>& metrics) {
+  std::istringstream in(csv);
+  std::string line;
+  if (!std::getline(in, line)) throw InputError("the study table is empty");
+  const std::vector<std::string> header = csvCells(line);
+  const auto status = std::find(header.begin(), header.end(), "status");
+  const auto first_metric = std::find(header.begin(), header.end(), "rms_error_mm");
+  if (status == header.end() || first_metric == header.end())
+    throw InputError("the study table has no status or rms_error_mm column");
+  const size_t status_at = status - header.begin(), metrics_at = first_metric - header.begin();
+  const std::vector<std::string> headers(first_metric, header.end());
+  std::vector<Labelled> groups;
+  while (std::getline(in, line)) {
+    if (line.empty()) continue;
+    const auto cells = csvCells(line);
+    if (cells.size() != header.size()) throw InputError("a row of the study table has " + std::to_string(cells.size()) +
+                                                        " cells, the header " + std::to_string(header.size()));
+    auto it = std::find_if(groups.begin(), groups.end(), [&](const Labelled& g) { return g.label == cells[0]; });
+    if (it == groups.end()) {
+      groups.push_back({cells[0], std::vector<std::vector<double>>(headers.size()), 0});
+      it = groups.end() - 1;
+    }
+    if (cells[status_at] != "ok") continue;
+    for (size_t c = 0; c < headers.size(); ++c) it->columns[c].push_back(std::strtod(cells[metrics_at + c].c_str(), nullptr));
+    ++it->runs;
+  }
+  return {percentilesJson(headers, groups), percentilesMarkdown(headers, groups, metrics)};
 }
 
 }  // namespace spacearm

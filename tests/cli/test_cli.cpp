@@ -301,7 +301,7 @@ TEST(Cli, SweepRunsIpoptPointsOnTwoThreadsAndMarksAnInvalidPoint) {
   std::istringstream csv(slurp(out / "sweep.csv"));
   std::string line;
   std::getline(csv, line);
-  EXPECT_EQ(line.rfind("controller,controller.intervals,controller.horizon,status,reason,rms_error_mm", 0), 0u) << line;
+  EXPECT_EQ(line.rfind("controller,point,controller.intervals,controller.horizon,status,reason,rms_error_mm", 0), 0u) << line;
   int ok = 0, invalid = 0, rows = 0;
   while (std::getline(csv, line)) {
     ++rows;
@@ -457,4 +457,95 @@ TEST(Cli, ARunKilledAtAnyMomentLeavesNoResultOrACompleteOne) {
   }
   std::cout << "[ kill    ] 20 runs killed: " << absent << " left nothing, " << complete << " complete results\n";
   EXPECT_GT(absent, 0);  // some kills landed before the results were written
+}
+
+namespace {
+
+/// A study table without its timing columns (they measure the machine, not the study).
+std::vector<std::vector<std::string>> untimedTable(const std::string& csv) {
+  std::istringstream in(csv);
+  std::vector<std::vector<std::string>> table;
+  std::vector<size_t> keep;
+  std::string line;
+  for (bool header = true; std::getline(in, line); header = false) {
+    std::vector<std::string> cells;
+    std::stringstream ss(line);
+    for (std::string c; std::getline(ss, c, ',');) cells.push_back(c);
+    if (header)
+      for (size_t i = 0; i < cells.size(); ++i)
+        if (cells[i].rfind("ctrl_", 0) != 0 && cells[i] != "real_time_factor") keep.push_back(i);
+    std::vector<std::string> kept;
+    for (size_t i : keep) kept.push_back(i < cells.size() ? cells[i] : "");
+    table.push_back(kept);
+  }
+  return table;
+}
+
+}  // namespace
+
+TEST(Cli, ShardsOfASweepAndOfAMonteCarloStudyMergeIntoTheWholeStudy) {
+  const fs::path whole = freshDir("shard_whole"), merged = freshDir("shard_merged");
+  const std::string sweep = "sweep " + source("resources/scenarios/paper_square.json") +
+                            " --set simulation.duration=2 --jobs 2 --grid controller.horizon=0.5,1,2 --grid "
+                            "controller.intervals=5,10";
+  ASSERT_EQ(cli(sweep + " --out " + whole.string()).status, 0);
+  std::string parts;
+  for (int k = 1; k <= 3; ++k) {
+    const fs::path part = freshDir("shard_part" + std::to_string(k));
+    const Result r = cli(sweep + " --shard " + std::to_string(k) + "/3 --out " + part.string());
+    ASSERT_EQ(r.status, 0) << r.output;
+    EXPECT_NE(r.output.find("2 of 2 points ran (shard " + std::to_string(k) + "/3 of 6)"), std::string::npos) << r.output;
+    parts += " " + part.string();
+  }
+  Result m = cli("merge" + parts + " --out " + merged.string());
+  ASSERT_EQ(m.status, 0) << m.output;
+  EXPECT_EQ(untimedTable(slurp(merged / "sweep.csv")), untimedTable(slurp(whole / "sweep.csv")));
+  for (int i = 0; i < 6; ++i)
+    EXPECT_EQ(slurp(merged / ("point_" + std::to_string(i)) / "scenario.json"),
+              slurp(whole / ("point_" + std::to_string(i)) / "scenario.json"));
+  // A shard merged twice (a copy of it, or the same folder again) is refused.
+  const fs::path copy = freshDir("shard_copy");
+  fs::copy(parts.substr(1, parts.find(' ', 1) - 1), copy, fs::copy_options::recursive);
+  const fs::path refused = freshDir("merge_refused");
+  const Result twice = cli("merge" + parts + " " + copy.string() + " --out " + refused.string());
+  EXPECT_EQ(twice.status, 2) << twice.output;
+  EXPECT_NE(twice.output.find("is also in"), std::string::npos) << twice.output;
+  EXPECT_FALSE(fs::exists(refused));
+  const Result again = cli("merge" + parts + parts.substr(0, parts.find(' ', 1)) + " --out " + refused.string());
+  EXPECT_EQ(again.status, 2) << again.output;
+  EXPECT_NE(again.output.find("listed twice"), std::string::npos) << again.output;
+  EXPECT_FALSE(fs::exists(refused));
+
+  const fs::path mc_whole = freshDir("mc_whole"), mc_merged = freshDir("mc_merged");
+  const std::string mc = "montecarlo " + source("resources/scenarios/paper_square_montecarlo.json") +
+                         " --runs 7 --jobs 2 --controllers nmpc,msac:dynamic_inverse --set simulation.duration=2";
+  ASSERT_EQ(cli(mc + " --out " + mc_whole.string()).status, 0);
+  std::string mc_parts;
+  for (int k = 1; k <= 4; ++k) {
+    const fs::path part = freshDir("mc_part" + std::to_string(k));
+    ASSERT_EQ(cli(mc + " --shard " + std::to_string(k) + "/4 --out " + part.string()).status, 0);
+    mc_parts += " " + part.string();
+  }
+  m = cli("merge" + mc_parts + " --out " + mc_merged.string());
+  ASSERT_EQ(m.status, 0) << m.output;
+  EXPECT_EQ(untimedTable(slurp(mc_merged / "montecarlo.csv")), untimedTable(slurp(mc_whole / "montecarlo.csv")));
+  // The percentiles too, every digit, but for the timing metrics.
+  auto a = nlohmann::json::parse(slurp(mc_whole / "montecarlo.json")), b = nlohmann::json::parse(slurp(mc_merged / "montecarlo.json"));
+  for (auto* j : {&a, &b})
+    for (auto& [label, entry] : j->items())
+      for (const char* timing : {"ctrl_median_ms", "ctrl_p95_ms", "ctrl_max_ms", "real_time_factor"})
+        entry["metrics"].erase(timing);
+  EXPECT_EQ(a, b);
+  EXPECT_EQ(a["nmpc"]["runs"].get<int>(), 7);
+}
+
+TEST(Cli, BadShardsAreRefusedByName) {
+  const fs::path out = freshDir("bad_shard");
+  for (const std::string spec : {"5/4", "0/3", "2/", "/2", "a/b", "1/0"}) {
+    const Result r = cli("sweep " + source("resources/scenarios/paper_square.json") + " --grid controller.horizon=1,2" +
+                         " --shard " + spec + " --out " + out.string());
+    EXPECT_EQ(r.status, 2) << spec << ": " << r.output;
+    EXPECT_NE(r.output.find("--shard"), std::string::npos) << r.output;
+    EXPECT_FALSE(fs::exists(out));
+  }
 }

@@ -63,5 +63,11 @@ MonteCarloDraw monteCarloDraw(const Scenario& s, unsigned seed, int run);
 std::string metricsPercentilesJson(const std::vector<StudyRow>& rows);
 /// The same for the named metrics (CSV column names, e.g. "rms_error_mm"), as Markdown.
 std::string metricsPercentilesMarkdown(const std::vector<StudyRow>& rows, const std::vector<std::string>& metrics);
+/// Both, from a table metricsTableCsv wrote (with status columns): the same figures as
+/// from the rows, since the table holds every metric exactly.
+struct StudySummary {
+  std::string json, markdown;
+};
+StudySummary summariseStudyCsv(const std::string& csv, const std::vector<std::string>& metrics);
 
 }  // namespace spacearm
