@@ -4,6 +4,9 @@ project(spacearm VERSION 0.1.0 DESCRIPTION "Control design for a manipulator on 
 option(SPACEARM_BUILD_GUI "Build the Qt6 desktop studio (ui/, app/spacearm)" ON)
 option(SPACEARM_BUILD_RENDER "Build the OSMesa snapshot renderer and the report writer" ON)
 option(SPACEARM_BUILD_BENCH "Build the Google Benchmark executable spacearm_bench" ON)
+# The libFuzzer targets of tests/fuzz, with everything built for fuzzing under
+# AddressSanitizer and UndefinedBehaviorSanitizer (clang only; scripts/fuzz.sh sets it up).
+option(SPACEARM_BUILD_FUZZ "Build the fuzz targets instead of the applications and tests" OFF)
 include(CTest)  # BUILD_TESTING
 
 set(CMAKE_CXX_STANDARD 17)
@@ -21,6 +24,16 @@ find_package(Threads REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
 
+if(SPACEARM_BUILD_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "SPACEARM_BUILD_FUZZ needs clang (-DCMAKE_CXX_COMPILER=clang++)")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined -g -O1)
+  add_link_options(-fsanitize=address,undefined)
+  add_subdirectory(core)
+  add_subdirectory(tests/fuzz)
+  return()
+endif()
 add_subdirectory(core)
 if(SPACEARM_BUILD_GUI AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/ui/CMakeLists.txt)
   add_subdirectory(ui)

@@ -5,6 +5,7 @@ add_library(spacearm_core
   src/reach.cpp
   src/scenario.cpp
   src/parameters.cpp
+  src/csv.cpp
   src/controller.cpp
   src/simulation.cpp
   src/builtin_controllers.cpp

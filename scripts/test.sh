@@ -6,3 +6,5 @@ build="${SPACEARM_BUILD_DIR:-$root/build}"
 "$root/scripts/build.sh" "$@"
 cd "$build"
 QT_QPA_PLATFORM=offscreen ctest --output-on-failure -j 2 --timeout 900
+# The readers fuzzed for a fixed number of inputs (AddressSanitizer, UndefinedBehaviorSanitizer).
+"$root/scripts/fuzz.sh" --ci

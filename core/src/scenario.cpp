@@ -36,7 +36,8 @@ std::string typeName(const json& j) {
 }
 
 std::string show(const json& j) {
-  std::string s = j.dump();
+  // Replace, not throw on, bytes that are not UTF-8: this text only goes into a message.
+  std::string s = j.dump(-1, ' ', false, json::error_handler_t::replace);
   if (s.size() > 40) s = s.substr(0, 37) + "...";
   return s;
 }
@@ -422,6 +423,11 @@ void applyOverride(json& root, const std::string& assignment) {
     throw InputError(path + ": expected a finite number, got " + text);
   } catch (const json::exception&) {
     value = text;  // a bare word is a string
+    try {
+      (void)value.dump();
+    } catch (const json::type_error&) {
+      throw InputError(path + ": expected a value in UTF-8 text, got bytes that are not");
+    }
   }
   json* node = &root;
   std::stringstream ss(path);

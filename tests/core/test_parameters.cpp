@@ -205,3 +205,15 @@ TEST(Parameters, TheReferencePageIsCurrent) {
   EXPECT_EQ(ss.str(), parametersMarkdown())
       << "docs/scenario.md is out of date: regenerate it with `build/app/spacearm-cli schema > docs/scenario.md`";
 }
+
+TEST(Parameters, TheFuzzDictionaryHoldsEveryDeclaredKey) {
+  std::ifstream f(sourcePath("tests/fuzz/scenario.dict"));
+  ASSERT_TRUE(f);
+  std::set<std::string> words;
+  for (std::string line; std::getline(f, line);)
+    if (line.size() > 2 && line.front() == '"') words.insert(line.substr(1, line.size() - 2));
+  for (const Parameter& p : scenarioParameters()) {
+    EXPECT_TRUE(words.count(p.name())) << p.name();
+    for (const auto& c : p.choices) EXPECT_TRUE(words.count(c)) << c;
+  }
+}

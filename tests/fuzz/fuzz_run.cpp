@@ -1,0 +1,30 @@
+// A resolved scenario's reference, controller and plant: the reader's checks and the
+// simulation's together either refuse it (InputError) or run it; nothing non-finite reaches
+// the plant in the first steps.
+#include <spacearm/simulation.hpp>
+
+#include <algorithm>
+#include <cstdlib>
+
+#include "fuzz_support.hpp"
+
+extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
+  using namespace spacearm;
+  try {
+    Scenario s = parseScenario(fuzz::text(data, size), "/nonexistent");
+    // Robustness, not speed, is checked here: the optimal planner's own solve and budgets a
+    // user may choose large (iterations, intervals, plant steps per control period) are
+    // kept to what runs within the fuzzer's per-input time.
+    if (s.reference.type == "planned" || s.simulation.control_period / s.simulation.step > 1000) return 0;
+    s.controller.solver.max_iterations = std::min(s.controller.solver.max_iterations, 20);
+    s.controller.solver.qp_max_iterations = std::min(s.controller.solver.qp_max_iterations, 200);
+    s.controller.intervals = std::min(s.controller.intervals, 100);
+    s.controller.solver.substeps = std::min(s.controller.solver.substeps, 10);
+    checkControllerTiming(s);
+    Simulation sim(s);
+    for (int k = 0; k < 5 && !sim.finished(); ++k)
+      if (!sim.step().u.allFinite()) std::abort();
+  } catch (const InputError&) {
+  }
+  return 0;
+}
