@@ -73,7 +73,8 @@ model   for each row x_s,y_s,th_s,q1..qn,vx_s,vy_s,w_s,dq1..dqn,u1..un of FILE p
 schema  prints the reference of the scenario's declared parameters (docs/scenario.md)
 --set   overrides a scenario value, e.g. --set controller.horizon=2 --set system.links.1.mass=2
 
-exit status: 0 success, 2 bad input (the message names the problem), 1 internal failure
+exit status: 0 success, 2 bad input (the message names the problem), 3 a run stopped on a
+numerical fault (its results up to then are written), 1 internal failure
 )";
 
 /// Parsed command line: a subcommand, positionals and --options (repeatable --set).
@@ -184,6 +185,10 @@ int cmdRun(int argc, char** argv) {
   std::cout << s.name << " (" << sim.controller().name() << ")\n";
   printMetrics(sim.metrics(), std::cout);
   std::cout << "results in " << out << "\n";
+  if (!sim.fault().empty()) {
+    std::cerr << "spacearm-cli: the run stopped: " << sim.fault() << "\n";
+    return 3;
+  }
   return 0;
 }
 
@@ -208,6 +213,17 @@ Comparison runComparison(const Scenario& base, std::vector<ControllerChoice> cho
   return c;
 }
 
+/// Tells the runs that stopped on a numerical fault; whether there was one.
+bool reportFaults(const Comparison& c) {
+  bool any = false;
+  for (size_t i = 0; i < c.sims.size(); ++i)
+    if (!c.sims[i]->fault().empty()) {
+      std::cerr << "spacearm-cli: " << c.choices[i].label << " stopped: " << c.sims[i]->fault() << "\n";
+      any = true;
+    }
+  return any;
+}
+
 /// Writes each run's results into DIR/<controller>/ and the tables compare.csv and .md.
 std::string writeComparison(const std::string& out, const Scenario& base, const Comparison& c) {
   for (size_t i = 0; i < c.choices.size(); ++i) writeResults((fs::path(out) / c.choices[i].folder()).string(), *c.sims[i]);
@@ -229,7 +245,7 @@ int cmdCompare(int argc, char** argv) {
   const Comparison c = runComparison(base, controllerChoices(a, paperControllers()));
   const std::string md = writeComparison(out, base, c);
   std::cout << base.name << "\n\n" << md << "\nresults in " << out << "\n";
-  return 0;
+  return reportFaults(c) ? 3 : 0;
 }
 
 #ifdef SPACEARM_HAVE_RENDER
@@ -336,6 +352,10 @@ void runAll(const std::vector<std::function<Scenario()>>& points, std::vector<St
         try {
           sim.run();
           row.metrics = sim.metrics();
+          if (!sim.fault().empty()) {
+            row.status = "failed";
+            row.reason = sim.fault();
+          }
           done(i, sim);
         } catch (const std::exception& e) {
           row.status = "failed";

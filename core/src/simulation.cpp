@@ -12,6 +12,8 @@
 #include <fstream>
 #include <sstream>
 
+#include <Eigen/Eigenvalues>
+
 namespace spacearm {
 
 namespace fs = std::filesystem;
@@ -103,10 +105,31 @@ void Simulation::init() {
   samples_.clear();
   samples_.reserve(total_steps_);
   rng_.seed(scenario_.disturbances.seed);
+  fault_.clear();
   controller_->reset();
 }
 
-bool Simulation::finished() const { return k_ >= total_steps_; }
+bool Simulation::finished() const { return k_ >= total_steps_ || !fault_.empty(); }
+
+namespace {
+
+/// Why the plant's state stopped being finite after a step from x under torque u.
+std::string faultCause(const SystemParams& plant, const State& x, const VectorXd& u) {
+  if (!u.allFinite()) return "the torque was not finite";
+  const Eigen::SelfAdjointEigenSolver<MatrixXd> eig(massMatrix(plant, x.q), Eigen::EigenvaluesOnly);
+  const double lo = eig.eigenvalues().minCoeff(), hi = eig.eigenvalues().maxCoeff();
+  std::ostringstream os;
+  os.precision(3);
+  if (!(lo > 1e-12 * hi))
+    os << "the plant's mass matrix is singular there (eigenvalues " << lo << " to " << hi
+       << "): check the plant's masses and inertias";
+  else
+    os << "its accelerations overflowed (max |u| " << u.cwiseAbs().maxCoeff() << " N m, max |q_dot| "
+       << x.v.cwiseAbs().maxCoeff() << ")";
+  return os.str();
+}
+
+}  // namespace
 
 const Sample& Simulation::step() {
   const auto wall0 = Clock::now();
@@ -217,7 +240,18 @@ const Sample& Simulation::step() {
         ++smp.late_count;
       }
     }
+    const State before = x_;
     rk4Step(plant_, x_, u_plant, h, w);
+    if (!x_.q.allFinite() || !x_.v.allFinite()) {
+      // Stop here and keep what was computed: the state stays the last finite one.
+      std::ostringstream os;
+      os << "t = " << ts << " s: the plant's state is no longer finite; " << faultCause(real, before, u_plant);
+      fault_ = os.str();
+      x_ = before;
+      smp.status = ControlStatus::NonFinite;
+      smp.message = fault_;
+      break;
+    }
   }
   ++k_;
   t_ = k_ * period_;
@@ -257,7 +291,8 @@ Metrics Simulation::metrics() const {
   m.corner_times_s = corners_;
   m.delay_s = delay_;
   m.steps = static_cast<int>(samples_.size());
-  m.completed = finished();
+  m.completed = k_ >= total_steps_ && fault_.empty();
+  m.fault = fault_;
   if (samples_.empty()) return m;
   double sq = 0, corner_sq = 0, late_sq = 0;
   int count = 0, corner_count = 0, late_count = 0;
@@ -344,6 +379,7 @@ std::string Metrics::json() const {
   j["control_steps"] = steps;
   j["failed_steps"] = failures;
   j["completed"] = completed;
+  if (!fault.empty()) j["fault"] = fault;
   return j.dump(2) + "\n";
 }
 
@@ -384,6 +420,7 @@ Metrics Metrics::fromJson(const std::string& text) {
     m.steps = j.at("control_steps");
     m.failures = j.at("failed_steps");
     m.completed = j.at("completed");
+    if (j.contains("fault")) m.fault = j.at("fault");
   } catch (const nlohmann::json::exception& e) {
     throw InputError(std::string("metrics.json: ") + e.what());
   }

@@ -549,3 +549,17 @@ TEST(Cli, BadShardsAreRefusedByName) {
     EXPECT_FALSE(fs::exists(out));
   }
 }
+
+TEST(Cli, ARunStoppedOnANumericalFaultExitsThreeAndWritesWhatItComputed) {
+  const fs::path out = freshDir("fault");
+  const Result r = cli("run " + source("resources/scenarios/paper_square_open_loop.json") + " --out " + out.string() +
+                       " --set 'plant={\"links\":[{\"mass\":4.5,\"inertia\":1e-300,\"length\":0.62,\"com\":0},"
+                       "{\"mass\":1e-300,\"inertia\":1e-300,\"length\":0.6,\"com\":0.3}]}'");
+  EXPECT_EQ(r.status, 3) << r.output;
+  EXPECT_NE(r.output.find("the run stopped: t = 0 s"), std::string::npos) << r.output;
+  const auto m = nlohmann::json::parse(slurp(out / "metrics.json"));
+  EXPECT_FALSE(m["completed"].get<bool>());
+  EXPECT_NE(m["fault"].get<std::string>().find("mass matrix is singular"), std::string::npos);
+  EXPECT_TRUE(fs::exists(out / "timeseries.csv"));
+  fs::remove_all(out);
+}

@@ -281,3 +281,35 @@ TEST(Actuators, ZeroNoiseIsTheNoiseFreeRunAndASeedReproducesARun) {
   noisy.disturbances.seed = 8;
   EXPECT_NE(columns(noisy), a);
 }
+
+TEST(NumericalFaults, ASingularPlantStopsTheRunNamingTheTimeAndTheCause) {
+  // The plant's second link nearly massless and without inertia: its mass matrix is
+  // singular and, under the paper's torques, the first plant step's accelerations are not
+  // finite.
+  Scenario s = loadScenario(test::sourcePath("resources/scenarios/paper_square_open_loop.json"));
+  SystemParams plant = s.system;
+  plant.links[1].mass = 1e-300;
+  plant.links[1].inertia = 1e-300;
+  plant.links[0].inertia = 1e-300;
+  plant.links[0].com = 0;
+  s.plant = plant;
+  Simulation sim(s);
+  sim.run();
+  EXPECT_TRUE(sim.finished());
+  EXPECT_NE(sim.fault().find("t = 0 s"), std::string::npos) << sim.fault();
+  EXPECT_NE(sim.fault().find("mass matrix is singular"), std::string::npos) << sim.fault();
+  const Metrics m = sim.metrics();
+  EXPECT_FALSE(m.completed);
+  EXPECT_EQ(m.fault, sim.fault());
+  EXPECT_LT(m.steps, sim.totalSteps());
+  // What was computed stays finite, and the metrics say so when read back.
+  for (const Sample& x : sim.samples()) EXPECT_TRUE(x.x.q.allFinite() && x.x.v.allFinite());
+  EXPECT_TRUE(sim.state().q.allFinite());
+  EXPECT_EQ(Metrics::fromJson(m.json()).fault, m.fault);
+  // The same system as the model runs to its end without a fault.
+  s.plant.reset();
+  Simulation nominal(s);
+  nominal.run();
+  EXPECT_TRUE(nominal.fault().empty());
+  EXPECT_TRUE(nominal.metrics().completed);
+}

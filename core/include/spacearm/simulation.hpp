@@ -71,6 +71,7 @@ struct Metrics {
   int steps = 0;
   int failures = 0;  ///< control instants whose status was not Ok
   bool completed = true;
+  std::string fault;  ///< why the run stopped early (a numerical fault), empty otherwise
   std::string json() const;
   /// The metrics of a metrics.json that json() wrote. Throws InputError if it is not one.
   static Metrics fromJson(const std::string& text);
@@ -103,6 +104,9 @@ class Simulation {
   const Controller& controller() const { return *controller_; }
   /// Warnings gathered while setting up (e.g. an allowed unreachable reference).
   const std::vector<std::string>& warnings() const { return warnings_; }
+  /// Why the run stopped before its end: the plant's state stopped being finite (the time
+  /// and the likely cause). Empty while it runs normally.
+  const std::string& fault() const { return fault_; }
   Metrics metrics() const;
   int totalSteps() const { return total_steps_; }
   /// The control period in force: the controller's own, else the scenario's.
@@ -121,6 +125,7 @@ class Simulation {
   int k_ = 0, total_steps_ = 0, substeps_ = 0;
   std::vector<Sample> samples_;
   std::vector<std::string> warnings_;
+  std::string fault_;
   std::mt19937 rng_;
   double wall_s_ = 0;
   double period_ = 0.05;
