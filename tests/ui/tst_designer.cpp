@@ -1,5 +1,6 @@
 // The trajectory designer: adding and dragging a waypoint changes the reference; undo
-// restores it; obstacles are placed, moved and deleted; presets apply.
+// restores it; obstacles are placed, moved and deleted; presets apply; grid labels are
+// rounded to the grid step.
 #include <qcustomplot.h>
 
 #include <QUndoStack>
@@ -130,6 +131,36 @@ class TestDesigner : public QObject {
     QVERIFY(f.doc().scenario().reference.planner.obstacles[0].radius > moved.radius + 0.03);
     canvas->deleteSelection();
     QCOMPARE(int(f.doc().scenario().reference.planner.obstacles.size()), 0);
+  }
+
+  void gridLabelsAreRoundedToTheStep() {
+    // Steps as the canvas picks them (1, 2 or 5 times a power of ten), views starting
+    // anywhere: every label is a multiple of the step as written, and zero reads 0.
+    int zeros = 0, checked = 0;
+    for (double step : {0.001, 0.002, 0.005, 0.01, 0.05, 0.1, 0.2, 0.5, 1.0, 2.0, 5.0, 20.0}) {
+      for (int k = 0; k < 40; ++k) {
+        const double lo = -step * (0.37 * k + 0.13), hi = lo + 13.7 * step;
+        const auto ticks = DesignerCanvas::gridTicks(lo, hi, step);
+        QVERIFY(!ticks.empty());
+        QVERIFY(ticks.front().value <= lo + step && ticks.back().value >= hi - step);
+        for (const auto& t : ticks) {
+          bool ok = false;
+          const double shown = t.label.toDouble(&ok);
+          QVERIFY2(ok, qPrintable(t.label));
+          QVERIFY2(!t.label.contains(QLatin1Char('e')), qPrintable(t.label));
+          const double multiple = std::round(t.value / step) * step;
+          QVERIFY2(std::abs(shown - multiple) < 1e-9 * step,
+                   qPrintable(QStringLiteral("%1 for %2, step %3").arg(t.label).arg(t.value).arg(step)));
+          if (std::abs(t.value) < 1e-6 * step) {
+            QCOMPARE(t.label, QStringLiteral("0"));
+            ++zeros;
+          }
+          ++checked;
+        }
+      }
+    }
+    QVERIFY(zeros > 100);
+    qInfo("%d labels checked, %d at zero", checked, zeros);
   }
 
   void presetsAndReachWarning() {

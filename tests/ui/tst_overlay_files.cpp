@@ -1,19 +1,47 @@
 // Two runs overlaid (NMPC against MSAC when NMPC is available, else two MSAC variants) show
-// two series; save then open gives the same scenario; recent files and the unsaved-changes
-// prompt; plots export to PNG and PDF.
+// two series; save then open gives the same scenario; Save As keeps off the shipped scenarios;
+// recent files and the unsaved-changes prompt; plots export to PNG and PDF; the window's
+// shortcuts work wherever the focus is.
 #include <qcustomplot.h>
 
+#include <QAction>
 #include <QFileInfo>
 #include <QImage>
+#include <QLineEdit>
+#include <QStandardPaths>
+#include <QStatusBar>
 #include <QUndoStack>
+#include <spacearm/ui/designer_canvas.hpp>
 #include <spacearm/ui/metrics_table.hpp>
 #include <spacearm/ui/parameter_editor.hpp>
 #include <spacearm/ui/plot_panel.hpp>
+#include <spacearm/ui/scene_view.hpp>
+#include <spacearm/ui/trajectory_designer.hpp>
 
 #include "ui_test_support.hpp"
 
 using namespace spacearm;
 using namespace spacearm::ui;
+
+namespace {
+
+/// A field that claims every key for itself (what a text field does with its editing keys).
+class GreedyField : public QLineEdit {
+ public:
+  int claimed = 0;
+
+ protected:
+  bool event(QEvent* e) override {
+    if (e->type() == QEvent::ShortcutOverride) {
+      ++claimed;
+      e->accept();
+      return true;
+    }
+    return QLineEdit::event(e);
+  }
+};
+
+}  // namespace
 
 class TestOverlayFiles : public QObject {
   Q_OBJECT
@@ -108,6 +136,96 @@ class TestOverlayFiles : public QObject {
     f.settings->sync();
     QSettings again(f.settings->fileName(), QSettings::IniFormat);
     QCOMPARE(again.value(QStringLiteral("files/recent")).toStringList().value(0), QFileInfo(path).absoluteFilePath());
+  }
+
+  void windowShortcutsWorkWhateverHasFocus() {
+    test::Fixture f(true);
+    QApplication::setActiveWindow(&f.w());
+    QVERIFY(QTest::qWaitForWindowActive(&f.w()));
+    auto action = [&f](const QKeySequence& key) -> QAction* {
+      for (QAction* a : f.w().findChildren<QAction*>())
+        if (a->shortcut() == key) return a;
+      return nullptr;
+    };
+    QAction* export_plots = action(QKeySequence(QStringLiteral("Ctrl+E")));
+    QAction* reset = action(QKeySequence(QStringLiteral("Ctrl+R")));
+    QVERIFY(export_plots && reset);
+    // The export would open a file dialog: count the triggers instead.
+    QObject::disconnect(export_plots, &QAction::triggered, &f.w(), nullptr);
+    QSignalSpy exported(export_plots, &QAction::triggered);
+    QSignalSpy reset_done(reset, &QAction::triggered);
+    auto ctrl = [](Qt::Key key) { QTest::keyClick(QApplication::focusWidget(), key, Qt::ControlModifier); };
+
+    // From a parameter field to the scene view with a click: the keyboard follows the click.
+    auto* horizon = qobject_cast<QLineEdit*>(f.w().editor()->field(QStringLiteral("controller.horizon")));
+    QVERIFY(horizon);
+    horizon->setFocus(Qt::MouseFocusReason);
+    QVERIFY(horizon->hasFocus());
+    QTest::mouseClick(f.w().scene(), Qt::LeftButton, Qt::NoModifier, f.w().scene()->rect().center());
+    QVERIFY(f.w().scene()->hasFocus());
+    ctrl(Qt::Key_E);
+    QCOMPARE(exported.count(), 1);
+
+    // A child that claims keys for itself, as a text field does with its editing keys (Ctrl+E
+    // is "end of line" in X11's key bindings), leaves the window's shortcuts to the window.
+    auto* greedy = new GreedyField;
+    f.w().statusBar()->addWidget(greedy);
+    greedy->setFocus(Qt::MouseFocusReason);
+    QVERIFY(greedy->hasFocus());
+    ctrl(Qt::Key_E);
+    QCOMPARE(exported.count(), 2);
+    ctrl(Qt::Key_R);
+    QCOMPARE(reset_done.count(), 1);
+    QTest::keyClick(greedy, Qt::Key_A, Qt::ControlModifier);  // no action's key: the field's own
+    QVERIFY(greedy->claimed > 0);
+
+    // And from the other views.
+    int n = int(exported.count());
+    QWidget* plot = f.w().plots()->pathPlot();
+    for (QWidget* w : {plot, f.w().findChild<QWidget*>(QStringLiteral("log")), static_cast<QWidget*>(horizon)}) {
+      QVERIFY(w);
+      w->setFocus(Qt::MouseFocusReason);
+      QVERIFY(w->hasFocus());
+      ctrl(Qt::Key_E);
+      QVERIFY2(exported.count() == ++n, w->metaObject()->className());
+    }
+    f.w().showDesigner();
+    DesignerCanvas* canvas = f.w().designer()->canvas();
+    QTRY_VERIFY(canvas->isVisible());
+    canvas->setFocus(Qt::MouseFocusReason);
+    QVERIFY(canvas->hasFocus());
+    ctrl(Qt::Key_E);
+    QCOMPARE(int(exported.count()), n + 1);
+  }
+
+  void saveAsProposesTheDocumentsFolderForShippedScenarios() {
+    test::Fixture f;
+    const QString documents = QStandardPaths::writableLocation(QStandardPaths::DocumentsLocation);
+    const QString shipped = QFileInfo(test::paperPath()).absolutePath();
+    auto inFolder = [](const QString& path, const QString& dir) {
+      return QFileInfo(QFileInfo(path).absolutePath()) == QFileInfo(dir);
+    };
+    // A shipped scenario: its file name, in the user's documents.
+    QVERIFY(f.w().openFile(test::paperPath()));
+    QString proposed = f.w().saveAsSuggestion();
+    QVERIFY2(inFolder(proposed, documents), qPrintable(proposed));
+    QCOMPARE(QFileInfo(proposed).fileName(), QStringLiteral("paper_square.json"));
+    QVERIFY2(!inFolder(proposed, shipped), qPrintable(proposed));
+    QVERIFY(f.w().openFile(QDir(shipped).filePath(QStringLiteral("plan_around_panel.json"))));
+    proposed = f.w().saveAsSuggestion();
+    QVERIFY2(inFolder(proposed, documents), qPrintable(proposed));
+    QCOMPARE(QFileInfo(proposed).fileName(), QStringLiteral("plan_around_panel.json"));
+    // A new scenario (no file yet), even right after a shipped one was opened.
+    f.w().newScenario();
+    QVERIFY(f.doc().filePath().isEmpty());
+    proposed = f.w().saveAsSuggestion();
+    QVERIFY2(inFolder(proposed, documents), qPrintable(proposed));
+    QCOMPARE(QFileInfo(proposed).fileName(), QStringLiteral("paper_square.json"));
+    // The user's own file stays where the user keeps it.
+    const QString own = f.dir.filePath(QStringLiteral("mine.json"));
+    QVERIFY(f.w().saveFile(own));
+    proposed = f.w().saveAsSuggestion();
+    QVERIFY2(inFolder(proposed, f.dir.path()), qPrintable(proposed));
   }
 
   void openingABadFileKeepsTheScenario() {

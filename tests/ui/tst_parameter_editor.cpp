@@ -1,5 +1,5 @@
 // The parameter editor: edits reach the scenario; invalid values are refused with a message
-// and the scenario stays valid.
+// and the scenario stays valid; a refused entry goes on Escape or leaving the field.
 #include <QAction>
 #include <QComboBox>
 #include <QJsonArray>
@@ -160,6 +160,70 @@ class TestParameterEditor : public QObject {
     QCOMPARE(f.doc().scenario().system.satellite.mass, 13.5);
     QVERIFY(!edit->property("invalid").toBool());
     QVERIFY(f.w().editor()->message().isEmpty());
+  }
+
+  void refusedValueGoesOnEscapeOrLeavingTheField() {
+    test::Fixture f(true);
+    QVERIFY(f.w().openFile(test::paperPath()));
+    QApplication::setActiveWindow(&f.w());
+    QVERIFY(QTest::qWaitForWindowActive(&f.w()));
+    ParameterEditor* e = f.w().editor();
+    auto* mass = qobject_cast<QLineEdit*>(e->field(QStringLiteral("system.satellite.mass")));
+    auto* horizon = qobject_cast<QLineEdit*>(e->field(QStringLiteral("controller.horizon")));
+    QVERIFY(mass && horizon);
+    QVERIFY(e->showField(QStringLiteral("system.satellite.mass")));
+    // As the user does: double-click into the field, replace the value, Enter.
+    QTest::mouseDClick(mass, Qt::LeftButton, Qt::NoModifier, mass->rect().center());
+    QVERIFY(mass->hasFocus());
+    mass->selectAll();
+    QTest::keyClicks(mass, QStringLiteral("-5"));
+    QTest::keyClick(mass, Qt::Key_Return);
+    QCOMPARE(f.doc().scenario().system.satellite.mass, 12.9);
+    QCOMPARE(mass->text(), QStringLiteral("-5"));  // refused, shown marked until given up
+    QVERIFY(mass->property("invalid").toBool());
+    const QString msg = e->message();
+    QVERIFY(!msg.isEmpty());
+    // Escape gives the refused value up: the field shows the scenario's value again.
+    QTest::keyClick(mass, Qt::Key_Escape);
+    QCOMPARE(mass->text(), QStringLiteral("12.9"));
+    QVERIFY(!mass->property("invalid").toBool());
+    QCOMPARE(e->message(), msg);  // the explanation stays until the next edit
+    // ... and the field lets go of the keyboard: later typing does not land in it.
+    QVERIFY(!mass->hasFocus());
+    QWidget* target = QApplication::focusWidget() ? QApplication::focusWidget() : &f.w();
+    QTest::keyClicks(target, QStringLiteral("77"));
+    QTest::keyClick(target, Qt::Key_Return);
+    QCOMPARE(mass->text(), QStringLiteral("12.9"));
+    QCOMPARE(f.doc().scenario().system.satellite.mass, 12.9);
+    QVERIFY(!f.doc().isModified());
+
+    // Leaving the field after a refused value: Horizon T = 0, then on to another field.
+    QVERIFY(e->showField(QStringLiteral("controller.horizon")));
+    QTest::mouseDClick(horizon, Qt::LeftButton, Qt::NoModifier, horizon->rect().center());
+    QVERIFY(horizon->hasFocus());
+    horizon->selectAll();
+    QSignalSpy refused(e, &ParameterEditor::refused);
+    QTest::keyClicks(horizon, QStringLiteral("0"));
+    QTest::keyClick(horizon, Qt::Key_Return);
+    QCOMPARE(f.doc().scenario().controller.horizon, 1.0);
+    QVERIFY(horizon->property("invalid").toBool());
+    QCOMPARE(refused.count(), 1);
+    auto* intervals = qobject_cast<QLineEdit*>(e->field(QStringLiteral("controller.intervals")));
+    QVERIFY(intervals);
+    intervals->setFocus(Qt::MouseFocusReason);
+    QVERIFY(intervals->hasFocus());
+    QCOMPARE(horizon->text(), QStringLiteral("1"));
+    QVERIFY(!horizon->property("invalid").toBool());
+    QCOMPARE(refused.count(), 1);  // refused once, not again on the way out
+    // Typed and left without Enter: committed on the way out, refused, and not left behind.
+    horizon->setFocus(Qt::MouseFocusReason);
+    horizon->selectAll();
+    QTest::keyClicks(horizon, QStringLiteral("-2"));
+    mass->setFocus(Qt::MouseFocusReason);
+    QVERIFY(e->message().contains(QStringLiteral("-2")));
+    QCOMPARE(horizon->text(), QStringLiteral("1"));
+    QVERIFY(!horizon->property("invalid").toBool());
+    QCOMPARE(f.doc().scenario().controller.horizon, 1.0);
   }
 
   void otherBadValuesAreRefused() {

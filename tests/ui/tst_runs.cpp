@@ -1,15 +1,21 @@
 // Runs on the worker thread: the plots receive data and the run finishes; a stop in the
-// middle returns promptly and a new run starts clean; repeated start/stop leaks no threads.
+// middle returns promptly and a new run starts clean; repeated start/stop leaks no threads;
+// Reset clears the run's status; a failure's banner goes when the scenario changes.
 #include <qcustomplot.h>
 
 #include <QElapsedTimer>
 #include <QLabel>
+#include <QProgressBar>
 #include <QRandomGenerator>
+#include <QStatusBar>
+#include <QUndoStack>
 #include <spacearm/ui/metrics_table.hpp>
+#include <spacearm/ui/parameter_editor.hpp>
 #include <spacearm/ui/plot_panel.hpp>
 #include <spacearm/ui/run_slot.hpp>
 #include <spacearm/ui/scene_view.hpp>
 #include <spacearm/ui/simulation_worker.hpp>
+#include <spacearm/ui/trajectory_designer.hpp>
 
 #include "ui_test_support.hpp"
 
@@ -176,6 +182,71 @@ class TestRuns : public QObject {
     QVERIFY(banner->isVisible());
     QVERIFY2(!banner->text().isEmpty(), "the failure is explained");
     QCOMPARE(f.w().plots()->pointCount(0), 0);
+  }
+
+  void resetClearsTheRunStatus() {
+    test::Fixture f(true);
+    f.doc().reset(test::shortScenario("msac", 22.0));
+    f.w().setPace(2.0);
+    auto* progress = f.w().findChild<QProgressBar*>(QStringLiteral("runProgress"));
+    QVERIFY(progress);
+    auto runText = [&f] {
+      QStringList texts;
+      for (QLabel* l : f.w().statusBar()->findChildren<QLabel*>())
+        if (l->text().contains(QStringLiteral("t = "))) texts << l->text();
+      return texts.join(QLatin1Char('|'));
+    };
+    f.w().run();
+    QTRY_VERIFY_WITH_TIMEOUT(f.w().plots()->pointCount(0) > 20 && progress->value() > 0, 20000);
+    QTRY_VERIFY_WITH_TIMEOUT(!runText().isEmpty(), 2000);
+    f.w().reset();
+    QTRY_VERIFY_WITH_TIMEOUT(!f.w().isRunning(), 5000);
+    QTest::qWait(300);  // the stopped run's last batch and the status timer
+    QVERIFY2(runText().isEmpty(), qPrintable(runText()));
+    QCOMPARE(progress->value(), 0);
+    QCOMPARE(f.w().plots()->pointCount(0), 0);
+    auto* ctrl = f.w().findChild<QLabel*>(QStringLiteral("controllerStatus"));
+    QVERIFY(ctrl && ctrl->text().isEmpty());
+    // The next run shows its own time and progress again.
+    QSignalSpy finished(&f.w(), &MainWindow::runsFinished);
+    f.w().setPace(0.0);
+    f.doc().reset(test::shortScenario("msac", 1.0));
+    f.w().run();
+    QTRY_COMPARE_WITH_TIMEOUT(finished.count(), 1, 30000);
+    QVERIFY2(runText().contains(QStringLiteral("t = 1.00")), qPrintable(runText()));
+    QCOMPARE(progress->value(), 1000);
+  }
+
+  void failureBannerGoesWhenTheScenarioChanges() {
+    test::Fixture f(true);
+    f.doc().reset(test::shortScenario("msac", 2.0));
+    auto* banner = f.w().findChild<QLabel*>(QStringLiteral("problemBanner"));
+    QVERIFY(banner);
+    ParameterEditor* reference = f.w().designer()->referenceEditor();
+    QSignalSpy finished(&f.w(), &MainWindow::runsFinished);
+    // Outward (+x first): the run is refused, the banner says why.
+    QVERIFY(reference->commit(QStringLiteral("reference.heading_deg"), QStringLiteral("0")));
+    f.w().run();
+    QTRY_COMPARE_WITH_TIMEOUT(finished.count(), 1, 30000);
+    QVERIFY(banner->isVisible());
+    QVERIFY2(banner->text().contains(QStringLiteral("reachable")), qPrintable(banner->text()));
+    // Undone back to the valid scenario: the banner was about the other one.
+    f.doc().undoStack()->undo();
+    QCOMPARE(f.doc().scenario().reference.heading_deg, test::shortScenario("msac", 2.0).reference.heading_deg);
+    QVERIFY(!banner->isVisible());
+    // A redo and a new failure, then an edit of another value.
+    f.doc().undoStack()->redo();
+    f.w().run();
+    QTRY_COMPARE_WITH_TIMEOUT(finished.count(), 2, 30000);
+    QVERIFY(banner->isVisible());
+    QVERIFY(f.w().editor()->commit(QStringLiteral("simulation.duration"), QStringLiteral("3")));
+    QVERIFY(!banner->isVisible());
+    // A failure that arrives after the scenario was edited is about an old scenario.
+    QVERIFY(f.w().editor()->commit(QStringLiteral("simulation.duration"), QStringLiteral("2")));
+    f.w().run();
+    QVERIFY(f.w().editor()->commit(QStringLiteral("simulation.duration"), QStringLiteral("2.5")));
+    QTRY_COMPARE_WITH_TIMEOUT(finished.count(), 3, 30000);
+    QVERIFY(!banner->isVisible());
   }
 
   void closingWhileRunningJoinsTheThreads() {

@@ -449,6 +449,19 @@ void DesignerCanvas::resizeEvent(QResizeEvent*) {
   if (!user_view_) fitView();
 }
 
+std::vector<DesignerCanvas::GridTick> DesignerCanvas::gridTicks(double lo, double hi, double step) {
+  std::vector<GridTick> ticks;
+  if (!(step > 0) || !(hi >= lo)) return ticks;
+  // Each line from its own index, not a running sum, and labelled with the multiple of the
+  // step it stands for: the sum's rounding noise would read -2.776e-16 for 0.
+  for (double i = std::floor(lo / step); i * step <= hi; ++i) {
+    double x = i * step;
+    if (x == 0) x = 0;  // no "-0"
+    ticks.push_back({x, QString::number(x, 'g', 12)});
+  }
+  return ticks;
+}
+
 void DesignerCanvas::paintEvent(QPaintEvent*) {
   QPainter p(this);
   p.fillRect(rect(), QColor(0x10, 0x14, 0x1c));
@@ -466,21 +479,21 @@ void DesignerCanvas::paintEvent(QPaintEvent*) {
     if (k * mag <= target) step = k * mag;
   const Vector2d lo = toWorld(QPointF(0, height())), hi = toWorld(QPointF(width(), 0));
   p.setFont(small);
-  for (double x = std::floor(lo.x() / step) * step; x <= hi.x(); x += step) {
-    const double sx = toScreen(Vector2d(x, 0)).x();
-    const bool axis = std::abs(x) < step * 1e-6;
+  for (const GridTick& t : gridTicks(lo.x(), hi.x(), step)) {
+    const double sx = toScreen(Vector2d(t.value, 0)).x();
+    const bool axis = std::abs(t.value) < step * 1e-6;
     p.setPen(QPen(axis ? QColor(0x3a, 0x44, 0x54) : QColor(0x1e, 0x25, 0x30), 1));
     p.drawLine(QPointF(sx, 0), QPointF(sx, height()));
     p.setPen(theme::dimText());
-    p.drawText(QPointF(sx + 3, height() - 4), QString::number(x, 'g', 4));
+    p.drawText(QPointF(sx + 3, height() - 4), t.label);
   }
-  for (double y = std::floor(lo.y() / step) * step; y <= hi.y(); y += step) {
-    const double sy = toScreen(Vector2d(0, y)).y();
-    const bool axis = std::abs(y) < step * 1e-6;
+  for (const GridTick& t : gridTicks(lo.y(), hi.y(), step)) {
+    const double sy = toScreen(Vector2d(0, t.value)).y();
+    const bool axis = std::abs(t.value) < step * 1e-6;
     p.setPen(QPen(axis ? QColor(0x3a, 0x44, 0x54) : QColor(0x1e, 0x25, 0x30), 1));
     p.drawLine(QPointF(0, sy), QPointF(width(), sy));
     p.setPen(theme::dimText());
-    p.drawText(QPointF(3, sy - 3), QString::number(y, 'g', 4));
+    p.drawText(QPointF(3, sy - 3), t.label);
   }
 
   // Reachable annulus about the system's centre of mass.

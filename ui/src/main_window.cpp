@@ -11,12 +11,14 @@
 #include <QFileInfo>
 #include <QFutureWatcher>
 #include <QHBoxLayout>
+#include <QKeyEvent>
 #include <QLabel>
 #include <QMenuBar>
 #include <QPlainTextEdit>
 #include <QProgressBar>
 #include <QSettings>
 #include <QSplitter>
+#include <QStandardPaths>
 #include <QStatusBar>
 #include <QTabWidget>
 #include <QToolBar>
@@ -133,6 +135,8 @@ MainWindow::MainWindow(QSettings* settings, QWidget* parent) : QMainWindow(paren
   // Central area: a banner for problems, then the live view and the designer as tabs.
   scene_ = new SceneView(this);
   scene_->setObjectName(QStringLiteral("sceneView"));
+  // A click in the scene takes the keyboard from the field edited last.
+  scene_->setFocusPolicy(Qt::ClickFocus);
   plots_ = new PlotPanel(this);
   auto* live = new QSplitter(Qt::Horizontal, this);
   live->setObjectName(QStringLiteral("liveSplitter"));
@@ -177,6 +181,9 @@ MainWindow::MainWindow(QSettings* settings, QWidget* parent) : QMainWindow(paren
     if (live_->isChecked()) live_timer_.start();  // debounced: typing several values runs once
   });
   connect(doc_, &ScenarioDocument::scenarioChanged, this, [this] {
+    // A banner speaks of the scenario that ran; this is another one (an undo included).
+    ++doc_revision_;
+    banner_->hide();
     updateTitle();
     updateStatus();  // the solver method and budget shown follow the edit
     if (!isRunning()) showSceneAtRest();
@@ -195,6 +202,8 @@ MainWindow::MainWindow(QSettings* settings, QWidget* parent) : QMainWindow(paren
   status_timer_.start();
 
   restoreSettings();
+  // The window's shortcuts come before the keys a child keeps for itself (see eventFilter).
+  qApp->installEventFilter(this);
   showSceneAtRest();
   updateTitle();
   updateActions();
@@ -208,8 +217,30 @@ MainWindow::MainWindow(QSettings* settings, QWidget* parent) : QMainWindow(paren
 }
 
 MainWindow::~MainWindow() {
+  qApp->removeEventFilter(this);
   for (RunSlot* l : lanes_) l->stop();
   // RunSlot destructors quit and wait for their threads.
+}
+
+bool MainWindow::eventFilter(QObject* watched, QEvent* event) {
+  // A focused child may claim a key before the shortcuts see it (a text field takes Ctrl+E
+  // as "end of line" in X11's key bindings). The window's own shortcuts win, wherever the
+  // focus is in the window (a floating dock included), except Undo and Redo: in a text
+  // field they undo the typing.
+  if (event->type() != QEvent::ShortcutOverride || !watched->isWidgetType()) return false;
+  QWidget* top = static_cast<QWidget*>(watched)->window();
+  while (top != this && top->windowType() == Qt::Tool && top->parentWidget()) top = top->parentWidget()->window();
+  if (top != this) return false;
+  const auto* key = static_cast<QKeyEvent*>(event);
+  const QKeySequence pressed(QKeyCombination(key->modifiers() & ~Qt::KeypadModifier, Qt::Key(key->key())));
+  for (QAction* a : findChildren<QAction*>()) {
+    const Qt::ShortcutContext context = a->shortcutContext();
+    if (a == undo_ || a == redo_ || !a->isEnabled() ||
+        (context != Qt::WindowShortcut && context != Qt::ApplicationShortcut))
+      continue;
+    if (a->shortcuts().contains(pressed)) return true;  // left unclaimed: the shortcut map takes it
+  }
+  return false;
 }
 
 void MainWindow::buildActions() {
@@ -557,10 +588,25 @@ bool MainWindow::save() {
   return true;
 }
 
+QString MainWindow::saveAsSuggestion() const {
+  QString dir = settings_->value(QStringLiteral("files/lastDir"), QDir::homePath()).toString();
+  const QString name = doc_->scenario().name.empty() ? QStringLiteral("untitled")
+                                                     : QString::fromStdString(doc_->scenario().name);
+  QString file = name + QStringLiteral(".json");
+  const QString current = doc_->filePath();
+  // A shipped scenario, or a new one made from it, is saved to the user's documents: one
+  // Enter must not overwrite (or add to) the scenarios that come with the product.
+  if (current.isEmpty() || isShippedScenario(current) || isShippedScenario(QDir(dir).filePath(file))) {
+    if (!current.isEmpty()) file = QFileInfo(current).fileName();
+    dir = QStandardPaths::writableLocation(QStandardPaths::DocumentsLocation);
+    if (dir.isEmpty()) dir = QDir::homePath();
+  }
+  return QDir(dir).filePath(file);
+}
+
 bool MainWindow::saveAs() {
-  const QString dir = settings_->value(QStringLiteral("files/lastDir"), QDir::homePath()).toString();
-  QString suggestion = QDir(dir).filePath(QString::fromStdString(doc_->scenario().name) + QStringLiteral(".json"));
-  QString path = QFileDialog::getSaveFileName(this, tr("Save scenario as"), suggestion, tr("Scenarios (*.json)"));
+  QString path =
+      QFileDialog::getSaveFileName(this, tr("Save scenario as"), saveAsSuggestion(), tr("Scenarios (*.json)"));
   if (path.isEmpty()) return false;
   if (QFileInfo(path).suffix().isEmpty()) path += QStringLiteral(".json");
   QString error;
@@ -672,6 +718,7 @@ void MainWindow::prepareLane(int lane, const Scenario& s, const QString& label) 
   }
   metrics_->beginRun(lane, label, theme::run(lane), s.simulation.control_period);
   last_t_[lane] = 0;
+  run_revision_[lane] = doc_revision_;
   lanes_[lane]->setPace(speed_->currentData().toDouble());
   lanes_[lane]->start(s, label);
 }
@@ -727,11 +774,16 @@ void MainWindow::reset() {
   scene_->clearTraces();
   scene_->setLaneLabels(QString(), QString());
   banner_->hide();
+  // The runs leave the screen: their last batches and their end change nothing shown.
+  for (int i = 0; i < 2; ++i) cleared_run_[i] = lanes_[i]->currentId();
   showSceneAtRest();
   progress_->setValue(0);
+  stall_label_->clear();
   updateActions();
   updateStatus();
 }
+
+bool MainWindow::onScreen(int lane) const { return lanes_[lane]->currentId() != cleared_run_[lane]; }
 
 void MainWindow::showSceneAtRest() {
   const Scenario& s = doc_->scenario();
@@ -741,7 +793,7 @@ void MainWindow::showSceneAtRest() {
 }
 
 void MainWindow::onPrepared(int lane, const RunInfo& info) {
-  if (lane == 0) {
+  if (lane == 0 && onScreen(0)) {
     // The simulation's own reference (e.g. the planner's) replaces the quick preview.
     plots_->setScenario(lanes_[0]->scenario(), info.reference_path);
     scene_->setScene(lanes_[0]->scenario(), info.reference_path);
@@ -750,7 +802,7 @@ void MainWindow::onPrepared(int lane, const RunInfo& info) {
 }
 
 void MainWindow::onSamples(int lane, const SampleBatch& batch) {
-  if (batch.samples.empty()) return;
+  if (batch.samples.empty() || !onScreen(lane)) return;
   plots_->appendSamples(lane, batch.samples);
   metrics_->addSamples(lane, batch.samples);
   std::vector<Vector2d> ee;
@@ -784,7 +836,9 @@ void MainWindow::onFinished(int lane, const RunResult& r) {
       break;
     case RunOutcome::Failed:
       log(tr("%1 failed: %2").arg(label, r.message), true);
-      showBanner(tr("%1 could not run: %2").arg(label, r.message));
+      // Not once the scenario has been edited since, nor after a reset.
+      if (onScreen(lane) && run_revision_[lane] == doc_revision_)
+        showBanner(tr("%1 could not run: %2").arg(label, r.message));
       break;
   }
   if (r.has_metrics && r.metrics.steps > 0)
@@ -794,7 +848,7 @@ void MainWindow::onFinished(int lane, const RunResult& r) {
   last_results_[lane] = r;
   if (!isRunning()) {
     probe_->stop();
-    stall_label_->setText(tr("UI stall max %1 ms").arg(probe_->worstStallMs(), 0, 'f', 1));
+    if (onScreen(lane)) stall_label_->setText(tr("UI stall max %1 ms").arg(probe_->worstStallMs(), 0, 'f', 1));
     log(tr("Worst event-loop stall during the run: %1 ms").arg(probe_->worstStallMs(), 0, 'f', 1));
     Q_EMIT runsFinished();
   }
@@ -842,14 +896,18 @@ void MainWindow::updateStatus() {
     state = tr("%1 %2").arg(a->label(), name(a->state()));
   }
   state_label_->setText(state);
+  // Time, controller figures and progress are those of the run on screen, if any.
+  const bool shown = onScreen(0);
   const double duration = a->scenario().simulation.duration;
-  if (a->isActive() || a->doneSteps() > 0)
+  if (shown && (a->isActive() || a->doneSteps() > 0))
     time_label_->setText(tr("t = %1 / %2 s").arg(last_t_[0], 0, 'f', 2).arg(duration, 0, 'f', 1));
+  else
+    time_label_->clear();
   // The solver of the run on screen while it runs, else the one the next run will use.
   const QString solver = solverSummary(a->isActive() ? a->scenario() : doc_->scenario());
   solver_label_->setText(solver);
   solver_label_->setVisible(!solver.isEmpty());
-  if (a->doneSteps() > 0) {
+  if (shown && a->doneSteps() > 0) {
     QString c = tr("ctrl %1 ms").arg(last_ctrl_ms_, 0, 'g', 3);
     if (last_prep_ms_ > 0 || last_feedback_ms_ > 0)
       c += tr(" (prep %1 + feedback %2)").arg(last_prep_ms_, 0, 'g', 3).arg(last_feedback_ms_, 0, 'g', 3);
@@ -861,8 +919,9 @@ void MainWindow::updateStatus() {
   } else {
     ctrl_label_->clear();
   }
-  double progress = a->progress();
-  if (b->isActive() || (last_was_compare_ && b->doneSteps() > 0)) progress = std::min(progress, b->progress());
+  double progress = shown ? a->progress() : 0.0;
+  if (onScreen(1) && (b->isActive() || (last_was_compare_ && b->doneSteps() > 0)))
+    progress = std::min(progress, b->progress());
   progress_->setValue(int(progress * 1000));
   if (isRunning()) stall_label_->setText(tr("UI stall max %1 ms").arg(probe_->worstStallMs(), 0, 'f', 1));
 }

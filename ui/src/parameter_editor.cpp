@@ -1,6 +1,8 @@
 #include <QCheckBox>
 #include <QComboBox>
+#include <QFocusEvent>
 #include <QHeaderView>
+#include <QKeyEvent>
 #include <QLabel>
 #include <QLineEdit>
 #include <QLocale>
@@ -61,6 +63,28 @@ ParamSpec choice(const QString& key, const QString& group, const QString& label,
   p.help = help;
   return p;
 }
+
+/// A number field. Escape, or leaving the field, gives up a refused entry: `give_up` puts
+/// the scenario's value back, so the field never shows a number the scenario does not hold.
+class ValueEdit : public QLineEdit {
+ public:
+  std::function<void()> give_up;
+
+ protected:
+  void keyPressEvent(QKeyEvent* event) override {
+    if (event->key() == Qt::Key_Escape && event->modifiers() == Qt::NoModifier) {
+      if (give_up) give_up();
+      clearFocus();  // typing meant elsewhere must not land here
+      return;
+    }
+    QLineEdit::keyPressEvent(event);
+  }
+  void focusOutEvent(QFocusEvent* event) override {
+    QLineEdit::focusOutEvent(event);  // commits what was typed (editingFinished)
+    // A context menu of the field itself is not leaving it.
+    if (event->reason() != Qt::PopupFocusReason && property("invalid").toBool() && give_up) give_up();
+  }
+};
 
 QString fmt(double v) {
   if (v == 0) return QStringLiteral("0");
@@ -412,13 +436,17 @@ void ParameterEditor::rebuild() {
               [this, key](bool on) { commit(key, on ? QStringLiteral("1") : QStringLiteral("0")); });
       w = box;
     } else {
-      auto* edit = new QLineEdit;
+      auto* edit = new ValueEdit;
       edit->setFrame(false);
       edit->setAlignment(Qt::AlignRight | Qt::AlignVCenter);
       connect(edit, &QLineEdit::editingFinished, this, [this, key, edit] {
-        if (refreshing_) return;
+        // Leaving a field also finishes it: commit only what was typed since the last time,
+        // so a refused entry is not refused (and reported) twice.
+        if (refreshing_ || !edit->isModified()) return;
+        edit->setModified(false);
         commit(key, edit->text());
       });
+      edit->give_up = [this, key] { showValue(key); };
       w = edit;
     }
     w->setObjectName(key);
@@ -442,24 +470,31 @@ void ParameterEditor::rebuild() {
 }
 
 void ParameterEditor::refresh() {
+  for (const ParamSpec& p : specs_) showValue(p);
+}
+
+void ParameterEditor::showValue(const ParamSpec& p) {
+  QWidget* w = fields_.value(p.key);
+  if (!w) return;
+  const bool was_refreshing = refreshing_;
   refreshing_ = true;
   const Scenario& s = doc_->scenario();
-  for (const ParamSpec& p : specs_) {
-    QWidget* w = fields_.value(p.key);
-    if (!w) continue;
-    if (auto* combo = qobject_cast<QComboBox*>(w)) {
-      const int i = combo->findData(p.get_text(s));
-      combo->setCurrentIndex(i);
-    } else if (auto* box = qobject_cast<QCheckBox*>(w)) {
-      box->setChecked(p.get(s) > 0.5);
-    } else if (auto* edit = qobject_cast<QLineEdit*>(w)) {
-      const double v = p.get(s);
-      edit->setText(p.kind == Kind::Integer ? QString::number(qint64(std::llround(v))) : fmt(v));
-      edit->setCursorPosition(0);
-      setInvalid(edit, false);
-    }
+  if (auto* combo = qobject_cast<QComboBox*>(w)) {
+    const int i = combo->findData(p.get_text(s));
+    combo->setCurrentIndex(i);
+  } else if (auto* box = qobject_cast<QCheckBox*>(w)) {
+    box->setChecked(p.get(s) > 0.5);
+  } else if (auto* edit = qobject_cast<QLineEdit*>(w)) {
+    const double v = p.get(s);
+    edit->setText(p.kind == Kind::Integer ? QString::number(qint64(std::llround(v))) : fmt(v));
+    edit->setCursorPosition(0);
+    setInvalid(edit, false);
   }
-  refreshing_ = false;
+  refreshing_ = was_refreshing;
+}
+
+void ParameterEditor::showValue(const QString& key) {
+  if (const ParamSpec* p = spec(key)) showValue(*p);
 }
 
 bool ParameterEditor::commit(const QString& key, const QString& text) {

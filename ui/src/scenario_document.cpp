@@ -101,13 +101,38 @@ void ScenarioDocument::set(const Scenario& s, bool edit) {
   if (edit) Q_EMIT edited();
 }
 
+namespace {
+/// Where the shipped scenarios may be: installed, next to the build, or in the sources.
+QStringList scenarioFolderCandidates() {
+  const QString app_dir = QCoreApplication::applicationDirPath();
+  return {app_dir + QStringLiteral("/../share/spacearm/scenarios"), app_dir + QStringLiteral("/../resources/scenarios"),
+          app_dir + QStringLiteral("/../../resources/scenarios"),
+          QStringLiteral(SPACEARM_SOURCE_DIR "/resources/scenarios")};
+}
+}  // namespace
+
+QStringList shippedScenarioFolders() {
+  QStringList folders;
+  for (const QString& c : scenarioFolderCandidates()) {
+    const QString dir = QFileInfo(c).canonicalFilePath();
+    if (!dir.isEmpty() && QFileInfo(dir).isDir() && !folders.contains(dir)) folders << dir;
+  }
+  return folders;
+}
+
+bool isShippedScenario(const QString& path) {
+  if (path.isEmpty()) return false;
+  // The folder holding the file, with links resolved (the file itself may not exist yet).
+  const QString dir = QFileInfo(QFileInfo(path).absolutePath()).canonicalFilePath();
+  if (dir.isEmpty()) return false;
+  for (const QString& shipped : shippedScenarioFolders())
+    if (dir == shipped || dir.startsWith(shipped + QLatin1Char('/'))) return true;
+  return false;
+}
+
 Scenario defaultScenario(QString* path) {
   QStringList candidates;
-  const QString app_dir = QCoreApplication::applicationDirPath();
-  candidates << app_dir + QStringLiteral("/../share/spacearm/scenarios/paper_square.json")
-             << app_dir + QStringLiteral("/../resources/scenarios/paper_square.json")
-             << app_dir + QStringLiteral("/../../resources/scenarios/paper_square.json")
-             << QStringLiteral(SPACEARM_SOURCE_DIR "/resources/scenarios/paper_square.json");
+  for (const QString& dir : scenarioFolderCandidates()) candidates << dir + QStringLiteral("/paper_square.json");
   for (const QString& c : candidates) {
     if (!QFileInfo::exists(c)) continue;
     try {

@@ -58,6 +58,14 @@ class DesignerCanvas : public QWidget {
   const std::optional<ReachViolation>& violation() const { return violation_; }
   QString referenceError() const { return reference_error_; }
 
+  /// A grid line of the plane and its label.
+  struct GridTick {
+    double value;
+    QString label;
+  };
+  /// The grid lines every `step` from lo to hi, labelled with their value rounded to the step.
+  static std::vector<GridTick> gridTicks(double lo, double hi, double step);
+
   /// Converts a preset reference (square, circle, …) of `s` into a polyline through the
   /// same corners, so waypoints can be edited; returns false if it is one already.
   static bool toPolyline(Scenario& s);

@@ -72,6 +72,8 @@ class MainWindow : public QMainWindow {
   /// the reason on failure; the current scenario then stays.
   bool openFile(const QString& path, QString* error = nullptr, const std::vector<std::string>& overrides = {});
   bool saveFile(const QString& path, QString* error = nullptr);
+  /// The file Save As proposes for the current document.
+  QString saveAsSuggestion() const;
   QStringList recentFiles() const;
 
   bool isRunning() const;
@@ -116,6 +118,7 @@ class MainWindow : public QMainWindow {
 
  protected:
   void closeEvent(QCloseEvent* event) override;
+  bool eventFilter(QObject* watched, QEvent* event) override;
 
  private:
   void buildActions();
@@ -138,6 +141,8 @@ class MainWindow : public QMainWindow {
   void log(const QString& text, bool error = false);
   void showBanner(const QString& text);
   void showSceneAtRest();
+  /// Whether the lane's current (or last) run is on screen: false once Reset cleared it.
+  bool onScreen(int lane) const;
   Scenario compareScenario(const Scenario& base) const;
 
   QSettings* settings_ = nullptr;
@@ -171,6 +176,9 @@ class MainWindow : public QMainWindow {
   bool last_was_compare_ = false;
   bool report_busy_ = false;
   double last_t_[2] = {0, 0};
+  int cleared_run_[2] = {0, 0};   ///< per lane, the id of the run Reset took off the screen
+  int doc_revision_ = 0;          ///< counts the scenario's changes
+  int run_revision_[2] = {0, 0};  ///< the revision each lane's run was started from
   double last_ctrl_ms_ = 0;
   double last_prep_ms_ = 0, last_feedback_ms_ = 0;
   int last_iterations_ = 0, not_ok_ = 0;

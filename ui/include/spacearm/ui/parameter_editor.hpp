@@ -74,6 +74,9 @@ class ParameterEditor : public QWidget {
  private:
   void rebuild();
   void refresh();
+  /// Shows the scenario's value in the parameter's field (and clears its mark).
+  void showValue(const ParamSpec& p);
+  void showValue(const QString& key);
   QString structureKey(const Scenario& s) const;
   void showMessage(const QString& text, bool error);
   void setInvalid(QWidget* w, bool invalid);

@@ -5,6 +5,7 @@
 /// document always holds a valid scenario.
 #include <QObject>
 #include <QString>
+#include <QStringList>
 #include <QUndoStack>
 #include <functional>
 #include <spacearm/scenario.hpp>
@@ -63,5 +64,9 @@ class ScenarioDocument : public QObject {
 
 /// The scenario shipped with the product as the paper's (the file if found, else built in code).
 Scenario defaultScenario(QString* path = nullptr);
+/// The folders of the scenarios shipped with the product that exist here (canonical paths).
+QStringList shippedScenarioFolders();
+/// Whether `path` lies in a folder of shipped scenarios (not the user's to overwrite).
+bool isShippedScenario(const QString& path);
 
 }  // namespace spacearm::ui
