@@ -384,14 +384,13 @@ Shard shardOption(const Args& a) {
   if (!a.options.count("shard")) return s;
   const std::string& t = a.options.at("shard");
   const auto slash = t.find('/');
-  char* end = nullptr;
-  bool ok = slash != std::string::npos && slash > 0;
-  if (ok) {
-    s.k = static_cast<int>(std::strtol(t.substr(0, slash).c_str(), &end, 10));
-    ok = *end == 0;
-    s.n = static_cast<int>(std::strtol(t.substr(slash + 1).c_str(), &end, 10));
-    ok = ok && *end == 0 && slash + 1 < t.size() && s.n >= 1 && s.k >= 1 && s.k <= s.n;
-  }
+  auto whole = [](const std::string& part, int& out) {
+    char* end = nullptr;
+    out = static_cast<int>(std::strtol(part.c_str(), &end, 10));
+    return !part.empty() && *end == 0;
+  };
+  const bool ok = slash != std::string::npos && whole(t.substr(0, slash), s.k) && whole(t.substr(slash + 1), s.n) &&
+                  s.n >= 1 && s.k >= 1 && s.k <= s.n;
   if (!ok) throw InputError("--shard: expected K/N with 1 <= K <= N, got " + t);
   return s;
 }

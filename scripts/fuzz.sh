@@ -24,7 +24,7 @@ generator=()
 if command -v ninja >/dev/null 2>&1 && [ ! -f "$build/Makefile" ]; then generator=(-G Ninja); fi
 cmake -S "$root" -B "$build" "${generator[@]}" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_COMPILER=clang++ \
   -DCMAKE_C_COMPILER=clang -DSPACEARM_BUILD_FUZZ=ON -DSPACEARM_BUILD_GUI=OFF -DSPACEARM_BUILD_RENDER=OFF \
-  -DSPACEARM_BUILD_BENCH=OFF -DBUILD_TESTING=OFF >/dev/null
+  -DSPACEARM_BUILD_BENCH=OFF -DBUILD_TESTING=ON >/dev/null
 cmake --build "$build" --target "$target" -j "$(nproc)" >/dev/null
 # New inputs go to a working corpus; the shipped seeds are only read.
 work="$build/corpus/$target" findings="$build/findings/$target"

@@ -26,7 +26,10 @@ if(TARGET spacearm::ui AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/ui/CMakeLists.txt)
   add_subdirectory(ui)
 endif()
 
-# The installed package and the examples/ project built against it.
-add_test(NAME EmbeddedPackage.ExampleBuildsAgainstTheInstalledCoreAndRuns
-  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/embed_package.sh ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}
-          ${CMAKE_CURRENT_BINARY_DIR}/embed_package)
+# The installed package and the examples/ project built against it (with the project's
+# own compiler and flags: not in the sanitizer build).
+if(NOT SPACEARM_BUILD_FUZZ)
+  add_test(NAME EmbeddedPackage.ExampleBuildsAgainstTheInstalledCoreAndRuns
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/embed_package.sh ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}
+            ${CMAKE_CURRENT_BINARY_DIR}/embed_package)
+endif()

@@ -153,7 +153,10 @@ TEST(Momentum, ConservedFromRestToRk4OrderFour) {
 }
 
 TEST(Jacobians, ManipulatorAndSatelliteAgainstFiniteDifferences) {
-  for (const auto& [name, sys] : systemVariants()) {
+  for (const auto& variant : systemVariants()) {
+    // Plain references, which lambdas capture (structured bindings they may not, in C++17).
+    const std::string& name = variant.first;
+    const SystemParams& sys = variant.second;
     const int n = sys.joints();
     const VectorXd q = randomVector(sys.dofs(), 9, 1.5);
     auto eeOfJoints = [&](const VectorXd& th) {
@@ -230,7 +233,10 @@ TEST(FixedBase, HugeSatelliteEqualsTextbookTwoLinkArm) {
 }
 
 TEST(AutomaticDifferentiation, ForwardDynamicsJacobianEqualsFiniteDifferences) {
-  for (const auto& [name, sys] : systemVariants()) {
+  for (const auto& variant : systemVariants()) {
+    // Plain references, which lambdas capture (structured bindings they may not, in C++17).
+    const std::string& name = variant.first;
+    const SystemParams& sys = variant.second;
     const int nv = sys.dofs(), n = sys.joints();
     const VectorXd q = randomVector(nv, 60, 1.5), v = randomVector(nv, 61), u = randomVector(n, 62, 3);
     DynamicsDerivatives dd(sys);
