@@ -19,7 +19,7 @@ if [ $# -ne 2 ] || ! printf '%s\n' "${targets[@]}" | grep -qx "$1" || ! [[ "$2" 
 fi
 target="$1" seconds="$2"
 build="${SPACEARM_FUZZ_BUILD_DIR:-$root/build-fuzz}"
-SPACEARM_EXTRA_PACKAGES="clang libfuzzer-14-dev" "$root/scripts/setup.sh"
+"$root/scripts/setup.sh"
 generator=()
 if command -v ninja >/dev/null 2>&1 && [ ! -f "$build/Makefile" ]; then generator=(-G Ninja); fi
 cmake -S "$root" -B "$build" "${generator[@]}" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_COMPILER=clang++ \

@@ -7,9 +7,8 @@ packages=(
   libqcustomplot-dev libeigen3-dev coinor-libipopt-dev libosmesa6-dev
   libgtest-dev libbenchmark-dev nlohmann-json3-dev
   xvfb xauth imagemagick poppler-utils
+  clang libfuzzer-14-dev
 )
-# Extra packages a script needs (the fuzzer's clang and libFuzzer).
-if [ -n "${SPACEARM_EXTRA_PACKAGES:-}" ]; then read -r -a extra <<<"$SPACEARM_EXTRA_PACKAGES"; packages+=("${extra[@]}"); fi
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
