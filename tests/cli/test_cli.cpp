@@ -49,6 +49,27 @@ std::string slurp(const fs::path& p) {
   return ss.str();
 }
 
+/// A study table without its timing columns (they measure the machine, not the study).
+std::vector<std::vector<std::string>> untimedTable(const std::string& csv) {
+  std::istringstream in(csv);
+  std::vector<std::vector<std::string>> table;
+  std::vector<size_t> keep;
+  std::string line;
+  for (bool header = true; std::getline(in, line); header = false) {
+    std::vector<std::string> cells;
+    std::stringstream ss(line);
+    for (std::string c; std::getline(ss, c, ',');) cells.push_back(c);
+    if (header)
+      for (size_t i = 0; i < cells.size(); ++i)
+        if (cells[i].rfind("ctrl_", 0) != 0 && cells[i] != "real_time_factor") keep.push_back(i);
+    std::vector<std::string> kept;
+    for (size_t i : keep) kept.push_back(i < cells.size() ? cells[i] : "");
+    table.push_back(kept);
+  }
+  return table;
+}
+
+
 }  // namespace
 
 TEST(Cli, RunsThePaperSquareOpenLoopAndWritesTheThreeFiles) {
@@ -328,27 +349,9 @@ TEST(Cli, MonteCarloRunsEveryDrawUnderEachControllerReproducibly) {
   EXPECT_NE(r.output.find("12 of 12 runs completed"), std::string::npos) << r.output;
   ASSERT_EQ(cli(args + " --out " + b.string()).status, 0);
   // The same draws and metrics, apart from the timing columns.
-  auto untimed = [](const fs::path& csv) {
-    std::istringstream in(slurp(csv));
-    std::vector<std::vector<std::string>> table;
-    std::vector<int> keep;
-    std::string line;
-    for (bool header = true; std::getline(in, line); header = false) {
-      std::vector<std::string> cells;
-      std::stringstream ss(line);
-      for (std::string c; std::getline(ss, c, ',');) cells.push_back(c);
-      if (header)
-        for (int i = 0; i < static_cast<int>(cells.size()); ++i)
-          if (cells[i].rfind("ctrl_", 0) != 0 && cells[i] != "real_time_factor") keep.push_back(i);
-      std::vector<std::string> kept;
-      for (int i : keep) kept.push_back(i < static_cast<int>(cells.size()) ? cells[i] : "");
-      table.push_back(kept);
-    }
-    return table;
-  };
-  const auto ta = untimed(a / "montecarlo.csv");
+  const auto ta = untimedTable(slurp(a / "montecarlo.csv"));
   EXPECT_EQ(ta.size(), 13u);
-  EXPECT_EQ(ta, untimed(b / "montecarlo.csv"));
+  EXPECT_EQ(ta, untimedTable(slurp(b / "montecarlo.csv")));
   EXPECT_EQ(ta[0][1], "run");
   const auto summary = nlohmann::json::parse(slurp(a / "montecarlo.json"));
   EXPECT_EQ(summary["nmpc"]["runs"].get<int>(), 6);
@@ -459,29 +462,6 @@ TEST(Cli, ARunKilledAtAnyMomentLeavesNoResultOrACompleteOne) {
   EXPECT_GT(absent, 0);  // some kills landed before the results were written
 }
 
-namespace {
-
-/// A study table without its timing columns (they measure the machine, not the study).
-std::vector<std::vector<std::string>> untimedTable(const std::string& csv) {
-  std::istringstream in(csv);
-  std::vector<std::vector<std::string>> table;
-  std::vector<size_t> keep;
-  std::string line;
-  for (bool header = true; std::getline(in, line); header = false) {
-    std::vector<std::string> cells;
-    std::stringstream ss(line);
-    for (std::string c; std::getline(ss, c, ',');) cells.push_back(c);
-    if (header)
-      for (size_t i = 0; i < cells.size(); ++i)
-        if (cells[i].rfind("ctrl_", 0) != 0 && cells[i] != "real_time_factor") keep.push_back(i);
-    std::vector<std::string> kept;
-    for (size_t i : keep) kept.push_back(i < cells.size() ? cells[i] : "");
-    table.push_back(kept);
-  }
-  return table;
-}
-
-}  // namespace
 
 TEST(Cli, ShardsOfASweepAndOfAMonteCarloStudyMergeIntoTheWholeStudy) {
   const fs::path whole = freshDir("shard_whole"), merged = freshDir("shard_merged");
