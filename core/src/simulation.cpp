@@ -240,14 +240,14 @@ const Sample& Simulation::step() {
         ++smp.late_count;
       }
     }
-    const State before = x_;
+    before_step_ = x_;  // same sizes every step: no allocation
     rk4Step(plant_, x_, u_plant, h, w);
     if (!x_.q.allFinite() || !x_.v.allFinite()) {
       // Stop here and keep what was computed: the state stays the last finite one.
       std::ostringstream os;
-      os << "t = " << ts << " s: the plant's state is no longer finite; " << faultCause(real, before, u_plant);
+      os << "t = " << ts << " s: the plant's state is no longer finite; " << faultCause(real, before_step_, u_plant);
       fault_ = os.str();
-      x_ = before;
+      x_ = before_step_;
       smp.status = ControlStatus::NonFinite;
       smp.message = fault_;
       break;

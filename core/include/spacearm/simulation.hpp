@@ -126,6 +126,7 @@ class Simulation {
   std::vector<Sample> samples_;
   std::vector<std::string> warnings_;
   std::string fault_;
+  State before_step_;  ///< the plant's state before its current step (kept if the step is not finite)
   std::mt19937 rng_;
   double wall_s_ = 0;
   double period_ = 0.05;
