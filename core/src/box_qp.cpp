@@ -138,4 +138,169 @@ QpStatus BoxQp::solve(const VectorXd& g, const VectorXd& lo, const VectorXd& hi,
   return QpStatus::Solved;
 }
 
+namespace {
+constexpr double kAbsent = 1e20;
+bool present(double b) { return std::isfinite(b) && std::abs(b) < kAbsent; }
+}  // namespace
+
+QpStatus IncrementBoundQp::solve(const MatrixXd& H, const VectorXd& g, const VectorXd& lo, const VectorXd& hi,
+                                 int stride, const VectorXd& dlo, const VectorXd& dhi, VectorXd& z,
+                                 int max_iterations) {
+  iterations_ = 0;
+  const int m = static_cast<int>(H.rows());
+  const int nd = std::max(0, m - stride);
+  if (H.cols() != m || g.size() != m || lo.size() != m || hi.size() != m || stride <= 0 || dlo.size() != nd ||
+      dhi.size() != nd)
+    return QpStatus::NonFinite;
+  if (!H.allFinite() || !g.allFinite()) return QpStatus::NonFinite;
+  // The inequalities sign·(z_i − z_j) ≥ b, one per present bound.
+  rows_.clear();
+  auto add = [&](int i, int j, double l, double h) {
+    if (std::isnan(l) || std::isnan(h)) return false;
+    if (l > h) return false;
+    if (present(l)) rows_.push_back({i, j, 1.0, l});
+    if (present(h)) rows_.push_back({i, j, -1.0, -h});
+    return true;
+  };
+  for (int i = 0; i < m; ++i)
+    if (!add(i, -1, lo[i], hi[i])) return std::isnan(lo[i]) || std::isnan(hi[i]) ? QpStatus::NonFinite : QpStatus::Infeasible;
+  for (int i = stride; i < m; ++i)
+    if (!add(i, i - stride, dlo[i - stride], dhi[i - stride]))
+      return std::isnan(dlo[i - stride]) || std::isnan(dhi[i - stride]) ? QpStatus::NonFinite : QpStatus::Infeasible;
+  const int nc = static_cast<int>(rows_.size());
+  auto Ax = [&](const Row& r, const VectorXd& v) { return r.sign * (r.j < 0 ? v[r.i] : v[r.i] - v[r.j]); };
+  // Gᵀ y accumulated into out.
+  auto addTransposed = [&](const VectorXd& y, VectorXd& out) {
+    for (int c = 0; c < nc; ++c) {
+      const Row& r = rows_[c];
+      out[r.i] += r.sign * y[c];
+      if (r.j >= 0) out[r.j] -= r.sign * y[c];
+    }
+  };
+
+  // The objective scaled to unit size (the minimiser does not change), so the tolerances
+  // below are relative whatever the cost's units.
+  const double sigma = std::max({H.cwiseAbs().maxCoeff(), g.cwiseAbs().maxCoeff(), 1e-300});
+  Hs_ = H / sigma;
+  gs_ = g / sigma;
+  // Strictly convex only: the barrier terms would hide an indefinite H.
+  h_llt_.compute(Hs_);
+  if (h_llt_.info() != Eigen::Success) return QpStatus::NotConvex;
+  // Start from the given point (if finite) with unit slacks and multipliers pushed inside.
+  x_ = z.size() == m && z.allFinite() ? z : VectorXd::Zero(m);
+  s_.resize(nc);
+  l_.setOnes(nc);
+  for (int c = 0; c < nc; ++c) s_[c] = std::max(Ax(rows_[c], x_) - rows_[c].b, 1.0);
+  double bscale = 1.0;
+  for (const Row& r : rows_) bscale = std::max(bscale, std::abs(r.b));
+  constexpr double tol = 1e-10;
+
+  rd_.resize(m);
+  rp_.resize(nc);
+  rc_.resize(nc);
+  ds_.resize(nc);
+  dl_.resize(nc);
+  auto residuals = [&]() {
+    rd_.noalias() = Hs_ * x_;
+    rd_ += gs_;
+    gx_ = -l_;
+    addTransposed(gx_, rd_);  // r_d = Hx + g − Gᵀλ
+    for (int c = 0; c < nc; ++c) rp_[c] = Ax(rows_[c], x_) - rows_[c].b - s_[c];
+  };
+  // Newton step for the complementarity residual rc_: (H + Gᵀ D G) dx = −r_d − Gᵀ((r_c + λ r_p)/s).
+  auto newtonStep = [&]() {
+    rhs_ = -rd_;
+    gx_.resize(nc);
+    for (int c = 0; c < nc; ++c) gx_[c] = -(rc_[c] + l_[c] * rp_[c]) / s_[c];
+    addTransposed(gx_, rhs_);
+    dx_ = llt_.solve(rhs_);
+    for (int c = 0; c < nc; ++c) {
+      ds_[c] = Ax(rows_[c], dx_) + rp_[c];
+      dl_[c] = -(rc_[c] + l_[c] * ds_[c]) / s_[c];
+    }
+  };
+  // The largest step keeping v + a dv ≥ 0 (unbounded: a large number).
+  auto maxStep = [&](const VectorXd& v, const VectorXd& dv) {
+    double a = 1e300;
+    for (int c = 0; c < nc; ++c)
+      if (dv[c] < 0) a = std::min(a, -v[c] / dv[c]);
+    return a;
+  };
+
+  for (; iterations_ < max_iterations; ++iterations_) {
+    residuals();
+    const double mu = nc ? s_.dot(l_) / nc : 0.0;
+    if (rd_.cwiseAbs().maxCoeff() <= tol && (nc == 0 || rp_.cwiseAbs().maxCoeff() <= tol * bscale) &&
+        mu <= 1e-4 * tol * bscale) {
+      polish(bscale);
+      if (!x_.allFinite()) return QpStatus::NonFinite;
+      z = x_;
+      return QpStatus::Solved;
+    }
+    K_ = Hs_;
+    for (int c = 0; c < nc; ++c) {
+      const Row& r = rows_[c];
+      const double d = l_[c] / s_[c];
+      K_(r.i, r.i) += d;
+      if (r.j >= 0) {
+        K_(r.j, r.j) += d;
+        K_(r.i, r.j) -= d;
+        K_(r.j, r.i) -= d;
+      }
+    }
+    llt_.compute(K_);
+    if (llt_.info() != Eigen::Success) return QpStatus::NotConvex;
+    // Predictor (affine) step, then Mehrotra's centring and second-order correction.
+    rc_ = s_.cwiseProduct(l_);
+    newtonStep();
+    const double a_aff = std::min({1.0, maxStep(s_, ds_), maxStep(l_, dl_)});
+    const double mu_aff = nc ? (s_ + a_aff * ds_).dot(l_ + a_aff * dl_) / nc : 0.0;
+    const double sigma = mu > 0 ? std::pow(mu_aff / mu, 3) : 0.0;
+    rc_ = s_.cwiseProduct(l_) + ds_.cwiseProduct(dl_) - VectorXd::Constant(nc, sigma * mu);
+    newtonStep();
+    const double a = std::min(1.0, 0.995 * std::min(maxStep(s_, ds_), maxStep(l_, dl_)));
+    x_ += a * dx_;
+    s_ += a * ds_;
+    l_ += a * dl_;
+    if (!x_.allFinite() || !s_.allFinite() || !l_.allFinite()) return QpStatus::NonFinite;
+  }
+  return QpStatus::IterationLimit;
+}
+
+void IncrementBoundQp::polish(double bscale) {
+  // The active set the interior point ends with, solved exactly: with the rows A, b that
+  // hold, z = H⁻¹(Aᵀλ − g) and A H⁻¹ Aᵀ λ = b + A H⁻¹ g. Kept if λ ≥ 0 and z satisfies
+  // every row; otherwise (a degenerate or misjudged set) the interior point's own answer,
+  // whose error is its tolerance times H's conditioning, stands.
+  const int m = static_cast<int>(x_.size()), nc = static_cast<int>(rows_.size());
+  std::vector<int> active;
+  for (int c = 0; c < nc; ++c)
+    if (l_[c] > s_[c]) active.push_back(c);
+  const int na = static_cast<int>(active.size());
+  MatrixXd At = MatrixXd::Zero(m, na);
+  VectorXd b(na);
+  for (int a = 0; a < na; ++a) {
+    const Row& r = rows_[active[a]];
+    At(r.i, a) = r.sign;
+    if (r.j >= 0) At(r.j, a) = -r.sign;
+    b[a] = r.b;
+  }
+  const VectorXd Hig = h_llt_.solve(gs_);
+  VectorXd xp = -Hig;
+  if (na > 0) {
+    const MatrixXd HiAt = h_llt_.solve(At);
+    const Eigen::LLT<MatrixXd> schur(At.transpose() * HiAt);
+    if (schur.info() != Eigen::Success) return;
+    const VectorXd lambda = schur.solve(b + At.transpose() * Hig);
+    if (!lambda.allFinite() || lambda.minCoeff() < -1e-12 * (1.0 + lambda.cwiseAbs().maxCoeff())) return;
+    xp.noalias() += HiAt * lambda;
+  }
+  if (!xp.allFinite()) return;
+  for (const Row& r : rows_) {
+    const double v = r.sign * (r.j < 0 ? xp[r.i] : xp[r.i] - xp[r.j]);
+    if (v - r.b < -1e-12 * bscale) return;
+  }
+  x_ = xp;
+}
+
 }  // namespace spacearm

@@ -161,8 +161,14 @@ void shift(OcpIterate& it, double intervals, ShootingModel& model) {
     it.s[N] = next.allFinite() ? next : it.s[N - 1];
     if (it.has_multipliers) {
       const int blk = nx + nu;
+      // Continuity multipliers (N·nx), then those of the torque steps' bounds ((N − 1)·nu).
+      auto shiftBlock = [](auto block, int by) {
+        const int size = static_cast<int>(block.size());
+        if (size > by) block.head(size - by) = VectorXd(block.tail(size - by));
+      };
       const int nl = static_cast<int>(it.lambda.size());
-      it.lambda.head(nl - nx) = VectorXd(it.lambda.tail(nl - nx));
+      shiftBlock(it.lambda.head(std::min(nl, N * nx)), nx);
+      if (nl > N * nx) shiftBlock(it.lambda.tail(nl - N * nx), nu);
       const int nz = static_cast<int>(it.z_lower.size());
       it.z_lower.head(nz - blk) = VectorXd(it.z_lower.tail(nz - blk));
       it.z_upper.head(nz - blk) = VectorXd(it.z_upper.tail(nz - blk));
@@ -175,6 +181,14 @@ void shift(OcpIterate& it, double intervals, ShootingModel& model) {
   }
 }
 }  // namespace
+
+/// The full model's RK4 buffers for the prediction across the actuation delay.
+struct NmpcController::DelayPredictor {
+  detail::Workspace<double> ws;
+  detail::Rk4Buffers<double> b;
+  detail::Vec<double> x;
+  explicit DelayPredictor(const SystemParams& sys) : ws(sys.joints()), b(sys.dofs()), x(2 * sys.dofs()) {}
+};
 
 NmpcController::NmpcController(const SystemParams& model, const ControllerSpec& spec, bool use_feedforward)
     : sys_(model), spec_(spec), feedforward_(use_feedforward) {
@@ -224,6 +238,35 @@ void NmpcController::reset() {
   have_previous_ = false;
   previous_ = OcpIterate{};
   u_applied_ = VectorXd::Zero(sys_.joints());
+  sent_.clear();
+}
+
+State NmpcController::predictAcrossDelay(const State& measured, double t, double delay) {
+  if (!delay_predictor_) delay_predictor_ = std::make_unique<DelayPredictor>(sys_);
+  DelayPredictor& d = *delay_predictor_;
+  const int nv = sys_.dofs(), n = sys_.joints();
+  constexpr double eps = 1e-9;
+  // RK4 steps no longer than the prediction model's own.
+  const double max_step = spec_.horizon / spec_.intervals / spec_.solver.substeps;
+  d.x << measured.q, measured.v;
+  const VectorXd zero = VectorXd::Zero(n);
+  for (double tau = t, end = t + delay; tau < end - eps;) {
+    // The torque acting at tau: the last one sent at or before tau − delay.
+    const VectorXd* u = &zero;
+    double next = end;
+    for (const auto& [sent_at, torque] : sent_) {
+      if (sent_at + delay <= tau + eps) u = &torque;
+      else next = std::min(next, sent_at + delay);
+    }
+    const double span = next - tau;
+    const int steps = std::max(1, static_cast<int>(std::ceil(span / max_step - eps)));
+    detail::rk4Interval(sys_, d.ws, d.b, d.x, *u, span, steps);
+    tau = next;
+  }
+  State predicted = measured;
+  predicted.q = d.x.head(nv);
+  predicted.v = d.x.tail(nv);
+  return predicted;
 }
 
 void NmpcController::takeMomenta(const State& measured, double t) {
@@ -300,6 +343,15 @@ void NmpcController::buildProblem(double t, const ControlInput& in, OcpProblem& 
   p.wdu = VectorXd::Constant(n, W.torque_increments + W.torque_rate / (interval * interval));
   p.wdu_first = VectorXd::Constant(n, W.torque_increments + W.torque_rate / (in.control_period * in.control_period));
   p.u_prev = u_applied_;
+  if (spec_.torque_rate_limit > 0) {
+    // The rate limit bounds every torque step: the applied torque's over a control period,
+    // the plan's over a shooting interval.
+    p.du_max = VectorXd::Constant(n, spec_.torque_rate_limit * interval);
+    p.du_max_first = VectorXd::Constant(n, spec_.torque_rate_limit * in.control_period);
+  } else {
+    p.du_max.resize(0);
+    p.du_max_first.resize(0);
+  }
   p.u_max = sys_.torque_limit;
   p.u_min = -sys_.torque_limit;
 }
@@ -321,22 +373,27 @@ ControlOutput NmpcController::compute(const ControlInput& in) {
   const auto t_start = Clock::now();
   const int N = spec_.intervals;
   const double dt = spec_.horizon / N;
-  const State& measured = *in.state;
-  const bool finite = measured.q.allFinite() && measured.v.allFinite();
+  const bool finite = in.state->q.allFinite() && in.state->v.allFinite();
+  // With an actuation delay this call's torque acts from t + delay: the plan starts there,
+  // from the state the torques already sent lead to.
+  const double delay = spec_.solver.delay_compensation ? std::max(0.0, in.delay) : 0.0;
+  const double t_plan = in.t + delay;
+  const State predicted = delay > 0 && finite ? predictAcrossDelay(*in.state, in.t, delay) : State{};
+  const State& measured = delay > 0 && finite ? predicted : *in.state;
   const VectorXd x0 = predictionState(measured);
   const bool first = !have_previous_;
   if (first) attitude_ref_ = measured.q[2];
   // Before the first plan the momenta come from this measurement; afterwards from the
   // previous one (a real-time iteration prepares before the state is known).
-  if (reduced_model_ && first && finite) takeMomenta(measured, in.t);
+  if (reduced_model_ && first && finite) takeMomenta(measured, t_plan);
   if (reduced_model_) reduced_model_->setAngularMomentum(angular_momentum_);
 
   OcpProblem& p = problem_;
-  buildProblem(in.t, in, p);
+  buildProblem(t_plan, in, p);
   p.x0 = x0;
   // A non-finite measurement cannot seed the guess; the solver then refuses it.
   OcpIterate& guess = guess_;
-  warmGuess(in.t, finite ? x0 : (have_previous_ ? previous_.s[0] : x0), p, guess);
+  warmGuess(t_plan, finite ? x0 : (have_previous_ ? previous_.s[0] : x0), p, guess);
 
   OcpBudget budget;
   budget.max_iterations = spec_.solver.max_iterations;
@@ -387,15 +444,20 @@ ControlOutput NmpcController::compute(const ControlInput& in) {
   }
   const OcpIterate* plan = &previous_;
   have_previous_ = true;
-  previous_time_ = in.t;
+  previous_time_ = t_plan;
   out.torque = plan->u[0];
   u_applied_ = out.torque.cwiseMax(p.u_min).cwiseMin(p.u_max);
-  if (reduced_model_ && finite) takeMomenta(measured, in.t);  // for the next preparation
+  if (delay > 0) {
+    sent_.emplace_back(in.t, u_applied_);
+    // Keep the ones that still act within a delay from the next call on.
+    while (sent_.size() > 1 && sent_[1].first + delay <= in.t + in.control_period + 1e-9) sent_.pop_front();
+  }
+  if (reduced_model_ && finite) takeMomenta(measured, t_plan);  // for the next preparation
   out.predicted_ee.reserve(N + 1);
   for (int k = 0; k <= N; ++k) {
     if (reduced_model_) {
       out.predicted_ee.push_back(endEffectorAboutCentreOfMass(reduced_model_->barycentric(), plan->s[k]) + com_ +
-                                 (in.t + k * dt - momenta_time_) * com_velocity_);
+                                 (t_plan + k * dt - momenta_time_) * com_velocity_);
     } else {
       out.predicted_ee.push_back(endEffector(sys_, plan->s[k].head(sys_.dofs())));
     }

@@ -52,8 +52,8 @@ class ShootingNlp : public Ipopt::TNLP {
 
   bool get_nlp_info(Index& n, Index& m, Index& nnz_jac, Index& nnz_h, IndexStyleEnum& style) override {
     n = ocp::variables(N, nx, nu);
-    m = N * nx;
-    nnz_jac = N * (nx + nx * nx + nx * nu);
+    m = constraints();
+    nnz_jac = N * (nx + nx * nx + nx * nu) + 2 * (m - N * nx);
     nnz_h = N * (nx * (nx + 1) / 2) + N * nu + (N - 1) * nu;
     if (hessian == HessianKind::Exact) nnz_h += N * ((nx + nu) * (nx + nu + 1) / 2);
     style = C_STYLE;
@@ -68,7 +68,21 @@ class ShootingNlp : public Ipopt::TNLP {
         xl[ocp::controlOffset(k, nx, nu) + i] = p->u_min[i];
         xu[ocp::controlOffset(k, nx, nu) + i] = p->u_max[i];
       }
-    for (Index j = 0; j < m; ++j) gl[j] = gu[j] = 0.0;
+    for (Index j = 0; j < N * nx; ++j) gl[j] = gu[j] = 0.0;
+    if (p->hasIncrementBounds()) {
+      // The first torque step is a bound on u_0 around u_prev; the later ones are rows.
+      for (int i = 0; i < nu; ++i) {
+        const double b = p->incrementBound(0)[i];
+        xl[ocp::controlOffset(0, nx, nu) + i] = std::max(p->u_min[i], p->u_prev[i] - b);
+        xu[ocp::controlOffset(0, nx, nu) + i] = std::min(p->u_max[i], p->u_prev[i] + b);
+      }
+      for (int k = 1; k < N; ++k)
+        for (int i = 0; i < nu; ++i) {
+          const Index j = N * nx + (k - 1) * nu + i;
+          gl[j] = -p->incrementBound(k)[i];
+          gu[j] = p->incrementBound(k)[i];
+        }
+    }
     return true;
   }
 
@@ -128,6 +142,9 @@ class ShootingNlp : public Ipopt::TNLP {
     if (!values(x)) return false;
     for (int k = 0; k < N; ++k)
       Eigen::Map<VectorXd>(g + k * nx, nx) = state(x, k + 1) - next[k];
+    if (p->hasIncrementBounds())
+      for (int k = 1; k < N; ++k)
+        Eigen::Map<VectorXd>(g + N * nx + (k - 1) * nu, nu) = control(x, k) - control(x, k - 1);
     return true;
   }
 
@@ -145,6 +162,15 @@ class ShootingNlp : public Ipopt::TNLP {
           jCol[e++] = cn + i;
         }
       }
+      if (p->hasIncrementBounds())
+        for (int k = 1; k < N; ++k)
+          for (int i = 0; i < nu; ++i) {
+            const Index row = N * nx + (k - 1) * nu + i;
+            iRow[e] = row;
+            jCol[e++] = ocp::controlOffset(k, nx, nu) + i;
+            iRow[e] = row;
+            jCol[e++] = ocp::controlOffset(k - 1, nx, nu) + i;
+          }
       return true;
     }
     touch(new_x);
@@ -155,6 +181,12 @@ class ShootingNlp : public Ipopt::TNLP {
         for (int j = 0; j < nu; ++j) values_out[e++] = -Fu[k](i, j);
         values_out[e++] = 1.0;
       }
+    if (p->hasIncrementBounds())
+      for (int k = 1; k < N; ++k)
+        for (int i = 0; i < nu; ++i) {
+          values_out[e++] = 1.0;
+          values_out[e++] = -1.0;
+        }
     return true;
   }
 
@@ -251,6 +283,8 @@ class ShootingNlp : public Ipopt::TNLP {
   std::vector<VectorXd> y, next;
   std::vector<MatrixXd> Jy, Fx, Fu;
 
+  /// Continuity (N·nx), then the torque steps' bounds u_k − u_{k−1} (k ≥ 1) if any.
+  Index constraints() const { return N * nx + (p->hasIncrementBounds() ? (N - 1) * nu : 0); }
   void touch(bool new_x) {
     if (new_x) ++version;
   }
@@ -307,6 +341,8 @@ class IpoptOcpSolver : public OcpSolver {
     opt->SetStringValue("hessian_approximation", "exact");
     opt->SetStringValue("mu_strategy", "monotone");
     opt->SetStringValue("honor_original_bounds", "yes");
+    // Torque and rate limits are hard: Ipopt would otherwise relax them by 1e-8.
+    opt->SetNumericValue("bound_relax_factor", 0.0);
     opt->SetStringValue("nlp_scaling_method", "none");
     // The KKT systems are small and well scaled: MUMPS's MC64 permutation and scaling cost
     // a third of a warm-started call and buy nothing here.
@@ -330,7 +366,9 @@ class IpoptOcpSolver : public OcpSolver {
     opt->SetNumericValue("tol", budget.tolerance);
     opt->SetNumericValue("acceptable_tol", 100 * budget.tolerance);
     // A wall-clock budget is enforced in intermediate_callback (Ipopt 3.11 times CPU from Initialize).
-    const bool warm = guess.has_multipliers;
+    const int constraint_count =
+        problem.N * problem.model->nx() + (problem.hasIncrementBounds() ? (problem.N - 1) * problem.model->nu() : 0);
+    const bool warm = guess.has_multipliers && guess.lambda.size() == constraint_count;
     opt->SetStringValue("warm_start_init_point", warm ? "yes" : "no");
     opt->SetNumericValue("mu_init", warm ? 1e-6 : 1e-1);
     if (warm) {
@@ -345,14 +383,14 @@ class IpoptOcpSolver : public OcpSolver {
     nlp_->budget = budget;
     nlp_->prepare();
     const int nx = problem.model->nx(), nu = problem.model->nu();
-    const bool same = shape_ == std::make_tuple(problem.N, nx, nu);
+    const bool same = shape_ == std::make_tuple(problem.N, nx, nu, problem.hasIncrementBounds());
     Ipopt::ApplicationReturnStatus st;
     try {
       st = same ? app_->ReOptimizeTNLP(nlp_) : app_->OptimizeTNLP(nlp_);
     } catch (const std::exception& e) {
       st = Ipopt::Unrecoverable_Exception;
     }
-    shape_ = std::make_tuple(problem.N, nx, nu);
+    shape_ = std::make_tuple(problem.N, nx, nu, problem.hasIncrementBounds());
 
     OcpResult r;
     r.iterations = nlp_->iterations;
@@ -386,7 +424,7 @@ class IpoptOcpSolver : public OcpSolver {
 
   Ipopt::SmartPtr<Ipopt::IpoptApplication> app_;
   Ipopt::SmartPtr<ShootingNlp> nlp_;
-  std::tuple<int, int, int> shape_{-1, -1, -1};
+  std::tuple<int, int, int, bool> shape_{-1, -1, -1, false};
 };
 
 }  // namespace

@@ -1,7 +1,8 @@
 // Gauss-Newton SQP for the least-squares OCP: the real-time iteration's preparation and
 // feedback phases, and SQP iterated to convergence. Each QP is solved by a Riccati
 // recursion (linear in N) when no torque bound is active at its solution, else condensed
-// onto the controls and solved by the dense box QP.
+// onto the controls and solved by the dense box QP (or, with bounds on the torque steps,
+// by the interior-point QP that also takes those).
 #include <spacearm/box_qp.hpp>
 #include <spacearm/ocp.hpp>
 
@@ -37,8 +38,9 @@ struct RtiSolver::Impl {
   VectorXd g0;
   bool condensed = false;
   BoxQp qp;
+  IncrementBoundQp increment_qp;
   // Feedback.
-  VectorXd g, lo, hi, dus, ds, dz, next, dx0, e;
+  VectorXd g, lo, hi, dlo, dhi, dus, ds, dz, next, dx0, e;
   OcpResult result;
   std::vector<int> weighted;
   bool prepared = false;
@@ -350,6 +352,10 @@ const OcpResult& RtiSolver::feedback(const OcpProblem& p, const VectorXd& x0, in
       for (int i = 0; i < nu; ++i) {
         const double u = m.point.u[k][i] + du[i];
         if (!(u >= p.u_min[i] && u <= p.u_max[i])) solved = false;
+        if (p.hasIncrementBounds()) {
+          const double before = k == 0 ? p.u_prev[i] : m.point.u[k - 1][i] + m.dus[(k - 1) * nu + i];
+          if (!(std::abs(u - before) <= p.incrementBound(k)[i])) solved = false;
+        }
       }
       if (!solved) break;
       m.next.noalias() = m.A[k] * m.dz.head(nx);
@@ -377,8 +383,39 @@ const OcpResult& RtiSolver::feedback(const OcpProblem& p, const VectorXd& x0, in
       m.hi.segment(k * nu, nu) = p.u_max - m.point.u[k];
     }
     m.dus.setZero();
-    const QpStatus qs = m.qp.solve(m.g, m.lo, m.hi, m.dus, max_qp_iterations);
-    res.message = "box qp " + toString(qs);
+    QpStatus qs;
+    if (p.hasIncrementBounds()) {
+      // The first step's bound is a box around u_prev; the later ones bound differences.
+      const VectorXd& b0 = p.incrementBound(0);
+      m.lo.head(nu) = m.lo.head(nu).cwiseMax(p.u_prev - b0 - m.point.u[0]);
+      m.hi.head(nu) = m.hi.head(nu).cwiseMin(p.u_prev + b0 - m.point.u[0]);
+      m.dlo.resize((N - 1) * nu);
+      m.dhi.resize((N - 1) * nu);
+      for (int k = 1; k < N; ++k) {
+        const VectorXd step = m.point.u[k] - m.point.u[k - 1];
+        m.dlo.segment((k - 1) * nu, nu) = -p.incrementBound(k) - step;
+        m.dhi.segment((k - 1) * nu, nu) = p.incrementBound(k) - step;
+      }
+      // Mostly only the first step's bound binds: the box QP without the later steps'
+      // bounds is then the answer (a relaxation whose minimiser is feasible), at the cost of
+      // an active-set solve instead of an interior-point one.
+      qs = m.qp.solve(m.g, m.lo, m.hi, m.dus, max_qp_iterations);
+      bool within = qs == QpStatus::Solved;
+      for (int a = nu; within && a < N * nu; ++a) {
+        const double d = m.dus[a] - m.dus[a - nu];
+        within = d >= m.dlo[a - nu] && d <= m.dhi[a - nu];
+      }
+      if (within) {
+        res.message = "box qp " + toString(qs);
+      } else {
+        m.dus.setZero();
+        qs = m.increment_qp.solve(m.H, m.g, m.lo, m.hi, nu, m.dlo, m.dhi, m.dus, max_qp_iterations);
+        res.message = "increment qp " + toString(qs);
+      }
+    } else {
+      qs = m.qp.solve(m.g, m.lo, m.hi, m.dus, max_qp_iterations);
+      res.message = "box qp " + toString(qs);
+    }
     if (qs != QpStatus::Solved) {
       res.status = fromQp(qs);
       return res;

@@ -148,6 +148,10 @@ void declareController(Declare& d) {
   weight("terminal", "Terminal weight factor", "",
          [](Scenario& s) -> double& { return s.controller.weights.terminal; },
          "Factor on the last node's position and velocity weights");
+  nmpc(doc(nonNegative(d.number("controller.torque_rate_limit", gn, "Torque rate limit", "N·m/s",
+                                [](Scenario& s) -> double& { return s.controller.torque_rate_limit; })),
+           "Hard bound on each joint torque's rate, an actuator's slew limit (0: none): the applied torque's "
+           "step over a control period and the plan's over T/N"));
 
   nmpc(doc(d.text([](Scenario& s) -> std::string& { return s.controller.solver.method; }, "controller.solver.method",
                   gn, "Solver method", {"ipopt", "rti", "sqp"}, {"Ipopt", "RTI", "SQP"}),
@@ -180,6 +184,10 @@ void declareController(Declare& d) {
   nmpc(doc(positive(d.number("controller.solver.tolerance", gn, "Solver tolerance", "",
                              [](Scenario& s) -> double& { return s.controller.solver.tolerance; })),
            "Convergence tolerance of Ipopt and SQP"));
+  nmpc(doc(d.boolean("controller.solver.delay_compensation", gn, "Delay compensation",
+                     [](Scenario& s) -> bool& { return s.controller.solver.delay_compensation; }),
+           "With simulation.delay, plan from the state predicted at t + delay by the model driven by the "
+           "torques already sent, instead of from the measured state"));
 
   const std::string gm = "MSAC";
   auto msac = [](Parameter& p) -> Parameter& {

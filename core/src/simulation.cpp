@@ -154,6 +154,7 @@ const Sample& Simulation::step() {
   in.state = &measured;
   in.preview = &preview;
   in.control_period = period_;
+  in.delay = delay_;
   in.reference = reference_.get();
 
   const auto c0 = Clock::now();

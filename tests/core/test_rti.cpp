@@ -669,14 +669,20 @@ TEST(Sqp, ConvergedSqpEqualsIpoptOnThePaperOcp) {
 // 4. The real-time iteration's fixed point.
 
 TEST(Rti, FixedPointOnAConstantReferenceIsTheConvergedSolution) {
-  double loose_peak = 0;
-  for (const bool tight : {false, true}) {
+  double loose_peak = 0, loose_step = 0;
+  // Free, torque bounds active, torque-step bounds active.
+  for (const int variant : {0, 1, 2}) {
+    const bool tight = variant == 1, rate = variant == 2;
     ConstantTargetOcp ocp(Vector2d(0.01, -0.005));
     OcpProblem& p = ocp.p;
     if (tight) {
       // Limits at 40 % of the loose solution's peak torque: bounds active at the fixed point.
       p.u_max = VectorXd::Constant(p.model->nu(), 0.4 * loose_peak);
       p.u_min = -p.u_max;
+    }
+    if (rate) {
+      // Steps limited to 30 % of the loose solution's steepest.
+      p.du_max = VectorXd::Constant(p.model->nu(), 0.3 * loose_step);
     }
     // Everyone starts at rest at the initial state.
     OcpIterate rest = zeroIterate(p);
@@ -685,7 +691,12 @@ TEST(Rti, FixedPointOnAConstantReferenceIsTheConvergedSolution) {
     ASSERT_EQ(ipopt.status, OcpStatus::Solved) << ipopt.message;
     const OcpResult sqp = makeSqpSolver()->solve(p, rest, OcpBudget{200, 1e4, 1e-10});
     ASSERT_EQ(sqp.status, OcpStatus::Solved) << sqp.message;
-    if (!tight) loose_peak = maxAbs(ipopt.solution.u);
+    if (variant == 0) {
+      loose_peak = maxAbs(ipopt.solution.u);
+      for (int k = 0; k < p.N; ++k)
+        loose_step = std::max(
+            loose_step, (ipopt.solution.u[k] - (k ? ipopt.solution.u[k - 1] : p.u_prev)).cwiseAbs().maxCoeff());
+    }
 
     // Real-time iterations on the unshifted previous solution with the same x0, starting from
     // a guess whose initial state is off (the feedback embeds the difference).
@@ -698,21 +709,31 @@ TEST(Rti, FixedPointOnAConstantReferenceIsTheConvergedSolution) {
       ASSERT_EQ(r.status, OcpStatus::Solved) << "iteration " << i << ": " << r.message;
       it = std::move(r.solution);
     }
-    EXPECT_LT(rti.lastStepNorm(), 1e-9) << "tight=" << tight;
+    EXPECT_LT(rti.lastStepNorm(), 1e-9) << "variant " << variant;
     const double scale = std::max(1.0, maxAbs(ipopt.solution.u));
-    EXPECT_LT(maxDifference(it.u, ipopt.solution.u) / scale, 1e-6) << "tight=" << tight;
-    EXPECT_LT(maxDifference(it.u, sqp.solution.u) / scale, 1e-6) << "tight=" << tight;
+    EXPECT_LT(maxDifference(it.u, ipopt.solution.u) / scale, 1e-6) << "variant " << variant;
+    EXPECT_LT(maxDifference(it.u, sqp.solution.u) / scale, 1e-6) << "variant " << variant;
     EXPECT_LT(maxDifference(it.s, ipopt.solution.s) / std::max(1.0, maxAbs(ipopt.solution.s)), 1e-6)
-        << "tight=" << tight;
+        << "variant " << variant;
     // First-order optimal on the NLP itself (central differences of the simulated cost):
     // Ipopt at tol 1e-10 stops at ~7e-7 here.
-    const double kkt = kktResidual(p, it.u);
-    EXPECT_LT(kkt, 1e-8) << "tight=" << tight;
+    // (The projection test is for the torque bounds only.)
+    const double kkt = rate ? 0.0 : kktResidual(p, it.u);
+    EXPECT_LT(kkt, 1e-8) << "variant " << variant;
     int active = 0;
-    for (const auto& u : it.u) active += (u.cwiseAbs().array() >= p.u_max[0] - 1e-9).count();
-    if (tight) EXPECT_GT(active, 0);
+    for (int k = 0; k < p.N; ++k) {
+      const VectorXd& u = it.u[k];
+      if (rate) {
+        const VectorXd step = (u - (k ? it.u[k - 1] : p.u_prev)).cwiseAbs();
+        EXPECT_LE(step.maxCoeff(), p.du_max[0] * (1 + 1e-12)) << "k " << k;
+        active += (step.array() >= p.du_max[0] * (1 - 1e-9)).count();
+      } else {
+        active += (u.cwiseAbs().array() >= p.u_max[0] - 1e-9).count();
+      }
+    }
+    if (variant > 0) EXPECT_GT(active, 0);
     else EXPECT_EQ(active, 0);
-    std::cout << "[ rti     ] tight=" << tight << ": peak torque " << maxAbs(it.u) << " N m, " << active
+    std::cout << "[ rti     ] " << (rate ? "step bounds" : tight ? "torque bounds" : "free") << ": peak torque " << maxAbs(it.u) << " N m, " << active
               << " at a bound, |u - ipopt| " << maxDifference(it.u, ipopt.solution.u) << ", |u - sqp| "
               << maxDifference(it.u, sqp.solution.u) << ", KKT " << kkt << ", sqp iterations " << sqp.iterations << "\n";
   }
@@ -935,4 +956,237 @@ TEST(Rti, TheQpIterationLimitIsTheScenarios) {
   EXPECT_EQ(failures[0], 0);
   EXPECT_GT(failures[1], 0);
   EXPECT_EQ(limits, failures[1]);  // every failure is the QP's iteration limit
+}
+
+// ---------------------------------------------------------------------------------------
+// 10. Bounds on the torque steps (a torque-rate limit): the QP with difference bounds.
+
+namespace {
+
+double objective(const DenseQp& qp, const VectorXd& u) { return 0.5 * u.dot(qp.H * u) + qp.g.dot(u); }
+
+}  // namespace
+
+TEST(IncrementBoundQp, AnalyticProjectionOntoTheStepBound) {
+  // min ½|z − c|² with z_1 − z_0 ≤ 1 and c = (0, 3): the projection onto the half-plane
+  // moves c by (2/2)(1, −1) to (1, 2); with the step bound two-sided and c = (3, 0) it
+  // binds from below: (1, 2) again mirrored, (2, 1).
+  IncrementBoundQp qp;
+  const MatrixXd H = MatrixXd::Identity(2, 2);
+  const VectorXd wide = VectorXd::Constant(2, 10.0), one = VectorXd::Constant(1, 1.0);
+  VectorXd z;
+  ASSERT_EQ(qp.solve(H, -Eigen::Vector2d(0, 3), -wide, wide, 1, -one, one, z), QpStatus::Solved);
+  EXPECT_LT((z - Eigen::Vector2d(1, 2)).cwiseAbs().maxCoeff(), 1e-9) << z.transpose();
+  ASSERT_EQ(qp.solve(H, -Eigen::Vector2d(3, 0), -wide, wide, 1, -one, one, z), QpStatus::Solved);
+  EXPECT_LT((z - Eigen::Vector2d(2, 1)).cwiseAbs().maxCoeff(), 1e-9) << z.transpose();
+  // With the box binding too: z_0 ≤ 0.5 holds z_0 there and the step bound z_1 = 1.5.
+  const Eigen::Vector2d hi(0.5, 10);
+  ASSERT_EQ(qp.solve(H, -Eigen::Vector2d(0, 3), -wide, hi, 1, -one, one, z), QpStatus::Solved);
+  EXPECT_LT((z - Eigen::Vector2d(0.5, 1.5)).cwiseAbs().maxCoeff(), 1e-9) << z.transpose();
+  EXPECT_GT(qp.iterations(), 0);
+}
+
+TEST(IncrementBoundQp, WithoutStepBoundsItIsTheBoxQp) {
+  std::mt19937 gen(5);
+  std::uniform_real_distribution<double> u(-1, 1), logc(0, 5);
+  IncrementBoundQp ipm;
+  BoxQp box;
+  for (int rep = 0; rep < 200; ++rep) {
+    const int stride = 1 + rep % 3, m = stride * (1 + rep % 6);
+    const double condition = std::pow(10.0, logc(gen));
+    const MatrixXd H = randomSpd(m, gen, condition);
+    VectorXd g(m), lo(m), hi(m);
+    for (int i = 0; i < m; ++i) {
+      g[i] = 3 * u(gen);
+      lo[i] = -0.1 - std::abs(u(gen));
+      hi[i] = 0.1 + std::abs(u(gen));
+    }
+    const VectorXd none = VectorXd::Constant(m - stride, kInf);
+    VectorXd a, b;
+    ASSERT_EQ(box.setHessian(H), QpStatus::Solved);
+    ASSERT_EQ(box.solve(g, lo, hi, b), QpStatus::Solved);
+    ASSERT_EQ(ipm.solve(H, g, lo, hi, stride, -none, none, a), QpStatus::Solved) << "rep " << rep;
+    // The interior point stops at a relative residual of 1e-10, which the conditioning
+    // amplifies in the point; the objectives agree to that residual.
+    const double fa = 0.5 * a.dot(H * a) + g.dot(a), fb = 0.5 * b.dot(H * b) + g.dot(b);
+    EXPECT_LT(std::abs(fa - fb), 1e-9 * (1 + std::abs(fb))) << "rep " << rep;
+    EXPECT_LT((a - b).cwiseAbs().maxCoeff(), 1e-10 * condition * (1 + b.cwiseAbs().maxCoeff())) << "rep " << rep;
+    EXPECT_TRUE(((a - lo).array() >= -1e-10).all() && ((hi - a).array() >= -1e-10).all()) << "rep " << rep;
+  }
+}
+
+TEST(IncrementBoundQp, FailuresAreReportedAndLeaveTheSolutionUnchanged) {
+  IncrementBoundQp qp;
+  const MatrixXd H = (Eigen::Matrix2d() << 2, 0.5, 0.5, 1).finished();
+  const Eigen::Vector2d g(1, -2), lo(-1, -1), hi(1, 1), marker(7.5, -3.25);
+  const VectorXd d = VectorXd::Constant(1, 0.5);
+  auto expectUnchanged = [&](QpStatus st, QpStatus expected, const VectorXd& z, const char* what) {
+    EXPECT_EQ(st, expected) << what << ": " << toString(st);
+    EXPECT_EQ(z, VectorXd(marker)) << what;
+  };
+  VectorXd z = marker;
+  expectUnchanged(qp.solve(H, g, lo, Eigen::Vector2d(1, -1.5), 1, -d, d, z), QpStatus::Infeasible, z, "lo > hi");
+  expectUnchanged(qp.solve(H, g, lo, hi, 1, d, -d, z), QpStatus::Infeasible, z, "dlo > dhi");
+  expectUnchanged(qp.solve(H, Eigen::Vector2d(kNaN, 0), lo, hi, 1, -d, d, z), QpStatus::NonFinite, z, "NaN in g");
+  expectUnchanged(qp.solve(H, g, lo, hi, 1, VectorXd::Constant(1, kNaN), d, z), QpStatus::NonFinite, z, "NaN bound");
+  MatrixXd nan_h = H;
+  nan_h(0, 1) = kNaN;
+  expectUnchanged(qp.solve(nan_h, g, lo, hi, 1, -d, d, z), QpStatus::NonFinite, z, "NaN in H");
+  const MatrixXd indefinite = (Eigen::Matrix2d() << 1, 2, 2, 1).finished();
+  expectUnchanged(qp.solve(indefinite, g, lo, hi, 1, -d, d, z), QpStatus::NotConvex, z, "indefinite H");
+  // Box and step bounds each feasible, together not: z_0 ≥ 0.9, z_1 ≤ −0.9, |z_1 − z_0| ≤ ½.
+  const QpStatus st = qp.solve(H, g, Eigen::Vector2d(0.9, -1), Eigen::Vector2d(1, -0.9), 1, -d, d, z, 60);
+  EXPECT_NE(st, QpStatus::Solved) << toString(st);
+  EXPECT_EQ(z, VectorXd(marker));
+  ASSERT_EQ(qp.solve(H, g, lo, hi, 1, -d, d, z), QpStatus::Solved);
+  EXPECT_TRUE(z.allFinite());
+}
+
+TEST(IncrementBoundQp, RtiOnRandomLinearOcpsWithStepBoundsEqualsIpopt) {
+  const int cases = 400;
+  auto ipopt = makeIpoptSolver();
+  RtiSolver rti;
+  int steps_bind = 0, first_only = 0;
+  double worst_u = 0, worst_f = 0;
+  for (int c = 0; c < cases; ++c) {
+    RandomOcp r = randomLinearOcp(19000 + c);
+    OcpProblem& p = r.p;
+    const int nu = p.model->nu(), N = p.N;
+    const OcpResult free = rtiStep(rti, p, zeroIterate(p));
+    ASSERT_EQ(free.status, OcpStatus::Solved) << "case " << c << ": " << free.message;
+    // Step bounds at 10 % to 130 % of the unconstrained steps' range, torque bounds in half
+    // the cases; the first step's bound differs (a control period shorter than an interval).
+    std::mt19937 g(c);
+    std::uniform_real_distribution<double> frac(0.1, 1.3);
+    p.du_max.resize(nu);
+    p.du_max_first.resize(nu);
+    for (int i = 0; i < nu; ++i) {
+      double step = 1e-3, range = 1e-3;
+      for (int k = 0; k < N; ++k) {
+        step = std::max(step, std::abs(free.solution.u[k][i] - (k ? free.solution.u[k - 1][i] : p.u_prev[i])));
+        range = std::max(range, std::abs(free.solution.u[k][i]));
+      }
+      p.du_max[i] = frac(g) * step;
+      p.du_max_first[i] = frac(g) * step;
+      if (c % 2) {
+        p.u_max[i] = std::max(std::abs(p.u_prev[i]), frac(g) * range);
+        p.u_min[i] = -std::max(std::abs(p.u_prev[i]), frac(g) * range);
+      }
+    }
+    const OcpResult a = rtiStep(rti, p, zeroIterate(p));
+    ASSERT_EQ(a.status, OcpStatus::Solved) << "case " << c << ": " << a.message;
+    const OcpResult b = ipopt->solve(p, zeroIterate(p), OcpBudget{300, 1e4, kIpoptTolerance});
+    ASSERT_EQ(b.status, OcpStatus::Solved) << "case " << c << ": " << b.message;
+    const double scale = std::max(1.0, maxAbs(b.solution.u));
+    const double du = maxDifference(a.solution.u, b.solution.u) / scale;
+    worst_u = std::max(worst_u, du);
+    EXPECT_LT(du, 1e-6) << "case " << c;
+    // Feasible, and no worse than Ipopt on the QP condensed by hand.
+    bool binds_later = false, binds_first = false;
+    for (int k = 0; k < N; ++k)
+      for (int i = 0; i < nu; ++i) {
+        const double u = a.solution.u[k][i], before = k ? a.solution.u[k - 1][i] : p.u_prev[i];
+        const double bound = p.incrementBound(k)[i], tol = 1e-9 * scale;
+        EXPECT_LE(std::abs(u - before), bound + tol) << "case " << c << " k " << k;
+        EXPECT_GE(u, p.u_min[i] - tol) << "case " << c;
+        EXPECT_LE(u, p.u_max[i] + tol) << "case " << c;
+        const bool at = std::abs(std::abs(u - before) - bound) <= 1e-7 * scale;
+        (k ? binds_later : binds_first) |= at;
+      }
+    const DenseQp dense = condenseByHand(*r.model, p);
+    const double fa = objective(dense, stack(a.solution.u)), fb = objective(dense, stack(b.solution.u));
+    const double rel = (fa - fb) / (1.0 + std::abs(fb));
+    worst_f = std::max(worst_f, rel);
+    EXPECT_LT(rel, 1e-9) << "case " << c;
+    steps_bind += binds_later;
+    first_only += binds_first && !binds_later;
+  }
+  std::cout << "[ step qp ] " << cases << " OCPs, " << steps_bind << " with a later step at its bound, " << first_only
+            << " with only the first; worst |du| " << worst_u << " (relative), objective over Ipopt's " << worst_f
+            << "\n";
+  EXPECT_GT(steps_bind, cases / 2);  // the interior-point path is exercised
+  EXPECT_GT(first_only, 0);          // and the box-QP shortcut
+}
+
+TEST(Rti, TorqueRateLimitBoundsTheAppliedTorque) {
+  Scenario s = paperSquare();
+  s.controller.solver.method = "rti";
+  s.controller.intervals = 40;
+  s.simulation.control_period = 0.002;
+  s.simulation.delay = "one_period";
+  s.simulation.duration = 5.5;  // the start and the first corner
+  Simulation free_run(s);
+  free_run.run();
+  const double free_rate = free_run.metrics().max_torque_rate;
+  s.controller.torque_rate_limit = 50.0;
+  Simulation sim(s);
+  sim.run();
+  const Metrics m = sim.metrics();
+  EXPECT_EQ(m.failures, 0);
+  // The applied torque's steepest step is the limit (it binds at the start), and the
+  // tracking after the start stays within a tenth of a millimetre.
+  EXPECT_GT(free_rate, 10 * 50.0);
+  EXPECT_LE(m.max_torque_rate, 50.0 * (1 + 1e-6));
+  EXPECT_GT(m.max_torque_rate, 50.0 * (1 - 1e-3));
+  EXPECT_LT(m.late_rms_error_m, 0.1e-3);
+  std::cout << "[ rate    ] limit 50 N m/s: max torque rate " << m.max_torque_rate << " N m/s (free " << free_rate
+            << "), rms after start " << m.late_rms_error_m * 1e3 << " mm\n";
+}
+
+TEST(Nmpc, IpoptHonoursTheTorqueRateLimit) {
+  Scenario s = paperSquare();
+  s.controller.solver.method = "ipopt";
+  s.controller.torque_rate_limit = 20.0;  // binds at the start
+  s.simulation.duration = 0.5;
+  Simulation sim(s);
+  sim.run();
+  EXPECT_EQ(sim.metrics().failures, 0);
+  EXPECT_LE(sim.metrics().max_torque_rate, 20.0 * (1 + 1e-9));
+  EXPECT_GT(sim.metrics().max_torque_rate, 20.0 * (1 - 1e-3));
+}
+
+TEST(Nmpc, DelayCompensationPlansFromTheStateAtTheDelay) {
+  // Model = plant, no noise: the plan's first state is the plant's state one delay later.
+  Scenario s = paperSquare();
+  s.controller.solver.method = "rti";
+  s.controller.solver.prediction = "full";
+  // RK4 steps of the plant's 1 ms, so the prediction integrates as the plant does.
+  s.controller.horizon = 0.2;
+  s.controller.solver.substeps = 10;
+  s.simulation.control_period = 0.01;
+  s.simulation.delay = "seconds";
+  s.simulation.delay_seconds = 0.02;  // two periods: two torques in flight, none at first
+  s.simulation.duration = 0.6;
+  auto* nmpc = new NmpcController(s.system, s.controller);
+  std::vector<std::pair<double, VectorXd>> planned_from;
+  struct Recorder : Controller {
+    NmpcController* inner;
+    std::vector<std::pair<double, VectorXd>>* out;
+    std::string name() const override { return "recorder"; }
+    ControlOutput compute(const ControlInput& in) override {
+      ControlOutput o = inner->compute(in);
+      out->emplace_back(in.t + in.delay, inner->lastSolution().s[0]);
+      return o;
+    }
+    void reset() override { inner->reset(); }
+    ~Recorder() override { delete inner; }
+  };
+  auto* rec = new Recorder;
+  rec->inner = nmpc;
+  rec->out = &planned_from;
+  Simulation sim(s, std::unique_ptr<Controller>(rec));
+  sim.run();
+  int compared = 0;
+  double worst = 0;
+  for (const auto& [t, x] : planned_from)
+    for (const Sample& smp : sim.samples())
+      if (std::abs(smp.t - t) < 1e-9) {
+        VectorXd actual(x.size());
+        actual << smp.x.q, smp.x.v;
+        worst = std::max(worst, (x - actual).cwiseAbs().maxCoeff());
+        ++compared;
+      }
+  EXPECT_GT(compared, 40);
+  EXPECT_LT(worst, 1e-9);
+  std::cout << "[ delay   ] " << compared << " plans, worst |s_0 - x(t + delay)| " << worst << "\n";
 }

@@ -44,4 +44,39 @@ class BoxQp {
   int iterations_ = 0;
 };
 
+/// A dense, strictly convex QP with box bounds and bounds on the differences of entries
+/// one stage apart,
+///
+///   min ½ zᵀ H z + gᵀ z   s.t.   lo ≤ z ≤ hi,   dlo_i ≤ z_i − z_{i−stride} ≤ dhi_i  (i ≥ stride),
+///
+/// the torque and torque-rate limits of a condensed OCP (z stacks the stages' torque
+/// steps). Solved by a primal-dual interior point method with Mehrotra's predictor-corrector:
+/// each Newton matrix is H plus a banded term, factorised once per iteration. A bound of
+/// magnitude 1e20 or more (or infinite) is absent. The active set it ends with is then
+/// solved exactly ("polished"), so the answer does not carry the interior point's tolerance
+/// times H's conditioning. Outcomes are values; a failed solve leaves z as it was.
+class IncrementBoundQp {
+ public:
+  QpStatus solve(const Eigen::MatrixXd& H, const Eigen::VectorXd& g, const Eigen::VectorXd& lo,
+                 const Eigen::VectorXd& hi, int stride, const Eigen::VectorXd& dlo, const Eigen::VectorXd& dhi,
+                 Eigen::VectorXd& z, int max_iterations = 60);
+  /// Interior-point iterations of the last solve.
+  int iterations() const { return iterations_; }
+
+ private:
+  struct Row {
+    int i, j;     ///< a_ᵀz = z_i − z_j (j < 0: z_i alone), times sign
+    double sign;  ///< +1: a_ᵀz ≥ b; −1: −a_ᵀz ≥ b
+    double b;
+  };
+  /// Re-solves the final active set exactly (see the .cpp).
+  void polish(double bscale);
+  std::vector<Row> rows_;
+  Eigen::MatrixXd Hs_, K_;
+  Eigen::VectorXd gs_;
+  Eigen::LLT<Eigen::MatrixXd> llt_, h_llt_;
+  Eigen::VectorXd x_, s_, l_, rd_, rp_, rc_, dx_, ds_, dl_, rhs_, gx_;
+  int iterations_ = 0;
+};
+
 }  // namespace spacearm

@@ -22,6 +22,9 @@ struct ControlInput {
   double control_period = 0.05;
   /// The whole reference, for controllers that sample it on their own grid (NMPC).
   const Reference* reference = nullptr;
+  /// The actuation delay [s]: this call's torque acts from t + delay; until then the
+  /// earlier ones do (zero before the first).
+  double delay = 0;
 };
 
 /// Solver outcome as a value (never a print).

@@ -8,6 +8,7 @@
 #include <spacearm/ocp.hpp>
 #include <spacearm/scenario.hpp>
 
+#include <deque>
 #include <memory>
 
 namespace spacearm {
@@ -69,6 +70,9 @@ class NmpcController : public Controller {
   void takeMomenta(const State& measured, double t);
   OcpIterate initialGuess(const VectorXd& x0, const std::vector<VectorXd>& u_ref);
   void warmGuess(double t, const VectorXd& x0, const OcpProblem& p, OcpIterate& guess);
+  /// The state at t + delay: the model from the measured state, driven by the torques sent
+  /// earlier that act over [t, t + delay).
+  State predictAcrossDelay(const State& measured, double t, double delay);
   SystemParams sys_;
   ControllerSpec spec_;
   bool feedforward_;
@@ -88,6 +92,10 @@ class NmpcController : public Controller {
   // The momenta the reduced prediction holds, from the last finite measurement.
   Vector2d com_ = Vector2d::Zero(), com_velocity_ = Vector2d::Zero();
   double angular_momentum_ = 0, momenta_time_ = 0;
+  // The torques sent and when, as long as they can still act within a delay.
+  std::deque<std::pair<double, VectorXd>> sent_;
+  struct DelayPredictor;
+  std::unique_ptr<DelayPredictor> delay_predictor_;
 };
 
 }  // namespace spacearm

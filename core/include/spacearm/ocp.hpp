@@ -54,8 +54,15 @@ struct OcpProblem {
   VectorXd u_prev;              ///< nu, the torque applied before
   VectorXd u_min, u_max;        ///< nu
 
+  /// Bounds on the torque steps, |u_k − u_{k−1}| ≤ du_max (nu; empty: none), and on the
+  /// first one, |u_0 − u_prev| ≤ du_max_first (a rate limit times the control period).
+  VectorXd du_max, du_max_first;
+
   /// The weight on u_k − u_{k−1}.
   const VectorXd& incrementWeight(int k) const { return k == 0 && wdu_first.size() > 0 ? wdu_first : wdu; }
+  bool hasIncrementBounds() const { return du_max.size() > 0; }
+  /// The bound on u_k − u_{k−1} (with increment bounds).
+  const VectorXd& incrementBound(int k) const { return k == 0 && du_max_first.size() > 0 ? du_max_first : du_max; }
 };
 
 /// A primal-dual point of the OCP.

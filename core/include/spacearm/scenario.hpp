@@ -95,6 +95,9 @@ struct NmpcSolverSpec {
   std::string hessian = "gauss_newton";  ///< gauss_newton | exact
   int substeps = 1;
   double tolerance = 1e-8;
+  /// Plan from the state predicted at t + delay (the model driven by the torques already
+  /// sent), not from the measured one, when simulation.delay is not zero.
+  bool delay_compensation = true;
 };
 
 struct MsacGains {
@@ -116,6 +119,9 @@ struct ControllerSpec {
   double horizon = 1.0;
   int intervals = 20;
   NmpcWeights weights;
+  /// A hard bound on every joint torque's rate [N·m/s] (0: none), as an actuator's slew
+  /// limit: the applied torque moves at most this much per second.
+  double torque_rate_limit = 0.0;
   NmpcSolverSpec solver;
   // msac
   std::string jacobian = "dynamic_inverse";  ///< geometric_transpose | geometric_inverse | dynamic_transpose | dynamic_inverse
