@@ -8,6 +8,7 @@ packages=(
   libgtest-dev libbenchmark-dev nlohmann-json3-dev
   xvfb xauth imagemagick poppler-utils
   clang libfuzzer-14-dev
+  slurm-wlm munge
 )
 missing=()
 for p in "${packages[@]}"; do

@@ -33,3 +33,13 @@ if(NOT SPACEARM_BUILD_FUZZ)
     COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/embed_package.sh ${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR}
             ${CMAKE_CURRENT_BINARY_DIR}/embed_package)
 endif()
+
+# A study on a one-node Slurm cluster started by the test (needs root for slurmd; skipped
+# otherwise). Not in the sanitizer build: it runs the CLI's studies, tested there already.
+if(NOT SPACEARM_BUILD_FUZZ AND TARGET spacearm-cli)
+  add_test(NAME SlurmStudy.ArrayOfShardsAndMergeEqualTheUnshardedStudy
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/slurm_study.sh ${PROJECT_SOURCE_DIR} $<TARGET_FILE:spacearm-cli>
+            ${CMAKE_CURRENT_BINARY_DIR}/slurm_study)
+  set_tests_properties(SlurmStudy.ArrayOfShardsAndMergeEqualTheUnshardedStudy PROPERTIES SKIP_RETURN_CODE 77
+                       TIMEOUT 600)
+endif()
