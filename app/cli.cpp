@@ -466,6 +466,38 @@ int cmdSweep(int argc, char** argv) {
 const std::vector<std::string> kMonteCarloSummary = {"rms_error_mm", "corner_rms_error_mm", "max_abs_u1_Nm",
                                                      "max_torque_rate"};
 
+/// What a Monte Carlo table drew, for its report: the runs per controller and the drawn
+/// key paths (the columns between "run" and "status").
+std::string monteCarloDescription(const std::string& csv, const std::vector<StudyGroup>& groups) {
+  std::string header = csv.substr(0, csv.find('\n'));
+  std::vector<std::string> keys;
+  std::stringstream ss(header);
+  bool drawn = false;
+  for (std::string c; std::getline(ss, c, ',');) {
+    if (c == "status") break;
+    if (drawn) keys.push_back(c);
+    drawn = drawn || c == "run";
+  }
+  size_t runs = 0;
+  for (const auto& g : groups) runs = std::max(runs, g.runs + g.failed);
+  std::string text = std::to_string(runs) + " runs per controller";
+  if (!keys.empty()) {
+    text += ", each with its own draw of ";
+    for (size_t i = 0; i < keys.size(); ++i) text += (i ? ", " : "") + keys[i];
+  }
+  return text + ".";
+}
+
+/// report.html and report.pdf of a Monte Carlo table, where the render library is built.
+void writeMonteCarloReport(const std::string& out, const std::string& name, const std::string& csv) {
+#ifdef SPACEARM_HAVE_RENDER
+  const std::vector<StudyGroup> groups = studyGroupsFromCsv(csv);
+  render::writeMonteCarloReport(out, name, monteCarloDescription(csv, groups), groups);
+#else
+  (void)out, (void)name, (void)csv;
+#endif
+}
+
 int cmdMonteCarlo(int argc, char** argv) {
   const Args a = Args::parse(argc, argv, {"out", "set", "runs", "seed", "jobs", "controllers", "shard"}, {});
   const Shard shard = shardOption(a);
@@ -523,8 +555,11 @@ int cmdMonteCarlo(int argc, char** argv) {
   std::vector<std::string> keys{"run"};
   keys.insert(keys.end(), draws.front().keys.begin(), draws.front().keys.end());
   fs::create_directories(out);
-  writeFileAtomic((fs::path(out) / "montecarlo.csv").string(), metricsTableCsv(rows, keys, values));
+  const std::string csv = metricsTableCsv(rows, keys, values);
+  writeFileAtomic((fs::path(out) / "montecarlo.csv").string(), csv);
   writeFileAtomic((fs::path(out) / "montecarlo.json").string(), metricsPercentilesJson(rows));
+  writeFileAtomic((fs::path(out) / "scenario.json").string(), scenarioToJson(nominal));
+  writeMonteCarloReport(out, nominal.name, csv);
   const std::string md = metricsPercentilesMarkdown(rows, kMonteCarloSummary);
   writeFileAtomic((fs::path(out) / "montecarlo.md").string(), md);
   std::cout << md << "\n"
@@ -583,6 +618,16 @@ int cmdMerge(int argc, char** argv) {
     const StudySummary s = summariseStudyCsv(csv, kMonteCarloSummary);
     writeFileAtomic((fs::path(out) / "montecarlo.json").string(), s.json);
     writeFileAtomic((fs::path(out) / "montecarlo.md").string(), s.markdown);
+    // The nominal scenario of the first shard names the study.
+    std::string name = fs::path(out).filename().string();
+    const fs::path nominal = fs::path(a.positional[0]) / "scenario.json";
+    if (fs::exists(nominal)) {
+      std::ifstream f(nominal, std::ios::binary);
+      const std::string text((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+      name = parseScenario(text).name;
+      writeFileAtomic((fs::path(out) / "scenario.json").string(), text);
+    }
+    writeMonteCarloReport(out, name, csv);
     std::cout << s.markdown << "\n";
   }
   std::cout << owner.size() << (sweep ? " points" : " runs") << " from " << a.positional.size() << " folders in " << out

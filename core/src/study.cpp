@@ -303,23 +303,23 @@ MonteCarloDraw monteCarloDraw(const Scenario& s, unsigned seed, int run) {
 
 namespace {
 
-/// A label's completed runs: columns[c][k] is column c of run k.
-struct Labelled {
-  std::string label;
-  std::vector<std::vector<double>> columns;
-  size_t runs = 0;
-};
-
-std::vector<Labelled> labelled(const std::vector<StudyRow>& rows, const std::vector<Column>& cols) {
-  std::vector<Labelled> out;
+std::vector<StudyGroup> labelled(const std::vector<StudyRow>& rows, const std::vector<Column>& cols) {
+  std::vector<StudyGroup> out;
   for (const auto& r : rows) {
-    auto it = std::find_if(out.begin(), out.end(), [&](const Labelled& l) { return l.label == r.label; });
+    auto it = std::find_if(out.begin(), out.end(), [&](const StudyGroup& l) { return l.label == r.label; });
     if (it == out.end()) {
-      out.push_back({r.label, std::vector<std::vector<double>>(cols.size()), 0});
+      StudyGroup g;
+      g.label = r.label;
+      for (const auto& c : cols) g.names.push_back(c.header_csv);
+      g.values.resize(cols.size());
+      out.push_back(std::move(g));
       it = out.end() - 1;
     }
-    if (!(r.status.empty() || r.status == "ok")) continue;
-    for (size_t c = 0; c < cols.size(); ++c) it->columns[c].push_back(cols[c].number(r.metrics));
+    if (!(r.status.empty() || r.status == "ok")) {
+      ++it->failed;
+      continue;
+    }
+    for (size_t c = 0; c < cols.size(); ++c) it->values[c].push_back(cols[c].number(r.metrics));
     ++it->runs;
   }
   return out;
@@ -334,12 +334,12 @@ Spread spread(std::vector<double> v) {
   return {percentile(v, 0.05), percentile(v, 0.5), percentile(v, 0.95), *std::max_element(v.begin(), v.end())};
 }
 
-std::string percentilesJson(const std::vector<std::string>& headers, const std::vector<Labelled>& groups) {
+std::string percentilesJson(const std::vector<std::string>& headers, const std::vector<StudyGroup>& groups) {
   json out = json::object();
-  for (const Labelled& g : groups) {
+  for (const StudyGroup& g : groups) {
     json metrics = json::object();
     for (size_t c = 0; c < headers.size(); ++c) {
-      const Spread s = spread(g.columns[c]);
+      const Spread s = spread(g.values[c]);
       metrics[headers[c]] = {{"p5", s.p5}, {"p50", s.p50}, {"p95", s.p95}, {"max", s.max}};
     }
     out[g.label] = {{"runs", g.runs}, {"metrics", metrics}};
@@ -347,7 +347,7 @@ std::string percentilesJson(const std::vector<std::string>& headers, const std::
   return out.dump(2) + "\n";
 }
 
-std::string percentilesMarkdown(const std::vector<std::string>& headers, const std::vector<Labelled>& groups,
+std::string percentilesMarkdown(const std::vector<std::string>& headers, const std::vector<StudyGroup>& groups,
                                 const std::vector<std::string>& metrics) {
   std::ostringstream os;
   os << "| controller | runs |";
@@ -355,12 +355,12 @@ std::string percentilesMarkdown(const std::vector<std::string>& headers, const s
   os << "\n|---|---:|";
   for (size_t i = 0; i < metrics.size(); ++i) os << "---:|---:|---:|";
   os << "\n";
-  for (const Labelled& g : groups) {
+  for (const StudyGroup& g : groups) {
     os << "| " << g.label << " | " << g.runs << " |";
     for (const auto& m : metrics)
       for (size_t c = 0; c < headers.size(); ++c)
         if (headers[c] == m) {
-          const Spread s = spread(g.columns[c]);
+          const Spread s = spread(g.values[c]);
           os << " " << fmt(s.p50) << " | " << fmt(s.p95) << " | " << fmt(s.max) << " |";
         }
     os << "\n";
@@ -407,7 +407,15 @@ std::string metricsPercentilesMarkdown(const std::vector<StudyRow>& rows, const 
   return percentilesMarkdown(headersOf(cols), labelled(rows, cols), metrics);
 }
 
-StudySummary summariseStudyCsv(const std::string& csv, const std::vector<std::string>& metrics) {
+std::vector<StudyGroup> studyGroups(const std::vector<StudyRow>& rows) { return labelled(rows, columns(jointsOf(rows))); }
+
+const std::vector<double>* StudyGroup::metric(const std::string& name) const {
+  for (size_t c = 0; c < names.size(); ++c)
+    if (names[c] == name) return &values[c];
+  return nullptr;
+}
+
+std::vector<StudyGroup> studyGroupsFromCsv(const std::string& csv) {
   std::istringstream in(csv);
   std::string line;
   if (!std::getline(in, line)) throw InputError("the study table is empty");
@@ -417,23 +425,32 @@ StudySummary summariseStudyCsv(const std::string& csv, const std::vector<std::st
   if (status == header.end() || first_metric == header.end())
     throw InputError("the study table has no status or rms_error_mm column");
   const size_t status_at = status - header.begin(), metrics_at = first_metric - header.begin();
-  const std::vector<std::string> headers(first_metric, header.end());
-  std::vector<Labelled> groups;
+  const std::vector<std::string> names(first_metric, header.end());
+  std::vector<StudyGroup> groups;
   while (std::getline(in, line)) {
     if (line.empty()) continue;
     const auto cells = csvCells(line);
     if (cells.size() != header.size()) throw InputError("a row of the study table has " + std::to_string(cells.size()) +
                                                         " cells, the header " + std::to_string(header.size()));
-    auto it = std::find_if(groups.begin(), groups.end(), [&](const Labelled& g) { return g.label == cells[0]; });
+    auto it = std::find_if(groups.begin(), groups.end(), [&](const StudyGroup& g) { return g.label == cells[0]; });
     if (it == groups.end()) {
-      groups.push_back({cells[0], std::vector<std::vector<double>>(headers.size()), 0});
+      groups.push_back({cells[0], names, std::vector<std::vector<double>>(names.size()), 0, 0});
       it = groups.end() - 1;
     }
-    if (cells[status_at] != "ok") continue;
-    for (size_t c = 0; c < headers.size(); ++c) it->columns[c].push_back(std::strtod(cells[metrics_at + c].c_str(), nullptr));
+    if (cells[status_at] != "ok") {
+      ++it->failed;
+      continue;
+    }
+    for (size_t c = 0; c < names.size(); ++c) it->values[c].push_back(std::strtod(cells[metrics_at + c].c_str(), nullptr));
     ++it->runs;
   }
-  return {percentilesJson(headers, groups), percentilesMarkdown(headers, groups, metrics)};
+  return groups;
+}
+
+StudySummary summariseStudyCsv(const std::string& csv, const std::vector<std::string>& metrics) {
+  const std::vector<StudyGroup> groups = studyGroupsFromCsv(csv);
+  const std::vector<std::string> names = groups.empty() ? std::vector<std::string>{} : groups.front().names;
+  return {percentilesJson(names, groups), percentilesMarkdown(names, groups, metrics)};
 }
 
 }  // namespace spacearm

@@ -517,6 +517,15 @@ TEST(Cli, ShardsOfASweepAndOfAMonteCarloStudyMergeIntoTheWholeStudy) {
         entry["metrics"].erase(timing);
   EXPECT_EQ(a, b);
   EXPECT_EQ(a["nmpc"]["runs"].get<int>(), 7);
+#ifdef SPACEARM_HAVE_RENDER
+  // Both the study and the merged one have a report naming the nominal scenario.
+  for (const fs::path& d : {mc_whole, mc_merged}) {
+    const std::string html = slurp(d / "report.html");
+    EXPECT_NE(html.find("Monte Carlo study \xE2\x80\x94 paper_square_montecarlo"), std::string::npos) << d;
+    EXPECT_NE(html.find("7 runs per controller"), std::string::npos) << d;
+    EXPECT_TRUE(fs::exists(d / "report.pdf")) << d;
+  }
+#endif
 }
 
 TEST(Cli, BadShardsAreRefusedByName) {

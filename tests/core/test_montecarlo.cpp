@@ -141,3 +141,37 @@ TEST(MonteCarlo, TheUncertaintySectionIsWrittenAndReadBack) {
   EXPECT_EQ(r.uncertainty.runs, s.uncertainty.runs);
   for (int run = 0; run < 5; ++run) EXPECT_EQ(monteCarloDraw(r, 2, run).values, monteCarloDraw(s, 2, run).values);
 }
+
+TEST(MonteCarlo, StudyGroupsFromTheTableEqualThoseFromTheRows) {
+  // Rows of two labels, one run not completed: the table holds every metric exactly
+  // (17 digits), so the groups read back are the rows' to the last bit.
+  std::vector<StudyRow> rows(5);
+  for (int i = 0; i < 5; ++i) {
+    StudyRow& r = rows[i];
+    r.label = i % 2 ? "msac:dynamic_inverse" : "nmpc";
+    r.status = i == 3 ? "failed" : "ok";
+    r.reason = i == 3 ? "non-finite state, \"q\"" : "";
+    r.metrics.rms_error_m = 1e-4 * (1 + i) / 3.0;
+    r.metrics.max_error_m = 1e-3 / (7.0 + i);
+    r.metrics.max_abs_torque_Nm = Eigen::Vector2d(1.0 / 3 + i, 2.0 / 7);
+    r.metrics.max_torque_rate = 100.0 / (1 + i);
+  }
+  const std::vector<StudyGroup> direct = studyGroups(rows);
+  const std::vector<StudyGroup> read = studyGroupsFromCsv(metricsTableCsv(rows, {"run"}, {{"0"}, {"0"}, {"1"}, {"1"}, {"2"}}));
+  ASSERT_EQ(direct.size(), 2u);
+  ASSERT_EQ(read.size(), 2u);
+  for (size_t g = 0; g < 2; ++g) {
+    EXPECT_EQ(read[g].label, direct[g].label);
+    EXPECT_EQ(read[g].runs, direct[g].runs);
+    EXPECT_EQ(read[g].failed, direct[g].failed);
+    EXPECT_EQ(read[g].names, direct[g].names);
+    EXPECT_EQ(read[g].values, direct[g].values);
+  }
+  EXPECT_EQ(direct[0].runs, 3u);
+  EXPECT_EQ(direct[1].runs, 1u);
+  EXPECT_EQ(direct[1].failed, 1u);
+  ASSERT_NE(direct[0].metric("rms_error_mm"), nullptr);
+  EXPECT_DOUBLE_EQ((*direct[0].metric("rms_error_mm"))[1], 1e-1 * 3 / 3.0);
+  EXPECT_EQ(direct[0].metric("no_such_metric"), nullptr);
+  EXPECT_THROW(studyGroupsFromCsv("controller,run\nnmpc,0\n"), InputError);
+}

@@ -335,3 +335,39 @@ TEST(Report, ListsTheControllersDeclaredSettingsAndSpellsOutGreekInThePdf) {
   EXPECT_NE(text.find("sigma-modification"), std::string::npos);
   EXPECT_EQ(text.find("?_pP"), std::string::npos);
 }
+
+// ---------------------------------------------------------------------------------------
+// The Monte Carlo study's report.
+
+TEST(MonteCarloReport, PercentilesHistogramsAndCdfsOfEachController) {
+  StudyGroup a, b;
+  a.label = "nmpc";
+  b.label = "msac:dynamic_inverse";
+  for (StudyGroup* g : {&a, &b}) g->names = {"rms_error_mm", "corner_rms_error_mm", "max_abs_u1_Nm", "max_abs_u2_Nm", "max_torque_rate"};
+  a.values = {{0.1, 0.2, 0.3, 0.4}, {0.2, 0.2, 0.2, 0.2}, {1, 5, 2, 2}, {3, 1, 4, 2}, {10, 20, 30, 40}};
+  b.values = {{1, 2, 3, 4}, {1, 1, 1, 1}, {20, 21, 22, 24}, {1, 1, 1, 1}, {1e4, 1e4, 1e4, 1e4}};
+  a.runs = b.runs = 4;
+  b.failed = 1;
+  const fs::path dir = freshDir("report_montecarlo");
+  const ReportFiles files = writeMonteCarloReport(dir.string(), "square", "4 runs per controller.", {a, b});
+  EXPECT_EQ(files.pdf_pages, 1);
+  const std::string html = slurp(dir / "report.html");
+  // p50 / p95 / max, interpolated: rms of a {0.1 … 0.4}: 0.25, 0.385, 0.4; of b: 2.5, 3.85, 4;
+  // the peak torque is the larger joint's per run, a: {3, 5, 4, 2}: 3.5, 4.85, 5.
+  EXPECT_NE(html.find("0.250 / 0.385 / 0.400"), std::string::npos);
+  EXPECT_NE(html.find("2.50 / 3.85 / 4.00"), std::string::npos);
+  EXPECT_NE(html.find("3.50 / 4.85 / 5.00"), std::string::npos);
+  EXPECT_NE(html.find("21.5 / 23.7 / 24.0"), std::string::npos);  // b: {20, 21, 22, 24}
+  size_t cdfs = 0;
+  for (size_t at = html.find("Cumulative distribution"); at != std::string::npos; at = html.find("Cumulative distribution", at + 1))
+    ++cdfs;
+  EXPECT_EQ(cdfs, 2u);  // rms error and peak torque
+  EXPECT_NE(html.find("msac:dynamic_inverse"), std::string::npos);
+  int entries = 0;
+  for (const auto& e : fs::directory_iterator(dir)) {
+    (void)e;
+    ++entries;
+  }
+  EXPECT_EQ(entries, 2);
+  EXPECT_THROW(writeMonteCarloReport(dir.string(), "square", "", {}), InputError);
+}

@@ -59,6 +59,23 @@ struct MonteCarloDraw {
 /// uncertain key that is not a number of the scenario, or a relative spread of a zero.
 MonteCarloDraw monteCarloDraw(const Scenario& s, unsigned seed, int run);
 
+/// A label's runs in a study: how many completed and how many did not (invalid or failed),
+/// and every metric of the completed ones by its CSV column name, values[c][k] being metric
+/// c of completed run k.
+struct StudyGroup {
+  std::string label;
+  std::vector<std::string> names;
+  std::vector<std::vector<double>> values;
+  size_t runs = 0, failed = 0;
+  /// The values of the metric `name`, or null if the table has no such column.
+  const std::vector<double>* metric(const std::string& name) const;
+};
+/// The groups of a study's rows, in the order their labels first appear.
+std::vector<StudyGroup> studyGroups(const std::vector<StudyRow>& rows);
+/// The same from a table metricsTableCsv wrote (with status columns); throws InputError if
+/// it is not one.
+std::vector<StudyGroup> studyGroupsFromCsv(const std::string& csv);
+
 /// p5, p50, p95 and max of every metric of the table, per label, as JSON text.
 std::string metricsPercentilesJson(const std::vector<StudyRow>& rows);
 /// The same for the named metrics (CSV column names, e.g. "rms_error_mm"), as Markdown.

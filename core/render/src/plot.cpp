@@ -86,13 +86,15 @@ void drawPlot(Canvas& c, const PlotSpec& spec, double x, double y, double w, dou
 
   // Data ranges.
   double x0 = std::numeric_limits<double>::infinity(), x1 = -x0, y0 = x0, y1 = -x0;
-  auto fy = [&](double v) { return spec.log_y ? (v > 0 ? std::log10(v) : std::numeric_limits<double>::quiet_NaN()) : v; };
+  auto logOf = [](double v) { return v > 0 ? std::log10(v) : std::numeric_limits<double>::quiet_NaN(); };
+  auto fy = [&](double v) { return spec.log_y ? logOf(v) : v; };
+  auto fx = [&](double v) { return spec.log_x ? logOf(v) : v; };
   for (const auto& s : spec.series)
     for (std::size_t i = 0; i < std::min(s.x.size(), s.y.size()); ++i) {
-      const double vy = fy(s.y[i]);
-      if (!std::isfinite(s.x[i]) || !std::isfinite(vy)) continue;
-      x0 = std::min(x0, s.x[i]);
-      x1 = std::max(x1, s.x[i]);
+      const double vx = fx(s.x[i]), vy = fy(s.y[i]);
+      if (!std::isfinite(vx) || !std::isfinite(vy)) continue;
+      x0 = std::min(x0, vx);
+      x1 = std::max(x1, vx);
       y0 = std::min(y0, vy);
       y1 = std::max(y1, vy);
     }
@@ -102,8 +104,12 @@ void drawPlot(Canvas& c, const PlotSpec& spec, double x, double y, double w, dou
   }
   if (!(x1 >= x0)) x0 = 0, x1 = 1;
   if (!(y1 >= y0)) y0 = 0, y1 = 1;
-  if (spec.xrange) x0 = spec.xrange->first, x1 = spec.xrange->second;
+  if (spec.xrange) x0 = fx(spec.xrange->first), x1 = fx(spec.xrange->second);
   if (x1 - x0 < 1e-12) x0 -= 0.5, x1 += 0.5;
+  if (spec.log_x && !spec.xrange) {
+    x0 = std::floor(x0 - 1e-9), x1 = std::ceil(x1 + 1e-9);
+    if (x1 - x0 < 1) x1 = x0 + 1;
+  }
   if (y1 - y0 < 1e-12) {
     const double d = spec.log_y ? 0.5 : std::max(1e-3, 0.1 * std::abs(y0));
     y0 -= d, y1 += d;
@@ -125,19 +131,31 @@ void drawPlot(Canvas& c, const PlotSpec& spec, double x, double y, double w, dou
     x0 = cx - 0.5 * u * pw, x1 = cx + 0.5 * u * pw;
     y0 = cy - 0.5 * u * ph, y1 = cy + 0.5 * u * ph;
   }
-  auto X = [&](double v) { return left + (v - x0) / (x1 - x0) * pw; };
+  auto X = [&](double v) { return left + (fx(v) - x0) / (x1 - x0) * pw; };
+  auto Xl = [&](double lv) { return left + (lv - x0) / (x1 - x0) * pw; };
   auto Y = [&](double v) { return bottom - (fy(v) - y0) / (y1 - y0) * ph; };
   auto Yl = [&](double lv) { return bottom - (lv - y0) / (y1 - y0) * ph; };
 
   c.rect(left, top, pw, ph, 0xFFFFFFFF);
   // Grid and ticks.
   const Stroke grid{kGrid, 0.5, {}};
-  const auto xt = niceTicks(x0, x1, std::max(3, static_cast<int>(pw / 70)));
-  const double xstep = xt.size() > 1 ? xt[1] - xt[0] : 1;
-  for (double v : xt) {
-    if (v < x0 - 1e-12 || v > x1 + 1e-12) continue;
-    c.line({X(v), top}, {X(v), bottom}, grid);
-    c.text({X(v), bottom + 10}, tickLabel(v, xstep), 7.5, kMuted, Align::Centre);
+  if (spec.log_x) {
+    for (int e = static_cast<int>(std::floor(x0)); e <= static_cast<int>(std::ceil(x1)); ++e) {
+      for (int m = 1; m <= 9; ++m) {
+        const double lv = e + std::log10(m);
+        if (lv < x0 - 1e-9 || lv > x1 + 1e-9) continue;
+        c.line({Xl(lv), top}, {Xl(lv), bottom}, m == 1 ? grid : Stroke{0xF1F2F4FF, 0.4, {}});
+        if (m == 1) c.text({Xl(lv), bottom + 10}, logLabel(std::pow(10.0, e)), 7.5, kMuted, Align::Centre);
+      }
+    }
+  } else {
+    const auto xt = niceTicks(x0, x1, std::max(3, static_cast<int>(pw / 70)));
+    const double xstep = xt.size() > 1 ? xt[1] - xt[0] : 1;
+    for (double v : xt) {
+      if (v < x0 - 1e-12 || v > x1 + 1e-12) continue;
+      c.line({X(v), top}, {X(v), bottom}, grid);
+      c.text({X(v), bottom + 10}, tickLabel(v, xstep), 7.5, kMuted, Align::Centre);
+    }
   }
   if (spec.log_y) {
     for (int e = static_cast<int>(std::floor(y0)); e <= static_cast<int>(std::ceil(y1)); ++e) {
@@ -162,7 +180,7 @@ void drawPlot(Canvas& c, const PlotSpec& spec, double x, double y, double w, dou
   // Data, clipped to the plot area.
   c.pushClip(left, top, pw, ph);
   for (double v : spec.vlines)
-    if (v >= x0 && v <= x1) c.line({X(v), top}, {X(v), bottom}, Stroke{0xB8BCC4FF, 0.6, {2, 2}});
+    if (fx(v) >= x0 && fx(v) <= x1) c.line({X(v), top}, {X(v), bottom}, Stroke{0xB8BCC4FF, 0.6, {2, 2}});
   for (const auto& l : spec.hlines) {
     const double yy = Y(l.y);
     if (std::isfinite(yy)) c.line({left, yy}, {right, yy}, l.stroke);

@@ -30,6 +30,7 @@ struct PlotSpec {
   std::vector<double> vlines;  ///< light dashed markers, e.g. the reference's corners
   bool equal_aspect = false;
   bool log_y = false;
+  bool log_x = false;
   std::optional<std::pair<double, double>> xrange, yrange;
   double y_padding = 0.05;  ///< fraction of the span added above and below
 };

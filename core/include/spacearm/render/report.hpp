@@ -3,6 +3,7 @@
 /// `spacearm-cli report` call these; the GUI's Export does too. No Qt.
 #include <spacearm/render/scene.hpp>
 #include <spacearm/simulation.hpp>
+#include <spacearm/study.hpp>
 
 #include <string>
 #include <utility>
@@ -53,5 +54,13 @@ void checkReportDir(const std::string& dir);
 /// complete. Throws InputError if `dir` cannot be created or written, or `runs` is empty or
 /// holds a null simulation.
 ReportFiles writeReport(const std::string& dir, const Scenario& scenario, const std::vector<ReportRun>& runs);
+
+/// Writes report.html and report.pdf of a Monte Carlo study (`name`, a sentence saying what
+/// was drawn) into `dir`, as writeReport does: per controller the runs completed and not,
+/// the p50 / p95 / max of the rms and corner errors, the peak torque and the torque rate,
+/// and histograms and CDFs of the rms error and the peak torque. Throws InputError if `dir`
+/// cannot be written or there are no groups.
+ReportFiles writeMonteCarloReport(const std::string& dir, const std::string& name, const std::string& description,
+                                  const std::vector<StudyGroup>& groups);
 
 }  // namespace spacearm::render
