@@ -296,11 +296,6 @@ int jobsOption(const Args& a) {
   return jobs;
 }
 
-/// Makes, runs and hands to `done` (on the worker's thread) the simulation of every point,
-/// on `jobs` threads, one point at a time per thread so that only `jobs` are alive at once.
-/// A point whose scenario is refused is marked invalid, a run that throws failed, each with
-/// the reason (the scenario file's name left out). Threads share the process: Ipopt's
-/// solves take turns (MUMPS is not thread-safe).
 /// The progress of a study on a terminal: done/total, failures and the time left, from
 /// the mean time per point so far (quiet when stderr is not a terminal).
 class StudyProgress {
@@ -327,50 +322,16 @@ class StudyProgress {
   std::mutex mutex_;
 };
 
-/// `skip` may take a point's results from an earlier study (then it is not run).
+/// The study's points on `jobs` threads (see runStudy), with a progress line on a terminal.
 void runAll(const std::vector<std::function<Scenario()>>& points, std::vector<StudyRow>& rows, int jobs,
             const char* what, const std::string& path, const std::function<void(size_t, const Simulation&)>& done,
             const std::function<bool(size_t, const Simulation&)>& skip = {}) {
-  const std::string prefix = path + ": ";
-  auto reason = [&](const std::exception& e) {
-    std::string r = e.what();
-    if (r.rfind(prefix, 0) == 0) r.erase(0, prefix.size());
-    return r;
-  };
-  std::atomic<size_t> next{0};
   StudyProgress progress(what, static_cast<int>(points.size()));
-  auto worker = [&] {
-    for (size_t i = next++; i < points.size(); i = next++) {
-      StudyRow& row = rows[i];
-      row.status = "ok";
-      try {
-        Simulation sim(points[i]());
-        if (skip && skip(i, sim)) {
-          progress.point(false);
-          continue;
-        }
-        try {
-          sim.run();
-          row.metrics = sim.metrics();
-          if (!sim.fault().empty()) {
-            row.status = "failed";
-            row.reason = sim.fault();
-          }
-          done(i, sim);
-        } catch (const std::exception& e) {
-          row.status = "failed";
-          row.reason = reason(e);
-        }
-      } catch (const InputError& e) {
-        row.status = "invalid";
-        row.reason = reason(e);
-      }
-      progress.point(row.status != "ok");
-    }
-  };
-  std::vector<std::thread> pool;
-  for (int j = 0; j < std::min<int>(jobs, static_cast<int>(points.size())); ++j) pool.emplace_back(worker);
-  for (auto& t : pool) t.join();
+  StudyCallbacks cb;
+  cb.done = done;
+  cb.skip = skip;
+  cb.progress = [&progress](bool failed) { progress.point(failed); };
+  runStudy(points, rows, jobs, path, cb);
 }
 
 /// --shard K/N: this process runs the points i with i mod N = K − 1 (all of them without

@@ -9,6 +9,7 @@
 #include <functional>
 #include <iomanip>
 #include <sstream>
+#include <thread>
 
 namespace spacearm {
 
@@ -451,6 +452,59 @@ StudySummary summariseStudyCsv(const std::string& csv, const std::vector<std::st
   const std::vector<StudyGroup> groups = studyGroupsFromCsv(csv);
   const std::vector<std::string> names = groups.empty() ? std::vector<std::string>{} : groups.front().names;
   return {percentilesJson(names, groups), percentilesMarkdown(names, groups, metrics)};
+}
+
+void runStudy(const std::vector<std::function<Scenario()>>& points, std::vector<StudyRow>& rows, int jobs,
+              const std::string& scenario_path, const StudyCallbacks& cb) {
+  rows.resize(points.size());
+  const std::string prefix = scenario_path + ": ";
+  auto reason = [&](const std::exception& e) {
+    std::string r = e.what();
+    if (!scenario_path.empty() && r.rfind(prefix, 0) == 0) r.erase(0, prefix.size());
+    return r;
+  };
+  auto over = [&](bool failed) {
+    if (cb.progress) cb.progress(failed);
+  };
+  std::atomic<size_t> next{0};
+  auto worker = [&] {
+    for (size_t i = next++; i < points.size(); i = next++) {
+      StudyRow& row = rows[i];
+      if (cb.cancel && cb.cancel->load()) {
+        row.status = "cancelled";
+        row.reason = "the study was stopped before this point ran";
+        over(true);
+        continue;
+      }
+      row.status = "ok";
+      try {
+        Simulation sim(points[i]());
+        if (cb.skip && cb.skip(i, sim)) {
+          over(false);
+          continue;
+        }
+        try {
+          sim.run();
+          row.metrics = sim.metrics();
+          if (!sim.fault().empty()) {
+            row.status = "failed";
+            row.reason = sim.fault();
+          }
+          if (cb.done) cb.done(i, sim);
+        } catch (const std::exception& e) {
+          row.status = "failed";
+          row.reason = reason(e);
+        }
+      } catch (const InputError& e) {
+        row.status = "invalid";
+        row.reason = reason(e);
+      }
+      over(row.status != "ok");
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int j = 0; j < std::min<int>(std::max(1, jobs), static_cast<int>(points.size())); ++j) pool.emplace_back(worker);
+  for (auto& t : pool) t.join();
 }
 
 }  // namespace spacearm

@@ -4,6 +4,8 @@
 #include <spacearm/scenario.hpp>
 #include <spacearm/simulation.hpp>
 
+#include <atomic>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -37,6 +39,25 @@ std::string metricsTableCsv(const std::vector<StudyRow>& rows, const std::vector
                             const std::vector<std::vector<std::string>>& key_values = {});
 std::string metricsTableMarkdown(const std::vector<StudyRow>& rows, const std::vector<std::string>& key_columns = {},
                                  const std::vector<std::vector<std::string>>& key_values = {});
+
+/// What runStudy tells about its points, each on the worker's thread that ran it.
+struct StudyCallbacks {
+  /// A point ran (ok or failed): its simulation, finished.
+  std::function<void(size_t, const Simulation&)> done;
+  /// May take a point's results from elsewhere before it runs (true: it is not run).
+  std::function<bool(size_t, const Simulation&)> skip;
+  /// A point is over (run, skipped, invalid, failed or cancelled); `failed` unless ok.
+  std::function<void(bool failed)> progress;
+  /// Once set, no further point starts; those not started are "cancelled".
+  const std::atomic<bool>* cancel = nullptr;
+};
+/// Makes and runs the simulation of every point into rows[i] (rows.size() == points.size()),
+/// on `jobs` threads, one point at a time per thread so that only `jobs` are alive at once.
+/// A point whose scenario is refused is marked "invalid", a run that throws or stops on a
+/// numerical fault "failed", each with the reason (`scenario_path` and ": " left out of it).
+/// Threads share the process: Ipopt's solves take turns (MUMPS is not thread-safe).
+void runStudy(const std::vector<std::function<Scenario()>>& points, std::vector<StudyRow>& rows, int jobs,
+              const std::string& scenario_path, const StudyCallbacks& callbacks = {});
 
 /// One axis of a sweep: "controller.horizon=0.5,1,2".
 struct SweepAxis {
