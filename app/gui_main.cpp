@@ -1,5 +1,6 @@
 // spacearm: the desktop studio. `spacearm [SCENARIO] [--run | --compare] [--designer]`
 #include <QApplication>
+#include <QDockWidget>
 #include <QCommandLineParser>
 #include <QFile>
 #include <QSettings>
@@ -11,6 +12,7 @@
 #include <spacearm/ui/parameter_editor.hpp>
 #include <spacearm/ui/run_slot.hpp>
 #include <spacearm/ui/scenario_document.hpp>
+#include <spacearm/ui/study_panel.hpp>
 #include <spacearm/ui/theme.hpp>
 #include <spacearm/ui/trajectory_designer.hpp>
 
@@ -70,13 +72,17 @@ int main(int argc, char** argv) {
   QCommandLineOption show_param_opt(QStringLiteral("show-parameter"),
                                     QStringLiteral("Scroll the parameter editor to this key path."),
                                     QStringLiteral("KEY"));
+  QCommandLineOption study_opt(QStringLiteral("study-grid"),
+                               QStringLiteral("Run a study over two keys at once: KEY=V1,V2,...;KEY=V1,V2,..."),
+                               QStringLiteral("GRID"));
+  study_opt.setFlags(QCommandLineOption::HiddenFromHelp);
   zoom_opt.setFlags(QCommandLineOption::HiddenFromHelp);
   show_param_opt.setFlags(QCommandLineOption::HiddenFromHelp);
   pause_at_opt.setFlags(QCommandLineOption::HiddenFromHelp);
   ready_opt.setFlags(QCommandLineOption::HiddenFromHelp);
   size_opt.setFlags(QCommandLineOption::HiddenFromHelp);
   cli.addOptions({run_opt, compare_opt, against_opt, set_opt, designer_opt, speed_opt, settings_opt, pause_at_opt,
-                  ready_opt, size_opt, zoom_opt, show_param_opt});
+                  ready_opt, size_opt, zoom_opt, show_param_opt, study_opt});
   cli.process(app);
 
   std::unique_ptr<QSettings> settings;
@@ -120,6 +126,20 @@ int main(int argc, char** argv) {
     const double t = cli.value(pause_at_opt).toDouble();
     for (int i = 0; i < 2; ++i) window.lane(i)->setPauseAt(t);
     QObject::connect(&window, &spacearm::ui::MainWindow::runPaused, &window, [ready] { signalReady(ready, 1200); });
+  }
+  if (cli.isSet(study_opt)) {
+    spacearm::ui::StudyPanel* panel = window.study();
+    const QStringList axes = cli.value(study_opt).split(QLatin1Char(';'));
+    for (int a = 0; a < 2 && a < axes.size(); ++a) {
+      const int eq = int(axes[a].indexOf(QLatin1Char('=')));
+      panel->setAxis(a, axes[a].left(eq), axes[a].mid(eq + 1));
+    }
+    if (auto* dock = window.findChild<QDockWidget*>(QStringLiteral("studyDock"))) dock->raise();
+    QObject::connect(panel, &spacearm::ui::StudyPanel::finished, &window, [ready] { signalReady(ready, 800); });
+    QTimer::singleShot(300, &window, [panel] {
+      QString error;
+      if (!panel->start(&error)) std::fprintf(stderr, "spacearm: --study-grid: %s\n", error.toLocal8Bit().constData());
+    });
   }
   if (cli.isSet(designer_opt)) {
     window.showDesigner();

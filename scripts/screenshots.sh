@@ -5,8 +5,8 @@
 #
 # BUILD_DIR holds a built app/spacearm (this script builds nothing); OUT_DIR defaults to
 # the repository's screenshots/. Writes main-window.png (the paper's square mid-run with
-# NMPC), compare.png (NMPC against MSAC, overlaid) and designer.png (the trajectory
-# designer with the planner's path around obstacles). Needs Xvfb and ImageMagick's `import`.
+# NMPC), compare.png (NMPC against MSAC, overlaid), study.png (a grid study's heat map) and
+# designer.png (the trajectory designer with the planner's path around obstacles). Needs Xvfb and ImageMagick's `import`.
 set -euo pipefail
 
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -74,6 +74,10 @@ shot main-window 300 "$paper" --run --speed 1 --pause-at 7.5
 # 2. NMPC against MSAC (inverse of the dynamic Jacobian), both runs to the end.
 shot compare 600 "$paper" --compare --against msac:dynamic_inverse
 
-# 3. The designer: the optimal planner's path around three keep-out zones (a solar panel
+# 3. A study in the studio: the tracking error over the NMPC's horizon and intervals.
+shot study 300 "$paper" --set simulation.control_period=0.01 \
+  --study-grid "controller.horizon=0.5,0.75,1,1.5,2;controller.intervals=10,20,30,40"
+
+# 4. The designer: the optimal planner's path around three keep-out zones (a solar panel
 #    of the target), over the reachable workspace, with its time law.
 shot designer 300 "$here/resources/scenarios/plan_around_panel.json" --designer --zoom-reference

@@ -98,6 +98,18 @@ std::vector<Column> columns(int joints) {
 }
 }  // namespace
 
+std::vector<MetricName> metricNames(int joints) {
+  std::vector<MetricName> out;
+  for (const auto& c : columns(joints)) out.push_back({c.header_csv, c.header_md});
+  return out;
+}
+
+double metricValue(const Metrics& m, const std::string& csv_name) {
+  for (const auto& c : columns(static_cast<int>(m.max_abs_torque_Nm.size())))
+    if (c.header_csv == csv_name) return c.number(m);
+  return std::nan("");
+}
+
 namespace {
 
 int jointsOf(const std::vector<StudyRow>& rows) {

@@ -9,6 +9,7 @@ set(SPACEARM_UI_TESTS
   tst_overlay_files
   tst_responsiveness
   tst_live_tuning
+  tst_study
 )
 foreach(name ${SPACEARM_UI_TESTS})
   add_executable(${name} ${name}.cpp ui_test_support.hpp)

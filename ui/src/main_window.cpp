@@ -30,6 +30,7 @@
 #include <spacearm/ui/designer_canvas.hpp>
 #include <spacearm/ui/main_window.hpp>
 #include <spacearm/ui/metrics_table.hpp>
+#include <spacearm/ui/study_panel.hpp>
 #include <spacearm/ui/parameter_editor.hpp>
 #include <spacearm/ui/plot_panel.hpp>
 #include <spacearm/ui/scenario_document.hpp>
@@ -187,6 +188,7 @@ MainWindow::MainWindow(QSettings* settings, QWidget* parent) : QMainWindow(paren
     updateTitle();
     updateStatus();  // the solver method and budget shown follow the edit
     if (!isRunning()) showSceneAtRest();
+    if (study_) study_->setScenario(doc_->scenario());
   });
   connect(doc_, &ScenarioDocument::modifiedChanged, this, [this] { updateTitle(); });
   // A planned reference, once the designer has it, is shown in the live view before the run.
@@ -350,6 +352,26 @@ void MainWindow::buildDocks() {
   logd->setWidget(log_);
   addDockWidget(Qt::BottomDockWidgetArea, logd);
   tabifyDockWidget(runs, logd);
+
+  study_ = new StudyPanel(this);
+  study_->setObjectName(QStringLiteral("studyPanel"));
+  study_->setScenario(doc_->scenario());
+  auto* studyd = new QDockWidget(tr("Study"), this);
+  studyd->setObjectName(QStringLiteral("studyDock"));
+  studyd->setWidget(study_);
+  addDockWidget(Qt::BottomDockWidgetArea, studyd);
+  tabifyDockWidget(logd, studyd);
+  connect(study_, &StudyPanel::openRequested, this, [this](const Scenario& s, const QString& what) {
+    // The chosen point becomes the scenario (an undoable edit) and runs in the live view.
+    QString error;
+    if (!doc_->apply(s, what, &error)) {
+      log(error, true);
+      return;
+    }
+    log(what);
+    run();
+  });
+  connect(study_, &StudyPanel::finished, this, [this] { log(tr("Study finished")); });
   runs->raise();
   resizeDocks({params}, {360}, Qt::Horizontal);
   resizeDocks({runs}, {150}, Qt::Vertical);

@@ -59,6 +59,14 @@ struct StudyCallbacks {
 void runStudy(const std::vector<std::function<Scenario()>>& points, std::vector<StudyRow>& rows, int jobs,
               const std::string& scenario_path, const StudyCallbacks& callbacks = {});
 
+/// A study table's metric columns for `joints` joints: CSV name and Markdown heading.
+struct MetricName {
+  std::string csv, heading;
+};
+std::vector<MetricName> metricNames(int joints);
+/// The metric of `m` by its CSV column name (as in metricsTableCsv); NaN for an unknown name.
+double metricValue(const Metrics& m, const std::string& csv_name);
+
 /// One axis of a sweep: "controller.horizon=0.5,1,2".
 struct SweepAxis {
   std::string key;

@@ -23,6 +23,7 @@ class QTabWidget;
 namespace spacearm::ui {
 
 class MetricsTable;
+class StudyPanel;
 class ParameterEditor;
 class PlotPanel;
 class ScenarioDocument;
@@ -65,6 +66,7 @@ class MainWindow : public QMainWindow {
   ParameterEditor* editor() const { return editor_; }
   TrajectoryDesigner* designer() const { return designer_; }
   MetricsTable* metrics() const { return metrics_; }
+  StudyPanel* study() const { return study_; }
   RunSlot* lane(int i) const { return lanes_[i]; }
   EventLoopProbe* probe() const { return probe_; }
 
@@ -154,6 +156,7 @@ class MainWindow : public QMainWindow {
   ParameterEditor* editor_ = nullptr;
   TrajectoryDesigner* designer_ = nullptr;
   MetricsTable* metrics_ = nullptr;
+  StudyPanel* study_ = nullptr;
   QPlainTextEdit* log_ = nullptr;
   QTabWidget* tabs_ = nullptr;
   QLabel* banner_ = nullptr;
