@@ -539,6 +539,25 @@ TEST(Cli, BadShardsAreRefusedByName) {
   }
 }
 
+TEST(Cli, ASweepPointThatFaultsIsMarkedFailedAndTheOthersRun) {
+  // The point whose last link has neither mass nor inertia stops at once (the plant's mass
+  // matrix is singular): marked failed with the reason; the study goes on and exits 0.
+  const fs::path out = freshDir("sweep_fault");
+  const Result r = cli("sweep " + source("resources/scenarios/paper_square_plant_30pc.json") + " --out " + out.string() +
+                       " --set simulation.duration=1 --jobs 2 --grid plant.links.1.mass=1.95,1e-300" +
+                       " --grid plant.links.1.inertia=0.0637,1e-300");
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("3 of 4 points ran"), std::string::npos) << r.output;
+  const auto table = untimedTable(slurp(out / "sweep.csv"));
+  ASSERT_EQ(table.size(), 5u);
+  const auto& header = table[0];
+  const size_t status = std::find(header.begin(), header.end(), "status") - header.begin();
+  ASSERT_LT(status, header.size());
+  for (size_t i = 1; i < table.size(); ++i) EXPECT_EQ(table[i][status], i == 4 ? "failed" : "ok") << i;
+  EXPECT_NE(table[4][status + 1].find("mass matrix is singular"), std::string::npos) << table[4][status + 1];
+  fs::remove_all(out);
+}
+
 TEST(Cli, ARunStoppedOnANumericalFaultExitsThreeAndWritesWhatItComputed) {
   const fs::path out = freshDir("fault");
   const Result r = cli("run " + source("resources/scenarios/paper_square_open_loop.json") + " --out " + out.string() +

@@ -92,7 +92,7 @@ StudyPanel::StudyPanel(QWidget* parent) : QWidget(parent) {
 
   plot_ = new QCustomPlot(this);
   plot_->setObjectName(QStringLiteral("studyPlot"));
-  plot_->setMinimumHeight(160);
+  plot_->setMinimumHeight(40);  // the dock shares the bottom area: keep the window small
   map_ = new QCPColorMap(plot_->xAxis, plot_->yAxis);
   scale_ = new QCPColorScale(plot_);
   plot_->plotLayout()->addElement(0, 1, scale_);
