@@ -7,6 +7,8 @@ option(SPACEARM_BUILD_BENCH "Build the Google Benchmark executable spacearm_benc
 # The libFuzzer targets of tests/fuzz, with everything built for fuzzing under
 # AddressSanitizer and UndefinedBehaviorSanitizer (clang only; scripts/fuzz.sh sets it up).
 option(SPACEARM_BUILD_FUZZ "Build the fuzz targets instead of the applications and tests" OFF)
+# ThreadSanitizer over everything built (scripts/tsan.sh sets it up; clang).
+option(SPACEARM_SANITIZE_THREAD "Build with ThreadSanitizer" OFF)
 include(CTest)  # BUILD_TESTING
 
 set(CMAKE_CXX_STANDARD 17)
@@ -23,6 +25,11 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(Threads REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
+
+if(SPACEARM_SANITIZE_THREAD)
+  add_compile_options(-fsanitize=thread -g -O1)
+  add_link_options(-fsanitize=thread)
+endif()
 
 if(SPACEARM_BUILD_FUZZ)
   if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")

@@ -2,6 +2,7 @@
 
 #include <spacearm/csv.hpp>
 #include <spacearm/dynamics.hpp>
+#include <spacearm/files.hpp>
 #include <spacearm/parameters.hpp>
 #include <spacearm/planner.hpp>
 #include <spacearm/scenario.hpp>

@@ -6,6 +6,7 @@ add_library(spacearm_core
   src/scenario.cpp
   src/parameters.cpp
   src/csv.cpp
+  src/files.cpp
   src/controller.cpp
   src/simulation.cpp
   src/builtin_controllers.cpp

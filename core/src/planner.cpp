@@ -1,6 +1,7 @@
 // The optimal trajectory planner: checks the request, builds the multiple-shooting
 // transcription and its starting point, solves it (planner_ipopt.cpp), and turns the
 // solution into a reference, margins and result files.
+#include <spacearm/files.hpp>
 #include <spacearm/planner.hpp>
 
 #include "planner_transcription.hpp"

@@ -1,4 +1,5 @@
 #include <spacearm/dynamics.hpp>
+#include <spacearm/files.hpp>
 #include <spacearm/parameters.hpp>
 #include <spacearm/planner.hpp>
 #include <spacearm/scenario.hpp>
@@ -669,28 +670,6 @@ std::string scenarioToJson(const Scenario& s) {
     j["uncertainty"] = {{"runs", U.runs}, {"seed", U.seed}, {"noise_seed", U.noise_seed}, {"parameters", params}};
   }
   return j.dump(2) + "\n";
-}
-
-void writeFileAtomic(const std::string& path, const std::string& contents) {
-  const fs::path target(path);
-  const fs::path tmp = target.parent_path() / ("." + target.filename().string() + ".tmp" + std::to_string(::getpid()));
-  {
-    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
-    if (!f) throw InputError(path + ": cannot write (is the folder writable?)");
-    f << contents;
-    f.flush();
-    if (!f) {
-      f.close();
-      std::remove(tmp.c_str());
-      throw InputError(path + ": write failed");
-    }
-  }
-  std::error_code ec;
-  fs::rename(tmp, target, ec);
-  if (ec) {
-    std::remove(tmp.c_str());
-    throw InputError(path + ": cannot rename into place: " + ec.message());
-  }
 }
 
 void saveScenario(const Scenario& s, const std::string& path) { writeFileAtomic(path, scenarioToJson(s)); }

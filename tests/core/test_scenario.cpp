@@ -1,14 +1,18 @@
 #include "test_support.hpp"
 
 #include <spacearm/dynamics.hpp>
+#include <spacearm/files.hpp>
 #include <spacearm/reach.hpp>
 #include <spacearm/scenario.hpp>
 #include <spacearm/simulation.hpp>
 
 #include <gtest/gtest.h>
 
+#include <csignal>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <sys/resource.h>
 
 using namespace spacearm;
 using namespace spacearm::test;
@@ -452,4 +456,43 @@ TEST(Scenario, TorqueRateLimitIsReadCheckedAndWritten) {
       EXPECT_NE(std::string(e.what()).find("disturbances.torque_rate_limit"), std::string::npos) << e.what();
     }
   }
+}
+
+TEST(Files, AFailedWriteKeepsThePreviousFileAndLeavesNoTemporary) {
+  // RLIMIT_FSIZE makes writes past 64 bytes fail (EFBIG), as a full disk would.
+  const std::filesystem::path dir = std::filesystem::temp_directory_path() / "spacearm_atomic_write";
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  const std::string path = (dir / "metrics.json").string();
+  writeFileAtomic(path, "previous");
+  auto* handler = std::signal(SIGXFSZ, SIG_IGN);
+  rlimit old{};
+  getrlimit(RLIMIT_FSIZE, &old);
+  rlimit small = old;
+  small.rlim_cur = 64;
+  setrlimit(RLIMIT_FSIZE, &small);
+  std::string message;
+  try {
+    writeFileAtomic(path, std::string(4096, 'x'));
+  } catch (const InputError& e) {
+    message = e.what();
+  }
+  setrlimit(RLIMIT_FSIZE, &old);
+  std::signal(SIGXFSZ, handler);
+  EXPECT_NE(message.find("metrics.json"), std::string::npos) << message;
+  EXPECT_NE(message.find("too large"), std::string::npos) << message;  // strerror(EFBIG)
+  std::ifstream in(path);
+  std::stringstream kept;
+  kept << in.rdbuf();
+  EXPECT_EQ(kept.str(), "previous");
+  int entries = 0;
+  for (const auto& e : std::filesystem::directory_iterator(dir)) {
+    (void)e;
+    ++entries;
+  }
+  EXPECT_EQ(entries, 1);
+  // A folder in the way, and a folder that does not exist: refused by name.
+  EXPECT_THROW(writeFileAtomic(dir.string(), "x"), InputError);
+  EXPECT_THROW(writeFileAtomic((dir / "missing" / "f.json").string(), "x"), InputError);
+  std::filesystem::remove_all(dir);
 }

@@ -5,6 +5,8 @@
 #include <qcustomplot.h>
 
 #include <QAction>
+#include <QDir>
+#include <QFile>
 #include <QFileInfo>
 #include <QImage>
 #include <QLineEdit>
@@ -196,6 +198,36 @@ class TestOverlayFiles : public QObject {
     QVERIFY(canvas->hasFocus());
     ctrl(Qt::Key_E);
     QCOMPARE(int(exported.count()), n + 1);
+  }
+
+  void aSaveThatFailsKeepsThePreviousFile() {
+    // A file-size limit makes the write fail past 512 bytes, as a full disk would (EFBIG):
+    // the saved file keeps its previous contents, no temporary is left, the edit stays
+    // unsaved and the error names the file.
+    test::Fixture f(true);
+    QVERIFY(f.w().openFile(test::paperPath()));
+    const QString path = f.dir.filePath(QStringLiteral("kept.json"));
+    QString error;
+    QVERIFY2(f.w().saveFile(path, &error), qPrintable(error));
+    QFile before(path);
+    QVERIFY(before.open(QIODevice::ReadOnly));
+    const QByteArray previous = before.readAll();
+    before.close();
+    QVERIFY(previous.size() > 512);
+    QVERIFY(f.w().editor()->commit(QStringLiteral("controller.horizon"), QStringLiteral("2")));
+    {
+      const test::FileSizeLimit limit(512);
+      QVERIFY(!f.w().saveFile(path, &error));
+    }
+    QVERIFY2(error.contains(QStringLiteral("kept.json")), qPrintable(error));
+    QVERIFY(f.doc().isModified());
+    QFile after(path);
+    QVERIFY(after.open(QIODevice::ReadOnly));
+    QCOMPARE(after.readAll(), previous);
+    QCOMPARE(QDir(f.dir.path()).entryList(QDir::Files | QDir::Hidden).filter(QStringLiteral("kept.json")).size(), 1);
+    // Room again: the same save goes through.
+    QVERIFY2(f.w().saveFile(path, &error), qPrintable(error));
+    QVERIFY(!f.doc().isModified());
   }
 
   void saveAsProposesTheDocumentsFolderForShippedScenarios() {

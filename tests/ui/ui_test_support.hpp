@@ -6,7 +6,9 @@
 #include <QTemporaryDir>
 #include <QtTest>
 #include <algorithm>
+#include <csignal>
 #include <memory>
+#include <sys/resource.h>
 #include <spacearm/controller.hpp>
 #include <spacearm/scenario.hpp>
 #include <spacearm/ui/main_window.hpp>
@@ -57,6 +59,29 @@ inline Scenario shortScenario(const std::string& controller, double duration) {
   s.simulation.duration = duration;
   return s;
 }
+
+/// While alive, writes past `bytes` in any file fail with EFBIG (RLIMIT_FSIZE, SIGXFSZ
+/// ignored), as on a full disk.
+class FileSizeLimit {
+ public:
+  explicit FileSizeLimit(rlim_t bytes) {
+    previous_handler_ = std::signal(SIGXFSZ, SIG_IGN);
+    getrlimit(RLIMIT_FSIZE, &previous_);
+    rlimit l = previous_;
+    l.rlim_cur = bytes;
+    setrlimit(RLIMIT_FSIZE, &l);
+  }
+  ~FileSizeLimit() {
+    setrlimit(RLIMIT_FSIZE, &previous_);
+    std::signal(SIGXFSZ, previous_handler_);
+  }
+  FileSizeLimit(const FileSizeLimit&) = delete;
+  FileSizeLimit& operator=(const FileSizeLimit&) = delete;
+
+ private:
+  rlimit previous_{};
+  void (*previous_handler_)(int) = nullptr;
+};
 
 /// Threads of this process (Linux: entries of /proc/self/task).
 inline int threadCount() {

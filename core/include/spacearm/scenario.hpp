@@ -237,7 +237,5 @@ std::unique_ptr<Reference> makeReference(const Scenario& s);
 /// The optimal planner registers itself here to serve "planned" references.
 void setPlannerHook(std::function<std::unique_ptr<Reference>(const Scenario&)> hook);
 
-/// Writes a file atomically: a temporary name in the same folder, then rename.
-void writeFileAtomic(const std::string& path, const std::string& contents);
 
 }  // namespace spacearm

@@ -15,55 +15,6 @@
 namespace fs = std::filesystem;
 
 namespace spacearm::render::detail {
-namespace {
-
-std::string tempName(const std::string& path) {
-  static std::atomic<unsigned> counter{0};
-  fs::path p(path);
-  std::string name = "." + p.filename().string() + ".tmp." + std::to_string(::getpid()) + "." +
-                     std::to_string(counter++);
-  return (p.parent_path() / name).string();
-}
-
-}  // namespace
-
-PendingFile::PendingFile(const std::string& path, const std::string& contents)
-    : path_(path), temp_(tempName(path)) {
-  if (path.empty()) throw InputError("output path is empty");
-  if (fs::is_directory(path)) throw InputError("cannot write '" + path + "': it is a folder");
-  std::FILE* f = std::fopen(temp_.c_str(), "wb");
-  if (!f) throw InputError("cannot write '" + path + "': " + std::strerror(errno));
-  const bool ok = std::fwrite(contents.data(), 1, contents.size(), f) == contents.size();
-  const bool closed = std::fclose(f) == 0;
-  if (!ok || !closed) {
-    std::remove(temp_.c_str());
-    throw InputError("cannot write '" + path + "': write failed");
-  }
-}
-
-PendingFile::PendingFile(PendingFile&& o) noexcept : path_(std::move(o.path_)), temp_(std::move(o.temp_)), done_(o.done_) {
-  o.done_ = true;
-}
-
-PendingFile::~PendingFile() {
-  if (!done_) std::remove(temp_.c_str());
-}
-
-void PendingFile::commit() {
-  if (done_) return;
-  if (std::rename(temp_.c_str(), path_.c_str()) != 0) {
-    const std::string why = std::strerror(errno);
-    std::remove(temp_.c_str());
-    done_ = true;
-    throw InputError("cannot write '" + path_ + "': " + why);
-  }
-  done_ = true;
-}
-
-void writeAtomic(const std::string& path, const std::string& contents) {
-  PendingFile f(path, contents);
-  f.commit();
-}
 
 std::vector<std::string> prepareOutputDir(const std::string& dir) {
   if (dir.empty()) throw InputError("output folder is empty");

@@ -1,31 +1,16 @@
 #pragma once
 /// File and encoding helpers of the renderer and the report writer.
+#include <spacearm/files.hpp>
+
 #include <string>
 #include <vector>
 
 namespace spacearm::render::detail {
 
-/// A file written under a temporary name in its target folder; commit() renames it into
-/// place, and the destructor removes it if it was never committed.
-class PendingFile {
- public:
-  /// Writes `contents` to a temporary file beside `path`. Throws InputError.
-  PendingFile(const std::string& path, const std::string& contents);
-  ~PendingFile();
-  PendingFile(PendingFile&&) noexcept;
-  PendingFile(const PendingFile&) = delete;
-  PendingFile& operator=(const PendingFile&) = delete;
-  PendingFile& operator=(PendingFile&&) = delete;
-  /// Renames the temporary file to its final name. Throws InputError.
-  void commit();
+/// Files are written whole or not at all (spacearm/files.hpp).
+using spacearm::PendingFile;
+using spacearm::writeFileAtomic;
 
- private:
-  std::string path_, temp_;
-  bool done_ = false;
-};
-
-/// Writes a file atomically (temporary name, then rename). Throws InputError.
-void writeAtomic(const std::string& path, const std::string& contents);
 /// Makes sure `dir` exists (creating it and its parents) and can be written. Throws
 /// InputError naming the folder. Returns the folders it created, deepest last.
 std::vector<std::string> prepareOutputDir(const std::string& dir);

@@ -166,6 +166,6 @@ Image readPng(const std::string& path) {
   return decodePng(ss.str());
 }
 
-void writePng(const Image& image, const std::string& path) { detail::writeAtomic(path, encodePng(image)); }
+void writePng(const Image& image, const std::string& path) { writeFileAtomic(path, encodePng(image)); }
 
 }  // namespace spacearm::render
