@@ -8,10 +8,13 @@ cd "$build"
 QT_QPA_PLATFORM=offscreen ctest --output-on-failure -j 2 --timeout 900
 # The readers fuzzed for a fixed number of inputs (AddressSanitizer, UndefinedBehaviorSanitizer).
 "$root/scripts/fuzz.sh" --ci
-# The core's and the command line's tests again in that sanitized build; the five slowest
-# (seven minutes there) run in the ordinary build only.
+# The core's and the command line's tests again in that sanitized build; the seven slowest
+# (ten minutes there) run in the ordinary build only.
 fuzz_build="${SPACEARM_FUZZ_BUILD_DIR:-$root/build-fuzz}"
 cmake --build "$fuzz_build" --target spacearm_core_tests spacearm_cli_tests spacearm-cli -j "$(nproc)" >/dev/null
 cd "$fuzz_build"
 ctest --output-on-failure -j 2 --timeout 900 \
-  -E 'RtiOnRandomLinearOcpsEqualsIpopt|ShippedPanelScenarioPlans|KeepsManipulabilityAboveItsBound|ExactHessianTracksTheSquare|TorqueRateWeightLowersTheTorqueRate'
+  -E 'RtiOnRandomLinearOcps|ShippedPanelScenarioPlans|KeepsManipulabilityAboveItsBound|ExactHessianTracksTheSquare|TorqueRateWeightLowersTheTorqueRate|TorqueRateLimitBoundsTheAppliedTorque'
+# The core's threaded parts (studies on two threads, Ipopt's serialised solves) under
+# ThreadSanitizer.
+"$root/scripts/tsan.sh"

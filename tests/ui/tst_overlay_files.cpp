@@ -18,6 +18,7 @@
 #include <spacearm/ui/parameter_editor.hpp>
 #include <spacearm/ui/plot_panel.hpp>
 #include <spacearm/ui/scene_view.hpp>
+#include <spacearm/ui/theme.hpp>
 #include <spacearm/ui/trajectory_designer.hpp>
 
 #include "ui_test_support.hpp"
@@ -107,6 +108,33 @@ class TestOverlayFiles : public QObject {
     QVERIFY(html.open(QIODevice::ReadOnly));
     const QByteArray text = html.readAll();
     QVERIFY(text.contains(p->laneLabel(1).toUtf8()));
+  }
+
+  void exportedPathPlotKeepsTheSquareSquare() {
+    // The sheet's quadrant has another aspect than the widget: the reference square must
+    // still come out square (its dashed outline's bounding box, in the reference colour).
+    test::Fixture f(true);
+    f.w().resize(1500, 700);  // a wide, low path plot on screen
+    QVERIFY(QTest::qWaitForWindowExposed(&f.w()));
+    // (Without the legend, whose reference entry has the same colour.)
+    f.w().plots()->pathPlot()->legend->setVisible(false);
+    const QString path = f.dir.filePath(QStringLiteral("plots.png"));
+    QString error;
+    QVERIFY2(f.w().plots()->exportPng(path, &error, 1800, 1000), qPrintable(error));
+    const QImage sheet(path);
+    QVERIFY(!sheet.isNull());
+    const QColor ref = theme::reference();
+    int x0 = 10000, x1 = -1, y0 = 10000, y1 = -1;
+    for (int y = 0; y < sheet.height() / 2; ++y)
+      for (int x = 0; x < sheet.width() / 2; ++x) {
+        const QColor c = sheet.pixelColor(x, y);
+        if (std::abs(c.red() - ref.red()) + std::abs(c.green() - ref.green()) + std::abs(c.blue() - ref.blue()) < 40) {
+          x0 = std::min(x0, x), x1 = std::max(x1, x), y0 = std::min(y0, y), y1 = std::max(y1, y);
+        }
+      }
+    QVERIFY2(x1 > x0 + 50 && y1 > y0 + 50, "the reference square is drawn");
+    const int w = x1 - x0, h = y1 - y0;
+    QVERIFY2(std::abs(w - h) <= 3, qPrintable(QStringLiteral("%1 x %2 px").arg(w).arg(h)));
   }
 
   void saveThenOpenGivesTheSameScenario() {

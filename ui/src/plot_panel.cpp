@@ -346,6 +346,20 @@ void PlotPanel::applyEqualAspect() {
   xy_->yAxis->setRange(xy_cy_ - scale * ph / 2, xy_cy_ + scale * ph / 2);
 }
 
+void PlotPanel::withEqualAspectAt(int width, int height, const std::function<void()>& render) {
+  // The path plot's ranges for an axis rect laid out at the export's size (the widget's
+  // would stretch the square), then back to the widget's.
+  const QRect viewport = xy_->viewport();
+  xy_->setViewport(QRect(0, 0, width, height));
+  xy_->plotLayout()->update(QCPLayoutElement::upLayout);
+  applyEqualAspect();
+  render();
+  xy_->setViewport(viewport);
+  xy_->plotLayout()->update(QCPLayoutElement::upLayout);
+  applyEqualAspect();
+  xy_->replot(QCustomPlot::rpQueuedReplot);
+}
+
 bool PlotPanel::eventFilter(QObject* watched, QEvent* event) {
   if (event->type() == QEvent::Resize)
     if (auto* plot = qobject_cast<QCustomPlot*>(watched)) fitLegend(plot);
@@ -456,7 +470,11 @@ bool PlotPanel::exportPng(const QString& path, QString* error, int width, int he
   const QCustomPlot* plots[4] = {xy_, torque_, error_, timing_};
   for (int i = 0; i < 4; ++i) {
     auto* plot = const_cast<QCustomPlot*>(plots[i]);
-    p.drawPixmap((i % 2) * w + 2, (i / 2) * h + 2, plot->toPixmap(w - 4, h - 4));
+    if (plot == xy_) {
+      withEqualAspectAt(w - 4, h - 4, [&] { p.drawPixmap(2, 2, xy_->toPixmap(w - 4, h - 4)); });
+    } else {
+      p.drawPixmap((i % 2) * w + 2, (i / 2) * h + 2, plot->toPixmap(w - 4, h - 4));
+    }
   }
   p.end();
   const QString tmp = path + QStringLiteral(".part");
@@ -495,7 +513,8 @@ bool PlotPanel::exportPdf(const QString& path, QString* error) {
     for (int i = 0; i < 4; ++i) {
       painter.save();
       painter.translate((i % 2) * w, (i / 2) * h);
-      plots[i]->toPainter(&painter, w - 6, h - 6);
+      if (plots[i] == xy_) withEqualAspectAt(w - 6, h - 6, [&] { xy_->toPainter(&painter, w - 6, h - 6); });
+      else plots[i]->toPainter(&painter, w - 6, h - 6);
       painter.restore();
     }
     painter.end();

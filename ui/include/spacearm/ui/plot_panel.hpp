@@ -8,6 +8,7 @@
 /// queued replot, so bursts merge into one repaint.
 #include <QString>
 #include <QWidget>
+#include <functional>
 #include <array>
 #include <spacearm/simulation.hpp>
 #include <vector>
@@ -77,6 +78,8 @@ class PlotPanel : public QWidget {
     Vector2d last_kept = Vector2d::Zero();
   };
   QCustomPlot* makePlot(const QString& title, const QString& xlabel, const QString& ylabel);
+  /// Runs `render` with the path plot framed for an export of width × height pixels.
+  void withEqualAspectAt(int width, int height, const std::function<void()>& render);
   void applyEqualAspect();
   void replotAll();
   void updateLegends();
