@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdio>
 #include <ctime>
+#include <filesystem>
 #include <sstream>
 
 namespace spacearm::render::detail {
@@ -399,6 +400,28 @@ std::string utcNow() {
   char buf[40];
   std::strftime(buf, sizeof buf, "%Y-%m-%d %H:%M UTC", &tm);
   return buf;
+}
+
+ReportFiles writeReportFiles(const std::string& dir, const std::function<Document(std::string& footer)>& build) {
+  namespace fs = std::filesystem;
+  const auto created = prepareOutputDir(dir);
+  try {
+    std::string footer;
+    const Document doc = build(footer);
+    PdfDocument pdfDoc(doc.title);
+    const int pages = renderPdf(pdfDoc, doc, footer);
+    const fs::path base(dir);
+    ReportFiles files{(base / "report.html").string(), (base / "report.pdf").string(), pages};
+    PendingFile htmlFile(files.html, renderHtml(doc, "report.pdf"));
+    PendingFile pdfFile(files.pdf, pdfDoc.bytes());
+    pdfFile.commit();
+    htmlFile.commit();
+    return files;
+  } catch (...) {
+    std::error_code ec;
+    for (auto it = created.rbegin(); it != created.rend(); ++it) fs::remove(*it, ec);
+    throw;
+  }
 }
 
 }  // namespace spacearm::render::detail

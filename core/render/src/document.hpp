@@ -1,11 +1,14 @@
 #pragma once
 // The reports' document model (headings, text, tables, plots, snapshot grids), laid out
 // twice: as HTML with inline SVG and as an A4 PDF with vector plots.
+#include <spacearm/render/report.hpp>
+
 #include "canvas.hpp"
 #include "pdf.hpp"
 #include "plot.hpp"
 
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -129,6 +132,11 @@ struct Document {
 std::string renderHtml(const Document& doc, const std::string& pdfName);
 /// The document laid out on A4 pages of `pdf`, each with `footer`; the page count.
 int renderPdf(PdfDocument& pdf, const Document& doc, const std::string& footer);
+/// Writes report.html and report.pdf into `dir` (created if missing, before any work): the
+/// document `build` makes, with `footer` on every PDF page. Both files are complete under
+/// temporary names before either is renamed; if anything fails, the folders made for them
+/// are removed again and the error propagates.
+ReportFiles writeReportFiles(const std::string& dir, const std::function<Document(std::string& footer)>& build);
 /// The time now, "YYYY-MM-DD HH:MM UTC".
 std::string utcNow();
 

@@ -16,10 +16,7 @@
 #include <cmath>
 #include <cstdio>
 #include <ctime>
-#include <filesystem>
 #include <sstream>
-
-namespace fs = std::filesystem;
 
 namespace spacearm::render {
 namespace {
@@ -699,9 +696,7 @@ ReportFiles writeReport(const std::string& dir, const Scenario& scenario, const 
   if (runs.empty()) throw InputError("report: no runs to report");
   for (const auto& r : runs)
     if (!r.sim) throw InputError("report: run '" + r.label + "' has no simulation");
-  // Fail on the folder before any work.
-  const auto created = prepareOutputDir(dir);
-  try {
+  return writeReportFiles(dir, [&](std::string& footer) {
     std::vector<RunData> data;
     for (std::size_t i = 0; i < runs.size(); ++i) data.push_back(gather(runs[i], static_cast<int>(i)));
 
@@ -726,22 +721,9 @@ ReportFiles writeReport(const std::string& dir, const Scenario& scenario, const 
     plots(doc, data);
     doc.pageBreak();
     snapshots(doc, scenario, data);
-
-    PdfDocument pdfDoc(doc.title);
-    const int pages = renderPdf(pdfDoc, doc, "spacearm \xE2\x80\x94 " + scenario.name + " \xE2\x80\x94 " + runsText);
-    const fs::path base(dir);
-    ReportFiles files{(base / "report.html").string(), (base / "report.pdf").string(), pages};
-    // Both complete under temporary names before either is renamed into place.
-    PendingFile htmlFile(files.html, renderHtml(doc, "report.pdf"));
-    PendingFile pdfFile(files.pdf, pdfDoc.bytes());
-    pdfFile.commit();
-    htmlFile.commit();
-    return files;
-  } catch (...) {
-    std::error_code ec;
-    for (auto it = created.rbegin(); it != created.rend(); ++it) fs::remove(*it, ec);
-    throw;
-  }
+    footer = "spacearm \xE2\x80\x94 " + scenario.name + " \xE2\x80\x94 " + runsText;
+    return doc;
+  });
 }
 
 }  // namespace spacearm::render

@@ -4,13 +4,10 @@
 #include <spacearm/render/report.hpp>
 
 #include "document.hpp"
-#include "files.hpp"
 
 #include <algorithm>
 #include <cmath>
-#include <filesystem>
-
-namespace fs = std::filesystem;
+#include <limits>
 
 namespace spacearm::render {
 namespace {
@@ -142,8 +139,7 @@ std::vector<PlotSpec> distributionPlots(const std::vector<StudyGroup>& groups, c
 ReportFiles writeMonteCarloReport(const std::string& dir, const std::string& name, const std::string& description,
                                   const std::vector<StudyGroup>& groups) {
   if (groups.empty()) throw InputError("report: the study has no runs");
-  const auto created = prepareOutputDir(dir);
-  try {
+  return writeReportFiles(dir, [&](std::string& footer) {
     const Quantity rms{"RMS end-effector error", "RMS error", "mm", rmsError},
         corner{"Corner RMS error", "Corner RMS", "mm", cornerError},
         peak{"Peak joint torque", "Peak torque", "N m", peakTorque},
@@ -161,20 +157,9 @@ ReportFiles writeMonteCarloReport(const std::string& dir, const std::string& nam
       doc.heading(q->label);
       doc.plotRow(distributionPlots(groups, *q), 210);
     }
-    PdfDocument pdfDoc(doc.title);
-    const int pages = renderPdf(pdfDoc, doc, "spacearm \xE2\x80\x94 Monte Carlo \xE2\x80\x94 " + name);
-    const fs::path base(dir);
-    ReportFiles files{(base / "report.html").string(), (base / "report.pdf").string(), pages};
-    PendingFile htmlFile(files.html, renderHtml(doc, "report.pdf"));
-    PendingFile pdfFile(files.pdf, pdfDoc.bytes());
-    pdfFile.commit();
-    htmlFile.commit();
-    return files;
-  } catch (...) {
-    std::error_code ec;
-    for (auto it = created.rbegin(); it != created.rend(); ++it) fs::remove(*it, ec);
-    throw;
-  }
+    footer = "spacearm \xE2\x80\x94 Monte Carlo \xE2\x80\x94 " + name;
+    return doc;
+  });
 }
 
 }  // namespace spacearm::render
