@@ -290,6 +290,18 @@ MatrixXd randomSpd(int m, std::mt19937& gen, double condition) {
 
 Scenario paperSquare() { return loadScenario(sourcePath("resources/scenarios/paper_square.json")); }
 
+/// The paper's square with RTI re-planning every 2 ms (N = 40), the torque acting one period
+/// late, over the start and the first corner.
+Scenario replanningEvery2ms() {
+  Scenario s = paperSquare();
+  s.controller.solver.method = "rti";
+  s.controller.intervals = 40;
+  s.simulation.control_period = 0.002;
+  s.simulation.delay = "one_period";
+  s.simulation.duration = 5.5;
+  return s;
+}
+
 ControllerSpec converged(ControllerSpec c, const std::string& method) {
   c.solver.method = method;
   c.solver.tolerance = 1e-10;
@@ -909,12 +921,7 @@ TEST(Rti, TracksThePaperSquareLikeTheConvergedNmpc) {
 // 8. The torque-rate weight smooths the applied torques, re-planning every 2 ms.
 
 TEST(Rti, TorqueRateWeightLowersTheTorqueRate) {
-  Scenario s = paperSquare();
-  s.controller.solver.method = "rti";
-  s.controller.intervals = 40;
-  s.simulation.control_period = 0.002;
-  s.simulation.delay = "one_period";
-  s.simulation.duration = 5.5;  // the start and the first corner
+  Scenario s = replanningEvery2ms();
   double previous_rate = 0;
   const double weights[] = {0.0, 1e-11, 1e-10};
   for (const double w : weights) {
@@ -1109,12 +1116,7 @@ TEST(IncrementBoundQp, RtiOnRandomLinearOcpsWithStepBoundsEqualsIpopt) {
 }
 
 TEST(Rti, TorqueRateLimitBoundsTheAppliedTorque) {
-  Scenario s = paperSquare();
-  s.controller.solver.method = "rti";
-  s.controller.intervals = 40;
-  s.simulation.control_period = 0.002;
-  s.simulation.delay = "one_period";
-  s.simulation.duration = 5.5;  // the start and the first corner
+  Scenario s = replanningEvery2ms();
   Simulation free_run(s);
   free_run.run();
   const double free_rate = free_run.metrics().max_torque_rate;
