@@ -446,6 +446,12 @@ ControlOutput NmpcController::compute(const ControlInput& in) {
   have_previous_ = true;
   previous_time_ = t_plan;
   out.torque = plan->u[0];
+  if (p.hasIncrementBounds()) {
+    // Held to the rate limit even when the shifted previous plan stands in for a failed
+    // solve (a solved one is within it already).
+    const VectorXd& b = p.incrementBound(0);
+    out.torque = out.torque.cwiseMax(p.u_prev - b).cwiseMin(p.u_prev + b);
+  }
   u_applied_ = out.torque.cwiseMax(p.u_min).cwiseMin(p.u_max);
   if (delay > 0) {
     sent_.emplace_back(in.t, u_applied_);

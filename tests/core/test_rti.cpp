@@ -1133,6 +1133,13 @@ TEST(Rti, TorqueRateLimitBoundsTheAppliedTorque) {
   EXPECT_LT(m.late_rms_error_m, 0.1e-3);
   std::cout << "[ rate    ] limit 50 N m/s: max torque rate " << m.max_torque_rate << " N m/s (free " << free_rate
             << "), rms after start " << m.late_rms_error_m * 1e3 << " mm\n";
+  // QPs cut short (one iteration): the calls fail, the shifted previous plan stands in, and
+  // the applied torque still keeps to the limit.
+  s.controller.solver.qp_max_iterations = 1;
+  Simulation cut(s);
+  cut.run();
+  EXPECT_GT(cut.metrics().failures, 0);
+  EXPECT_LE(cut.metrics().max_torque_rate, 50.0 * (1 + 1e-9));
 }
 
 TEST(Nmpc, IpoptHonoursTheTorqueRateLimit) {
