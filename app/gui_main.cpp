@@ -100,10 +100,8 @@ int main(int argc, char** argv) {
   }
   if (!scenario.isEmpty()) {
     QString error;
-    if (!window.openFile(scenario, &error, overrides)) {
+    if (!window.openOnStartup(scenario, &error, overrides))
       std::fprintf(stderr, "spacearm: %s\n", error.toLocal8Bit().constData());
-      return 2;
-    }
   }
   if (cli.isSet(against_opt)) window.setCompareWith(cli.value(against_opt));
   if (cli.isSet(speed_opt)) window.setPace(cli.value(speed_opt).toDouble());

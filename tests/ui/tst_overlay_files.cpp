@@ -9,6 +9,7 @@
 #include <QFile>
 #include <QFileInfo>
 #include <QImage>
+#include <QLabel>
 #include <QLineEdit>
 #include <QStandardPaths>
 #include <QStatusBar>
@@ -286,6 +287,26 @@ class TestOverlayFiles : public QObject {
     QVERIFY(f.w().saveFile(own));
     proposed = f.w().saveAsSuggestion();
     QVERIFY2(inFolder(proposed, f.dir.path()), qPrintable(proposed));
+  }
+
+  void aBadFileAtStartUpIsExplainedInTheWindow() {
+    // `spacearm broken.json` from a file manager: the window opens on the scenario it has
+    // and its banner names the file and the problem.
+    test::Fixture f;
+    const QString bad = f.dir.filePath(QStringLiteral("broken.json"));
+    QFile file(bad);
+    QVERIFY(file.open(QIODevice::WriteOnly));
+    file.write(R"({"schema": "spacearm.scenario/1", "system": {"satellite": {"mass": -1}}})");
+    file.close();
+    const std::string before = scenarioToJson(f.doc().scenario());
+    QString error;
+    QVERIFY(!f.w().openOnStartup(bad, &error));
+    auto* banner = f.w().findChild<QLabel*>(QStringLiteral("problemBanner"));
+    QVERIFY(banner);
+    QVERIFY(!banner->isHidden());
+    QVERIFY2(banner->text().contains(QStringLiteral("broken.json")), qPrintable(banner->text()));
+    QVERIFY2(banner->text().contains(QStringLiteral("system.satellite.mass")), qPrintable(banner->text()));
+    QCOMPARE(scenarioToJson(f.doc().scenario()), before);
   }
 
   void openingABadFileKeepsTheScenario() {

@@ -600,6 +600,15 @@ bool MainWindow::openFile(const QString& path, QString* error, const std::vector
   return true;
 }
 
+bool MainWindow::openOnStartup(const QString& path, QString* error, const std::vector<std::string>& overrides) {
+  QString why;
+  if (openFile(path, &why, overrides)) return true;
+  if (error) *error = why;
+  showBanner(tr("Cannot open %1: %2. The studio shows %3 instead.")
+                 .arg(QDir::toNativeSeparators(path), why, QString::fromStdString(doc_->scenario().name)));
+  return false;
+}
+
 bool MainWindow::save() {
   if (doc_->filePath().isEmpty()) return saveAs();
   QString error;

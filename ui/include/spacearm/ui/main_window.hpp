@@ -73,6 +73,9 @@ class MainWindow : public QMainWindow {
   /// Opens a scenario (after asking about unsaved changes when `ask`). Returns false with
   /// the reason on failure; the current scenario then stays.
   bool openFile(const QString& path, QString* error = nullptr, const std::vector<std::string>& overrides = {});
+  /// The file named at start-up: if it cannot be opened the studio keeps its scenario and
+  /// says why in the problem banner, for a launch from a file manager shows no terminal.
+  bool openOnStartup(const QString& path, QString* error = nullptr, const std::vector<std::string>& overrides = {});
   bool saveFile(const QString& path, QString* error = nullptr);
   /// The file Save As proposes for the current document.
   QString saveAsSuggestion() const;
