@@ -67,6 +67,14 @@ void checkRequest(const Scenario& s) {
   if (P.obstacle_margin < 0) throw InputError(std::string(kKey) + ".obstacle_margin: expected a non-negative clearance");
   const VectorXd& q0 = s.initial.q;
   if (P.target_is_ee) {
+    // The arm is mounted on the satellite's surface: nearer its centre than the mount is
+    // inside the body.
+    const Vector2d base = q0.head<2>();
+    const double body = sys.satellite.mount.norm();
+    if ((P.target_ee - base).norm() < body)
+      throw InputError(std::string(kKey) + ".target.ee: " + fmt(P.target_ee) + " m lies inside the satellite: it is " +
+                       fmt((P.target_ee - base).norm()) + " m from the satellite's centre " + fmt(base) +
+                       ", nearer than the arm's mount (" + fmt(body) + " m)");
     const Momentum p0 = momentum(sys, q0, s.initial.v);
     if (p0.linear.norm() < 1e-9 && std::abs(p0.angular) < 1e-9) {
       const Reach reach = computeReach(sys, q0);

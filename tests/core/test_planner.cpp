@@ -267,6 +267,15 @@ TEST(Planner, RefusesInfeasibleRequestsNamingTheCause) {
     EXPECT_NE(e.find("target.ee"), std::string::npos) << e;
   }
   {
+    // (0, 0), the default target, is the satellite's centre: no plan into the body.
+    Scenario s = paperPlan(Vector2d(0.0, 0.0), 4.0, 20);
+    const std::string e = inputErrorOf([&] { planTrajectory(s); });
+    EXPECT_NE(e.find("inside the satellite"), std::string::npos) << e;
+    EXPECT_NE(e.find("target.ee"), std::string::npos) << e;
+    s.reference.planner.target_ee = Vector2d(0.3, 0.1);  // 0.316 m from the centre, the mount is at 0.327
+    EXPECT_NE(inputErrorOf([&] { planTrajectory(s); }).find("inside the satellite"), std::string::npos);
+  }
+  {
     Scenario s = paperPlan(Vector2d(1.2, 0.1), 4.0, 20);
     const Kinematics k = kinematics(s.system, s.initial.q);
     s.reference.planner.obstacles = {Obstacle{Vector2d(1.2, 0.1) + Vector2d(0.5, 0.5), 0.05}, Obstacle{k.joints[1], 0.05}};

@@ -10,6 +10,11 @@
 #include <QUndoStack>
 #include <spacearm/parameters.hpp>
 #include <spacearm/ui/parameter_editor.hpp>
+#include <spacearm/ui/trajectory_designer.hpp>
+
+#include <spacearm/dynamics.hpp>
+
+#include <spacearm/reach.hpp>
 
 #include "ui_test_support.hpp"
 
@@ -79,6 +84,23 @@ class TestParameterEditor : public QObject {
   }
 
  private Q_SLOTS:
+  void switchingToThePlannerProposesAReachableTarget() {
+    // The planner's unset target (0, 0) is the satellite's centre: the switch proposes one
+    // a tenth of a metre from the end effector, which the planner accepts.
+    test::Fixture f;
+    QVERIFY(f.w().openFile(test::paperPath()));
+    ParameterEditor* e = f.w().designer()->referenceEditor();
+    QString refused;
+    connect(e, &ParameterEditor::refused, this, [&](const QString&, const QString& msg) { refused = msg; });
+    QVERIFY2(e->commit(QStringLiteral("reference.type"), QStringLiteral("planned")), qPrintable(refused));
+    const Scenario& s = f.doc().scenario();
+    QCOMPARE(QString::fromStdString(s.reference.type), QStringLiteral("planned"));
+    const Vector2d ee = endEffector(s.system, s.initial.q);
+    QVERIFY(std::abs((s.reference.planner.target_ee - ee).norm() - 0.1) < 1e-12);
+    QVERIFY(computeReach(s.system, s.initial.q).contains(s.reference.planner.target_ee));
+    QVERIFY((s.reference.planner.target_ee - s.initial.q.head<2>()).norm() > s.system.satellite.mount.norm());
+  }
+
   void loadsThePaperScenario() {
     test::Fixture f;
     QString error;

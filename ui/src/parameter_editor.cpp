@@ -11,6 +11,7 @@
 #include <QVBoxLayout>
 #include <algorithm>
 #include <cmath>
+#include <spacearm/dynamics.hpp>
 #include <spacearm/parameters.hpp>
 #include <spacearm/ui/parameter_editor.hpp>
 #include <spacearm/ui/scenario_document.hpp>
@@ -497,6 +498,15 @@ void ParameterEditor::showValue(const QString& key) {
   if (const ParamSpec* p = spec(key)) showValue(*p);
 }
 
+void ParameterEditor::proposePlannerTarget(Scenario& s) {
+  // An unset target is (0, 0), inside the satellite: start from where the end effector is
+  // and go a tenth of a metre along the square's heading instead, a point the user drags on.
+  PlannerSpec& P = s.reference.planner;
+  if (!P.target_is_ee || P.target_ee.norm() > 0) return;
+  const double a = s.reference.heading_deg * M_PI / 180.0;
+  P.target_ee = endEffector(s.system, s.initial.q) + 0.1 * Vector2d(std::cos(a), std::sin(a));
+}
+
 bool ParameterEditor::commit(const QString& key, const QString& text) {
   const ParamSpec* p = spec(key);
   if (!p) return false;
@@ -510,6 +520,7 @@ bool ParameterEditor::commit(const QString& key, const QString& text) {
       if (p->get_text(s) == text) return true;
       try {
         p->set_text(s, text);
+        if (key == QLatin1String("reference.type") && text == QLatin1String("planned")) proposePlannerTarget(s);
       } catch (const std::exception& e) {
         why = QString::fromStdString(e.what());
       }

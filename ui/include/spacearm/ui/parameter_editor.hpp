@@ -72,6 +72,8 @@ class ParameterEditor : public QWidget {
   void accepted(const QString& key);
 
  private:
+  /// Switched to the optimal planner with no target yet: a reachable one near the arm.
+  static void proposePlannerTarget(Scenario& s);
   void rebuild();
   void refresh();
   /// Shows the scenario's value in the parameter's field (and clears its mark).
