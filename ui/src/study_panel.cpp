@@ -203,6 +203,7 @@ bool StudyPanel::start(QString* error) {
   study_mode_ = mode_;
   overrides_ = overrides;
   base_json_ = scenarioToJson(base_);
+  base_dir_ = base_.base_dir;
   std::vector<std::function<Scenario()>> make;
   for (const auto& ov : overrides_) {
     const std::string json = base_json_, dir = base_.base_dir;
@@ -357,7 +358,7 @@ void StudyPanel::drawHistogram(const std::string& metric) {
   plot_->yAxis->setRange(0, std::max(1, *std::max_element(bin_counts_.begin(), bin_counts_.end())) * 1.1);
 }
 
-Scenario StudyPanel::pointScenario(size_t i) const { return parseScenario(base_json_, base_.base_dir, overrides_.at(i)); }
+Scenario StudyPanel::pointScenario(size_t i) const { return parseScenario(base_json_, base_dir_, overrides_.at(i)); }
 
 bool StudyPanel::openCell(int ix, int iy) {
   const int nx = static_cast<int>(axis_values_[0].size()), ny = static_cast<int>(axis_values_[1].size());

@@ -80,7 +80,7 @@ class StudyPanel : public QWidget {
   void onPlotClick(QMouseEvent* e);
 
   Scenario base_;
-  std::string base_json_;
+  std::string base_json_, base_dir_;  ///< the last study's scenario, as it started
   Mode mode_ = Mode::Grid;
   int jobs_ = 0;
   QComboBox* mode_box_ = nullptr;
