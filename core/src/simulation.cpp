@@ -102,7 +102,18 @@ void Simulation::init() {
   in_flight_.clear();
   acting_ = VectorXd::Zero(scenario_.system.joints());
   actuator_ = acting_;
-  total_steps_ = static_cast<int>(std::ceil(sim.duration / period_ - 1e-9));
+  // Every control instant is recorded (some hundred bytes each): a run is held to 1e7 of
+  // them, and the count must fit before it is converted.
+  constexpr double kMaxControlSteps = 1e7;
+  const double steps = std::ceil(sim.duration / period_ - 1e-9);
+  if (!(steps <= kMaxControlSteps)) {
+    std::ostringstream os;
+    os << "simulation.duration: " << sim.duration << " s is " << steps << " control periods of " << period_
+       << " s; a run records at most " << kMaxControlSteps
+       << " (shorten the duration or lengthen simulation.control_period)";
+    throw InputError(os.str());
+  }
+  total_steps_ = static_cast<int>(steps);
   samples_.clear();
   samples_.reserve(total_steps_);
   rng_.seed(scenario_.disturbances.seed);

@@ -496,3 +496,20 @@ TEST(Files, AFailedWriteKeepsThePreviousFileAndLeavesNoTemporary) {
   EXPECT_THROW(writeFileAtomic((dir / "missing" / "f.json").string(), "x"), InputError);
   std::filesystem::remove_all(dir);
 }
+
+TEST(Scenario, ARunTooLongToRecordIsRefusedByName) {
+  // 1e9 s at a 50 ms control period would be 2e10 recorded instants (the count overflowed
+  // an int before): refused, naming the key and the limit.
+  Scenario s = loadScenario(spacearm::test::sourcePath("resources/scenarios/paper_square.json"));
+  s.simulation.duration = 1e9;
+  std::string message;
+  try {
+    Simulation sim(s);
+  } catch (const InputError& e) {
+    message = e.what();
+  }
+  EXPECT_NE(message.find("simulation.duration"), std::string::npos) << message;
+  EXPECT_NE(message.find("1e+07"), std::string::npos) << message;
+  s.simulation.duration = 1e4;  // a long run well inside the limit: accepted
+  EXPECT_NO_THROW(Simulation{s});
+}
