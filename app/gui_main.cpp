@@ -132,7 +132,10 @@ int main(int argc, char** argv) {
       const int eq = int(axes[a].indexOf(QLatin1Char('=')));
       panel->setAxis(a, axes[a].left(eq), axes[a].mid(eq + 1));
     }
-    if (auto* dock = window.findChild<QDockWidget*>(QStringLiteral("studyDock"))) dock->raise();
+    if (auto* dock = window.findChild<QDockWidget*>(QStringLiteral("studyDock"))) {
+      dock->raise();
+      window.resizeDocks({dock}, {340}, Qt::Vertical);  // room for the heat map
+    }
     QObject::connect(panel, &spacearm::ui::StudyPanel::finished, &window, [ready] { signalReady(ready, 800); });
     QTimer::singleShot(300, &window, [panel] {
       QString error;

@@ -268,14 +268,15 @@ void expand(const json& node, const std::vector<std::string>& parts, size_t i, c
   }
 }
 
+}  // namespace
+
 double percentile(std::vector<double> v, double q) {
+  if (v.empty()) return std::nan("");
   std::sort(v.begin(), v.end());
   const double pos = q * (v.size() - 1);
   const size_t lo = static_cast<size_t>(std::floor(pos)), hi = std::min(lo + 1, v.size() - 1);
   return v[lo] + (pos - lo) * (v[hi] - v[lo]);
 }
-
-}  // namespace
 
 MonteCarloDraw monteCarloDraw(const Scenario& s, unsigned seed, int run) {
   json root = json::parse(scenarioToJson(s));

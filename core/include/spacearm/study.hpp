@@ -105,6 +105,9 @@ std::vector<StudyGroup> studyGroups(const std::vector<StudyRow>& rows);
 /// it is not one.
 std::vector<StudyGroup> studyGroupsFromCsv(const std::string& csv);
 
+/// The q-quantile (0 ≤ q ≤ 1) of v, interpolated between neighbouring values; NaN if empty.
+double percentile(std::vector<double> v, double q);
+
 /// p5, p50, p95 and max of every metric of the table, per label, as JSON text.
 std::string metricsPercentilesJson(const std::vector<StudyRow>& rows);
 /// The same for the named metrics (CSV column names, e.g. "rms_error_mm"), as Markdown.

@@ -39,15 +39,6 @@ std::vector<double> peakTorque(const StudyGroup& g) {
   return peak;
 }
 
-double quantile(std::vector<double> v, double q) {
-  if (v.empty()) return std::nan("");
-  std::sort(v.begin(), v.end());
-  const double pos = q * (v.size() - 1);
-  const size_t i = static_cast<size_t>(std::floor(pos));
-  const double f = pos - i;
-  return i + 1 < v.size() ? v[i] * (1 - f) + v[i + 1] * f : v[i];
-}
-
 Table spreadTable(const std::vector<StudyGroup>& groups, const std::vector<Quantity>& quantities) {
   Table t;
   t.header = {{"Controller", kInk, true}, {"Runs", kInk, true}, {"Not completed", kInk, true}};
@@ -64,7 +55,7 @@ Table spreadTable(const std::vector<StudyGroup>& groups, const std::vector<Quant
     for (const auto& q : quantities) {
       const std::vector<double> v = q.values(g);
       row.push_back({v.empty() ? "–"
-                               : sig(quantile(v, 0.5)) + " / " + sig(quantile(v, 0.95)) + " / " +
+                               : sig(percentile(v, 0.5)) + " / " + sig(percentile(v, 0.95)) + " / " +
                                      sig(*std::max_element(v.begin(), v.end()))});
     }
     t.rows.push_back(row);
