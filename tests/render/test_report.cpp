@@ -8,7 +8,6 @@
 #include <spacearm/simulation.hpp>
 
 #include <gtest/gtest.h>
-#include <zlib.h>
 
 #include <algorithm>
 #include <cmath>
@@ -62,57 +61,26 @@ std::string slurp(const fs::path& p) {
   return ss.str();
 }
 
-int countPages(const std::string& pdf) {
-  int n = 0;
-  for (std::size_t at = pdf.find("/Type /Page"); at != std::string::npos; at = pdf.find("/Type /Page", at + 1))
-    if (pdf.compare(at, 12, "/Type /Pages") != 0) ++n;
-  return n;
+/// What a command printed (stdout and stderr) and its exit status.
+std::pair<std::string, int> shell(const std::string& cmd) {
+  FILE* p = popen((cmd + " 2>&1").c_str(), "r");
+  if (!p) return {"popen failed", -1};
+  std::string out;
+  char buf[512];
+  while (fgets(buf, sizeof buf, p)) out += buf;
+  return {out, pclose(p)};
 }
 
-/// Every Flate stream of the file inflates.
-int checkStreams(const std::string& pdf) {
-  int streams = 0;
-  for (std::size_t at = pdf.find("stream\n"); at != std::string::npos; at = pdf.find("stream\n", at + 1)) {
-    if (at >= 3 && pdf.compare(at - 3, 3, "end") == 0) continue;
-    const std::size_t dict = pdf.rfind("<<", at);
-    const std::string head = pdf.substr(dict, at - dict);
-    std::smatch m;
-    const std::regex len("/Length (\\d+)");
-    if (!std::regex_search(head, m, len)) {
-      ADD_FAILURE() << "stream without a length";
-      continue;
-    }
-    const std::size_t n = std::stoul(m[1]);
-    const std::string data = pdf.substr(at + 7, n);
-    EXPECT_EQ(pdf.compare(at + 7 + n, 10, "\nendstream"), 0) << "stream length does not match";
-    if (head.find("/FlateDecode") != std::string::npos) {
-      std::vector<unsigned char> out(1 << 24);
-      uLongf outLen = out.size();
-      EXPECT_EQ(uncompress(out.data(), &outLen, reinterpret_cast<const Bytef*>(data.data()), data.size()), Z_OK);
-    }
-    ++streams;
-  }
-  return streams;
+/// The page count poppler's pdfinfo reads from the file (-1 if it cannot).
+int countPages(const fs::path& pdf) {
+  const auto [out, status] = shell("pdfinfo '" + pdf.string() + "'");
+  std::smatch m;
+  if (status != 0 || !std::regex_search(out, m, std::regex("Pages:\\s+(\\d+)"))) return -1;
+  return std::stoi(m[1]);
 }
 
-/// The inflated content of every Flate stream, one after the other.
-std::string inflatedStreams(const std::string& pdf) {
-  std::string all;
-  for (std::size_t at = pdf.find("stream\n"); at != std::string::npos; at = pdf.find("stream\n", at + 1)) {
-    if (at >= 3 && pdf.compare(at - 3, 3, "end") == 0) continue;
-    const std::size_t dict = pdf.rfind("<<", at);
-    const std::string head = pdf.substr(dict, at - dict);
-    std::smatch m;
-    if (head.find("/FlateDecode") == std::string::npos || !std::regex_search(head, m, std::regex("/Length (\\d+)")))
-      continue;
-    const std::string data = pdf.substr(at + 7, std::stoul(m[1]));
-    std::vector<unsigned char> out(1 << 24);
-    uLongf outLen = out.size();
-    if (uncompress(out.data(), &outLen, reinterpret_cast<const Bytef*>(data.data()), data.size()) == Z_OK)
-      all.append(reinterpret_cast<const char*>(out.data()), outLen);
-  }
-  return all;
-}
+/// The text poppler's pdftotext gets back from the file (UTF-8).
+std::string pdfText(const fs::path& pdf) { return shell("pdftotext -enc UTF-8 '" + pdf.string() + "' -").first; }
 
 /// The local files an HTML page references (src= and href= values that are not data:,
 /// http(s): or fragment links).
@@ -213,22 +181,25 @@ TEST(Report, TwoRunsGivePdfWithExpectedPagesAndSelfContainedHtml) {
   EXPECT_NE(pdf.find("%%EOF", pdf.size() - 8), std::string::npos);
   // Summary and metrics; parameters; path and error; torques and controller time; snapshots.
   EXPECT_EQ(files.pdf_pages, 5);
-  EXPECT_EQ(countPages(pdf), files.pdf_pages);
-  EXPECT_NE(pdf.find("/Count 5 "), std::string::npos);
-  EXPECT_GE(checkStreams(pdf), files.pdf_pages + 1);  // a content stream per page, images
-  EXPECT_NE(pdf.find("/BaseFont /Helvetica"), std::string::npos);
-  EXPECT_NE(pdf.find("/Subtype /Image"), std::string::npos);
-  if (std::system("command -v pdfinfo >/dev/null 2>&1") == 0) {
-    const std::string cmd = "pdfinfo '" + (dir / "report.pdf").string() + "' 2>&1";
-    FILE* p = popen(cmd.c_str(), "r");
-    ASSERT_NE(p, nullptr);
-    std::string out;
-    char buf[256];
-    while (fgets(buf, sizeof buf, p)) out += buf;
-    EXPECT_EQ(pclose(p), 0) << out;
-    EXPECT_TRUE(std::regex_search(out, std::regex("Pages:\\s+5\\n"))) << out;
-    EXPECT_EQ(out.find("Syntax Error"), std::string::npos) << out;
+  const auto [info, infoStatus] = shell("pdfinfo '" + (dir / "report.pdf").string() + "'");
+  EXPECT_EQ(infoStatus, 0) << info;
+  EXPECT_TRUE(std::regex_search(info, std::regex("Pages:\\s+5\\n"))) << info;
+  EXPECT_EQ(info.find("Syntax Error"), std::string::npos) << info;
+  // Every font is embedded and maps back to Unicode (pdffonts' "emb" and "uni" columns).
+  const auto [fonts, fontsStatus] = shell("pdffonts '" + (dir / "report.pdf").string() + "'");
+  EXPECT_EQ(fontsStatus, 0) << fonts;
+  std::istringstream rows(fonts);
+  int fontRows = 0;
+  for (std::string row; std::getline(rows, row);) {
+    if (row.rfind("name", 0) == 0 || row.rfind("----", 0) == 0 || row.empty()) continue;
+    ++fontRows;
+    EXPECT_TRUE(std::regex_search(row, std::regex("\\byes\\s+(yes|no)\\s+yes\\s+\\d+\\s+\\d+\\s*$"))) << row;
   }
+  EXPECT_GE(fontRows, 1) << fonts;
+  // The snapshots are in it as images.
+  const auto [images, imagesStatus] = shell("pdfimages -list '" + (dir / "report.pdf").string() + "'");
+  EXPECT_EQ(imagesStatus, 0) << images;
+  EXPECT_GE(std::count(images.begin(), images.end(), '\n'), 2 + 3) << images;  // two header lines, a snapshot a corner
 
   const std::string html = slurp(dir / "report.html");
   EXPECT_NE(html.find("<svg"), std::string::npos);
@@ -268,7 +239,7 @@ TEST(Report, OneRunWithManyJointsStillLaysOut) {
   sim.run();
   const fs::path dir = freshDir("report_one_run");
   const ReportFiles files = writeReport(dir.string(), sc, {{"PD", &sim}});
-  EXPECT_EQ(countPages(slurp(files.pdf)), files.pdf_pages);
+  EXPECT_EQ(countPages(files.pdf), files.pdf_pages);
   EXPECT_GE(files.pdf_pages, 5);
 }
 
@@ -309,16 +280,18 @@ TEST(Report, RunThatNeverStartedStillGivesAReport) {
   ran.run();
   const fs::path dir = freshDir("report_idle");
   const ReportFiles files = writeReport(dir.string(), sc, {{"idle", &idle}, {"ran", &ran}});
-  EXPECT_EQ(countPages(slurp(files.pdf)), files.pdf_pages);
+  EXPECT_EQ(countPages(files.pdf), files.pdf_pages);
   EXPECT_NE(slurp(files.html).find("no (stopped)"), std::string::npos);
 }
 
-TEST(Report, ListsTheControllersDeclaredSettingsAndSpellsOutGreekInThePdf) {
+TEST(Report, ListsTheControllersDeclaredSettingsWithTheirGreekIntactInThePdf) {
   Scenario sc = paper();
   sc.controller.type = "msac";
   sc.controller.jacobian = "geometric_transpose";
   sc.simulation.duration = 1.0;
   Runs r = twoRuns(sc);
+  r.runs[0].label = "MSAC J_Mᵀ";
+  r.runs[1].label = "MSAC J_Dyn⁻¹";
   const fs::path dir = freshDir("report_settings");
   writeReport(dir.string(), sc, r.runs);
   const std::string html = slurp(dir / "report.html");
@@ -329,11 +302,13 @@ TEST(Report, ListsTheControllersDeclaredSettingsAndSpellsOutGreekInThePdf) {
   }
   EXPECT_EQ(html.find("Horizon T"), std::string::npos);
   EXPECT_NE(html.find("geometric_transpose"), std::string::npos);
-  // The PDF's base-14 fonts have no Greek: the letters are spelled out, not dropped.
-  const std::string text = inflatedStreams(slurp(dir / "report.pdf"));
-  EXPECT_NE(text.find("Gamma_pP"), std::string::npos);
-  EXPECT_NE(text.find("sigma-modification"), std::string::npos);
-  EXPECT_EQ(text.find("?_pP"), std::string::npos);
+  // The PDF gives back every character it was written with: Greek, ᵀ and ⁻¹.
+  const std::string text = pdfText(dir / "report.pdf");
+  EXPECT_NE(text.find("Γ_pP"), std::string::npos) << text;
+  EXPECT_NE(text.find("σ-modification"), std::string::npos);
+  EXPECT_NE(text.find("MSAC J_Mᵀ"), std::string::npos);
+  EXPECT_NE(text.find("MSAC J_Dyn⁻¹"), std::string::npos);
+  EXPECT_EQ(text.find('?'), std::string::npos);
 }
 
 // ---------------------------------------------------------------------------------------

@@ -5,9 +5,12 @@
 #include <spacearm/render/scene.hpp>
 
 #include <Eigen/Geometry>
+#include "plot.hpp"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <tuple>
 #include <cstdlib>
 #include <filesystem>
 
@@ -228,4 +231,21 @@ TEST(Png, WriteIsAtomicAndFailsCleanly) {
   int files = 0;
   for (const auto& e : fs::directory_iterator(dir)) files += e.is_regular_file();
   EXPECT_EQ(files, 1) << "a temporary file was left behind";
+}
+
+TEST(Plot, EveryAxisGetsAtLeastThreeRoundTicksInsideItsRange) {
+  // ±3.2 N m with about three ticks: a step of 5 would leave 0 alone.
+  for (const auto& [lo, hi, target] : std::vector<std::tuple<double, double, int>>{
+           {-3.2, 3.2, 3}, {-3.2, 3.2, 6}, {0.0, 22.0, 7}, {-2.5, 2.5, 2}, {1.18, 1.19, 3}, {-1e-4, 3e-4, 3}}) {
+    const std::vector<double> t = detail::niceTicks(lo, hi, target);
+    ASSERT_GE(t.size(), 3u) << lo << " " << hi;
+    const double step = t[1] - t[0];
+    const double mantissa = step / std::pow(10.0, std::floor(std::log10(step) + 1e-9));
+    EXPECT_TRUE(std::abs(mantissa - 1) < 1e-6 || std::abs(mantissa - 2) < 1e-6 || std::abs(mantissa - 5) < 1e-6) << step;
+    for (std::size_t i = 0; i < t.size(); ++i) {
+      EXPECT_GE(t[i], lo - 1e-9 * step);
+      EXPECT_LE(t[i], hi + 1e-9 * step);
+      if (i) EXPECT_NEAR(t[i] - t[i - 1], step, 1e-9 * step);
+    }
+  }
 }

@@ -1,8 +1,16 @@
 // The reports' document model laid out as HTML (inline SVG plots, snapshots as data: URIs)
-// and as an A4 PDF with vector plots.
+// and as an A4 PDF with vector plots and embedded fonts.
 #include "document.hpp"
 
 #include "files.hpp"
+#include "painter_canvas.hpp"
+
+#include <QBuffer>
+#include <QByteArray>
+#include <QPageLayout>
+#include <QPageSize>
+#include <QPainter>
+#include <QPdfWriter>
 
 #include <algorithm>
 #include <cmath>
@@ -16,6 +24,33 @@ namespace {
 
 // ---------------------------------------------------------------------------------------
 // HTML.
+
+/// Escapes &, <, >, " for XML and HTML.
+std::string xmlEscape(const std::string& s) {
+  std::string out;
+  out.reserve(s.size());
+  for (char c : s) {
+    switch (c) {
+      case '&': out += "&amp;"; break;
+      case '<': out += "&lt;"; break;
+      case '>': out += "&gt;"; break;
+      case '"': out += "&quot;"; break;
+      default: out += c;
+    }
+  }
+  return out;
+}
+
+/// "#rrggbb" of a 0xRRGGBBAA colour.
+std::string cssColour(std::uint32_t c) {
+  char buf[8];
+  std::snprintf(buf, sizeof buf, "#%06x", static_cast<unsigned>(c >> 8));
+  return buf;
+}
+
+std::string base64(const std::string& data) {
+  return QByteArray::fromRawData(data.data(), static_cast<int>(data.size())).toBase64().toStdString();
+}
 
 std::string htmlLine(const Line& l) {
   std::string s;
@@ -46,7 +81,7 @@ std::string renderHtml(const Document& doc, const std::string& pdfName) {
 <meta name="viewport" content="width=device-width, initial-scale=1">
 <title>)" + xmlEscape(doc.title) + R"(</title>
 <style>
-body { font-family: Helvetica, Arial, sans-serif; color: #1e2430; background: #f4f5f7; margin: 0; }
+body { font-family: "DejaVu Sans", Helvetica, Arial, sans-serif; color: #1e2430; background: #f4f5f7; margin: 0; }
 main { max-width: 940px; margin: 0 auto; background: #fff; padding: 28px 40px 48px; }
 h1 { font-size: 26px; margin: 8px 0 4px; }
 h2 { font-size: 19px; margin: 30px 0 10px; padding-bottom: 4px; border-bottom: 1px solid #d5d9e0; }
@@ -67,7 +102,9 @@ figcaption { font-size: 12px; color: #5f6673; margin-top: 3px; }
 </style></head><body><main>
 )";
   bool first = true, glance = false;
+  int figures = 0;
   for (const auto& b : doc.blocks) {
+    const std::string figureId = "f" + std::to_string(figures) + "_";
     switch (b.kind) {
       case Block::Heading: {
         const int level = first ? 1 : std::clamp(b.level, 2, 3);
@@ -104,17 +141,17 @@ figcaption { font-size: 12px; color: #5f6673; margin-top: 3px; }
         h += "</table>\n";
         break;
       }
-      case Block::PlotBlock: {
-        SvgCanvas svg(495, b.height);
-        drawPlot(svg, b.plot, 0, 0, 495, b.height);
-        h += "<figure class=\"plot\">" + svg.str() + "</figure>\n";
+      case Block::PlotBlock:
+        ++figures;
+        h += "<figure class=\"plot\">" +
+             svgOf(495, b.height, b.plot.title, figureId, [&](Canvas& c) { drawPlot(c, b.plot, 0, 0, 495, b.height); }) + "</figure>\n";
         break;
-      }
       case Block::PlotRow: {
-        SvgCanvas svg(495, b.height);
+        ++figures;
         const double gap = 10, w = (495 - gap * (b.row.size() - 1)) / std::max<std::size_t>(1, b.row.size());
-        for (std::size_t i = 0; i < b.row.size(); ++i) drawPlot(svg, b.row[i], i * (w + gap), 0, w, b.height);
-        h += "<figure class=\"plot\">" + svg.str() + "</figure>\n";
+        h += "<figure class=\"plot\">" + svgOf(495, b.height, b.row.empty() ? std::string() : b.row.front().title, figureId, [&](Canvas& c) {
+               for (std::size_t i = 0; i < b.row.size(); ++i) drawPlot(c, b.row[i], i * (w + gap), 0, w, b.height);
+             }) + "</figure>\n";
         break;
       }
       case Block::SnapGrid:
@@ -137,26 +174,54 @@ namespace {
 // ---------------------------------------------------------------------------------------
 // PDF.
 
+/// Flows blocks down A4 pages drawn on `canvas`; `next_page` starts a new one. Each page
+/// gets the footer and "page i of total" when it is left.
 class PdfLayout {
  public:
   static constexpr double kMarginX = 50, kTop = 54, kBottom = 58;
-  PdfLayout(PdfDocument& doc) : doc_(doc) { newPage(); }
-  double width() const { return PdfDocument::kA4Width - 2 * kMarginX; }
+  static constexpr double kPageWidth = 595.28, kPageHeight = 841.89;  // A4 in points
+  PdfLayout(Canvas& canvas, std::function<void()> next_page, std::string footer, int total)
+      : canvas_(canvas), next_page_(std::move(next_page)), footer_(std::move(footer)), total_(total) {}
+  double width() const { return kPageWidth - 2 * kMarginX; }
   void newPage() {
-    page_ = &doc_.addPage();
+    drawFooter();
+    next_page_();
+    ++page_;
     y_ = kTop;
   }
+  void finish() { drawFooter(); }
   void ensure(double h) {
-    if (y_ + h > PdfDocument::kA4Height - kBottom && y_ > kTop + 1) newPage();
+    if (y_ + h > kPageHeight - kBottom && y_ > kTop + 1) newPage();
   }
   bool atTop() const { return y_ <= kTop + 1; }
-  PdfPage& page() { return *page_; }
+  Canvas& page() { return canvas_; }
   double& y() { return y_; }
+  int pages() const { return page_; }
 
  private:
-  PdfDocument& doc_;
-  PdfPage* page_ = nullptr;
-  double y_ = 0;
+  void drawFooter() {
+    const double x0 = kMarginX, W = width(), y = kPageHeight - 30;
+    canvas_.line({x0, y - 10}, {x0 + W, y - 10}, Stroke{kRule, 0.5, {}});
+    const std::string page = "page " + std::to_string(page_) + " of " + std::to_string(total_);
+    // The footer gives way to the page number: cut with an ellipsis where it would overlap.
+    std::string left = footer_;
+    const double room = W - textWidth(page, 7.5) - 12;
+    if (textWidth(left, 7.5) > room) {
+      while (!left.empty() && textWidth(left + "…", 7.5) > room) {
+        left.pop_back();
+        while (!left.empty() && (static_cast<unsigned char>(left.back()) & 0xC0) == 0x80) left.pop_back();  // whole UTF-8 characters
+        if (!left.empty() && (static_cast<unsigned char>(left.back()) & 0x80)) left.pop_back();
+      }
+      left += "…";
+    }
+    canvas_.text({x0, y}, left, 7.5, kMutedInk);
+    canvas_.text({x0 + W, y}, page, 7.5, kMutedInk, Align::Right);
+  }
+  Canvas& canvas_;
+  std::function<void()> next_page_;
+  std::string footer_;
+  int total_ = 0, page_ = 1;
+  double y_ = kTop;
 };
 
 /// Word-wraps styled text into lines no wider than `width`.
@@ -187,7 +252,7 @@ std::vector<Line> wrap(const Line& text, double size, double width) {
   return lines;
 }
 
-void drawLine(PdfPage& pg, double x, double y, const Line& l, double size) {
+void drawLine(Canvas& pg, double x, double y, const Line& l, double size) {
   for (const auto& sp : l) {
     pg.text({x, y}, sp.text, size, sp.colour, Align::Left, sp.bold);
     x += textWidth(sp.text, size, sp.bold);
@@ -218,7 +283,7 @@ double drawTable(PdfLayout& L, const Table& t) {
   }
   const double headerH = twoLines ? 2 * rowH - 3 : rowH;
   auto header = [&]() {
-    PdfPage& pg = L.page();
+    Canvas& pg = L.page();
     pg.rect(x0, L.y(), W, headerH, kHeaderBg);
     for (std::size_t i = 0; i < t.header.size(); ++i) {
       const Cell& c = t.header[i];
@@ -237,11 +302,11 @@ double drawTable(PdfLayout& L, const Table& t) {
   L.ensure(rowH * std::min<std::size_t>(4, t.rows.size() + 1));
   header();
   for (std::size_t r = 0; r < t.rows.size(); ++r) {
-    if (L.y() + rowH > PdfDocument::kA4Height - PdfLayout::kBottom) {
+    if (L.y() + rowH > PdfLayout::kPageHeight - PdfLayout::kBottom) {
       L.newPage();
       header();
     }
-    PdfPage& pg = L.page();
+    Canvas& pg = L.page();
     const bool section = std::find(t.sections.begin(), t.sections.end(), static_cast<int>(r)) != t.sections.end();
     if (section) {
       pg.text({x0 + 4, L.y() + 10}, t.rows[r][0].text, size, t.rows[r][0].colour, Align::Left, true);
@@ -266,8 +331,9 @@ double drawTable(PdfLayout& L, const Table& t) {
 
 }  // namespace
 
-int renderPdf(PdfDocument& doc, const Document& d, const std::string& footer) {
-  PdfLayout L(doc);
+int renderPdf(Canvas& canvas, const std::function<void()>& next_page, const Document& d, const std::string& footer,
+              int total) {
+  PdfLayout L(canvas, next_page, footer, total);
   const double x0 = PdfLayout::kMarginX, W = L.width();
   bool first = true, glance = false;
   for (std::size_t bi = 0; bi < d.blocks.size(); ++bi) {
@@ -309,7 +375,7 @@ int renderPdf(PdfDocument& doc, const Document& d, const std::string& footer) {
       case Block::Bullets: {
         const double size = 9, lh = 12.5, indent = 12;
         double top = L.y();
-        PdfPage* pg = &L.page();
+        Canvas* pg = &L.page();
         std::vector<std::vector<Line>> wrapped;
         double total = 8;
         for (const auto& l : b.bullets) {
@@ -370,27 +436,31 @@ int renderPdf(PdfDocument& doc, const Document& d, const std::string& footer) {
         break;
     }
   }
-  const int pages = doc.pageCount();
-  for (int i = 0; i < pages; ++i) {
-    PdfPage& pg = doc.page(i);
-    const double y = PdfDocument::kA4Height - 30;
-    pg.line({x0, y - 10}, {x0 + W, y - 10}, Stroke{kRule, 0.5, {}});
-    const std::string page = "page " + std::to_string(i + 1) + " of " + std::to_string(pages);
-    // The footer gives way to the page number: cut with an ellipsis where it would overlap.
-    std::string left = footer;
-    const double room = W - textWidth(page, 7.5) - 12;
-    if (textWidth(left, 7.5) > room) {
-      while (!left.empty() && textWidth(left + "...", 7.5) > room) {
-        left.pop_back();
-        while (!left.empty() && (static_cast<unsigned char>(left.back()) & 0xC0) == 0x80) left.pop_back();  // whole UTF-8 characters
-        if (!left.empty() && (static_cast<unsigned char>(left.back()) & 0x80)) left.pop_back();
-      }
-      left += "...";
-    }
-    pg.text({x0, y}, left, 7.5, kMutedInk);
-    pg.text({x0 + W, y}, page, 7.5, kMutedInk, Align::Right);
-  }
-  return pages;
+  L.finish();
+  return L.pages();
+}
+
+std::string pdfBytes(const Document& doc, const std::string& footer, int& pages) {
+  ensureGuiApplication();
+  // A first pass counts the pages, so that every footer can say "page i of n".
+  NullCanvas none;
+  pages = renderPdf(none, [] {}, doc, footer, 0);
+  QByteArray bytes;
+  QBuffer buffer(&bytes);
+  buffer.open(QIODevice::WriteOnly);
+  QPdfWriter writer(&buffer);
+  writer.setPdfVersion(QPagedPaintDevice::PdfVersion_1_4);
+  writer.setTitle(QString::fromStdString(doc.title));
+  writer.setCreator(QStringLiteral("spacearm"));
+  writer.setPageLayout(QPageLayout(QPageSize(QPageSize::A4), QPageLayout::Portrait, QMarginsF(0, 0, 0, 0), QPageLayout::Point));
+  writer.setResolution(72);
+  QPainter painter;
+  if (!painter.begin(&writer)) throw std::runtime_error("the PDF writer could not start a page");
+  painter.setRenderHint(QPainter::Antialiasing);
+  PainterCanvas canvas(painter);
+  renderPdf(canvas, [&] { writer.newPage(); }, doc, footer, pages);
+  painter.end();
+  return bytes.toStdString();
 }
 
 std::string utcNow() {
@@ -408,12 +478,12 @@ ReportFiles writeReportFiles(const std::string& dir, const std::function<Documen
   try {
     std::string footer;
     const Document doc = build(footer);
-    PdfDocument pdfDoc(doc.title);
-    const int pages = renderPdf(pdfDoc, doc, footer);
+    int pages = 0;
+    const std::string pdf = pdfBytes(doc, footer, pages);
     const fs::path base(dir);
     ReportFiles files{(base / "report.html").string(), (base / "report.pdf").string(), pages};
     PendingFile htmlFile(files.html, renderHtml(doc, "report.pdf"));
-    PendingFile pdfFile(files.pdf, pdfDoc.bytes());
+    PendingFile pdfFile(files.pdf, pdf);
     pdfFile.commit();
     htmlFile.commit();
     return files;

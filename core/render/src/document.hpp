@@ -4,7 +4,6 @@
 #include <spacearm/render/report.hpp>
 
 #include "canvas.hpp"
-#include "pdf.hpp"
 #include "plot.hpp"
 
 #include <cstdint>
@@ -130,8 +129,12 @@ struct Document {
 
 /// The document as a self-contained HTML page linking to `pdfName`.
 std::string renderHtml(const Document& doc, const std::string& pdfName);
-/// The document laid out on A4 pages of `pdf`, each with `footer`; the page count.
-int renderPdf(PdfDocument& pdf, const Document& doc, const std::string& footer);
+/// The document laid out on A4 pages drawn on `canvas` (`next_page` starts each new one),
+/// each with `footer` and "page i of `total`"; the page count.
+int renderPdf(Canvas& canvas, const std::function<void()>& next_page, const Document& doc, const std::string& footer,
+              int total);
+/// The document as a PDF file (A4, vector plots, fonts embedded); `pages` gets the count.
+std::string pdfBytes(const Document& doc, const std::string& footer, int& pages);
 /// Writes report.html and report.pdf into `dir` (created if missing, before any work): the
 /// document `build` makes, with `footer` on every PDF page. Both files are complete under
 /// temporary names before either is renamed; if anything fails, the folders made for them

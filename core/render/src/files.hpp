@@ -1,5 +1,5 @@
 #pragma once
-/// File and encoding helpers of the renderer and the report writer.
+/// File helpers of the renderer and the report writer.
 #include <spacearm/files.hpp>
 
 #include <string>
@@ -21,8 +21,5 @@ void checkCreatableDir(const std::string& dir);
 /// not writable, or `path` is a folder).
 void checkWritableFile(const std::string& path);
 
-std::string deflate(const std::string& data, int level = 9);
-std::string inflate(const std::string& data);
-std::string base64(const std::string& data);
 
 }  // namespace spacearm::render::detail

@@ -46,6 +46,9 @@ std::vector<double> niceTicks(double lo, double hi, int target) {
   const double step = niceNumber((hi - lo) / std::max(1, target - 1), true);
   std::vector<double> t;
   for (double v = std::ceil(lo / step - 1e-9) * step; v <= hi + 1e-9 * step; v += step) t.push_back(v);
+  // A round step can leave a single tick on a short axis (±3 N m with a step of 5): an axis
+  // needs at least three to be read.
+  if (t.size() < 3 && target < 64) return niceTicks(lo, hi, 2 * target);
   return t;
 }
 

@@ -38,7 +38,7 @@ struct PlotSpec {
 /// Draws the plot into the box (x, y, w, h) in points.
 void drawPlot(Canvas& canvas, const PlotSpec& spec, double x, double y, double w, double h);
 
-/// Ticks at round values covering [lo, hi] (about `target` of them).
+/// Ticks at round values covering [lo, hi] (about `target` of them, at least three).
 std::vector<double> niceTicks(double lo, double hi, int target = 6);
 
 }  // namespace spacearm::render::detail

@@ -4,10 +4,14 @@
 
 #include <spacearm/dynamics.hpp>
 
-#include "font.hpp"
 #include "geometry.hpp"
+#include "painter_canvas.hpp"
 
 #include <GL/osmesa.h>
+
+#include <QFontMetricsF>
+#include <QImage>
+#include <QPainter>
 
 #include <algorithm>
 #include <cmath>
@@ -236,8 +240,9 @@ class SceneBuilder {
     mesh.ring(pts[n], re + 2.2 * o + 1.5 * u_, re + 2.2 * o + 3.0 * u_, rgba(Palette::end_effector));
   }
 
-  /// Scale bar at the bottom left; returns where its label goes (top-left, pixels).
-  std::pair<Vector2d, std::string> scaleBar(Mesh& mesh, int text_scale) const {
+  /// Scale bar at the bottom left; returns the point its label's bottom centre goes (pixels)
+  /// and the label.
+  std::pair<Vector2d, std::string> scaleBar(Mesh& mesh) const {
     const double len = niceStep(0.18 * w_ / scale_);
     const double lp = len * scale_;
     const double m = 12 * u_;
@@ -247,9 +252,7 @@ class SceneBuilder {
     mesh.segment(a, b, lw, col);
     mesh.segment(a + Vector2d(0, 0.5 * lw), a - Vector2d(0, tick), lw, col);
     mesh.segment(b + Vector2d(0, 0.5 * lw), b - Vector2d(0, tick), lw, col);
-    const std::string label = lengthLabel(len);
-    const double tw = detail::textWidth(label, text_scale);
-    return {Vector2d(a.x() + 0.5 * lp - 0.5 * tw, a.y() - tick - 3 * u_ - detail::textHeight(text_scale)), label};
+    return {Vector2d(a.x() + 0.5 * lp, a.y() - tick - 3 * u_), lengthLabel(len)};
   }
 
  private:
@@ -537,6 +540,56 @@ OffscreenRenderer::OffscreenRenderer(int width_px, int height_px) : impl_(std::m
 }
 
 OffscreenRenderer::~OffscreenRenderer() = default;
+namespace {
+
+/// The decorations' text and boxes, drawn over the rendered pixels with QPainter: the scale
+/// bar's label centred above `bar.first`, the caption at the top left and the legend at the
+/// top right. `ts` scales the text (1: about 7-pixel capitals).
+void drawOverlay(Image& im, const Decorations& deco, const std::pair<Vector2d, std::string>& bar, double u, int ts) {
+  if (!deco.scale_bar && deco.caption.empty() && deco.legend.empty()) return;
+  detail::ensureGuiApplication();
+  // The rendered image is opaque, so its pixels are the same premultiplied or not.
+  QImage q(im.rgba.data(), im.width, im.height, im.width * 4, QImage::Format_RGBA8888_Premultiplied);
+  q.setDotsPerMeterX(2835);  // 72 dpi: a font's point size is its size in pixels
+  q.setDotsPerMeterY(2835);
+  QPainter p(&q);
+  p.setRenderHint(QPainter::Antialiasing);
+  p.setRenderHint(QPainter::TextAntialiasing);
+  const QFont font = detail::documentFont(10.0 * ts);
+  const QFontMetricsF fm(font, &q);
+  p.setFont(font);
+  auto colour = [](std::uint32_t c) { return QColor((c >> 24) & 0xFF, (c >> 16) & 0xFF, (c >> 8) & 0xFF, c & 0xFF); };
+  const double cap = fm.capHeight(), pad = std::round(8 * u), boxPad = 3 * ts;
+  const QColor text = colour(0xE6E9EFFF), shade = colour(0x000000A0);
+  if (deco.scale_bar) {
+    const QString label = QString::fromStdString(bar.second);
+    p.setPen(colour(0xC8CED8FF));
+    p.drawText(QPointF(bar.first.x() - 0.5 * fm.horizontalAdvance(label), bar.first.y()), label);
+  }
+  if (!deco.caption.empty()) {
+    const QString caption = QString::fromStdString(deco.caption);
+    p.fillRect(QRectF(pad - boxPad, pad - boxPad, fm.horizontalAdvance(caption) + 2 * boxPad, cap + 2 * boxPad), shade);
+    p.setPen(text);
+    p.drawText(QPointF(pad, pad + cap), caption);
+  }
+  if (!deco.legend.empty()) {
+    double tw = 0;
+    for (const auto& e : deco.legend) tw = std::max(tw, fm.horizontalAdvance(QString::fromStdString(e.label)));
+    const double sw = 12 * ts, gap = 4 * ts, line = cap + 5 * ts;
+    const double boxW = sw + gap + tw + 2 * boxPad, boxH = deco.legend.size() * line + boxPad;
+    const double x0 = im.width - pad - boxW, y0 = pad - boxPad;
+    p.fillRect(QRectF(x0, y0, boxW, boxH), shade);
+    for (std::size_t i = 0; i < deco.legend.size(); ++i) {
+      const double y = y0 + 4 * ts + i * line;
+      p.fillRect(QRectF(x0 + boxPad, y + 0.5 * cap - ts, sw, std::max(2, 2 * ts)), colour(deco.legend[i].colour));
+      p.setPen(text);
+      p.drawText(QPointF(x0 + boxPad + sw + gap, y + cap), QString::fromStdString(deco.legend[i].label));
+    }
+  }
+}
+
+}  // namespace
+
 int OffscreenRenderer::width() const { return impl_->w; }
 int OffscreenRenderer::height() const { return impl_->h; }
 
@@ -572,33 +625,11 @@ Image OffscreenRenderer::render(const SceneContent& content, const View& view, c
   sb.satellite(mesh, sys, k);
   sb.arm(mesh, sys, k);
   std::pair<Vector2d, std::string> bar;
-  if (deco.scale_bar) bar = sb.scaleBar(mesh, ts);
+  if (deco.scale_bar) bar = sb.scaleBar(mesh);
 
   Image im = impl_->draw(mesh, Palette::background);
 
-  const std::uint32_t text = 0xE6E9EFFF;
-  if (deco.scale_bar)
-    detail::drawText(im, static_cast<int>(std::lround(bar.first.x())), static_cast<int>(std::lround(bar.first.y())),
-                     bar.second, 0xC8CED8FF, ts);
-  const int pad = static_cast<int>(std::lround(8 * u)), th = detail::textHeight(ts);
-  if (!deco.caption.empty()) {
-    const int tw = detail::textWidth(deco.caption, ts);
-    detail::fillRect(im, pad - 3 * ts, pad - 3 * ts, tw + 6 * ts, th + 6 * ts, 0x000000A0);
-    detail::drawText(im, pad, pad, deco.caption, text, ts);
-  }
-  if (!deco.legend.empty()) {
-    int tw = 0;
-    for (const auto& e : deco.legend) tw = std::max(tw, detail::textWidth(e.label, ts));
-    const int sw = 12 * ts, gap = 4 * ts, line = th + 5 * ts;
-    const int boxW = sw + gap + tw + 6 * ts, boxH = static_cast<int>(deco.legend.size()) * line + 3 * ts;
-    const int x0 = w - pad - boxW, y0 = pad - 3 * ts;
-    detail::fillRect(im, x0, y0, boxW, boxH, 0x000000A0);
-    for (std::size_t i = 0; i < deco.legend.size(); ++i) {
-      const int y = y0 + 4 * ts + static_cast<int>(i) * line;
-      detail::fillRect(im, x0 + 3 * ts, y + th / 2 - ts, sw, std::max(2, 2 * ts), deco.legend[i].colour);
-      detail::drawText(im, x0 + 3 * ts + sw + gap, y, deco.legend[i].label, text, ts);
-    }
-  }
+  drawOverlay(im, deco, bar, u, ts);
   return im;
 }
 

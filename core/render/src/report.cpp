@@ -9,7 +9,6 @@
 #include "document.hpp"
 #include "files.hpp"
 #include "inset.hpp"
-#include "pdf.hpp"
 #include "plot.hpp"
 
 #include <algorithm>
@@ -105,12 +104,12 @@ std::string controllerSummary(const Scenario& s) {
     os << "; " << (c.solver.method == "rti" ? "RTI" : c.solver.method == "sqp" ? "SQP" : "Ipopt") << ", "
        << c.solver.prediction << " model, ";
     if (c.solver.budget == "wall_clock")
-      os << "<= " << c.solver.max_iterations << " it. / " << sig(c.solver.max_time_ms) << " ms";
+      os << "≤ " << c.solver.max_iterations << " it. / " << sig(c.solver.max_time_ms) << " ms";
     else
-      os << "<= " << c.solver.max_iterations << " iterations";
+      os << "≤ " << c.solver.max_iterations << " iterations";
   } else if (c.type == "msac") {
     os << "MSAC (" << jacobianName(c.jacobian) << "): Kp0 " << sig(c.gains.kp0) << ", Kd0 " << sig(c.gains.kd0)
-       << ", alpha " << sig(c.gains.alpha) << ", sigma " << sig(c.gains.sigma);
+       << ", α " << sig(c.gains.alpha) << ", σ " << sig(c.gains.sigma);
   } else if (c.type == "open_loop") {
     os << "open loop from " << c.torques_file;
   } else {

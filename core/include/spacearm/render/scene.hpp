@@ -1,5 +1,5 @@
 #pragma once
-/// Off-screen drawing of the scene (SPEC §11): satellite body and solar panels, links and
+/// Off-screen drawing of the scene: satellite body and solar panels, links and
 /// joints, the end effector and its trace, the reference path, obstacles, the reachable
 /// annulus and the NMPC's predicted path. The CLI's snapshots, the reports and the GUI's
 /// scene view all draw through this one renderer (OSMesa, no display, no GPU).
@@ -69,7 +69,7 @@ Vector2d pixelToWorld(const View& view, int width_px, int height_px, const Vecto
 /// Colour of the faint metric grid behind the scene.
 constexpr std::uint32_t kGridColour = 0x1A212CFF;
 
-/// Optional extras drawn over the scene (a bitmap font, ASCII only; no font files).
+/// Optional extras drawn over the scene (text in the documents' typeface, any Unicode).
 struct Decorations {
   bool grid = true;       ///< faint grid at a round spacing
   bool scale_bar = true;  ///< bottom-left bar of a round length, labelled
@@ -79,7 +79,7 @@ struct Decorations {
     std::string label;
   };
   std::vector<LegendEntry> legend;  ///< top-right swatches
-  /// The text scale (1 = 5x7-pixel glyphs); 0 picks one from the image size.
+  /// The text scale (1: capitals about 7 pixels tall); 0 picks one from the image size.
   int text_scale = 0;
 };
 
@@ -105,8 +105,7 @@ class OffscreenRenderer {
 void writePng(const Image& image, const std::string& path);
 /// Encodes a PNG in memory (for reports that embed images).
 std::string encodePng(const Image& image);
-/// Decodes an 8-bit greyscale, RGB or RGBA non-interlaced PNG (as written by encodePng and
-/// most tools). Throws InputError if the data is not such a PNG.
+/// Decodes a PNG (any PNG Qt reads). Throws InputError if the data is not one.
 Image decodePng(const std::string& data);
 /// Reads and decodes a PNG file. Throws InputError.
 Image readPng(const std::string& path);
