@@ -1,4 +1,4 @@
-# The Qt6 Widgets front end (SPEC §10): main window, parameter editor, trajectory designer,
+# The Qt6 Widgets front end: main window, parameter editor, trajectory designer,
 # live plots (QCustomPlot), scene view and the worker thread that drives the core.
 find_package(Qt6 6.4 REQUIRED COMPONENTS Widgets PrintSupport Concurrent)
 find_package(QCustomPlotQt6 REQUIRED)
@@ -47,10 +47,5 @@ target_link_libraries(spacearm_ui PUBLIC
 target_compile_definitions(spacearm_ui PRIVATE
   SPACEARM_VERSION="${PROJECT_VERSION}"
   SPACEARM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-if(TARGET spacearm::render)
-  target_link_libraries(spacearm_ui PRIVATE spacearm::render)
-  target_compile_definitions(spacearm_ui PRIVATE SPACEARM_HAVE_RENDER=1)
-  if(EXISTS ${PROJECT_SOURCE_DIR}/core/include/spacearm/render/report.hpp)
-    target_compile_definitions(spacearm_ui PRIVATE SPACEARM_HAVE_REPORT=1)
-  endif()
-endif()
+# Every view draws the scene through the renderer's drawing, and Export writes its reports.
+target_link_libraries(spacearm_ui PUBLIC spacearm::render)

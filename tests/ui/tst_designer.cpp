@@ -1,10 +1,14 @@
 // The trajectory designer: adding and dragging a waypoint changes the reference; undo
 // restores it; obstacles are placed, moved and deleted; presets apply; grid labels are
-// rounded to the grid step.
+// rounded to the grid step; the studio paints the same scene as the renderer.
 #include <qcustomplot.h>
 
 #include <QUndoStack>
 #include <spacearm/dynamics.hpp>
+#include <spacearm/reach.hpp>
+#include <spacearm/render/drawing.hpp>
+#include <spacearm/ui/scene_view.hpp>
+#include <spacearm/ui/theme.hpp>
 #include <spacearm/ui/designer_canvas.hpp>
 #include <spacearm/ui/parameter_editor.hpp>
 #include <spacearm/ui/trajectory_designer.hpp>
@@ -181,6 +185,45 @@ class TestDesigner : public QObject {
     QVERIFY(d->canvas()->violation()->t < 1.0);
     // The time-law preview follows the reference.
     QVERIFY(d->timeLawPlot()->graph(0)->dataCount() > 100);
+  }
+
+  /// The studio paints the same drawing the off-screen renderer rasterises: the satellite,
+  /// the arm, the annulus, an obstacle and the paths land on the same pixels in the same
+  /// colours, edges aside.
+  void qpainterAndTheRendererDrawTheSameScene() {
+    const Scenario s = loadScenario(test::paperPath().toStdString());
+    render::SceneContent c;
+    c.system = s.system;
+    c.q = s.initial.q;
+    c.reach = computeReach(s.system, s.initial.q);
+    c.obstacles = {Obstacle{Vector2d(1.3, -0.1), 0.08}};
+    const Vector2d ee = endEffector(s.system, s.initial.q);
+    c.reference = {ee, ee + Vector2d(0.2, 0), ee + Vector2d(0.2, -0.2), ee + Vector2d(0, -0.2), ee};
+    c.trace = {ee, ee + Vector2d(0.1, 0.01), ee + Vector2d(0.2, -0.05)};
+    const int w = 640, h = 480;
+    const render::View view = render::fitView(c, w, h);
+    render::OffscreenRenderer renderer(w, h);
+    render::Decorations deco;
+    deco.scale_bar = false;  // text aside: the typefaces' sizes differ
+    const render::Image gl = renderer.render(c, view, deco);
+    QImage painted(w, h, QImage::Format_RGBA8888);
+    painted.fill(theme::fromRgba(render::Palette::background));
+    {
+      QPainter p(&painted);
+      paintDrawing(p, render::sceneDrawing(c, view, w, h, render::SceneLayers{true, false}));
+    }
+    int differing = 0, onSatellite = 0;
+    for (int y = 0; y < h; ++y)
+      for (int x = 0; x < w; ++x) {
+        const std::uint32_t a = gl.pixel(x, y);
+        const QColor b = painted.pixelColor(x, y);
+        const int d = std::max({std::abs(int(a >> 24) - b.red()), std::abs(int((a >> 16) & 0xFF) - b.green()),
+                                std::abs(int((a >> 8) & 0xFF) - b.blue())});
+        differing += d > 48;
+        onSatellite += a == render::Palette::satellite;
+      }
+    QVERIFY2(onSatellite > 500, "the satellite's face should fill part of the view");
+    QVERIFY2(differing < w * h / 500, qPrintable(QString("%1 of %2 pixels differ").arg(differing).arg(w * h)));
   }
 };
 

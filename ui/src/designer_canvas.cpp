@@ -168,8 +168,7 @@ void DesignerCanvas::fitView() {
   auto grow = [&](const Vector2d& p, double r = 0) { b.grow(p, r); };
   if (reach_) grow(reach_->centre, reach_->r_max);
   if (shown_.initial.q.size() >= 3) {
-    const SatelliteShape sh = satelliteShape(shown_.system);
-    grow(shown_.initial.q.head<2>(), sh.half + sh.panel_length + 0.05);
+    grow(shown_.initial.q.head<2>(), satelliteRadius(shown_.system) + 0.05);
   }
   if (reference_)
     for (const auto& p : reference_->path()) grow(p);
@@ -556,7 +555,7 @@ void DesignerCanvas::paintEvent(QPaintEvent*) {
   to_px.translate(-centre_.x(), -centre_.y());
   if (shown_.initial.q.size() == shown_.system.dofs()) {
     try {
-      paintSystem(p, to_px, shown_.system, shown_.initial.q, 0.55);
+      paintSystem(p, to_px, size(), shown_.system, shown_.initial.q, 0.55);
     } catch (const std::exception&) {
     }
   }

@@ -42,9 +42,7 @@
 #include <spacearm/planner.hpp>
 #define SPACEARM_HAVE_PLANNER 1
 #endif
-#ifdef SPACEARM_HAVE_REPORT
 #include <spacearm/render/report.hpp>
-#endif
 
 #include <algorithm>
 
@@ -992,7 +990,6 @@ void MainWindow::exportPlots() {
 }
 
 void MainWindow::exportReport() {
-#ifdef SPACEARM_HAVE_REPORT
   const QString start = settings_->value(QStringLiteral("files/reportDir"), QDir::homePath()).toString();
   const QString dir = QFileDialog::getExistingDirectory(this, tr("Folder for the report"), start);
   if (dir.isEmpty()) return;
@@ -1008,15 +1005,9 @@ void MainWindow::exportReport() {
       },
       Qt::SingleShotConnection);
   writeReportTo(dir);
-#else
-  QMessageBox::information(this, tr("Report"),
-                           tr("This build has no report writer (the OSMesa renderer was not built). "
-                              "Export the plots instead, or use spacearm-cli report."));
-#endif
 }
 
 bool MainWindow::writeReportTo(const QString& dir) {
-#ifdef SPACEARM_HAVE_REPORT
   if (report_busy_) return false;
   // The latest runs if they are of the current scenario, else a fresh run of it.
   const Scenario s = doc_->scenario();
@@ -1074,10 +1065,6 @@ bool MainWindow::writeReportTo(const QString& dir) {
     }
   }));
   return true;
-#else
-  Q_EMIT reportWritten(QString(), tr("This build has no report writer"));
-  return false;
-#endif
 }
 
 }  // namespace spacearm::ui

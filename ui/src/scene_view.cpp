@@ -1,4 +1,5 @@
 #include <QElapsedTimer>
+#include <QFontMetricsF>
 #include <QPainter>
 #include <QPainterPath>
 #include <QResizeEvent>
@@ -8,100 +9,102 @@
 #include <spacearm/ui/scene_view.hpp>
 #include <spacearm/ui/theme.hpp>
 
-#ifdef SPACEARM_HAVE_RENDER
-#include <spacearm/render/scene.hpp>
-#endif
+#include <spacearm/render/drawing.hpp>
 
 namespace spacearm::ui {
 
 namespace {
 
-QPointF pt(const Vector2d& v) { return QPointF(v.x(), v.y()); }
-
 QColor pal(std::uint32_t rgba) { return theme::fromRgba(rgba); }
 
-// The renderer's palette (render::Palette), repeated so the QPainter drawing matches it
-// when the renderer is not built.
-struct Colours {
-  QColor background = pal(0x10141CFF), satellite = pal(0xB8BEC8FF), panel = pal(0x2F5FA8FF), link = pal(0xF2A33AFF),
-         joint = pal(0xFFFFFFFF), end_effector = pal(0xFF4D4DFF), trace = pal(0x4DD2FFFF),
-         trace_overlay = pal(0xFF66CCFF), reference = pal(0x7CFC8AFF), predicted = pal(0xFFF06AFF),
-         obstacle = pal(0xC0392BFF), reach = pal(0x2A3340FF);
-};
+QPointF pt(const Vector2d& v) { return QPointF(v.x(), v.y()); }
 
-const Colours& colours() {
-  static const Colours c;
-  return c;
+QPolygonF polygon(const std::vector<Vector2d>& pts) {
+  QPolygonF poly;
+  poly.reserve(int(pts.size()));
+  for (const auto& v : pts) poly << pt(v);
+  return poly;
+}
+
+/// The view and pixel size that put the scene where `to_px` (metres to pixels, y up, no
+/// rotation) puts it, in a canvas of `size`.
+render::View viewOf(const QTransform& to_px, const QSize& size) {
+  const double s = to_px.m11();
+  render::View v;
+  v.width_m = size.width() / s;
+  v.centre = Vector2d((0.5 * size.width() - to_px.dx()) / s, (to_px.dy() - 0.5 * size.height()) / s);
+  return v;
 }
 
 }  // namespace
 
-SatelliteShape satelliteShape(const SystemParams& sys) {
-  SatelliteShape s;
-  const double r = sys.satellite.mount.norm();
-  s.half = std::clamp(r > 0 ? r * 0.85 : 0.3, 0.1, 2.0);
-  s.panel_length = 2.0 * s.half;
-  s.panel_width = 0.7 * s.half;
-  return s;
-}
-
-void paintSystem(QPainter& p, const QTransform& to_px, const SystemParams& sys, const VectorXd& q, double alpha) {
-  if (q.size() != sys.dofs()) return;
-  const Kinematics k = kinematics(sys, q);
-  const Colours& c = colours();
-  const double px_per_m = std::hypot(to_px.m11(), to_px.m12());
+void paintDrawing(QPainter& p, const render::Drawing& drawing) {
   p.save();
-  p.setOpacity(alpha);
   p.setRenderHint(QPainter::Antialiasing);
-
-  // Satellite: body and two solar panels along its y axis, in the body frame.
-  const SatelliteShape shape = satelliteShape(sys);
-  QTransform body;
-  body.translate(k.base.x(), k.base.y());
-  body.rotateRadians(k.base_angle);
-  const QTransform t = body * to_px;
-  p.setTransform(t, false);
-  QPen thin(QColor(0, 0, 0, 160), 1.2 / px_per_m);
-  p.setPen(thin);
-  p.setBrush(c.panel);
-  const double h = shape.half, pl = shape.panel_length, pw = shape.panel_width;
-  p.drawRect(QRectF(-pw / 2, h + 0.04, pw, pl));
-  p.drawRect(QRectF(-pw / 2, -h - 0.04 - pl, pw, pl));
-  p.setPen(QPen(c.panel.lighter(150), 0.8 / px_per_m));
-  for (int i = 1; i < 4; ++i) {
-    const double y = h + 0.04 + pl * i / 4.0;
-    p.drawLine(QPointF(-pw / 2, y), QPointF(pw / 2, y));
-    p.drawLine(QPointF(-pw / 2, -y), QPointF(pw / 2, -y));
+  for (const render::Shape& s : drawing.shapes) {
+    const QColor c = pal(s.colour);
+    switch (s.kind) {
+      case render::Shape::Kind::Triangle:
+      case render::Shape::Kind::Convex:
+        p.setPen(Qt::NoPen);
+        p.setBrush(c);
+        p.drawPolygon(polygon(s.points));
+        break;
+      case render::Shape::Kind::Segment:
+      case render::Shape::Kind::Polyline:
+      case render::Shape::Kind::Dashed: {
+        const bool round = s.kind == render::Shape::Kind::Polyline && s.round;
+        QPen pen(c, s.width, Qt::SolidLine, round ? Qt::RoundCap : Qt::FlatCap, round ? Qt::RoundJoin : Qt::BevelJoin);
+        if (s.kind == render::Shape::Kind::Dashed && s.width > 0) pen.setDashPattern({s.dash / s.width, s.gap / s.width});
+        p.setPen(pen);
+        p.setBrush(Qt::NoBrush);
+        p.drawPolyline(polygon(s.points));
+        break;
+      }
+      case render::Shape::Kind::Disc:
+        p.setPen(Qt::NoPen);
+        p.setBrush(c);
+        p.drawEllipse(pt(s.points[0]), s.radius, s.radius);
+        break;
+      case render::Shape::Kind::Ring: {
+        QPainterPath ring;
+        ring.addEllipse(pt(s.points[0]), s.radius, s.radius);
+        ring.addEllipse(pt(s.points[0]), s.inner, s.inner);
+        ring.setFillRule(Qt::OddEvenFill);
+        p.setPen(Qt::NoPen);
+        p.setBrush(c);
+        p.drawPath(ring);
+        break;
+      }
+    }
   }
-  p.setPen(QPen(c.satellite.darker(160), 1.5 / px_per_m));
-  p.drawLine(QPointF(0, h), QPointF(0, h + 0.04));
-  p.drawLine(QPointF(0, -h), QPointF(0, -h - 0.04));
-  p.setBrush(c.satellite);
-  p.drawRect(QRectF(-h, -h, 2 * h, 2 * h));
-  p.setPen(QPen(c.satellite.darker(140), 1.0 / px_per_m));
-  p.setBrush(Qt::NoBrush);
-  p.drawRect(QRectF(-h * 0.7, -h * 0.7, 1.4 * h, 1.4 * h));
-  p.resetTransform();
-
-  // Arm: links as thick rounded bars, joints as white discs, the end effector red.
-  std::vector<QPointF> pts;
-  for (const auto& j : k.joints) pts.push_back(to_px.map(pt(j)));
-  pts.push_back(to_px.map(pt(k.ee)));
-  const double link_w = std::clamp(0.05 * px_per_m, 3.0, 11.0);
-  p.setPen(QPen(c.link.darker(150), link_w + 2, Qt::SolidLine, Qt::RoundCap, Qt::RoundJoin));
-  for (size_t i = 0; i + 1 < pts.size(); ++i) p.drawLine(pts[i], pts[i + 1]);
-  p.setPen(QPen(c.link, link_w, Qt::SolidLine, Qt::RoundCap, Qt::RoundJoin));
-  for (size_t i = 0; i + 1 < pts.size(); ++i) p.drawLine(pts[i], pts[i + 1]);
-  const double jr = std::max(link_w * 0.55, 3.0);
-  p.setPen(QPen(QColor(0x20, 0x24, 0x2c), 1.2));
-  p.setBrush(c.joint);
-  for (size_t i = 0; i + 1 < pts.size(); ++i) p.drawEllipse(pts[i], jr, jr);
-  p.setBrush(c.end_effector);
-  p.drawEllipse(pts.back(), jr * 1.1, jr * 1.1);
+  QFont f = p.font();
+  f.setPointSizeF(8);
+  p.setFont(f);
+  const QFontMetricsF fm(f);
+  for (const render::SceneLabel& l : drawing.labels) {
+    const QString text = QString::fromStdString(l.text);
+    p.setPen(pal(l.colour));
+    p.drawText(QPointF(l.bottom_centre.x() - 0.5 * fm.horizontalAdvance(text), l.bottom_centre.y()), text);
+  }
   p.restore();
 }
 
-#ifdef SPACEARM_HAVE_RENDER
+void paintSystem(QPainter& p, const QTransform& to_px, const QSize& size, const SystemParams& sys, const VectorXd& q,
+                 double alpha) {
+  if (q.size() != sys.dofs() || size.isEmpty()) return;
+  p.save();
+  p.setOpacity(alpha);
+  paintDrawing(p, render::systemDrawing(sys, q, viewOf(to_px, size), size.width(), size.height()));
+  p.restore();
+}
+
+double satelliteRadius(const SystemParams& sys) {
+  double r = 0;
+  for (const auto& c : render::satelliteOutline(sys)) r = std::max(r, c.norm());
+  return r;
+}
+
 /// Lives on the render thread and owns the OSMesa context (one per thread).
 class SceneRenderWorker : public QObject {
   Q_OBJECT
@@ -129,7 +132,6 @@ class SceneRenderWorker : public QObject {
  private:
   std::unique_ptr<render::OffscreenRenderer> renderer_;
 };
-#endif
 
 SceneView::SceneView(QWidget* parent) : QWidget(parent) {
   setAttribute(Qt::WA_OpaquePaintEvent);
@@ -137,7 +139,6 @@ SceneView::SceneView(QWidget* parent) : QWidget(parent) {
   render_timer_.setSingleShot(true);
   render_timer_.setInterval(30);  // at most ~33 frames per second, whatever the batch rate
   connect(&render_timer_, &QTimer::timeout, this, &SceneView::renderNow);
-#ifdef SPACEARM_HAVE_RENDER
   render_thread_ = new QThread(this);
   render_thread_->setObjectName(QStringLiteral("spacearm-render"));
   auto* worker = new SceneRenderWorker;
@@ -149,7 +150,6 @@ SceneView::SceneView(QWidget* parent) : QWidget(parent) {
   render_thread_->start();
   QMetaObject::invokeMethod(
       worker, [] { lowerCurrentThreadPriority(); }, Qt::QueuedConnection);
-#endif
 }
 
 SceneView::~SceneView() {
@@ -177,11 +177,7 @@ void SceneView::onRenderFailed(const QString&) {
 }
 
 bool SceneView::usesRenderer() const {
-#ifdef SPACEARM_HAVE_RENDER
   return !renderer_failed_;
-#else
-  return false;
-#endif
 }
 
 void SceneView::setScene(const Scenario& s, const std::vector<Vector2d>& reference_path) {
@@ -209,9 +205,8 @@ void SceneView::setScene(const Scenario& s, const std::vector<Vector2d>& referen
     grow(reach_->centre.x() - reach_->r_max, reach_->centre.y() - reach_->r_max);
     grow(reach_->centre.x() + reach_->r_max, reach_->centre.y() + reach_->r_max);
   }
-  const SatelliteShape shape = satelliteShape(s.system);
   if (q_.size() >= 3) {
-    const double r = shape.half + shape.panel_length + 0.05;
+    const double r = satelliteRadius(s.system) + 0.05;
     grow(q_(0) - r, q_(1) - r);
     grow(q_(0) + r, q_(1) + r);
   }
@@ -272,89 +267,66 @@ QTransform SceneView::worldToPixels(const QSize& size) const {
   return t;
 }
 
+render::SceneContent SceneView::content() const {
+  render::SceneContent c;
+  c.system = system_;
+  c.q = q_;
+  c.trace = trace_[0];
+  c.trace_overlay = trace_[1];
+  c.reference = reference_;
+  c.predicted = predicted_;
+  c.obstacles = obstacles_;
+  c.reach = reach_;
+  return c;
+}
+
+render::View SceneView::view() const {
+  render::View v;
+  v.centre = view_centre_;
+  v.width_m = view_width_;
+  return v;
+}
+
 void SceneView::renderNow() {
   const qreal dpr = devicePixelRatioF();
   const QSize px(std::max(1, int(width() * dpr)), std::max(1, int(height() * dpr)));
-#ifdef SPACEARM_HAVE_RENDER
-  if (!renderer_failed_ && q_.size() == system_.dofs()) {
+  if (q_.size() != system_.dofs()) {
+    frame_ = QImage();  // nothing to show but the background
+    update();
+    return;
+  }
+  if (!renderer_failed_) {
     if (render_busy_) {
       render_pending_ = true;  // drawn when the frame in progress arrives
       return;
     }
-    render::SceneContent c;
-    c.system = system_;
-    c.q = q_;
-    c.trace = trace_[0];
-    c.trace_overlay = trace_[1];
-    c.reference = reference_;
-    c.predicted = predicted_;
-    c.obstacles = obstacles_;
-    c.reach = reach_;
-    render::View v;
-    v.centre = view_centre_;
-    v.width_m = view_width_;
     render_busy_ = true;
     auto* worker = static_cast<SceneRenderWorker*>(render_worker_);
     const int w = px.width(), h = px.height();
     QMetaObject::invokeMethod(
-        worker, [worker, c, v, w, h, dpr] { worker->render(c, v, w, h, dpr); }, Qt::QueuedConnection);
+        worker, [worker, c = content(), v = view(), w, h, dpr] { worker->render(c, v, w, h, dpr); }, Qt::QueuedConnection);
     return;
   }
-#endif
+  // Without an OpenGL context: the same drawing, painted with QPainter.
   QElapsedTimer clock;
   clock.start();
-  QImage img(px, QImage::Format_ARGB32_Premultiplied);
-  img.setDevicePixelRatio(dpr);
+  QImage img(size(), QImage::Format_ARGB32_Premultiplied);
+  img.fill(pal(render::Palette::background));
   QPainter p(&img);
-  paintFallback(p, size());
+  try {
+    paintDrawing(p, render::sceneDrawing(content(), view(), width(), height()));
+  } catch (const std::exception&) {
+  }
   p.end();
   frame_ = img;
   render_ms_ = clock.nsecsElapsed() / 1e6;
   update();
 }
 
-void SceneView::paintFallback(QPainter& p, const QSize& size) {
-  const Colours& c = colours();
-  p.fillRect(QRect(QPoint(0, 0), size), c.background);
-  p.setRenderHint(QPainter::Antialiasing);
-  const QTransform to_px = worldToPixels(size);
-  const double s = size.width() / view_width_;
-  if (reach_) {
-    QPainterPath ring;
-    const QPointF centre = to_px.map(pt(reach_->centre));
-    ring.addEllipse(centre, reach_->r_max * s, reach_->r_max * s);
-    if (reach_->r_min > 0) ring.addEllipse(centre, reach_->r_min * s, reach_->r_min * s);
-    ring.setFillRule(Qt::OddEvenFill);
-    p.setPen(Qt::NoPen);
-    p.setBrush(c.reach);
-    p.drawPath(ring);
-  }
-  for (const auto& o : obstacles_) {
-    p.setPen(QPen(c.obstacle.lighter(130), 1.5));
-    QColor fill = c.obstacle;
-    fill.setAlpha(120);
-    p.setBrush(fill);
-    p.drawEllipse(to_px.map(pt(o.centre)), o.radius * s, o.radius * s);
-  }
-  auto polyline = [&](const std::vector<Vector2d>& pts, const QPen& pen) {
-    if (pts.size() < 2) return;
-    QPolygonF poly;
-    for (const auto& v : pts) poly << to_px.map(pt(v));
-    p.setPen(pen);
-    p.setBrush(Qt::NoBrush);
-    p.drawPolyline(poly);
-  };
-  polyline(reference_, QPen(c.reference, 1.5, Qt::DashLine));
-  polyline(trace_[1], QPen(c.trace_overlay, 2.0));
-  polyline(trace_[0], QPen(c.trace, 2.0));
-  polyline(predicted_, QPen(c.predicted, 2.0));
-  paintSystem(p, to_px, system_, q_);
-}
-
 void SceneView::paintEvent(QPaintEvent*) {
   QPainter p(this);
   if (frame_.isNull()) {
-    p.fillRect(rect(), colours().background);
+    p.fillRect(rect(), pal(render::Palette::background));
   } else {
     p.drawImage(rect(), frame_);
   }
@@ -368,13 +340,13 @@ void SceneView::paintEvent(QPaintEvent*) {
   int y = 30;
   for (int lane = 0; lane < 2; ++lane) {
     if (labels_[lane].isEmpty()) continue;
-    p.setPen(QPen(lane == 0 ? colours().trace : colours().trace_overlay, 3));
+    p.setPen(QPen(lane == 0 ? pal(render::Palette::trace) : pal(render::Palette::trace_overlay), 3));
     p.drawLine(12, y + 7, 30, y + 7);
     p.setPen(theme::text());
     p.drawText(QRect(36, y, 260, 16), Qt::AlignLeft | Qt::AlignVCenter, labels_[lane]);
     y += 18;
   }
-  p.setPen(QPen(colours().reference, 1.5, Qt::DashLine));
+  p.setPen(QPen(pal(render::Palette::reference), 1.5, Qt::DashLine));
   p.drawLine(12, y + 7, 30, y + 7);
   p.setPen(theme::text());
   p.drawText(QRect(36, y, 260, 16), Qt::AlignLeft | Qt::AlignVCenter, tr("reference"));
@@ -467,7 +439,6 @@ void SceneView::paintInset(QPainter& p) {
   p.setBrush(QColor(0x0b, 0x0e, 0x14, 235));
   p.drawRoundedRect(QRectF(box).adjusted(-0.5, -0.5, 0.5, 0.5), 4, 4);
   p.setClipRect(box.adjusted(1, 1, -1, -1));
-  const Colours& col = colours();
   auto polyline = [&](const std::vector<Vector2d>& pts, const QPen& pen) {
     if (pts.size() < 2) return;
     QPolygonF poly;
@@ -477,23 +448,23 @@ void SceneView::paintInset(QPainter& p) {
     p.drawPolyline(poly);
   };
   for (const auto& o : obstacles_) {
-    QColor fill = col.obstacle;
+    QColor fill = pal(render::Palette::obstacle);
     fill.setAlpha(90);
-    p.setPen(QPen(col.obstacle.lighter(130), 1.2));
+    p.setPen(QPen(pal(render::Palette::obstacle).lighter(130), 1.2));
     p.setBrush(fill);
     p.drawEllipse(to_px.map(QPointF(o.centre.x(), o.centre.y())), o.radius * s, o.radius * s);
   }
   p.setBrush(Qt::NoBrush);
-  polyline(reference_, QPen(col.reference, 1.4, Qt::DashLine));
-  polyline(trace_[1], QPen(col.trace_overlay, 3.4));  // underneath, wider: both show where they coincide
-  polyline(trace_[0], QPen(col.trace, 1.6));
-  polyline(predicted_, QPen(col.predicted, 2.0));
+  polyline(reference_, QPen(pal(render::Palette::reference), 1.4, Qt::DashLine));
+  polyline(trace_[1], QPen(pal(render::Palette::trace_overlay), 3.4));  // underneath, wider: both show where they coincide
+  polyline(trace_[0], QPen(pal(render::Palette::trace), 1.6));
+  polyline(predicted_, QPen(pal(render::Palette::predicted), 2.0));
   if (q_.size() == system_.dofs()) {
     try {
       const Vector2d ee = endEffector(system_, q_);
       const QPointF e = to_px.map(QPointF(ee.x(), ee.y()));
       p.setPen(QPen(Qt::white, 1.2));
-      p.setBrush(col.end_effector);
+      p.setBrush(pal(render::Palette::end_effector));
       p.drawEllipse(e, 4.5, 4.5);
     } catch (const std::exception&) {
     }
@@ -535,6 +506,4 @@ void SceneView::resizeEvent(QResizeEvent* event) {
 
 }  // namespace spacearm::ui
 
-#ifdef SPACEARM_HAVE_RENDER
 #include "scene_view.moc"
-#endif

@@ -10,18 +10,23 @@ Rgba rgba(std::uint32_t c, float alpha) {
           (c & 0xFF) / 255.0f * alpha};
 }
 
-std::uint32_t mix(std::uint32_t a, std::uint32_t b, double t) {
-  std::uint32_t out = 0;
-  for (int shift = 24; shift >= 8; shift -= 8) {
-    double ca = (a >> shift) & 0xFF, cb = (b >> shift) & 0xFF;
-    auto v = static_cast<std::uint32_t>(std::lround(ca + (cb - ca) * t));
-    out |= std::min<std::uint32_t>(v, 255) << shift;
-  }
-  return out | 0xFF;
-}
-
 int circleSegments(double r_px) {
   return std::clamp(static_cast<int>(std::ceil(2.0 * M_PI * r_px / 3.0)), 12, 256);
+}
+
+void Mesh::add(const Drawing& drawing) {
+  for (const Shape& s : drawing.shapes) {
+    const Rgba c = rgba(s.colour);
+    switch (s.kind) {
+      case Shape::Kind::Triangle: triangle(s.points[0], s.points[1], s.points[2], c); break;
+      case Shape::Kind::Convex: convex(s.points, c); break;
+      case Shape::Kind::Segment: segment(s.points[0], s.points[1], s.width, c); break;
+      case Shape::Kind::Polyline: polyline(s.points, s.width, c, s.round); break;
+      case Shape::Kind::Dashed: dashed(s.points, s.width, s.dash, s.gap, c); break;
+      case Shape::Kind::Disc: disc(s.points[0], s.radius, c); break;
+      case Shape::Kind::Ring: ring(s.points[0], s.inner, s.radius, c); break;
+    }
+  }
 }
 
 void Mesh::vertex(const Vector2d& p, const Rgba& c) {

@@ -1,7 +1,9 @@
 #pragma once
-/// Triangles for the GPU: every shape of the scene (thick lines with round joins, discs,
-/// rings, convex polygons, dashes) becomes coloured triangles in pixel coordinates
+/// Triangles for the GPU: every shape of the scene's drawing (thick lines with round joins,
+/// discs, rings, convex polygons, dashes) becomes coloured triangles in pixel coordinates
 /// (x right, y down), so the renderer needs one trivial shader pair and one draw call.
+#include <spacearm/render/drawing.hpp>
+
 #include <Eigen/Core>
 
 #include <cstdint>
@@ -16,8 +18,6 @@ struct Rgba {
 };
 /// 0xRRGGBBAA to floats; `alpha` multiplies the colour's own alpha.
 Rgba rgba(std::uint32_t c, float alpha = 1.0f);
-/// Mix of two opaque colours: t = 0 gives a, 1 gives b.
-std::uint32_t mix(std::uint32_t a, std::uint32_t b, double t);
 
 class Mesh {
  public:
@@ -25,6 +25,8 @@ class Mesh {
   const std::vector<float>& data() const { return data_; }
   std::size_t vertices() const { return data_.size() / 6; }
   void clear() { data_.clear(); }
+  /// Every shape of the drawing, in its order.
+  void add(const Drawing& drawing);
 
   void triangle(const Vector2d& a, const Vector2d& b, const Vector2d& c, const Rgba& col);
   void quad(const Vector2d& a, const Vector2d& b, const Vector2d& c, const Vector2d& d, const Rgba& col);

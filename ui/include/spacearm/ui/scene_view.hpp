@@ -2,8 +2,8 @@
 /// The scene view: the satellite (body and panels) and the arm as they move, with the
 /// end-effector trace, the reference, the NMPC's prediction, obstacles and the reachable
 /// annulus. Frames are drawn by the same off-screen renderer as the CLI's snapshots and the
-/// reports (spacearm::render, OSMesa) and shown as a QImage; without that renderer the
-/// view draws the same content with QPainter.
+/// reports (spacearm::render, OSMesa) and shown as a QImage; without an OpenGL context the
+/// view paints the same drawing with QPainter.
 #include <QImage>
 #include <QString>
 #include <QThread>
@@ -14,6 +14,7 @@
 #include <optional>
 #include <spacearm/dynamics.hpp>
 #include <spacearm/reach.hpp>
+#include <spacearm/render/drawing.hpp>
 #include <spacearm/scenario.hpp>
 #include <vector>
 
@@ -21,14 +22,14 @@ class QPainter;
 
 namespace spacearm::ui {
 
-/// QPainter drawing of the system in a configuration (shared by the scene view's
-/// fallback and the trajectory designer). `to_px` maps metres to pixels (y up).
-void paintSystem(QPainter& p, const QTransform& to_px, const SystemParams& sys, const VectorXd& q, double alpha = 1.0);
-/// Body half-size and panel size the drawings use for a system [m].
-struct SatelliteShape {
-  double half = 0.3, panel_length = 0.6, panel_width = 0.22;
-};
-SatelliteShape satelliteShape(const SystemParams& sys);
+/// Paints a drawing of the scene (the shapes every view draws, render/drawing.hpp).
+void paintDrawing(QPainter& p, const render::Drawing& drawing);
+/// The satellite and the arm in configuration q as every view draws them, through `to_px`
+/// (metres to pixels, y up, no rotation) on a canvas of `size` (the trajectory designer).
+void paintSystem(QPainter& p, const QTransform& to_px, const QSize& size, const SystemParams& sys, const VectorXd& q,
+                 double alpha = 1.0);
+/// The radius about the satellite's centre that holds its body and panels [m].
+double satelliteRadius(const SystemParams& sys);
 
 class SceneView : public QWidget {
   Q_OBJECT
@@ -61,7 +62,8 @@ class SceneView : public QWidget {
   void renderNow();
   void refit();
   void paintInset(QPainter& p);
-  void paintFallback(QPainter& p, const QSize& size);
+  render::SceneContent content() const;
+  render::View view() const;
   QTransform worldToPixels(const QSize& size) const;
 
   void onFrame(const QImage& image, double ms);
