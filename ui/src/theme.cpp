@@ -6,6 +6,7 @@
 #include <QPalette>
 #include <QStyleFactory>
 #include <cmath>
+#include <spacearm/render/scene.hpp>
 #include <spacearm/ui/theme.hpp>
 
 namespace spacearm::ui::theme {
@@ -16,7 +17,7 @@ QColor text() { return QColor(0xd8, 0xdd, 0xe6); }
 QColor dimText() { return QColor(0x8a, 0x94, 0xa6); }
 QColor grid() { return QColor(0x2a, 0x31, 0x3d); }
 QColor accent() { return QColor(0x3d, 0x8b, 0xfd); }
-QColor run(int lane) { return lane == 0 ? QColor(0x4d, 0xd2, 0xff) : QColor(0xff, 0x66, 0xcc); }
+QColor run(int lane) { return fromRgba(render::Palette::run(lane)); }
 QColor reference() { return QColor(0x7c, 0xfc, 0x8a); }
 QColor predicted() { return QColor(0xff, 0xf0, 0x6a); }
 QColor limit() { return QColor(0xff, 0x5c, 0x5c); }

@@ -13,9 +13,6 @@
 
 namespace spacearm::render::detail {
 
-// Run colours stay clear of the green and red that mark good and bad values.
-inline constexpr std::uint32_t kRunColours[] = {0x1F77B4FF, 0xE67E22FF, 0x8E44ADFF, 0x17A2B8FF,
-                                         0x8C564BFF, 0xE377C2FF, 0x7F7F7FFF, 0xBCBD22FF};
 inline constexpr std::uint32_t kInk = 0x1E2430FF, kMutedInk = 0x5F6673FF, kGood = 0x1E8449FF, kBad = 0xC0392BFF,
                         kRefInk = 0x333333FF, kLimit = 0xC0392BFF, kRule = 0xD5D9E0FF, kHeaderBg = 0xEEF0F3FF,
                         kZebra = 0xF7F8FAFF, kAccent = 0x2F5FA8FF;

@@ -43,7 +43,7 @@ RunData gather(const ReportRun& r, int index) {
   d.label = r.label.empty() ? "run " + std::to_string(index + 1) : r.label;
   d.sim = r.sim;
   d.m = r.sim->metrics();
-  d.colour = kRunColours[index % 8];
+  d.colour = Palette::run(index);
   const auto& sc = r.sim->scenario();
   const int n = sc.system.joints();
   d.limit = sc.system.torque_limit;
@@ -205,7 +205,7 @@ Table metricsTable(const std::vector<RunData>& runs) {
   row("Max torque rate [N m/s]", -1, [](const RunData& r) { return r.m.max_torque_rate; }, sigText);
   section("Base and momentum");
   row("Base drift, position [mm]", -1, [](const RunData& r) { return 1000 * r.m.base_drift_position.norm(); }, plain("%.2f"));
-  row("Base drift, attitude [deg]", -1, [](const RunData& r) { return std::abs(r.m.base_drift_attitude) * 180 / M_PI; },
+  row("Base drift, attitude [mrad]", -1, [](const RunData& r) { return std::abs(r.m.base_drift_attitude) * 1e3; },
       plain("%.3f"));
   row("Linear momentum drift [kg m/s]", 0, [](const RunData& r) { return r.m.linear_momentum_drift; }, sigText);
   row("Angular momentum drift [kg m²/s]", 0, [](const RunData& r) { return r.m.angular_momentum_drift; }, sigText);
@@ -662,7 +662,7 @@ void snapshots(Document& doc, const Scenario& scenario, const std::vector<RunDat
   deco.text_scale = 2;
   doc.heading("Snapshots");
   doc.paragraph({{"The scene at the start, at each key time of the reference and at the end, for every run: "},
-                 {"dashed green", 0x2E9E45FF, true}, {" the reference, "}, {"cyan", 0x1B9CC8FF, true},
+                 {"dashed green", 0x2E9E45FF, true}, {" the reference, "}, {"blue", Palette::trace, true},
                  {" the end-effector trace, "}, {"yellow dots", 0xB8A200FF, true},
                  {" the NMPC's predicted path, the shaded annulus the reachable set; the scale bar is in the bottom-left corner."}});
   for (std::size_t i = 0; i < runs.size(); ++i) {

@@ -49,7 +49,7 @@ Table spreadTable(const std::vector<StudyGroup>& groups, const std::vector<Quant
   }
   for (size_t i = 0; i < groups.size(); ++i) {
     const StudyGroup& g = groups[i];
-    std::vector<Cell> row{{g.label, kRunColours[i % 8], true},
+    std::vector<Cell> row{{g.label, Palette::run(static_cast<int>(i)), true},
                           {std::to_string(g.runs)},
                           {std::to_string(g.failed), g.failed ? kBad : kInk, g.failed > 0}};
     for (const auto& q : quantities) {
@@ -95,7 +95,7 @@ std::vector<PlotSpec> distributionPlots(const std::vector<StudyGroup>& groups, c
     std::vector<double> v = q.values(groups[i]);
     v.erase(std::remove_if(v.begin(), v.end(), [](double x) { return !(x > 0) || !std::isfinite(x); }), v.end());
     if (v.empty()) continue;
-    const Stroke stroke{kRunColours[i % 8], 1.3, {}};
+    const Stroke stroke{Palette::run(static_cast<int>(i)), 1.3, {}};
     std::vector<int> count(kBins, 0);
     for (double x : v) count[std::clamp(static_cast<int>((std::log10(x) - l0) / w), 0, kBins - 1)] += 1;
     Series h;

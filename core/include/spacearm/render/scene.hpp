@@ -44,7 +44,9 @@ struct Image {
   std::uint32_t pixel(int x, int y) const;  ///< 0xRRGGBBAA
 };
 
-/// Colours of the scene, shared with the GUI's legend.
+/// The colours of every view: the scene (snapshots, reports, the studio) and the runs (the
+/// studio's lanes and live plots, the reports' plots and tables). Run colours read on the
+/// scene's dark background and on white paper alike; the first two are the scene's traces.
 struct Palette {
   static constexpr std::uint32_t background = 0x10141CFF;
   static constexpr std::uint32_t satellite = 0xB8BEC8FF;
@@ -52,8 +54,11 @@ struct Palette {
   static constexpr std::uint32_t link = 0xF2A33AFF;
   static constexpr std::uint32_t joint = 0xFFFFFFFF;
   static constexpr std::uint32_t end_effector = 0xFF4D4DFF;
-  static constexpr std::uint32_t trace = 0x4DD2FFFF;
-  static constexpr std::uint32_t trace_overlay = 0xFF66CCFF;
+  static constexpr std::uint32_t runs[8] = {0x2E9FE6FF, 0xE0529CFF, 0xE67E22FF, 0x9B6BDFFF,
+                                            0x17A2B8FF, 0xC49A2CFF, 0x8A94A6FF, 0xA8B820FF};
+  static constexpr std::uint32_t run(int i) { return runs[(i % 8 + 8) % 8]; }
+  static constexpr std::uint32_t trace = runs[0];
+  static constexpr std::uint32_t trace_overlay = runs[1];
   static constexpr std::uint32_t reference = 0x7CFC8AFF;
   static constexpr std::uint32_t predicted = 0xFFF06AFF;
   static constexpr std::uint32_t obstacle = 0xC0392BFF;

@@ -19,7 +19,8 @@ QColor text();
 QColor dimText();
 QColor grid();
 QColor accent();
-/// Colour of the run in a lane: 0 = primary (cyan), 1 = the compared run (magenta).
+/// Colour of the run in a lane (render::Palette::run: the reports use the same): 0 = the
+/// primary run (blue), 1 = the compared run (pink).
 QColor run(int lane);
 QColor reference();
 QColor predicted();
