@@ -274,7 +274,7 @@ int cmdReport(int argc, char** argv) {
   const Scenario base = loadScenario(a.scenarioPath(), a.sets);
   ControllerChoice own;
   own.label = own.type = base.controller.type;
-  own.jacobian = base.controller.jacobian;
+  own.jacobian = base.controller.msac.jacobian;
   if (own.type == "msac") own.label += ":" + own.jacobian;
   checkOutputDir(out);
   render::checkReportDir(out);

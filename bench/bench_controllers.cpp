@@ -18,9 +18,9 @@ Scenario paperFile() { return loadScenario(SPACEARM_SOURCE_DIR "/resources/scena
 /// Args: intervals N, horizon T in tenths of a second.
 static void BM_NmpcPaperRun(benchmark::State& st) {
   Scenario s = paperFile();
-  s.controller.intervals = static_cast<int>(st.range(0));
-  s.controller.horizon = st.range(1) / 10.0;
-  s.simulation.control_period = std::min(0.05, s.controller.horizon / s.controller.intervals);
+  s.controller.nmpc.intervals = static_cast<int>(st.range(0));
+  s.controller.nmpc.horizon = st.range(1) / 10.0;
+  s.simulation.control_period = std::min(0.05, s.controller.nmpc.horizon / s.controller.nmpc.intervals);
   Metrics m;
   for (auto _ : st) {
     Simulation sim(s);
@@ -94,7 +94,7 @@ void reportControllerCalls(benchmark::State& st, const Scenario& s) {
 /// The real-time iteration on the paper's scenario (N = 20, T = 1 s, re-planning every 50 ms).
 static void BM_NmpcRti(benchmark::State& st) {
   Scenario s = paperFile();
-  s.controller.solver.method = "rti";
+  s.controller.nmpc.solver.method = "rti";
   reportControllerCalls(st, s);
 }
 BENCHMARK(BM_NmpcRti)->UseManualTime()->Unit(benchmark::kMicrosecond)->Iterations(3);
@@ -102,13 +102,13 @@ BENCHMARK(BM_NmpcRti)->UseManualTime()->Unit(benchmark::kMicrosecond)->Iteration
 /// Converged SQP and Ipopt on the same problem (per call).
 static void BM_NmpcSqp(benchmark::State& st) {
   Scenario s = paperFile();
-  s.controller.solver.method = "sqp";
+  s.controller.nmpc.solver.method = "sqp";
   reportControllerCalls(st, s);
 }
 BENCHMARK(BM_NmpcSqp)->UseManualTime()->Unit(benchmark::kMicrosecond)->Iterations(1);
 static void BM_NmpcIpopt(benchmark::State& st) {
   Scenario s = paperFile();
-  s.controller.solver.method = "ipopt";
+  s.controller.nmpc.solver.method = "ipopt";
   reportControllerCalls(st, s);
 }
 BENCHMARK(BM_NmpcIpopt)->UseManualTime()->Unit(benchmark::kMicrosecond)->Iterations(1);
@@ -119,8 +119,8 @@ BENCHMARK(BM_NmpcIpopt)->UseManualTime()->Unit(benchmark::kMicrosecond)->Iterati
 static void BM_NmpcRtiScaling(benchmark::State& st) {
   Scenario s = paperFile();
   while (s.system.joints() < st.range(1)) s = withLinkAdded(s);
-  s.controller.solver.method = "rti";
-  s.controller.intervals = static_cast<int>(st.range(0));
+  s.controller.nmpc.solver.method = "rti";
+  s.controller.nmpc.intervals = static_cast<int>(st.range(0));
   s.simulation.control_period = 0.01;
   s.simulation.duration = 4.0;
   s.simulation.allow_unreachable = true;

@@ -10,7 +10,7 @@
 int main() {
   using namespace spacearm;
   const Scenario paper = paperScenario();  // the system, its initial state, the weights
-  ControllerSpec settings = paper.controller;
+  NmpcSettings settings = paper.controller.nmpc;
   settings.solver.method = "rti";
   NmpcController nmpc(paper.system, settings);
   const auto square = makeSquare(endEffector(paper.system, paper.initial.q), 0.2, 5.0, 180.0, true, 2.0);

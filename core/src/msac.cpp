@@ -1,5 +1,6 @@
 #include <spacearm/dynamics.hpp>
 #include <spacearm/msac.hpp>
+#include <spacearm/scenario.hpp>
 
 #include <Eigen/LU>
 #include <Eigen/SVD>

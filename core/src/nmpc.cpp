@@ -2,6 +2,8 @@
 #include <spacearm/derivatives.hpp>
 #include <spacearm/dynamics_impl.hpp>
 #include <spacearm/nmpc.hpp>
+
+#include <spacearm/scenario.hpp>
 #include <spacearm/reduced_model.hpp>
 
 #include <chrono>
@@ -190,7 +192,7 @@ struct NmpcController::DelayPredictor {
   explicit DelayPredictor(const SystemParams& sys) : ws(sys.joints()), b(sys.dofs()), x(2 * sys.dofs()) {}
 };
 
-NmpcController::NmpcController(const SystemParams& model, const ControllerSpec& spec, bool use_feedforward)
+NmpcController::NmpcController(const SystemParams& model, const NmpcSettings& spec, bool use_feedforward)
     : sys_(model), spec_(spec), feedforward_(use_feedforward) {
   const NmpcWeights& w = spec.weights;
   const NmpcSolverSpec& S = spec.solver;

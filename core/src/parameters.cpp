@@ -111,81 +111,81 @@ void declareController(Declare& d) {
     return p;
   };
   nmpc(doc(positive(d.number("controller.horizon", gn, "Horizon T", "s",
-                             [](Scenario& s) -> double& { return s.controller.horizon; })),
+                             [](Scenario& s) -> double& { return s.controller.nmpc.horizon; })),
            "Prediction horizon (the paper: 1 s)"));
-  nmpc(doc(d.integer("controller.intervals", gn, "Intervals N", [](Scenario& s) -> int& { return s.controller.intervals; }),
+  nmpc(doc(d.integer("controller.intervals", gn, "Intervals N", [](Scenario& s) -> int& { return s.controller.nmpc.intervals; }),
            "Shooting intervals over the horizon (the paper: 20)"));
   auto weight = [&](const std::string& name, const std::string& label, const std::string& unit,
                     std::function<double&(Scenario&)> field, const std::string& text) {
     nmpc(doc(nonNegative(d.number("controller.weights." + name, gn, label, unit, std::move(field))), text));
   };
   weight("ee_position.x", "Weight e.e. position x", "1/m²",
-         [](Scenario& s) -> double& { return s.controller.weights.ee_position.x(); }, "The paper's W (10)");
+         [](Scenario& s) -> double& { return s.controller.nmpc.weights.ee_position.x(); }, "The paper's W (10)");
   weight("ee_position.y", "Weight e.e. position y", "1/m²",
-         [](Scenario& s) -> double& { return s.controller.weights.ee_position.y(); }, "The paper's W (10)");
+         [](Scenario& s) -> double& { return s.controller.nmpc.weights.ee_position.y(); }, "The paper's W (10)");
   weight("ee_velocity.x", "Weight e.e. velocity x", "s²/m²",
-         [](Scenario& s) -> double& { return s.controller.weights.ee_velocity.x(); },
+         [](Scenario& s) -> double& { return s.controller.nmpc.weights.ee_velocity.x(); },
          "On the end effector's velocity error; damps the torques' alternation between nodes");
   weight("ee_velocity.y", "Weight e.e. velocity y", "s²/m²",
-         [](Scenario& s) -> double& { return s.controller.weights.ee_velocity.y(); },
+         [](Scenario& s) -> double& { return s.controller.nmpc.weights.ee_velocity.y(); },
          "On the end effector's velocity error; damps the torques' alternation between nodes");
   weight("base_attitude", "Weight satellite attitude", "1/rad²",
-         [](Scenario& s) -> double& { return s.controller.weights.base_attitude; },
+         [](Scenario& s) -> double& { return s.controller.nmpc.weights.base_attitude; },
          "On the satellite's attitude, held at its initial value");
   weight("base_rate", "Weight satellite rate", "s²/rad²",
-         [](Scenario& s) -> double& { return s.controller.weights.base_rate; }, "On the satellite's angular rate");
+         [](Scenario& s) -> double& { return s.controller.nmpc.weights.base_rate; }, "On the satellite's angular rate");
   weight("joint_rates", "Weight joint rates", "s²/rad²",
-         [](Scenario& s) -> double& { return s.controller.weights.joint_rates; },
+         [](Scenario& s) -> double& { return s.controller.nmpc.weights.joint_rates; },
          "On the joint rates (their reference's, for a joint motion)");
-  weight("torques", "Weight torques", "1/(N·m)²", [](Scenario& s) -> double& { return s.controller.weights.torques; },
+  weight("torques", "Weight torques", "1/(N·m)²", [](Scenario& s) -> double& { return s.controller.nmpc.weights.torques; },
          "On the torques' departure from the plan's feed-forward (zero without a plan)");
   weight("torque_increments", "Weight torque increments", "1/(N·m)²",
-         [](Scenario& s) -> double& { return s.controller.weights.torque_increments; },
+         [](Scenario& s) -> double& { return s.controller.nmpc.weights.torque_increments; },
          "On each step of the torques, u_k − u_{k−1}, the first from the torque applied before");
   weight("torque_rate", "Weight torque rate", "s²/(N·m)²",
-         [](Scenario& s) -> double& { return s.controller.weights.torque_rate; },
+         [](Scenario& s) -> double& { return s.controller.nmpc.weights.torque_rate; },
          "On ((u_k − u_{k−1})/Δt_k)²: Δt is the control period for the applied torque's step, T/N after it");
   weight("terminal", "Terminal weight factor", "",
-         [](Scenario& s) -> double& { return s.controller.weights.terminal; },
+         [](Scenario& s) -> double& { return s.controller.nmpc.weights.terminal; },
          "Factor on the last node's position and velocity weights");
   nmpc(doc(nonNegative(d.number("controller.torque_rate_limit", gn, "Torque rate limit", "N·m/s",
-                                [](Scenario& s) -> double& { return s.controller.torque_rate_limit; })),
+                                [](Scenario& s) -> double& { return s.controller.nmpc.torque_rate_limit; })),
            "Hard bound on each joint torque's rate, an actuator's slew limit (0: none): the applied torque's "
            "step over a control period and the plan's over T/N"));
 
-  nmpc(doc(d.text([](Scenario& s) -> std::string& { return s.controller.solver.method; }, "controller.solver.method",
+  nmpc(doc(d.text([](Scenario& s) -> std::string& { return s.controller.nmpc.solver.method; }, "controller.solver.method",
                   gn, "Solver method", {"ipopt", "rti", "sqp"}, {"Ipopt", "RTI", "SQP"}),
            "ipopt: interior point, each call to convergence; rti: one Gauss–Newton SQP iteration per call, split "
            "into a preparation before the state is measured and a feedback once it is; sqp: the same QP iterated "
            "to convergence"));
-  nmpc(doc(d.text([](Scenario& s) -> std::string& { return s.controller.solver.budget; }, "controller.solver.budget",
+  nmpc(doc(d.text([](Scenario& s) -> std::string& { return s.controller.nmpc.solver.budget; }, "controller.solver.budget",
                   gn, "Solver budget", {"iterations", "wall_clock"}, {"Iterations", "Wall clock"}),
            "iterations: max_iterations bounds a call and its time is only measured, so a run does not depend on "
            "the machine; wall_clock: max_time_ms is enforced (at most the control period)"));
-  nmpc(doc(d.text([](Scenario& s) -> std::string& { return s.controller.solver.prediction; },
+  nmpc(doc(d.text([](Scenario& s) -> std::string& { return s.controller.nmpc.solver.prediction; },
                   "controller.solver.prediction", gn, "Prediction model", {"reduced", "full"}, {"Reduced", "Full"}),
            "reduced: base attitude, joint angles and rates with the momenta held (exact for a free-floating "
            "system); full: all 2(n+3) states. The exact Hessian needs full"));
   nmpc(doc(d.integer("controller.solver.max_iterations", gn, "Solver iterations per call",
-                     [](Scenario& s) -> int& { return s.controller.solver.max_iterations; }),
+                     [](Scenario& s) -> int& { return s.controller.nmpc.solver.max_iterations; }),
            "Iteration limit of one call"));
   nmpc(doc(d.integer("controller.solver.qp_max_iterations", gn, "QP iterations per call",
-                     [](Scenario& s) -> int& { return s.controller.solver.qp_max_iterations; }),
+                     [](Scenario& s) -> int& { return s.controller.nmpc.solver.qp_max_iterations; }),
            "Active-set iterations of the box QP that RTI and SQP solve when a torque bound is active"));
   nmpc(doc(positive(d.number("controller.solver.max_time_ms", gn, "Solver time per call", "ms",
-                             [](Scenario& s) -> double& { return s.controller.solver.max_time_ms; })),
+                             [](Scenario& s) -> double& { return s.controller.nmpc.solver.max_time_ms; })),
            "Enforced with the wall-clock budget, else only measured"));
-  nmpc(doc(d.text([](Scenario& s) -> std::string& { return s.controller.solver.hessian; }, "controller.solver.hessian",
+  nmpc(doc(d.text([](Scenario& s) -> std::string& { return s.controller.nmpc.solver.hessian; }, "controller.solver.hessian",
                   gn, "Hessian", {"gauss_newton", "exact"}, {"Gauss–Newton", "Exact"}),
            "Ipopt's Hessian: Gauss–Newton, or exact (with prediction full)"));
   nmpc(doc(d.integer("controller.solver.substeps", gn, "RK4 substeps per interval",
-                     [](Scenario& s) -> int& { return s.controller.solver.substeps; }),
+                     [](Scenario& s) -> int& { return s.controller.nmpc.solver.substeps; }),
            "RK4 steps of the prediction model per shooting interval"));
   nmpc(doc(positive(d.number("controller.solver.tolerance", gn, "Solver tolerance", "",
-                             [](Scenario& s) -> double& { return s.controller.solver.tolerance; })),
+                             [](Scenario& s) -> double& { return s.controller.nmpc.solver.tolerance; })),
            "Convergence tolerance of Ipopt and SQP"));
   nmpc(doc(d.boolean("controller.solver.delay_compensation", gn, "Delay compensation",
-                     [](Scenario& s) -> bool& { return s.controller.solver.delay_compensation; }),
+                     [](Scenario& s) -> bool& { return s.controller.nmpc.solver.delay_compensation; }),
            "With simulation.delay, plan from the state predicted at t + delay by the model driven by the "
            "torques already sent, instead of from the measured state"));
 
@@ -194,7 +194,7 @@ void declareController(Declare& d) {
     p.applies = isMsac;
     return p;
   };
-  msac(doc(d.text([](Scenario& s) -> std::string& { return s.controller.jacobian; }, "controller.jacobian", gm,
+  msac(doc(d.text([](Scenario& s) -> std::string& { return s.controller.msac.jacobian; }, "controller.jacobian", gm,
                   "Jacobian variant", {"dynamic_inverse", "dynamic_transpose", "geometric_inverse", "geometric_transpose"},
                   {"J_Dyn⁻¹  dynamic, inverse", "J_Dynᵀ  dynamic, transpose", "J_M⁻¹  geometric, inverse",
                    "J_Mᵀ  geometric, transpose"}),
@@ -203,24 +203,24 @@ void declareController(Declare& d) {
                   std::function<double&(Scenario&)> field, const std::string& text) {
     msac(doc(nonNegative(d.number("controller.gains." + name, gm, label, unit, std::move(field))), text));
   };
-  gain("kp0", "K_p0", "", [](Scenario& s) -> double& { return s.controller.gains.kp0; }, "Fixed proportional gain");
-  gain("kd0", "K_d0", "", [](Scenario& s) -> double& { return s.controller.gains.kd0; }, "Fixed derivative gain");
-  gain("alpha", "α (y_e = e_v + α e_p)", "1/s", [](Scenario& s) -> double& { return s.controller.gains.alpha; },
+  gain("kp0", "K_p0", "", [](Scenario& s) -> double& { return s.controller.msac.gains.kp0; }, "Fixed proportional gain");
+  gain("kd0", "K_d0", "", [](Scenario& s) -> double& { return s.controller.msac.gains.kd0; }, "Fixed derivative gain");
+  gain("alpha", "α (y_e = e_v + α e_p)", "1/s", [](Scenario& s) -> double& { return s.controller.msac.gains.alpha; },
        "Weight of the position error in the adaptation's output error");
-  gain("sigma", "σ-modification", "1/s", [](Scenario& s) -> double& { return s.controller.gains.sigma; },
+  gain("sigma", "σ-modification", "1/s", [](Scenario& s) -> double& { return s.controller.msac.gains.sigma; },
        "Leakage that keeps the adaptive gains bounded");
-  gain("gamma_pp", "Γ_pP", "", [](Scenario& s) -> double& { return s.controller.gains.gamma_pp; },
+  gain("gamma_pp", "Γ_pP", "", [](Scenario& s) -> double& { return s.controller.msac.gains.gamma_pp; },
        "Proportional adaptation of K_p");
-  gain("gamma_pi", "Γ_pI", "", [](Scenario& s) -> double& { return s.controller.gains.gamma_pi; },
+  gain("gamma_pi", "Γ_pI", "", [](Scenario& s) -> double& { return s.controller.msac.gains.gamma_pi; },
        "Integral adaptation of K_p");
-  gain("gamma_dp", "Γ_dP", "", [](Scenario& s) -> double& { return s.controller.gains.gamma_dp; },
+  gain("gamma_dp", "Γ_dP", "", [](Scenario& s) -> double& { return s.controller.msac.gains.gamma_dp; },
        "Proportional adaptation of K_d");
-  gain("gamma_di", "Γ_dI", "", [](Scenario& s) -> double& { return s.controller.gains.gamma_di; },
+  gain("gamma_di", "Γ_dI", "", [](Scenario& s) -> double& { return s.controller.msac.gains.gamma_di; },
        "Integral adaptation of K_d");
-  gain("damping", "DLS damping", "m", [](Scenario& s) -> double& { return s.controller.gains.damping; },
+  gain("damping", "DLS damping", "m", [](Scenario& s) -> double& { return s.controller.msac.gains.damping; },
        "Damped least squares near singularities");
   msac(doc(positive(d.number("controller.gains.period", gm, "MSAC period", "s",
-                             [](Scenario& s) -> double& { return s.controller.gains.period; })),
+                             [](Scenario& s) -> double& { return s.controller.msac.gains.period; })),
            "MSAC's own update period (it runs faster than the control period)"));
 }
 

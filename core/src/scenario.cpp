@@ -343,7 +343,7 @@ void readController(ObjectReader& r, Scenario& s, const std::string& base_dir) {
       readDeclared(sr, s);
       // The second derivatives are those of the full model's integrator: the reduced
       // prediction has none to offer.
-      const NmpcSolverSpec& S = c.solver;
+      const NmpcSolverSpec& S = c.nmpc.solver;
       if (S.hessian == "exact" && S.prediction == "reduced")
         ObjectReader::fail(sr.key("hessian"), "\"exact\" needs the full model's second derivatives, but "
                                               "controller.solver.prediction is \"reduced\"; set prediction to \"full\" "
@@ -381,8 +381,8 @@ void readDelay(ObjectReader& r, SimulationSpec& S) {
 }  // namespace
 
 void checkControllerTiming(const Scenario& s) {
-  const ControllerSpec& C = s.controller;
-  if (C.type != "nmpc") return;
+  if (s.controller.type != "nmpc") return;
+  const NmpcSettings& C = s.controller.nmpc;
   const double period = s.simulation.control_period;
   const double interval = C.horizon / C.intervals;
   // NMPC re-plans every control period and holds the plan's first torque meanwhile: that
@@ -687,8 +687,8 @@ Scenario paperScenario() {
   // As resources/scenarios/paper_square.json: the paper's W on the end-effector position,
   // plus a light weight on its velocity that damps the node-only problem's alternating
   // torques, solved by the real-time iteration.
-  s.controller.weights.ee_velocity = Vector2d(0.005, 0.005);
-  s.controller.solver.method = "rti";
+  s.controller.nmpc.weights.ee_velocity = Vector2d(0.005, 0.005);
+  s.controller.nmpc.solver.method = "rti";
   return s;
 }
 
@@ -742,7 +742,7 @@ Scenario withLinkAdded(const Scenario& s) {
   // Beyond the end effector's two coordinates the arm is redundant: with only end-effector
   // weights NMPC's torques would be undetermined (checkControllerTiming refuses that), so
   // the new link brings a light torque weight, far below the position weight's effect.
-  NmpcWeights& W = r.controller.weights;
+  NmpcWeights& W = r.controller.nmpc.weights;
   if (r.controller.type == "nmpc" && r.system.joints() > 2 && !W.weighsEveryTorque())
     W.torques = kRedundancyTorqueWeight;
   return r;

@@ -54,7 +54,7 @@ std::vector<ControllerChoice> paperControllers() {
 
 Scenario withController(Scenario s, const ControllerChoice& c) {
   s.controller.type = c.type;
-  if (c.type == "msac") s.controller.jacobian = c.jacobian;
+  if (c.type == "msac") s.controller.msac.jacobian = c.jacobian;
   s.name += " [" + c.label + "]";
   return s;
 }

@@ -107,8 +107,8 @@ OcpIterate zeroGuess(const OcpProblem& p) {
 /// how busy the machine is.
 Scenario paperForTests() {
   Scenario s = loadScenario(sourcePath("resources/scenarios/paper_square.json"));
-  s.controller.solver.method = "ipopt";  // these tests are about the interior-point solver
-  s.controller.solver.max_time_ms = 2000;
+  s.controller.nmpc.solver.method = "ipopt";  // these tests are about the interior-point solver
+  s.controller.nmpc.solver.max_time_ms = 2000;
   return s;
 }
 
@@ -206,7 +206,7 @@ TEST(Nmpc, WarmStartCutsIterationsOnThePaperScenario) {
   Scenario s = paperForTests();
   s.simulation.duration = 3.0;
   auto run = [&](bool warm) {
-    auto c = std::make_unique<NmpcController>(s.system, s.controller);
+    auto c = std::make_unique<NmpcController>(s.system, s.controller.nmpc);
     c->setWarmStart(warm);
     Simulation sim(s, std::move(c));
     sim.run();
@@ -221,8 +221,8 @@ TEST(Nmpc, WarmStartCutsIterationsOnThePaperScenario) {
 TEST(Nmpc, IterationLimitIsSurvivedWithTheShiftedPlan) {
   Scenario s = paperForTests();
   s.simulation.duration = 2.0;
-  s.controller.solver.max_iterations = 1;
-  s.controller.solver.tolerance = 1e-15;  // out of reach in one iteration, so every call hits the limit
+  s.controller.nmpc.solver.max_iterations = 1;
+  s.controller.nmpc.solver.tolerance = 1e-15;  // out of reach in one iteration, so every call hits the limit
   Simulation sim(s);
   sim.run();
   const Metrics m = sim.metrics();
@@ -242,7 +242,7 @@ TEST(Nmpc, IterationLimitIsSurvivedWithTheShiftedPlan) {
 
 TEST(Nmpc, NonFiniteMeasurementIsSurvivedWithTheShiftedPlan) {
   const Scenario s = paperForTests();
-  NmpcController c(s.system, s.controller);
+  NmpcController c(s.system, s.controller.nmpc);
   auto ref = makeReference(s);
   State x = s.initial;
   std::vector<ReferencePoint> preview{ref->at(0)};
@@ -262,7 +262,7 @@ TEST(Nmpc, NonFiniteMeasurementIsSurvivedWithTheShiftedPlan) {
 TEST(Msac, AdaptiveGainsStayBoundedOver200Seconds) {
   Scenario s = paperScenario();
   s.controller.type = "msac";
-  s.controller.jacobian = "dynamic_inverse";
+  s.controller.msac.jacobian = "dynamic_inverse";
   s.reference.type = "circle";
   s.reference.radius = 0.08;
   s.reference.period = 200.0;
@@ -281,7 +281,7 @@ TEST(Msac, AdaptiveGainsStayBoundedOver200Seconds) {
   };
   const double early = maxGain(20, 100), late = maxGain(100, 200);
   EXPECT_LT(late, 1.5 * early) << early << " " << late;
-  EXPECT_LT(late, 10 * s.controller.gains.kp0);
+  EXPECT_LT(late, 10 * s.controller.msac.gains.kp0);
   EXPECT_LT(sim.metrics().rms_error_m, 1e-3);
 }
 
@@ -372,18 +372,18 @@ TEST(Ocp, ExactHessianEqualsFiniteDifferencesOfTheLagrangianGradient) {
 
 TEST(Nmpc, ExactHessianNeedsTheFullPredictionModel) {
   Scenario s = paperForTests();
-  s.controller.solver.hessian = "exact";
-  s.controller.solver.prediction = "reduced";
-  EXPECT_THROW(NmpcController(s.system, s.controller), InputError);
+  s.controller.nmpc.solver.hessian = "exact";
+  s.controller.nmpc.solver.prediction = "reduced";
+  EXPECT_THROW(NmpcController(s.system, s.controller.nmpc), InputError);
 }
 
 TEST(Nmpc, ExactHessianTracksTheSquareLikeGaussNewton) {
   Scenario s = paperForTests();
   s.simulation.duration = 6.0;
-  s.controller.solver.prediction = "full";  // the exact Hessian is the full model's
+  s.controller.nmpc.solver.prediction = "full";  // the exact Hessian is the full model's
   Simulation gn(s);
   gn.run();
-  s.controller.solver.hessian = "exact";
+  s.controller.nmpc.solver.hessian = "exact";
   Simulation ex(s);
   ex.run();
   EXPECT_EQ(ex.metrics().failures, 0);
@@ -403,7 +403,7 @@ TEST(Msac, AJointSpaceReferenceIsRefusedBeforeTheRun) {
   }
   s.controller.type = "nmpc";  // NMPC tracks it in joint space
   s.simulation.duration = 6.0;
-  s.controller.solver.max_time_ms = 2000;
+  s.controller.nmpc.solver.max_time_ms = 2000;
   Simulation sim(s);
   sim.run();
   EXPECT_LT((sim.state().q.tail<2>() - s.reference.target_joints).norm(), 1e-3);

@@ -31,7 +31,7 @@ const std::vector<std::string>& bases() {
     v[4].reference.target_joints = Vector2d(0.5, -0.3);
     v[5].reference.type = "planned";
     v[5].reference.planner.target_ee = Vector2d(-1.5, 0.3);
-    v[6].controller.solver.prediction = "full";  // where the exact Hessian is admitted
+    v[6].controller.nmpc.solver.prediction = "full";  // where the exact Hessian is admitted
     std::vector<std::string> out;
     for (const Scenario& s : v) out.push_back(scenarioToJson(s));
     return out;

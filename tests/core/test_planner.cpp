@@ -225,7 +225,7 @@ TEST(Planner, OpenLoopReplayAndFeedForwardTracking) {
     for (int ff = 0; ff < 2; ++ff) {
       Scenario c = s;
       c.controller.type = type;
-      c.controller.weights.torques = 0.01;  // NMPC: torques are penalized about u_ref
+      c.controller.nmpc.weights.torques = 0.01;  // NMPC: torques are penalized about u_ref
       c.reference.feedforward = ff == 1;
       Simulation sim(c);
       sim.run();

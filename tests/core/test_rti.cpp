@@ -294,15 +294,15 @@ Scenario paperSquare() { return loadScenario(sourcePath("resources/scenarios/pap
 /// late, over the start and the first corner.
 Scenario replanningEvery2ms() {
   Scenario s = paperSquare();
-  s.controller.solver.method = "rti";
-  s.controller.intervals = 40;
+  s.controller.nmpc.solver.method = "rti";
+  s.controller.nmpc.intervals = 40;
   s.simulation.control_period = 0.002;
   s.simulation.delay = "one_period";
   s.simulation.duration = 5.5;
   return s;
 }
 
-ControllerSpec converged(ControllerSpec c, const std::string& method) {
+NmpcSettings converged(NmpcSettings c, const std::string& method) {
   c.solver.method = method;
   c.solver.tolerance = 1e-10;
   c.solver.max_iterations = 200;
@@ -315,7 +315,7 @@ ControllerSpec converged(ControllerSpec c, const std::string& method) {
 class IpoptAndSqp : public Controller {
  public:
   explicit IpoptAndSqp(const Scenario& s)
-      : ipopt_(s.system, converged(s.controller, "ipopt")), sqp_(s.system, converged(s.controller, "sqp")) {}
+      : ipopt_(s.system, converged(s.controller.nmpc, "ipopt")), sqp_(s.system, converged(s.controller.nmpc, "sqp")) {}
   std::string name() const override { return "ipopt_and_sqp"; }
   ControlOutput compute(const ControlInput& in) override {
     const ControlOutput a = ipopt_.compute(in);
@@ -338,11 +338,11 @@ class IpoptAndSqp : public Controller {
 /// target `offset` from the start.
 struct ConstantTargetOcp {
   Scenario s = paperSquare();
-  ReducedShootingModel model{s.system, s.controller.horizon / s.controller.intervals, s.controller.solver.substeps};
+  ReducedShootingModel model{s.system, s.controller.nmpc.horizon / s.controller.nmpc.intervals, s.controller.nmpc.solver.substeps};
   OcpProblem p;
   explicit ConstantTargetOcp(const Vector2d& offset) {
-    const int N = s.controller.intervals, n = s.system.joints(), ny = model.ny();
-    const NmpcWeights& W = s.controller.weights;
+    const int N = s.controller.nmpc.intervals, n = s.system.joints(), ny = model.ny();
+    const NmpcWeights& W = s.controller.nmpc.weights;
     model.setAngularMomentum(conservedMomenta(s.system, s.initial).angular);
     p.model = &model;
     p.N = N;
@@ -756,8 +756,8 @@ TEST(Rti, FixedPointOnAConstantReferenceIsTheConvergedSolution) {
 
 TEST(Rti, TwoRunsGiveIdenticalTimeSeries) {
   Scenario s = paperSquare();
-  s.controller.solver.method = "rti";
-  s.controller.solver.budget = "iterations";
+  s.controller.nmpc.solver.method = "rti";
+  s.controller.nmpc.solver.budget = "iterations";
   auto run = [&]() {
     Simulation sim(s);
     sim.run();
@@ -774,11 +774,11 @@ TEST(Rti, TwoRunsGiveIdenticalTimeSeries) {
 
 TEST(Rti, NonFiniteMeasurementAppliesTheShiftedPlanAndRecovers) {
   Scenario s = paperSquare();
-  s.controller.solver.method = "rti";
-  NmpcController c(s.system, s.controller);
+  s.controller.nmpc.solver.method = "rti";
+  NmpcController c(s.system, s.controller.nmpc);
   const auto ref = makeReference(s);
   const double period = s.simulation.control_period;  // one shooting interval here
-  ASSERT_NEAR(period, s.controller.horizon / s.controller.intervals, 1e-12);
+  ASSERT_NEAR(period, s.controller.nmpc.horizon / s.controller.nmpc.intervals, 1e-12);
   State x = s.initial;
   std::vector<ReferencePoint> preview{ref->at(0)};
   ControlInput in{0.0, &x, &preview, period, ref.get()};
@@ -807,8 +807,8 @@ TEST(Rti, NonFiniteMeasurementAppliesTheShiftedPlanAndRecovers) {
 TEST(Rti, NonFiniteReferenceAppliesTheShiftedPlanAndRecovers) {
   // A reference that goes NaN makes the QP's gradient non-finite: the feedback refuses it.
   Scenario s = paperSquare();
-  s.controller.solver.method = "rti";
-  NmpcController c(s.system, s.controller);
+  s.controller.nmpc.solver.method = "rti";
+  NmpcController c(s.system, s.controller.nmpc);
   const auto inner = makeReference(s);
   SwitchableReference ref(*inner);
   const double period = s.simulation.control_period;
@@ -897,11 +897,11 @@ TEST(Rti, SolverFailuresReturnNothingNonFinite) {
 
 TEST(Rti, TracksThePaperSquareLikeTheConvergedNmpc) {
   Scenario s = paperSquare();
-  s.controller.solver.method = "rti";
+  s.controller.nmpc.solver.method = "rti";
   Simulation rti(s);
   rti.run();
-  s.controller.solver.method = "ipopt";
-  s.controller.solver.max_time_ms = 2000;  // results do not depend on the machine's load
+  s.controller.nmpc.solver.method = "ipopt";
+  s.controller.nmpc.solver.max_time_ms = 2000;  // results do not depend on the machine's load
   Simulation ipopt(s);
   ipopt.run();
   const Metrics m = rti.metrics(), mi = ipopt.metrics();
@@ -925,7 +925,7 @@ TEST(Rti, TorqueRateWeightLowersTheTorqueRate) {
   double previous_rate = 0;
   const double weights[] = {0.0, 1e-11, 1e-10};
   for (const double w : weights) {
-    s.controller.weights.torque_rate = w;
+    s.controller.nmpc.weights.torque_rate = w;
     Simulation sim(s);
     sim.run();
     const Metrics m = sim.metrics();
@@ -947,13 +947,13 @@ TEST(Rti, TorqueRateWeightLowersTheTorqueRate) {
 
 TEST(Rti, TheQpIterationLimitIsTheScenarios) {
   Scenario s = paperSquare();
-  s.controller.solver.method = "rti";
+  s.controller.nmpc.solver.method = "rti";
   s.system.torque_limit = VectorXd::Constant(2, 1.0);  // the start needs more: bounds bind
   s.simulation.duration = 1.0;
   int failures[2] = {0, 0}, limits = 0;
   const int qp_iterations[2] = {200, 1};
   for (int i = 0; i < 2; ++i) {
-    s.controller.solver.qp_max_iterations = qp_iterations[i];
+    s.controller.nmpc.solver.qp_max_iterations = qp_iterations[i];
     Simulation sim(s);
     sim.run();
     failures[i] = sim.metrics().failures;
@@ -1120,7 +1120,7 @@ TEST(Rti, TorqueRateLimitBoundsTheAppliedTorque) {
   Simulation free_run(s);
   free_run.run();
   const double free_rate = free_run.metrics().max_torque_rate;
-  s.controller.torque_rate_limit = 50.0;
+  s.controller.nmpc.torque_rate_limit = 50.0;
   Simulation sim(s);
   sim.run();
   const Metrics m = sim.metrics();
@@ -1135,7 +1135,7 @@ TEST(Rti, TorqueRateLimitBoundsTheAppliedTorque) {
             << "), rms after start " << m.late_rms_error_m * 1e3 << " mm\n";
   // QPs cut short (one iteration): the calls fail, the shifted previous plan stands in, and
   // the applied torque still keeps to the limit.
-  s.controller.solver.qp_max_iterations = 1;
+  s.controller.nmpc.solver.qp_max_iterations = 1;
   Simulation cut(s);
   cut.run();
   EXPECT_GT(cut.metrics().failures, 0);
@@ -1144,8 +1144,8 @@ TEST(Rti, TorqueRateLimitBoundsTheAppliedTorque) {
 
 TEST(Nmpc, IpoptHonoursTheTorqueRateLimit) {
   Scenario s = paperSquare();
-  s.controller.solver.method = "ipopt";
-  s.controller.torque_rate_limit = 20.0;  // binds at the start
+  s.controller.nmpc.solver.method = "ipopt";
+  s.controller.nmpc.torque_rate_limit = 20.0;  // binds at the start
   s.simulation.duration = 0.5;
   Simulation sim(s);
   sim.run();
@@ -1157,16 +1157,16 @@ TEST(Nmpc, IpoptHonoursTheTorqueRateLimit) {
 TEST(Nmpc, DelayCompensationPlansFromTheStateAtTheDelay) {
   // Model = plant, no noise: the plan's first state is the plant's state one delay later.
   Scenario s = paperSquare();
-  s.controller.solver.method = "rti";
-  s.controller.solver.prediction = "full";
+  s.controller.nmpc.solver.method = "rti";
+  s.controller.nmpc.solver.prediction = "full";
   // RK4 steps of the plant's 1 ms, so the prediction integrates as the plant does.
-  s.controller.horizon = 0.2;
-  s.controller.solver.substeps = 10;
+  s.controller.nmpc.horizon = 0.2;
+  s.controller.nmpc.solver.substeps = 10;
   s.simulation.control_period = 0.01;
   s.simulation.delay = "seconds";
   s.simulation.delay_seconds = 0.02;  // two periods: two torques in flight, none at first
   s.simulation.duration = 0.6;
-  auto* nmpc = new NmpcController(s.system, s.controller);
+  auto* nmpc = new NmpcController(s.system, s.controller.nmpc);
   std::vector<std::pair<double, VectorXd>> planned_from;
   struct Recorder : Controller {
     NmpcController* inner;

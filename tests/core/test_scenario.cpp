@@ -69,9 +69,9 @@ TEST(Scenario, ShippedPaperScenarioMatchesTheBuiltInOne) {
   EXPECT_DOUBLE_EQ(file.reference.side, code.reference.side);
   EXPECT_DOUBLE_EQ(file.simulation.duration, code.simulation.duration);
   EXPECT_EQ(file.controller.type, "nmpc");
-  EXPECT_DOUBLE_EQ(file.controller.horizon, 1.0);
-  EXPECT_EQ(file.controller.intervals, 20);
-  EXPECT_DOUBLE_EQ(file.controller.weights.ee_position.x(), 10.0);
+  EXPECT_DOUBLE_EQ(file.controller.nmpc.horizon, 1.0);
+  EXPECT_EQ(file.controller.nmpc.intervals, 20);
+  EXPECT_DOUBLE_EQ(file.controller.nmpc.weights.ee_position.x(), 10.0);
 }
 
 TEST(Scenario, ResolvedJsonRoundTrips) {
@@ -300,12 +300,12 @@ TEST(Scenario, SolverMethodBudgetAndPredictionAreStrict) {
     EXPECT_NE(e.find(c.must_mention), std::string::npos) << c.override_or_text << " gave: \"" << e << "\"";
   }
   const Scenario s = parseScenario(kExample, "/data", {nmpcWithSolver("{\"hessian\": \"exact\", \"prediction\": \"full\"}")});
-  EXPECT_EQ(s.controller.solver.hessian, "exact");
-  EXPECT_EQ(s.controller.solver.prediction, "full");
+  EXPECT_EQ(s.controller.nmpc.solver.hessian, "exact");
+  EXPECT_EQ(s.controller.nmpc.solver.prediction, "full");
   const Scenario d = parseScenario(kExample, "/data", {"controller={\"type\": \"nmpc\"}"});
-  EXPECT_EQ(d.controller.solver.method, "ipopt");
-  EXPECT_EQ(d.controller.solver.budget, "iterations");
-  EXPECT_EQ(d.controller.solver.prediction, "reduced");
+  EXPECT_EQ(d.controller.nmpc.solver.method, "ipopt");
+  EXPECT_EQ(d.controller.nmpc.solver.budget, "iterations");
+  EXPECT_EQ(d.controller.nmpc.solver.prediction, "reduced");
 }
 
 TEST(Scenario, NmpcControlPeriodMayNotExceedTheShootingInterval) {
@@ -324,7 +324,7 @@ TEST(Scenario, NmpcControlPeriodMayNotExceedTheShootingInterval) {
   EXPECT_EQ(errorOf(kExample, {"controller={\"type\": \"msac\"}", "simulation.control_period=0.2"}), "");
   // A scenario built in code gets the same check.
   Scenario s = paperScenario();
-  s.controller.intervals = 40;
+  s.controller.nmpc.intervals = 40;
   EXPECT_THROW(checkControllerTiming(s), InputError);
   s.simulation.control_period = 0.025;
   EXPECT_NO_THROW(checkControllerTiming(s));
@@ -371,32 +371,32 @@ TEST(Scenario, DelayIsNoneOnePeriodOrSecondsOnThePlantGrid) {
 
 TEST(Scenario, NewSolverAndDelayKeysRoundTrip) {
   Scenario s = paperScenario();
-  s.controller.solver.method = "rti";
-  s.controller.solver.budget = "wall_clock";
-  s.controller.solver.prediction = "full";
-  s.controller.solver.hessian = "exact";
+  s.controller.nmpc.solver.method = "rti";
+  s.controller.nmpc.solver.budget = "wall_clock";
+  s.controller.nmpc.solver.prediction = "full";
+  s.controller.nmpc.solver.hessian = "exact";
   s.simulation.delay = "seconds";
   s.simulation.delay_seconds = 0.004;
   const std::string once = scenarioToJson(s);
   const Scenario back = parseScenario(once);
   EXPECT_EQ(scenarioToJson(back), once);
-  EXPECT_EQ(back.controller.solver.method, "rti");
-  EXPECT_EQ(back.controller.solver.budget, "wall_clock");
-  EXPECT_EQ(back.controller.solver.prediction, "full");
-  EXPECT_EQ(back.controller.solver.hessian, "exact");
+  EXPECT_EQ(back.controller.nmpc.solver.method, "rti");
+  EXPECT_EQ(back.controller.nmpc.solver.budget, "wall_clock");
+  EXPECT_EQ(back.controller.nmpc.solver.prediction, "full");
+  EXPECT_EQ(back.controller.nmpc.solver.hessian, "exact");
   EXPECT_EQ(back.simulation.delay, "seconds");
   EXPECT_DOUBLE_EQ(back.simulation.delay_seconds, 0.004);
   // Written back as the reader takes it: a number of seconds, or a word.
   EXPECT_NE(once.find("\"delay\": 0.004"), std::string::npos) << once;
   for (const std::string delay : {"none", "one_period"}) {
     Scenario w = paperScenario();
-    w.controller.solver.method = "sqp";
+    w.controller.nmpc.solver.method = "sqp";
     w.simulation.delay = delay;
     const std::string text = scenarioToJson(w);
     EXPECT_NE(text.find("\"delay\": \"" + delay + "\""), std::string::npos) << text;
     const Scenario r = parseScenario(text);
     EXPECT_EQ(r.simulation.delay, delay);
-    EXPECT_EQ(r.controller.solver.method, "sqp");
+    EXPECT_EQ(r.controller.nmpc.solver.method, "sqp");
     EXPECT_EQ(scenarioToJson(r), text);
   }
 }
@@ -423,15 +423,15 @@ TEST(Scenario, RedundantNmpcNeedsAWeightBeyondTheEndEffector) {
   // A torque, increment or joint-rate weight, or a weighted attitude, settles it.
   for (int which = 0; which < 4; ++which) {
     Scenario ok = three;
-    NmpcWeights& W = ok.controller.weights;
+    NmpcWeights& W = ok.controller.nmpc.weights;
     (which == 0 ? W.torques : which == 1 ? W.torque_increments : which == 2 ? W.joint_rates : W.base_attitude) = 1e-6;
     EXPECT_NO_THROW(checkControllerTiming(ok)) << which;
   }
   // Adding a link in code gives the light torque weight, and the result runs.
   const Scenario added = withLinkAdded(s);
-  EXPECT_EQ(added.controller.weights.torques, kRedundancyTorqueWeight);
+  EXPECT_EQ(added.controller.nmpc.weights.torques, kRedundancyTorqueWeight);
   EXPECT_NO_THROW(checkControllerTiming(added));
-  EXPECT_EQ(withLinkAdded(withLastLinkRemoved(s)).controller.weights.torques, 0.0);  // two joints: none needed
+  EXPECT_EQ(withLinkAdded(withLastLinkRemoved(s)).controller.nmpc.weights.torques, 0.0);  // two joints: none needed
 }
 
 TEST(Scenario, BuiltInPaperScenarioIsTheShippedFileKeyForKey) {

@@ -16,10 +16,10 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     // user may choose large (iterations, intervals, plant steps per control period) are
     // kept to what runs within the fuzzer's per-input time.
     if (s.reference.type == "planned" || s.simulation.control_period / s.simulation.step > 1000) return 0;
-    s.controller.solver.max_iterations = std::min(s.controller.solver.max_iterations, 20);
-    s.controller.solver.qp_max_iterations = std::min(s.controller.solver.qp_max_iterations, 200);
-    s.controller.intervals = std::min(s.controller.intervals, 100);
-    s.controller.solver.substeps = std::min(s.controller.solver.substeps, 10);
+    s.controller.nmpc.solver.max_iterations = std::min(s.controller.nmpc.solver.max_iterations, 20);
+    s.controller.nmpc.solver.qp_max_iterations = std::min(s.controller.nmpc.solver.qp_max_iterations, 200);
+    s.controller.nmpc.intervals = std::min(s.controller.nmpc.intervals, 100);
+    s.controller.nmpc.solver.substeps = std::min(s.controller.nmpc.solver.substeps, 10);
     checkControllerTiming(s);
     Simulation sim(s);
     for (int k = 0; k < 5 && !sim.finished(); ++k)

@@ -287,7 +287,7 @@ TEST(Report, RunThatNeverStartedStillGivesAReport) {
 TEST(Report, ListsTheControllersDeclaredSettingsWithTheirGreekIntactInThePdf) {
   Scenario sc = paper();
   sc.controller.type = "msac";
-  sc.controller.jacobian = "geometric_transpose";
+  sc.controller.msac.jacobian = "geometric_transpose";
   sc.simulation.duration = 1.0;
   Runs r = twoRuns(sc);
   r.runs[0].label = "MSAC J_Mᵀ";

@@ -68,7 +68,7 @@ class TestLiveTuning : public QObject {
     const LiveRun first = editAndWait(f, QStringLiteral("controller.solver.method"), QStringLiteral("rti"), 300000);
     QVERIFY2(first.edit_to_end_s > 0, "the edit started a run that finished");
     RunSlot* lane = f.w().lane(0);
-    QCOMPARE(lane->scenario().controller.solver.method, std::string("rti"));
+    QCOMPARE(lane->scenario().controller.nmpc.solver.method, std::string("rti"));
     QCOMPARE(lane->scenario().simulation.duration, 22.0);
     QCOMPARE(lane->doneSteps(), lane->totalSteps());
     QCOMPARE(f.w().plots()->pointCount(0), lane->totalSteps());
@@ -77,7 +77,7 @@ class TestLiveTuning : public QObject {
     const LiveRun second =
         editAndWait(f, QStringLiteral("controller.weights.ee_position.x"), QStringLiteral("12"), 300000);
     QVERIFY2(second.edit_to_end_s > 0, "the second edit started a run that finished");
-    QCOMPARE(lane->scenario().controller.weights.ee_position.x(), 12.0);
+    QCOMPARE(lane->scenario().controller.nmpc.weights.ee_position.x(), 12.0);
     QCOMPARE(lane->doneSteps(), lane->totalSteps());
     qInfo("live re-run, RTI, paper scenario (22 s, %d control instants): edit to end %.2f s (run %.2f s); "
           "second edit %.2f s (run %.2f s)",

@@ -155,11 +155,11 @@ class TestOverlayFiles : public QObject {
     const std::string saved = scenarioToJson(f.doc().scenario());
 
     f.w().newScenario();
-    QCOMPARE(f.doc().scenario().controller.horizon, 1.0);
+    QCOMPARE(f.doc().scenario().controller.nmpc.horizon, 1.0);
     QVERIFY(f.w().openFile(path, &error));
     QCOMPARE(f.doc().filePath(), QFileInfo(path).absoluteFilePath());
     QCOMPARE(QString::fromStdString(scenarioToJson(f.doc().scenario())), QString::fromStdString(saved));
-    QCOMPARE(f.doc().scenario().controller.horizon, 1.5);
+    QCOMPARE(f.doc().scenario().controller.nmpc.horizon, 1.5);
     QCOMPARE(f.doc().scenario().system.links[1].mass, 1.75);
     QVERIFY(!f.doc().isModified());
     QCOMPARE(f.w().recentFiles().value(0), QFileInfo(path).absoluteFilePath());
@@ -336,7 +336,7 @@ class TestOverlayFiles : public QObject {
     });
     QVERIFY(!f.w().maybeSave());
     f.w().newScenario();  // cancelled: the edit stays
-    QCOMPARE(f.doc().scenario().controller.horizon, 3.0);
+    QCOMPARE(f.doc().scenario().controller.nmpc.horizon, 3.0);
     QCOMPARE(asked, 2);
     f.w().setUnsavedPrompt([] { return QMessageBox::Discard; });
     QVERIFY(f.w().maybeSave());
@@ -372,7 +372,7 @@ class TestOverlayFiles : public QObject {
     QTRY_COMPARE_WITH_TIMEOUT(finished.count(), 1, 30000);  // one run for both edits (debounced)
     QTest::qWait(900);
     QCOMPARE(finished.count(), 1);
-    QCOMPARE(f.w().lane(0)->scenario().controller.gains.kd0, 45.0);
+    QCOMPARE(f.w().lane(0)->scenario().controller.msac.gains.kd0, 45.0);
     f.w().setLiveTuning(false);
     QVERIFY(f.w().editor()->commit(QStringLiteral("controller.gains.kp0"), QStringLiteral("450")));
     QTest::qWait(900);

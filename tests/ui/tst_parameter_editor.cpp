@@ -107,8 +107,8 @@ class TestParameterEditor : public QObject {
     QVERIFY2(f.w().openFile(test::paperPath(), &error), qPrintable(error));
     const Scenario& s = f.doc().scenario();
     QCOMPARE(s.system.satellite.mass, 12.9);
-    QCOMPARE(s.controller.horizon, 1.0);
-    QCOMPARE(s.controller.intervals, 20);
+    QCOMPARE(s.controller.nmpc.horizon, 1.0);
+    QCOMPARE(s.controller.nmpc.intervals, 20);
     auto* edit = qobject_cast<QLineEdit*>(f.w().editor()->field(QStringLiteral("controller.horizon")));
     QVERIFY(edit);
     QCOMPARE(edit->text(), QStringLiteral("1"));
@@ -141,21 +141,21 @@ class TestParameterEditor : public QObject {
     auto* edit = qobject_cast<QLineEdit*>(f.w().editor()->field(QStringLiteral("controller.horizon")));
     QVERIFY(edit);
     type(edit, QStringLiteral("2.5"));
-    QCOMPARE(f.doc().scenario().controller.horizon, 2.5);
+    QCOMPARE(f.doc().scenario().controller.nmpc.horizon, 2.5);
     QCOMPARE(changed.count(), 1);
     QVERIFY(f.doc().isModified());
     QVERIFY(f.w().isWindowModified());
     QVERIFY(f.w().editor()->message().isEmpty());
     // The edit is one undoable step.
     f.doc().undoStack()->undo();
-    QCOMPARE(f.doc().scenario().controller.horizon, 1.0);
+    QCOMPARE(f.doc().scenario().controller.nmpc.horizon, 1.0);
     QCOMPARE(edit->text(), QStringLiteral("1"));
     f.doc().undoStack()->redo();
-    QCOMPARE(f.doc().scenario().controller.horizon, 2.5);
+    QCOMPARE(f.doc().scenario().controller.nmpc.horizon, 2.5);
     // Integer parameters take whole numbers.
     auto* n = qobject_cast<QLineEdit*>(f.w().editor()->field(QStringLiteral("controller.intervals")));
     type(n, QStringLiteral("40"));
-    QCOMPARE(f.doc().scenario().controller.intervals, 40);
+    QCOMPARE(f.doc().scenario().controller.nmpc.intervals, 40);
   }
 
   void negativeMassIsRefused() {
@@ -227,7 +227,7 @@ class TestParameterEditor : public QObject {
     QSignalSpy refused(e, &ParameterEditor::refused);
     QTest::keyClicks(horizon, QStringLiteral("0"));
     QTest::keyClick(horizon, Qt::Key_Return);
-    QCOMPARE(f.doc().scenario().controller.horizon, 1.0);
+    QCOMPARE(f.doc().scenario().controller.nmpc.horizon, 1.0);
     QVERIFY(horizon->property("invalid").toBool());
     QCOMPARE(refused.count(), 1);
     auto* intervals = qobject_cast<QLineEdit*>(e->field(QStringLiteral("controller.intervals")));
@@ -245,7 +245,7 @@ class TestParameterEditor : public QObject {
     QVERIFY(e->message().contains(QStringLiteral("-2")));
     QCOMPARE(horizon->text(), QStringLiteral("1"));
     QVERIFY(!horizon->property("invalid").toBool());
-    QCOMPARE(f.doc().scenario().controller.horizon, 1.0);
+    QCOMPARE(f.doc().scenario().controller.nmpc.horizon, 1.0);
   }
 
   void otherBadValuesAreRefused() {
@@ -262,8 +262,8 @@ class TestParameterEditor : public QObject {
     QVERIFY(!e->commit(QStringLiteral("controller.horizon"), QStringLiteral("nan")));
     QVERIFY(!e->commit(QStringLiteral("controller.weights.ee_position.x"), QStringLiteral("-1")));
     QVERIFY(!e->commit(QStringLiteral("system.links.1.length"), QStringLiteral("-0.6")));
-    QCOMPARE(f.doc().scenario().controller.intervals, 20);
-    QCOMPARE(f.doc().scenario().controller.horizon, 1.0);
+    QCOMPARE(f.doc().scenario().controller.nmpc.intervals, 20);
+    QCOMPARE(f.doc().scenario().controller.nmpc.horizon, 1.0);
     QVERIFY(!f.doc().isModified());
     // A unicode minus and a decimal comma are read as the user meant them.
     QVERIFY(e->commit(QStringLiteral("initial_state.joints.1"), QStringLiteral("\u22120,25")));
@@ -300,7 +300,7 @@ class TestParameterEditor : public QObject {
              QStringList({QStringLiteral("iterations"), QStringLiteral("wall_clock")}));
     QCOMPARE(choiceValues(e, QStringLiteral("controller.solver.prediction")),
              QStringList({QStringLiteral("reduced"), QStringLiteral("full")}));
-    auto solver = [&f]() -> const NmpcSolverSpec& { return f.doc().scenario().controller.solver; };
+    auto solver = [&f]() -> const NmpcSolverSpec& { return f.doc().scenario().controller.nmpc.solver; };
     for (const char* method : {"rti", "sqp", "ipopt"}) {
       QVERIFY2(pick(e, QStringLiteral("controller.solver.method"), QLatin1String(method)), method);
       QCOMPARE(solver().method, std::string(method));
@@ -328,23 +328,23 @@ class TestParameterEditor : public QObject {
     QVERIFY(f.w().openFile(test::paperPath()));
     ParameterEditor* e = f.w().editor();
     // The exact Hessian needs the full prediction model: the core says so, the combo stays.
-    QCOMPARE(f.doc().scenario().controller.solver.prediction, std::string("reduced"));
+    QCOMPARE(f.doc().scenario().controller.nmpc.solver.prediction, std::string("reduced"));
     QSignalSpy refused(e, &ParameterEditor::refused);
     QVERIFY(pick(e, QStringLiteral("controller.solver.hessian"), QStringLiteral("exact")));
     QCOMPARE(refused.count(), 1);
-    QCOMPARE(f.doc().scenario().controller.solver.hessian, std::string("gauss_newton"));
+    QCOMPARE(f.doc().scenario().controller.nmpc.solver.hessian, std::string("gauss_newton"));
     QVERIFY2(e->message().contains(QStringLiteral("prediction")) && e->message().contains(QStringLiteral("full")),
              qPrintable(e->message()));
     auto* hessian = qobject_cast<QComboBox*>(e->field(QStringLiteral("controller.solver.hessian")));
     QCOMPARE(hessian->currentData().toString(), QStringLiteral("gauss_newton"));
     QVERIFY(e->commit(QStringLiteral("controller.solver.prediction"), QStringLiteral("full")));
     QVERIFY(e->commit(QStringLiteral("controller.solver.hessian"), QStringLiteral("exact")));
-    QCOMPARE(f.doc().scenario().controller.solver.hessian, std::string("exact"));
+    QCOMPARE(f.doc().scenario().controller.nmpc.solver.hessian, std::string("exact"));
     // A wall-clock budget must fit in the control period (50 ms).
     QVERIFY(e->commit(QStringLiteral("controller.solver.budget"), QStringLiteral("wall_clock")));
     QVERIFY(!e->commit(QStringLiteral("controller.solver.max_time_ms"), QStringLiteral("80")));
     QVERIFY2(e->message().contains(QStringLiteral("control period")), qPrintable(e->message()));
-    QCOMPARE(f.doc().scenario().controller.solver.max_time_ms, 40.0);
+    QCOMPARE(f.doc().scenario().controller.nmpc.solver.max_time_ms, 40.0);
     // NMPC refuses a control period longer than its shooting interval T/N = 0.05 s.
     QVERIFY(!e->commit(QStringLiteral("simulation.control_period"), QStringLiteral("0.1")));
     QVERIFY2(e->message().contains(QStringLiteral("shooting interval")), qPrintable(e->message()));
@@ -404,7 +404,7 @@ class TestParameterEditor : public QObject {
     QCOMPARE(period->text(), QStringLiteral("0.002"));
     QVERIFY(e->commit(QStringLiteral("controller.type"), QStringLiteral("msac")));
     QVERIFY(e->commit(QStringLiteral("controller.gains.period"), QStringLiteral("0.005")));
-    QCOMPARE(f.doc().scenario().controller.gains.period, 0.005);
+    QCOMPARE(f.doc().scenario().controller.msac.gains.period, 0.005);
     QVERIFY(!e->commit(QStringLiteral("controller.gains.period"), QStringLiteral("0")));
     QVERIFY2(e->message().contains(QStringLiteral("MSAC period must be greater than 0")), qPrintable(e->message()));
   }

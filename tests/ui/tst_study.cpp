@@ -36,8 +36,8 @@ class TestStudy : public QObject {
     for (int iy = 0; iy < 2; ++iy)
       for (int ix = 0; ix < 3; ++ix) {
         Scenario p = s;
-        p.controller.gains.kp0 = kp[ix];
-        p.controller.gains.kd0 = kd[iy];
+        p.controller.msac.gains.kp0 = kp[ix];
+        p.controller.msac.gains.kd0 = kd[iy];
         Simulation sim(p);
         sim.run();
         const double expected = sim.metrics().rms_error_m * 1e3;
@@ -53,8 +53,8 @@ class TestStudy : public QObject {
     QSignalSpy opened(panel, &StudyPanel::openRequested);
     QVERIFY(panel->openCell(2, 1));
     QCOMPARE(opened.count(), 1);
-    QCOMPARE(f.doc().scenario().controller.gains.kp0, 800.0);
-    QCOMPARE(f.doc().scenario().controller.gains.kd0, 40.0);
+    QCOMPARE(f.doc().scenario().controller.msac.gains.kp0, 800.0);
+    QCOMPARE(f.doc().scenario().controller.msac.gains.kd0, 40.0);
     QVERIFY(f.w().isRunning());
     f.w().stop();
     QVERIFY(!panel->openCell(3, 0));  // outside the grid

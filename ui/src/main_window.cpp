@@ -724,14 +724,14 @@ Scenario MainWindow::compareScenario(const Scenario& base) const {
   Scenario other = base;
   QString key = compare_with_->currentData().toString();
   auto keyOf = [](const Scenario& s) {
-    return s.controller.type == "msac" ? QStringLiteral("msac:") + QString::fromStdString(s.controller.jacobian)
+    return s.controller.type == "msac" ? QStringLiteral("msac:") + QString::fromStdString(s.controller.msac.jacobian)
                                        : QString::fromStdString(s.controller.type);
   };
   if (key == keyOf(base))
     key = base.controller.type == "nmpc" ? QStringLiteral("msac:dynamic_inverse") : QStringLiteral("nmpc");
   if (key.startsWith(QLatin1String("msac:"))) {
     other.controller.type = "msac";
-    other.controller.jacobian = key.mid(5).toStdString();
+    other.controller.msac.jacobian = key.mid(5).toStdString();
   } else {
     other.controller.type = key.toStdString();
   }

@@ -18,12 +18,12 @@ QString controllerLabel(const Scenario& s) {
   const auto& c = s.controller;
   // The method is named when it is not the default, so that runs of two methods differ.
   if (c.type == "nmpc")
-    return c.solver.method == "ipopt" ? QStringLiteral("NMPC")
-                                      : QStringLiteral("NMPC %1").arg(solverMethodLabel(c.solver.method));
+    return c.nmpc.solver.method == "ipopt" ? QStringLiteral("NMPC")
+                                      : QStringLiteral("NMPC %1").arg(solverMethodLabel(c.nmpc.solver.method));
   if (c.type == "msac") {
-    if (c.jacobian == "geometric_transpose") return QStringLiteral("MSAC J_M\u1d40");
-    if (c.jacobian == "geometric_inverse") return QStringLiteral("MSAC J_M\u207b\u00b9");
-    if (c.jacobian == "dynamic_transpose") return QStringLiteral("MSAC J_Dyn\u1d40");
+    if (c.msac.jacobian == "geometric_transpose") return QStringLiteral("MSAC J_M\u1d40");
+    if (c.msac.jacobian == "geometric_inverse") return QStringLiteral("MSAC J_M\u207b\u00b9");
+    if (c.msac.jacobian == "dynamic_transpose") return QStringLiteral("MSAC J_Dyn\u1d40");
     return QStringLiteral("MSAC J_Dyn\u207b\u00b9");
   }
   if (c.type == "open_loop") return QStringLiteral("Open loop");
@@ -46,8 +46,8 @@ QString solverBudgetLabel(const NmpcSolverSpec& solver) {
 
 QString solverSummary(const Scenario& s) {
   if (s.controller.type != "nmpc") return {};
-  return QObject::tr("%1 \u00b7 %2").arg(solverMethodLabel(s.controller.solver.method),
-                                          solverBudgetLabel(s.controller.solver));
+  return QObject::tr("%1 \u00b7 %2").arg(solverMethodLabel(s.controller.nmpc.solver.method),
+                                          solverBudgetLabel(s.controller.nmpc.solver));
 }
 
 }  // namespace spacearm::ui

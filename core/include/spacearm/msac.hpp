@@ -1,5 +1,5 @@
 #pragma once
-/// Modified simple adaptive control in task space (SPEC §5, paper eq. 20, Ulrich &
+/// Modified simple adaptive control in task space (paper eq. 20, Ulrich &
 /// Sasiadek's MSAC, paper ref. [17]), in the product's sign convention:
 ///
 ///   e_p = r_ref − r_ee,  e_v = v_ref − v_ee,  y_e = e_v + α e_p
@@ -12,7 +12,7 @@
 /// 𝒥 is J_Mᵀ (classical), J_M⁻¹, J_Dynᵀ or J_Dyn⁻¹ (eq. 21), the inverses by damped least
 /// squares near singular configurations.
 #include <spacearm/controller.hpp>
-#include <spacearm/scenario.hpp>
+#include <spacearm/controller_settings.hpp>
 
 #include <Eigen/Core>
 
@@ -29,6 +29,10 @@ MatrixXd msacMapping(const SystemParams& sys, const VectorXd& q, MsacJacobian va
 class MsacController : public Controller {
  public:
   MsacController(const SystemParams& model, const MsacGains& gains, MsacJacobian variant, bool use_feedforward = true);
+  /// The same from a scenario's settings (the Jacobian by name). Throws InputError for an
+  /// unknown Jacobian.
+  MsacController(const SystemParams& model, const MsacSettings& settings, bool use_feedforward = true)
+      : MsacController(model, settings.gains, msacJacobianFromString(settings.jacobian), use_feedforward) {}
   std::string name() const override;
   double period() const override { return gains_.period; }
   ControlOutput compute(const ControlInput& in) override;

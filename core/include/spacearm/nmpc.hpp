@@ -1,12 +1,12 @@
 #pragma once
-/// Nonlinear model predictive control (SPEC §5, paper §3.3): at each control instant a
+/// Nonlinear model predictive control (paper §3.3): at each control instant a
 /// least-squares OCP over the horizon T with N intervals by direct multiple shooting,
 /// RK4 of the full nonlinear model on each interval, piecewise-constant torques within
 /// the limits, the reference previewed over the whole horizon, warm-started from the
 /// shifted previous solution.
 #include <spacearm/controller.hpp>
+#include <spacearm/controller_settings.hpp>
 #include <spacearm/ocp.hpp>
-#include <spacearm/scenario.hpp>
 
 #include <deque>
 #include <memory>
@@ -42,13 +42,14 @@ class ReducedShootingModel;
 
 /// The NMPC re-plans at every control instant (the scenario's control period) on a
 /// shooting grid of T/N, warm-started from the previous plan shifted by the elapsed time.
-/// controller.solver.method picks Ipopt (converged), converged SQP, or the real-time
+/// The solver method picks Ipopt (converged), converged SQP, or the real-time
 /// iteration (one Gauss-Newton SQP step per call, split into preparation and feedback).
 class NmpcController : public Controller {
  public:
-  /// \param model the controller's model of the system; \param spec its settings.
-  /// Throws InputError for settings the model cannot serve.
-  NmpcController(const SystemParams& model, const ControllerSpec& spec, bool use_feedforward = true);
+  /// \param model the controller's model of the system; \param settings its horizon,
+  /// weights and solver; \param use_feedforward track the reference's torques as u_ref
+  /// (eq. 13). Throws InputError (spacearm/scenario.hpp) for settings the model cannot serve.
+  NmpcController(const SystemParams& model, const NmpcSettings& settings, bool use_feedforward = true);
   ~NmpcController() override;
   std::string name() const override { return "nmpc"; }
   ControlOutput compute(const ControlInput& in) override;
@@ -74,7 +75,7 @@ class NmpcController : public Controller {
   /// earlier that act over [t, t + delay).
   State predictAcrossDelay(const State& measured, double t, double delay);
   SystemParams sys_;
-  ControllerSpec spec_;
+  NmpcSettings spec_;
   bool feedforward_;
   bool warm_start_ = true;
   std::unique_ptr<ShootingModel> model_;

@@ -1,7 +1,8 @@
 #pragma once
-/// Scenario files, "schema": "spacearm.scenario/1" (SPEC §8). The reader is strict: an
+/// Scenario files, "schema": "spacearm.scenario/1". The reader is strict: an
 /// unknown key, a wrong type, a value out of range or a non-finite number throws
 /// InputError naming the key path and what was expected.
+#include <spacearm/controller_settings.hpp>
 #include <spacearm/model.hpp>
 #include <spacearm/reference.hpp>
 
@@ -66,66 +67,11 @@ struct ReferenceSpec {
   double hold = 2.0;
 };
 
-struct NmpcWeights {
-  Vector2d ee_position = Vector2d(10, 10);  ///< the paper's W
-  Vector2d ee_velocity = Vector2d::Zero();
-  double base_attitude = 0, base_rate = 0, joint_rates = 0;
-  double torques = 0, torque_increments = 0;
-  double torque_rate = 0;  ///< on ((u_k − u_{k−1})/Δt_k)², (N·m/s)⁻²: Δt_0 the control period, then T/N
-  double terminal = 1.0;  ///< factor on the last node's position/velocity weights
-  /// Some weight acts on every torque direction (torques, their increments or rates, or the
-  /// joint rates), so a redundant arm's torques are unique.
-  bool weighsEveryTorque() const { return torques > 0 || torque_increments > 0 || torque_rate > 0 || joint_rates > 0; }
-};
-
-struct NmpcSolverSpec {
-  /// ipopt: interior point to convergence; rti: one Gauss-Newton SQP iteration per call
-  /// (real-time iteration, split into preparation and feedback); sqp: the same QP iterated
-  /// to convergence.
-  std::string method = "ipopt";
-  /// iterations: results never depend on the machine (time is measured, not enforced);
-  /// wall_clock: max_time_ms is enforced, as on a flight computer.
-  std::string budget = "iterations";
-  /// reduced: the prediction runs on (base attitude, joint angles, joint rates) with the
-  /// momenta held (exact for a free-floating system); full: on all 2(n+3) states.
-  std::string prediction = "reduced";
-  int max_iterations = 50;
-  int qp_max_iterations = 200;  ///< of the box QP in each RTI or SQP iteration
-  double max_time_ms = 40.0;
-  std::string hessian = "gauss_newton";  ///< gauss_newton | exact
-  int substeps = 1;
-  double tolerance = 1e-8;
-  /// Plan from the state predicted at t + delay (the model driven by the torques already
-  /// sent), not from the measured one, when simulation.delay is not zero.
-  bool delay_compensation = true;
-};
-
-struct MsacGains {
-  double kp0 = 400.0;      ///< K_p0 [1/s² scale]
-  double kd0 = 40.0;       ///< K_d0
-  double alpha = 5.0;      ///< y_e = e_v + α e_p
-  double sigma = 0.1;      ///< σ-modification [1/s]
-  /// Adaptation rates Γ_pP, Γ_pI, Γ_dP, Γ_dI (scalar multiples of the identity).
-  double gamma_pp = 1e3, gamma_pi = 1e3, gamma_dp = 1e3, gamma_di = 1e3;
-  double damping = 0.05;   ///< damped least squares near singularities [m]
-  double period = 0.002;   ///< MSAC's own update period [s] (cheap enough for a fast loop)
-};
-
 struct ControllerSpec {
   std::string type = "nmpc";  ///< nmpc | msac | open_loop | none
-  // open_loop
-  std::string torques_file;  ///< resolved against the scenario's folder
-  // nmpc
-  double horizon = 1.0;
-  int intervals = 20;
-  NmpcWeights weights;
-  /// A hard bound on every joint torque's rate [N·m/s] (0: none), as an actuator's slew
-  /// limit: the applied torque moves at most this much per second.
-  double torque_rate_limit = 0.0;
-  NmpcSolverSpec solver;
-  // msac
-  std::string jacobian = "dynamic_inverse";  ///< geometric_transpose | geometric_inverse | dynamic_transpose | dynamic_inverse
-  MsacGains gains;
+  NmpcSettings nmpc;          ///< controller.horizon, .intervals, .weights, .torque_rate_limit, .solver
+  MsacSettings msac;          ///< controller.jacobian, .gains
+  std::string torques_file;   ///< open_loop: resolved against the scenario's folder
 };
 
 struct SimulationSpec {
@@ -217,7 +163,7 @@ void checkControllerTiming(const Scenario& s);
 std::string scenarioToJson(const Scenario& s);
 /// Writes the scenario atomically (temporary name, then rename). Throws InputError on I/O failure.
 void saveScenario(const Scenario& s, const std::string& path);
-/// The paper's reference scenario (SPEC §4) built in code.
+/// The paper's reference scenario (its planar test-bed and square trajectory) built in code.
 Scenario paperScenario();
 
 /// The torque weight a redundant NMPC gets from withLinkAdded.

@@ -93,23 +93,23 @@ std::string controllerSummary(const Scenario& s) {
   const ControllerSpec& c = s.controller;
   std::ostringstream os;
   if (c.type == "nmpc") {
-    os << "NMPC: T " << sig(c.horizon) << " s, N " << c.intervals << ", W diag(" << sig(c.weights.ee_position.x())
-       << ", " << sig(c.weights.ee_position.y()) << ")";
-    if (c.weights.torques > 0) os << ", torque weight " << sig(c.weights.torques);
-    if (c.weights.torque_increments > 0) os << ", increment weight " << sig(c.weights.torque_increments);
-    if (c.weights.torque_rate > 0) os << ", rate weight " << sig(c.weights.torque_rate);
-    if (c.weights.ee_velocity.maxCoeff() > 0)
-      os << ", velocity diag(" << sig(c.weights.ee_velocity.x()) << ", " << sig(c.weights.ee_velocity.y()) << ")";
+    os << "NMPC: T " << sig(c.nmpc.horizon) << " s, N " << c.nmpc.intervals << ", W diag(" << sig(c.nmpc.weights.ee_position.x())
+       << ", " << sig(c.nmpc.weights.ee_position.y()) << ")";
+    if (c.nmpc.weights.torques > 0) os << ", torque weight " << sig(c.nmpc.weights.torques);
+    if (c.nmpc.weights.torque_increments > 0) os << ", increment weight " << sig(c.nmpc.weights.torque_increments);
+    if (c.nmpc.weights.torque_rate > 0) os << ", rate weight " << sig(c.nmpc.weights.torque_rate);
+    if (c.nmpc.weights.ee_velocity.maxCoeff() > 0)
+      os << ", velocity diag(" << sig(c.nmpc.weights.ee_velocity.x()) << ", " << sig(c.nmpc.weights.ee_velocity.y()) << ")";
     // Kept short: the table does not wrap.
-    os << "; " << (c.solver.method == "rti" ? "RTI" : c.solver.method == "sqp" ? "SQP" : "Ipopt") << ", "
-       << c.solver.prediction << " model, ";
-    if (c.solver.budget == "wall_clock")
-      os << "≤ " << c.solver.max_iterations << " it. / " << sig(c.solver.max_time_ms) << " ms";
+    os << "; " << (c.nmpc.solver.method == "rti" ? "RTI" : c.nmpc.solver.method == "sqp" ? "SQP" : "Ipopt") << ", "
+       << c.nmpc.solver.prediction << " model, ";
+    if (c.nmpc.solver.budget == "wall_clock")
+      os << "≤ " << c.nmpc.solver.max_iterations << " it. / " << sig(c.nmpc.solver.max_time_ms) << " ms";
     else
-      os << "≤ " << c.solver.max_iterations << " iterations";
+      os << "≤ " << c.nmpc.solver.max_iterations << " iterations";
   } else if (c.type == "msac") {
-    os << "MSAC (" << jacobianName(c.jacobian) << "): Kp0 " << sig(c.gains.kp0) << ", Kd0 " << sig(c.gains.kd0)
-       << ", α " << sig(c.gains.alpha) << ", σ " << sig(c.gains.sigma);
+    os << "MSAC (" << jacobianName(c.msac.jacobian) << "): Kp0 " << sig(c.msac.gains.kp0) << ", Kd0 " << sig(c.msac.gains.kd0)
+       << ", α " << sig(c.msac.gains.alpha) << ", σ " << sig(c.msac.gains.sigma);
   } else if (c.type == "open_loop") {
     os << "open loop from " << c.torques_file;
   } else {
