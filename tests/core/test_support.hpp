@@ -8,7 +8,7 @@
 
 namespace spacearm::test {
 
-/// The paper's planar 2-link system (SPEC §4).
+/// The paper's planar 2-link system.
 inline SystemParams paperSystem() { return paperScenario().system; }
 
 /// A randomised n-link system with physical parameters.

@@ -1,5 +1,5 @@
 #pragma once
-/// The optimal trajectory planner (SPEC §6, paper §3.2, eqs. 14-17): the minimum-effort motion
+/// The optimal trajectory planner (paper §3.2, eqs. 14-17): the minimum-effort motion
 ///
 ///   min ∫₀ᵀ ½ uᵀu dt
 ///

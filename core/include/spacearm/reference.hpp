@@ -1,5 +1,5 @@
 #pragma once
-/// Reference trajectories (SPEC §6): each gives the end-effector (and, for joint-space
+/// Reference trajectories: each gives the end-effector (and, for joint-space
 /// motions, the joint) position, velocity and acceleration at any time.
 #include <spacearm/model.hpp>
 

@@ -1,5 +1,5 @@
 #pragma once
-/// The simulator (SPEC §7): the plant integrated by RK4 at a fixed step between control
+/// The simulator: the plant integrated by RK4 at a fixed step between control
 /// instants, the controller called every control period with zero-order hold, torques
 /// clamped to the limit, and acting on the plant from the control instant plus the
 /// actuation delay (simulation.delay). A run yields a time series and a metrics summary.

@@ -1,6 +1,7 @@
 #pragma once
-/// Snapshots and reports without a display (SPEC §9, §11): `spacearm-cli snapshot` and
-/// `spacearm-cli report` call these; the GUI's Export does too. No Qt.
+/// Snapshots and reports without a display: `spacearm-cli snapshot` and
+/// `spacearm-cli report` call these; the GUI's Export does too. Drawn with Qt's QPainter back
+/// ends (no widgets) on the offscreen platform: no display is needed.
 #include <spacearm/render/scene.hpp>
 #include <spacearm/simulation.hpp>
 #include <spacearm/study.hpp>

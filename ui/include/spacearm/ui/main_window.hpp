@@ -1,5 +1,5 @@
 #pragma once
-/// The studio's main window (SPEC §10): parameters (left dock), the live view (scene and
+/// The studio's main window: parameters (left dock), the live view (scene and
 /// plots) and the trajectory designer (central tabs), run metrics and a log (bottom docks),
 /// a toolbar for files, runs and exports, and a status bar with the run's progress.
 #include <QElapsedTimer>

@@ -1,6 +1,6 @@
 #pragma once
 /// The metrics of the runs side by side: one row per run (newest first, a compared pair
-/// together), one column per figure of SPEC §8. A run in progress has a live row, worked
+/// together), one column per figure of metrics.json. A run in progress has a live row, worked
 /// out from the samples received so far, which the core's own metrics replace when the run
 /// ends.
 #include <QColor>

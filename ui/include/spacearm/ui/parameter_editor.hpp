@@ -1,5 +1,5 @@
 #pragma once
-/// The parameter editor (SPEC §10): every number of the scenario with its unit and range,
+/// The parameter editor: every number of the scenario with its unit and range,
 /// grouped (satellite, links, plant mismatch, initial state, controller, simulation,
 /// reference). An entry is checked when it is committed (Return or leaving the field):
 /// first against its own range, then by the core's scenario reader; a refused value leaves

@@ -1,5 +1,5 @@
 #pragma once
-/// The trajectory designer (SPEC §10): the canvas over the reachable workspace, presets
+/// The trajectory designer: the canvas over the reachable workspace, presets
 /// (the paper's square, a circle), tools for waypoints and obstacles, the reference's own
 /// parameters, tables of waypoints and obstacles, and a preview of the time law (speed and
 /// acceleration along the reference against time). Every edit becomes one step of the
