@@ -11,6 +11,7 @@
 #include <QImage>
 #include <QLabel>
 #include <QLineEdit>
+#include <QProcess>
 #include <QStandardPaths>
 #include <QStatusBar>
 #include <QUndoStack>
@@ -109,6 +110,15 @@ class TestOverlayFiles : public QObject {
     QVERIFY(html.open(QIODevice::ReadOnly));
     const QByteArray text = html.readAll();
     QVERIFY(text.contains(p->laneLabel(1).toUtf8()));
+    // The PDF keeps every character of the runs' names ("MSAC J_Dyn⁻¹", not "J_Dyn?").
+    QProcess pdftotext;
+    pdftotext.start(QStringLiteral("pdftotext"), {QStringLiteral("-enc"), QStringLiteral("UTF-8"),
+                                                 QDir(rdir).filePath(QStringLiteral("report.pdf")), QStringLiteral("-")});
+    QVERIFY2(pdftotext.waitForFinished(60000), "pdftotext did not finish");
+    const QString pdfText = QString::fromUtf8(pdftotext.readAllStandardOutput());
+    QVERIFY2(pdfText.contains(p->laneLabel(1)), qPrintable(p->laneLabel(1)));
+    QVERIFY2(!p->laneLabel(1).contains(QLatin1Char('?')) && p->laneLabel(1).contains(QStringLiteral("MSAC")),
+             qPrintable(p->laneLabel(1)));
   }
 
   void exportedPathPlotKeepsTheSquareSquare() {
