@@ -4,6 +4,7 @@
 #include <qcustomplot.h>
 
 #include <QUndoStack>
+#include <QWheelEvent>
 #include <spacearm/dynamics.hpp>
 #include <spacearm/reach.hpp>
 #include <spacearm/render/drawing.hpp>
@@ -165,6 +166,40 @@ class TestDesigner : public QObject {
     }
     QVERIFY(zeros > 100);
     qInfo("%d labels checked, %d at zero", checked, zeros);
+  }
+
+  void gridLabelsNeverOverlapAtAnyZoom() {
+    // At the bottom-left corner the x row and the y column meet: no label may cover another.
+    test::Fixture f(true);
+    QVERIFY(f.w().openFile(test::paperPath()));
+    f.w().showDesigner();
+    DesignerCanvas* canvas = f.w().designer()->canvas();
+    QTRY_VERIFY(canvas->isVisible());
+    canvas->fitReference();
+    const QRectF area(0, 0, canvas->width(), canvas->height());
+    int views = 0;
+    for (int notch : {0, 120, 120, 120, 240, 360, -1200, -480, -480}) {
+      if (notch) {
+        const QPointF at(canvas->width() * 0.3, canvas->height() * 0.7);
+        QWheelEvent wheel(at, canvas->mapToGlobal(at), QPoint(), QPoint(0, notch), Qt::NoButton, Qt::NoModifier,
+                          Qt::NoScrollPhase, false);
+        QApplication::sendEvent(canvas, &wheel);
+      }
+      const auto labels = canvas->gridLabels();
+      int xs = 0, ys = 0;
+      for (std::size_t i = 0; i < labels.size(); ++i) {
+        (labels[i].x_axis ? xs : ys)++;
+        QVERIFY2(area.contains(labels[i].box), qPrintable(labels[i].text));
+        for (std::size_t j = 0; j < i; ++j)
+          QVERIFY2(!labels[i].box.intersects(labels[j].box),
+                   qPrintable(QStringLiteral("%1 covers %2 at a grid step of %3 m")
+                                  .arg(labels[i].text, labels[j].text)
+                                  .arg(canvas->gridStep())));
+      }
+      QVERIFY2(xs >= 2 && ys >= 2, qPrintable(QStringLiteral("%1 x and %2 y labels").arg(xs).arg(ys)));
+      ++views;
+    }
+    QCOMPARE(views, 9);
   }
 
   void presetsAndReachWarning() {

@@ -1,4 +1,5 @@
 #include <QContextMenuEvent>
+#include <QFontMetricsF>
 #include <QKeyEvent>
 #include <QMenu>
 #include <QMouseEvent>
@@ -461,6 +462,41 @@ std::vector<DesignerCanvas::GridTick> DesignerCanvas::gridTicks(double lo, doubl
   return ticks;
 }
 
+double DesignerCanvas::gridStep() const {
+  const double target = 70.0 / scale_;
+  const double mag = std::pow(10.0, std::floor(std::log10(target)));
+  double step = mag;
+  for (double k : {1.0, 2.0, 5.0, 10.0})
+    if (k * mag <= target) step = k * mag;
+  return step;
+}
+
+std::vector<DesignerCanvas::GridLabel> DesignerCanvas::gridLabels() const {
+  QFont small = font();
+  small.setPointSizeF(8);
+  const QFontMetricsF fm(small);
+  const double step = gridStep(), h = fm.height();
+  const Vector2d lo = toWorld(QPointF(0, height())), hi = toWorld(QPointF(width(), 0));
+  std::vector<GridLabel> labels;
+  auto overlapsAny = [&](const QRectF& box) {
+    for (const GridLabel& l : labels)
+      if (l.box.intersects(box)) return true;
+    return false;
+  };
+  // x values just above the bottom edge, right of their line; y values at the left edge,
+  // above theirs. A label that would cover another, or stick out, is left out.
+  const QRectF canvas(0, 0, width(), height());
+  for (const GridTick& t : gridTicks(lo.x(), hi.x(), step)) {
+    const QRectF box(toScreen(Vector2d(t.value, 0)).x() + 3, height() - 2 - h, fm.horizontalAdvance(t.label) + 1, h);
+    if (canvas.contains(box) && !overlapsAny(box)) labels.push_back({t.label, box, true});
+  }
+  for (const GridTick& t : gridTicks(lo.y(), hi.y(), step)) {
+    const QRectF box(3, toScreen(Vector2d(0, t.value)).y() - 1 - h, fm.horizontalAdvance(t.label) + 1, h);
+    if (canvas.contains(box) && !overlapsAny(box)) labels.push_back({t.label, box, false});
+  }
+  return labels;
+}
+
 void DesignerCanvas::paintEvent(QPaintEvent*) {
   QPainter p(this);
   p.fillRect(rect(), QColor(0x10, 0x14, 0x1c));
@@ -470,30 +506,24 @@ void DesignerCanvas::paintEvent(QPaintEvent*) {
   QFont normal = font();
   normal.setPointSizeF(9);
 
-  // Grid with a round step of about 60 px, labelled along the edges.
-  const double target = 70.0 / scale_;
-  const double mag = std::pow(10.0, std::floor(std::log10(target)));
-  double step = mag;
-  for (double k : {1.0, 2.0, 5.0, 10.0})
-    if (k * mag <= target) step = k * mag;
+  // Grid with a round step of about 70 px, labelled along the edges.
+  const double step = gridStep();
   const Vector2d lo = toWorld(QPointF(0, height())), hi = toWorld(QPointF(width(), 0));
-  p.setFont(small);
   for (const GridTick& t : gridTicks(lo.x(), hi.x(), step)) {
     const double sx = toScreen(Vector2d(t.value, 0)).x();
     const bool axis = std::abs(t.value) < step * 1e-6;
     p.setPen(QPen(axis ? QColor(0x3a, 0x44, 0x54) : QColor(0x1e, 0x25, 0x30), 1));
     p.drawLine(QPointF(sx, 0), QPointF(sx, height()));
-    p.setPen(theme::dimText());
-    p.drawText(QPointF(sx + 3, height() - 4), t.label);
   }
   for (const GridTick& t : gridTicks(lo.y(), hi.y(), step)) {
     const double sy = toScreen(Vector2d(0, t.value)).y();
     const bool axis = std::abs(t.value) < step * 1e-6;
     p.setPen(QPen(axis ? QColor(0x3a, 0x44, 0x54) : QColor(0x1e, 0x25, 0x30), 1));
     p.drawLine(QPointF(0, sy), QPointF(width(), sy));
-    p.setPen(theme::dimText());
-    p.drawText(QPointF(3, sy - 3), t.label);
   }
+  p.setFont(small);
+  p.setPen(theme::dimText());
+  for (const GridLabel& l : gridLabels()) p.drawText(l.box, Qt::AlignLeft | Qt::AlignVCenter, l.text);
 
   // Reachable annulus about the system's centre of mass.
   if (reach_) {

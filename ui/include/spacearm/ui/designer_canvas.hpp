@@ -65,6 +65,17 @@ class DesignerCanvas : public QWidget {
   };
   /// The grid lines every `step` from lo to hi, labelled with their value rounded to the step.
   static std::vector<GridTick> gridTicks(double lo, double hi, double step);
+  /// The grid's step for the current zoom (1, 2 or 5 times a power of ten, about 70 px).
+  double gridStep() const;
+  /// A grid label as drawn: its text and the box it takes on the canvas.
+  struct GridLabel {
+    QString text;
+    QRectF box;
+    bool x_axis;  ///< along the bottom edge (x values), else the left edge (y values)
+  };
+  /// The grid's labels for the current view: x values along the bottom, y values along the
+  /// left edge, none overlapping another (at the bottom-left corner the x row wins).
+  std::vector<GridLabel> gridLabels() const;
 
   /// Converts a preset reference (square, circle, …) of `s` into a polyline through the
   /// same corners, so waypoints can be edited; returns false if it is one already.
