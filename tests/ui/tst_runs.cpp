@@ -17,6 +17,9 @@
 #include <spacearm/ui/simulation_worker.hpp>
 #include <spacearm/ui/trajectory_designer.hpp>
 
+#include <QDockWidget>
+#include <QTreeWidget>
+#include <spacearm/ui/events_panel.hpp>
 #include "ui_test_support.hpp"
 
 using namespace spacearm;
@@ -45,6 +48,42 @@ class TestRuns : public QObject {
     QTRY_VERIFY_WITH_TIMEOUT(!f.w().scene()->frame().isNull(), 10000);
     qInfo("scene view: %s, last frame %.1f ms", f.w().scene()->usesRenderer() ? "OSMesa renderer" : "QPainter",
           f.w().scene()->lastRenderMs());
+  }
+
+  void solverBudgetOverrunsAreListedInTheEventsPanel() {
+    // Ipopt held to one iteration and asked for more than it can reach in one: every control
+    // instant after the first (whose cold start has a budget of its own) ends on the
+    // iteration limit. The Events panel lists them as one stretch, with its times and count,
+    // and the dock says so.
+    test::Fixture f(true);
+    Scenario s = test::shortScenario("nmpc", 1.0);
+    s.controller.nmpc.solver.method = "ipopt";
+    s.controller.nmpc.solver.max_iterations = 1;
+    s.controller.nmpc.solver.tolerance = 1e-14;
+    f.doc().reset(s);
+    QSignalSpy finished(&f.w(), &MainWindow::runsFinished);
+    f.w().run();
+    QTRY_COMPARE_WITH_TIMEOUT(finished.count(), 1, 60000);
+    const int steps = f.w().lane(0)->totalSteps();
+    QVERIFY(steps > 10);
+    EventsPanel* events = f.w().events();
+    QCOMPARE(events->instantCount(), steps - 1);
+    QCOMPARE(events->rowCount(), 1);
+    const QTreeWidgetItem* row = events->tree()->topLevelItem(0);
+    QCOMPARE(row->text(4), QString::fromStdString(toString(ControlStatus::IterationLimit)));
+    QCOMPARE(row->text(3).toInt(), steps - 1);
+    QVERIFY(std::abs(row->text(1).toDouble() - s.simulation.control_period) < 1e-9);
+    QVERIFY(std::abs(row->text(2).toDouble() - (steps - 1) * s.simulation.control_period) < 1e-9);
+    QCOMPARE(qobject_cast<QDockWidget*>(events->parentWidget())->windowTitle(), QStringLiteral("Events (1)"));
+    // A clean run afterwards: the panel starts over and stays empty.
+    s.controller.nmpc.solver.max_iterations = 50;
+    s.controller.nmpc.solver.tolerance = 1e-8;
+    f.doc().reset(s);
+    f.w().run();
+    QTRY_COMPARE_WITH_TIMEOUT(finished.count(), 2, 60000);
+    QCOMPARE(events->instantCount(), 0);
+    QCOMPARE(events->rowCount(), 0);
+    QCOMPARE(qobject_cast<QDockWidget*>(events->parentWidget())->windowTitle(), QStringLiteral("Events"));
   }
 
   void batchesAreBoundedInRate() {

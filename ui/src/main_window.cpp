@@ -29,6 +29,7 @@
 #include <QtConcurrent/QtConcurrentRun>
 #include <spacearm/ui/designer_canvas.hpp>
 #include <spacearm/ui/main_window.hpp>
+#include <spacearm/ui/events_panel.hpp>
 #include <spacearm/ui/metrics_table.hpp>
 #include <spacearm/ui/study_panel.hpp>
 #include <spacearm/ui/parameter_editor.hpp>
@@ -359,6 +360,18 @@ void MainWindow::buildDocks() {
   studyd->setWidget(study_);
   addDockWidget(Qt::BottomDockWidgetArea, studyd);
   tabifyDockWidget(logd, studyd);
+
+  events_ = new EventsPanel(this);
+  events_->setObjectName(QStringLiteral("eventsPanel"));
+  events_dock_ = new QDockWidget(tr("Events"), this);
+  events_dock_->setObjectName(QStringLiteral("eventsDock"));
+  events_dock_->setWidget(events_);
+  addDockWidget(Qt::BottomDockWidgetArea, events_dock_);
+  tabifyDockWidget(studyd, events_dock_);
+  connect(events_, &EventsPanel::countChanged, this, [this](int instants) {
+    events_dock_->setWindowTitle(instants > 0 || events_->rowCount() > 0 ? tr("Events (%1)").arg(events_->rowCount())
+                                                                         : tr("Events"));
+  });
   connect(study_, &StudyPanel::openRequested, this, [this](const Scenario& s, const QString& what) {
     // The chosen point becomes the scenario (an undoable edit) and runs in the live view.
     QString error;
@@ -746,6 +759,7 @@ void MainWindow::prepareLane(int lane, const Scenario& s, const QString& label) 
     last_prep_ms_ = last_feedback_ms_ = 0;
   }
   metrics_->beginRun(lane, label, theme::run(lane), s.simulation.control_period);
+  events_->beginRun(lane, label);
   last_t_[lane] = 0;
   run_revision_[lane] = doc_revision_;
   lanes_[lane]->setPace(speed_->currentData().toDouble());
@@ -759,6 +773,7 @@ void MainWindow::startLanes(bool compare) {
   const Scenario s = doc_->scenario();
   plots_->clearAll();
   scene_->clearTraces();
+  events_->clear();
   const auto path = quickReferencePath(s);
   plots_->setScenario(s, path);
   scene_->setScene(s, path);
@@ -834,6 +849,7 @@ void MainWindow::onSamples(int lane, const SampleBatch& batch) {
   if (batch.samples.empty() || !onScreen(lane)) return;
   plots_->appendSamples(lane, batch.samples);
   metrics_->addSamples(lane, batch.samples);
+  events_->addSamples(lane, batch.samples);
   std::vector<Vector2d> ee;
   ee.reserve(batch.samples.size());
   for (const Sample& s : batch.samples) ee.push_back(s.ee);
@@ -865,6 +881,7 @@ void MainWindow::onFinished(int lane, const RunResult& r) {
       break;
     case RunOutcome::Failed:
       log(tr("%1 failed: %2").arg(label, r.message), true);
+      if (onScreen(lane)) events_->addFault(lane, r.message);
       // Not once the scenario has been edited since, nor after a reset.
       if (onScreen(lane) && run_revision_[lane] == doc_revision_)
         showBanner(tr("%1 could not run: %2").arg(label, r.message));
@@ -942,7 +959,7 @@ void MainWindow::updateStatus() {
       c += tr(" (prep %1 + feedback %2)").arg(last_prep_ms_, 0, 'g', 3).arg(last_feedback_ms_, 0, 'g', 3);
     if (last_iterations_ > 0) c += tr(" \u00b7 %1 it").arg(last_iterations_);
     c += tr(" \u00b7 %1").arg(last_status_);
-    if (not_ok_ > 0) c += tr(" (%1 not ok)").arg(not_ok_);
+    if (not_ok_ > 0) c += tr(" (%1 not ok: see Events)").arg(not_ok_);
     ctrl_label_->setText(c);
     ctrl_label_->setStyleSheet(not_ok_ > 0 ? QStringLiteral("color: #ffb84d;") : QString());
   } else {

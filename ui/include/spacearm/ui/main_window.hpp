@@ -20,8 +20,11 @@ class QProgressBar;
 class QSettings;
 class QTabWidget;
 
+class QDockWidget;
+
 namespace spacearm::ui {
 
+class EventsPanel;
 class MetricsTable;
 class StudyPanel;
 class ParameterEditor;
@@ -67,6 +70,7 @@ class MainWindow : public QMainWindow {
   TrajectoryDesigner* designer() const { return designer_; }
   MetricsTable* metrics() const { return metrics_; }
   StudyPanel* study() const { return study_; }
+  EventsPanel* events() const { return events_; }
   RunSlot* lane(int i) const { return lanes_[i]; }
   EventLoopProbe* probe() const { return probe_; }
 
@@ -160,6 +164,8 @@ class MainWindow : public QMainWindow {
   TrajectoryDesigner* designer_ = nullptr;
   MetricsTable* metrics_ = nullptr;
   StudyPanel* study_ = nullptr;
+  EventsPanel* events_ = nullptr;
+  QDockWidget* events_dock_ = nullptr;
   QPlainTextEdit* log_ = nullptr;
   QTabWidget* tabs_ = nullptr;
   QLabel* banner_ = nullptr;
