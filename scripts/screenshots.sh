@@ -5,7 +5,7 @@
 #
 # BUILD_DIR holds a built app/spacearm (this script builds nothing); OUT_DIR defaults to
 # the repository's screenshots/. Writes main-window.png (the paper's square mid-run with
-# NMPC), compare.png (NMPC against MSAC, overlaid), study.png (a grid study's heat map) and
+# NMPC; main-window-1280x800.png the same in a 1280 × 800 window), compare.png (NMPC against MSAC, overlaid), study.png (a grid study's heat map) and
 # designer.png (the trajectory designer with the planner's path around obstacles). Needs Xvfb and ImageMagick's `import`.
 set -euo pipefail
 
@@ -36,14 +36,15 @@ for _ in $(seq 1 50); do [ -s "$work/display" ] && break; sleep 0.1; done
 export DISPLAY=":$(head -n1 "$work/display")"
 export QT_QPA_PLATFORM=xcb SPACEARM_NO_OPEN=1
 
-# shot NAME TIMEOUT_S ARGS... : starts the app with fresh settings, waits until it reports
-# the requested state, captures the screen, closes the app.
+# shot NAME TIMEOUT_S ARGS... : starts the app with fresh settings at the window size
+# $shot_size (default: the screen's), waits until it reports the requested state, captures
+# the window's part of the screen, closes the app.
 shot() {
-  local name="$1" timeout="$2"
+  local name="$1" timeout="$2" window="${shot_size:-$size}"
   shift 2
   local ready="$work/$name.ready"
   rm -f "$ready" "$work/settings.ini"
-  "$app" --settings "$work/settings.ini" --window-size "$size" --ready-file "$ready" "$@" >"$work/$name.log" 2>&1 &
+  "$app" --settings "$work/settings.ini" --window-size "$window" --ready-file "$ready" "$@" >"$work/$name.log" 2>&1 &
   app_pid=$!
   local waited=0
   while [ ! -f "$ready" ]; do
@@ -59,7 +60,7 @@ shot() {
       exit 1
     fi
   done
-  import -window root "$out/$name.png"
+  import -window root -crop "${window}+0+0" +repage "$out/$name.png"
   kill "$app_pid" 2>/dev/null || true
   wait "$app_pid" 2>/dev/null || true
   app_pid=""
@@ -70,6 +71,9 @@ paper="$here/resources/scenarios/paper_square.json"
 
 # 1. The paper's square with NMPC, paused mid-run (in the second side's middle).
 shot main-window 300 "$paper" --run --speed 1 --pause-at 7.5
+
+# 1b. The same on a 1280 × 800 screen: the parameters keep their three columns.
+shot_size=1280x800 shot main-window-1280x800 300 "$paper" --run --speed 1 --pause-at 7.5
 
 # 2. NMPC against MSAC (inverse of the dynamic Jacobian), both runs to the end.
 shot compare 600 "$paper" --compare --against msac:dynamic_inverse

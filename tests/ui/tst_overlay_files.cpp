@@ -11,6 +11,8 @@
 #include <QImage>
 #include <QLabel>
 #include <QLineEdit>
+#include <QTreeWidget>
+#include <QHeaderView>
 #include <QProcess>
 #include <QStandardPaths>
 #include <QStatusBar>
@@ -350,6 +352,31 @@ class TestOverlayFiles : public QObject {
     QCOMPARE(asked, 2);
     f.w().setUnsavedPrompt([] { return QMessageBox::Discard; });
     QVERIFY(f.w().maybeSave());
+  }
+
+  void theParameterEditorKeepsItsColumnsAt1280x800() {
+    // On a 1280×800 screen the parameter dock keeps its three columns (name, value, unit)
+    // whole, and gets them back when the window grows again.
+    test::Fixture f(false);
+    QWidget& w = f.w();
+    for (const QSize size : {QSize(1280, 800), QSize(1600, 1000), QSize(1280, 800)}) {
+      w.resize(size);
+      w.show();
+      QVERIFY(QTest::qWaitForWindowExposed(&w));
+      QTest::qWait(50);
+      QVERIFY2(w.width() <= size.width(), qPrintable(QStringLiteral("the window is %1 px wide").arg(w.width())));
+      auto* tree = f.w().editor()->findChild<QTreeWidget*>();
+      QVERIFY(tree);
+      const int used = tree->header()->sectionPosition(2) + tree->header()->sectionSize(2);
+      qInfo("%dx%d: parameter tree viewport %d px, its columns end at %d px", size.width(), size.height(),
+            tree->viewport()->width(), used);
+      QVERIFY2(used <= tree->viewport()->width() + 1,
+               qPrintable(QStringLiteral("the Unit column ends at %1 px in a viewport of %2 px")
+                              .arg(used)
+                              .arg(tree->viewport()->width())));
+      QVERIFY(tree->header()->sectionSize(1) >= 60);  // values stay readable
+      QVERIFY(tree->header()->sectionSize(2) >= 30);
+    }
   }
 
   void settingsKeepGeometryAndDocks() {

@@ -20,6 +20,8 @@
 #include <QSplitter>
 #include <QStandardPaths>
 #include <QStatusBar>
+#include <QGuiApplication>
+#include <QScreen>
 #include <QTabWidget>
 #include <QToolBar>
 #include <QToolButton>
@@ -529,7 +531,15 @@ void MainWindow::buildStatusBar() {
 
 void MainWindow::restoreSettings() {
   const QByteArray geometry = settings_->value(QStringLiteral("window/geometry")).toByteArray();
-  if (geometry.isEmpty() || !restoreGeometry(geometry)) resize(1500, 920);
+  if (geometry.isEmpty() || !restoreGeometry(geometry)) {
+    // 1500 × 920 where the screen has room, else most of the screen.
+    QSize size(1500, 920);
+    if (const QScreen* screen = QGuiApplication::primaryScreen()) {
+      const QSize room = screen->availableGeometry().size() * 0.94;
+      size = size.boundedTo(room).expandedTo(minimumSizeHint());
+    }
+    resize(size);
+  }
   restoreState(settings_->value(QStringLiteral("window/state")).toByteArray());
   live_->setChecked(settings_->value(QStringLiteral("options/liveTuning"), false).toBool());
   const double pace = settings_->value(QStringLiteral("options/pace"), 0.0).toDouble();

@@ -334,6 +334,9 @@ ParameterEditor::ParameterEditor(ScenarioDocument* doc, Sections sections, QWidg
   tree_->header()->setSectionResizeMode(1, QHeaderView::Stretch);
   tree_->header()->setSectionResizeMode(2, QHeaderView::ResizeToContents);
   tree_->setColumnWidth(0, 178);
+  // Room for the three columns (name, a value of about ten digits, the widest unit) and
+  // the scroll bar: a narrower dock would hide values and units.
+  tree_->setMinimumWidth(178 + 72 + 56 + 16);
   layout->addWidget(tree_, 1);
   message_label_ = new QLabel(this);
   message_label_->setWordWrap(true);

@@ -7,6 +7,7 @@
 #include <QLabel>
 #include <QLocale>
 #include <QSplitter>
+#include <QToolBar>
 #include <QTableWidget>
 #include <QToolButton>
 #include <QUndoStack>
@@ -58,10 +59,11 @@ TrajectoryDesigner::TrajectoryDesigner(ScenarioDocument* doc, QWidget* parent) :
   canvas_ = new DesignerCanvas(this);
   canvas_->setObjectName(QStringLiteral("designerCanvas"));
 
-  // Tools.
-  auto* tools = new QHBoxLayout;
-  tools->setContentsMargins(4, 2, 4, 2);
-  tools->setSpacing(2);
+  // Tools, in a tool bar: what does not fit a narrow window moves into its » menu.
+  auto* tools = new QToolBar(this);
+  tools->setObjectName(QStringLiteral("designerTools"));
+  tools->setMovable(false);
+  tools->setFloatable(false);
   auto* group = new QButtonGroup(this);
   const char* names[3] = {"select", "waypoint", "obstacle"};
   const QString texts[3] = {tr("Select"), tr("Waypoint"), tr("Obstacle")};
@@ -81,7 +83,7 @@ TrajectoryDesigner::TrajectoryDesigner(ScenarioDocument* doc, QWidget* parent) :
       toolButton(QStringLiteral("delete"), tr("Delete"), tr("Delete the selected waypoint or obstacle (Del)"), this);
   connect(del, &QToolButton::clicked, canvas_, &DesignerCanvas::deleteSelection);
   tools->addWidget(del);
-  tools->addSpacing(10);
+  tools->addSeparator();
   auto* undo = toolButton(QStringLiteral("undo"), QString(), tr("Undo"), this);
   auto* redo = toolButton(QStringLiteral("redo"), QString(), tr("Redo"), this);
   undo->setToolButtonStyle(Qt::ToolButtonIconOnly);
@@ -100,7 +102,9 @@ TrajectoryDesigner::TrajectoryDesigner(ScenarioDocument* doc, QWidget* parent) :
   auto* zoom = toolButton(QStringLiteral("waypoint"), tr("Reference"), tr("Zoom onto the reference"), this);
   connect(zoom, &QToolButton::clicked, canvas_, &DesignerCanvas::fitReference);
   tools->addWidget(zoom);
-  tools->addStretch(1);
+  auto* gap = new QWidget(this);
+  gap->setSizePolicy(QSizePolicy::Expanding, QSizePolicy::Preferred);
+  tools->addWidget(gap);
   auto* presets = new QLabel(tr("Presets:"), this);
   presets->setStyleSheet(QStringLiteral("color: #8a94a6;"));
   tools->addWidget(presets);
@@ -150,7 +154,7 @@ TrajectoryDesigner::TrajectoryDesigner(ScenarioDocument* doc, QWidget* parent) :
   auto* lv = new QVBoxLayout(left);
   lv->setContentsMargins(0, 0, 0, 0);
   lv->setSpacing(2);
-  lv->addLayout(tools);
+  lv->addWidget(tools);
   lv->addWidget(canvas_, 1);
   auto* law_title = new QLabel(tr("Time law preview"), left);
   law_title->setStyleSheet(QStringLiteral("color: #8a94a6; padding-left: 6px;"));
