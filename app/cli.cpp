@@ -281,7 +281,9 @@ int cmdReport(int argc, char** argv) {
   const Comparison c = runComparison(base, controllerChoices(a, {own}));
   const std::string md = writeComparison(out, base, c);
   std::vector<render::ReportRun> runs;
-  for (size_t i = 0; i < c.choices.size(); ++i) runs.push_back({c.choices[i].label, c.sims[i].get()});
+  // The report names each run as the studio does ("MSAC J_Dyn⁻¹"); the tables keep the keys.
+  for (size_t i = 0; i < c.choices.size(); ++i)
+    runs.push_back({controllerDisplayName(c.sims[i]->scenario().controller), c.sims[i].get()});
   const render::ReportFiles files = render::writeReport(out, base, runs);
   std::cout << base.name << "\n\n" << md << "\nreport in " << files.html << " and " << files.pdf << " ("
             << files.pdf_pages << " pages)\n";

@@ -116,4 +116,25 @@ ControlOutput OpenLoopController::compute(const ControlInput& in) {
   return out;
 }
 
+std::string solverMethodName(const std::string& method) {
+  if (method == "rti") return "RTI";
+  if (method == "sqp") return "SQP";
+  if (method == "ipopt") return "Ipopt";
+  return method;
+}
+
+std::string controllerDisplayName(const ControllerSpec& c) {
+  // The method is named when it is not the default, so that runs of two methods differ.
+  if (c.type == "nmpc") return c.nmpc.solver.method == "ipopt" ? "NMPC" : "NMPC " + solverMethodName(c.nmpc.solver.method);
+  if (c.type == "msac") {
+    if (c.msac.jacobian == "geometric_transpose") return "MSAC J_Mᵀ";
+    if (c.msac.jacobian == "geometric_inverse") return "MSAC J_M⁻¹";
+    if (c.msac.jacobian == "dynamic_transpose") return "MSAC J_Dynᵀ";
+    return "MSAC J_Dyn⁻¹";
+  }
+  if (c.type == "open_loop") return "Open loop";
+  if (c.type == "none") return "No control";
+  return c.type;
+}
+
 }  // namespace spacearm

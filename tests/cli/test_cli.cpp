@@ -294,6 +294,10 @@ TEST(Cli, ReportComparesControllersIntoHtmlAndPdf) {
   EXPECT_TRUE(fs::exists(out / "compare.md"));
   EXPECT_TRUE(fs::exists(out / "nmpc" / "timeseries.csv"));
   EXPECT_TRUE(fs::exists(out / "msac_dynamic_inverse" / "metrics.json"));
+  // The report names the runs as the studio does.
+  const std::string html = slurp(out / "report.html");
+  EXPECT_NE(html.find("MSAC J_Dyn⁻¹"), std::string::npos);
+  EXPECT_NE(html.find("NMPC RTI"), std::string::npos);
   fs::remove_all(out);
 }
 #endif

@@ -435,3 +435,23 @@ TEST(PaperFindings, ThePapersWeightsAloneMakeTheTorquesAlternate) {
   EXPECT_LT(alternation("paper_square.json", damped), 0.1);
   EXPECT_LT(damped, 0.1);
 }
+
+TEST(Controllers, DisplayNamesUseThePapersJacobianSymbols) {
+  ControllerSpec c;
+  c.type = "msac";
+  const std::pair<const char*, const char*> names[] = {{"geometric_transpose", "MSAC J_Mᵀ"},
+                                                       {"geometric_inverse", "MSAC J_M⁻¹"},
+                                                       {"dynamic_transpose", "MSAC J_Dynᵀ"},
+                                                       {"dynamic_inverse", "MSAC J_Dyn⁻¹"}};
+  for (const auto& [jacobian, name] : names) {
+    c.msac.jacobian = jacobian;
+    EXPECT_EQ(controllerDisplayName(c), name);
+  }
+  c.type = "nmpc";
+  c.nmpc.solver.method = "ipopt";
+  EXPECT_EQ(controllerDisplayName(c), "NMPC");
+  c.nmpc.solver.method = "rti";
+  EXPECT_EQ(controllerDisplayName(c), "NMPC RTI");
+  c.nmpc.solver.method = "sqp";
+  EXPECT_EQ(controllerDisplayName(c), "NMPC SQP");
+}

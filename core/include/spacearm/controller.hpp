@@ -70,6 +70,14 @@ void registerController(const std::string& type, ControllerFactory factory);
 std::unique_ptr<Controller> makeController(const Scenario& s);
 std::vector<std::string> registeredControllers();
 
+struct ControllerSpec;
+/// What a person calls a controller, the same in the studio and the reports, with the
+/// paper's symbols for the Jacobians (J_M, J_Dyn; eq. 20):
+/// "NMPC" (with the solver when it is not Ipopt: "NMPC RTI"), "MSAC J_Mᵀ", "MSAC J_Dyn⁻¹", …
+std::string controllerDisplayName(const ControllerSpec& c);
+/// "RTI", "SQP", "Ipopt".
+std::string solverMethodName(const std::string& method);
+
 /// Torques from a CSV file `t,u1,…,un`, zero-order hold (validation runs).
 class OpenLoopController : public Controller {
  public:
