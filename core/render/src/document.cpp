@@ -354,10 +354,16 @@ int renderPdf(Canvas& canvas, const std::function<void()>& next_page, const Docu
           if (nb.kind == Block::Paragraph && bi + 2 < d.blocks.size() && d.blocks[bi + 2].kind == Block::SnapGrid)
             next = 40 + (W - 16) / 3 * 0.75 + 16;
         }
-        L.ensure(before + size + 10 + next);
+        // A heading too long for the line (a long scenario name) wraps.
+        const std::vector<Line> lines =
+            wrap({{b.text.front().text, title ? kInk : b.level <= 2 ? kInk : kAccent, true}}, size, W);
+        const double extra = (lines.size() - 1) * 1.2 * size;
+        L.ensure(before + size + extra + 10 + next);
         if (!L.atTop()) L.y() += before;
-        L.y() += size;
-        L.page().text({x0, L.y()}, b.text.front().text, size, title ? kInk : b.level <= 2 ? kInk : kAccent, Align::Left, true);
+        for (std::size_t i = 0; i < lines.size(); ++i) {
+          L.y() += i == 0 ? size : 1.2 * size;
+          drawLine(L.page(), x0, L.y(), lines[i], size);
+        }
         if (b.level <= 2 && !title) L.page().line({x0, L.y() + 4}, {x0 + W, L.y() + 4}, Stroke{kRule, 0.6, {}});
         L.y() += title ? 8 : 10;
         break;

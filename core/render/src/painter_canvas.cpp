@@ -69,6 +69,8 @@ void ensureGuiApplication() {
 QFont documentFont(double size, bool bold) {
   QFont f(QStringLiteral("DejaVu Sans"));
   f.setStyleHint(QFont::SansSerif);
+  // The condensed face: about Helvetica's widths, so tables of numbers fit an A4 column.
+  f.setStretch(QFont::Condensed);
   f.setPointSizeF(size);
   f.setBold(bold);
   // Unhinted outlines: the same advances on the measuring device, in the PDF and in SVG.

@@ -19,8 +19,8 @@ namespace spacearm::render::detail {
 /// has none (the command line, the tests). Call it on the main thread before drawing text.
 void ensureGuiApplication();
 
-/// The documents' typeface (DejaVu Sans, which covers the Greek letters, ᵀ and ⁻¹ the
-/// reports write) at `size` points.
+/// The documents' typeface (DejaVu Sans Condensed, which covers the Greek letters, ᵀ and
+/// ⁻¹ the reports write) at `size` points.
 QFont documentFont(double size, bool bold = false);
 
 class PainterCanvas : public Canvas {

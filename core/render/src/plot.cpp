@@ -48,7 +48,7 @@ std::vector<double> niceTicks(double lo, double hi, int target) {
   for (double v = std::ceil(lo / step - 1e-9) * step; v <= hi + 1e-9 * step; v += step) t.push_back(v);
   // A round step can leave a single tick on a short axis (±3 N m with a step of 5): an axis
   // needs at least three to be read.
-  if (t.size() < 3 && target < 64) return niceTicks(lo, hi, 2 * target);
+  if (t.size() < 3 && target < 64) return niceTicks(lo, hi, target + 1);
   return t;
 }
 
@@ -81,7 +81,7 @@ void drawPlot(Canvas& c, const PlotSpec& spec, double x, double y, double w, dou
   }
   if (!spec.ylabel.empty()) {
     c.text({x, top + 9}, spec.ylabel, 8, kMuted);
-    top += 13;
+    top += 16;  // the top tick's label reaches above the plot area
   }
   const double left = x + 40, right = x + w - 8, bottom = y + h - (spec.xlabel.empty() ? 14 : 26);
   const double pw = right - left, ph = bottom - top;
@@ -154,10 +154,16 @@ void drawPlot(Canvas& c, const PlotSpec& spec, double x, double y, double w, dou
   } else {
     const auto xt = niceTicks(x0, x1, std::max(3, static_cast<int>(pw / 70)));
     const double xstep = xt.size() > 1 ? xt[1] - xt[0] : 1;
+    // Every tick has its grid line; a label that would touch the one before is left out.
+    double labelled_to = -std::numeric_limits<double>::infinity();
     for (double v : xt) {
       if (v < x0 - 1e-12 || v > x1 + 1e-12) continue;
       c.line({X(v), top}, {X(v), bottom}, grid);
-      c.text({X(v), bottom + 10}, tickLabel(v, xstep), 7.5, kMuted, Align::Centre);
+      const std::string label = tickLabel(v, xstep);
+      const double half = 0.5 * textWidth(label, 7.5);
+      if (X(v) - half < labelled_to + 3) continue;
+      c.text({X(v), bottom + 10}, label, 7.5, kMuted, Align::Centre);
+      labelled_to = X(v) + half;
     }
   }
   if (spec.log_y) {

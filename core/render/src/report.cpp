@@ -392,7 +392,7 @@ void parameterTables(Document& doc, const Scenario& sc, const std::vector<RunDat
   doc.heading("Initial state, reference and simulation", 3);
   const ReferenceSpec& r = sc.reference;
   std::vector<std::pair<std::string, std::string>> rows{
-      {"Initial q = [x_s, y_s, Theta_s, theta...]", vec(sc.initial.q)}, {"Initial velocities", vec(sc.initial.v)}};
+      {"Initial q = [x_s, y_s, Θ_s, θ_1 …]", vec(sc.initial.q)}, {"Initial velocities", vec(sc.initial.v)}};
   const Vector2d ee0 = endEffector(sys, sc.initial.q);
   rows.push_back({"Initial end effector", "(" + fmt("%.3f", ee0.x()) + ", " + fmt("%.3f", ee0.y()) + ") m"});
   if (r.type == "joint") rows.push_back({"Target joints", vec(r.target_joints) + " rad"});
