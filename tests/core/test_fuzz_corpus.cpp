@@ -2,6 +2,7 @@
 // input gives a valid result or an InputError, never another exception.
 #include <spacearm/csv.hpp>
 #include <spacearm/scenario.hpp>
+#include <spacearm/simulation.hpp>
 
 #include <gtest/gtest.h>
 
@@ -71,4 +72,22 @@ TEST(FuzzCorpus, StateFilesReadOrAreRefused) {
     }
     fs::remove(path);
   }
+}
+
+TEST(FuzzCorpus, RunInputsRunOrAreRefusedWithFiniteTorques) {
+  // Among them a stiff scenario (a 5.6 m link, the base at 8 m/s) whose first NMPC call
+  // spends its whole cold-start budget: the run goes on, on the torques it has.
+  int ran = 0;
+  for (const auto& [name, text] : corpus("fuzz_run")) {
+    try {
+      const Scenario s = parseScenario(text, "/nonexistent");
+      if (s.reference.type == "planned") continue;
+      checkControllerTiming(s);
+      Simulation sim(s);
+      for (int k = 0; k < 5 && !sim.finished(); ++k) EXPECT_TRUE(sim.step().u.allFinite()) << name << " step " << k;
+      ++ran;
+    } catch (const InputError&) {
+    }
+  }
+  EXPECT_GE(ran, 5);
 }

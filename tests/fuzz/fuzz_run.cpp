@@ -16,8 +16,11 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     // user may choose large (iterations, intervals, plant steps per control period) are
     // kept to what runs within the fuzzer's per-input time.
     if (s.reference.type == "planned" || s.simulation.control_period / s.simulation.step > 1000) return 0;
-    s.controller.nmpc.solver.max_iterations = std::min(s.controller.nmpc.solver.max_iterations, 20);
-    s.controller.nmpc.solver.qp_max_iterations = std::min(s.controller.nmpc.solver.qp_max_iterations, 200);
+    // The first call's cold start gets ten times the iterations: a stiff scenario (a 5.6 m
+    // link moving at 8 m/s) spent them all, 200 SQP iterations of 200 QP iterations each,
+    // and took seconds under the sanitizers.
+    s.controller.nmpc.solver.max_iterations = std::min(s.controller.nmpc.solver.max_iterations, 5);
+    s.controller.nmpc.solver.qp_max_iterations = std::min(s.controller.nmpc.solver.qp_max_iterations, 50);
     s.controller.nmpc.intervals = std::min(s.controller.nmpc.intervals, 100);
     s.controller.nmpc.solver.substeps = std::min(s.controller.nmpc.solver.substeps, 10);
     checkControllerTiming(s);

@@ -223,6 +223,40 @@ class TestRuns : public QObject {
     QCOMPARE(f.w().plots()->pointCount(0), 0);
   }
 
+  void aNumericalFaultIsShownAndTheStudioStaysUsable() {
+    // A plant whose mass matrix is singular from the start: the run stops at once, the
+    // banner and the Events panel say why, and the next run of a sound scenario works.
+    test::Fixture f(true);
+    Scenario s = test::shortScenario("msac", 2.0);
+    SystemParams plant = s.system;
+    plant.links[0].inertia = 1e-300;
+    plant.links[0].com = 0;
+    plant.links[1].mass = 1e-300;
+    plant.links[1].inertia = 1e-300;
+    s.plant = plant;
+    f.doc().reset(s);
+    QSignalSpy finished(&f.w(), &MainWindow::runsFinished);
+    f.w().run();
+    QTRY_COMPARE_WITH_TIMEOUT(finished.count(), 1, 30000);
+    auto* banner = f.w().findChild<QLabel*>(QStringLiteral("problemBanner"));
+    QVERIFY(banner);
+    QVERIFY(banner->isVisible());
+    QVERIFY2(banner->text().contains(QStringLiteral("mass matrix is singular")), qPrintable(banner->text()));
+    // The last row is the fault (the instants before it may be listed too, as not finite).
+    EventsPanel* events = f.w().events();
+    QVERIFY(events->rowCount() >= 1);
+    const QTreeWidgetItem* last = events->tree()->topLevelItem(events->rowCount() - 1);
+    QCOMPARE(last->text(4), QStringLiteral("stopped"));
+    QVERIFY2(last->text(5).contains(QStringLiteral("mass matrix is singular")), qPrintable(last->text(5)));
+    // Usable: the sound scenario runs to its end.
+    f.doc().reset(test::shortScenario("msac", 1.0));
+    f.w().run();
+    QTRY_COMPARE_WITH_TIMEOUT(finished.count(), 2, 30000);
+    QCOMPARE(f.w().lane(0)->doneSteps(), f.w().lane(0)->totalSteps());
+    QVERIFY(!banner->isVisible());
+    QCOMPARE(events->rowCount(), 0);
+  }
+
   void resetClearsTheRunStatus() {
     test::Fixture f(true);
     f.doc().reset(test::shortScenario("msac", 22.0));

@@ -884,6 +884,17 @@ void MainWindow::onFinished(int lane, const RunResult& r) {
   const QString label = l->label();
   switch (r.outcome) {
     case RunOutcome::Completed:
+      if (r.has_metrics && !r.metrics.fault.empty()) {
+        // Stopped on a numerical fault: what was computed stays on screen, and the fault is
+        // said where it is seen.
+        const QString fault = QString::fromStdString(r.metrics.fault);
+        log(tr("%1 stopped on a numerical fault: %2").arg(label, fault), true);
+        if (onScreen(lane)) {
+          events_->addFault(lane, fault);
+          if (run_revision_[lane] == doc_revision_) showBanner(tr("%1 stopped: %2").arg(label, fault));
+        }
+        break;
+      }
       log(tr("%1 finished in %2 s wall time").arg(label).arg(r.wall_s, 0, 'f', 2));
       break;
     case RunOutcome::Cancelled:
@@ -898,7 +909,10 @@ void MainWindow::onFinished(int lane, const RunResult& r) {
       break;
   }
   if (r.has_metrics && r.metrics.steps > 0)
-    metrics_->finishRun(lane, r.metrics, r.outcome == RunOutcome::Cancelled ? tr("stopped") : QString());
+    metrics_->finishRun(lane, r.metrics,
+                        r.outcome == RunOutcome::Cancelled ? tr("stopped")
+                        : !r.metrics.fault.empty()         ? tr("fault")
+                                                           : QString());
   else
     metrics_->dropRun(lane);
   last_results_[lane] = r;
