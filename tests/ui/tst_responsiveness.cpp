@@ -37,6 +37,23 @@ class TestResponsiveness : public QObject {
     QVERIFY2(stall < kLooseBoundMs, qPrintable(QString::number(stall)));
   }
 
+  void nmpcAgainstMsacCompareStaysResponsive() {
+    // The paper's scenario, NMPC against MSAC J_Dyn⁻¹ at speed "max", five times: the worst
+    // stall of each and of all is printed for the record.
+    if (!test::hasController("nmpc")) QSKIP("the NMPC controller is not available in this build");
+    test::Fixture f(true);
+    QVERIFY(f.w().openFile(test::paperPath()));
+    f.w().setCompareWith(QStringLiteral("msac:dynamic_inverse"));
+    double worst = 0;
+    for (int run = 0; run < 5; ++run) {
+      const double stall = measure(f, true, 240000);
+      QVERIFY2(stall >= 0, "the compare run finished");
+      worst = std::max(worst, stall);
+    }
+    std::printf("NMPC against MSAC, 5 compare runs: worst event-loop stall %.1f ms\n", worst);
+    QVERIFY2(worst < kLooseBoundMs, qPrintable(QString::number(worst)));
+  }
+
   void nmpcPaperRunStaysResponsive() {
     if (!test::hasController("nmpc")) QSKIP("the NMPC controller is not available in this build");
     test::Fixture f(true);

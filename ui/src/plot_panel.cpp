@@ -1,5 +1,7 @@
 #include <qcustomplot.h>
 
+#include <QTimer>
+
 #include <QFileInfo>
 #include <QGridLayout>
 #include <QPageSize>
@@ -446,7 +448,27 @@ void PlotPanel::updateLegends() {
 }
 
 void PlotPanel::replotAll() {
-  for (QCustomPlot* p : {xy_, torque_, error_, timing_}) p->replot(QCustomPlot::rpQueuedReplot);
+  // One plot per pass of the event loop: the four together take tens of milliseconds with
+  // two long runs on screen, and the window must not stall that long.
+  replot_pending_ = 0xF;
+  if (!replot_scheduled_) {
+    replot_scheduled_ = true;
+    QTimer::singleShot(0, this, &PlotPanel::replotNext);
+  }
+}
+
+void PlotPanel::replotNext() {
+  QCustomPlot* const plots[4] = {xy_, torque_, error_, timing_};
+  for (int i = 0; i < 4; ++i) {
+    if (!(replot_pending_ & (1u << i))) continue;
+    replot_pending_ &= ~(1u << i);
+    plots[i]->replot(QCustomPlot::rpRefreshHint);
+    break;
+  }
+  if (replot_pending_)
+    QTimer::singleShot(0, this, &PlotPanel::replotNext);
+  else
+    replot_scheduled_ = false;
 }
 
 int PlotPanel::pointCount(int lane) const { return lanes_.at(lane).received; }

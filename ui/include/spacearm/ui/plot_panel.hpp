@@ -61,6 +61,8 @@ class PlotPanel : public QWidget {
   bool eventFilter(QObject* watched, QEvent* event) override;
 
  private:
+  unsigned replot_pending_ = 0;  ///< plots (bits 0-3: path, torques, error, timing) to replot
+  bool replot_scheduled_ = false;
   struct Lane {
     QString label;
     QCPCurve* path = nullptr;
@@ -82,6 +84,7 @@ class PlotPanel : public QWidget {
   void withEqualAspectAt(int width, int height, const std::function<void()>& render);
   void applyEqualAspect();
   void replotAll();
+  void replotNext();
   void updateLegends();
   void fitLegend(QCustomPlot* plot);
   void updateValueRanges();
