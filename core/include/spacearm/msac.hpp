@@ -1,16 +1,20 @@
 #pragma once
-/// Modified simple adaptive control in task space (paper eq. 20, Ulrich &
-/// Sasiadek's MSAC, paper ref. [17]), in the product's sign convention:
+/// Adaptive control in task space after the paper's eq. 20, u = J_M⁻¹ (K_p e_p − K_d e_v),
+/// here with the errors taken as reference minus actual and the Jacobian term 𝒥 chosen:
 ///
 ///   e_p = r_ref − r_ee,  e_v = v_ref − v_ee,  y_e = e_v + α e_p
 ///   u   = u_ref + 𝒥 (K_p e_p + K_d e_v)
 ///   K_p = K_p0 + K_pP + K_pI,  K_pP = y_e e_pᵀ Γ_pP,  K̇_pI = y_e e_pᵀ Γ_pI − σ K_pI
 ///   K_d = K_d0 + K_dP + K_dI,  K_dP = y_e e_vᵀ Γ_dP,  K̇_dI = y_e e_vᵀ Γ_dI − σ K_dI
 ///
-/// The proportional adaptive terms react at once to the output error; the integral terms
-/// accumulate it, and σ-modification leaks them so they stay bounded under disturbances.
-/// 𝒥 is J_Mᵀ (classical), J_M⁻¹, J_Dynᵀ or J_Dyn⁻¹ (eq. 21), the inverses by damped least
-/// squares near singular configurations.
+/// The paper gives the adaptation of K_p and K_d only by reference to its ref. [17] (Ulrich
+/// and Sasiadek, "Modified simple adaptive control for a two-link space robot", ACC 2010).
+/// The law above is this product's own:
+/// a simple-adaptive-control gain adaptation (proportional plus integral terms driven by the
+/// output error y_e, σ-modification leaking the integral ones so they stay bounded under
+/// disturbances), not a transcription of [17]; in particular it has no reference model.
+/// 𝒥 is J_Mᵀ (classical), J_M⁻¹, J_Dynᵀ or J_Dyn⁻¹ (J_Dyn by eq. 21), the inverses by
+/// damped least squares near singular configurations.
 #include <spacearm/controller.hpp>
 #include <spacearm/controller_settings.hpp>
 
