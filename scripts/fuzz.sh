@@ -23,7 +23,7 @@ build="${SPACEARM_FUZZ_BUILD_DIR:-$root/build-fuzz}"
 generator=()
 if command -v ninja >/dev/null 2>&1 && [ ! -f "$build/Makefile" ]; then generator=(-G Ninja); fi
 cmake -S "$root" -B "$build" "${generator[@]}" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_COMPILER=clang++ \
-  -DSPACEARM_BUILD_FUZZ=ON -DSPACEARM_BUILD_GUI=OFF -DSPACEARM_BUILD_RENDER=OFF \
+  -DSPACEARM_BUILD_FUZZ=ON -DSPACEARM_BUILD_GUI=OFF -DSPACEARM_BUILD_RENDER=ON \
   -DSPACEARM_BUILD_BENCH=OFF -DBUILD_TESTING=ON >/dev/null
 cmake --build "$build" --target "$target" -j "$(nproc)" >/dev/null
 # New inputs go to a working corpus; the shipped seeds are only read.

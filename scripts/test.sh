@@ -8,12 +8,15 @@ cd "$build"
 QT_QPA_PLATFORM=offscreen ctest --output-on-failure -j 2 --timeout 900
 # The readers fuzzed for a fixed number of inputs (AddressSanitizer, UndefinedBehaviorSanitizer).
 "$root/scripts/fuzz.sh" --ci
-# The core's and the command line's tests again in that sanitized build; the seven slowest
-# (ten minutes there) run in the ordinary build only.
+# The core's, the renderer's and the command line's tests again in that sanitized build; the
+# seven slowest (ten minutes there) run in the ordinary build only. LeakSanitizer leaves out
+# what fontconfig and OSMesa keep for themselves (tests/sanitizers/lsan.supp).
 fuzz_build="${SPACEARM_FUZZ_BUILD_DIR:-$root/build-fuzz}"
-cmake --build "$fuzz_build" --target spacearm_core_tests spacearm_cli_tests spacearm-cli -j "$(nproc)" >/dev/null
+cmake --build "$fuzz_build" --target spacearm_core_tests spacearm_render_tests spacearm_cli_tests spacearm-cli \
+  -j "$(nproc)" >/dev/null
 cd "$fuzz_build"
-ctest --output-on-failure -j 2 --timeout 900 \
+LSAN_OPTIONS="suppressions=$root/tests/sanitizers/lsan.supp" QT_QPA_PLATFORM=offscreen \
+  ctest --output-on-failure -j 2 --timeout 900 \
   -E 'RtiOnRandomLinearOcps|ShippedPanelScenarioPlans|KeepsManipulabilityAboveItsBound|ExactHessianTracksTheSquare|TorqueRateWeightLowersTheTorqueRate|TorqueRateLimitBoundsTheAppliedTorque'
 # The core's threaded parts (studies on two threads, Ipopt's serialised solves) under
 # ThreadSanitizer.
