@@ -192,11 +192,11 @@ struct NmpcController::DelayPredictor {
   explicit DelayPredictor(const SystemParams& sys) : ws(sys.joints()), b(sys.dofs()), x(2 * sys.dofs()) {}
 };
 
-NmpcController::NmpcController(const SystemParams& model, const NmpcSettings& spec, bool use_feedforward)
-    : sys_(model), spec_(spec), feedforward_(use_feedforward) {
-  const NmpcWeights& w = spec.weights;
-  const NmpcSolverSpec& S = spec.solver;
-  const double interval = spec.horizon / spec.intervals;
+NmpcController::NmpcController(const SystemParams& model, const NmpcSettings& settings, bool use_feedforward)
+    : sys_(model), settings_(settings), feedforward_(use_feedforward) {
+  const NmpcWeights& w = settings.weights;
+  const NmpcSolverSpec& S = settings.solver;
+  const double interval = settings.horizon / settings.intervals;
   const bool reduced = S.prediction == "reduced";
   if (S.method != "ipopt" && S.method != "rti" && S.method != "sqp")
     throw InputError("controller.solver.method: expected one of \"ipopt\", \"rti\", \"sqp\", got \"" + S.method + "\"");
@@ -249,7 +249,7 @@ State NmpcController::predictAcrossDelay(const State& measured, double t, double
   const int nv = sys_.dofs(), n = sys_.joints();
   constexpr double eps = 1e-9;
   // RK4 steps no longer than the prediction model's own.
-  const double max_step = spec_.horizon / spec_.intervals / spec_.solver.substeps;
+  const double max_step = settings_.horizon / settings_.intervals / settings_.solver.substeps;
   d.x << measured.q, measured.v;
   const VectorXd zero = VectorXd::Zero(n);
   for (double tau = t, end = t + delay; tau < end - eps;) {
@@ -288,7 +288,7 @@ VectorXd NmpcController::predictionState(const State& x) const {
 
 OcpIterate NmpcController::initialGuess(const VectorXd& x0, const std::vector<VectorXd>& u_ref) {
   OcpIterate g;
-  const int N = spec_.intervals;
+  const int N = settings_.intervals;
   g.s.assign(N + 1, x0);
   g.u = u_ref;
   for (int k = 0; k < N; ++k) {
@@ -300,9 +300,9 @@ OcpIterate NmpcController::initialGuess(const VectorXd& x0, const std::vector<Ve
 }
 
 void NmpcController::buildProblem(double t, const ControlInput& in, OcpProblem& p) {
-  const int N = spec_.intervals, n = sys_.joints(), ny = model_->ny();
-  const double dt = spec_.horizon / N;
-  const NmpcWeights& W = spec_.weights;
+  const int N = settings_.intervals, n = sys_.joints(), ny = model_->ny();
+  const double dt = settings_.horizon / N;
+  const NmpcWeights& W = settings_.weights;
   p.model = model_.get();
   p.N = N;
   p.y_ref.assign(N + 1, VectorXd::Zero(ny));
@@ -341,15 +341,15 @@ void NmpcController::buildProblem(double t, const ControlInput& in, OcpProblem& 
   p.wu = VectorXd::Constant(n, W.torques);
   // The rate weight on (u_k − u_{k−1})/Δt_k: Δt_0 is the control period (the step of the
   // applied torque), the later ones the shooting interval.
-  const double interval = spec_.horizon / spec_.intervals;
+  const double interval = settings_.horizon / settings_.intervals;
   p.wdu = VectorXd::Constant(n, W.torque_increments + W.torque_rate / (interval * interval));
   p.wdu_first = VectorXd::Constant(n, W.torque_increments + W.torque_rate / (in.control_period * in.control_period));
   p.u_prev = u_applied_;
-  if (spec_.torque_rate_limit > 0) {
+  if (settings_.torque_rate_limit > 0) {
     // The rate limit bounds every torque step: the applied torque's over a control period,
     // the plan's over a shooting interval.
-    p.du_max = VectorXd::Constant(n, spec_.torque_rate_limit * interval);
-    p.du_max_first = VectorXd::Constant(n, spec_.torque_rate_limit * in.control_period);
+    p.du_max = VectorXd::Constant(n, settings_.torque_rate_limit * interval);
+    p.du_max_first = VectorXd::Constant(n, settings_.torque_rate_limit * in.control_period);
   } else {
     p.du_max.resize(0);
     p.du_max_first.resize(0);
@@ -361,7 +361,7 @@ void NmpcController::buildProblem(double t, const ControlInput& in, OcpProblem& 
 void NmpcController::warmGuess(double t, const VectorXd& x0, const OcpProblem& p, OcpIterate& guess) {
   if (have_previous_ && warm_start_) {
     guess = previous_;
-    shift(guess, std::max(0.0, (t - previous_time_) / (spec_.horizon / spec_.intervals)), *model_);
+    shift(guess, std::max(0.0, (t - previous_time_) / (settings_.horizon / settings_.intervals)), *model_);
     // The real-time iteration prepares on the predicted initial state and embeds the
     // measured one in its feedback; the converged solvers start from the measurement.
     if (!rti_) guess.s[0] = x0;
@@ -373,12 +373,12 @@ void NmpcController::warmGuess(double t, const VectorXd& x0, const OcpProblem& p
 
 ControlOutput NmpcController::compute(const ControlInput& in) {
   const auto t_start = Clock::now();
-  const int N = spec_.intervals;
-  const double dt = spec_.horizon / N;
+  const int N = settings_.intervals;
+  const double dt = settings_.horizon / N;
   const bool finite = in.state->q.allFinite() && in.state->v.allFinite();
   // With an actuation delay this call's torque acts from t + delay: the plan starts there,
   // from the state the torques already sent lead to.
-  const double delay = spec_.solver.delay_compensation ? std::max(0.0, in.delay) : 0.0;
+  const double delay = settings_.solver.delay_compensation ? std::max(0.0, in.delay) : 0.0;
   const double t_plan = in.t + delay;
   const State predicted = delay > 0 && finite ? predictAcrossDelay(*in.state, in.t, delay) : State{};
   const State& measured = delay > 0 && finite ? predicted : *in.state;
@@ -398,11 +398,11 @@ ControlOutput NmpcController::compute(const ControlInput& in) {
   warmGuess(t_plan, finite ? x0 : (have_previous_ ? previous_.s[0] : x0), p, guess);
 
   OcpBudget budget;
-  budget.max_iterations = spec_.solver.max_iterations;
-  budget.max_time_ms = spec_.solver.max_time_ms;
-  budget.tolerance = spec_.solver.tolerance;
-  budget.max_qp_iterations = spec_.solver.qp_max_iterations;
-  budget.enforce_time = spec_.solver.budget == "wall_clock";
+  budget.max_iterations = settings_.solver.max_iterations;
+  budget.max_time_ms = settings_.solver.max_time_ms;
+  budget.tolerance = settings_.solver.tolerance;
+  budget.max_qp_iterations = settings_.solver.qp_max_iterations;
+  budget.enforce_time = settings_.solver.budget == "wall_clock";
   if (first) {
     // The first solve starts cold, before the motion does (the system is at rest): it gets
     // ten times the iterations, as an initialisation solve would on board.

@@ -310,7 +310,8 @@ void SceneView::renderNow() {
   // Without an OpenGL context: the same drawing, painted with QPainter.
   QElapsedTimer clock;
   clock.start();
-  QImage img(size(), QImage::Format_ARGB32_Premultiplied);
+  QImage img(px, QImage::Format_ARGB32_Premultiplied);
+  img.setDevicePixelRatio(dpr);
   img.fill(pal(render::Palette::background));
   QPainter p(&img);
   try {

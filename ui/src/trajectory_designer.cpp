@@ -102,17 +102,13 @@ TrajectoryDesigner::TrajectoryDesigner(ScenarioDocument* doc, QWidget* parent) :
   auto* zoom = toolButton(QStringLiteral("waypoint"), tr("Reference"), tr("Zoom onto the reference"), this);
   connect(zoom, &QToolButton::clicked, canvas_, &DesignerCanvas::fitReference);
   tools->addWidget(zoom);
-  auto* gap = new QWidget(this);
-  gap->setSizePolicy(QSizePolicy::Expanding, QSizePolicy::Preferred);
-  tools->addWidget(gap);
-  auto* presets = new QLabel(tr("Presets:"), this);
-  presets->setStyleSheet(QStringLiteral("color: #8a94a6;"));
-  tools->addWidget(presets);
+  // The presets, after a separator (their tool tips say what they set).
+  tools->addSeparator();
   auto* square =
       toolButton(QStringLiteral("square"), tr("Paper square"),
-                 tr("The paper's 0.2 m square: \u2212x first, counter-clockwise, 5 s per side, 2 s hold"), this);
-  auto* circle =
-      toolButton(QStringLiteral("circle"), tr("Circle"), tr("A 0.1 m circle through the start, 20 s per turn"), this);
+                 tr("Preset: the paper's 0.2 m square: \u2212x first, counter-clockwise, 5 s per side, 2 s hold"), this);
+  auto* circle = toolButton(QStringLiteral("circle"), tr("Circle"),
+                            tr("Preset: a 0.1 m circle through the start, 20 s per turn"), this);
   square->setObjectName(QStringLiteral("presetSquare"));
   circle->setObjectName(QStringLiteral("presetCircle"));
   connect(square, &QToolButton::clicked, this, [this] { applyPreset(QStringLiteral("paper_square")); });

@@ -75,7 +75,7 @@ class NmpcController : public Controller {
   /// earlier that act over [t, t + delay).
   State predictAcrossDelay(const State& measured, double t, double delay);
   SystemParams sys_;
-  NmpcSettings spec_;
+  NmpcSettings settings_;
   bool feedforward_;
   bool warm_start_ = true;
   std::unique_ptr<ShootingModel> model_;

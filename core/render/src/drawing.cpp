@@ -246,72 +246,47 @@ class SceneBuilder {
 
 }  // namespace
 
-void Drawing::triangle(const Vector2d& a, const Vector2d& b, const Vector2d& c, std::uint32_t colour) {
-  Shape s;
-  s.kind = Shape::Kind::Triangle;
-  s.points = {a, b, c};
+Shape& Drawing::add(Shape::Kind kind, std::vector<Vector2d> points, std::uint32_t colour) {
+  Shape& s = shapes.emplace_back();
+  s.kind = kind;
+  s.points = std::move(points);
   s.colour = colour;
-  shapes.push_back(std::move(s));
+  return s;
+}
+
+void Drawing::triangle(const Vector2d& a, const Vector2d& b, const Vector2d& c, std::uint32_t colour) {
+  add(Shape::Kind::Triangle, {a, b, c}, colour);
 }
 
 void Drawing::convex(std::vector<Vector2d> pts, std::uint32_t colour) {
-  if (pts.size() < 3) return;
-  Shape s;
-  s.kind = Shape::Kind::Convex;
-  s.points = std::move(pts);
-  s.colour = colour;
-  shapes.push_back(std::move(s));
+  if (pts.size() >= 3) add(Shape::Kind::Convex, std::move(pts), colour);
 }
 
 void Drawing::segment(const Vector2d& a, const Vector2d& b, double width, std::uint32_t colour) {
-  Shape s;
-  s.kind = Shape::Kind::Segment;
-  s.points = {a, b};
-  s.width = width;
-  s.colour = colour;
-  shapes.push_back(std::move(s));
+  add(Shape::Kind::Segment, {a, b}, colour).width = width;
 }
 
 void Drawing::polyline(std::vector<Vector2d> pts, double width, std::uint32_t colour, bool round) {
   if (pts.empty()) return;
-  Shape s;
-  s.kind = Shape::Kind::Polyline;
-  s.points = std::move(pts);
+  Shape& s = add(Shape::Kind::Polyline, std::move(pts), colour);
   s.width = width;
-  s.colour = colour;
   s.round = round;
-  shapes.push_back(std::move(s));
 }
 
 void Drawing::dashed(std::vector<Vector2d> pts, double width, double dash, double gap, std::uint32_t colour) {
   if (pts.size() < 2) return;
-  Shape s;
-  s.kind = Shape::Kind::Dashed;
-  s.points = std::move(pts);
+  Shape& s = add(Shape::Kind::Dashed, std::move(pts), colour);
   s.width = width;
   s.dash = dash;
   s.gap = gap;
-  s.colour = colour;
-  shapes.push_back(std::move(s));
 }
 
-void Drawing::disc(const Vector2d& c, double r, std::uint32_t colour) {
-  Shape s;
-  s.kind = Shape::Kind::Disc;
-  s.points = {c};
-  s.radius = r;
-  s.colour = colour;
-  shapes.push_back(std::move(s));
-}
+void Drawing::disc(const Vector2d& c, double r, std::uint32_t colour) { add(Shape::Kind::Disc, {c}, colour).radius = r; }
 
 void Drawing::ring(const Vector2d& c, double r_in, double r_out, std::uint32_t colour) {
-  Shape s;
-  s.kind = Shape::Kind::Ring;
-  s.points = {c};
+  Shape& s = add(Shape::Kind::Ring, {c}, colour);
   s.inner = r_in;
   s.radius = r_out;
-  s.colour = colour;
-  shapes.push_back(std::move(s));
 }
 
 std::vector<Vector2d> satelliteOutline(const SystemParams& sys) {

@@ -14,10 +14,6 @@
 namespace spacearm::render::detail {
 namespace {
 
-constexpr double kDotsPerMetreAt72Dpi = 72.0 / 0.0254;
-
-QColor colourOf(std::uint32_t c) { return QColor((c >> 24) & 0xFF, (c >> 16) & 0xFF, (c >> 8) & 0xFF, c & 0xFF); }
-
 QPen penOf(const Stroke& s) {
   QPen pen(colourOf(s.colour), s.width);
   pen.setJoinStyle(Qt::RoundJoin);
@@ -43,14 +39,23 @@ QPolygonF polygonOf(const std::vector<Pt>& pts) {
 const QImage& measuringDevice() {
   static const QImage device = [] {
     QImage im(1, 1, QImage::Format_ARGB32_Premultiplied);
-    im.setDotsPerMeterX(static_cast<int>(std::lround(kDotsPerMetreAt72Dpi)));
-    im.setDotsPerMeterY(static_cast<int>(std::lround(kDotsPerMetreAt72Dpi)));
+    setDocumentResolution(im);
     return im;
   }();
   return device;
 }
 
 }  // namespace
+
+QColor colourOf(std::uint32_t rgba) {
+  return QColor((rgba >> 24) & 0xFF, (rgba >> 16) & 0xFF, (rgba >> 8) & 0xFF, rgba & 0xFF);
+}
+
+void setDocumentResolution(QImage& image) {
+  const int dots_per_metre = static_cast<int>(std::lround(72.0 / 0.0254));
+  image.setDotsPerMeterX(dots_per_metre);
+  image.setDotsPerMeterY(dots_per_metre);
+}
 
 void ensureGuiApplication() {
   static std::once_flag once;
@@ -141,8 +146,7 @@ void PainterCanvas::image(double x, double y, double w, double h, const Image& i
 QImage toQImage(const Image& im) {
   QImage q(im.rgba.data(), im.width, im.height, im.width * 4, QImage::Format_RGBA8888);
   QImage copy = q.copy();
-  copy.setDotsPerMeterX(static_cast<int>(std::lround(kDotsPerMetreAt72Dpi)));
-  copy.setDotsPerMeterY(static_cast<int>(std::lround(kDotsPerMetreAt72Dpi)));
+  setDocumentResolution(copy);
   return copy;
 }
 

@@ -5,6 +5,7 @@
 /// per inch, so a unit is a point and a font's point size is its size in units.
 #include "canvas.hpp"
 
+#include <QColor>
 #include <QFont>
 #include <QImage>
 
@@ -51,6 +52,11 @@ class NullCanvas : public Canvas {
   void popClip() override {}
   void image(double, double, double, double, const Image&) override {}
 };
+
+/// 0xRRGGBBAA as a QColor.
+QColor colourOf(std::uint32_t rgba);
+/// 72 dots per inch: a font's point size is then its size in the image's pixels.
+void setDocumentResolution(QImage& image);
 
 /// A copy of the image as a QImage (RGBA, 72 dpi) and back.
 QImage toQImage(const Image& im);

@@ -327,15 +327,14 @@ void drawOverlay(Image& im, const Decorations& deco, const std::vector<SceneLabe
   detail::ensureGuiApplication();
   // The rendered image is opaque, so its pixels are the same premultiplied or not.
   QImage q(im.rgba.data(), im.width, im.height, im.width * 4, QImage::Format_RGBA8888_Premultiplied);
-  q.setDotsPerMeterX(2835);  // 72 dpi: a font's point size is its size in pixels
-  q.setDotsPerMeterY(2835);
+  detail::setDocumentResolution(q);
   QPainter p(&q);
   p.setRenderHint(QPainter::Antialiasing);
   p.setRenderHint(QPainter::TextAntialiasing);
   const QFont font = detail::documentFont(10.0 * ts);
   const QFontMetricsF fm(font, &q);
   p.setFont(font);
-  auto colour = [](std::uint32_t c) { return QColor((c >> 24) & 0xFF, (c >> 16) & 0xFF, (c >> 8) & 0xFF, c & 0xFF); };
+  const auto colour = detail::colourOf;
   const double cap = fm.capHeight(), pad = std::round(8 * u), boxPad = 3 * ts;
   const QColor text = colour(0xE6E9EFFF), shade = colour(0x000000A0);
   for (const auto& l : labels) {

@@ -54,6 +54,9 @@ class Drawing {
 
   std::vector<Shape> shapes;  ///< in drawing order
   std::vector<SceneLabel> labels;
+
+ private:
+  Shape& add(Shape::Kind kind, std::vector<Vector2d> points, std::uint32_t colour);
 };
 
 /// What of the scene to draw besides the system and the paths.
