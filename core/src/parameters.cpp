@@ -53,6 +53,52 @@ class Declare {
     p.set_text = std::move(set);
     return p;
   }
+  /// An entry of an array of entries(s) values, through get and set (which size the
+  /// array to entries(s) when it is not).
+  Parameter& numberAt(const std::string& key, const std::string& group, const std::string& label,
+                      const std::string& unit, std::function<int(const Scenario&)> entries,
+                      std::function<double(const Scenario&, int)> get, std::function<void(Scenario&, int, double)> set) {
+    Parameter& p = add(key, Type::Number, group, label, unit);
+    p.entries = std::move(entries);
+    p.get_at = std::move(get);
+    p.set_at = std::move(set);
+    return p;
+  }
+  /// An entry of a vector with one value per entries(s).
+  Parameter& vectorAt(const std::string& key, const std::string& group, const std::string& label, const std::string& unit,
+                      std::function<int(const Scenario&)> entries, std::function<VectorXd&(Scenario&)> vector) {
+    return numberAt(
+        key, group, label, unit, entries,
+        [vector](const Scenario& s, int i) {
+          const VectorXd& v = vector(const_cast<Scenario&>(s));
+          return i < v.size() ? v[i] : 0.0;
+        },
+        [vector, entries](Scenario& s, int i, double x) {
+          VectorXd& v = vector(s);
+          const int n = entries(s);
+          if (v.size() != n) {
+            const VectorXd old = v;
+            v = VectorXd::Zero(n);
+            v.head(std::min<int>(n, old.size())) = old.head(std::min<int>(n, old.size()));
+          }
+          v[i] = x;
+        });
+  }
+  /// A component of a fixed-size vector (its index in the key's last part).
+  Parameter& component(const std::string& key, const std::string& group, const std::string& label,
+                       const std::string& unit, int size, int index, std::function<VectorXd&(Scenario&)> vector) {
+    Parameter& p = add(key, Type::Number, group, label, unit);
+    p.get = [vector, index](const Scenario& s) {
+      const VectorXd& v = vector(const_cast<Scenario&>(s));
+      return index < v.size() ? v[index] : 0.0;
+    };
+    p.set = [vector, index, size](Scenario& s, double x) {
+      VectorXd& v = vector(s);
+      if (v.size() < size) v = VectorXd::Zero(size);
+      v[index] = x;
+    };
+    return p;
+  }
   Parameter& text(std::function<std::string&(Scenario&)> field, const std::string& key, const std::string& group,
                   const std::string& label, std::vector<std::string> values, std::vector<std::string> labels) {
     return choice(key, group, label, std::move(values), std::move(labels),
@@ -291,8 +337,31 @@ void declareReference(Declare& d) {
       "Polyline and joint motion: the progress along each segment in time")
       .applies = referenceIs({"polyline", "joint"});
 
+  auto joints = [](const Scenario& s) { return s.system.joints(); };
+  Parameter& target = doc(d.vectorAt("reference.target.*", gr, "Target θ_{i}", "rad", joints,
+                                     [](Scenario& s) -> VectorXd& { return s.reference.target_joints; }),
+                          "Joint motion: the target angles");
+  target.applies = referenceIs({"joint"});
+  target.required = true;
+
   const std::string gp = "Planner";
   const auto planned = referenceIs({"planned"});
+  auto toPoint = [planned](bool ee) {
+    return [planned, ee](const Scenario& s) { return planned(s) && s.reference.planner.target_is_ee == ee; };
+  };
+  for (int k = 0; k < 2; ++k) {
+    Parameter& p = doc(d.number(std::string("reference.planner.target.ee.") + (k ? "y" : "x"), gp,
+                                k ? "Target y" : "Target x", "m",
+                                [k](Scenario& s) -> double& { return s.reference.planner.target_ee[k]; }),
+                       "The end effector's target (or, instead, target.joints: the joint angles)");
+    p.applies = toPoint(true);
+    p.required = true;
+  }
+  Parameter& target_joints = doc(d.vectorAt("reference.planner.target.joints.*", gp, "Target θ_{i}", "rad", joints,
+                                            [](Scenario& s) -> VectorXd& { return s.reference.planner.target_joints; }),
+                                 "The joint angles to reach (instead of target.ee)");
+  target_joints.applies = toPoint(false);
+  target_joints.required = true;
   doc(d.boolean("reference.feedforward", gp, "Feed-forward u_ref", [](Scenario& s) -> bool& { return s.reference.feedforward; }),
       "Add the plan's torques to the controller's (eq. 13)")
       .applies = planned;
@@ -317,12 +386,147 @@ void declareReference(Declare& d) {
       .applies = planned;
 }
 
+/// The model's (`system`) or the plant's parameters: the same keys, the plant's only when
+/// it differs from the model and each defaulting to the model's value.
+void declareSystem(Declare& d, bool plant) {
+  const std::string prefix = plant ? "plant" : "system";
+  const std::string gsat = plant ? "Plant mismatch" : "Satellite", glink = plant ? "Plant mismatch" : "Link {i}";
+  const std::string who = plant ? "Plant " : "", whose = plant ? "Plant link {i} " : "";
+  auto sys = [plant](Scenario& s) -> SystemParams& { return plant ? *s.plant : s.system; };
+  auto joints = [plant](const Scenario& s) { return plant ? (s.plant ? s.plant->joints() : 0) : s.system.joints(); };
+  std::function<bool(const Scenario&)> applies;
+  if (plant) applies = [](const Scenario& s) { return s.plant.has_value(); };
+  auto finish = [&](Parameter& p, const std::string& text, const std::string& def = {}) -> Parameter& {
+    p.doc = text;
+    p.applies = applies;
+    p.default_text = plant ? "the model's" : def;
+    return p;
+  };
+  finish(positive(d.number(prefix + ".satellite.mass", gsat, who + (plant ? "satellite mass m_s" : "Satellite mass m_s"), "kg",
+                           [sys](Scenario& s) -> double& { return sys(s).satellite.mass; })),
+         "The satellite's mass");
+  finish(positive(d.number(prefix + ".satellite.inertia", gsat,
+                           who + (plant ? "satellite inertia I_s" : "Satellite inertia I_s"), "kg·m²",
+                           [sys](Scenario& s) -> double& { return sys(s).satellite.inertia; })),
+         "About the satellite's centre of mass");
+  finish(d.number(prefix + ".satellite.mount.x", gsat, who + (plant ? "mount r_g x" : "Mount r_g x"), "m",
+                  [sys](Scenario& s) -> double& { return sys(s).satellite.mount.x(); }),
+         "The first joint in the satellite frame");
+  finish(d.number(prefix + ".satellite.mount.y", gsat, who + (plant ? "mount r_g y" : "Mount r_g y"), "m",
+                  [sys](Scenario& s) -> double& { return sys(s).satellite.mount.y(); }),
+         "The first joint in the satellite frame");
+  auto link = [&](const std::string& name, const std::string& label, const std::string& unit, double LinkParams::*field,
+                  const std::string& text) -> Parameter& {
+    Parameter& p = finish(
+        positive(d.numberAt(
+            prefix + ".links.*." + name, glink, whose + label, unit, joints,
+            [sys, field](const Scenario& s, int i) { return sys(const_cast<Scenario&>(s)).links[i].*field; },
+            [sys, field](Scenario& s, int i, double v) { sys(s).links[i].*field = v; })),
+        text);
+    p.required = !plant;
+    return p;
+  };
+  link("mass", "mass m_{i}", "kg", &LinkParams::mass, "The link's mass");
+  link("inertia", "inertia I_{i}", "kg·m²", &LinkParams::inertia, "About the link's centre of mass");
+  link("length", "length l_{i}", "m", &LinkParams::length, "Joint to the next joint (or the end effector)");
+  Parameter& com = link("com", "centre of mass c_{i}", "m", &LinkParams::com,
+                        "Distance of the centre of mass from the link's own joint, at most its length");
+  com.min_exclusive = false;
+  com.required = false;
+  if (!plant) com.default_text = "l/2";
+  Parameter& limit = finish(positive(d.numberAt(
+                                prefix + ".torque_limit.*", glink, whose + "torque limit |u_{i}|", "N·m", joints,
+                                [sys](const Scenario& s, int i) {
+                                  const VectorXd& l = sys(const_cast<Scenario&>(s)).torque_limit;
+                                  return i < l.size() ? l[i] : 50.0;
+                                },
+                                [sys, plant](Scenario& s, int i, double v) {
+                                  VectorXd& l = sys(s).torque_limit;
+                                  if (l.size() != sys(s).joints()) l = VectorXd::Constant(sys(s).joints(), 50.0);
+                                  l[i] = v;
+                                  // The plant's actuators are the model's: a limit set on the
+                                  // model holds for the plant the simulator clamps with.
+                                  if (!plant && s.plant && s.plant->torque_limit.size() == l.size()) s.plant->torque_limit[i] = v;
+                                })),
+                            "The bound on the joint's torque; one number for every joint", "50");
+  limit.fills = true;
+}
+
+void declareInitialState(Declare& d) {
+  const std::string g = "Initial state";
+  auto q = [](Scenario& s) -> VectorXd& { return s.initial.q; };
+  auto v = [](Scenario& s) -> VectorXd& { return s.initial.v; };
+  const char* base[3] = {"Satellite x_s", "Satellite y_s", "Satellite Θ_s"};
+  const char* rates[3] = {"Satellite velocity ẋ_s", "Satellite velocity ẏ_s", "Satellite rate ω_s"};
+  for (int k = 0; k < 3; ++k)
+    doc(d.component("initial_state.base." + std::to_string(k), g, base[k], k < 2 ? "m" : "rad", 3, k, q),
+        "The satellite's centre of mass and attitude at t = 0")
+        .default_text = "0";
+  auto joints = [](const Scenario& s) { return s.system.joints(); };
+  // The joints' entries of q and v follow the base's three.
+  auto jointAt = [](std::function<VectorXd&(Scenario&)> x) {
+    return std::pair{[x](const Scenario& s, int i) {
+                       const VectorXd& v = x(const_cast<Scenario&>(s));
+                       return 3 + i < v.size() ? v[3 + i] : 0.0;
+                     },
+                     [x](Scenario& s, int i, double value) {
+                       VectorXd& v = x(s);
+                       if (v.size() != s.system.dofs()) v = VectorXd::Zero(s.system.dofs());
+                       v[3 + i] = value;
+                     }};
+  };
+  auto [qget, qset] = jointAt(q);
+  doc(d.numberAt("initial_state.joints.*", g, "Joint angle θ_{i}", "rad", joints, qget, qset), "The joint angles at t = 0")
+      .default_text = "0";
+  for (int k = 0; k < 3; ++k)
+    doc(d.component("initial_state.base_velocity." + std::to_string(k), g, rates[k], k < 2 ? "m/s" : "rad/s", 3, k, v),
+        "The satellite's velocity and angular rate at t = 0")
+        .default_text = "0";
+  auto [vget, vset] = jointAt(v);
+  doc(d.numberAt("initial_state.joint_velocity.*", g, "Joint rate θ̇_{i}", "rad/s", joints, vget, vset),
+      "The joint rates at t = 0")
+      .default_text = "0";
+}
+
+void declareDisturbances(Declare& d) {
+  const std::string g = "Disturbances";
+  auto joints = [](const Scenario& s) { return s.system.joints(); };
+  auto optional = [&](const std::string& name, const std::string& label, const std::string& unit,
+                      std::function<int(const Scenario&)> entries, VectorXd DisturbanceSpec::*field,
+                      const std::string& text) -> Parameter& {
+    Parameter& p = doc(d.vectorAt("disturbances." + name + ".*", g, label, unit, entries,
+                                  [field](Scenario& s) -> VectorXd& { return s.disturbances.*field; }),
+                       text);
+    p.present = [field](const Scenario& s) { return (s.disturbances.*field).size() > 0; };
+    p.default_text = "none";
+    return p;
+  };
+  nonNegative(optional("torque_noise_std", "torque noise σ_{i}", "N·m", joints, &DisturbanceSpec::torque_noise_std,
+                       "White noise on each joint's torque, held over each plant step (standard deviation)"));
+  positive(optional("torque_rate_limit", "actuator slew limit {i}", "N·m/s", joints, &DisturbanceSpec::torque_rate_limit,
+                    "The fastest each actuator changes its torque: the command is reached at this slew rate"));
+  nonNegative(optional("measurement_noise_std", "measurement noise σ_{i}", "", [](const Scenario& s) { return 2 * s.system.dofs(); },
+                       &DisturbanceSpec::measurement_noise_std,
+                       "Noise on q and v as the controller sees them (standard deviations in each coordinate's unit, q's then v's)"));
+  Parameter& seed = doc(d.integer("disturbances.seed", g, "Noise seed",
+                                  // an int may name an unsigned object
+                                  [](Scenario& s) -> int& { return reinterpret_cast<int&>(s.disturbances.seed); }),
+                        "Seed of the noise's random numbers");
+  seed.min = 0;
+  // Without a disturbance there is nothing the seed draws.
+  seed.present = [](const Scenario& s) { return s.disturbances.any() || s.disturbances.seed != DisturbanceSpec().seed; };
+}
+
 std::vector<Parameter> declareAll() {
   std::vector<Parameter> out;
   Declare d(out);
+  declareSystem(d, false);
+  declareSystem(d, true);
+  declareInitialState(d);
   declareController(d);
   declareSimulation(d);
   declareReference(d);
+  declareDisturbances(d);
   return out;
 }
 
@@ -335,23 +539,52 @@ std::string number(double v) {
 
 }  // namespace
 
+namespace {
+/// The key without a vector's component or an array's "*" (the file's key of the value).
+std::string fileKey(const Parameter& p) {
+  if (p.isArray()) return p.key.substr(0, p.key.size() - 2);
+  if (p.component() >= 0) return p.key.substr(0, p.key.rfind('.'));
+  return p.key;
+}
+std::string replaceAll(std::string text, const std::string& from, const std::string& to) {
+  for (auto pos = text.find(from); pos != std::string::npos; pos = text.find(from, pos + to.size()))
+    text.replace(pos, from.size(), to);
+  return text;
+}
+}  // namespace
+
 std::string Parameter::name() const {
-  const int c = component();
-  const std::string k = c >= 0 ? key.substr(0, key.size() - 2) : key;
+  const std::string k = fileKey(*this);
   return k.substr(k.rfind('.') + 1);
 }
 
 std::string Parameter::section() const {
-  const int c = component();
-  const std::string k = c >= 0 ? key.substr(0, key.size() - 2) : key;
+  const std::string k = fileKey(*this);
   const auto dot = k.rfind('.');
   return dot == std::string::npos ? std::string() : k.substr(0, dot);
 }
 
 int Parameter::component() const {
-  if (type != Type::Number || key.size() < 2) return -1;
-  const std::string tail = key.substr(key.size() - 2);
-  return tail == ".x" ? 0 : tail == ".y" ? 1 : -1;
+  const auto dot = key.rfind('.');
+  if (type != Type::Number || dot == std::string::npos || dot + 1 == key.size()) return -1;
+  const std::string tail = key.substr(dot + 1);
+  if (tail == "x") return 0;
+  if (tail == "y") return 1;
+  if (tail.find_first_not_of("0123456789") != std::string::npos || tail.size() > 6) return -1;
+  return std::stoi(tail);
+}
+
+Parameter Parameter::entry(int i) const {
+  Parameter e = *this;
+  e.key = replaceAll(key, "*", std::to_string(i));
+  e.label = replaceAll(label, "{i}", std::to_string(i + 1));
+  e.group = replaceAll(group, "{i}", std::to_string(i + 1));
+  if (get_at) e.get = [get = get_at, i](const Scenario& s) { return get(s, i); };
+  if (set_at) e.set = [set = set_at, i](Scenario& s, double v) { set(s, i, v); };
+  e.entries = nullptr;
+  e.get_at = nullptr;
+  e.set_at = nullptr;
+  return e;
 }
 
 std::string Parameter::checkRange(double v) const {
@@ -370,6 +603,7 @@ std::string Parameter::rangeText() const {
 }
 
 std::string Parameter::valueText(const Scenario& s) const {
+  if (isTemplate()) return default_text;
   switch (type) {
     case Type::Choice: return get_text(s);
     case Type::Boolean: return get(s) > 0.5 ? "true" : "false";
@@ -392,6 +626,36 @@ const Parameter* findParameter(const std::string& key) {
   return it == index.end() ? nullptr : it->second;
 }
 
+std::vector<Parameter> parametersOf(const Scenario& s) {
+  std::vector<Parameter> out;
+  const std::vector<Parameter>& all = scenarioParameters();
+  auto holds = [&s](const Parameter& p) { return p.appliesTo(s) && p.presentIn(s); };
+  for (std::size_t k = 0; k < all.size();) {
+    if (!all[k].isTemplate()) {
+      if (holds(all[k])) out.push_back(all[k]);
+      ++k;
+      continue;
+    }
+    // A run of templates of one group: entry by entry, each entry's fields together.
+    std::size_t end = k + 1;
+    while (end < all.size() && all[end].isTemplate() && all[end].group == all[k].group) ++end;
+    int entries = 0;
+    for (std::size_t j = k; j < end; ++j)
+      if (holds(all[j])) entries = std::max(entries, all[j].entries(s));
+    for (int i = 0; i < entries; ++i)
+      for (std::size_t j = k; j < end; ++j)
+        if (holds(all[j]) && i < all[j].entries(s)) out.push_back(all[j].entry(i));
+    k = end;
+  }
+  return out;
+}
+
+std::optional<Parameter> findParameter(const Scenario& s, const std::string& key) {
+  for (Parameter& p : parametersOf(s))
+    if (p.key == key) return std::move(p);
+  return std::nullopt;
+}
+
 std::string parametersMarkdown() {
   std::ostringstream os;
   os << "# Scenario parameters\n\n"
@@ -399,14 +663,18 @@ std::string parametersMarkdown() {
         "Each key is a path in the scenario file (`\"schema\": \"spacearm.scenario/1\"`) and in\n"
         "`--set key.path=value`. A key that does not apply to the scenario (an NMPC weight under\n"
         "MSAC, say) is an unknown key. The default is the value taken when the key is absent;\n"
-        "`.x` and `.y` are the two entries of an array `[x, y]`. The system, plant, initial state,\n"
-        "keep-out zones, waypoints, delay and disturbances are described in the README.\n";
+        "`.x`, `.y` (or `.0`, `.1`, `.2`) are the entries of an array `[x, y]` (`[x, y, z]`),\n"
+        "and `*` stands for an index: `system.links.*.mass` is the `mass` of each object of the\n"
+        "array `system.links` (one per joint, `--set system.links.1.mass=2`), and\n"
+        "`system.torque_limit.*` an array of numbers, one per joint. `plant` holds the same keys\n"
+        "as `system`, each defaulting to the model's. Keep-out zones, waypoints, impulses, the\n"
+        "delay and the uncertainty section are described in the README.\n";
   const Scenario defaults;
   std::string group;
   for (const Parameter& p : scenarioParameters()) {
     if (p.group != group) {
       group = p.group;
-      os << "\n## " << group << "\n\n| key | type | unit | range | default | |\n|---|---|---|---|---|---|\n";
+      os << "\n## " << replaceAll(group, "{i}", "i") << "\n\n| key | type | unit | range | default | |\n|---|---|---|---|---|---|\n";
     }
     std::string type;
     switch (p.type) {
@@ -418,8 +686,11 @@ std::string parametersMarkdown() {
         break;
       }
     }
-    os << "| `" << p.key << "` | " << type << " | " << p.unit << " | " << p.rangeText() << " | "
-       << (p.type == Parameter::Type::Choice ? "`" + p.valueText(defaults) + "`" : p.valueText(defaults)) << " | "
+    const std::string def = p.required                           ? "required"
+                            : !p.default_text.empty()            ? p.default_text
+                            : p.type == Parameter::Type::Choice ? "`" + p.valueText(defaults) + "`"
+                                                                 : p.valueText(defaults);
+    os << "| `" << p.key << "` | " << type << " | " << p.unit << " | " << p.rangeText() << " | " << def << " | "
        << p.doc << " |\n";
   }
   return os.str();

@@ -6,6 +6,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -166,12 +167,63 @@ double declaredNumber(const json& v, const std::string& path, const Parameter& p
   return x;
 }
 
+/// The declarations' pattern of an object's path ("system.links.3" → "system.links.*")
+/// and the index in it (3), or −1.
+std::pair<std::string, int> sectionPattern(const std::string& path) {
+  std::string pattern;
+  int index = -1;
+  std::stringstream ss(path);
+  for (std::string part; std::getline(ss, part, '.');) {
+    if (!part.empty() && part.find_first_not_of("0123456789") == std::string::npos) {
+      index = std::stoi(part);
+      part = "*";
+    }
+    pattern += (pattern.empty() ? "" : ".") + part;
+  }
+  return {pattern, index};
+}
+
+/// The declarations of the vector whose components p is one of, in component order.
+std::vector<const Parameter*> componentsOf(const Parameter& p) {
+  std::vector<const Parameter*> out;
+  for (const Parameter& q : scenarioParameters())
+    if (q.component() >= 0 && q.section() == p.section() && q.name() == p.name()) out.push_back(&q);
+  std::sort(out.begin(), out.end(), [](const Parameter* a, const Parameter* b) { return a->component() < b->component(); });
+  return out;
+}
+
 /// Reads the declared parameters of the object r reads that apply to s, in the order of
-/// their declarations (a type before what depends on it).
+/// their declarations (a type before what depends on it). Inside an array of objects
+/// ("system.links.2") its entry's declarations are read.
 void readDeclared(ObjectReader& r, Scenario& s) {
-  for (const Parameter& p : scenarioParameters()) {
-    if (p.section() != r.path() || p.component() == 1 || !p.appliesTo(s)) continue;
-    const std::string name = p.name(), path = r.key(name);
+  const auto [pattern, index] = sectionPattern(r.path());
+  for (const Parameter& decl : scenarioParameters()) {
+    if (decl.section() != pattern || decl.component() > 0 || !decl.appliesTo(s)) continue;
+    const std::string name = decl.name(), path = r.key(name);
+    if (decl.required && !r.has(name))
+      ObjectReader::fail(path, decl.isArray() ? "missing (expected an array of " + std::to_string(decl.entries(s)) + " numbers)"
+                                              : "missing (expected a number)");
+    if (decl.isArray()) {
+      // An array of numbers, one per entry (or one number for all, where it may).
+      const json* v = r.get(name);
+      if (!v) continue;
+      const int n = decl.entries(s);
+      if (decl.fills && v->is_number()) {
+        const Parameter first = decl.entry(0);
+        const double x = declaredNumber(*v, path, first);
+        for (int i = 0; i < n; ++i) decl.set_at(s, i, x);
+        continue;
+      }
+      const std::string all = decl.fills ? " (or one number for all)" : "";
+      if (!v->is_array())
+        ObjectReader::fail(path, "expected an array of " + std::to_string(n) + " numbers" + all + ", got " + typeName(*v) +
+                                     " " + show(*v));
+      if (static_cast<int>(v->size()) != n)
+        ObjectReader::fail(path, "expected " + std::to_string(n) + " numbers" + all + ", got " + std::to_string(v->size()));
+      for (int i = 0; i < n; ++i) decl.set_at(s, i, declaredNumber((*v)[i], path + "." + std::to_string(i), decl));
+      continue;
+    }
+    const Parameter p = decl.isTemplate() ? decl.entry(index) : decl;
     switch (p.type) {
       case Parameter::Type::Choice: p.set_text(s, r.string(name, p.get_text(s), p.choices)); break;
       case Parameter::Type::Boolean: p.set(s, r.boolean(name, p.get(s) > 0.5) ? 1.0 : 0.0); break;
@@ -188,24 +240,31 @@ void readDeclared(ObjectReader& r, Scenario& s) {
           p.set(s, declaredNumber(*v, path, p));
           break;
         }
-        // A 2-vector: its components are declared one by one.
-        const Parameter* y = findParameter(p.section() + "." + name + ".y");
-        if (!v->is_array() || v->size() != 2)
-          ObjectReader::fail(path, "expected an array of 2 numbers, got " + typeName(*v) + " " + show(*v));
-        p.set(s, declaredNumber((*v)[0], path + ".0", p));
-        y->set(s, declaredNumber((*v)[1], path + ".1", *y));
+        // A fixed-size vector: its components are declared one by one.
+        const std::vector<const Parameter*> parts = componentsOf(p);
+        if (!v->is_array() || v->size() != parts.size())
+          ObjectReader::fail(path, "expected an array of " + std::to_string(parts.size()) + " numbers, got " + typeName(*v) +
+                                       " " + show(*v));
+        for (std::size_t i = 0; i < parts.size(); ++i)
+          parts[i]->set(s, declaredNumber((*v)[i], path + "." + std::to_string(i), *parts[i]));
         break;
       }
     }
   }
 }
 
-/// Writes the declared parameters of `section` that apply to s into j, the object of
-/// that section.
-void writeDeclared(json& j, const std::string& section, const Scenario& s) {
-  for (const Parameter& p : scenarioParameters()) {
-    if (p.section() != section || !p.appliesTo(s)) continue;
-    json& slot = j[p.name()];
+/// Writes the declared parameters of `section` (a pattern, with `index` for an array's
+/// object) that apply to s into j, the object of that section.
+void writeDeclared(json& j, const std::string& section, const Scenario& s, int index = -1) {
+  for (const Parameter& decl : scenarioParameters()) {
+    if (decl.section() != section || !decl.appliesTo(s) || !decl.presentIn(s)) continue;
+    json& slot = j[decl.name()];
+    if (decl.isArray()) {
+      slot = json::array();
+      for (int i = 0; i < decl.entries(s); ++i) slot.push_back(decl.get_at(s, i));
+      continue;
+    }
+    const Parameter p = decl.isTemplate() ? decl.entry(index) : decl;
     switch (p.type) {
       case Parameter::Type::Choice: slot = p.get_text(s); break;
       case Parameter::Type::Boolean: slot = p.get(s) > 0.5; break;
@@ -213,7 +272,8 @@ void writeDeclared(json& j, const std::string& section, const Scenario& s) {
       case Parameter::Type::Number:
         if (p.component() < 0) slot = p.get(s);
         else {
-          if (!slot.is_array()) slot = json::array({0.0, 0.0});
+          if (!slot.is_array()) slot = json::array();
+          while (static_cast<int>(slot.size()) <= p.component()) slot.push_back(0.0);
           slot[p.component()] = p.get(s);
         }
         break;
@@ -221,59 +281,40 @@ void writeDeclared(json& j, const std::string& section, const Scenario& s) {
   }
 }
 
-void readSatellite(ObjectReader& r, SatelliteParams& s) {
-  s.mass = r.number("mass", s.mass, Range::Positive);
-  s.inertia = r.number("inertia", s.inertia, Range::Positive);
-  s.mount = r.vec2("mount", s.mount);
-}
-
-/// Reads a `system` (or `plant`) section over `sys` (whose values are the defaults).
-void readSystem(ObjectReader& r, SystemParams& sys, bool partial) {
+/// Reads a `system` (or, with `plant`, a `plant` section, whose values default to the
+/// system's).
+void readSystem(ObjectReader& r, Scenario& s, bool plant) {
   const std::string dim = r.string("dimension", "planar", {"planar", "spatial"});
   if (dim == "spatial") ObjectReader::fail(r.key("dimension"), "the spatial model is not available yet; use \"planar\"");
-  r.object("satellite", [&](ObjectReader& s) { readSatellite(s, sys.satellite); });
+  SystemParams& sys = plant ? *s.plant : s.system;
+  r.object("satellite", [&](ObjectReader& sr) { readDeclared(sr, s); });
   if (r.has("links")) {
     const json* links = r.get("links");
     if (!links->is_array() || links->empty())
       ObjectReader::fail(r.key("links"), "expected a non-empty array of links, got " + typeName(*links));
-    if (partial && static_cast<int>(links->size()) != sys.joints())
+    if (plant && static_cast<int>(links->size()) != sys.joints())
       ObjectReader::fail(r.key("links"), "expected " + std::to_string(sys.joints()) + " links (as in system), got " +
                                              std::to_string(links->size()));
     sys.links.resize(links->size());
     for (size_t i = 0; i < links->size(); ++i) {
       ObjectReader l((*links)[i], r.key("links") + "." + std::to_string(i));
+      readDeclared(l, s);
       LinkParams& L = sys.links[i];
-      if (partial) {
-        L.mass = l.number("mass", L.mass, Range::Positive);
-        L.inertia = l.number("inertia", L.inertia, Range::Positive);
-        L.length = l.number("length", L.length, Range::Positive);
-        L.com = l.number("com", L.com, Range::NonNegative);
-      } else {
-        L.mass = l.requiredNumber("mass", Range::Positive);
-        L.inertia = l.requiredNumber("inertia", Range::Positive);
-        L.length = l.requiredNumber("length", Range::Positive);
-        L.com = l.number("com", L.length / 2, Range::NonNegative);
-      }
+      if (!plant && !l.has("com")) L.com = L.length / 2;
       if (L.com > L.length)
         ObjectReader::fail(l.key("com"), "expected a distance within the link [0, " + show(json(L.length)) + "], got " +
                                              show(json(L.com)));
       l.finish();
     }
-  } else if (!partial) {
+  } else if (!plant) {
     ObjectReader::fail(r.key("links"), "missing (expected an array of links)");
   }
-  const int n = sys.joints();
-  if (const json* tl = r.get("torque_limit")) {
-    if (tl->is_array()) sys.torque_limit = ObjectReader::toVector(*tl, r.key("torque_limit"), n, Range::Positive);
-    else sys.torque_limit = VectorXd::Constant(n, ObjectReader::toNumber(*tl, r.key("torque_limit"), Range::Positive));
-  } else if (sys.torque_limit.size() != n) {
-    sys.torque_limit = VectorXd::Constant(n, 50.0);
-  }
+  if (sys.torque_limit.size() != sys.joints()) sys.torque_limit = VectorXd::Constant(sys.joints(), 50.0);
+  readDeclared(r, s);
 }
 
 void readReference(ObjectReader& r, Scenario& s) {
   ReferenceSpec& ref = s.reference;
-  const int n = s.system.joints();
   readDeclared(r, s);
   auto readStart = [&] {
     if (r.has("start")) ref.start = r.vec2("start", Vector2d::Zero());
@@ -306,9 +347,6 @@ void readReference(ObjectReader& r, Scenario& s) {
       const VectorXd d = r.vector("segment_durations", VectorXd(), static_cast<int>(ref.waypoints.size()), Range::Positive);
       ref.segment_durations.assign(d.data(), d.data() + d.size());
     }
-  } else if (ref.type == "joint") {
-    ref.target_joints = r.vector("target", ref.target_joints, n);
-    if (ref.target_joints.size() != n) ObjectReader::fail(r.key("target"), "missing (expected " + std::to_string(n) + " joint angles)");
   } else if (ref.type == "planned") {
     bool have_planner = false;
     r.object("planner", [&](ObjectReader& p) {
@@ -320,8 +358,7 @@ void readReference(ObjectReader& r, Scenario& s) {
         have_target = true;
         if (t.has("ee") == t.has("joints")) ObjectReader::fail(t.key("ee"), "expected exactly one of \"ee\" or \"joints\"");
         ps.target_is_ee = t.has("ee");
-        if (ps.target_is_ee) ps.target_ee = t.vec2("ee", Vector2d::Zero());
-        else ps.target_joints = t.vector("joints", VectorXd(), n);
+        readDeclared(t, s);
       });
       if (!have_target) ObjectReader::fail(p.key("target"), "missing (expected { \"ee\": [x, y] } or { \"joints\": [...] })");
       readObstacles(p, ps.obstacles);
@@ -457,20 +494,22 @@ void applyOverride(json& root, const std::string& assignment) {
   *node = value;
 }
 
-json vec(const VectorXd& v) {
-  json a = json::array();
-  for (int i = 0; i < v.size(); ++i) a.push_back(v[i]);
-  return a;
-}
 json vec2(const Vector2d& v) { return json::array({v.x(), v.y()}); }
 
-json systemJson(const SystemParams& s) {
+/// The `system` (or, with `plant`, the `plant`) section.
+json systemJson(const Scenario& s, bool plant) {
+  const std::string prefix = plant ? "plant" : "system";
+  json j = {{"dimension", "planar"}, {"satellite", json::object()}};
+  writeDeclared(j["satellite"], prefix + ".satellite", s);
   json links = json::array();
-  for (const auto& l : s.links) links.push_back({{"mass", l.mass}, {"inertia", l.inertia}, {"length", l.length}, {"com", l.com}});
-  return {{"dimension", "planar"},
-          {"satellite", {{"mass", s.satellite.mass}, {"inertia", s.satellite.inertia}, {"mount", vec2(s.satellite.mount)}}},
-          {"links", links},
-          {"torque_limit", vec(s.torque_limit)}};
+  for (int i = 0; i < (plant ? s.plant->joints() : s.system.joints()); ++i) {
+    json link = json::object();
+    writeDeclared(link, prefix + ".links.*", s, i);
+    links.push_back(link);
+  }
+  j["links"] = links;
+  writeDeclared(j, prefix, s);
+  return j;
 }
 
 std::string readFile(const std::string& path) {
@@ -501,21 +540,15 @@ Scenario parseScenario(const std::string& text, const std::string& base_dir, con
   s.name = r.string("name", s.name);
   if (!r.has("system")) ObjectReader::fail("system", "missing (expected the system's parameters)");
   s.system.links.clear();
-  r.object("system", [&](ObjectReader& sr) { readSystem(sr, s.system, false); });
+  r.object("system", [&](ObjectReader& sr) { readSystem(sr, s, false); });
   const int n = s.system.joints();
   r.object("plant", [&](ObjectReader& pr) {
-    SystemParams p = s.system;
-    readSystem(pr, p, true);
-    s.plant = p;
+    s.plant = s.system;
+    readSystem(pr, s, true);
   });
   s.initial.q = VectorXd::Zero(3 + n);
   s.initial.v = VectorXd::Zero(3 + n);
-  r.object("initial_state", [&](ObjectReader& ir) {
-    s.initial.q.head<3>() = ir.vector("base", VectorXd::Zero(3), 3);
-    s.initial.q.tail(n) = ir.vector("joints", VectorXd::Zero(n), n);
-    s.initial.v.head<3>() = ir.vector("base_velocity", VectorXd::Zero(3), 3);
-    s.initial.v.tail(n) = ir.vector("joint_velocity", VectorXd::Zero(n), n);
-  });
+  r.object("initial_state", [&](ObjectReader& ir) { readDeclared(ir, s); });
   r.object("reference", [&](ObjectReader& rr) { readReference(rr, s); });
   r.object("controller", [&](ObjectReader& cr) { readController(cr, s, base_dir); });
   r.object("simulation", [&](ObjectReader& sr) {
@@ -529,10 +562,7 @@ Scenario parseScenario(const std::string& text, const std::string& base_dir, con
   });
   r.object("disturbances", [&](ObjectReader& dr) {
     DisturbanceSpec& D = s.disturbances;
-    D.torque_noise_std = dr.vector("torque_noise_std", D.torque_noise_std, n, Range::NonNegative);
-    D.torque_rate_limit = dr.vector("torque_rate_limit", D.torque_rate_limit, n, Range::Positive);
-    D.measurement_noise_std = dr.vector("measurement_noise_std", D.measurement_noise_std, 2 * (3 + n), Range::NonNegative);
-    D.seed = static_cast<unsigned>(dr.integer("seed", static_cast<int>(D.seed), 0));
+    readDeclared(dr, s);
     dr.objects("impulses", [&](ObjectReader& ir) {
       Impulse im;
       im.t = ir.requiredNumber("t", Range::NonNegative);
@@ -595,13 +625,10 @@ std::string scenarioToJson(const Scenario& s) {
   json j;
   j["schema"] = "spacearm.scenario/1";
   j["name"] = s.name;
-  j["system"] = systemJson(s.system);
-  if (s.plant) j["plant"] = systemJson(*s.plant);
-  const int n = s.system.joints();
-  j["initial_state"] = {{"base", vec(s.initial.q.head<3>())},
-                        {"joints", vec(s.initial.q.tail(n))},
-                        {"base_velocity", vec(s.initial.v.head<3>())},
-                        {"joint_velocity", vec(s.initial.v.tail(n))}};
+  j["system"] = systemJson(s, false);
+  if (s.plant) j["plant"] = systemJson(s, true);
+  j["initial_state"] = json::object();
+  writeDeclared(j["initial_state"], "initial_state", s);
   const ReferenceSpec& R = s.reference;
   json ref = json::object();
   writeDeclared(ref, "reference", s);
@@ -610,14 +637,12 @@ std::string scenarioToJson(const Scenario& s) {
     for (const auto& p : R.waypoints) w.push_back(vec2(p));
     ref["waypoints"] = w;
     if (!R.segment_durations.empty()) ref["segment_durations"] = R.segment_durations;
-  } else if (R.type == "joint") {
-    ref["target"] = vec(R.target_joints);
   } else if (R.type == "planned") {
     const PlannerSpec& P = R.planner;
     json obstacles = json::array();
     for (const auto& o : P.obstacles) obstacles.push_back({{"center", vec2(o.centre)}, {"radius", o.radius}});
-    json planner = {{"target", P.target_is_ee ? json{{"ee", vec2(P.target_ee)}} : json{{"joints", vec(P.target_joints)}}},
-                    {"obstacles", obstacles}};
+    json planner = {{"target", json::object()}, {"obstacles", obstacles}};
+    writeDeclared(planner["target"], "reference.planner.target", s);
     writeDeclared(planner, "reference.planner", s);
     ref["planner"] = planner;
   }
@@ -647,11 +672,9 @@ std::string scenarioToJson(const Scenario& s) {
   writeDeclared(sim, "simulation", s);
   j["simulation"] = sim;
   const DisturbanceSpec& D = s.disturbances;
-  if (D.any()) {
-    json d = {{"seed", D.seed}};
-    if (D.torque_noise_std.size()) d["torque_noise_std"] = vec(D.torque_noise_std);
-    if (D.torque_rate_limit.size()) d["torque_rate_limit"] = vec(D.torque_rate_limit);
-    if (D.measurement_noise_std.size()) d["measurement_noise_std"] = vec(D.measurement_noise_std);
+  if (D.any() || D.seed != DisturbanceSpec().seed) {
+    json d = json::object();
+    writeDeclared(d, "disturbances", s);
     json imp = json::array();
     for (const auto& i : D.impulses)
       imp.push_back({{"t", i.t}, {"duration", i.duration}, {"force", vec2(i.force)}, {"torque", i.torque}});

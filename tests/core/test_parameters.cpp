@@ -8,6 +8,7 @@
 
 #include <cmath>
 #include <fstream>
+#include <map>
 #include <set>
 #include <sstream>
 
@@ -22,7 +23,7 @@ namespace {
 /// the files a user would write.
 const std::vector<std::string>& bases() {
   static const std::vector<std::string> b = [] {
-    std::vector<Scenario> v(7, paperScenario());
+    std::vector<Scenario> v(9, paperScenario());
     v[1].controller.type = "msac";
     v[2].reference.type = "circle";
     v[3].reference.type = "polyline";
@@ -32,6 +33,15 @@ const std::vector<std::string>& bases() {
     v[5].reference.type = "planned";
     v[5].reference.planner.target_ee = Vector2d(-1.5, 0.3);
     v[6].controller.nmpc.solver.prediction = "full";  // where the exact Hessian is admitted
+    // A plant that differs from the model, and every disturbance.
+    v[7].plant = v[7].system;
+    v[7].plant->satellite.mass = 14.0;
+    v[7].disturbances.torque_noise_std = Vector2d(0.1, 0.2);
+    v[7].disturbances.torque_rate_limit = Vector2d(100.0, 120.0);
+    v[7].disturbances.measurement_noise_std = VectorXd::Constant(10, 1e-4);
+    v[8].reference.type = "planned";
+    v[8].reference.planner.target_is_ee = false;
+    v[8].reference.planner.target_joints = Vector2d(0.6, -0.4);
     std::vector<std::string> out;
     for (const Scenario& s : v) out.push_back(scenarioToJson(s));
     return out;
@@ -43,11 +53,11 @@ Scenario read(const std::string& base, const std::vector<std::string>& overrides
   return parseScenario(base, sourcePath("resources/scenarios"), overrides);
 }
 
-/// A base under which p applies, and its scenario.
+/// A base under which p applies (and holds its array, if optional), and its scenario.
 bool baseFor(const Parameter& p, std::string& base, Scenario& s) {
   for (const auto& b : bases()) {
     Scenario candidate = read(b);
-    if (p.appliesTo(candidate)) {
+    if (p.appliesTo(candidate) && p.presentIn(candidate)) {
       base = b;
       s = candidate;
       return true;
@@ -64,13 +74,27 @@ std::string text(double v) {
 }
 
 /// The file's key of p ("controller.weights.ee_position" for a component) and the value
-/// to write there for v (the other component kept).
+/// to write there for v (the other components kept).
 std::string assignment(const Parameter& p, const Scenario& s, double v) {
   if (p.component() < 0) return p.key + "=" + text(v);
-  const std::string vec = p.section() + "." + p.name();
-  const double x = p.component() == 0 ? v : findParameter(vec + ".x")->get(s);
-  const double y = p.component() == 1 ? v : findParameter(vec + ".y")->get(s);
-  return vec + "=[" + text(x) + "," + text(y) + "]";
+  std::map<int, double> parts;
+  for (const Parameter& q : parametersOf(s))
+    if (q.component() >= 0 && q.section() == p.section() && q.name() == p.name()) parts[q.component()] = q.get(s);
+  parts[p.component()] = v;
+  std::string array;
+  for (const auto& [i, x] : parts) array += (array.empty() ? "" : ",") + text(x);
+  return p.section() + "." + p.name() + "=[" + array + "]";
+}
+
+/// Every parameter the bases have (array entries each their own), with a base it applies
+/// under: the first one.
+std::vector<std::pair<Parameter, std::string>> everyParameter() {
+  std::vector<std::pair<Parameter, std::string>> out;
+  std::set<std::string> seen;
+  for (const auto& b : bases())
+    for (Parameter& p : parametersOf(read(b)))
+      if (seen.insert(p.key).second) out.emplace_back(std::move(p), b);
+  return out;
 }
 
 bool parses(const std::string& base, const std::string& extra, Scenario* out = nullptr) {
@@ -100,11 +124,10 @@ TEST(Parameters, KeysAreUniqueAndEachApplySomewhere) {
 }
 
 TEST(Parameters, EveryDeclarationIsReadRangeCheckedAndWrittenBack) {
-  int numbers = 0, choices = 0;
-  for (const Parameter& p : scenarioParameters()) {
-    std::string base;
-    Scenario s;
-    ASSERT_TRUE(baseFor(p, base, s)) << p.key;
+  int numbers = 0, choices = 0, entries = 0;
+  for (const auto& [p, base] : everyParameter()) {
+    const Scenario s = read(base);
+    entries += p.key.find_first_of("0123456789") != std::string::npos;
     if (p.type == Parameter::Type::Choice) {
       // Every other choice the scenario's cross-checks admit is written and read back (set
       // in the scenario: switching a type by --set leaves the old type's keys, which are
@@ -169,16 +192,16 @@ TEST(Parameters, EveryDeclarationIsReadRangeCheckedAndWrittenBack) {
     }
     ++numbers;
   }
-  EXPECT_GT(numbers, 40);
+  EXPECT_GT(numbers, 80);
   EXPECT_GT(choices, 8);
+  EXPECT_GT(entries, 30);  // links' fields, torque limits, initial state, noise, targets
 }
 
 TEST(Parameters, EveryApplicableDeclarationIsWrittenAndOthersAreUnknownKeys) {
   for (const auto& b : bases()) {
     const Scenario s = read(b);
     const std::string json = scenarioToJson(s);
-    for (const Parameter& p : scenarioParameters()) {
-      if (!p.appliesTo(s)) continue;
+    for (const Parameter& p : parametersOf(s)) {
       EXPECT_NE(json.find("\"" + p.name() + "\""), std::string::npos) << p.key << " is declared but not written";
     }
   }

@@ -469,10 +469,15 @@ class TestParameterEditor : public QObject {
     std::vector<ParamSpec> specs = ParameterEditor::specs(s, ParameterEditor::Sections::Model);
     const auto reference = ParameterEditor::specs(s, ParameterEditor::Sections::Reference);
     specs.insert(specs.end(), reference.begin(), reference.end());
+    // The scenario's own parameters (every link's, the plant's once there is one), and both
+    // controllers' whichever is selected.
+    std::vector<Parameter> expected = parametersOf(s);
+    for (const Parameter& d : scenarioParameters())
+      if (!d.isTemplate() && !d.appliesTo(s) && (d.key.rfind("controller.", 0) == 0 || d.key.rfind("simulation.", 0) == 0))
+        expected.push_back(d);
     int checked = 0;
-    for (const Parameter& d : scenarioParameters()) {
-      const bool reference_group = d.group == "Reference" || d.group == "Planner";
-      if (reference_group && !d.appliesTo(s)) continue;
+    for (const Parameter& d : expected) {
+      if (d.group == "Disturbances") continue;  // set in the file; not edited in the studio
       const auto it = std::find_if(specs.begin(), specs.end(),
                                    [&](const ParamSpec& p) { return p.key == QString::fromStdString(d.key); });
       QVERIFY2(it != specs.end(), d.key.c_str());
@@ -483,7 +488,7 @@ class TestParameterEditor : public QObject {
       QCOMPARE(it->kind == ParamSpec::Kind::Choice, d.type == Parameter::Type::Choice);
       ++checked;
     }
-    QVERIFY(checked > 40);
+    QVERIFY(checked > 60);
   }
 
   void everyFieldShowsItsUnitAndRange() {

@@ -94,146 +94,60 @@ QString fmt(double v) {
 
 QString qs(const std::string& s) { return QString::fromStdString(s); }
 
-const QString kRad = QStringLiteral("rad");
-const QString kM = QStringLiteral("m");
-const QString kKg = QStringLiteral("kg");
-const QString kKgM2 = QStringLiteral("kg\u00b7m\u00b2");
-const QString kNm = QStringLiteral("N\u00b7m");
 const QString kS = QStringLiteral("s");
 
-void systemSpecs(std::vector<ParamSpec>& out, const Scenario& s, bool plant) {
-  const QString prefix = plant ? QStringLiteral("plant") : QStringLiteral("system");
-  const QString gsat = plant ? QObject::tr("Plant mismatch") : QObject::tr("Satellite");
-  auto sys = [plant](Scenario& sc) -> SystemParams& { return plant ? *sc.plant : sc.system; };
-  auto csys = [plant](const Scenario& sc) -> const SystemParams& { return plant ? *sc.plant : sc.system; };
-  const QString who = plant ? QObject::tr("Plant ") : QString();
-  out.push_back(real(
-      prefix + ".satellite.mass", gsat, who + QObject::tr("Satellite mass m_s"), kKg, 0, 1e6, true,
-      [=](const Scenario& sc) { return csys(sc).satellite.mass; },
-      [=](Scenario& sc, double v) { sys(sc).satellite.mass = v; }));
-  out.push_back(real(
-      prefix + ".satellite.inertia", gsat, who + QObject::tr("Satellite inertia I_s"), kKgM2, 0, 1e6, true,
-      [=](const Scenario& sc) { return csys(sc).satellite.inertia; },
-      [=](Scenario& sc, double v) { sys(sc).satellite.inertia = v; },
-      QObject::tr("About the satellite's centre of mass")));
-  if (!plant) {
-    out.push_back(real(
-        "system.satellite.mount.x", gsat, QObject::tr("Mount r_g x"), kM, -20, 20, false,
-        [](const Scenario& sc) { return sc.system.satellite.mount.x(); },
-        [](Scenario& sc, double v) { sc.system.satellite.mount.x() = v; },
-        QObject::tr("First joint in the satellite frame")));
-    out.push_back(real(
-        "system.satellite.mount.y", gsat, QObject::tr("Mount r_g y"), kM, -20, 20, false,
-        [](const Scenario& sc) { return sc.system.satellite.mount.y(); },
-        [](Scenario& sc, double v) { sc.system.satellite.mount.y() = v; }));
-  }
-  const int n = plant ? s.plant->joints() : s.system.joints();
-  for (int i = 0; i < n; ++i) {
-    const QString g = plant ? gsat : QObject::tr("Link %1").arg(i + 1);
-    const QString k = QStringLiteral("%1.links.%2").arg(prefix).arg(i);
-    const QString l = plant ? QObject::tr("Link %1 ").arg(i + 1) : QString();
-    out.push_back(real(
-        k + ".mass", g, who + l + QObject::tr("mass m_%1").arg(i + 1), kKg, 0, 1e6, true,
-        [=](const Scenario& sc) { return csys(sc).links[i].mass; },
-        [=](Scenario& sc, double v) { sys(sc).links[i].mass = v; }));
-    out.push_back(real(
-        k + ".inertia", g, who + l + QObject::tr("inertia I_%1").arg(i + 1), kKgM2, 0, 1e6, true,
-        [=](const Scenario& sc) { return csys(sc).links[i].inertia; },
-        [=](Scenario& sc, double v) { sys(sc).links[i].inertia = v; }, QObject::tr("About the link's centre of mass")));
-    if (plant) continue;
-    out.push_back(real(
-        k + ".length", g, QObject::tr("length l_%1").arg(i + 1), kM, 0, 50, true,
-        [=](const Scenario& sc) { return sc.system.links[i].length; },
-        [=](Scenario& sc, double v) { sc.system.links[i].length = v; },
-        QObject::tr("Joint to the next joint (or the end effector)")));
-    out.push_back(real(
-        k + ".com", g, QObject::tr("centre of mass c_%1").arg(i + 1), kM, 0, 50, false,
-        [=](const Scenario& sc) { return sc.system.links[i].com; },
-        [=](Scenario& sc, double v) { sc.system.links[i].com = v; },
-        QObject::tr("Distance of the centre of mass from the link's own joint")));
-    out.push_back(real(
-        QStringLiteral("system.torque_limit.%1").arg(i), g, QObject::tr("torque limit |u_%1|").arg(i + 1), kNm, 0, 1e5,
-        true, [=](const Scenario& sc) { return i < sc.system.torque_limit.size() ? sc.system.torque_limit(i) : 0.0; },
-        [=](Scenario& sc, double v) {
-          if (sc.system.torque_limit.size() != sc.system.joints())
-            sc.system.torque_limit = VectorXd::Constant(sc.system.joints(), v);
-          sc.system.torque_limit(i) = v;
-          if (sc.plant && sc.plant->torque_limit.size() == sc.system.torque_limit.size()) sc.plant->torque_limit(i) = v;
-        }));
-  }
-}
-
-/// The rows of the parameters declared in core for `groups`, in their declared order;
-/// with `applicable_only`, only those that apply to s (a reference type's own settings).
-void declared(std::vector<ParamSpec>& out, const Scenario& s, std::initializer_list<const char*> groups,
-              bool applicable_only) {
-  for (const char* group : groups)
-    for (const Parameter& d : scenarioParameters()) {
-      if (d.group != group || (applicable_only && !d.appliesTo(s))) continue;
-      ParamSpec p;
-      p.key = qs(d.key);
-      p.group = QObject::tr(group);
-      p.label = qs(d.label);
-      p.unit = qs(d.unit);
-      p.min = d.min;
-      p.max = d.max;
-      p.min_exclusive = d.min_exclusive;
-      p.help = qs(d.doc);
-      switch (d.type) {
-        case Parameter::Type::Number: p.kind = Kind::Real; break;
-        case Parameter::Type::Integer: p.kind = Kind::Integer; break;
-        case Parameter::Type::Boolean: p.kind = Kind::Flag; break;
-        case Parameter::Type::Choice: p.kind = Kind::Choice; break;
-      }
-      if (d.type == Parameter::Type::Choice) {
-        for (const auto& c : d.choices) p.choices << qs(c);
-        for (const auto& c : d.choice_labels) p.choice_labels << qs(c);
-        p.get_text = [&d](const Scenario& sc) { return qs(d.get_text(sc)); };
-        p.set_text = [&d](Scenario& sc, const QString& v) { d.set_text(sc, v.toStdString()); };
-      } else {
-        p.get = d.get;
-        p.set = d.set;
-      }
-      out.push_back(std::move(p));
+/// The rows of the declared parameters in `params` whose key begins with one of `prefixes`,
+/// in their order.
+void declared(std::vector<ParamSpec>& out, const std::vector<Parameter>& params, std::initializer_list<const char*> prefixes) {
+  for (const Parameter& d : params) {
+    if (d.isTemplate() || std::none_of(prefixes.begin(), prefixes.end(),
+                                       [&](const char* p) { return d.key.rfind(p, 0) == 0; }))
+      continue;
+    ParamSpec p;
+    p.key = qs(d.key);
+    p.group = QObject::tr(d.group.c_str());
+    p.label = qs(d.label);
+    p.unit = qs(d.unit);
+    p.min = d.min;
+    p.max = d.max;
+    p.min_exclusive = d.min_exclusive;
+    p.help = qs(d.doc);
+    switch (d.type) {
+      case Parameter::Type::Number: p.kind = Kind::Real; break;
+      case Parameter::Type::Integer: p.kind = Kind::Integer; break;
+      case Parameter::Type::Boolean: p.kind = Kind::Flag; break;
+      case Parameter::Type::Choice: p.kind = Kind::Choice; break;
     }
+    if (d.type == Parameter::Type::Choice) {
+      for (const auto& c : d.choices) p.choices << qs(c);
+      for (const auto& c : d.choice_labels) p.choice_labels << qs(c);
+      p.get_text = [get = d.get_text](const Scenario& sc) { return qs(get(sc)); };
+      p.set_text = [set = d.set_text](Scenario& sc, const QString& v) { set(sc, v.toStdString()); };
+    } else {
+      p.get = d.get;
+      p.set = d.set;
+    }
+    out.push_back(std::move(p));
+  }
 }
 
 }  // namespace
 
 std::vector<ParamSpec> ParameterEditor::specs(const Scenario& s, Sections sections) {
   std::vector<ParamSpec> out;
+  const std::vector<Parameter> applicable = parametersOf(s);
   if (sections == Sections::Model) {
-    systemSpecs(out, s, false);
-
-    const QString gp = tr("Plant mismatch");
+    declared(out, applicable, {"system."});
     out.push_back(flag(
-        "plant", gp, tr("Plant differs from model"), [](const Scenario& sc) { return sc.plant ? 1.0 : 0.0; },
+        "plant", tr("Plant mismatch"), tr("Plant differs from model"), [](const Scenario& sc) { return sc.plant ? 1.0 : 0.0; },
         [](Scenario& sc, double v) {
           if (v > 0.5 && !sc.plant) sc.plant = sc.system;
           if (v < 0.5) sc.plant.reset();
         },
         tr("Simulate a real system whose masses and inertias differ from the controller's model")));
-    if (s.plant) systemSpecs(out, s, true);
-
-    const QString gi = tr("Initial state");
-    const char* base_names[3] = {"x_s", "y_s", "\u0398_s"};
-    for (int k = 0; k < s.system.dofs(); ++k) {
-      const bool angle = k >= 2;
-      QString label =
-          k < 3 ? tr("Satellite %1").arg(QString::fromUtf8(base_names[k])) : tr("Joint angle \u03b8_%1").arg(k - 2);
-      const QString key =
-          k < 3 ? QStringLiteral("initial_state.base.%1").arg(k) : QStringLiteral("initial_state.joints.%1").arg(k - 3);
-      out.push_back(real(
-          key, gi, label, angle ? kRad : kM, angle ? -2 * M_PI : -1e3, angle ? 2 * M_PI : 1e3, false,
-          [k](const Scenario& sc) { return k < sc.initial.q.size() ? sc.initial.q(k) : 0.0; },
-          [k](Scenario& sc, double v) {
-            if (sc.initial.q.size() != sc.system.dofs()) sc.initial.q = VectorXd::Zero(sc.system.dofs());
-            sc.initial.q(k) = v;
-          },
-          tr("Generalized position at t = 0 (the system starts at rest)")));
-    }
-
-    declared(out, s, {"Controller", "NMPC", "MSAC", "Simulation"}, false);
+    declared(out, applicable, {"plant.", "initial_state."});
+    // Both controllers' settings, whichever is selected, so that either can be tuned.
+    declared(out, scenarioParameters(), {"controller.", "simulation."});
     const QString gs = tr("Simulation");
     out.push_back(choice(
         "simulation.delay", gs, tr("Actuation delay"), {"none", "one_period", "seconds"},
@@ -262,33 +176,7 @@ std::vector<ParamSpec> ParameterEditor::specs(const Scenario& s, Sections sectio
         tr("The fixed actuation delay (a whole multiple of the plant step); in the file, simulation.delay "
            "as a number")));
   } else {
-    declared(out, s, {"Reference", "Planner"}, true);
-    const QString gr = tr("Reference");
-    const std::string& t = s.reference.type;
-    if (t == "joint") {
-      for (int i = 0; i < s.system.joints(); ++i)
-        out.push_back(real(
-            QStringLiteral("reference.target_joints.%1").arg(i), gr, tr("Target \u03b8_%1").arg(i + 1), kRad, -2 * M_PI,
-            2 * M_PI, false,
-            [i](const Scenario& sc) {
-              return i < sc.reference.target_joints.size() ? sc.reference.target_joints(i) : 0.0;
-            },
-            [i](Scenario& sc, double v) {
-              if (sc.reference.target_joints.size() != sc.system.joints())
-                sc.reference.target_joints = sc.initial.q.tail(sc.system.joints());
-              sc.reference.target_joints(i) = v;
-            }));
-    } else if (t == "planned") {
-      const QString gpl = tr("Planner");
-      out.push_back(real(
-          "reference.planner.target_ee.x", gpl, tr("Target x"), kM, -1e3, 1e3, false,
-          [](const Scenario& sc) { return sc.reference.planner.target_ee.x(); },
-          [](Scenario& sc, double v) { sc.reference.planner.target_ee.x() = v; }));
-      out.push_back(real(
-          "reference.planner.target_ee.y", gpl, tr("Target y"), kM, -1e3, 1e3, false,
-          [](const Scenario& sc) { return sc.reference.planner.target_ee.y(); },
-          [](Scenario& sc, double v) { sc.reference.planner.target_ee.y() = v; }));
-    }
+    declared(out, applicable, {"reference."});
   }
   return out;
 }

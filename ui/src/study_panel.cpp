@@ -131,8 +131,11 @@ void StudyPanel::setScenario(const Scenario& s) {
     const QString current = box->currentData().toString();
     box->blockSignals(true);
     box->clear();
-    for (const Parameter& p : scenarioParameters()) {
-      if (p.component() >= 0 || !p.appliesTo(s)) continue;
+    for (const Parameter& p : parametersOf(s)) {
+      // A sweep sets its key by --set, which reaches an array's entries by index but not
+      // a vector's ".x".
+      const char last = p.key.back();
+      if (p.component() >= 0 && !(last >= '0' && last <= '9')) continue;
       if (p.type != Parameter::Type::Number && p.type != Parameter::Type::Integer) continue;
       box->addItem(keyLabel(p), QString::fromStdString(p.key));
     }
@@ -310,7 +313,7 @@ void StudyPanel::drawGrid(const std::string& metric) {
       ticker->addTick(static_cast<double>(i), QString::fromStdString(axis_values_[a][i]));
     QCPAxis* axis = a == 0 ? plot_->xAxis : plot_->yAxis;
     axis->setTicker(ticker);
-    const Parameter* p = findParameter(axis_keys_[a]);
+    const std::optional<Parameter> p = findParameter(base_, axis_keys_[a]);
     axis->setLabel(QString::fromStdString(p ? p->label + (p->unit.empty() ? "" : " [" + p->unit + "]") : axis_keys_[a]));
     axis->setRange(-0.5, (a == 0 ? nx : ny) - 0.5);
   }

@@ -325,8 +325,8 @@ std::vector<Line> summary(const std::vector<RunData>& runs) {
 std::vector<std::pair<std::string, std::string>> declaredRows(const Scenario& sc, std::initializer_list<const char*> groups) {
   std::vector<std::pair<std::string, std::string>> rows;
   for (const char* group : groups)
-    for (const Parameter& p : scenarioParameters())
-      if (p.group == group && p.appliesTo(sc))
+    for (const Parameter& p : parametersOf(sc))
+      if (p.group == group)
         rows.push_back({p.label, p.valueText(sc) + (p.unit.empty() ? "" : " " + p.unit)});
   return rows;
 }
