@@ -1,5 +1,5 @@
 add_executable(spacearm-cli cli_main.cpp cli.cpp)
-target_link_libraries(spacearm-cli PRIVATE spacearm::core)
+target_link_libraries(spacearm-cli PRIVATE spacearm::core spacearm::planner)
 if(TARGET spacearm::render)
   target_link_libraries(spacearm-cli PRIVATE spacearm::render)
   target_compile_definitions(spacearm-cli PRIVATE SPACEARM_HAVE_RENDER=1)

@@ -670,6 +670,7 @@ int cmdModel(int argc, char** argv) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  registerPlanner();  // "planned" references for every command
   try {
     const std::string cmd = argc > 1 ? argv[1] : "";
     if (cmd == "run") return cmdRun(argc, argv);

@@ -4,7 +4,7 @@ set(SPACEARM_SOURCE_DIR ${PROJECT_SOURCE_DIR})
 
 file(GLOB SPACEARM_CORE_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/core/*.cpp)
 add_executable(spacearm_core_tests ${SPACEARM_CORE_TESTS})
-target_link_libraries(spacearm_core_tests PRIVATE spacearm::core GTest::gtest_main nlohmann_json::nlohmann_json)
+target_link_libraries(spacearm_core_tests PRIVATE spacearm::core spacearm::planner GTest::gtest_main nlohmann_json::nlohmann_json)
 target_compile_definitions(spacearm_core_tests PRIVATE SPACEARM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 gtest_discover_tests(spacearm_core_tests DISCOVERY_TIMEOUT 60)
 

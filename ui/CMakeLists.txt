@@ -45,7 +45,7 @@ target_include_directories(spacearm_ui PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_
 target_link_libraries(spacearm_ui PUBLIC
   Qt6::Widgets Qt6::PrintSupport Qt6::Concurrent
   QCustomPlotQt6::QCustomPlotQt6
-  spacearm::core)
+  spacearm::core spacearm::planner)
 target_compile_definitions(spacearm_ui PRIVATE
   SPACEARM_VERSION="${PROJECT_VERSION}"
   SPACEARM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

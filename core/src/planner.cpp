@@ -367,10 +367,6 @@ Vector2d endEffectorAcceleration(const SystemParams& sys, const VectorXd& q, con
 
 double manipulability(const SystemParams& sys, const VectorXd& q) { return planning::manipulabilityMeasure(sys, q); }
 
-double pointSegmentDistance(const Vector2d& a, const Vector2d& b, const Vector2d& c) {
-  return planning::segmentDistance(a, b, c);
-}
-
 PlanResult planTrajectory(const Scenario& s, const PlannerOptions& options) {
   checkRequest(s);
   const SystemParams& sys = s.system;
@@ -640,7 +636,7 @@ std::string planKey(const Scenario& s) {
 void registerPlanner() {
   static std::once_flag once;
   std::call_once(once, [] {
-    setPlannerHook([](const Scenario& s) -> std::unique_ptr<Reference> {
+    registerReference("planned", [](const Scenario& s) -> std::unique_ptr<Reference> {
       const std::string key = planKey(s);
       PlanCache& c = planCache();
       std::shared_ptr<const PlanResult> plan;

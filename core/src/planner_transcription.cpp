@@ -18,21 +18,6 @@ template <typename S> using V2 = detail::V2<S>;
 
 constexpr double kInf = 2e19;  // beyond Ipopt's ±1e19: no bound
 
-/// Distance from c to the segment [a, b]. The closest parameter t* is clamped to [0, 1] and
-/// then held constant: by Danskin's theorem the gradient of min_t |a + t(b − a) − c| is the
-/// partial gradient at t*, so this gives the exact (continuous) first derivative, also where
-/// t* reaches an end of the segment. The tiny constant keeps √ differentiable at d = 0.
-template <typename S>
-S segmentDistanceT(const V2<S>& a, const V2<S>& b, const Vector2d& c) {
-  const S dx = b.x() - a.x(), dy = b.y() - a.y();
-  const double ddx = ad::value(dx), ddy = ad::value(dy);
-  const double len2 = ddx * ddx + ddy * ddy;
-  double t = len2 > 0 ? ((c.x() - ad::value(a.x())) * ddx + (c.y() - ad::value(a.y())) * ddy) / len2 : 0.0;
-  t = std::clamp(t, 0.0, 1.0);
-  const S ex = a.x() + dx * t - c.x(), ey = a.y() + dy * t - c.y();
-  return sqrt(ex * ex + ey * ey + 1e-14);
-}
-
 /// √det(J Jᵀ) of the translational rows of eq. (21) from the frames (√(JᵀJ) for n = 1).
 template <typename S>
 S manipulabilityT(const SystemParams& sys, const detail::Frames<S>& fr) {
@@ -58,7 +43,7 @@ void pathConstraintsT(const SystemParams& sys, const ProblemSpec& spec, const Q&
     for (int i = 0; i < n; ++i) {
       const V2<S>& a = fr.joint[i];
       const V2<S>& b = i + 1 < n ? fr.joint[i + 1] : fr.ee;
-      out[r++] = segmentDistanceT<S>(a, b, o.centre) - o.radius;
+      out[r++] = detail::segmentDistance<S>(a, b, o.centre) - o.radius;
     }
   if (spec.min_manipulability > 0) out[r++] = manipulabilityT<S>(sys, fr) - spec.min_manipulability;
 }
@@ -106,10 +91,6 @@ double manipulabilityMeasure(const SystemParams& sys, const VectorXd& q) {
   detail::Frames<double> fr;
   detail::computeFrames(sys, q, fr);
   return manipulabilityT<double>(sys, fr);
-}
-
-double segmentDistance(const Vector2d& a, const Vector2d& b, const Vector2d& c) {
-  return segmentDistanceT<double>(a, b, c);
 }
 
 struct Transcription::Impl {

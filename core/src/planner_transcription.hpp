@@ -46,9 +46,6 @@ void pathConstraints(const SystemParams& sys, const ProblemSpec& spec, const Vec
 /// (√(JᵀJ) = |J| for one joint).
 double manipulabilityMeasure(const SystemParams& sys, const VectorXd& q);
 
-/// Distance from point c to the segment [a, b].
-double segmentDistance(const Vector2d& a, const Vector2d& b, const Vector2d& c);
-
 class Transcription {
  public:
   Transcription(const SystemParams& sys, const ProblemSpec& spec, const VectorXd& x0);

@@ -1,4 +1,5 @@
 #include <spacearm/dynamics.hpp>
+#include <spacearm/dynamics_impl.hpp>
 #include <spacearm/reach.hpp>
 
 #include <algorithm>
@@ -38,6 +39,10 @@ std::optional<ReachViolation> firstReachViolation(const Reach& reach, const Refe
     if (!reach.contains(p.p)) return ReachViolation{t, p.p, (p.p - reach.centre).norm()};
   }
   return std::nullopt;
+}
+
+double pointSegmentDistance(const Vector2d& a, const Vector2d& b, const Vector2d& c) {
+  return detail::segmentDistance<double>(a, b, c);
 }
 
 }  // namespace spacearm

@@ -1,5 +1,4 @@
 #include <spacearm/files.hpp>
-#include <spacearm/planner.hpp>
 #include <spacearm/reach.hpp>
 #include <spacearm/simulation.hpp>
 

@@ -2,10 +2,12 @@
 
 #include <spacearm/dynamics.hpp>
 #include <spacearm/planner.hpp>
+#include <spacearm/reach.hpp>
 #include <spacearm/simulation.hpp>
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -190,9 +192,30 @@ TEST(Planner, KeepsManipulabilityAboveItsBound) {
   EXPECT_LT(r.margins.terminal_joint_error_rad, 1e-8);
 }
 
-TEST(Planner, OpenLoopReplayAndFeedForwardTracking) {
+TEST(Planner, ReferenceTypesAreServedByTheirRegisteredFactories) {
   registerPlanner();
   registerPlanner();  // idempotent
+  const std::vector<std::string> types = registeredReferences();
+  for (const char* t : {"square", "circle", "polyline", "joint", "planned"})
+    EXPECT_NE(std::find(types.begin(), types.end(), t), types.end()) << t;
+  // A type of one's own: makeReference builds it, and errors it throws name the reference.
+  Scenario s = paperScenario();
+  s.reference.type = "test_hold_start";
+  EXPECT_NE(inputErrorOf([&] { makeReference(s); }).find("unknown type \"test_hold_start\""), std::string::npos);
+  registerReference("test_hold_start", [](const Scenario& sc) -> std::unique_ptr<Reference> {
+    const Vector2d start = endEffector(sc.system, sc.initial.q);
+    return std::make_unique<PolylineReference>(std::vector<Vector2d>{start, start}, std::vector<double>{1.0},
+                                               TimeLaw::Constant, sc.reference.hold);
+  });
+  const auto ref = makeReference(s);
+  EXPECT_NEAR((ref->at(0.5).p - endEffector(s.system, s.initial.q)).norm(), 0.0, 1e-15);
+  registerReference("test_hold_start", [](const Scenario&) -> std::unique_ptr<Reference> {
+    throw std::invalid_argument("no such path");
+  });
+  EXPECT_NE(inputErrorOf([&] { makeReference(s); }).find("reference: no such path"), std::string::npos);
+}
+
+TEST(Planner, OpenLoopReplayAndFeedForwardTracking) {
   Scenario s = paperPlan(Vector2d(1.25, 0.3), 2.0, 20);
   s.simulation.duration = 2.0;
   const PlanResult plan = planTrajectory(s);

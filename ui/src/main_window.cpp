@@ -41,10 +41,7 @@
 #include <spacearm/ui/theme.hpp>
 #include <spacearm/ui/trajectory_designer.hpp>
 
-#if __has_include(<spacearm/planner.hpp>)
 #include <spacearm/planner.hpp>
-#define SPACEARM_HAVE_PLANNER 1
-#endif
 #include <spacearm/render/report.hpp>
 
 #include <algorithm>
@@ -98,9 +95,7 @@ void EventLoopProbe::tick() {
 // ---------------------------------------------------------------------------------------
 MainWindow::MainWindow(QSettings* settings, QWidget* parent) : QMainWindow(parent), settings_(settings) {
   registerMetaTypes();
-#ifdef SPACEARM_HAVE_PLANNER
   registerPlanner();  // "planned" references for the designer and the runs
-#endif
   if (!settings_) {
     own_settings_ = std::make_unique<QSettings>();
     settings_ = own_settings_.get();

@@ -10,6 +10,7 @@
 #include <spacearm/model.hpp>
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <cmath>
 #include <vector>
 
@@ -48,6 +49,21 @@ template <typename S> inline M3<S> spatialInertia(double m, double I, const V2<S
   M(1, 2) = S(0.0); M(2, 1) = S(0.0);
   return M;
 }
+/// Distance from c to the segment [a, b]. The closest parameter t* is clamped to [0, 1] and
+/// then held constant: by Danskin's theorem the gradient of min_t |a + t(b − a) − c| is the
+/// partial gradient at t*, so this gives the exact (continuous) first derivative, also where
+/// t* reaches an end of the segment. The tiny constant keeps √ differentiable at d = 0.
+template <typename S>
+S segmentDistance(const V2<S>& a, const V2<S>& b, const Vector2d& c) {
+  const S dx = b.x() - a.x(), dy = b.y() - a.y();
+  const double ddx = ad::value(dx), ddy = ad::value(dy);
+  const double len2 = ddx * ddx + ddy * ddy;
+  double t = len2 > 0 ? ((c.x() - ad::value(a.x())) * ddx + (c.y() - ad::value(a.y())) * ddy) / len2 : 0.0;
+  t = std::clamp(t, 0.0, 1.0);
+  const S ex = a.x() + dx * t - c.x(), ey = a.y() + dy * t - c.y();
+  return sqrt(ex * ex + ey * ey + 1e-14);
+}
+
 /// Solves A x = b for symmetric positive definite 3x3 A by Cholesky.
 template <typename S> inline V3<S> solveSpd3(const M3<S>& A, const V3<S>& b) {
   const S l00 = sqrt(A(0, 0));

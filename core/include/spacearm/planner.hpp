@@ -105,7 +105,7 @@ std::string planJson(const Scenario& s, const PlanResult& plan);
 /// Writes plan.csv and plan.json into dir (created if missing), atomically. Throws InputError.
 void writePlan(const std::string& dir, const Scenario& s, const PlanResult& plan);
 
-/// Serves "planned" references to makeReference (setPlannerHook). Idempotent and thread
+/// Serves "planned" references to makeReference (registerReference). Idempotent and thread
 /// safe: call it from every entry point. The hook remembers its last few plans, so building
 /// several simulations of the same planned scenario (e.g. NMPC and MSAC) plans once.
 void registerPlanner();
@@ -113,8 +113,5 @@ void registerPlanner();
 /// √det(J Jᵀ) of the translational rows J (2 x n) of the dynamic Jacobian at q (size nv);
 /// |J| for a single joint.
 double manipulability(const SystemParams& sys, const VectorXd& q);
-
-/// Distance from point c to the segment [a, b].
-double pointSegmentDistance(const Vector2d& a, const Vector2d& b, const Vector2d& c);
 
 }  // namespace spacearm

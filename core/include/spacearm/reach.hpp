@@ -30,4 +30,8 @@ struct ReachViolation {
 /// checked every `dt` seconds; nullopt if it stays inside.
 std::optional<ReachViolation> firstReachViolation(const Reach& reach, const Reference& ref, double dt = 0.001);
 
+/// Distance from point c to the segment [a, b] (a link's clearance from a keep-out zone's
+/// centre).
+double pointSegmentDistance(const Vector2d& a, const Vector2d& b, const Vector2d& c);
+
 }  // namespace spacearm

@@ -177,11 +177,18 @@ constexpr double kRedundancyTorqueWeight = 1e-6;
 Scenario withLinkAdded(const Scenario& s);
 Scenario withLastLinkRemoved(const Scenario& s);
 
-/// Builds the reference of a scenario (the planner runs for "planned"). Throws InputError.
+/// Builds the reference of a scenario by the factory registered for reference.type.
+/// Throws InputError (also for a type no factory serves).
 std::unique_ptr<Reference> makeReference(const Scenario& s);
 
-/// The optimal planner registers itself here to serve "planned" references.
-void setPlannerHook(std::function<std::unique_ptr<Reference>(const Scenario&)> hook);
+/// Makes the reference of a scenario whose reference.type it serves. Throws InputError.
+using ReferenceFactory = std::function<std::unique_ptr<Reference>(const Scenario&)>;
+/// Serves reference.type `type` from now on (replacing an earlier factory). The core
+/// serves square, circle, polyline and joint; the optimal planner's library serves
+/// "planned" once registerPlanner() (planner.hpp) is called. Thread safe.
+void registerReference(const std::string& type, ReferenceFactory factory);
+/// The reference types served now.
+std::vector<std::string> registeredReferences();
 
 
 }  // namespace spacearm
