@@ -4,6 +4,7 @@
 #include <spacearm/dynamics.hpp>
 #include <spacearm/scenario.hpp>
 #include <spacearm/simulation.hpp>
+#include <spacearm/spatial.hpp>
 
 #include <benchmark/benchmark.h>
 
@@ -93,3 +94,44 @@ static void BM_OpenLoopRunPaper22s(benchmark::State& st) {
   st.SetLabel("22 s of simulated time at 1 ms");
 }
 BENCHMARK(BM_OpenLoopRunPaper22s)->Unit(benchmark::kMillisecond);
+
+namespace {
+/// A 6-DoF arm of about 2 m reach, axes z-y-y-z-y-z, on a 300 kg satellite.
+SpatialSystem spatialArm6() {
+  SpatialSystem s;
+  s.satellite.mass = 300;
+  s.satellite.inertia << 60, 55, 45, 1.5, -0.8, 0.6;
+  const double mass[] = {12, 15, 8, 3, 2, 1.5}, length[] = {0.25, 0.9, 0.8, 0.1, 0.1, 0.15};
+  const char axis[] = "zyyzyz";
+  Vector3d origin(0.9, 0.1, 0.7);
+  for (int i = 0; i < 6; ++i) {
+    SpatialLink l;
+    l.joint_origin = origin;
+    l.joint_axis = axis[i] == 'z' ? Vector3d::UnitZ() : Vector3d::UnitY();
+    l.mass = mass[i];
+    l.com = Vector3d(0.01, 0.005, 0.5 * length[i]);
+    const double I = mass[i] * length[i] * length[i] / 12;
+    l.inertia << I + 0.01, I + 0.012, 0.01, 0.0005, 0, 0.0002;
+    s.links.push_back(l);
+    origin = Vector3d(0, 0, length[i]);
+  }
+  s.ee = Vector3d(0, 0, 0.15);
+  s.torque_limit = VectorXd::Constant(6, 100);
+  return s;
+}
+}  // namespace
+
+static void BM_ForwardDynamicsSpatial(benchmark::State& st) {
+  const SpatialSystem sys = spatialArm6();
+  SpatialForwardDynamics fd(sys);
+  VectorXd q = rnd(sys.configurations(), 1);
+  q.segment<4>(3).normalize();
+  const VectorXd v = rnd(sys.dofs(), 2), u = rnd(sys.joints(), 3);
+  VectorXd vdot(sys.dofs());
+  for (auto _ : st) {
+    fd.compute(q, v, u, vdot);
+    benchmark::DoNotOptimize(vdot.data());
+  }
+  st.SetLabel("6-DoF arm, free base");
+}
+BENCHMARK(BM_ForwardDynamicsSpatial);

@@ -1,6 +1,7 @@
 include(GNUInstallDirs)
 add_library(spacearm_core
   src/dynamics.cpp
+  src/spatial.cpp
   src/reference.cpp
   src/reach.cpp
   src/scenario.cpp
@@ -19,9 +20,6 @@ add_library(spacearm_core
   src/nmpc.cpp
   src/msac.cpp
   src/study.cpp
-  src/planner.cpp
-  src/planner_transcription.cpp
-  src/planner_ipopt.cpp
 )
 add_library(spacearm::core ALIAS spacearm_core)
 target_include_directories(spacearm_core PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
@@ -29,10 +27,21 @@ target_include_directories(spacearm_core PUBLIC $<BUILD_INTERFACE:${CMAKE_CURREN
 target_link_libraries(spacearm_core PUBLIC Eigen3::Eigen Threads::Threads PRIVATE nlohmann_json::nlohmann_json PkgConfig::IPOPT)
 set_target_properties(spacearm_core PROPERTIES POSITION_INDEPENDENT_CODE ON EXPORT_NAME core)
 
-# The core as a CMake package: find_package(spacearm) gives spacearm::core.
+# The optimal planner: its own library, which serves "planned" references once
+# registerPlanner() is called.
+add_library(spacearm_planner
+  src/planner.cpp
+  src/planner_transcription.cpp
+  src/planner_ipopt.cpp
+)
+add_library(spacearm::planner ALIAS spacearm_planner)
+target_link_libraries(spacearm_planner PUBLIC spacearm_core PRIVATE nlohmann_json::nlohmann_json PkgConfig::IPOPT)
+set_target_properties(spacearm_planner PROPERTIES POSITION_INDEPENDENT_CODE ON EXPORT_NAME planner)
+
+# The core as a CMake package: find_package(spacearm) gives spacearm::core and spacearm::planner.
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
-install(TARGETS spacearm_core EXPORT spacearmTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(TARGETS spacearm_core spacearm_planner EXPORT spacearmTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(DIRECTORY include/spacearm DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} PATTERN render EXCLUDE)
 install(EXPORT spacearmTargets NAMESPACE spacearm:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/spacearm)
 configure_package_config_file(${PROJECT_SOURCE_DIR}/cmake/spacearmConfig.cmake.in
