@@ -5,13 +5,16 @@
 #include <spacearm/files.hpp>
 #include <spacearm/parameters.hpp>
 #include <spacearm/planner.hpp>
+#include <spacearm/tune.hpp>
 #include <spacearm/scenario.hpp>
 #include <spacearm/simulation.hpp>
+#include <spacearm/spatial.hpp>
 #include <spacearm/study.hpp>
 #ifdef SPACEARM_HAVE_RENDER
 #include <spacearm/render/report.hpp>
 #endif
 
+#include <charconv>
 #include <cmath>
 
 #include <atomic>
@@ -44,6 +47,8 @@ usage:
   spacearm-cli compare SCENARIO --out DIR [--controllers nmpc,msac:dynamic_inverse,...] [--set ...]
   spacearm-cli sweep SCENARIO --out DIR --grid key.path=v1,v2,... [--grid ...] [--jobs N] [--resume] [--shard K/N] [--set ...]
   spacearm-cli montecarlo SCENARIO --out DIR [--runs N] [--seed S] [--controllers ...] [--jobs N] [--shard K/N] [--set ...]
+  spacearm-cli tune SCENARIO --out DIR [--objective rms_error|corner_error|late_error] [--constraint peak_torque<=X]
+                [--vary key.path=LOW:HIGH[:linear]]... [--evaluations N] [--controllers ...] [--jobs N] [--set ...]
   spacearm-cli merge DIR... --out DIR
   spacearm-cli plan SCENARIO --out DIR [--set key.path=value]...
   spacearm-cli model SCENARIO --states FILE [--set key.path=value]...
@@ -66,11 +71,18 @@ report  runs the scenario (or compares the controllers) and writes DIR/report.ht
 montecarlo draws the scenario's "uncertainty" section N times (each run its own draw and
         noise seed) under each controller: DIR/montecarlo.csv (one row per run: drawn values,
         metrics) and DIR/montecarlo.json (p5, p50, p95 and max of every metric)
+tune    finds the values of --vary parameters (default: MSAC's kp0 and kd0, NMPC's end-effector
+        position and velocity weights, each from a tenth to ten times the scenario's) that
+        minimise the objective within the torque bound, per controller: a grid, then
+        Nelder-Mead, at most --evaluations runs (40); every run in DIR/<controller>/eval_NNN,
+        DIR/<controller>/tune.csv and best.json, the summary in DIR/tune.md
 --shard K/N runs the K-th of N parts of a sweep or a Monte Carlo study (points or runs i
         with i mod N = K-1); merge puts the parts' folders back together into one study
 plan    runs the optimal planner of a "planned" reference into DIR/plan.csv and DIR/plan.json
 model   for each row x_s,y_s,th_s,q1..qn,vx_s,vy_s,w_s,dq1..dqn,u1..un of FILE prints the
-        accelerations, bias forces C(q,q̇)q̇, mass matrix, end effector and momenta
+        accelerations, bias forces C(q,q̇)q̇, mass matrix, end effector and momenta; for a
+        spatial scenario the rows are x,y,z,qw,qx,qy,qz,q1..qn,vx,vy,vz,wx,wy,wz,dq1..dqn,
+        u1..un (w in the body frame) and the generalized Jacobian J* is printed too
 schema  prints the reference of the scenario's declared parameters (docs/scenario.md)
 --set   overrides a scenario value, e.g. --set controller.horizon=2 --set system.links.1.mass=2
 
@@ -182,12 +194,13 @@ int cmdRun(int argc, char** argv) {
   Simulation sim(s);
   checkOutputDir(out);
   runSimulation(sim, s.name);
-  writeResults(out, sim);
-  std::cout << s.name << " (" << sim.controller().name() << ")\n";
-  printMetrics(sim.metrics(), std::cout);
+  const SimulationResult run = sim.result();
+  writeResults(out, run);
+  std::cout << s.name << " (" << run.controllerName() << ")\n";
+  printMetrics(run.metrics(), std::cout);
   std::cout << "results in " << out << "\n";
-  if (!sim.fault().empty()) {
-    std::cerr << "spacearm-cli: the run stopped: " << sim.fault() << "\n";
+  if (!run.fault().empty()) {
+    std::cerr << "spacearm-cli: the run stopped: " << run.fault() << "\n";
     return 3;
   }
   return 0;
@@ -196,7 +209,7 @@ int cmdRun(int argc, char** argv) {
 /// The runs of a comparison, in the order asked.
 struct Comparison {
   std::vector<ControllerChoice> choices;
-  std::vector<std::unique_ptr<Simulation>> sims;
+  std::vector<SimulationResult> runs;
   std::vector<StudyRow> rows;
 };
 
@@ -206,10 +219,13 @@ struct Comparison {
 Comparison runComparison(const Scenario& base, std::vector<ControllerChoice> choices) {
   Comparison c;
   c.choices = std::move(choices);
-  for (const auto& ch : c.choices) c.sims.push_back(std::make_unique<Simulation>(withController(base, ch)));
+  std::vector<std::unique_ptr<Simulation>> sims;
+  for (const auto& ch : c.choices) sims.push_back(std::make_unique<Simulation>(withController(base, ch)));
   for (size_t i = 0; i < c.choices.size(); ++i) {
-    runSimulation(*c.sims[i], c.choices[i].label);
-    c.rows.push_back({c.choices[i].label, c.sims[i]->metrics(), "", ""});
+    runSimulation(*sims[i], c.choices[i].label);
+    c.runs.push_back(sims[i]->result());
+    sims[i].reset();
+    c.rows.push_back({c.choices[i].label, c.runs[i].metrics(), "", ""});
   }
   return c;
 }
@@ -217,9 +233,9 @@ Comparison runComparison(const Scenario& base, std::vector<ControllerChoice> cho
 /// Tells the runs that stopped on a numerical fault; whether there was one.
 bool reportFaults(const Comparison& c) {
   bool any = false;
-  for (size_t i = 0; i < c.sims.size(); ++i)
-    if (!c.sims[i]->fault().empty()) {
-      std::cerr << "spacearm-cli: " << c.choices[i].label << " stopped: " << c.sims[i]->fault() << "\n";
+  for (size_t i = 0; i < c.runs.size(); ++i)
+    if (!c.runs[i].fault().empty()) {
+      std::cerr << "spacearm-cli: " << c.choices[i].label << " stopped: " << c.runs[i].fault() << "\n";
       any = true;
     }
   return any;
@@ -227,7 +243,7 @@ bool reportFaults(const Comparison& c) {
 
 /// Writes each run's results into DIR/<controller>/ and the tables compare.csv and .md.
 std::string writeComparison(const std::string& out, const Scenario& base, const Comparison& c) {
-  for (size_t i = 0; i < c.choices.size(); ++i) writeResults((fs::path(out) / c.choices[i].folder()).string(), *c.sims[i]);
+  for (size_t i = 0; i < c.choices.size(); ++i) writeResults((fs::path(out) / c.choices[i].folder()).string(), c.runs[i]);
   const std::string md = metricsTableMarkdown(c.rows);
   writeFileAtomic((fs::path(out) / "compare.csv").string(), metricsTableCsv(c.rows));
   writeFileAtomic((fs::path(out) / "compare.md").string(), "# " + base.name + "\n\n" + md);
@@ -283,7 +299,7 @@ int cmdReport(int argc, char** argv) {
   std::vector<render::ReportRun> runs;
   // The report names each run as the studio does ("MSAC J_Dyn⁻¹"); the tables keep the keys.
   for (size_t i = 0; i < c.choices.size(); ++i)
-    runs.push_back({controllerDisplayName(c.sims[i]->scenario().controller), c.sims[i].get()});
+    runs.push_back({controllerDisplayName(c.runs[i].scenario().controller), &c.runs[i]});
   const render::ReportFiles files = render::writeReport(out, base, runs);
   std::cout << base.name << "\n\n" << md << "\nreport in " << files.html << " and " << files.pdf << " ("
             << files.pdf_pages << " pages)\n";
@@ -327,8 +343,8 @@ class StudyProgress {
 
 /// The study's points on `jobs` threads (see runStudy), with a progress line on a terminal.
 void runAll(const std::vector<std::function<Scenario()>>& points, std::vector<StudyRow>& rows, int jobs,
-            const char* what, const std::string& path, const std::function<void(size_t, const Simulation&)>& done,
-            const std::function<bool(size_t, const Simulation&)>& skip = {}) {
+            const char* what, const std::string& path, const std::function<void(size_t, const SimulationResult&)>& done,
+            const decltype(StudyCallbacks::skip)& skip = {}) {
   StudyProgress progress(what, static_cast<int>(points.size()));
   StudyCallbacks cb;
   cb.done = done;
@@ -400,14 +416,14 @@ int cmdSweep(int argc, char** argv) {
   std::atomic<int> resumed{0};
   runAll(
       make, rows, jobs, "sweep", path,
-      [&](size_t i, const Simulation& sim) {
-        rows[i].label = sim.controller().name();
-        writeResults(folder(i), sim);
+      [&](size_t i, const SimulationResult& run) {
+        rows[i].label = run.controllerName();
+        writeResults(folder(i), run);
       },
-      [&](size_t i, const Simulation& sim) {
+      [&](size_t i, const Scenario& scenario, const std::string& controller) {
         // --resume: a point whose folder holds complete results of the same scenario.
-        if (!a.options.count("resume") || !completeResults(folder(i), sim.scenario(), &rows[i].metrics)) return false;
-        rows[i].label = sim.controller().name();
+        if (!a.options.count("resume") || !completeResults(folder(i), scenario, &rows[i].metrics)) return false;
+        rows[i].label = controller;
         ++resumed;
         return true;
       });
@@ -460,6 +476,97 @@ void writeMonteCarloReport(const std::string& out, const std::string& name, cons
 #else
   (void)out, (void)name, (void)csv;
 #endif
+}
+
+int cmdTune(int argc, char** argv) {
+  const Args a = Args::parse(argc, argv, {"out", "set", "vary", "objective", "constraint", "evaluations", "grid-points",
+                                          "jobs", "controllers"},
+                             {});
+  const std::string out = a.need("out");
+  const std::string path = a.scenarioPath();
+  const Scenario base = loadScenario(path, a.sets);
+  TuneSpec spec;
+  // --vary may repeat: Args keeps the last, so collect them from argv directly.
+  for (int i = 2; i < argc; ++i) {
+    const std::string arg = argv[i];
+    if (arg == "--vary" && i + 1 < argc) spec.parameters.push_back(parseTunedParameter(argv[++i]));
+    else if (arg.rfind("--vary=", 0) == 0) spec.parameters.push_back(parseTunedParameter(arg.substr(7)));
+  }
+  if (a.options.count("objective")) {
+    spec.objective = a.options.at("objective");
+    if (spec.objective != "rms_error" && spec.objective != "corner_error" && spec.objective != "late_error")
+      throw InputError("--objective: expected rms_error, corner_error or late_error, got " + spec.objective);
+  }
+  if (a.options.count("constraint")) spec.max_peak_torque = parsePeakTorqueConstraint(a.options.at("constraint"));
+  auto count = [&](const char* key, int& into, int least) {
+    if (!a.options.count(key)) return;
+    char* end = nullptr;
+    const long v = std::strtol(a.options.at(key).c_str(), &end, 10);
+    if (*end || v < least || v > 10000)
+      throw InputError(std::string("--") + key + ": expected a whole number from " + std::to_string(least) + " to 10000");
+    into = static_cast<int>(v);
+  };
+  count("evaluations", spec.max_evaluations, 1);
+  count("grid-points", spec.grid_points, 1);
+  spec.jobs = jobsOption(a);
+  ControllerChoice own;
+  own.label = own.type = base.controller.type;
+  own.jacobian = base.controller.msac.jacobian;
+  if (own.type == "msac") own.label += ":" + own.jacobian;
+  const std::vector<ControllerChoice> choices = controllerChoices(a, {own});
+  // Every controller's search is checked before any runs.
+  std::vector<Scenario> scenarios;
+  std::vector<TuneSpec> specs;
+  for (const auto& ch : choices) {
+    scenarios.push_back(withController(base, ch));
+    TuneSpec t = spec;
+    if (t.parameters.empty()) t.parameters = defaultTunedParameters(scenarios.back());
+    for (const auto& p : t.parameters) {
+      withTunedValues(scenarios.back(), {p}, {p.low});
+      withTunedValues(scenarios.back(), {p}, {p.high});
+    }
+    specs.push_back(t);
+  }
+  checkOutputDir(out);
+  std::ostringstream md;
+  md << "# Tuning " << base.name << "\n\nObjective: " << spec.objective << " (rms, m)";
+  if (std::isfinite(spec.max_peak_torque)) md << ", subject to peak torque <= " << spec.max_peak_torque << " N m";
+  md << ". Each controller's runs are in its folder (eval_NNN), with tune.csv and the best scenario in best.json.\n";
+  std::vector<StudyRow> best_rows;
+  for (size_t c = 0; c < choices.size(); ++c) {
+    const fs::path dir = fs::path(out) / choices[c].folder();
+    std::cerr << "tuning " << choices[c].label << " (" << specs[c].parameters.size() << " parameters, at most "
+              << specs[c].max_evaluations << " runs)\n";
+    const TuneResult r = tune(scenarios[c], specs[c], [&](size_t i, const SimulationResult& run) {
+      char name[32];
+      std::snprintf(name, sizeof name, "eval_%03zu", i);
+      writeResults((dir / name).string(), run);
+    });
+    writeFileAtomic((dir / "tune.csv").string(), tuneCsv(specs[c], r));
+    md << "\n## " << choices[c].label << "\n\n" << r.evaluations.size() << " runs. ";
+    if (r.best < 0) {
+      md << "No run met the constraint.\n";
+      std::cout << choices[c].label << ": no run met the constraint (" << r.evaluations.size() << " runs)\n";
+      continue;
+    }
+    const TuneEvaluation& b = r.evaluations[r.best];
+    const Scenario tuned = withTunedValues(scenarios[c], specs[c].parameters, b.values);
+    saveScenario(tuned, (dir / "best.json").string());
+    md << "Best: run " << r.best << " (" << b.phase << ").\n\n| parameter | low | high | best |\n|---|---|---|---|\n";
+    std::cout << choices[c].label << ": best of " << r.evaluations.size() << " runs, " << spec.objective << " "
+              << b.objective * 1e3 << " mm, peak torque " << b.peak_torque << " N m;";
+    for (size_t i = 0; i < b.values.size(); ++i) {
+      const TunedParameter& p = specs[c].parameters[i];
+      md << "| `" << p.key << "` | " << p.low << " | " << p.high << " | " << b.values[i] << " |\n";
+      std::cout << " " << p.key << " = " << b.values[i];
+    }
+    std::cout << "\n";
+    best_rows.push_back({choices[c].label, b.metrics, "", ""});
+  }
+  if (!best_rows.empty()) md << "\n## The tuned controllers\n\n" << metricsTableMarkdown(best_rows);
+  writeFileAtomic((fs::path(out) / "tune.md").string(), md.str());
+  std::cout << "results in " << out << "\n";
+  return 0;
 }
 
 int cmdMonteCarlo(int argc, char** argv) {
@@ -515,7 +622,7 @@ int cmdMonteCarlo(int argc, char** argv) {
     }
   }
   checkOutputDir(out);
-  runAll(make, rows, jobs, "montecarlo", path, [](size_t, const Simulation&) {});
+  runAll(make, rows, jobs, "montecarlo", path, [](size_t, const SimulationResult&) {});
   std::vector<std::string> keys{"run"};
   keys.insert(keys.end(), draws.front().keys.begin(), draws.front().keys.end());
   fs::create_directories(out);
@@ -620,9 +727,78 @@ int cmdPlan(int argc, char** argv) {
   return 0;
 }
 
+/// `model` for a spatial scenario: rows x,y,z,qw,qx,qy,qz,q1..qn,vx,vy,vz,wx,wy,wz,
+/// dq1..dqn,u1..un (ω in the body frame), the outputs over the 6 + n velocity coordinates.
+/// The shortest text that reads back as x: the spatial model's columns are checked
+/// against each other.
+std::string shortest(double x) {
+  char buf[32];
+  const auto r = std::to_chars(buf, buf + sizeof buf, x);
+  return std::string(buf, r.ptr);
+}
+
+int modelSpatial(const std::string& path, const SpatialSystem& sys) {
+  const int n = sys.joints(), nq = sys.configurations(), nv = sys.dofs();
+  std::vector<std::string> header;
+  const auto rows = readNumericCsv(path, nq + nv + n, header);
+  std::vector<std::string> cols{"x", "y", "z", "qw", "qx", "qy", "qz"};
+  for (int i = 1; i <= n; ++i) cols.push_back("q" + std::to_string(i));
+  for (const char* c : {"vx", "vy", "vz", "wx", "wy", "wz"}) cols.push_back(c);
+  for (int i = 1; i <= n; ++i) cols.push_back("dq" + std::to_string(i));
+  for (int i = 1; i <= n; ++i) cols.push_back("u" + std::to_string(i));
+  // Every row is checked before anything is printed: bad input prints no table.
+  for (size_t k = 0; k < rows.size(); ++k) {
+    const std::string where = path + ": data row " + std::to_string(k + 1);
+    for (size_t c = 0; c < rows[k].size(); ++c)
+      if (!std::isfinite(rows[k][c])) throw InputError(where + ", column " + cols[c] + ": expected a finite number");
+    const double norm = Eigen::Map<const Eigen::Vector4d>(rows[k].data() + 3).norm();
+    if (std::abs(norm - 1.0) > 1e-9) {
+      std::ostringstream os;
+      os << std::setprecision(17) << where << ", columns qw,qx,qy,qz: expected a unit quaternion (norm 1 within 1e-9), got norm "
+         << norm;
+      throw InputError(os.str());
+    }
+  }
+  for (int i = 0; i < nv; ++i) cols.push_back("qacc_" + std::to_string(i + 1));
+  for (int i = 0; i < nv; ++i) cols.push_back("bias_" + std::to_string(i + 1));
+  for (int i = 0; i < nv; ++i)
+    for (int j = 0; j < nv; ++j) cols.push_back("M_" + std::to_string(i + 1) + "_" + std::to_string(j + 1));
+  for (const char* c : {"x_ee", "y_ee", "z_ee", "px", "py", "pz", "Lx", "Ly", "Lz"}) cols.push_back(c);
+  for (int r = 0; r < 6; ++r)
+    for (int c = 0; c < n; ++c) cols.push_back("Jstar_" + std::to_string(r + 1) + "_" + std::to_string(c + 1));
+  std::ostringstream os;
+  for (size_t i = 0; i < cols.size(); ++i) os << (i ? "," : "") << cols[i];
+  os << "\n";
+  SpatialForwardDynamics fd(sys);
+  VectorXd qacc;
+  for (const auto& r : rows) {
+    const Eigen::Map<const VectorXd> all(r.data(), r.size());
+    const VectorXd q = all.segment(0, nq), v = all.segment(nq, nv), u = all.segment(nq + nv, n);
+    fd.compute(q, v, u, qacc);
+    const VectorXd bias = biasForces(sys, q, v);
+    const MatrixXd M = massMatrix(sys, q);
+    const Vector3d ee = kinematics(sys, q).ee;
+    const SpatialMomentum p = momentum(sys, q, v);
+    const MatrixXd J = dynamicJacobian(sys, q);
+    for (size_t i = 0; i < r.size(); ++i) os << (i ? "," : "") << shortest(r[i]);
+    for (int i = 0; i < nv; ++i) os << "," << shortest(qacc[i]);
+    for (int i = 0; i < nv; ++i) os << "," << shortest(bias[i]);
+    for (int i = 0; i < nv; ++i)
+      for (int j = 0; j < nv; ++j) os << "," << shortest(M(i, j));
+    for (const Vector3d& x : {ee, p.linear, p.angular})
+      for (int k = 0; k < 3; ++k) os << "," << shortest(x[k]);
+    for (int i = 0; i < 6; ++i)
+      for (int j = 0; j < n; ++j) os << "," << shortest(J(i, j));
+    os << "\n";
+  }
+  std::cout << os.str();
+  return 0;
+}
+
 int cmdModel(int argc, char** argv) {
   const Args a = Args::parse(argc, argv, {"states", "set"}, {});
   const Scenario s = loadScenario(a.scenarioPath(), a.sets);
+  if (s.spatial) return modelSpatial(a.need("states"), *s.spatial);
   const SystemParams& sys = s.system;
   const int n = sys.joints(), nv = sys.dofs();
   std::vector<std::string> header;
@@ -678,6 +854,7 @@ int main(int argc, char** argv) {
     if (cmd == "compare") return cmdCompare(argc, argv);
     if (cmd == "sweep") return cmdSweep(argc, argv);
     if (cmd == "montecarlo") return cmdMonteCarlo(argc, argv);
+    if (cmd == "tune") return cmdTune(argc, argv);
     if (cmd == "merge") return cmdMerge(argc, argv);
     if (cmd == "plan") return cmdPlan(argc, argv);
 #ifdef SPACEARM_HAVE_RENDER

@@ -37,6 +37,8 @@ add_library(spacearm_ui
   src/events_panel.cpp
   src/study_panel.cpp
   src/main_window.cpp
+  src/main_window_files.cpp
+  src/main_window_runs.cpp
   src/theme.cpp
   icons.qrc
 )

@@ -46,6 +46,7 @@ std::vector<std::string> registeredControllers() {
 void registerBuiltinControllers();  // defined with the controllers that ship with core
 
 std::unique_ptr<Controller> makeController(const Scenario& s) {
+  requirePlanar(s);
   registerBuiltinControllers();
   const std::string& type = s.controller.type;
   if (type == "open_loop") return OpenLoopController::fromCsv(s.controller.torques_file, s.system.joints());

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <iomanip>
 #include <map>
+#include <set>
 #include <sstream>
 
 namespace spacearm {
@@ -96,6 +97,20 @@ class Declare {
       VectorXd& v = vector(s);
       if (v.size() < size) v = VectorXd::Zero(size);
       v[index] = x;
+    };
+    return p;
+  }
+  /// A number that not every scenario holds: field gives its place, or nullptr (get is
+  /// then 0 and set does nothing; the declaration's `applies` keeps such scenarios away).
+  Parameter& numberIn(const std::string& key, const std::string& group, const std::string& label,
+                      const std::string& unit, std::function<double*(Scenario&)> field) {
+    Parameter& p = add(key, Type::Number, group, label, unit);
+    p.get = [field](const Scenario& s) {
+      const double* x = field(const_cast<Scenario&>(s));
+      return x ? *x : 0.0;
+    };
+    p.set = [field](Scenario& s, double v) {
+      if (double* x = field(s)) *x = v;
     };
     return p;
   }
@@ -393,7 +408,11 @@ void declareSystem(Declare& d, bool plant) {
   const std::string gsat = plant ? "Plant mismatch" : "Satellite", glink = plant ? "Plant mismatch" : "Link {i}";
   const std::string who = plant ? "Plant " : "", whose = plant ? "Plant link {i} " : "";
   auto sys = [plant](Scenario& s) -> SystemParams& { return plant ? *s.plant : s.system; };
-  auto joints = [plant](const Scenario& s) { return plant ? (s.plant ? s.plant->joints() : 0) : s.system.joints(); };
+  // The satellite's and the links' masses and the torque limits are the same quantities in
+  // a spatial system: the model's declarations serve both dimensions.
+  auto joints = [plant](const Scenario& s) {
+    return plant ? (s.plant ? s.plant->joints() : 0) : s.spatial ? s.spatial->joints() : s.system.joints();
+  };
   std::function<bool(const Scenario&)> applies;
   if (plant) applies = [](const Scenario& s) { return s.plant.has_value(); };
   auto finish = [&](Parameter& p, const std::string& text, const std::string& def = {}) -> Parameter& {
@@ -403,8 +422,10 @@ void declareSystem(Declare& d, bool plant) {
     return p;
   };
   finish(positive(d.number(prefix + ".satellite.mass", gsat, who + (plant ? "satellite mass m_s" : "Satellite mass m_s"), "kg",
-                           [sys](Scenario& s) -> double& { return sys(s).satellite.mass; })),
-         "The satellite's mass");
+                           [sys, plant](Scenario& s) -> double& {
+                             return !plant && s.spatial ? s.spatial->satellite.mass : sys(s).satellite.mass;
+                           })),
+         plant ? "The satellite's mass" : "The satellite's mass (required in a spatial system)");
   finish(positive(d.number(prefix + ".satellite.inertia", gsat,
                            who + (plant ? "satellite inertia I_s" : "Satellite inertia I_s"), "kg·m²",
                            [sys](Scenario& s) -> double& { return sys(s).satellite.inertia; })),
@@ -416,17 +437,22 @@ void declareSystem(Declare& d, bool plant) {
                   [sys](Scenario& s) -> double& { return sys(s).satellite.mount.y(); }),
          "The first joint in the satellite frame");
   auto link = [&](const std::string& name, const std::string& label, const std::string& unit, double LinkParams::*field,
-                  const std::string& text) -> Parameter& {
+                  const std::string& text, double SpatialLink::*spatial = nullptr) -> Parameter& {
+    // A field a spatial link has too (`spatial`) is the spatial system's in a spatial scenario.
+    auto at = [sys, field, spatial, plant](Scenario& s, int i) -> double& {
+      if (spatial && !plant && s.spatial) return s.spatial->links[i].*spatial;
+      return sys(s).links[i].*field;
+    };
     Parameter& p = finish(
         positive(d.numberAt(
             prefix + ".links.*." + name, glink, whose + label, unit, joints,
-            [sys, field](const Scenario& s, int i) { return sys(const_cast<Scenario&>(s)).links[i].*field; },
-            [sys, field](Scenario& s, int i, double v) { sys(s).links[i].*field = v; })),
+            [at](const Scenario& s, int i) { return at(const_cast<Scenario&>(s), i); },
+            [at](Scenario& s, int i, double v) { at(s, i) = v; })),
         text);
     p.required = !plant;
     return p;
   };
-  link("mass", "mass m_{i}", "kg", &LinkParams::mass, "The link's mass");
+  link("mass", "mass m_{i}", "kg", &LinkParams::mass, "The link's mass", &SpatialLink::mass);
   link("inertia", "inertia I_{i}", "kg·m²", &LinkParams::inertia, "About the link's centre of mass");
   link("length", "length l_{i}", "m", &LinkParams::length, "Joint to the next joint (or the end effector)");
   Parameter& com = link("com", "centre of mass c_{i}", "m", &LinkParams::com,
@@ -436,11 +462,18 @@ void declareSystem(Declare& d, bool plant) {
   if (!plant) com.default_text = "l/2";
   Parameter& limit = finish(positive(d.numberAt(
                                 prefix + ".torque_limit.*", glink, whose + "torque limit |u_{i}|", "N·m", joints,
-                                [sys](const Scenario& s, int i) {
-                                  const VectorXd& l = sys(const_cast<Scenario&>(s)).torque_limit;
+                                [sys, plant](const Scenario& s, int i) {
+                                  const VectorXd& l = !plant && s.spatial ? s.spatial->torque_limit
+                                                                          : sys(const_cast<Scenario&>(s)).torque_limit;
                                   return i < l.size() ? l[i] : 50.0;
                                 },
                                 [sys, plant](Scenario& s, int i, double v) {
+                                  if (!plant && s.spatial) {
+                                    VectorXd& l = s.spatial->torque_limit;
+                                    if (l.size() != s.spatial->joints()) l = VectorXd::Constant(s.spatial->joints(), 50.0);
+                                    l[i] = v;
+                                    return;
+                                  }
                                   VectorXd& l = sys(s).torque_limit;
                                   if (l.size() != sys(s).joints()) l = VectorXd::Constant(sys(s).joints(), 50.0);
                                   l[i] = v;
@@ -450,6 +483,13 @@ void declareSystem(Declare& d, bool plant) {
                                 })),
                             "The bound on the joint's torque; one number for every joint", "50");
   limit.fills = true;
+}
+
+/// A spatial configuration at rest: origin, identity attitude, joints at 0.
+VectorXd spatialRest(int joints) {
+  VectorXd q = VectorXd::Zero(7 + joints);
+  q[3] = 1.0;
+  return q;
 }
 
 void declareInitialState(Declare& d) {
@@ -462,27 +502,35 @@ void declareInitialState(Declare& d) {
     doc(d.component("initial_state.base." + std::to_string(k), g, base[k], k < 2 ? "m" : "rad", 3, k, q),
         "The satellite's centre of mass and attitude at t = 0")
         .default_text = "0";
-  auto joints = [](const Scenario& s) { return s.system.joints(); };
-  // The joints' entries of q and v follow the base's three.
-  auto jointAt = [](std::function<VectorXd&(Scenario&)> x) {
-    return std::pair{[x](const Scenario& s, int i) {
+  // The joint angles and rates serve both dimensions.
+  auto joints = [](const Scenario& s) { return s.spatial ? s.spatial->joints() : s.system.joints(); };
+  // The joints' entries of q and v follow the base's: three planar, seven (q) or six (v)
+  // spatial.
+  auto jointAt = [](std::function<VectorXd&(Scenario&)> x, bool is_q) {
+    auto offset = [is_q](const Scenario& s) { return s.spatial ? (is_q ? 7 : 6) : 3; };
+    return std::pair{[x, offset](const Scenario& s, int i) {
                        const VectorXd& v = x(const_cast<Scenario&>(s));
-                       return 3 + i < v.size() ? v[3 + i] : 0.0;
+                       return offset(s) + i < v.size() ? v[offset(s) + i] : 0.0;
                      },
-                     [x](Scenario& s, int i, double value) {
+                     [x, offset, is_q](Scenario& s, int i, double value) {
                        VectorXd& v = x(s);
-                       if (v.size() != s.system.dofs()) v = VectorXd::Zero(s.system.dofs());
-                       v[3 + i] = value;
+                       if (s.spatial) {
+                         const int size = is_q ? s.spatial->configurations() : s.spatial->dofs();
+                         if (v.size() != size) v = is_q ? spatialRest(s.spatial->joints()) : VectorXd::Zero(size);
+                       } else if (v.size() != s.system.dofs()) {
+                         v = VectorXd::Zero(s.system.dofs());
+                       }
+                       v[offset(s) + i] = value;
                      }};
   };
-  auto [qget, qset] = jointAt(q);
+  auto [qget, qset] = jointAt(q, true);
   doc(d.numberAt("initial_state.joints.*", g, "Joint angle θ_{i}", "rad", joints, qget, qset), "The joint angles at t = 0")
       .default_text = "0";
   for (int k = 0; k < 3; ++k)
     doc(d.component("initial_state.base_velocity." + std::to_string(k), g, rates[k], k < 2 ? "m/s" : "rad/s", 3, k, v),
         "The satellite's velocity and angular rate at t = 0")
         .default_text = "0";
-  auto [vget, vset] = jointAt(v);
+  auto [vget, vset] = jointAt(v, false);
   doc(d.numberAt("initial_state.joint_velocity.*", g, "Joint rate θ̇_{i}", "rad/s", joints, vget, vset),
       "The joint rates at t = 0")
       .default_text = "0";
@@ -517,6 +565,99 @@ void declareDisturbances(Declare& d) {
   seed.present = [](const Scenario& s) { return s.disturbances.any() || s.disturbances.seed != DisturbanceSpec().seed; };
 }
 
+bool isSpatial(const Scenario& s) { return s.spatial.has_value(); }
+
+/// The spatial system (system.dimension "spatial") and its initial state. Its satellite
+/// has no mount: link 1's joint_origin places joint 1 in the satellite frame.
+void declareSpatial(Declare& d) {
+  const std::string gs = "Spatial system", gl = "Spatial link {i}", gi = "Spatial initial state";
+  const char* xyz[3] = {"x", "y", "z"};
+  const char* tensor[6] = {"Ixx", "Iyy", "Izz", "Ixy", "Ixz", "Iyz"};
+  auto spatial = [](Parameter& p) -> Parameter& {
+    p.applies = isSpatial;
+    return p;
+  };
+  auto required = [&](Parameter& p, const std::string& text) -> Parameter& {
+    p.doc = text;
+    p.required = true;
+    return spatial(p);
+  };
+  const std::string inertia_doc =
+      "[Ixx, Iyy, Izz, Ixy, Ixz, Iyz] of the symmetric inertia tensor (Ixy = −∫ x y dm), positive definite, its "
+      "principal moments within the triangle inequality";
+  for (int k = 0; k < 6; ++k) {
+    Parameter& p = required(d.numberIn("system.satellite.inertia." + std::to_string(k), gs,
+                                       std::string("Satellite inertia ") + tensor[k], "kg·m²",
+                                       [k](Scenario& s) { return s.spatial ? &s.spatial->satellite.inertia[k] : nullptr; }),
+                            "About the satellite's centre of mass in the satellite frame: " + inertia_doc);
+    if (k < 3) positive(p);
+  }
+  for (int k = 0; k < 3; ++k)
+    required(d.numberIn("system.ee." + std::to_string(k), gs, std::string("End effector ") + xyz[k], "m",
+                        [k](Scenario& s) { return s.spatial ? &s.spatial->ee[k] : nullptr; }),
+             "The end-effector point in the last link's frame");
+
+  auto joints = [](const Scenario& s) { return s.spatial ? s.spatial->joints() : 0; };
+  // Component k of a link's vector field.
+  auto field = [&](const std::string& name, const std::string& label, const std::string& unit, int k,
+                   std::function<double&(SpatialLink&, int)> at, const std::string& text) -> Parameter& {
+    return required(d.numberAt(
+                        "system.links.*." + name + "." + std::to_string(k), gl, label, unit, joints,
+                        [at, k](const Scenario& s, int i) {
+                          return s.spatial && i < s.spatial->joints() ? at(const_cast<Scenario&>(s).spatial->links[i], k) : 0.0;
+                        },
+                        [at, k](Scenario& s, int i, double v) {
+                          if (s.spatial && i < s.spatial->joints()) at(s.spatial->links[i], k) = v;
+                        }),
+                    text);
+  };
+  for (int k = 0; k < 3; ++k)
+    field("joint_origin", std::string("Link {i} joint origin ") + xyz[k], "m", k,
+          [](SpatialLink& l, int c) -> double& { return l.joint_origin[c]; },
+          "The link frame's origin, on its joint, in the parent's frame (link 1's parent is the satellite: "
+          "from its centre of mass, so link 1's joint origin is the arm's mount)");
+  for (int k = 0; k < 3; ++k)
+    field("joint_axis", std::string("Link {i} joint axis ") + xyz[k], "", k,
+          [](SpatialLink& l, int c) -> double& { return l.joint_axis[c]; },
+          "The joint's axis, a unit vector (within 1e-9), the same in the parent's and the link's frame");
+  for (int k = 0; k < 3; ++k)
+    field("com", std::string("Link {i} centre of mass ") + xyz[k], "m", k,
+          [](SpatialLink& l, int c) -> double& { return l.com[c]; }, "The link's centre of mass in the link frame");
+  for (int k = 0; k < 6; ++k) {
+    Parameter& p = field("inertia", std::string("Link {i} inertia ") + tensor[k], "kg·m²", k,
+                         [](SpatialLink& l, int c) -> double& { return l.inertia[c]; },
+                         "About the link's centre of mass in the link frame: " + inertia_doc);
+    if (k < 3) positive(p);
+  }
+
+  // q = [x, y, z, qw, qx, qy, qz, θ…], v = [v, ω_body, θ̇…] (spatial.hpp).
+  auto state = [&](const std::string& key, const std::string& label, const std::string& unit, bool is_q, int index,
+                   const std::string& text, const std::string& def) {
+    Parameter& p = spatial(d.numberIn(key, gi, label, unit, [is_q, index](Scenario& s) -> double* {
+      VectorXd& x = is_q ? s.initial.q : s.initial.v;
+      return s.spatial && index < x.size() ? &x[index] : nullptr;
+    }));
+    p.doc = text;
+    p.default_text = def;
+  };
+  for (int k = 0; k < 3; ++k)
+    state("initial_state.position." + std::to_string(k), std::string("Satellite position ") + xyz[k], "m", true, k,
+          "The satellite's centre of mass in the world frame at t = 0", "0");
+  const char* quaternion[4] = {"qw", "qx", "qy", "qz"};
+  for (int k = 0; k < 4; ++k)
+    state("initial_state.attitude." + std::to_string(k), std::string("Satellite attitude ") + quaternion[k], "", true,
+          3 + k,
+          "The unit quaternion [qw, qx, qy, qz] (within 1e-9) that rotates satellite-frame vectors into the world "
+          "frame at t = 0",
+          k == 0 ? "1" : "0");
+  for (int k = 0; k < 3; ++k)
+    state("initial_state.velocity." + std::to_string(k), std::string("Satellite velocity ") + xyz[k], "m/s", false, k,
+          "The velocity of the satellite's centre of mass in the world frame at t = 0", "0");
+  for (int k = 0; k < 3; ++k)
+    state("initial_state.base_rate." + std::to_string(k), std::string("Satellite rate ω_") + xyz[k], "rad/s", false,
+          3 + k, "The satellite's angular velocity in its own (body) frame at t = 0", "0");
+}
+
 std::vector<Parameter> declareAll() {
   std::vector<Parameter> out;
   Declare d(out);
@@ -527,6 +668,14 @@ std::vector<Parameter> declareAll() {
   declareSimulation(d);
   declareReference(d);
   declareDisturbances(d);
+  // These describe a planar scenario, but for the quantities a spatial one shares: in a
+  // spatial file the others are unknown keys.
+  const std::set<std::string> shared = {"system.satellite.mass", "system.links.*.mass", "system.torque_limit.*",
+                                        "initial_state.joints.*", "initial_state.joint_velocity.*"};
+  for (Parameter& p : out)
+    if (!shared.count(p.key))
+      p.applies = [planar = p.applies](const Scenario& s) { return !s.spatial && (!planar || planar(s)); };
+  declareSpatial(d);
   return out;
 }
 
@@ -668,7 +817,13 @@ std::string parametersMarkdown() {
         "array `system.links` (one per joint, `--set system.links.1.mass=2`), and\n"
         "`system.torque_limit.*` an array of numbers, one per joint. `plant` holds the same keys\n"
         "as `system`, each defaulting to the model's. Keep-out zones, waypoints, impulses, the\n"
-        "delay and the uncertainty section are described in the README.\n";
+        "delay and the uncertainty section are described in the README.\n\n"
+        "`system.dimension` is `\"planar\"` (the default) or `\"spatial\"`. A spatial file holds\n"
+        "`schema`, `name`, `system` and `initial_state` only (its model is all that is available\n"
+        "so far, through `spacearm-cli model`): the satellite's and links' masses, the torque\n"
+        "limits and the joint angles and rates are the keys below that serve both dimensions,\n"
+        "the rest of a spatial system is in the sections \"Spatial …\", and the planar keys are\n"
+        "unknown keys there (and the spatial ones in a planar file).\n";
   const Scenario defaults;
   std::string group;
   for (const Parameter& p : scenarioParameters()) {

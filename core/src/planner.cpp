@@ -368,6 +368,7 @@ Vector2d endEffectorAcceleration(const SystemParams& sys, const VectorXd& q, con
 double manipulability(const SystemParams& sys, const VectorXd& q) { return planning::manipulabilityMeasure(sys, q); }
 
 PlanResult planTrajectory(const Scenario& s, const PlannerOptions& options) {
+  requirePlanar(s);
   checkRequest(s);
   const SystemParams& sys = s.system;
   const PlannerSpec& P = s.reference.planner;

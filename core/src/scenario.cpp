@@ -58,6 +58,9 @@ class ObjectReader {
   }
 
   std::string key(const std::string& k) const { return path_.empty() ? k : path_ + "." + k; }
+  /// Added to this object's (and the objects in it) unknown-key message: why a key that
+  /// exists elsewhere is not known here.
+  void note(const std::string& why) { note_ = why; }
   const std::string& path() const { return path_; }
   bool has(const std::string& k) const { return j_.contains(k); }
   const json* get(const std::string& k) {
@@ -133,6 +136,7 @@ class ObjectReader {
     if (!v->is_array()) fail(key(k), "expected an array, got " + typeName(*v));
     for (size_t i = 0; i < v->size(); ++i) {
       ObjectReader r((*v)[i], key(k) + "." + std::to_string(i));
+      r.note_ = note_;
       f(r);
       r.finish();
     }
@@ -141,6 +145,7 @@ class ObjectReader {
     const json* v = get(k);
     if (!v) return;
     ObjectReader r(*v, key(k));
+    r.note_ = note_;
     f(r);
     r.finish();
   }
@@ -150,7 +155,7 @@ class ObjectReader {
       if (used_.count(it.key())) continue;
       std::string known;
       for (const auto& u : used_) known += (known.empty() ? "" : ", ") + u;
-      fail(key(it.key()), "unknown key (known here: " + known + ")");
+      fail(key(it.key()), "unknown key (known here: " + known + (note_.empty() ? "" : "; " + note_) + ")");
     }
   }
 
@@ -158,6 +163,7 @@ class ObjectReader {
   const json& j_;
   std::string path_;
   std::set<std::string> used_;
+  std::string note_;
 };
 using Range = ObjectReader::Range;
 
@@ -185,11 +191,12 @@ std::pair<std::string, int> sectionPattern(const std::string& path) {
   return {pattern, index};
 }
 
-/// The declarations of the vector whose components p is one of, in component order.
-std::vector<const Parameter*> componentsOf(const Parameter& p) {
+/// The declarations of the vector whose components p is one of that apply to s, in
+/// component order.
+std::vector<const Parameter*> componentsOf(const Parameter& p, const Scenario& s) {
   std::vector<const Parameter*> out;
   for (const Parameter& q : scenarioParameters())
-    if (q.component() >= 0 && q.section() == p.section() && q.name() == p.name()) out.push_back(&q);
+    if (q.component() >= 0 && q.section() == p.section() && q.name() == p.name() && q.appliesTo(s)) out.push_back(&q);
   std::sort(out.begin(), out.end(), [](const Parameter* a, const Parameter* b) { return a->component() < b->component(); });
   return out;
 }
@@ -202,9 +209,11 @@ void readDeclared(ObjectReader& r, Scenario& s) {
   for (const Parameter& decl : scenarioParameters()) {
     if (decl.section() != pattern || decl.component() > 0 || !decl.appliesTo(s)) continue;
     const std::string name = decl.name(), path = r.key(name);
-    if (decl.required && !r.has(name))
-      ObjectReader::fail(path, decl.isArray() ? "missing (expected an array of " + std::to_string(decl.entries(s)) + " numbers)"
-                                              : "missing (expected a number)");
+    if (decl.required && !r.has(name)) {
+      const int size = decl.isArray() ? decl.entries(s) : decl.component() == 0 ? int(componentsOf(decl, s).size()) : 0;
+      ObjectReader::fail(path, size ? "missing (expected an array of " + std::to_string(size) + " numbers)"
+                                    : "missing (expected a number)");
+    }
     if (decl.isArray()) {
       // An array of numbers, one per entry (or one number for all, where it may).
       const json* v = r.get(name);
@@ -242,13 +251,16 @@ void readDeclared(ObjectReader& r, Scenario& s) {
           p.set(s, declaredNumber(*v, path, p));
           break;
         }
-        // A fixed-size vector: its components are declared one by one.
-        const std::vector<const Parameter*> parts = componentsOf(p);
+        // A fixed-size vector: its components are declared one by one (in an array of
+        // objects, as templates: each component's entry for this object).
+        const std::vector<const Parameter*> parts = componentsOf(decl, s);
         if (!v->is_array() || v->size() != parts.size())
           ObjectReader::fail(path, "expected an array of " + std::to_string(parts.size()) + " numbers, got " + typeName(*v) +
                                        " " + show(*v));
-        for (std::size_t i = 0; i < parts.size(); ++i)
-          parts[i]->set(s, declaredNumber((*v)[i], path + "." + std::to_string(i), *parts[i]));
+        for (std::size_t i = 0; i < parts.size(); ++i) {
+          const Parameter part = decl.isTemplate() ? parts[i]->entry(index) : *parts[i];
+          part.set(s, declaredNumber((*v)[i], path + "." + std::to_string(i), part));
+        }
         break;
       }
     }
@@ -283,11 +295,53 @@ void writeDeclared(json& j, const std::string& section, const Scenario& s, int i
   }
 }
 
+const char* const kSpatialOnlyModel = "spatial scenarios: only `spacearm-cli model` is available so far";
+const char* const kSpatialNote = "system.dimension is \"spatial\"";
+
+/// Reads a spatial `system` into s.spatial. Link 1's joint_origin is the mount: the
+/// satellite has no key for it.
+void readSpatialSystem(ObjectReader& r, Scenario& s) {
+  r.note(kSpatialNote);
+  SpatialSystem& sys = s.spatial.emplace();
+  sys.links.clear();
+  if (!r.has("satellite")) ObjectReader::fail(r.key("satellite"), "missing (expected the satellite's mass and inertia)");
+  r.object("satellite", [&](ObjectReader& sr) {
+    // Its declaration serves the planar satellite too, whose mass has a default.
+    if (!sr.has("mass")) ObjectReader::fail(sr.key("mass"), "missing (expected a number)");
+    readDeclared(sr, s);
+  });
+  const json* links = r.get("links");
+  if (!links) ObjectReader::fail(r.key("links"), "missing (expected an array of links)");
+  if (!links->is_array() || links->empty())
+    ObjectReader::fail(r.key("links"), "expected a non-empty array of links, got " + typeName(*links));
+  sys.links.resize(links->size());
+  for (size_t i = 0; i < links->size(); ++i) {
+    ObjectReader l((*links)[i], r.key("links") + "." + std::to_string(i));
+    l.note(kSpatialNote);
+    readDeclared(l, s);
+    l.finish();
+  }
+  if (sys.torque_limit.size() != sys.joints()) sys.torque_limit = VectorXd::Constant(sys.joints(), 50.0);
+  readDeclared(r, s);
+}
+
 /// Reads a `system` (or, with `plant`, a `plant` section, whose values default to the
 /// system's).
 void readSystem(ObjectReader& r, Scenario& s, bool plant) {
   const std::string dim = r.string("dimension", "planar", {"planar", "spatial"});
-  if (dim == "spatial") ObjectReader::fail(r.key("dimension"), "the spatial model is not available yet; use \"planar\"");
+  if (dim == "spatial" && plant)
+    ObjectReader::fail(r.key("dimension"), "a spatial plant is not available yet: the plant section is planar only");
+  if (dim == "spatial") {
+    try {
+      readSpatialSystem(r, s);
+    } catch (const InputError& e) {
+      // A value of the planar system's shape (a scalar inertia, say): say which system is read.
+      const std::string what = e.what();
+      if (what.find(kSpatialNote) != std::string::npos) throw;
+      throw InputError(what + " (" + kSpatialNote + ")");
+    }
+    return;
+  }
   SystemParams& sys = plant ? *s.plant : s.system;
   r.object("satellite", [&](ObjectReader& sr) { readDeclared(sr, s); });
   if (r.has("links")) {
@@ -420,7 +474,7 @@ void readDelay(ObjectReader& r, SimulationSpec& S) {
 }  // namespace
 
 void checkControllerTiming(const Scenario& s) {
-  if (s.controller.type != "nmpc") return;
+  if (s.spatial || s.controller.type != "nmpc") return;
   const NmpcSettings& C = s.controller.nmpc;
   const double period = s.simulation.control_period;
   const double interval = C.horizon / C.intervals;
@@ -501,10 +555,11 @@ json vec2(const Vector2d& v) { return json::array({v.x(), v.y()}); }
 /// The `system` (or, with `plant`, the `plant`) section.
 json systemJson(const Scenario& s, bool plant) {
   const std::string prefix = plant ? "plant" : "system";
-  json j = {{"dimension", "planar"}, {"satellite", json::object()}};
+  const bool spatial = !plant && s.spatial;
+  json j = {{"dimension", spatial ? "spatial" : "planar"}, {"satellite", json::object()}};
   writeDeclared(j["satellite"], prefix + ".satellite", s);
   json links = json::array();
-  for (int i = 0; i < (plant ? s.plant->joints() : s.system.joints()); ++i) {
+  for (int i = 0; i < (plant ? s.plant->joints() : spatial ? s.spatial->joints() : s.system.joints()); ++i) {
     json link = json::object();
     writeDeclared(link, prefix + ".links.*", s, i);
     links.push_back(link);
@@ -522,6 +577,33 @@ std::string readFile(const std::string& path) {
   return ss.str();
 }
 
+/// The rest of a spatial scenario after its system: the initial state, and no section a
+/// run would need.
+Scenario readSpatialRest(ObjectReader& r, Scenario& s) {
+  for (const char* section : {"plant", "reference", "controller", "simulation", "disturbances", "uncertainty"})
+    if (r.has(section))
+      ObjectReader::fail(section, std::string(kSpatialOnlyModel) +
+                                      ", so a spatial file holds only schema, name, system and initial_state");
+  const SpatialSystem& sys = *s.spatial;
+  s.initial.q = VectorXd::Zero(sys.configurations());
+  s.initial.q[3] = 1.0;  // the identity attitude
+  s.initial.v = VectorXd::Zero(sys.dofs());
+  r.object("initial_state", [&](ObjectReader& ir) {
+    ir.note(kSpatialNote);
+    readDeclared(ir, s);
+  });
+  const double norm = s.initial.q.segment<4>(3).norm();
+  if (std::abs(norm - 1.0) > 1e-9)
+    ObjectReader::fail("initial_state.attitude", "expected a unit quaternion [qw, qx, qy, qz] (norm 1 within 1e-9), got norm " +
+                                                     show(json(norm)));
+  r.finish();
+  try {
+    sys.validate();
+  } catch (const std::invalid_argument& e) {
+    throw InputError(std::string("system.") + e.what());
+  }
+  return s;
+}
 }  // namespace
 
 Scenario parseScenario(const std::string& text, const std::string& base_dir, const std::vector<std::string>& overrides) {
@@ -543,6 +625,7 @@ Scenario parseScenario(const std::string& text, const std::string& base_dir, con
   if (!r.has("system")) ObjectReader::fail("system", "missing (expected the system's parameters)");
   s.system.links.clear();
   r.object("system", [&](ObjectReader& sr) { readSystem(sr, s, false); });
+  if (s.spatial) return readSpatialRest(r, s);
   const int n = s.system.joints();
   r.object("plant", [&](ObjectReader& pr) {
     s.plant = s.system;
@@ -628,9 +711,11 @@ std::string scenarioToJson(const Scenario& s) {
   j["schema"] = "spacearm.scenario/1";
   j["name"] = s.name;
   j["system"] = systemJson(s, false);
-  if (s.plant) j["plant"] = systemJson(s, true);
+  if (s.plant && !s.spatial) j["plant"] = systemJson(s, true);
   j["initial_state"] = json::object();
   writeDeclared(j["initial_state"], "initial_state", s);
+  // A spatial scenario has nothing yet that would run it.
+  if (s.spatial) return j.dump(2) + "\n";
   const ReferenceSpec& R = s.reference;
   json ref = json::object();
   writeDeclared(ref, "reference", s);
@@ -762,7 +847,13 @@ Scenario resizeJoints(Scenario s, int n) {
 }
 }  // namespace
 
+const Scenario& requirePlanar(const Scenario& s) {
+  if (s.spatial) throw InputError(std::string("system.dimension: ") + kSpatialOnlyModel);
+  return s;
+}
+
 Scenario withLinkAdded(const Scenario& s) {
+  requirePlanar(s);
   Scenario r = resizeJoints(s, s.system.joints() + 1);
   // Beyond the end effector's two coordinates the arm is redundant: with only end-effector
   // weights NMPC's torques would be undetermined (checkControllerTiming refuses that), so
@@ -774,6 +865,7 @@ Scenario withLinkAdded(const Scenario& s) {
 }
 
 Scenario withLastLinkRemoved(const Scenario& s) {
+  requirePlanar(s);
   if (s.system.joints() <= 1) throw InputError("system.links: the arm needs at least one link");
   return resizeJoints(s, s.system.joints() - 1);
 }
@@ -836,6 +928,7 @@ std::vector<std::string> registeredReferences() {
 }
 
 std::unique_ptr<Reference> makeReference(const Scenario& s) {
+  requirePlanar(s);
   ReferenceFactory factory;
   {
     ReferenceRegistry& r = referenceRegistry();

@@ -37,13 +37,13 @@ void rk4Step(ForwardDynamics& dyn, State& x, const VectorXd& u, double h, const 
   x.v += (h / 6.0) * (a1 + 2.0 * a2 + 2.0 * a3 + a4);
 }
 
-Simulation::Simulation(const Scenario& s) : scenario_(s), plant_(s.plantSystem()) {
+Simulation::Simulation(const Scenario& s) : scenario_(requirePlanar(s)), plant_(s.plantSystem()) {
   controller_ = makeController(scenario_);
   init();
 }
 
 Simulation::Simulation(const Scenario& s, std::unique_ptr<Controller> controller)
-    : scenario_(s), controller_(std::move(controller)), plant_(s.plantSystem()) {
+    : scenario_(requirePlanar(s)), controller_(std::move(controller)), plant_(s.plantSystem()) {
   init();
 }
 
@@ -291,6 +291,24 @@ double percentile(std::vector<double> v, double p) {
 }
 }  // namespace
 
+SimulationResult Simulation::result() const {
+  SimulationResult r;
+  r.scenario_ = scenario_;
+  r.samples_ = samples_;
+  r.reference_ = reference_;
+  r.metrics_ = metrics();
+  r.warnings_ = warnings_;
+  r.fault_ = fault_;
+  r.controller_name_ = controller_->name();
+  r.extra_names_ = controller_->extraNames();
+  r.total_steps_ = total_steps_;
+  r.end_time_ = t_;
+  r.end_state_ = x_;
+  r.period_ = period_;
+  r.delay_ = delay_;
+  return r;
+}
+
 Metrics Simulation::metrics() const {
   Metrics m;
   const SystemParams& model = scenario_.system;
@@ -454,7 +472,7 @@ void writeStateCsv(std::ostream& os, double t, const State& x) {
   for (int i = 0; i < x.v.size(); ++i) os << "," << x.v[i];
 }
 
-std::string timeseriesCsv(const Simulation& sim) {
+std::string timeseriesCsv(const SimulationResult& sim) {
   const SystemParams& sys = sim.scenario().system;
   const int n = sys.joints();
   std::ostringstream os;
@@ -462,7 +480,7 @@ std::string timeseriesCsv(const Simulation& sim) {
   os << stateCsvColumns(n) << ",x_ee,y_ee,x_ref,y_ref";
   for (int i = 1; i <= n; ++i) os << ",u" << i;
   os << ",error_m,px,py,Lz,ctrl_ms,ctrl_prep_ms,ctrl_feedback_ms,iterations,cost,status";
-  const std::vector<std::string> extras = sim.controller().extraNames();
+  const std::vector<std::string>& extras = sim.extraNames();
   for (const auto& e : extras) os << "," << e;
   os << "\n";
   for (const Sample& s : sim.samples()) {
@@ -501,7 +519,7 @@ bool completeResults(const std::string& dir, const Scenario& scenario, Metrics* 
   }
 }
 
-void writeResults(const std::string& dir, const Simulation& sim) {
+void writeResults(const std::string& dir, const SimulationResult& sim) {
   std::error_code ec;
   fs::create_directories(dir, ec);
   if (ec || !fs::is_directory(dir)) throw InputError(dir + ": cannot create the results folder" + (ec ? ": " + ec.message() : ""));

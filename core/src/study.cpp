@@ -492,7 +492,7 @@ void runStudy(const std::vector<std::function<Scenario()>>& points, std::vector<
       row.status = "ok";
       try {
         Simulation sim(points[i]());
-        if (cb.skip && cb.skip(i, sim)) {
+        if (cb.skip && cb.skip(i, sim.scenario(), sim.controller().name())) {
           over(false);
           continue;
         }
@@ -503,7 +503,7 @@ void runStudy(const std::vector<std::function<Scenario()>>& points, std::vector<
             row.status = "failed";
             row.reason = sim.fault();
           }
-          if (cb.done) cb.done(i, sim);
+          if (cb.done) cb.done(i, sim.result());
         } catch (const std::exception& e) {
           row.status = "failed";
           row.reason = reason(e);

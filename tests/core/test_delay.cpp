@@ -182,7 +182,7 @@ TEST(Delay, PhasesOfTheControllersTimeAreRecordedAndSummarised) {
   EXPECT_DOUBLE_EQ(j["controller_time_ms"]["feedback_median"].get<double>(), 2.0);
   EXPECT_DOUBLE_EQ(j["control_period_s"].get<double>(), 0.002);
   EXPECT_DOUBLE_EQ(j["delay_s"].get<double>(), 0.002);
-  const std::string csv = timeseriesCsv(sim);
+  const std::string csv = timeseriesCsv(sim.result());
   EXPECT_NE(csv.substr(0, csv.find('\n')).find(",ctrl_ms,ctrl_prep_ms,ctrl_feedback_ms,iterations,"), std::string::npos);
 }
 

@@ -42,8 +42,32 @@ const std::vector<std::string>& bases() {
     v[8].reference.type = "planned";
     v[8].reference.planner.target_is_ee = false;
     v[8].reference.planner.target_joints = Vector2d(0.6, -0.4);
+    // A spatial system whose every value is non-zero and off any axis, so that each
+    // component can change (a unit axis's or quaternion's by its sign).
+    Scenario sp;
+    sp.name = "spatial";
+    SpatialSystem& sys = sp.spatial.emplace();
+    sys.satellite.mass = 350;
+    sys.satellite.inertia << 90, 80, 70, 1.5, -1.0, 0.5;
+    for (int i = 0; i < 3; ++i) {
+      SpatialLink l;
+      l.joint_origin = Vector3d(0.3 + 0.1 * i, -0.2, 0.5);
+      l.joint_axis = Vector3d(1, 2 + i, 3).normalized();
+      l.mass = 5 - i;
+      l.com = Vector3d(0.1, 0.05, 0.2);
+      l.inertia << 0.5, 0.6, 0.4, 0.02, -0.01, 0.015;
+      sys.links.push_back(l);
+    }
+    sys.ee = Vector3d(0.05, 0.02, 0.1);
+    sys.torque_limit = Eigen::Vector3d(40, 30, 20);
+    sp.initial.q = VectorXd(10);
+    sp.initial.q << 0.1, -0.2, 0.3, 0, 0, 0, 0, 0.4, -0.5, 0.6;
+    sp.initial.q.segment<4>(3) = Eigen::Vector4d(0.9, 0.1, -0.3, 0.2).normalized();
+    sp.initial.v = VectorXd(9);
+    sp.initial.v << 0.01, 0.02, -0.03, 0.004, -0.005, 0.006, 0.1, -0.2, 0.3;
     std::vector<std::string> out;
     for (const Scenario& s : v) out.push_back(scenarioToJson(s));
+    out.push_back(scenarioToJson(sp));
     return out;
   }();
   return b;
@@ -165,7 +189,7 @@ TEST(Parameters, EveryDeclarationIsReadRangeCheckedAndWrittenBack) {
     std::vector<double> candidates;
     if (p.type == Parameter::Type::Boolean) candidates = {def > 0.5 ? 0.0 : 1.0};
     else if (p.type == Parameter::Type::Integer) candidates = {def * 2, std::floor(def / 2), def + 1};
-    else candidates = {def * 2, def / 2, def + 0.25, 0.5, 3.0};
+    else candidates = {def * 2, def / 2, def + 0.25, 0.5, 3.0, -def};  // −def: a unit vector's component
     bool found = false;
     for (const double v : candidates) {
       if (v == def || !p.checkRange(v).empty()) continue;

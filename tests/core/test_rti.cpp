@@ -761,7 +761,7 @@ TEST(Rti, TwoRunsGiveIdenticalTimeSeries) {
   auto run = [&]() {
     Simulation sim(s);
     sim.run();
-    return csvWithoutTimings(timeseriesCsv(sim));
+    return csvWithoutTimings(timeseriesCsv(sim.result()));
   };
   const auto a = run(), b = run();
   ASSERT_EQ(a.size(), b.size());

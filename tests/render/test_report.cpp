@@ -101,16 +101,18 @@ std::vector<std::string> localReferences(const std::string& html) {
 }
 
 struct Runs {
-  std::vector<std::unique_ptr<Simulation>> sims;
+  std::vector<SimulationResult> results;
   std::vector<ReportRun> runs;
 };
 
 Runs twoRuns(const Scenario& sc) {
   Runs r;
-  r.sims.push_back(std::make_unique<Simulation>(sc, std::make_unique<EePd>(sc.system, 400, 40)));
-  r.sims.push_back(std::make_unique<Simulation>(sc, std::make_unique<EePd>(sc.system, 4000, 150)));
-  for (auto& s : r.sims) s->run();
-  r.runs = {{"PD gentle", r.sims[0].get()}, {"PD stiff", r.sims[1].get()}};
+  for (const double kp : {400.0, 4000.0}) {
+    Simulation sim(sc, std::make_unique<EePd>(sc.system, kp, kp == 400.0 ? 40.0 : 150.0));
+    sim.run();
+    r.results.push_back(sim.result());
+  }
+  r.runs = {{"PD gentle", &r.results[0]}, {"PD stiff", &r.results[1]}};
   return r;
 }
 
@@ -134,7 +136,7 @@ TEST(Snapshot, InitialStatePutsTheArmWhereKinematicsSays) {
   ASSERT_EQ(im.height, 480);
   // The same scene and view as the writer's.
   Simulation sim(sc);
-  const SceneContent c = sceneAt(sim, -1);
+  const SceneContent c = sceneAt(sim.result(), -1);
   const View v = fitView(c, 640, 480);
   const Kinematics k = kinematics(sc.system, sc.initial.q);
   auto at = [&](const Vector2d& p) {
@@ -238,7 +240,8 @@ TEST(Report, OneRunWithManyJointsStillLaysOut) {
   Simulation sim(sc, std::make_unique<EePd>(sc.system, 400, 40));
   sim.run();
   const fs::path dir = freshDir("report_one_run");
-  const ReportFiles files = writeReport(dir.string(), sc, {{"PD", &sim}});
+  const SimulationResult run = sim.result();
+  const ReportFiles files = writeReport(dir.string(), sc, {{"PD", &run}});
   EXPECT_EQ(countPages(files.pdf), files.pdf_pages);
   EXPECT_GE(files.pdf_pages, 5);
 }
@@ -249,6 +252,7 @@ TEST(Report, UnwritableFolderIsInputErrorAndLeavesNothing) {
   shortSc.simulation.duration = 1.0;
   Simulation sim(shortSc, std::make_unique<EePd>(sc.system, 400, 40));
   sim.run();
+  const SimulationResult run = sim.result();
   const fs::path base = freshDir("report_unwritable");
   fs::create_directories(base);
   // A folder below a regular file cannot be made.
@@ -256,11 +260,11 @@ TEST(Report, UnwritableFolderIsInputErrorAndLeavesNothing) {
   EXPECT_THROW(checkReportDir((base / "file" / "out").string()), InputError);
   EXPECT_NO_THROW(checkReportDir((base / "new" / "deeper").string()));
   EXPECT_FALSE(fs::exists(base / "new"));
-  EXPECT_THROW(writeReport((base / "file" / "out").string(), shortSc, {{"PD", &sim}}), InputError);
+  EXPECT_THROW(writeReport((base / "file" / "out").string(), shortSc, {{"PD", &run}}), InputError);
   // A report.pdf that is a folder: the PDF cannot be put in place, and the HTML must not
   // be left alone either.
   fs::create_directories(base / "blocked" / "report.pdf");
-  EXPECT_THROW(writeReport((base / "blocked").string(), shortSc, {{"PD", &sim}}), InputError);
+  EXPECT_THROW(writeReport((base / "blocked").string(), shortSc, {{"PD", &run}}), InputError);
   int entries = 0;
   for (const auto& e : fs::recursive_directory_iterator(base)) {
     (void)e;
@@ -279,7 +283,8 @@ TEST(Report, RunThatNeverStartedStillGivesAReport) {
   Simulation ran(shortSc, std::make_unique<EePd>(sc.system, 400, 40));
   ran.run();
   const fs::path dir = freshDir("report_idle");
-  const ReportFiles files = writeReport(dir.string(), sc, {{"idle", &idle}, {"ran", &ran}});
+  const SimulationResult idle_run = idle.result(), ran_run = ran.result();
+  const ReportFiles files = writeReport(dir.string(), sc, {{"idle", &idle_run}, {"ran", &ran_run}});
   EXPECT_EQ(countPages(files.pdf), files.pdf_pages);
   EXPECT_NE(slurp(files.html).find("no (stopped)"), std::string::npos);
 }

@@ -336,6 +336,19 @@ class TestOverlayFiles : public QObject {
     QCOMPARE(f.doc().scenario().system.satellite.mass, 12.9);
   }
 
+  void aSpatialScenarioIsRefusedByNameAndTheScenarioKept() {
+    // The studio shows planar systems only: a spatial file is refused whole, not half-read.
+    test::Fixture f;
+    QVERIFY(f.w().openFile(test::paperPath()));
+    const QString spatial = QFileInfo(test::paperPath()).dir().filePath(QStringLiteral("spatial_arm.json"));
+    QVERIFY(QFileInfo::exists(spatial));
+    QString error;
+    QVERIFY(!f.w().openFile(spatial, &error));
+    QVERIFY2(error.contains(QStringLiteral("spatial")), qPrintable(error));
+    QCOMPARE(f.doc().filePath(), QFileInfo(test::paperPath()).absoluteFilePath());
+    QCOMPARE(f.doc().scenario().system.joints(), 2);
+  }
+
   void unsavedChangesPrompt() {
     test::Fixture f;
     QVERIFY(f.w().openFile(test::paperPath()));

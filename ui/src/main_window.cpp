@@ -1,15 +1,10 @@
 #include <QAction>
 #include <QActionGroup>
 #include <QApplication>
-#include <QCloseEvent>
 #include <QComboBox>
 #include <QDateTime>
-#include <QDesktopServices>
-#include <QDir>
 #include <QDockWidget>
-#include <QFileDialog>
 #include <QFileInfo>
-#include <QFutureWatcher>
 #include <QHBoxLayout>
 #include <QKeyEvent>
 #include <QLabel>
@@ -18,7 +13,6 @@
 #include <QProgressBar>
 #include <QSettings>
 #include <QSplitter>
-#include <QStandardPaths>
 #include <QStatusBar>
 #include <QGuiApplication>
 #include <QScreen>
@@ -26,9 +20,7 @@
 #include <QToolBar>
 #include <QToolButton>
 #include <QUndoStack>
-#include <QUrl>
 #include <QVBoxLayout>
-#include <QtConcurrent/QtConcurrentRun>
 #include <spacearm/ui/designer_canvas.hpp>
 #include <spacearm/ui/main_window.hpp>
 #include <spacearm/ui/events_panel.hpp>
@@ -42,7 +34,6 @@
 #include <spacearm/ui/trajectory_designer.hpp>
 
 #include <spacearm/planner.hpp>
-#include <spacearm/render/report.hpp>
 
 #include <algorithm>
 
@@ -52,19 +43,9 @@ static void initUiResources() { Q_INIT_RESOURCE(icons); }
 namespace spacearm::ui {
 
 namespace {
-constexpr int kMaxRecent = 8;
 // Edits are committed one value at a time (Enter), so a short pause is enough to merge a
 // burst of them into one run.
 constexpr int kLiveTuningDelayMs = 150;
-
-std::vector<Vector2d> quickReferencePath(const Scenario& s) {
-  if (s.reference.type == "planned") return {};  // the worker's planner result arrives with prepared()
-  try {
-    return makeReference(s)->path();
-  } catch (const std::exception&) {
-    return {};
-  }
-}
 }  // namespace
 
 // ---------------------------------------------------------------------------------------
@@ -552,375 +533,6 @@ void MainWindow::saveSettings() {
   settings_->sync();
 }
 
-void MainWindow::closeEvent(QCloseEvent* event) {
-  if (!maybeSave()) {
-    event->ignore();
-    return;
-  }
-  for (RunSlot* l : lanes_) l->stop();
-  saveSettings();
-  event->accept();
-}
-
-// --- files --------------------------------------------------------------------------------
-
-bool MainWindow::maybeSave() {
-  if (!doc_->isModified()) return true;
-  QMessageBox::StandardButton answer;
-  if (prompt_) {
-    answer = prompt_();
-  } else {
-    answer =
-        QMessageBox::warning(this, tr("Unsaved changes"),
-                             tr("The scenario \u201c%1\u201d has unsaved changes. Save them?").arg(doc_->displayName()),
-                             QMessageBox::Save | QMessageBox::Discard | QMessageBox::Cancel, QMessageBox::Save);
-  }
-  if (answer == QMessageBox::Save) return save();
-  return answer == QMessageBox::Discard;
-}
-
-void MainWindow::newScenario() {
-  if (!maybeSave()) return;
-  reset();
-  QString path;
-  Scenario s = defaultScenario(&path);
-  if (!path.isEmpty()) s.base_dir = QFileInfo(path).absolutePath().toStdString();
-  doc_->reset(s);
-  log(tr("New scenario from the paper's"));
-}
-
-void MainWindow::open() {
-  if (!maybeSave()) return;
-  const QString dir = settings_->value(QStringLiteral("files/lastDir"), QDir::homePath()).toString();
-  const QString path =
-      QFileDialog::getOpenFileName(this, tr("Open scenario"), dir, tr("Scenarios (*.json);;All files (*)"));
-  if (path.isEmpty()) return;
-  QString error;
-  if (!openFile(path, &error)) QMessageBox::warning(this, tr("Cannot open the scenario"), error);
-}
-
-bool MainWindow::openFile(const QString& path, QString* error, const std::vector<std::string>& overrides) {
-  QString why;
-  for (RunSlot* l : lanes_) l->stop();
-  if (!doc_->open(path, &why, overrides)) {
-    log(tr("Cannot open %1: %2").arg(path, why), true);
-    if (error) *error = why;
-    return false;
-  }
-  settings_->setValue(QStringLiteral("files/lastDir"), QFileInfo(path).absolutePath());
-  addRecent(doc_->filePath());
-  plots_->clearAll();
-  scene_->clearTraces();
-  banner_->hide();
-  log(tr("Opened %1").arg(doc_->filePath()));
-  return true;
-}
-
-bool MainWindow::openOnStartup(const QString& path, QString* error, const std::vector<std::string>& overrides) {
-  QString why;
-  if (openFile(path, &why, overrides)) return true;
-  if (error) *error = why;
-  showBanner(tr("Cannot open %1: %2. The studio shows %3 instead.")
-                 .arg(QDir::toNativeSeparators(path), why, QString::fromStdString(doc_->scenario().name)));
-  return false;
-}
-
-bool MainWindow::save() {
-  if (doc_->filePath().isEmpty()) return saveAs();
-  QString error;
-  if (!saveFile(doc_->filePath(), &error)) {
-    QMessageBox::warning(this, tr("Cannot save the scenario"), error);
-    return false;
-  }
-  return true;
-}
-
-QString MainWindow::saveAsSuggestion() const {
-  QString dir = settings_->value(QStringLiteral("files/lastDir"), QDir::homePath()).toString();
-  const QString name = doc_->scenario().name.empty() ? QStringLiteral("untitled")
-                                                     : QString::fromStdString(doc_->scenario().name);
-  QString file = name + QStringLiteral(".json");
-  const QString current = doc_->filePath();
-  // A shipped scenario, or a new one made from it, is saved to the user's documents: one
-  // Enter must not overwrite (or add to) the scenarios that come with the product.
-  if (current.isEmpty() || isShippedScenario(current) || isShippedScenario(QDir(dir).filePath(file))) {
-    if (!current.isEmpty()) file = QFileInfo(current).fileName();
-    dir = QStandardPaths::writableLocation(QStandardPaths::DocumentsLocation);
-    if (dir.isEmpty()) dir = QDir::homePath();
-  }
-  return QDir(dir).filePath(file);
-}
-
-bool MainWindow::saveAs() {
-  QString path =
-      QFileDialog::getSaveFileName(this, tr("Save scenario as"), saveAsSuggestion(), tr("Scenarios (*.json)"));
-  if (path.isEmpty()) return false;
-  if (QFileInfo(path).suffix().isEmpty()) path += QStringLiteral(".json");
-  QString error;
-  if (!saveFile(path, &error)) {
-    QMessageBox::warning(this, tr("Cannot save the scenario"), error);
-    return false;
-  }
-  return true;
-}
-
-bool MainWindow::saveFile(const QString& path, QString* error) {
-  QString why;
-  if (!doc_->save(path, &why)) {
-    log(tr("Cannot save %1: %2").arg(path, why), true);
-    if (error) *error = why;
-    return false;
-  }
-  settings_->setValue(QStringLiteral("files/lastDir"), QFileInfo(path).absolutePath());
-  addRecent(doc_->filePath());
-  statusBar()->showMessage(tr("Saved %1").arg(doc_->filePath()), 4000);
-  log(tr("Saved %1").arg(doc_->filePath()));
-  return true;
-}
-
-QStringList MainWindow::recentFiles() const { return settings_->value(QStringLiteral("files/recent")).toStringList(); }
-
-void MainWindow::addRecent(const QString& path) {
-  QStringList list = recentFiles();
-  list.removeAll(path);
-  list.prepend(path);
-  while (list.size() > kMaxRecent) list.removeLast();
-  settings_->setValue(QStringLiteral("files/recent"), list);
-  rebuildRecentMenu();
-}
-
-void MainWindow::rebuildRecentMenu() {
-  recent_menu_->clear();
-  const QStringList list = recentFiles();
-  for (int i = 0; i < list.size(); ++i) {
-    const QString path = list[i];
-    QAction* a = recent_menu_->addAction(QStringLiteral("&%1  %2").arg(i + 1).arg(QFileInfo(path).fileName()));
-    a->setToolTip(path);
-    a->setStatusTip(path);
-    connect(a, &QAction::triggered, this, [this, path] {
-      if (!maybeSave()) return;
-      QString error;
-      if (!openFile(path, &error)) QMessageBox::warning(this, tr("Cannot open the scenario"), error);
-    });
-  }
-  if (list.isEmpty()) recent_menu_->addAction(tr("(none)"))->setEnabled(false);
-  recent_menu_->addSeparator();
-  recent_menu_->addAction(tr("Clear the list"), this, [this] {
-    settings_->remove(QStringLiteral("files/recent"));
-    rebuildRecentMenu();
-  });
-}
-
-// --- runs ---------------------------------------------------------------------------------
-
-bool MainWindow::isRunning() const { return lanes_[0]->isActive() || lanes_[1]->isActive(); }
-
-void MainWindow::setCompareWith(const QString& key) {
-  const int i = compare_with_->findData(key);
-  if (i >= 0) compare_with_->setCurrentIndex(i);
-}
-
-void MainWindow::setLiveTuning(bool on) { live_->setChecked(on); }
-bool MainWindow::liveTuning() const { return live_->isChecked(); }
-
-void MainWindow::setPace(double pace) {
-  const int i = speed_->findData(pace);
-  if (i >= 0) {
-    speed_->setCurrentIndex(i);
-  } else {
-    for (RunSlot* l : lanes_) l->setPace(pace);
-  }
-}
-
-void MainWindow::showDesigner() { tabs_->setCurrentWidget(designer_); }
-void MainWindow::showLive() { tabs_->setCurrentIndex(0); }
-
-void MainWindow::run() { startLanes(false); }
-void MainWindow::compare() { startLanes(true); }
-
-Scenario MainWindow::compareScenario(const Scenario& base) const {
-  Scenario other = base;
-  QString key = compare_with_->currentData().toString();
-  auto keyOf = [](const Scenario& s) {
-    return s.controller.type == "msac" ? QStringLiteral("msac:") + QString::fromStdString(s.controller.msac.jacobian)
-                                       : QString::fromStdString(s.controller.type);
-  };
-  if (key == keyOf(base))
-    key = base.controller.type == "nmpc" ? QStringLiteral("msac:dynamic_inverse") : QStringLiteral("nmpc");
-  if (key.startsWith(QLatin1String("msac:"))) {
-    other.controller.type = "msac";
-    other.controller.msac.jacobian = key.mid(5).toStdString();
-  } else {
-    other.controller.type = key.toStdString();
-  }
-  return other;
-}
-
-void MainWindow::prepareLane(int lane, const Scenario& s, const QString& label) {
-  plots_->beginRun(lane, label, s.system.joints());
-  if (lane == 0) {
-    not_ok_ = 0;
-    last_iterations_ = 0;
-    last_prep_ms_ = last_feedback_ms_ = 0;
-  }
-  metrics_->beginRun(lane, label, theme::run(lane), s.simulation.control_period);
-  events_->beginRun(lane, label);
-  last_t_[lane] = 0;
-  run_revision_[lane] = doc_revision_;
-  lanes_[lane]->setPace(speed_->currentData().toDouble());
-  lanes_[lane]->start(s, label);
-}
-
-void MainWindow::startLanes(bool compare) {
-  live_timer_.stop();
-  last_was_compare_ = compare;
-  banner_->hide();
-  const Scenario s = doc_->scenario();
-  plots_->clearAll();
-  scene_->clearTraces();
-  events_->clear();
-  const auto path = quickReferencePath(s);
-  plots_->setScenario(s, path);
-  scene_->setScene(s, path);
-  probe_->restart();
-  QString label0 = controllerLabel(s);
-  if (compare) {
-    const Scenario other = compareScenario(s);
-    QString label1 = controllerLabel(other);
-    if (label1 == label0) label1 += tr(" (2)");
-    scene_->setLaneLabels(label0, label1);
-    prepareLane(0, s, label0);
-    prepareLane(1, other, label1);
-    log(tr("Compare: %1 against %2").arg(label0, label1));
-  } else {
-    lanes_[1]->stop();
-    scene_->setLaneLabels(label0, QString());
-    prepareLane(0, s, label0);
-    log(tr("Run: %1, %2 s").arg(label0).arg(s.simulation.duration));
-  }
-  pause_->setChecked(false);
-  showLive();
-  updateActions();
-  updateStatus();
-}
-
-void MainWindow::stop() {
-  for (RunSlot* l : lanes_) l->stop();
-  updateActions();
-}
-
-void MainWindow::togglePause() {
-  const bool pause = lanes_[0]->state() != RunSlot::State::Paused && lanes_[1]->state() != RunSlot::State::Paused;
-  for (RunSlot* l : lanes_) l->setPaused(pause);
-  pause_->setChecked(pause && isRunning());
-  updateActions();
-}
-
-void MainWindow::reset() {
-  live_timer_.stop();
-  for (RunSlot* l : lanes_) l->stop();
-  plots_->clearAll();
-  scene_->clearTraces();
-  scene_->setLaneLabels(QString(), QString());
-  banner_->hide();
-  // The runs leave the screen: their last batches and their end change nothing shown.
-  for (int i = 0; i < 2; ++i) cleared_run_[i] = lanes_[i]->currentId();
-  showSceneAtRest();
-  progress_->setValue(0);
-  stall_label_->clear();
-  updateActions();
-  updateStatus();
-}
-
-bool MainWindow::onScreen(int lane) const { return lanes_[lane]->currentId() != cleared_run_[lane]; }
-
-void MainWindow::showSceneAtRest() {
-  const Scenario& s = doc_->scenario();
-  const auto path = quickReferencePath(s);
-  scene_->setScene(s, path);
-  if (!lanes_[0]->isActive() && !lanes_[1]->isActive() && plots_->seriesCount() == 0) plots_->setScenario(s, path);
-}
-
-void MainWindow::onPrepared(int lane, const RunInfo& info) {
-  if (lane == 0 && onScreen(0)) {
-    // The simulation's own reference (e.g. the planner's) replaces the quick preview.
-    plots_->setScenario(lanes_[0]->scenario(), info.reference_path);
-    scene_->setScene(lanes_[0]->scenario(), info.reference_path);
-  }
-  for (const auto& w : info.warnings) log(tr("%1: %2").arg(lanes_[lane]->label(), QString::fromStdString(w)), true);
-}
-
-void MainWindow::onSamples(int lane, const SampleBatch& batch) {
-  if (batch.samples.empty() || !onScreen(lane)) return;
-  plots_->appendSamples(lane, batch.samples);
-  metrics_->addSamples(lane, batch.samples);
-  events_->addSamples(lane, batch.samples);
-  std::vector<Vector2d> ee;
-  ee.reserve(batch.samples.size());
-  for (const Sample& s : batch.samples) ee.push_back(s.ee);
-  scene_->appendTrace(lane, ee);
-  const Sample& last = batch.samples.back();
-  last_t_[lane] = last.t;
-  if (lane == 0) {
-    scene_->setConfiguration(last.x.q, last.t);
-    scene_->setPredicted(last.predicted_ee);
-    last_ctrl_ms_ = last.ctrl_ms;
-    last_prep_ms_ = last.prep_ms;
-    last_feedback_ms_ = last.feedback_ms;
-    last_iterations_ = last.iterations;
-    last_status_ = QString::fromStdString(toString(last.status));
-    for (const Sample& smp : batch.samples)
-      if (smp.status != ControlStatus::Ok) ++not_ok_;
-  }
-}
-
-void MainWindow::onFinished(int lane, const RunResult& r) {
-  RunSlot* l = lanes_[lane];
-  const QString label = l->label();
-  switch (r.outcome) {
-    case RunOutcome::Completed:
-      if (r.has_metrics && !r.metrics.fault.empty()) {
-        // Stopped on a numerical fault: what was computed stays on screen, and the fault is
-        // said where it is seen.
-        const QString fault = QString::fromStdString(r.metrics.fault);
-        log(tr("%1 stopped on a numerical fault: %2").arg(label, fault), true);
-        if (onScreen(lane)) {
-          events_->addFault(lane, fault);
-          if (run_revision_[lane] == doc_revision_) showBanner(tr("%1 stopped: %2").arg(label, fault));
-        }
-        break;
-      }
-      log(tr("%1 finished in %2 s wall time").arg(label).arg(r.wall_s, 0, 'f', 2));
-      break;
-    case RunOutcome::Cancelled:
-      log(tr("%1 stopped at t = %2 s").arg(label).arg(last_t_[lane], 0, 'f', 2));
-      break;
-    case RunOutcome::Failed:
-      log(tr("%1 failed: %2").arg(label, r.message), true);
-      if (onScreen(lane)) events_->addFault(lane, r.message);
-      // Not once the scenario has been edited since, nor after a reset.
-      if (onScreen(lane) && run_revision_[lane] == doc_revision_)
-        showBanner(tr("%1 could not run: %2").arg(label, r.message));
-      break;
-  }
-  if (r.has_metrics && r.metrics.steps > 0)
-    metrics_->finishRun(lane, r.metrics,
-                        r.outcome == RunOutcome::Cancelled ? tr("stopped")
-                        : !r.metrics.fault.empty()         ? tr("fault")
-                                                           : QString());
-  else
-    metrics_->dropRun(lane);
-  last_results_[lane] = r;
-  if (!isRunning()) {
-    probe_->stop();
-    if (onScreen(lane)) stall_label_->setText(tr("UI stall max %1 ms").arg(probe_->worstStallMs(), 0, 'f', 1));
-    log(tr("Worst event-loop stall during the run: %1 ms").arg(probe_->worstStallMs(), 0, 'f', 1));
-    Q_EMIT runsFinished();
-  }
-  updateActions();
-  updateStatus();
-}
-
 void MainWindow::updateActions() {
   const bool active = isRunning();
   const bool paused = lanes_[0]->state() == RunSlot::State::Paused || lanes_[1]->state() == RunSlot::State::Paused;
@@ -1004,103 +616,5 @@ void MainWindow::log(const QString& text, bool error) {
 }
 
 // --- exports ------------------------------------------------------------------------------
-
-void MainWindow::exportPlots() {
-  const QString dir = settings_->value(QStringLiteral("files/exportDir"), QDir::homePath()).toString();
-  QString filter;
-  QString path = QFileDialog::getSaveFileName(this, tr("Export plots"), QDir(dir).filePath(QStringLiteral("plots.png")),
-                                              tr("PNG image (*.png);;PDF document (*.pdf)"), &filter);
-  if (path.isEmpty()) return;
-  if (QFileInfo(path).suffix().isEmpty())
-    path += filter.contains(QLatin1String("pdf")) ? QStringLiteral(".pdf") : QStringLiteral(".png");
-  settings_->setValue(QStringLiteral("files/exportDir"), QFileInfo(path).absolutePath());
-  QString error;
-  const bool pdf = QFileInfo(path).suffix().compare(QLatin1String("pdf"), Qt::CaseInsensitive) == 0;
-  const bool ok = pdf ? plots_->exportPdf(path, &error) : plots_->exportPng(path, &error);
-  if (!ok) {
-    QMessageBox::warning(this, tr("Cannot export the plots"), error);
-    return;
-  }
-  log(tr("Plots written to %1").arg(path));
-  statusBar()->showMessage(tr("Plots written to %1").arg(path), 5000);
-}
-
-void MainWindow::exportReport() {
-  const QString start = settings_->value(QStringLiteral("files/reportDir"), QDir::homePath()).toString();
-  const QString dir = QFileDialog::getExistingDirectory(this, tr("Folder for the report"), start);
-  if (dir.isEmpty()) return;
-  settings_->setValue(QStringLiteral("files/reportDir"), dir);
-  connect(
-      this, &MainWindow::reportWritten, this,
-      [this](const QString& html, const QString& error) {
-        if (!error.isEmpty()) {
-          QMessageBox::warning(this, tr("Cannot write the report"), error);
-        } else if (!qEnvironmentVariableIsSet("SPACEARM_NO_OPEN")) {
-          QDesktopServices::openUrl(QUrl::fromLocalFile(html));
-        }
-      },
-      Qt::SingleShotConnection);
-  writeReportTo(dir);
-}
-
-bool MainWindow::writeReportTo(const QString& dir) {
-  if (report_busy_) return false;
-  // The latest runs if they are of the current scenario, else a fresh run of it.
-  const Scenario s = doc_->scenario();
-  const std::string now = scenarioToJson(s);
-  std::vector<std::pair<std::string, std::shared_ptr<const Simulation>>> runs;
-  const RunResult& first = last_results_[0];
-  if (first.simulation && !lanes_[0]->isActive() && scenarioToJson(first.simulation->scenario()) == now) {
-    runs.emplace_back(lanes_[0]->label().toStdString(), first.simulation);
-    const RunResult& second = last_results_[1];
-    if (last_was_compare_ && second.simulation && !lanes_[1]->isActive())
-      runs.emplace_back(lanes_[1]->label().toStdString(), second.simulation);
-  }
-  const std::string label = controllerLabel(s).toStdString();
-  report_busy_ = true;
-  export_report_->setEnabled(false);
-  statusBar()->showMessage(tr("Writing the report\u2026"));
-  log(runs.empty() ? tr("Report: running the scenario, then writing to %1").arg(dir)
-                   : tr("Report: writing %1 run(s) to %2").arg(runs.size()).arg(dir));
-  auto* watcher = new QFutureWatcher<QString>(this);
-  connect(watcher, &QFutureWatcher<QString>::finished, this, [this, watcher, dir] {
-    const QString error = watcher->result();
-    watcher->deleteLater();
-    report_busy_ = false;
-    export_report_->setEnabled(true);
-    const QString html = QDir(dir).filePath(QStringLiteral("report.html"));
-    if (!error.isEmpty()) {
-      log(tr("Report failed: %1").arg(error), true);
-      statusBar()->showMessage(tr("Report failed: %1").arg(error), 8000);
-    } else {
-      log(tr("Report written: %1").arg(html));
-      statusBar()->showMessage(tr("Report written: %1").arg(html), 8000);
-    }
-    Q_EMIT reportWritten(html, error);
-  });
-  // Off the GUI thread: the report renders snapshots and may have to simulate.
-  watcher->setFuture(QtConcurrent::run([s, runs, label, dir]() -> QString {
-    try {
-      std::vector<std::shared_ptr<const Simulation>> keep;
-      std::vector<render::ReportRun> rr;
-      if (runs.empty()) {
-        auto sim = std::make_shared<Simulation>(s);
-        sim->run();
-        keep.push_back(sim);
-        rr.push_back({label, sim.get()});
-      } else {
-        for (const auto& [name, sim] : runs) {
-          keep.push_back(sim);
-          rr.push_back({name, sim.get()});
-        }
-      }
-      render::writeReport(dir.toStdString(), s, rr);
-      return {};
-    } catch (const std::exception& e) {
-      return QString::fromStdString(e.what());
-    }
-  }));
-  return true;
-}
 
 }  // namespace spacearm::ui

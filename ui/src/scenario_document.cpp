@@ -66,7 +66,8 @@ void ScenarioDocument::reset(const Scenario& s, const QString& path) {
 
 bool ScenarioDocument::open(const QString& path, QString* error, const std::vector<std::string>& overrides) {
   try {
-    Scenario s = loadScenario(QDir::toNativeSeparators(path).toStdString(), overrides);
+    // The studio edits, runs and draws planar systems; a spatial one is refused whole.
+    const Scenario s = requirePlanar(loadScenario(QDir::toNativeSeparators(path).toStdString(), overrides));
     reset(s, QFileInfo(path).absoluteFilePath());
     return true;
   } catch (const std::exception& e) {

@@ -95,7 +95,8 @@ void SimulationWorker::run(int id, const Scenario& scenario, std::shared_ptr<Run
     }
     flush();
     result.outcome = sim->finished() ? RunOutcome::Completed : RunOutcome::Cancelled;
-    result.metrics = sim->metrics();
+    result.simulation = std::make_shared<const SimulationResult>(sim->result());
+    result.metrics = result.simulation->metrics();
     result.has_metrics = true;
   } catch (const std::exception& e) {
     flush();
@@ -103,7 +104,6 @@ void SimulationWorker::run(int id, const Scenario& scenario, std::shared_ptr<Run
     result.message = QString::fromStdString(e.what());
   }
   result.wall_s = wall.elapsed() / 1000.0;
-  result.simulation = std::shared_ptr<const Simulation>(std::move(sim));
   Q_EMIT finished(id, result);
 }
 

@@ -5,6 +5,7 @@
 #include <spacearm/controller_settings.hpp>
 #include <spacearm/model.hpp>
 #include <spacearm/reference.hpp>
+#include <spacearm/spatial.hpp>
 
 #include <functional>
 #include <memory>
@@ -138,6 +139,12 @@ struct Scenario {
   std::string name = "scenario";
   SystemParams system;                ///< the controller's model
   std::optional<SystemParams> plant;  ///< the real system, if it differs
+  /// The system of a spatial scenario (system.dimension "spatial"), whose model alone is
+  /// evaluated so far (spacearm-cli model): `system` is then empty, and runs, controllers,
+  /// references and the planner refuse the scenario (requirePlanar).
+  std::optional<SpatialSystem> spatial;
+  /// Planar: as State says. Spatial: q = [x, y, z, qw, qx, qy, qz, θ…], v = [v, ω_body, θ̇…]
+  /// as in spatial.hpp.
   State initial;
   ReferenceSpec reference;
   ControllerSpec controller;
@@ -159,6 +166,9 @@ Scenario parseScenario(const std::string& json_text, const std::string& base_dir
 /// scenarios built in code: NMPC's control period may not exceed its shooting interval
 /// T/N, and a wall-clock budget must fit in the control period. Throws InputError.
 void checkControllerTiming(const Scenario& s);
+/// s itself when it is planar; for a spatial scenario throws InputError: only its model
+/// is available so far.
+const Scenario& requirePlanar(const Scenario& s);
 /// The resolved scenario (all defaults filled in) as JSON text that parseScenario reads back.
 std::string scenarioToJson(const Scenario& s);
 /// Writes the scenario atomically (temporary name, then rename). Throws InputError on I/O failure.

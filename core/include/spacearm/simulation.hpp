@@ -80,6 +80,45 @@ struct Metrics {
 /// RK4 step of the plant: x ← x + h·f(x, u, w) with the torque and wrench held.
 void rk4Step(ForwardDynamics& dyn, State& x, const VectorXd& u, double h, const Wrench& w = {});
 
+/// A run as a value: the scenario as it ran, every sample, the metrics and what was said
+/// about it, with no controller or plant attached. Copy it freely (the reference it
+/// tracked is shared, and never changes). The command line, the studio, the studies and
+/// the report consume it; Simulation::result() gives it.
+class SimulationResult {
+ public:
+  const Scenario& scenario() const { return scenario_; }
+  const std::vector<Sample>& samples() const { return samples_; }
+  const Reference& reference() const { return *reference_; }
+  const Metrics& metrics() const { return metrics_; }
+  /// Warnings gathered while setting up (e.g. an allowed unreachable reference).
+  const std::vector<std::string>& warnings() const { return warnings_; }
+  /// Why the run stopped before its end (see Simulation::fault), empty otherwise.
+  const std::string& fault() const { return fault_; }
+  /// The controller's name ("NMPC", …) and the names of the extras its samples carry.
+  const std::string& controllerName() const { return controller_name_; }
+  const std::vector<std::string>& extraNames() const { return extra_names_; }
+  int totalSteps() const { return total_steps_; }
+  /// Where the plant was when the run ended (one control period after the last sample).
+  double endTime() const { return end_time_; }
+  const State& endState() const { return end_state_; }
+  double controlPeriod() const { return period_; }  ///< the control period in force [s]
+  double delay() const { return delay_; }           ///< the actuation delay in force [s]
+
+ private:
+  friend class Simulation;
+  Scenario scenario_;
+  std::vector<Sample> samples_;
+  std::shared_ptr<const Reference> reference_;
+  Metrics metrics_;
+  std::vector<std::string> warnings_;
+  std::string fault_, controller_name_;
+  std::vector<std::string> extra_names_;
+  int total_steps_ = 0;
+  double end_time_ = 0;
+  State end_state_;
+  double period_ = 0, delay_ = 0;
+};
+
 class Simulation {
  public:
   /// Builds the reference (refusing one that leaves the reachable set unless
@@ -108,6 +147,8 @@ class Simulation {
   /// and the likely cause). Empty while it runs normally.
   const std::string& fault() const { return fault_; }
   Metrics metrics() const;
+  /// The run so far (the whole run once finished) as a value.
+  SimulationResult result() const;
   int totalSteps() const { return total_steps_; }
   /// The control period in force: the controller's own, else the scenario's.
   double controlPeriod() const { return period_; }
@@ -117,7 +158,7 @@ class Simulation {
  private:
   void init();
   Scenario scenario_;
-  std::unique_ptr<Reference> reference_;
+  std::shared_ptr<const Reference> reference_;
   std::unique_ptr<Controller> controller_;
   ForwardDynamics plant_;
   State x_;
@@ -141,11 +182,11 @@ class Simulation {
 
 /// Writes timeseries.csv, metrics.json and the resolved scenario.json into dir
 /// (created if missing), each atomically. Throws InputError if dir cannot be written.
-void writeResults(const std::string& dir, const Simulation& sim);
+void writeResults(const std::string& dir, const SimulationResult& run);
 /// Whether dir holds complete results of a run of exactly this scenario (the three files,
 /// scenario.json, written last, equal to this one's); then *metrics are its metrics.
 bool completeResults(const std::string& dir, const Scenario& scenario, Metrics* metrics);
-std::string timeseriesCsv(const Simulation& sim);
+std::string timeseriesCsv(const SimulationResult& run);
 /// The state's CSV columns, "t,x_s,y_s,th_s,q1…qn,vx_s,vy_s,w_s,dq1…dqn", shared by
 /// timeseries.csv and the planner's plan.csv; and one row's values in that order.
 std::string stateCsvColumns(int joints);

@@ -42,10 +42,11 @@ std::string metricsTableMarkdown(const std::vector<StudyRow>& rows, const std::v
 
 /// What runStudy tells about its points, each on the worker's thread that ran it.
 struct StudyCallbacks {
-  /// A point ran (ok or failed): its simulation, finished.
-  std::function<void(size_t, const Simulation&)> done;
-  /// May take a point's results from elsewhere before it runs (true: it is not run).
-  std::function<bool(size_t, const Simulation&)> skip;
+  /// A point ran (ok or failed): its run.
+  std::function<void(size_t, const SimulationResult&)> done;
+  /// May take a point's results from elsewhere before it runs (true: it is not run); it
+  /// sees the point's scenario and the controller's name.
+  std::function<bool(size_t, const Scenario&, const std::string& controller)> skip;
   /// A point is over (run, skipped, invalid, failed or cancelled); `failed` unless ok.
   std::function<void(bool failed)> progress;
   /// Once set, no further point starts; those not started are "cancelled".

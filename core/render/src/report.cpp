@@ -27,7 +27,7 @@ using namespace detail;
 
 struct RunData {
   std::string label;
-  const Simulation* sim = nullptr;
+  const SimulationResult* sim = nullptr;
   Metrics m;
   std::uint32_t colour = 0;
   std::vector<double> t, err_mm, ctrl_ms, ex, ey;
@@ -41,16 +41,16 @@ struct RunData {
 RunData gather(const ReportRun& r, int index) {
   RunData d;
   d.label = r.label.empty() ? "run " + std::to_string(index + 1) : r.label;
-  d.sim = r.sim;
-  d.m = r.sim->metrics();
+  d.sim = r.run;
+  d.m = r.run->metrics();
   d.colour = Palette::run(index);
-  const auto& sc = r.sim->scenario();
+  const auto& sc = r.run->scenario();
   const int n = sc.system.joints();
   d.limit = sc.system.torque_limit;
   d.u.assign(n, {});
   d.at_limit.assign(n, 0);
   int any = 0;
-  const auto& samples = r.sim->samples();
+  const auto& samples = r.run->samples();
   for (const auto& s : samples) {
     d.t.push_back(s.t);
     d.err_mm.push_back(s.has_ee_ref ? 1000.0 * (s.ee - s.ee_ref).norm() : std::nan(""));
@@ -68,8 +68,8 @@ RunData gather(const ReportRun& r, int index) {
     any += hit;
   }
   // The final state closes the path.
-  if (!samples.empty() && r.sim->time() > samples.back().t) {
-    const Vector2d ee = endEffector(sc.plantSystem(), r.sim->state().q);
+  if (!samples.empty() && r.run->endTime() > samples.back().t) {
+    const Vector2d ee = endEffector(sc.plantSystem(), r.run->endState().q);
     d.ex.push_back(ee.x());
     d.ey.push_back(ee.y());
   }
@@ -457,7 +457,7 @@ std::vector<double> keyTimesOf(const RunData& r) {
 
 /// Each corner of a polyline reference, zoomed: where the controllers cut or overshoot.
 void cornerDetails(Document& doc, const std::vector<RunData>& runs) {
-  const Simulation& first = *runs.front().sim;
+  const SimulationResult& first = *runs.front().sim;
   const std::vector<Vector2d> path = first.reference().path();
   if (path.size() < 3 || path.size() > 12) return;
   std::vector<double> keys = first.reference().keyTimes();
@@ -510,10 +510,10 @@ void cornerDetails(Document& doc, const std::vector<RunData>& runs) {
 }
 
 void plots(Document& doc, const std::vector<RunData>& runs) {
-  const Simulation& first = *runs.front().sim;
+  const SimulationResult& first = *runs.front().sim;
   std::vector<double> corners;
   for (double t : keyTimesOf(runs.front()))
-    if (t > 1e-9 && t < first.time() - 1e-9) corners.push_back(t);
+    if (t > 1e-9 && t < first.endTime() - 1e-9) corners.push_back(t);
 
   doc.heading("End-effector path");
   {
@@ -629,11 +629,11 @@ void snapshots(Document& doc, const Scenario& scenario, const std::vector<RunDat
   SceneContent frame = sceneAt(*runs.front().sim, -1);
   frame.reach.reset();
   for (std::size_t i = 0; i < runs.size(); ++i) {
-    const Simulation& sim = *runs[i].sim;
+    const SimulationResult& sim = *runs[i].sim;
     std::vector<double> t{0.0};
     for (double k : sim.reference().keyTimes())
-      if (k > 0 && k <= sim.time() + 1e-9) t.push_back(k);
-    t.push_back(sim.time());
+      if (k > 0 && k <= sim.endTime() + 1e-9) t.push_back(k);
+    t.push_back(sim.endTime());
     std::sort(t.begin(), t.end());
     t.erase(std::unique(t.begin(), t.end(), [](double a, double b) { return std::abs(a - b) < 1e-6; }), t.end());
     if (t.size() > 9) {
@@ -694,7 +694,7 @@ void checkReportDir(const std::string& dir) { checkCreatableDir(dir); }
 ReportFiles writeReport(const std::string& dir, const Scenario& scenario, const std::vector<ReportRun>& runs) {
   if (runs.empty()) throw InputError("report: no runs to report");
   for (const auto& r : runs)
-    if (!r.sim) throw InputError("report: run '" + r.label + "' has no simulation");
+    if (!r.run) throw InputError("report: run '" + r.label + "' has no results");
   return writeReportFiles(dir, [&](std::string& footer) {
     std::vector<RunData> data;
     for (std::size_t i = 0; i < runs.size(); ++i) data.push_back(gather(runs[i], static_cast<int>(i)));

@@ -28,7 +28,7 @@ std::pair<int, int> parseSize(const std::string& text) {
   return {w, h};
 }
 
-SceneContent sceneAt(const Simulation& sim, double t) {
+SceneContent sceneAt(const SimulationResult& sim, double t) {
   const Scenario& sc = sim.scenario();
   SceneContent c;
   c.system = sc.plantSystem();
@@ -43,11 +43,11 @@ SceneContent sceneAt(const Simulation& sim, double t) {
       break;
     }
   }
-  const bool atEnd = !samples.empty() && t >= sim.time() - 1e-9 && sim.time() > samples.back().t;
+  const bool atEnd = !samples.empty() && t >= sim.endTime() - 1e-9 && sim.endTime() > samples.back().t;
   if (samples.empty()) {
-    c.q = sim.state().q;
+    c.q = sim.endState().q;
   } else if (atEnd) {
-    c.q = sim.state().q;
+    c.q = sim.endState().q;
     last = samples.size() - 1;
   } else {
     if (!any) last = 0;
@@ -73,7 +73,7 @@ void writeSnapshot(const Scenario& scenario, double t, int width_px, int height_
   if (t > 0)
     while (!sim.finished() && sim.time() < t - 1e-9) sim.step();
   const double shown = t > 0 ? sim.time() : 0.0;
-  SceneContent content = sceneAt(sim, t > 0 ? sim.time() : -1.0);
+  SceneContent content = sceneAt(sim.result(), t > 0 ? sim.time() : -1.0);
   OffscreenRenderer renderer(width_px, height_px);
   Decorations deco;
   char caption[160];

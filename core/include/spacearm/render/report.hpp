@@ -20,7 +20,7 @@ std::pair<int, int> parseSize(const std::string& text);
 /// or before t, the end-effector trace up to it, its predicted path, the reference path,
 /// the obstacles and the reachable annulus. t < 0 or before the first sample: the first
 /// sample (or the initial state when there is none).
-SceneContent sceneAt(const Simulation& sim, double t);
+SceneContent sceneAt(const SimulationResult& run, double t);
 
 /// Renders a scenario at time t to a PNG: simulates it with Simulation up to t (t < 0: the
 /// initial state, nothing simulated; t past the end: the final state). Throws InputError
@@ -28,11 +28,11 @@ SceneContent sceneAt(const Simulation& sim, double t);
 /// scenario that cannot run; nothing is written then (the PNG is written atomically).
 void writeSnapshot(const Scenario& scenario, double t, int width_px, int height_px, const std::string& png_path);
 
-/// One run of a report: its label (e.g. "NMPC", "MSAC dynamic inverse") and a finished
-/// (or stopped) simulation, which must outlive the call.
+/// One run of a report: its label (e.g. "NMPC", "MSAC dynamic inverse") and the results
+/// of a finished (or stopped) simulation, which must outlive the call.
 struct ReportRun {
   std::string label;
-  const Simulation* sim = nullptr;
+  const SimulationResult* run = nullptr;
 };
 
 struct ReportFiles {

@@ -45,9 +45,8 @@ struct RunResult {
   Metrics metrics;
   bool has_metrics = false;
   double wall_s = 0;
-  /// The finished (or stopped) simulation, handed over whole for reports; nothing else
-  /// holds it once it is sent.
-  std::shared_ptr<const Simulation> simulation;
+  /// The finished (or stopped) run's results, for reports (empty when it failed).
+  std::shared_ptr<const SimulationResult> simulation;
 };
 
 /// Registers the types above with Qt's meta-type system (idempotent).

@@ -1,0 +1,245 @@
+// The studio's runs: one or two lanes (a run, or a comparison), their samples on screen,
+// their results, stop, pause and reset.
+#include <QAction>
+#include <QComboBox>
+#include <QLabel>
+#include <QProgressBar>
+#include <QStatusBar>
+#include <QTabWidget>
+#include <QTimer>
+#include <spacearm/ui/main_window.hpp>
+#include <spacearm/ui/designer_canvas.hpp>
+#include <spacearm/ui/events_panel.hpp>
+#include <spacearm/ui/metrics_table.hpp>
+#include <spacearm/ui/parameter_editor.hpp>
+#include <spacearm/ui/plot_panel.hpp>
+#include <spacearm/ui/scenario_document.hpp>
+#include <spacearm/ui/scene_view.hpp>
+#include <spacearm/ui/study_panel.hpp>
+#include <spacearm/ui/theme.hpp>
+#include <spacearm/ui/trajectory_designer.hpp>
+
+#include <algorithm>
+
+namespace spacearm::ui {
+
+namespace {
+std::vector<Vector2d> quickReferencePath(const Scenario& s) {
+  if (s.reference.type == "planned") return {};  // the worker's planner result arrives with prepared()
+  try {
+    return makeReference(s)->path();
+  } catch (const std::exception&) {
+    return {};
+  }
+}
+}  // namespace
+
+bool MainWindow::isRunning() const { return lanes_[0]->isActive() || lanes_[1]->isActive(); }
+
+void MainWindow::setCompareWith(const QString& key) {
+  const int i = compare_with_->findData(key);
+  if (i >= 0) compare_with_->setCurrentIndex(i);
+}
+
+void MainWindow::setLiveTuning(bool on) { live_->setChecked(on); }
+bool MainWindow::liveTuning() const { return live_->isChecked(); }
+
+void MainWindow::setPace(double pace) {
+  const int i = speed_->findData(pace);
+  if (i >= 0) {
+    speed_->setCurrentIndex(i);
+  } else {
+    for (RunSlot* l : lanes_) l->setPace(pace);
+  }
+}
+
+void MainWindow::showDesigner() { tabs_->setCurrentWidget(designer_); }
+void MainWindow::showLive() { tabs_->setCurrentIndex(0); }
+
+void MainWindow::run() { startLanes(false); }
+void MainWindow::compare() { startLanes(true); }
+
+Scenario MainWindow::compareScenario(const Scenario& base) const {
+  Scenario other = base;
+  QString key = compare_with_->currentData().toString();
+  auto keyOf = [](const Scenario& s) {
+    return s.controller.type == "msac" ? QStringLiteral("msac:") + QString::fromStdString(s.controller.msac.jacobian)
+                                       : QString::fromStdString(s.controller.type);
+  };
+  if (key == keyOf(base))
+    key = base.controller.type == "nmpc" ? QStringLiteral("msac:dynamic_inverse") : QStringLiteral("nmpc");
+  if (key.startsWith(QLatin1String("msac:"))) {
+    other.controller.type = "msac";
+    other.controller.msac.jacobian = key.mid(5).toStdString();
+  } else {
+    other.controller.type = key.toStdString();
+  }
+  return other;
+}
+
+void MainWindow::prepareLane(int lane, const Scenario& s, const QString& label) {
+  plots_->beginRun(lane, label, s.system.joints());
+  if (lane == 0) {
+    not_ok_ = 0;
+    last_iterations_ = 0;
+    last_prep_ms_ = last_feedback_ms_ = 0;
+  }
+  metrics_->beginRun(lane, label, theme::run(lane), s.simulation.control_period);
+  events_->beginRun(lane, label);
+  last_t_[lane] = 0;
+  run_revision_[lane] = doc_revision_;
+  lanes_[lane]->setPace(speed_->currentData().toDouble());
+  lanes_[lane]->start(s, label);
+}
+
+void MainWindow::startLanes(bool compare) {
+  live_timer_.stop();
+  last_was_compare_ = compare;
+  banner_->hide();
+  const Scenario s = doc_->scenario();
+  plots_->clearAll();
+  scene_->clearTraces();
+  events_->clear();
+  const auto path = quickReferencePath(s);
+  plots_->setScenario(s, path);
+  scene_->setScene(s, path);
+  probe_->restart();
+  QString label0 = controllerLabel(s);
+  if (compare) {
+    const Scenario other = compareScenario(s);
+    QString label1 = controllerLabel(other);
+    if (label1 == label0) label1 += tr(" (2)");
+    scene_->setLaneLabels(label0, label1);
+    prepareLane(0, s, label0);
+    prepareLane(1, other, label1);
+    log(tr("Compare: %1 against %2").arg(label0, label1));
+  } else {
+    lanes_[1]->stop();
+    scene_->setLaneLabels(label0, QString());
+    prepareLane(0, s, label0);
+    log(tr("Run: %1, %2 s").arg(label0).arg(s.simulation.duration));
+  }
+  pause_->setChecked(false);
+  showLive();
+  updateActions();
+  updateStatus();
+}
+
+void MainWindow::stop() {
+  for (RunSlot* l : lanes_) l->stop();
+  updateActions();
+}
+
+void MainWindow::togglePause() {
+  const bool pause = lanes_[0]->state() != RunSlot::State::Paused && lanes_[1]->state() != RunSlot::State::Paused;
+  for (RunSlot* l : lanes_) l->setPaused(pause);
+  pause_->setChecked(pause && isRunning());
+  updateActions();
+}
+
+void MainWindow::reset() {
+  live_timer_.stop();
+  for (RunSlot* l : lanes_) l->stop();
+  plots_->clearAll();
+  scene_->clearTraces();
+  scene_->setLaneLabels(QString(), QString());
+  banner_->hide();
+  // The runs leave the screen: their last batches and their end change nothing shown.
+  for (int i = 0; i < 2; ++i) cleared_run_[i] = lanes_[i]->currentId();
+  showSceneAtRest();
+  progress_->setValue(0);
+  stall_label_->clear();
+  updateActions();
+  updateStatus();
+}
+
+bool MainWindow::onScreen(int lane) const { return lanes_[lane]->currentId() != cleared_run_[lane]; }
+
+void MainWindow::showSceneAtRest() {
+  const Scenario& s = doc_->scenario();
+  const auto path = quickReferencePath(s);
+  scene_->setScene(s, path);
+  if (!lanes_[0]->isActive() && !lanes_[1]->isActive() && plots_->seriesCount() == 0) plots_->setScenario(s, path);
+}
+
+void MainWindow::onPrepared(int lane, const RunInfo& info) {
+  if (lane == 0 && onScreen(0)) {
+    // The simulation's own reference (e.g. the planner's) replaces the quick preview.
+    plots_->setScenario(lanes_[0]->scenario(), info.reference_path);
+    scene_->setScene(lanes_[0]->scenario(), info.reference_path);
+  }
+  for (const auto& w : info.warnings) log(tr("%1: %2").arg(lanes_[lane]->label(), QString::fromStdString(w)), true);
+}
+
+void MainWindow::onSamples(int lane, const SampleBatch& batch) {
+  if (batch.samples.empty() || !onScreen(lane)) return;
+  plots_->appendSamples(lane, batch.samples);
+  metrics_->addSamples(lane, batch.samples);
+  events_->addSamples(lane, batch.samples);
+  std::vector<Vector2d> ee;
+  ee.reserve(batch.samples.size());
+  for (const Sample& s : batch.samples) ee.push_back(s.ee);
+  scene_->appendTrace(lane, ee);
+  const Sample& last = batch.samples.back();
+  last_t_[lane] = last.t;
+  if (lane == 0) {
+    scene_->setConfiguration(last.x.q, last.t);
+    scene_->setPredicted(last.predicted_ee);
+    last_ctrl_ms_ = last.ctrl_ms;
+    last_prep_ms_ = last.prep_ms;
+    last_feedback_ms_ = last.feedback_ms;
+    last_iterations_ = last.iterations;
+    last_status_ = QString::fromStdString(toString(last.status));
+    for (const Sample& smp : batch.samples)
+      if (smp.status != ControlStatus::Ok) ++not_ok_;
+  }
+}
+
+void MainWindow::onFinished(int lane, const RunResult& r) {
+  RunSlot* l = lanes_[lane];
+  const QString label = l->label();
+  switch (r.outcome) {
+    case RunOutcome::Completed:
+      if (r.has_metrics && !r.metrics.fault.empty()) {
+        // Stopped on a numerical fault: what was computed stays on screen, and the fault is
+        // said where it is seen.
+        const QString fault = QString::fromStdString(r.metrics.fault);
+        log(tr("%1 stopped on a numerical fault: %2").arg(label, fault), true);
+        if (onScreen(lane)) {
+          events_->addFault(lane, fault);
+          if (run_revision_[lane] == doc_revision_) showBanner(tr("%1 stopped: %2").arg(label, fault));
+        }
+        break;
+      }
+      log(tr("%1 finished in %2 s wall time").arg(label).arg(r.wall_s, 0, 'f', 2));
+      break;
+    case RunOutcome::Cancelled:
+      log(tr("%1 stopped at t = %2 s").arg(label).arg(last_t_[lane], 0, 'f', 2));
+      break;
+    case RunOutcome::Failed:
+      log(tr("%1 failed: %2").arg(label, r.message), true);
+      if (onScreen(lane)) events_->addFault(lane, r.message);
+      // Not once the scenario has been edited since, nor after a reset.
+      if (onScreen(lane) && run_revision_[lane] == doc_revision_)
+        showBanner(tr("%1 could not run: %2").arg(label, r.message));
+      break;
+  }
+  if (r.has_metrics && r.metrics.steps > 0)
+    metrics_->finishRun(lane, r.metrics,
+                        r.outcome == RunOutcome::Cancelled ? tr("stopped")
+                        : !r.metrics.fault.empty()         ? tr("fault")
+                                                           : QString());
+  else
+    metrics_->dropRun(lane);
+  last_results_[lane] = r;
+  if (!isRunning()) {
+    probe_->stop();
+    if (onScreen(lane)) stall_label_->setText(tr("UI stall max %1 ms").arg(probe_->worstStallMs(), 0, 'f', 1));
+    log(tr("Worst event-loop stall during the run: %1 ms").arg(probe_->worstStallMs(), 0, 'f', 1));
+    Q_EMIT runsFinished();
+  }
+  updateActions();
+  updateStatus();
+}
+
+}  // namespace spacearm::ui
