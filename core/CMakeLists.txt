@@ -5,6 +5,8 @@ add_library(spacearm_core
   src/reference.cpp
   src/reach.cpp
   src/scenario.cpp
+  src/declared_json.cpp
+  src/reference_registry.cpp
   src/parameters.cpp
   src/csv.cpp
   src/files.cpp
