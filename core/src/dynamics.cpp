@@ -1,6 +1,8 @@
 #include <spacearm/dynamics.hpp>
 #include <spacearm/dynamics_impl.hpp>
 
+#include "model_checks.hpp"
+
 #include <sstream>
 #include <stdexcept>
 
@@ -16,14 +18,8 @@ double SystemParams::totalMass() const {
 }
 
 void SystemParams::validate() const {
-  auto fail = [](const std::string& what) { throw std::invalid_argument(what); };
-  auto positive = [&](double x, const std::string& name) {
-    if (!std::isfinite(x) || x <= 0) {
-      std::ostringstream os;
-      os << name << ": expected a positive finite number, got " << x;
-      fail(os.str());
-    }
-  };
+  using detail::fail;
+  using detail::positive;
   positive(satellite.mass, "satellite.mass");
   positive(satellite.inertia, "satellite.inertia");
   if (!satellite.mount.allFinite()) fail("satellite.mount: expected finite numbers");
@@ -39,22 +35,11 @@ void SystemParams::validate() const {
       fail(os.str());
     }
   }
-  if (torque_limit.size() != joints()) {
-    std::ostringstream os;
-    os << "torque_limit: expected " << joints() << " values, got " << torque_limit.size();
-    fail(os.str());
-  }
-  for (int i = 0; i < torque_limit.size(); ++i) positive(torque_limit[i], "torque_limit." + std::to_string(i));
+  detail::checkTorqueLimits(torque_limit, joints());
 }
 
 namespace {
-void checkSize(const VectorXd& x, int n, const char* name) {
-  if (x.size() != n) {
-    std::ostringstream os;
-    os << name << ": expected size " << n << ", got " << x.size();
-    throw std::invalid_argument(os.str());
-  }
-}
+using detail::checkSize;
 detail::Frames<double> frames(const SystemParams& sys, const VectorXd& q) {
   checkSize(q, sys.dofs(), "q");
   detail::Frames<double> fr;

@@ -1,6 +1,8 @@
 #include <spacearm/spatial.hpp>
 #include <spacearm/spatial_impl.hpp>
 
+#include "model_checks.hpp"
+
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 
@@ -25,15 +27,8 @@ Matrix3d inertiaTensor(const Vector6d& e) {
 }
 
 namespace {
-[[noreturn]] void fail(const std::string& what) { throw std::invalid_argument(what); }
-
-void positive(double x, const std::string& name) {
-  if (!std::isfinite(x) || x <= 0) {
-    std::ostringstream os;
-    os << name << ": expected a positive finite number, got " << x;
-    fail(os.str());
-  }
-}
+using detail::fail;
+using detail::positive;
 
 template <typename V> void finite(const V& x, const std::string& name) {
   if (!x.allFinite()) fail(name + ": expected finite numbers");
@@ -77,22 +72,11 @@ void SpatialSystem::validate() const {
     physicalInertia(L.inertia, p + "inertia");
   }
   finite(ee, "ee");
-  if (torque_limit.size() != joints()) {
-    std::ostringstream os;
-    os << "torque_limit: expected " << joints() << " values, got " << torque_limit.size();
-    fail(os.str());
-  }
-  for (int i = 0; i < torque_limit.size(); ++i) positive(torque_limit[i], "torque_limit." + std::to_string(i));
+  detail::checkTorqueLimits(torque_limit, joints());
 }
 
 namespace {
-void checkSize(const VectorXd& x, int n, const char* name) {
-  if (x.size() != n) {
-    std::ostringstream os;
-    os << name << ": expected size " << n << ", got " << x.size();
-    throw std::invalid_argument(os.str());
-  }
-}
+using detail::checkSize;
 void checkState(const SpatialSystem& sys, const VectorXd& q, const VectorXd* v) {
   checkSize(q, sys.configurations(), "q");
   if (v) checkSize(*v, sys.dofs(), "v");

@@ -1,6 +1,8 @@
 // End-to-end tests of spacearm-cli: exit status, messages, files written (or not).
 #include <gtest/gtest.h>
 
+#include "cli_support.hpp"
+
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
@@ -16,38 +18,15 @@
 #include <unistd.h>
 
 namespace fs = std::filesystem;
+using spacearm::test::cli;
+using spacearm::test::Result;
+using spacearm::test::source;
+using spacearm::test::freshDir;
+using spacearm::test::slurp;
 
 namespace {
 
-struct Result {
-  int status;
-  std::string output;  // stdout and stderr
-};
 
-Result cli(const std::string& args) {
-  const std::string cmd = std::string(SPACEARM_CLI) + " " + args + " 2>&1";
-  FILE* p = popen(cmd.c_str(), "r");
-  std::string out;
-  std::array<char, 4096> buf;
-  while (size_t n = fread(buf.data(), 1, buf.size(), p)) out.append(buf.data(), n);
-  const int rc = pclose(p);
-  return {WIFEXITED(rc) ? WEXITSTATUS(rc) : -1, out};
-}
-
-std::string source(const std::string& rel) { return std::string(SPACEARM_SOURCE_DIR) + "/" + rel; }
-
-fs::path freshDir(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("spacearm_cli_test_" + name + "_" + std::to_string(::getpid()));
-  fs::remove_all(d);
-  return d;
-}
-
-std::string slurp(const fs::path& p) {
-  std::ifstream f(p);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
 
 /// A study table without its timing columns (they measure the machine, not the study).
 std::vector<std::vector<std::string>> untimedTable(const std::string& csv) {

@@ -3,6 +3,8 @@
 // and bad input refused with nothing printed.
 #include <gtest/gtest.h>
 
+#include "cli_support.hpp"
+
 #include <array>
 #include <cmath>
 #include <cstdio>
@@ -16,25 +18,12 @@
 #include <vector>
 
 namespace fs = std::filesystem;
+using spacearm::test::cli;
+using spacearm::test::Result;
+using spacearm::test::source;
 
 namespace {
 
-struct Result {
-  int status;
-  std::string output;  // stdout and stderr
-};
-
-Result cli(const std::string& args) {
-  const std::string cmd = std::string(SPACEARM_CLI) + " " + args + " 2>&1";
-  FILE* p = popen(cmd.c_str(), "r");
-  std::string out;
-  std::array<char, 4096> buf;
-  while (size_t n = fread(buf.data(), 1, buf.size(), p)) out.append(buf.data(), n);
-  const int rc = pclose(p);
-  return {WIFEXITED(rc) ? WEXITSTATUS(rc) : -1, out};
-}
-
-std::string source(const std::string& rel) { return std::string(SPACEARM_SOURCE_DIR) + "/" + rel; }
 const std::string kArm = source("resources/scenarios/spatial_arm.json");
 constexpr int n = 6, nq = 7 + n, nv = 6 + n;
 

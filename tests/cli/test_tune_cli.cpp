@@ -2,6 +2,8 @@
 // back and reproduces its best run; bad input refused with nothing written.
 #include <gtest/gtest.h>
 
+#include "cli_support.hpp"
+
 #include <nlohmann/json.hpp>
 
 #include <array>
@@ -16,27 +18,12 @@ namespace fs = std::filesystem;
 
 namespace {
 
-struct Outcome {
-  int status;
-  std::string output;
-};
+using spacearm::test::cli;
+using spacearm::test::Result;
+using spacearm::test::slurp;
 
-Outcome tuneCli(const std::string& args) {
-  const std::string cmd = std::string(SPACEARM_CLI) + " tune " + std::string(SPACEARM_SOURCE_DIR) +
-                          "/resources/scenarios/paper_square.json " + args + " 2>&1";
-  FILE* p = popen(cmd.c_str(), "r");
-  std::string out;
-  std::array<char, 4096> buf;
-  while (size_t n = fread(buf.data(), 1, buf.size(), p)) out.append(buf.data(), n);
-  const int rc = pclose(p);
-  return {WIFEXITED(rc) ? WEXITSTATUS(rc) : -1, out};
-}
-
-std::string read(const fs::path& p) {
-  std::ifstream f(p);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
+Result tuneCli(const std::string& args) {
+  return cli("tune " + spacearm::test::source("resources/scenarios/paper_square.json") + " " + args);
 }
 
 }  // namespace
@@ -44,12 +31,12 @@ std::string read(const fs::path& p) {
 TEST(TuneCli, KeepsEveryRunAndWritesATunedScenarioThatReproducesTheBest) {
   const fs::path out = fs::temp_directory_path() / ("spacearm_tune_cli_" + std::to_string(::getpid()));
   fs::remove_all(out);
-  const Outcome r = tuneCli("--out " + out.string() +
+  const Result r = tuneCli("--out " + out.string() +
                             " --controllers msac:dynamic_inverse --vary controller.gains.kd0=5:200 --evaluations 9 "
                             "--constraint peak_torque\\<=30 --set simulation.duration=3 --jobs 2");
   ASSERT_EQ(r.status, 0) << r.output;
   const fs::path dir = out / "msac_dynamic_inverse";
-  const std::string csv = read(dir / "tune.csv");
+  const std::string csv = slurp(dir / "tune.csv");
   int rows = -1;  // the header
   for (char c : csv) rows += c == '\n';
   EXPECT_GE(rows, 5);  // the grid at least
@@ -60,18 +47,18 @@ TEST(TuneCli, KeepsEveryRunAndWritesATunedScenarioThatReproducesTheBest) {
     EXPECT_TRUE(fs::exists(dir / name / "metrics.json")) << name;
   }
   ASSERT_TRUE(fs::exists(dir / "best.json"));
-  EXPECT_NE(read(out / "tune.md").find("controller.gains.kd0"), std::string::npos);
+  EXPECT_NE(slurp(out / "tune.md").find("controller.gains.kd0"), std::string::npos);
   // The tuned scenario runs to the best run's metrics, bit for bit.
   const fs::path again = out / "again";
   const std::string run = std::string(SPACEARM_CLI) + " run " + (dir / "best.json").string() + " --out " + again.string() +
                           " > /dev/null 2>&1";
   ASSERT_EQ(std::system(run.c_str()), 0);
-  const nlohmann::json metrics = nlohmann::json::parse(read(again / "metrics.json"));
+  const nlohmann::json metrics = nlohmann::json::parse(slurp(again / "metrics.json"));
   bool matched = false;
   for (int i = 0; i < rows && !matched; ++i) {
     char name[32];
     std::snprintf(name, sizeof name, "eval_%03d", i);
-    const nlohmann::json m = nlohmann::json::parse(read(dir / name / "metrics.json"));
+    const nlohmann::json m = nlohmann::json::parse(slurp(dir / name / "metrics.json"));
     // Timings differ from run to run; the error and the torques do not.
     matched = m.at("rms_error_m") == metrics.at("rms_error_m") && m.at("max_abs_torque_Nm") == metrics.at("max_abs_torque_Nm");
   }
@@ -90,7 +77,7 @@ TEST(TuneCli, BadInputExitsTwoAndWritesNothing) {
       {"--evaluations 0", "--evaluations"},
   };
   for (const auto& [args, named] : cases) {
-    const Outcome r = tuneCli("--out " + out.string() + " " + args);
+    const Result r = tuneCli("--out " + out.string() + " " + args);
     EXPECT_EQ(r.status, 2) << args << ": " << r.output;
     EXPECT_NE(r.output.find(named), std::string::npos) << args << ": " << r.output;
     EXPECT_FALSE(fs::exists(out)) << args;
