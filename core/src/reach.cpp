@@ -2,7 +2,10 @@
 #include <spacearm/dynamics_impl.hpp>
 #include <spacearm/reach.hpp>
 
+#include <Eigen/SVD>
+
 #include <algorithm>
+#include <cmath>
 #include <numeric>
 
 namespace spacearm {
@@ -39,6 +42,58 @@ std::optional<ReachViolation> firstReachViolation(const Reach& reach, const Refe
     if (!reach.contains(p.p)) return ReachViolation{t, p.p, (p.p - reach.centre).norm()};
   }
   return std::nullopt;
+}
+
+double dynamicSingularValue(const SystemParams& sys, const VectorXd& q) {
+  const MatrixXd J = dynamicJacobian(sys, q).topRows(2);
+  return Eigen::JacobiSVD<MatrixXd>(J).singularValues().minCoeff();
+}
+
+std::optional<SingularityMargin> dynamicSingularityMargin(const SystemParams& sys, const VectorXd& q0,
+                                                          const Reference& ref, double dt) {
+  if (!ref.at(0).has_ee) return std::nullopt;
+  const int n = sys.joints();
+  constexpr double kGain = 20.0;     // [1/s] pulls the motion back onto the reference
+  constexpr double kDamping = 1e-2;  // [m] bounds the joint rates right at a singularity
+  constexpr double kLost = 1e-2;     // [m] beyond this the arm no longer follows the reference
+  SingularityMargin out;
+  VectorXd q = q0;
+  out.sigma_min = dynamicSingularValue(sys, q);
+  out.q = q;
+  // q̇ of the zero-momentum motion with joint rates dq: the base's rows of M v vanish.
+  auto rate = [&](const VectorXd& at, double t) {
+    const ReferencePoint r = ref.at(t);
+    const MatrixXd J = dynamicJacobian(sys, at).topRows(2);
+    const Vector2d e = r.p - endEffector(sys, at);
+    const Eigen::Matrix2d JJt = J * J.transpose() + kDamping * kDamping * Eigen::Matrix2d::Identity();
+    const VectorXd dq = J.transpose() * JJt.ldlt().solve(r.v + kGain * e);
+    const MatrixXd M = massMatrix(sys, at);
+    VectorXd v(3 + n);
+    v.tail(n) = dq;
+    v.head<3>() = -M.topLeftCorner<3, 3>().ldlt().solve(M.topRightCorner(3, n) * dq);
+    return v;
+  };
+  const double T = ref.duration();
+  const int steps = std::max(1, static_cast<int>(std::ceil(T / dt)));
+  const double h = T / steps;
+  for (int k = 0; k < steps; ++k) {
+    const double t = k * h;
+    // RK4 on the configuration (for this planar model q̇ = v).
+    const VectorXd k1 = rate(q, t), k2 = rate(q + 0.5 * h * k1, t + 0.5 * h), k3 = rate(q + 0.5 * h * k2, t + 0.5 * h),
+                   k4 = rate(q + h * k3, t + h);
+    q += h / 6 * (k1 + 2 * k2 + 2 * k3 + k4);
+    const double sigma = dynamicSingularValue(sys, q);
+    if (sigma < out.sigma_min) {
+      out.sigma_min = sigma;
+      out.t = t + h;
+      out.q = q;
+    }
+    out.worst_tracking_m = std::max(out.worst_tracking_m, (ref.at(t + h).p - endEffector(sys, q)).norm());
+    // Past a singularity (or out of reach) the motion stops following: what it met so far
+    // is the answer.
+    if (out.worst_tracking_m > kLost) break;
+  }
+  return out;
 }
 
 double pointSegmentDistance(const Vector2d& a, const Vector2d& b, const Vector2d& c) {

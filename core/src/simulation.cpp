@@ -66,6 +66,17 @@ void Simulation::init() {
       warnings_.push_back(os.str());
     }
   }
+  // A reference the free-floating arm can only follow through a near-singular configuration:
+  // said before the run (the inverse-Jacobian controllers then move by damped least squares).
+  if (auto m = dynamicSingularityMargin(scenario_.system, scenario_.initial.q, *reference_);
+      m && m->sigma_min < kNearSingularity) {
+    std::ostringstream os;
+    os << std::setprecision(3) << "reference: passes near a dynamic singularity: σ_min(J*) = " << m->sigma_min
+       << " m/rad at t = " << std::fixed << std::setprecision(2) << m->t << " s (joints";
+    for (int i = 0; i < scenario_.system.joints(); ++i) os << " " << m->q[3 + i];
+    os << " rad) in a zero-momentum motion along the reference";
+    warnings_.push_back(os.str());
+  }
   // Corners: the reference's key times after its start, up to the end of its motion (the
   // hold that follows changes nothing).
   corners_.clear();
@@ -350,6 +361,7 @@ Metrics Simulation::metrics() const {
     m.effort += s.u.squaredNorm() * dt;
     if (k > 0) m.max_torque_rate = std::max(m.max_torque_rate, (s.u - samples_[k - 1].u).cwiseAbs().maxCoeff() / dt);
     momentumDrift(s.momentum);
+    m.min_dynamic_singular_value = std::min(m.min_dynamic_singular_value, dynamicSingularValue(scenario_.system, s.x.q));
     if (!obstacles.empty()) {
       const Kinematics kin = kinematics(real, s.x.q);
       for (size_t i = 0; i < kin.joints.size(); ++i) {
@@ -399,6 +411,7 @@ std::string Metrics::json() const {
   j["angular_momentum_drift"] = angular_momentum_drift;
   j["com_drift_m"] = com_drift_m;
   if (std::isfinite(obstacle_clearance_m)) j["min_obstacle_clearance_m"] = obstacle_clearance_m;
+  if (std::isfinite(min_dynamic_singular_value)) j["min_dynamic_singular_value_m"] = min_dynamic_singular_value;
   j["controller_time_ms"] = {{"median", ctrl_median_ms}, {"p95", ctrl_p95_ms}, {"max", ctrl_max_ms},
                              {"preparation_median", ctrl_prep_median_ms}, {"feedback_median", ctrl_feedback_median_ms}};
   j["control_period_s"] = control_period_s;
@@ -435,6 +448,7 @@ Metrics Metrics::fromJson(const std::string& text) {
     m.angular_momentum_drift = j.at("angular_momentum_drift");
     m.com_drift_m = j.at("com_drift_m");
     if (j.contains("min_obstacle_clearance_m")) m.obstacle_clearance_m = j.at("min_obstacle_clearance_m");
+    if (j.contains("min_dynamic_singular_value_m")) m.min_dynamic_singular_value = j.at("min_dynamic_singular_value_m");
     const auto& c = j.at("controller_time_ms");
     m.ctrl_median_ms = c.at("median");
     m.ctrl_p95_ms = c.at("p95");

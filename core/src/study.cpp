@@ -86,6 +86,7 @@ std::vector<Column> columns(int joints) {
   for (int i = 0; i < joints; ++i)
     c.push_back({"max_abs_u" + std::to_string(i + 1) + "_Nm", "max abs(u" + std::to_string(i + 1) + ") [N m]",
                  [i](const Metrics& m) { return i < m.max_abs_torque_Nm.size() ? m.max_abs_torque_Nm[i] : 0.0; }});
+  c.push_back({"min_sigma_J_m", "min σ(J*) [m]", [](const Metrics& m) { return m.min_dynamic_singular_value; }, 4});
   c.push_back({"effort", "effort [N² m² s]", [](const Metrics& m) { return m.effort; }});
   c.push_back({"max_torque_rate", "max torque rate [N m/s]", [](const Metrics& m) { return m.max_torque_rate; }});
   c.push_back({"ctrl_median_ms", "ctrl median [ms]", [](const Metrics& m) { return m.ctrl_median_ms; }, 3});

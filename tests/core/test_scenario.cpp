@@ -182,8 +182,10 @@ TEST(Reach, OutwardSquareIsRefusedInwardAccepted) {
   s.simulation.allow_unreachable = true;
   s.simulation.duration = 0.1;
   Simulation sim(s);
-  ASSERT_EQ(sim.warnings().size(), 1u);
+  // Beyond the rim of the reach the arm would have to pass its dynamic singularity first.
+  ASSERT_EQ(sim.warnings().size(), 2u);
   EXPECT_NE(sim.warnings()[0].find("reachable set"), std::string::npos);
+  EXPECT_NE(sim.warnings()[1].find("passes near a dynamic singularity"), std::string::npos);
 }
 
 TEST(References, SquareCornersSpeedsAndPreview) {
@@ -403,8 +405,28 @@ TEST(Scenario, NewSolverAndDelayKeysRoundTrip) {
 
 TEST(Scenario, ShippedScenariosStillLoad) {
   for (const char* f : {"paper_square.json", "paper_square_msac_high_gain.json", "paper_square_open_loop.json",
-                        "paper_square_plant_30pc.json", "paper_square_torque_noise.json", "plan_around_panel.json"})
+                        "paper_square_plant_30pc.json", "paper_square_torque_noise.json", "plan_around_panel.json",
+                        "paper_square_cw.json", "paper_square_paper_weights.json", "paper_square_montecarlo.json"})
     EXPECT_NO_THROW(loadScenario(sourcePath(std::string("resources/scenarios/") + f))) << f;
+}
+
+TEST(Scenario, TheClockwiseSquareIsThePapersSquareTravelledTheOtherWay) {
+  // The other admissible square: first side along −y, turning right; the same corners as
+  // the paper's (first side −x, turning left), in the opposite order.
+  const Scenario ccw = loadScenario(sourcePath("resources/scenarios/paper_square.json"));
+  const Scenario cw = loadScenario(sourcePath("resources/scenarios/paper_square_cw.json"));
+  std::vector<Vector2d> a = makeReference(ccw)->path(), b = makeReference(cw)->path();
+  ASSERT_EQ(a.size(), 5u);
+  ASSERT_EQ(b.size(), 5u);
+  EXPECT_LT((a.front() - b.front()).norm(), 1e-12);
+  for (size_t i = 0; i < a.size(); ++i) EXPECT_LT((a[i] - b[a.size() - 1 - i]).norm(), 1e-12) << i;
+  EXPECT_LT((b[1] - b[0] - Vector2d(0, -0.2)).norm(), 1e-12);  // first side −y
+  // Everything else as the paper's scenario.
+  Scenario same = cw;
+  same.name = ccw.name;
+  same.reference.heading_deg = ccw.reference.heading_deg;
+  same.reference.ccw = ccw.reference.ccw;
+  EXPECT_EQ(scenarioToJson(same), scenarioToJson(ccw));
 }
 
 TEST(Scenario, RedundantNmpcNeedsAWeightBeyondTheEndEffector) {

@@ -75,7 +75,9 @@ TEST(Tune, OneGainMatchesAFineScanAndRespectsTheTorqueBound) {
                 best.values[0], best.objective * 1e3, best.peak_torque, r.evaluations.size(), scan.best_value,
                 scan.best_objective * 1e3);
     // A bound that binds costs accuracy.
-    if (pass == 1) EXPECT_GT(best.objective, unconstrained);
+    if (pass == 1) {
+      EXPECT_GT(best.objective, unconstrained);
+    }
     unconstrained = best.objective;
     bound = 0.8 * best.peak_torque;
   }

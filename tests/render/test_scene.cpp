@@ -245,7 +245,9 @@ TEST(Plot, EveryAxisGetsAtLeastThreeRoundTicksInsideItsRange) {
     for (std::size_t i = 0; i < t.size(); ++i) {
       EXPECT_GE(t[i], lo - 1e-9 * step);
       EXPECT_LE(t[i], hi + 1e-9 * step);
-      if (i) EXPECT_NEAR(t[i] - t[i - 1], step, 1e-9 * step);
+      if (i) {
+        EXPECT_NEAR(t[i] - t[i - 1], step, 1e-9 * step);
+      }
     }
   }
 }

@@ -30,6 +30,28 @@ struct ReachViolation {
 /// checked every `dt` seconds; nullopt if it stays inside.
 std::optional<ReachViolation> firstReachViolation(const Reach& reach, const Reference& ref, double dt = 0.001);
 
+/// σ_min of the translational rows of the dynamic Jacobian J_Dyn (eq. 21; the generalized
+/// Jacobian J*) at q: the end effector's slowest direction per unit joint rate [m/rad] when
+/// the momentum is zero. It vanishes at a dynamic singularity, where the free-floating
+/// arm cannot move its end effector in some direction whatever its joints do.
+double dynamicSingularValue(const SystemParams& sys, const VectorXd& q);
+
+/// The smallest dynamicSingularValue along the motion that follows the reference from q0
+/// at zero momentum: resolved rates θ̇ = J⁺(ṙ_ref + k (r_ref − r_ee)) (k = 20/s, J the
+/// translational J_Dyn, damped near σ = 0), the base moving so that the momentum stays
+/// zero, every dt; the instant and the configuration where it occurs, up to where the motion
+/// stops following the reference (1 cm off: a singularity crossed, or out of reach). What a
+/// controller tracking the reference will meet, known before the run.
+struct SingularityMargin {
+  double sigma_min = 0;  ///< [m/rad]
+  double t = 0;
+  VectorXd q;
+  double worst_tracking_m = 0;  ///< the resolved-rate motion's largest departure from the reference
+};
+/// nullopt for a reference without an end-effector path (a joint motion).
+std::optional<SingularityMargin> dynamicSingularityMargin(const SystemParams& sys, const VectorXd& q0,
+                                                          const Reference& ref, double dt = 0.005);
+
 /// Distance from point c to the segment [a, b] (a link's clearance from a keep-out zone's
 /// centre).
 double pointSegmentDistance(const Vector2d& a, const Vector2d& b, const Vector2d& c);

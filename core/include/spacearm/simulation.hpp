@@ -62,6 +62,9 @@ struct Metrics {
   /// Smallest distance of any link segment from any keep-out zone's rim over the run
   /// (negative inside), +inf without zones.
   double obstacle_clearance_m = std::numeric_limits<double>::infinity();
+  /// Smallest σ_min of J*'s translational rows (dynamicSingularValue) at the control
+  /// instants [m/rad]: how near the run came to a dynamic singularity; +inf without samples.
+  double min_dynamic_singular_value = std::numeric_limits<double>::infinity();
   double ctrl_median_ms = 0, ctrl_p95_ms = 0, ctrl_max_ms = 0;
   double ctrl_prep_median_ms = 0, ctrl_feedback_median_ms = 0;  ///< medians of the two phases
   double control_period_s = 0, delay_s = 0;  ///< the values in force for the run
@@ -76,6 +79,10 @@ struct Metrics {
   /// The metrics of a metrics.json that json() wrote. Throws InputError if it is not one.
   static Metrics fromJson(const std::string& text);
 };
+
+/// Below this σ_min(J*) [m/rad] along the reference a run is said to pass near a dynamic
+/// singularity (a warning before it starts).
+constexpr double kNearSingularity = 0.02;
 
 /// RK4 step of the plant: x ← x + h·f(x, u, w) with the torque and wrench held.
 void rk4Step(ForwardDynamics& dyn, State& x, const VectorXd& u, double h, const Wrench& w = {});

@@ -210,6 +210,8 @@ Table metricsTable(const std::vector<RunData>& runs) {
   row("Linear momentum drift [kg m/s]", 0, [](const RunData& r) { return r.m.linear_momentum_drift; }, sigText);
   row("Angular momentum drift [kg m²/s]", 0, [](const RunData& r) { return r.m.angular_momentum_drift; }, sigText);
   row("Centre-of-mass drift [mm]", 0, [](const RunData& r) { return 1000 * r.m.com_drift_m; }, plain("%.4f"));
+  // How near each run came to a dynamic singularity (J*'s translational rows losing rank).
+  row("Min \xCF\x83_min(J*) [m/rad]", +1, [](const RunData& r) { return r.m.min_dynamic_singular_value; }, plain("%.4f"));
   section("Computation");
   row("Controller time, median [ms]", -1, [](const RunData& r) { return r.m.ctrl_median_ms; }, sigText);
   row("Controller time, p95 [ms]", -1, [](const RunData& r) { return r.m.ctrl_p95_ms; }, sigText);
