@@ -298,6 +298,10 @@ void declareSimulation(Declare& d) {
                         [](Scenario& s) -> double& { return s.simulation.corner_window; })),
       "Half-width of the windows around the reference's corners where the corner error is measured; also the "
       "start transient left out of the error after the start");
+  doc(nonNegative(d.number("simulation.singularity_warning", gs, "Singularity warning below", "m/rad",
+                           [](Scenario& s) -> double& { return s.simulation.singularity_warning; })),
+      "Warn before a run whose reference leads the free-floating arm's σ_min(J*) below this (a dynamic "
+      "singularity ahead); 0: never");
   doc(d.boolean("simulation.allow_unreachable", gs, "Allow unreachable reference",
                 [](Scenario& s) -> bool& { return s.simulation.allow_unreachable; }),
       "Run (with a warning) even if the reference leaves the reachable annulus");

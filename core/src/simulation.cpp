@@ -68,8 +68,9 @@ void Simulation::init() {
   }
   // A reference the free-floating arm can only follow through a near-singular configuration:
   // said before the run (the inverse-Jacobian controllers then move by damped least squares).
-  if (auto m = dynamicSingularityMargin(scenario_.system, scenario_.initial.q, *reference_);
-      m && m->sigma_min < kNearSingularity) {
+  if (auto m = sim.singularity_warning > 0 ? dynamicSingularityMargin(scenario_.system, scenario_.initial.q, *reference_)
+                                            : std::nullopt;
+      m && m->sigma_min < sim.singularity_warning) {
     std::ostringstream os;
     os << std::setprecision(3) << "reference: passes near a dynamic singularity: σ_min(J*) = " << m->sigma_min
        << " m/rad at t = " << std::fixed << std::setprecision(2) << m->t << " s (joints";

@@ -25,7 +25,7 @@ TEST(Singularity, ThePredictedMarginIsWhatTheNmpcRunMeets) {
   sim.run();
   const Metrics m = sim.metrics();
   EXPECT_NEAR(predicted->sigma_min, m.min_dynamic_singular_value, 2e-4);
-  EXPECT_GT(m.min_dynamic_singular_value, kNearSingularity);  // the paper's square keeps clear
+  EXPECT_GT(m.min_dynamic_singular_value, s.simulation.singularity_warning);  // the paper's square keeps clear
   for (const auto& w : sim.warnings()) EXPECT_EQ(w.find("singularity"), std::string::npos) << w;
   // The run's value is the smallest over its instants.
   double smallest = 1e9;
@@ -45,14 +45,20 @@ TEST(Singularity, AReferenceThatStretchesTheArmIsWarnedOfBeforeTheRun) {
   s.simulation.duration = 1.0;
   const auto margin = dynamicSingularityMargin(s.system, s.initial.q, *makeReference(s));
   ASSERT_TRUE(margin);
-  EXPECT_LT(margin->sigma_min, kNearSingularity);
+  EXPECT_LT(margin->sigma_min, s.simulation.singularity_warning);
   // Where it is, J*'s translational rows are (nearly) rank one.
   const MatrixXd J = dynamicJacobian(s.system, margin->q).topRows(2);
-  EXPECT_LT(std::abs(J.determinant()) / J.squaredNorm(), kNearSingularity);
+  EXPECT_LT(std::abs(J.determinant()) / J.squaredNorm(), 0.02);
   Simulation sim(s);
   const auto& w = sim.warnings();
   EXPECT_TRUE(std::any_of(w.begin(), w.end(), [](const std::string& x) {
     return x.find("passes near a dynamic singularity") != std::string::npos;
+  }));
+  // Switched off, nothing is said.
+  s.simulation.singularity_warning = 0;
+  const Simulation quiet(s);
+  EXPECT_TRUE(std::none_of(quiet.warnings().begin(), quiet.warnings().end(), [](const std::string& x) {
+    return x.find("singularity") != std::string::npos;
   }));
   // A joint motion has no end-effector path to follow.
   s.reference.type = "joint";

@@ -84,6 +84,9 @@ struct SimulationSpec {
   /// start) over which the corner error is measured, and the length of the start
   /// transient left out of the error after the start [s].
   double corner_window = 0.5;
+  /// A run whose reference leads the arm below this σ_min(J*) [m/rad] is warned of before
+  /// it starts (a dynamic singularity ahead); 0 says nothing.
+  double singularity_warning = 0.02;
   /// Actuation delay: the torque computed from the state at t_k acts from t_k + delay.
   /// "none", "one_period" (the controller's period in force) or "seconds" (delay_seconds,
   /// a whole multiple of step).

@@ -80,10 +80,6 @@ struct Metrics {
   static Metrics fromJson(const std::string& text);
 };
 
-/// Below this σ_min(J*) [m/rad] along the reference a run is said to pass near a dynamic
-/// singularity (a warning before it starts).
-constexpr double kNearSingularity = 0.02;
-
 /// RK4 step of the plant: x ← x + h·f(x, u, w) with the torque and wrench held.
 void rk4Step(ForwardDynamics& dyn, State& x, const VectorXd& u, double h, const Wrench& w = {});
 
