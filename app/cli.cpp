@@ -48,7 +48,8 @@ usage:
   spacearm-cli sweep SCENARIO --out DIR --grid key.path=v1,v2,... [--grid ...] [--jobs N] [--resume] [--shard K/N] [--set ...]
   spacearm-cli montecarlo SCENARIO --out DIR [--runs N] [--seed S] [--controllers ...] [--jobs N] [--shard K/N] [--set ...]
   spacearm-cli tune SCENARIO --out DIR [--objective rms_error|corner_error|late_error] [--constraint peak_torque<=X]
-                [--vary key.path=LOW:HIGH[:linear]]... [--evaluations N] [--controllers ...] [--jobs N] [--set ...]
+                [--vary key.path=LOW:HIGH[:linear]]... [--evaluations N] [--grid-points N] [--controllers ...]
+                [--jobs N] [--set ...]
   spacearm-cli merge DIR... --out DIR
   spacearm-cli plan SCENARIO --out DIR [--set key.path=value]...
   spacearm-cli model SCENARIO --states FILE [--set key.path=value]...
@@ -74,7 +75,8 @@ montecarlo draws the scenario's "uncertainty" section N times (each run its own 
 tune    finds the values of --vary parameters (default: MSAC's kp0 and kd0, NMPC's end-effector
         position and velocity weights, each from a tenth to ten times the scenario's) that
         minimise the objective within the torque bound, per controller: a grid, then
-        Nelder-Mead, at most --evaluations runs (40); every run in DIR/<controller>/eval_NNN,
+        Nelder-Mead, at most --evaluations runs (40; the grid has --grid-points per parameter,
+        5 for one or two parameters, else 3); every run in DIR/<controller>/eval_NNN,
         DIR/<controller>/tune.csv and best.json, the summary in DIR/tune.md
 --shard K/N runs the K-th of N parts of a sweep or a Monte Carlo study (points or runs i
         with i mod N = K-1); merge puts the parts' folders back together into one study
