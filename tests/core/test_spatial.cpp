@@ -391,7 +391,10 @@ TEST(SpatialJacobian, DynamicJacobianGivesTheSimulatedEndEffectorVelocityAtZeroM
     const SpatialMomentum h0 = momentum(sys, q, v);
     ASSERT_LT(h0.linear.norm() + h0.angular.norm(), 1e-10) << name;
     SpatialForwardDynamics fd(sys);
-    const VectorXd u = randomVector(n, 1102, 2.0).cwiseProduct(M.diagonal().tail(n));
+    // Gentle torques: the motion only has to reach another zero-momentum state. Strong ones
+    // spin the light links of the 7-link arm up until the motion is chaotic, and RK4's
+    // truncation (and round-off, which differs from compiler to compiler) then dominates.
+    const VectorXd u = randomVector(n, 1102, 0.2).cwiseProduct(M.diagonal().tail(n));
     for (int k = 0; k < 300; ++k) spatialRk4Step(fd, q, v, u, 1e-3);
     const SpatialMomentum h1 = momentum(sys, q, v);
     // Zero to round-off and truncation against the arm's share of it, which the
