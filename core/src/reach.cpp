@@ -73,11 +73,21 @@ std::optional<SingularityMargin> dynamicSingularityMargin(const SystemParams& sy
     v.head<3>() = -M.topLeftCorner<3, 3>().ldlt().solve(M.topRightCorner(3, n) * dq);
     return v;
   };
+  // Steps of at most dt that end on the reference's key times: its velocity jumps at a
+  // corner, and a step across the jump would cut the corner.
   const double T = ref.duration();
-  const int steps = std::max(1, static_cast<int>(std::ceil(T / dt)));
-  const double h = T / steps;
-  for (int k = 0; k < steps; ++k) {
-    const double t = k * h;
+  std::vector<double> grid{0.0};
+  std::vector<double> keys = ref.keyTimes();
+  keys.push_back(T);
+  std::sort(keys.begin(), keys.end());
+  for (const double key : keys) {
+    if (!(key > grid.back() + 1e-9) || key > T + 1e-9) continue;
+    const double from = grid.back();
+    const int pieces = std::max(1, static_cast<int>(std::ceil((key - from) / dt - 1e-9)));
+    for (int i = 1; i <= pieces; ++i) grid.push_back(from + (key - from) * i / pieces);
+  }
+  for (size_t k = 0; k + 1 < grid.size(); ++k) {
+    const double t = grid[k], h = grid[k + 1] - grid[k];
     // RK4 on the configuration (for this planar model q̇ = v).
     const VectorXd k1 = rate(q, t), k2 = rate(q + 0.5 * h * k1, t + 0.5 * h), k3 = rate(q + 0.5 * h * k2, t + 0.5 * h),
                    k4 = rate(q + h * k3, t + h);

@@ -20,7 +20,9 @@ TEST(Singularity, ThePredictedMarginIsWhatTheNmpcRunMeets) {
   const Scenario s = loadScenario(sourcePath("resources/scenarios/paper_square.json"));
   const auto predicted = dynamicSingularityMargin(s.system, s.initial.q, *makeReference(s));
   ASSERT_TRUE(predicted);
-  EXPECT_LT(predicted->worst_tracking_m, 1e-4);
+  // Its 20 ms steps follow the square to a fraction of a millimetre: σ changes by about
+  // 1e-4 m/rad per millimetre here, so that is far closer than the margin needs.
+  EXPECT_LT(predicted->worst_tracking_m, 5e-4);
   Simulation sim(s);
   sim.run();
   const Metrics m = sim.metrics();

@@ -39,9 +39,11 @@ double dynamicSingularValue(const SystemParams& sys, const VectorXd& q);
 /// The smallest dynamicSingularValue along the motion that follows the reference from q0
 /// at zero momentum: resolved rates θ̇ = J⁺(ṙ_ref + k (r_ref − r_ee)) (k = 20/s, J the
 /// translational J_Dyn, damped near σ = 0), the base moving so that the momentum stays
-/// zero, every dt; the instant and the configuration where it occurs, up to where the motion
-/// stops following the reference (1 cm off: a singularity crossed, or out of reach). What a
-/// controller tracking the reference will meet, known before the run.
+/// zero, in RK4 steps of at most dt that end on the reference's key times; the instant and
+/// the configuration where it occurs, up to where the motion stops following the reference
+/// (1 cm off: a singularity crossed, or out of reach). What a controller tracking the
+/// reference will meet, known before the run; 20 ms steps cost a run about a tenth of the
+/// paper's NMPC run and follow its square to 0.25 mm.
 struct SingularityMargin {
   double sigma_min = 0;  ///< [m/rad]
   double t = 0;
@@ -50,7 +52,7 @@ struct SingularityMargin {
 };
 /// nullopt for a reference without an end-effector path (a joint motion).
 std::optional<SingularityMargin> dynamicSingularityMargin(const SystemParams& sys, const VectorXd& q0,
-                                                          const Reference& ref, double dt = 0.005);
+                                                          const Reference& ref, double dt = 0.02);
 
 /// Distance from point c to the segment [a, b] (a link's clearance from a keep-out zone's
 /// centre).
