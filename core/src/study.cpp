@@ -499,12 +499,14 @@ void runStudy(const std::vector<std::function<Scenario()>>& points, std::vector<
         }
         try {
           sim.run();
-          row.metrics = sim.metrics();
+          // The metrics once: result() computes them too.
+          const SimulationResult run = cb.done ? sim.result() : SimulationResult();
+          row.metrics = cb.done ? run.metrics() : sim.metrics();
           if (!sim.fault().empty()) {
             row.status = "failed";
             row.reason = sim.fault();
           }
-          if (cb.done) cb.done(i, sim.result());
+          if (cb.done) cb.done(i, run);
         } catch (const std::exception& e) {
           row.status = "failed";
           row.reason = reason(e);
