@@ -3,6 +3,7 @@
 #include <spacearm/csv.hpp>
 #include <spacearm/dynamics.hpp>
 #include <spacearm/files.hpp>
+#include <spacearm/findings.hpp>
 #include <spacearm/parameters.hpp>
 #include <spacearm/planner.hpp>
 #include <spacearm/tune.hpp>
@@ -50,13 +51,15 @@ usage:
   spacearm-cli tune SCENARIO --out DIR [--objective rms_error|corner_error|late_error] [--constraint peak_torque<=X]
                 [--vary key.path=LOW:HIGH[:linear]]... [--evaluations N] [--grid-points N] [--controllers ...]
                 [--jobs N] [--set ...]
+  spacearm-cli findings SCENARIO --out DIR [--msac geometric_transpose,dynamic_inverse] [--evaluations N] [--jobs N]
+                [--set ...]
   spacearm-cli merge DIR... --out DIR
   spacearm-cli plan SCENARIO --out DIR [--set key.path=value]...
   spacearm-cli model SCENARIO --states FILE [--set key.path=value]...
 )"
 #ifdef SPACEARM_HAVE_RENDER
 R"(  spacearm-cli snapshot SCENARIO --out FILE.png [--t TIME] [--size WxH] [--set ...]
-  spacearm-cli report SCENARIO --out DIR [--controllers nmpc,msac:dynamic_inverse,...] [--set ...]
+  spacearm-cli report SCENARIO --out DIR [--controllers nmpc,msac:dynamic_inverse,...] [--findings [--jobs N]] [--set ...]
 )"
 #endif
 R"(  spacearm-cli schema
@@ -68,7 +71,9 @@ compare runs the same plant and reference under each controller (default: nmpc a
 sweep   runs every combination of the --grid values on all cores into DIR/sweep.csv and .md;
         --resume keeps the points whose complete results are already in DIR
 snapshot renders the scene (OSMesa, no display needed) at TIME, or at the start, to a PNG
-report  runs the scenario (or compares the controllers) and writes DIR/report.html and DIR/report.pdf
+report  runs the scenario (or compares the controllers) and writes DIR/report.html and DIR/report.pdf;
+        a square is run the other way round too (DIR/other_square/), and --findings adds
+        the paper's findings checked as `findings` does
 montecarlo draws the scenario's "uncertainty" section N times (each run its own draw and
         noise seed) under each controller: DIR/montecarlo.csv (one row per run: drawn values,
         metrics) and DIR/montecarlo.json (p5, p50, p95 and max of every metric)
@@ -78,9 +83,14 @@ tune    finds the values of --vary parameters (default: MSAC's kp0 and kd0, NMPC
         Nelder-Mead, at most --evaluations runs (40; the grid has --grid-points per parameter,
         5 for one or two parameters, else 3); every run in DIR/<controller>/eval_NNN,
         DIR/<controller>/tune.csv and best.json, the summary in DIR/tune.md
+findings checks the paper's findings on the scenario: as given, with each MSAC variant tuned to
+        NMPC's peak torque and within the torque limit, and with both controllers at MSAC's rate
+        and a one-period delay; DIR/findings.md and .csv say where each claim holds, every run
+        in DIR/<condition>/<controller>/
 --shard K/N runs the K-th of N parts of a sweep or a Monte Carlo study (points or runs i
         with i mod N = K-1); merge puts the parts' folders back together into one study
-plan    runs the optimal planner of a "planned" reference into DIR/plan.csv and DIR/plan.json
+plan    runs the optimal planner of a "planned" reference into DIR/plan.csv and DIR/plan.json, and
+        in DIR/comparison.md compares the plan with a straight line, both tracked by the scenario's controller
 model   for each row x_s,y_s,th_s,q1..qn,vx_s,vy_s,w_s,dq1..dqn,u1..un of FILE prints the
         accelerations, bias forces C(q,q̇)q̇, mass matrix, end effector and momenta; for a
         spatial scenario the rows are x,y,z,qw,qx,qy,qz,q1..qn,vx,vy,vz,wx,wy,wz,dq1..dqn,
@@ -267,6 +277,8 @@ int cmdCompare(int argc, char** argv) {
   return reportFaults(c) ? 3 : 0;
 }
 
+int jobsOption(const Args& a);
+
 #ifdef SPACEARM_HAVE_RENDER
 int cmdSnapshot(int argc, char** argv) {
   const Args a = Args::parse(argc, argv, {"out", "set", "t", "size"}, {});
@@ -287,7 +299,7 @@ int cmdSnapshot(int argc, char** argv) {
 }
 
 int cmdReport(int argc, char** argv) {
-  const Args a = Args::parse(argc, argv, {"out", "set", "controllers"}, {});
+  const Args a = Args::parse(argc, argv, {"out", "set", "controllers", "jobs"}, {"findings"});
   const std::string out = a.need("out");
   const Scenario base = loadScenario(a.scenarioPath(), a.sets);
   ControllerChoice own;
@@ -296,13 +308,33 @@ int cmdReport(int argc, char** argv) {
   if (own.type == "msac") own.label += ":" + own.jacobian;
   checkOutputDir(out);
   render::checkReportDir(out);
-  const Comparison c = runComparison(base, controllerChoices(a, {own}));
+  const std::vector<ControllerChoice> choices = controllerChoices(a, {own});
+  FindingsSpec findings_spec;
+  findings_spec.jobs = jobsOption(a);
+  if (a.options.count("findings")) checkFindingsInput(base, findings_spec);
+  const Comparison c = runComparison(base, choices);
   const std::string md = writeComparison(out, base, c);
   std::vector<render::ReportRun> runs;
   // The report names each run as the studio does ("MSAC J_Dyn⁻¹"); the tables keep the keys.
   for (size_t i = 0; i < c.choices.size(); ++i)
     runs.push_back({controllerDisplayName(c.runs[i].scenario().controller), &c.runs[i]});
-  const render::ReportFiles files = render::writeReport(out, base, runs);
+  render::ReportExtras extras;
+  Comparison other;
+  if (base.reference.type == "square") {
+    std::cerr << "the other admissible square\n";
+    other = runComparison(otherAdmissibleSquare(base), choices);
+    writeComparison((fs::path(out) / "other_square").string(), otherAdmissibleSquare(base), other);
+    for (size_t i = 0; i < other.choices.size(); ++i)
+      extras.other_square.push_back({controllerDisplayName(other.runs[i].scenario().controller), &other.runs[i]});
+  }
+  FindingsResult findings;
+  if (a.options.count("findings")) {
+    findings = checkFindings(base, findings_spec, [](const std::string& what) { std::cerr << "findings: " << what << "\n"; });
+    writeFileAtomic((fs::path(out) / "findings.md").string(), findingsMarkdown(base, findings));
+    writeFileAtomic((fs::path(out) / "findings.csv").string(), findingsCsv(findings));
+    extras.findings = &findings;
+  }
+  const render::ReportFiles files = render::writeReport(out, base, runs, extras);
   std::cout << base.name << "\n\n" << md << "\nreport in " << files.html << " and " << files.pdf << " ("
             << files.pdf_pages << " pages)\n";
   return 0;
@@ -315,6 +347,16 @@ int jobsOption(const Args& a) {
   const int jobs = std::atoi(a.options.at("jobs").c_str());
   if (jobs < 1) throw InputError("--jobs: expected a positive integer, got " + a.options.at("jobs"));
   return jobs;
+}
+
+/// A whole-number option from `least` to 10000 into `into`, if given.
+void countOption(const Args& a, const char* key, int& into, int least) {
+  if (!a.options.count(key)) return;
+  char* end = nullptr;
+  const long v = std::strtol(a.options.at(key).c_str(), &end, 10);
+  if (a.options.at(key).empty() || *end || v < least || v > 10000)
+    throw InputError(std::string("--") + key + ": expected a whole number from " + std::to_string(least) + " to 10000");
+  into = static_cast<int>(v);
 }
 
 /// The progress of a study on a terminal: done/total, failures and the time left, from
@@ -500,16 +542,8 @@ int cmdTune(int argc, char** argv) {
       throw InputError("--objective: expected rms_error, corner_error or late_error, got " + spec.objective);
   }
   if (a.options.count("constraint")) spec.max_peak_torque = parsePeakTorqueConstraint(a.options.at("constraint"));
-  auto count = [&](const char* key, int& into, int least) {
-    if (!a.options.count(key)) return;
-    char* end = nullptr;
-    const long v = std::strtol(a.options.at(key).c_str(), &end, 10);
-    if (*end || v < least || v > 10000)
-      throw InputError(std::string("--") + key + ": expected a whole number from " + std::to_string(least) + " to 10000");
-    into = static_cast<int>(v);
-  };
-  count("evaluations", spec.max_evaluations, 1);
-  count("grid-points", spec.grid_points, 1);
+  countOption(a, "evaluations", spec.max_evaluations, 1);
+  countOption(a, "grid-points", spec.grid_points, 1);
   spec.jobs = jobsOption(a);
   ControllerChoice own;
   own.label = own.type = base.controller.type;
@@ -568,6 +602,36 @@ int cmdTune(int argc, char** argv) {
   if (!best_rows.empty()) md << "\n## The tuned controllers\n\n" << metricsTableMarkdown(best_rows);
   writeFileAtomic((fs::path(out) / "tune.md").string(), md.str());
   std::cout << "results in " << out << "\n";
+  return 0;
+}
+
+/// The paper's findings, each judged under the conditions that decide it.
+int cmdFindings(int argc, char** argv) {
+  const Args a = Args::parse(argc, argv, {"out", "set", "msac", "evaluations", "jobs"}, {});
+  const std::string out = a.need("out");
+  const Scenario base = loadScenario(a.scenarioPath(), a.sets);
+  FindingsSpec spec;
+  if (a.options.count("msac")) {
+    spec.msac_variants.clear();
+    std::stringstream list(a.options.at("msac"));
+    for (std::string v; std::getline(list, v, ',');) spec.msac_variants.push_back(v);
+  }
+  countOption(a, "evaluations", spec.evaluations, 4);
+  spec.jobs = jobsOption(a);
+  checkFindingsInput(base, spec);
+  checkOutputDir(out);
+  const FindingsResult r = checkFindings(base, spec, [](const std::string& what) { std::cerr << what << "\n"; });
+  for (const FindingsRun& run : r.runs) {
+    const fs::path dir = fs::path(out) / run.condition / run.controller.folder();
+    writeResults(dir.string(), run.run);
+    if (!run.tune_csv.empty()) writeFileAtomic((dir / "tune.csv").string(), run.tune_csv);
+  }
+  writeFileAtomic((fs::path(out) / "findings.csv").string(), findingsCsv(r));
+  const std::string md = findingsMarkdown(base, r);
+  writeFileAtomic((fs::path(out) / "findings.md").string(), md);
+  for (const Finding& f : r.findings)
+    std::cout << (!f.decided ? "undecided " : f.holds ? "holds     " : "fails     ") << f.condition << ": " << f.claim << " (" << f.measured << ")\n";
+  std::cout << "findings in " << (fs::path(out) / "findings.md").string() << "\n";
   return 0;
 }
 
@@ -726,6 +790,10 @@ int cmdPlan(int argc, char** argv) {
             << "manipulability   min " << m.manipulability_min << " (margin " << m.manipulability_margin << ")\n"
             << "terminal error   " << m.terminal_position_error_m << " m, velocity " << m.terminal_velocity << "\n"
             << "plan in " << out << "\n";
+  // The plan and the straight line to the same end point, tracked by the same controller.
+  const PlanComparison comparison = comparePlanWithLine(s, plan);
+  writePlanComparison(out, comparison);
+  std::cout << "\n" << planComparisonMarkdown(comparison);
   return 0;
 }
 
@@ -859,6 +927,7 @@ int main(int argc, char** argv) {
     if (cmd == "tune") return cmdTune(argc, argv);
     if (cmd == "merge") return cmdMerge(argc, argv);
     if (cmd == "plan") return cmdPlan(argc, argv);
+    if (cmd == "findings") return cmdFindings(argc, argv);
 #ifdef SPACEARM_HAVE_RENDER
     if (cmd == "snapshot") return cmdSnapshot(argc, argv);
     if (cmd == "report") return cmdReport(argc, argv);

@@ -23,6 +23,7 @@ add_library(spacearm_core
   src/msac.cpp
   src/study.cpp
   src/tune.cpp
+  src/findings.cpp
 )
 add_library(spacearm::core ALIAS spacearm_core)
 target_include_directories(spacearm_core PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>

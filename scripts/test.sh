@@ -6,18 +6,30 @@ build="${SPACEARM_BUILD_DIR:-$root/build}"
 "$root/scripts/build.sh" "$@"
 cd "$build"
 QT_QPA_PLATFORM=offscreen ctest --output-on-failure -j 2 --timeout 900
+echo "build and tests done after $SECONDS s" >&2
 # The readers fuzzed for a fixed number of inputs (AddressSanitizer, UndefinedBehaviorSanitizer).
 "$root/scripts/fuzz.sh" --ci
+echo "fuzzing done after $SECONDS s" >&2
 # The core's, the renderer's and the command line's tests again in that sanitized build; the
-# seven slowest (ten minutes there) run in the ordinary build only. LeakSanitizer leaves out
+# eight slowest (twelve minutes there) run in the ordinary build only. LeakSanitizer leaves out
 # what fontconfig and OSMesa keep for themselves (tests/sanitizers/lsan.supp).
 fuzz_build="${SPACEARM_FUZZ_BUILD_DIR:-$root/build-fuzz}"
 cmake --build "$fuzz_build" --target spacearm_core_tests spacearm_render_tests spacearm_cli_tests spacearm-cli \
   -j "$(nproc)" >/dev/null
 cd "$fuzz_build"
-LSAN_OPTIONS="suppressions=$root/tests/sanitizers/lsan.supp" QT_QPA_PLATFORM=offscreen \
-  ctest --output-on-failure -j 2 --timeout 900 \
-  -E 'RtiOnRandomLinearOcps|ShippedPanelScenarioPlans|KeepsManipulabilityAboveItsBound|ExactHessianTracksTheSquare|TorqueRateWeightLowersTheTorqueRate|TorqueRateLimitBoundsTheAppliedTorque'
+sanitized_tests=(ctest --output-on-failure -j 2 --timeout 900
+  -E 'RtiOnRandomLinearOcps|ShippedPanelScenarioPlans|KeepsManipulabilityAboveItsBound|ExactHessianTracksTheSquare|TorqueRateWeightLowersTheTorqueRate|TorqueRateLimitBoundsTheAppliedTorque|Tune.OneGainMatchesAFineScan')
+export LSAN_OPTIONS="suppressions=$root/tests/sanitizers/lsan.supp" QT_QPA_PLATFORM=offscreen
+log="$fuzz_build/sanitized-tests.log"
+if ! "${sanitized_tests[@]}" --output-log "$log"; then
+  # LeakSanitizer's stop-the-world tracer itself sometimes crashes at a process's exit
+  # ("Tracer caught signal 11"), a fault of the runtime that reports no leak. Only then are
+  # the failed tests run once more; any other failure, or a second one, fails.
+  grep -q 'LeakSanitizer has encountered a fatal error' "$log" || exit 1
+  echo "LeakSanitizer's tracer crashed; running the failed tests once more" >&2
+  "${sanitized_tests[@]}" --rerun-failed
+fi
+echo "sanitized tests done after $SECONDS s" >&2
 # The core's threaded parts (studies on two threads, Ipopt's serialised solves) under
 # ThreadSanitizer.
 "$root/scripts/tsan.sh"

@@ -632,6 +632,16 @@ std::string planKey(const Scenario& s) {
   return scenarioToJson(k);
 }
 
+/// Makes `plan` the one served for its key, replacing an earlier one.
+void rememberPlan(const std::string& key, std::shared_ptr<const PlanResult> plan) {
+  PlanCache& c = planCache();
+  std::lock_guard<std::mutex> lock(c.mutex);
+  c.entries.erase(std::remove_if(c.entries.begin(), c.entries.end(), [&](const auto& e) { return e.first == key; }),
+                  c.entries.end());
+  c.entries.emplace_back(key, std::move(plan));
+  if (c.entries.size() > PlanCache::kSize) c.entries.pop_front();
+}
+
 }  // namespace
 
 void registerPlanner() {
@@ -648,13 +658,165 @@ void registerPlanner() {
       }
       if (!plan) {
         plan = std::make_shared<const PlanResult>(planTrajectory(s));
-        std::lock_guard<std::mutex> lock(c.mutex);
-        c.entries.emplace_back(key, plan);
-        if (c.entries.size() > PlanCache::kSize) c.entries.pop_front();
+        rememberPlan(key, plan);
       }
       return plannedReference(*plan, s);
     });
   });
+}
+
+namespace {
+
+/// A closed-loop run of s, its figures against the plan's end point; failures become the
+/// row's note.
+PlanComparisonRow trackedRow(const Scenario& s, const Vector2d& end_point) {
+  PlanComparisonRow row;
+  row.tracked = true;
+  try {
+    Simulation sim(s);
+    sim.run();
+    const Metrics m = sim.metrics();
+    row.control_failures = m.failures;
+    if (!sim.fault().empty()) {
+      row.ok = false;
+      row.note = "the run stopped: " + sim.fault();
+      return row;
+    }
+    row.effort = m.effort;
+    row.max_abs_torque_Nm = m.max_abs_torque_Nm.size() ? m.max_abs_torque_Nm.maxCoeff() : 0.0;
+    row.rms_error_m = m.rms_error_m;
+    row.max_error_m = m.max_error_m;
+    row.terminal_error_m = (endEffector(s.plantSystem(), sim.state().q) - end_point).norm();
+    row.closest_approach_m = m.obstacle_clearance_m;
+    row.control_period_s = sim.controlPeriod();
+    if (m.failures > 0)
+      row.note = "the controller failed at " + std::to_string(m.failures) + " of " + std::to_string(m.steps) + " control instants";
+  } catch (const std::exception& e) {
+    row.ok = false;
+    row.note = std::string("the run could not be made: ") + e.what();
+  }
+  return row;
+}
+
+/// A figure for the table: "—" where the row has none.
+std::string cell(double x, int digits = 4) {
+  if (std::isnan(x)) return "—";
+  if (std::isinf(x)) return x > 0 ? "no zones" : "−inf";
+  std::ostringstream os;
+  os << std::setprecision(digits) << x;
+  return os.str();
+}
+
+/// A table cell holds no '|' (a failure message might).
+std::string escapeCell(std::string text) {
+  for (size_t i = 0; (i = text.find('|', i)) != std::string::npos; i += 2) text.replace(i, 1, "\\|");
+  return text;
+}
+
+}  // namespace
+
+PlanComparison comparePlanWithLine(const Scenario& planned, const PlanResult& plan) {
+  if (planned.reference.type != "planned")
+    throw InputError("reference.type: expected \"planned\" to compare a plan, got \"" + planned.reference.type + "\"");
+  if (plan.states.size() < 2 || plan.torques.empty()) throw InputError("reference: the plan is empty");
+  registerPlanner();
+  const SystemParams& sys = planned.system;
+  const PlannerSpec& P = planned.reference.planner;
+
+  PlanComparison c;
+  c.scenario = planned.name;
+  c.controller = controllerDisplayName(planned.controller);
+  c.line_start = endEffector(sys, plan.states.front().q);
+  c.line_end = endEffector(sys, plan.states.back().q);
+  c.duration_s = plan.times.back();
+  c.hold_s = planned.reference.hold;
+  c.obstacle_margin_m = P.obstacle_margin;
+  for (const Obstacle& o : P.obstacles)
+    c.line_path_clearance_m = std::min(c.line_path_clearance_m, pointSegmentDistance(c.line_start, c.line_end, o.centre) - o.radius);
+
+  c.open_loop.label = "plan's own torques (open loop, the free path)";
+  c.open_loop.note = "the planner's figures: its torques applied without feedback";
+  c.open_loop.effort = plan.effort;
+  c.open_loop.max_abs_torque_Nm = plan.margins.max_abs_torque_Nm;
+  c.open_loop.terminal_error_m = P.target_is_ee ? plan.margins.terminal_position_error_m : 0.0;
+  c.open_loop.closest_approach_m = plan.margins.obstacle_clearance_m;
+
+  // The tracked run follows this very plan, not a fresh solve of the same request.
+  rememberPlan(planKey(planned), std::make_shared<const PlanResult>(plan));
+  c.tracked_plan = trackedRow(planned, c.line_end);
+  c.tracked_plan.label = "plan tracked by " + c.controller;
+
+  // Like for like: the same controller, start, end point, duration, hold and run length;
+  // only the path differs.
+  Scenario line = planned;
+  line.name = planned.name + "_straight_line";
+  line.reference.type = "polyline";
+  line.reference.start.reset();  // from the start's end effector
+  line.reference.waypoints = {c.line_end};
+  line.reference.segment_durations = {c.duration_s};
+  line.reference.time_law = TimeLaw::Quintic;
+  line.reference.hold = planned.reference.hold;
+  c.line_scenario = line;
+  c.tracked_line = trackedRow(line, c.line_end);
+  c.tracked_line.label = "straight line tracked by " + c.controller;
+
+  if (c.comparable() && c.tracked_line.effort > 0)
+    c.effort_change = (c.tracked_plan.effort - c.tracked_line.effort) / c.tracked_line.effort;
+  return c;
+}
+
+std::string planComparisonMarkdown(const PlanComparison& c) {
+  std::ostringstream os;
+  os << "# " << (c.scenario.empty() ? std::string("plan") : c.scenario) << ": the plan against a straight line\n\n"
+     << "From the start's end-effector position " << fmt(c.line_start) << " m to the plan's end point " << fmt(c.line_end)
+     << " m in " << cell(c.duration_s) << " s, held " << cell(c.hold_s)
+     << " s. Both tracked rows run the same controller (" << c.controller
+     << ") for the same time; only the path differs.\n\n"
+     << "| path | effort [N² m² s] | max abs(u) [N m] | rms error [m] | max error [m] | terminal error [m] | "
+        "closest approach [m] | note |\n"
+     << "|---|---:|---:|---:|---:|---:|---:|---|\n";
+  for (const PlanComparisonRow* r : {&c.open_loop, &c.tracked_plan, &c.tracked_line}) {
+    const bool figures = r->ok;
+    os << "| " << escapeCell(r->label) << " | " << cell(r->effort) << " | " << cell(r->max_abs_torque_Nm) << " | "
+       << cell(r->rms_error_m, 3) << " | " << cell(r->max_error_m, 3) << " | " << cell(r->terminal_error_m, 3) << " | "
+       << (figures ? cell(r->closest_approach_m) : "—") << " | " << escapeCell(r->note) << " |\n";
+  }
+  const double period = c.tracked_plan.ok ? c.tracked_plan.control_period_s : c.tracked_line.control_period_s;
+  if (!std::isinf(c.line_path_clearance_m) && std::isfinite(period))
+    os << "\nClosest approach: of the links to the keep-out zones' rims, the open loop's on the planner's fine grid, the "
+          "tracked runs' at their control instants (every "
+       << cell(period) << " s).\n";
+  os << "\n";
+  if (c.comparable() && std::isfinite(c.effort_change)) {
+    const bool plan_cheaper = c.tracked_plan.effort < c.tracked_line.effort;
+    os << "Tracked by " << c.controller << ", the plan costs " << cell(c.tracked_plan.effort) << " N² m² s of effort and the "
+       << "straight line " << cell(c.tracked_line.effort) << ": the plan costs " << fmt(std::abs(100 * c.effort_change), 1)
+       << " % " << (plan_cheaper ? "less" : "more") << " than the straight line.";
+  } else {
+    os << "No like-for-like comparison: " << (c.tracked_plan.ok ? "" : "the tracked plan's run failed")
+       << (!c.tracked_plan.ok && !c.tracked_line.ok ? " and " : "") << (c.tracked_line.ok ? "" : "the straight line's run failed")
+       << ".";
+  }
+  if (std::isinf(c.line_path_clearance_m)) {
+    os << " The scenario has no keep-out zones.\n";
+  } else {
+    os << " The straight end-effector line " << (c.line_path_clearance_m < 0 ? "passes through" : "stays out of")
+       << " the keep-out zones (closest approach " << cell(c.line_path_clearance_m) << " m";
+    if (c.obstacle_margin_m > 0) os << "; the planner keeps " << cell(c.obstacle_margin_m) << " m";
+    os << ")";
+    if (c.tracked_line.ok)
+      os << "; tracking it, the arm's links " << (c.tracked_line.closest_approach_m < 0 ? "enter a keep-out zone" : "stay out of them")
+         << " (closest approach " << cell(c.tracked_line.closest_approach_m) << " m)";
+    os << ".\n";
+  }
+  return os.str();
+}
+
+void writePlanComparison(const std::string& dir, const PlanComparison& c) {
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec || !fs::is_directory(dir)) throw InputError(dir + ": cannot create the results folder" + (ec ? ": " + ec.message() : ""));
+  writeFileAtomic((fs::path(dir) / "comparison.md").string(), planComparisonMarkdown(c));
 }
 
 }  // namespace spacearm

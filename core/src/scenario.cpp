@@ -517,6 +517,16 @@ std::string scenarioToJson(const Scenario& s) {
 
 void saveScenario(const Scenario& s, const std::string& path) { writeFileAtomic(path, scenarioToJson(s)); }
 
+Scenario otherAdmissibleSquare(Scenario s) {
+  if (s.reference.type != "square")
+    throw InputError("reference.type: \"" + s.reference.type + "\" is not a square; only a square has another admissible one");
+  // The corners s, s+a, s+a+b, s+b with b = a turned by ±90°: the other way round, the first
+  // side is b, and b's heading is a's turned towards the first turn.
+  s.reference.heading_deg = std::fmod(s.reference.heading_deg + (s.reference.ccw ? 90.0 : 270.0), 360.0);
+  s.reference.ccw = !s.reference.ccw;
+  return s;
+}
+
 Scenario paperScenario() {
   Scenario s;
   s.name = "paper_square";

@@ -43,7 +43,6 @@ double objectiveOf(const Metrics& m, const std::string& objective) {
   return m.rms_error_m;
 }
 
-double peakTorque(const Metrics& m) { return m.max_abs_torque_Nm.size() ? m.max_abs_torque_Nm.maxCoeff() : 0.0; }
 
 /// Search coordinates: each parameter's bounds mapped onto [0, 1] (in log for log scales).
 struct Coordinates {
@@ -72,6 +71,8 @@ double merit(const TuneEvaluation& e, double bound) {
 }
 
 }  // namespace
+
+double peakTorque(const Metrics& m) { return m.max_abs_torque_Nm.size() ? m.max_abs_torque_Nm.maxCoeff() : 0.0; }
 
 TunedParameter parseTunedParameter(const std::string& text) {
   const auto eq = text.find('=');

@@ -265,7 +265,8 @@ TEST(Cli, SnapshotAndReportRefuseBadInputAndWriteNothing) {
 TEST(Cli, ReportComparesControllersIntoHtmlAndPdf) {
   const fs::path out = freshDir("report");
   const Result r = cli("report " + source("resources/scenarios/paper_square.json") + " --out " + out.string() +
-                       " --controllers nmpc,msac:dynamic_inverse --set simulation.duration=2 --set reference.side_duration=1 --set reference.hold=0");
+                       " --controllers nmpc,msac:dynamic_inverse --set simulation.duration=2 --set reference.side_duration=1 --set reference.hold=0"
+                       " --findings --jobs 2");
   ASSERT_EQ(r.status, 0) << r.output;
   EXPECT_TRUE(fs::exists(out / "report.html"));
   const std::string pdf = slurp(out / "report.pdf");
@@ -277,6 +278,13 @@ TEST(Cli, ReportComparesControllersIntoHtmlAndPdf) {
   const std::string html = slurp(out / "report.html");
   EXPECT_NE(html.find("MSAC J_Dyn⁻¹"), std::string::npos);
   EXPECT_NE(html.find("NMPC RTI"), std::string::npos);
+  // A square is run the other way round too, and --findings adds the paper's claims.
+  EXPECT_NE(html.find("The other admissible square"), std::string::npos);
+  EXPECT_TRUE(fs::exists(out / "other_square" / "msac_dynamic_inverse" / "metrics.json"));
+  const std::string other = slurp(out / "other_square" / "nmpc" / "scenario.json");
+  EXPECT_NE(other.find("\"cw\""), std::string::npos) << other;
+  EXPECT_NE(html.find("The paper's findings, checked"), std::string::npos);
+  EXPECT_TRUE(fs::exists(out / "findings.md"));
   fs::remove_all(out);
 }
 #endif
@@ -291,6 +299,24 @@ TEST(Cli, PlanRefusesWhatItCannotPlan) {
   EXPECT_EQ(r.status, 2) << r.output;
   EXPECT_NE(r.output.find("reference.type"), std::string::npos) << r.output;
   EXPECT_FALSE(fs::exists(out));
+}
+
+TEST(Cli, PlanWritesItsComparisonWithAStraightLine) {
+  // The panel scenario, shortened so that the plan takes about a second.
+  const fs::path out = freshDir("plan_comparison");
+  const Result r = cli("plan " + source("resources/scenarios/plan_around_panel.json") + " --out " + out.string() +
+                       " --set reference.planner.duration=3 --set reference.planner.intervals=10 --set simulation.duration=4");
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_TRUE(fs::exists(out / "plan.csv"));
+  EXPECT_TRUE(fs::exists(out / "plan.json"));
+  const std::string md = slurp(out / "comparison.md");
+  for (const char* label : {"| plan's own torques (open loop, the free path) |", "| plan tracked by NMPC", "| straight line tracked by NMPC"})
+    EXPECT_NE(md.find(label), std::string::npos) << label << "\n" << md;
+  EXPECT_NE(md.find("the plan costs"), std::string::npos) << md;
+  EXPECT_NE(md.find("keep-out zones"), std::string::npos) << md;
+  // The table is printed after the plan's own summary.
+  EXPECT_LT(r.output.find("plan in "), r.output.find("| straight line tracked by NMPC")) << r.output;
+  fs::remove_all(out);
 }
 
 TEST(Cli, SweepRunsIpoptPointsOnTwoThreadsAndMarksAnInvalidPoint) {

@@ -260,26 +260,66 @@ TEST(Planner, OpenLoopReplayAndFeedForwardTracking) {
   }
 }
 
-TEST(Planner, CostsLessThanTrackingAStraightLine) {
-  const Vector2d target(1.2, 0.1);
+TEST(Planner, ComparisonWithAStraightLineIsLikeForLike) {
+  registerPlanner();
   const double T = 4.0;
-  const Scenario planned = paperPlan(target, T, 40);
+  const Scenario planned = paperPlan(Vector2d(1.2, 0.1), T, 10);
   const PlanResult plan = planTrajectory(planned);
+  const PlanComparison c = comparePlanWithLine(planned, plan);
+  const Vector2d end = endEffector(planned.system, plan.states.back().q);
 
-  Scenario line = paperScenario();
+  // The open-loop row is the planner's own figure.
+  EXPECT_EQ(c.open_loop.effort, plan.effort);
+  EXPECT_FALSE(c.open_loop.tracked);
+
+  // The tracked plan is the scenario as is, run on its own.
+  Simulation tracked(planned);
+  tracked.run();
+  EXPECT_LT((tracked.reference().at(T).p - end).norm(), 1e-9);  // it tracks this plan
+  ASSERT_TRUE(c.tracked_plan.ok) << c.tracked_plan.note;
+  EXPECT_EQ(c.tracked_plan.effort, tracked.metrics().effort);
+  EXPECT_EQ(c.tracked_plan.rms_error_m, tracked.metrics().rms_error_m);
+
+  // The straight line, built here as a quintic polyline to the plan's final end-effector
+  // position, run on its own.
+  Scenario line = planned;
   line.reference.type = "polyline";
-  line.reference.waypoints = {target};
+  line.reference.waypoints = {end};
   line.reference.segment_durations = {T};
   line.reference.time_law = TimeLaw::Quintic;
-  line.reference.hold = 0.0;
-  line.simulation.duration = T;
-  Simulation sim(line);
-  sim.run();
-  const Metrics m = sim.metrics();
-  const double change = 100 * (plan.effort - m.effort) / m.effort;
-  std::printf("[straight line] plan effort %.5f N²m²s (cost %.5f), NMPC on the straight line %.5f: %+.1f %%\n", plan.effort,
-              plan.cost, m.effort, change);
-  EXPECT_LT(plan.effort, m.effort);
+  Simulation straight(line);
+  straight.run();
+  EXPECT_LT((c.line_end - end).norm(), 1e-9);
+  EXPECT_LT((c.line_scenario.reference.waypoints.back() - end).norm(), 1e-9);
+  EXPECT_LT((straight.reference().at(T).p - end).norm(), 1e-9);
+  EXPECT_LT((c.line_start - endEffector(planned.system, planned.initial.q)).norm(), 1e-12);
+  ASSERT_TRUE(c.tracked_line.ok) << c.tracked_line.note;
+  EXPECT_EQ(c.tracked_line.effort, straight.metrics().effort);
+
+  std::printf("[straight line] plan open loop %.6f N²m²s; tracked by %s: plan %.6f, straight line %.6f (%+.1f %%); line's "
+              "closest approach %s\n",
+              c.open_loop.effort, c.controller.c_str(), c.tracked_plan.effort, c.tracked_line.effort, 100 * c.effort_change,
+              std::isinf(c.line_path_clearance_m) ? "(no zones)" : std::to_string(c.line_path_clearance_m).c_str());
+  EXPECT_LT(c.tracked_plan.effort, c.tracked_line.effort);
+  EXPECT_NEAR(c.effort_change, (c.tracked_plan.effort - c.tracked_line.effort) / c.tracked_line.effort, 1e-15);
+  EXPECT_LT(c.tracked_plan.terminal_error_m, 1e-3);
+  EXPECT_LT(c.tracked_line.terminal_error_m, 1e-3);
+
+  const std::string md = planComparisonMarkdown(c);
+  for (const PlanComparisonRow* r : {&c.open_loop, &c.tracked_plan, &c.tracked_line})
+    EXPECT_NE(md.find("| " + r->label + " |"), std::string::npos) << md;
+  EXPECT_NE(md.find("the plan costs"), std::string::npos) << md;
+
+  // A controller that cannot be built: both tracked rows say so, nothing is thrown.
+  Scenario broken = planned;
+  broken.controller.type = "no_such_controller";
+  const PlanComparison b = comparePlanWithLine(broken, plan);
+  EXPECT_FALSE(b.tracked_plan.ok);
+  EXPECT_FALSE(b.tracked_line.ok);
+  EXPECT_FALSE(b.tracked_plan.note.empty());
+  EXPECT_TRUE(std::isnan(b.effort_change));
+  EXPECT_EQ(b.open_loop.effort, plan.effort);
+  EXPECT_NE(planComparisonMarkdown(b).find("No like-for-like comparison"), std::string::npos);
 }
 
 TEST(Planner, RefusesInfeasibleRequestsNamingTheCause) {

@@ -429,6 +429,28 @@ TEST(Scenario, TheClockwiseSquareIsThePapersSquareTravelledTheOtherWay) {
   EXPECT_EQ(scenarioToJson(same), scenarioToJson(ccw));
 }
 
+TEST(Scenario, TheOtherAdmissibleSquareOfThePapersIsTheShippedClockwiseOne) {
+  const Scenario ccw = loadScenario(sourcePath("resources/scenarios/paper_square.json"));
+  Scenario other = otherAdmissibleSquare(ccw);
+  other.name = "paper_square_cw";
+  EXPECT_EQ(scenarioToJson(other), scenarioToJson(loadScenario(sourcePath("resources/scenarios/paper_square_cw.json"))));
+  // Every heading and both ways: the same corners in the opposite order, and back again.
+  for (double heading : {0.0, 45.0, 180.0, 300.0})
+    for (bool turn_left : {true, false}) {
+      Scenario s = ccw;
+      s.reference.heading_deg = heading;
+      s.reference.ccw = turn_left;
+      const std::vector<Vector2d> a = makeReference(s)->path(), b = makeReference(otherAdmissibleSquare(s))->path();
+      ASSERT_EQ(a.size(), b.size());
+      for (size_t i = 0; i < a.size(); ++i)
+        EXPECT_LT((a[i] - b[a.size() - 1 - i]).norm(), 1e-12) << heading << " " << turn_left << " " << i;
+      EXPECT_EQ(scenarioToJson(otherAdmissibleSquare(otherAdmissibleSquare(s))), scenarioToJson(s));
+    }
+  Scenario circle = ccw;
+  circle.reference.type = "circle";
+  EXPECT_THROW(otherAdmissibleSquare(circle), InputError);
+}
+
 TEST(Scenario, RedundantNmpcNeedsAWeightBeyondTheEndEffector) {
   // Three joints, the end effector's two coordinates weighted and nothing else: the optimal
   // torques are not unique, so the scenario is refused naming the weights.

@@ -110,6 +110,64 @@ void writePlan(const std::string& dir, const Scenario& s, const PlanResult& plan
 /// several simulations of the same planned scenario (e.g. NMPC and MSAC) plans once.
 void registerPlanner();
 
+/// One way from the start to the plan's end point and what it took. NaN marks a figure
+/// the row does not have (a tracking error of the open-loop plan, anything of a run that
+/// could not be made).
+struct PlanComparisonRow {
+  std::string label;
+  /// False when the run could not be set up or stopped early (then `note` says why and
+  /// the figures are NaN).
+  bool ok = true;
+  std::string note;
+  bool tracked = false;            ///< a closed-loop run: tracking errors are measured
+  double effort = NAN;             ///< ∫uᵀu dt [N² m² s]
+  double max_abs_torque_Nm = NAN;  ///< over joints and time
+  double rms_error_m = NAN, max_error_m = NAN;  ///< end effector against the tracked reference
+  /// End effector at the end against the plan's final end-effector position [m] (the
+  /// open-loop row: the planner's terminal error against its target).
+  double terminal_error_m = NAN;
+  /// min over time, links and keep-out zones of (segment-to-centre distance − radius) [m];
+  /// negative: a link enters a zone. +inf without zones. The open-loop row's on the
+  /// planner's fine grid, the tracked rows' at their control instants.
+  double closest_approach_m = INFINITY;
+  double control_period_s = NAN;  ///< of the tracked runs
+  int control_failures = 0;  ///< control instants whose status was not Ok
+};
+
+/// The plan against the straight end-effector line to the same end point, both tracked by
+/// the scenario's controller over the same duration from the same start.
+struct PlanComparison {
+  std::string scenario;    ///< the planned scenario's name
+  std::string controller;  ///< the tracking controller's name ("NMPC", …)
+  PlanComparisonRow open_loop;     ///< the plan's own torques, as the planner reports them
+  PlanComparisonRow tracked_plan;  ///< the scenario as is, its controller tracking the plan
+  PlanComparisonRow tracked_line;  ///< the same controller tracking the straight line
+  /// The straight line's scenario as it ran: the planned scenario with a quintic polyline
+  /// from the start to `line_end` in the planner's duration, the same hold and controller.
+  Scenario line_scenario;
+  Vector2d line_start = Vector2d::Zero();  ///< the start's end-effector position [m]
+  Vector2d line_end = Vector2d::Zero();    ///< the plan's final end-effector position [m]
+  double duration_s = 0, hold_s = 0;
+  /// The straight end-effector segment's own closest approach to the keep-out zones [m].
+  double line_path_clearance_m = INFINITY;
+  double obstacle_margin_m = 0;  ///< the clearance the planner keeps beyond each radius [m]
+  /// (tracked plan − tracked line) / tracked line effort; NaN unless both runs completed.
+  double effort_change = NAN;
+  bool comparable() const { return tracked_plan.ok && tracked_line.ok; }
+};
+
+/// Runs the comparison for a plan of `planned` (reference.type "planned"): the tracked-plan
+/// run follows exactly this plan (it becomes the one the "planned" hook serves for the
+/// scenario). A run that cannot be set up or faults is reported in its row, never thrown.
+/// Throws InputError if `planned` is not a planned scenario or the plan is empty.
+PlanComparison comparePlanWithLine(const Scenario& planned, const PlanResult& plan);
+
+/// comparison.md: the three rows as a table and a sentence on which path costs less effort
+/// tracked by the same controller and whether the line enters a keep-out zone.
+std::string planComparisonMarkdown(const PlanComparison& c);
+/// Writes comparison.md into dir (created if missing), atomically. Throws InputError.
+void writePlanComparison(const std::string& dir, const PlanComparison& c);
+
 /// √det(J Jᵀ) of the translational rows J (2 x n) of the dynamic Jacobian at q (size nv);
 /// |J| for a single joint.
 double manipulability(const SystemParams& sys, const VectorXd& q);

@@ -178,6 +178,11 @@ std::string scenarioToJson(const Scenario& s);
 void saveScenario(const Scenario& s, const std::string& path);
 /// The paper's reference scenario (its planar test-bed and square trajectory) built in code.
 Scenario paperScenario();
+/// The other admissible square of a square reference: the same start and corners visited the
+/// other way round (counter-clockwise with its first side along the heading becomes clockwise
+/// with its first side along the last side reversed). Applied twice it gives `s` back.
+/// Throws InputError unless reference.type is "square".
+Scenario otherAdmissibleSquare(Scenario s);
 
 /// The torque weight a redundant NMPC gets from withLinkAdded.
 constexpr double kRedundancyTorqueWeight = 1e-6;

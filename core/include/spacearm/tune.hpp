@@ -46,6 +46,9 @@ std::vector<TunedParameter> defaultTunedParameters(const Scenario& s);
 /// that is not a number of the scenario.
 Scenario withTunedValues(Scenario s, const std::vector<TunedParameter>& parameters, const std::vector<double>& values);
 
+/// The peak torque of a run: max over joints and instants of |u_i| [N m].
+double peakTorque(const Metrics& m);
+
 struct TuneEvaluation {
   std::vector<double> values;
   std::string phase;     ///< "grid" or "nelder_mead"

@@ -511,13 +511,9 @@ void cornerDetails(Document& doc, const std::vector<RunData>& runs) {
   doc.plotRow(row, 140);
 }
 
-void plots(Document& doc, const std::vector<RunData>& runs) {
+/// The end-effector paths of the runs against the reference, on equal axes.
+void pathPlot(Document& doc, const std::vector<RunData>& runs) {
   const SimulationResult& first = *runs.front().sim;
-  std::vector<double> corners;
-  for (double t : keyTimesOf(runs.front()))
-    if (t > 1e-9 && t < first.endTime() - 1e-9) corners.push_back(t);
-
-  doc.heading("End-effector path");
   {
     PlotSpec p;
     p.xlabel = "x [m]";
@@ -545,6 +541,16 @@ void plots(Document& doc, const std::vector<RunData>& runs) {
     doc.plot(p, 260);
     doc.paragraph({{"Equal scale on both axes; the dot marks the start. Dashed lines over time mark the key times.", kMutedInk}});
   }
+}
+
+void plots(Document& doc, const std::vector<RunData>& runs) {
+  const SimulationResult& first = *runs.front().sim;
+  std::vector<double> corners;
+  for (double t : keyTimesOf(runs.front()))
+    if (t > 1e-9 && t < first.endTime() - 1e-9) corners.push_back(t);
+
+  doc.heading("End-effector path");
+  pathPlot(doc, runs);
   cornerDetails(doc, runs);
   doc.heading("Tracking error");
   {
@@ -693,10 +699,45 @@ void snapshots(Document& doc, const Scenario& scenario, const std::vector<RunDat
 
 void checkReportDir(const std::string& dir) { checkCreatableDir(dir); }
 
-ReportFiles writeReport(const std::string& dir, const Scenario& scenario, const std::vector<ReportRun>& runs) {
+/// The same controllers on the other admissible square: which way it turns, its summary,
+/// metrics and path.
+void otherSquare(Document& doc, const Scenario& scenario, const std::vector<RunData>& runs) {
+  const ReferenceSpec& other = runs.front().sim->scenario().reference;
+  doc.heading("The other admissible square");
+  doc.paragraph({{"The same start and corners visited the other way round: " +
+                  std::string(other.ccw ? "counter-clockwise" : "clockwise") + ", the first side heading " +
+                  sig(other.heading_deg) + "\xC2\xB0 (this report's square: " +
+                  (scenario.reference.ccw ? "counter-clockwise" : "clockwise") + ", heading " +
+                  sig(scenario.reference.heading_deg) + "\xC2\xB0)."}});
+  doc.bullets(summary(runs));
+  doc.table(metricsTable(runs));
+  pathPlot(doc, runs);
+}
+
+/// The paper's claims, each with the condition it was checked in and whether it holds.
+void findingsSection(Document& doc, const FindingsResult& f) {
+  doc.heading("The paper's findings, checked");
+  doc.paragraph({{"Each claim of the paper (Rybus, Seweryn and S\xC4\x85siadek, Archives of Control Sciences 28(1), 2018) "
+                  "judged on this scenario by the corner rms error, under these conditions:"}});
+  std::vector<Line> conditions;
+  for (size_t i = 0; i < f.conditions.size(); ++i) conditions.push_back({{f.conditions[i], kInk, true}, {": " + f.descriptions[i] + "."}});
+  doc.bullets(conditions);
+  // One line per finding (the measured figures are too long for a table's cells).
+  std::vector<Line> lines;
+  for (const Finding& x : f.findings)
+    lines.push_back({{!x.decided ? "not decided" : x.holds ? "holds" : "does not hold",
+                      !x.decided ? kMutedInk : x.holds ? kGood : kBad, true},
+                     {" (" + x.condition + "): "}, {x.claim, kInk, true}, {" [" + x.source + "]. " + x.measured + "."}});
+  doc.bullets(lines);
+}
+
+ReportFiles writeReport(const std::string& dir, const Scenario& scenario, const std::vector<ReportRun>& runs,
+                        const ReportExtras& extras) {
   if (runs.empty()) throw InputError("report: no runs to report");
   for (const auto& r : runs)
     if (!r.run) throw InputError("report: run '" + r.label + "' has no results");
+  for (const auto& r : extras.other_square)
+    if (!r.run) throw InputError("report: run '" + r.label + "' on the other square has no results");
   return writeReportFiles(dir, [&](std::string& footer) {
     std::vector<RunData> data;
     for (std::size_t i = 0; i < runs.size(); ++i) data.push_back(gather(runs[i], static_cast<int>(i)));
@@ -720,6 +761,17 @@ ReportFiles writeReport(const std::string& dir, const Scenario& scenario, const 
     parameterTables(doc, scenario, data);
     doc.pageBreak();
     plots(doc, data);
+    if (!extras.other_square.empty()) {
+      std::vector<RunData> other;
+      for (std::size_t i = 0; i < extras.other_square.size(); ++i)
+        other.push_back(gather(extras.other_square[i], static_cast<int>(i)));
+      doc.pageBreak();
+      otherSquare(doc, scenario, other);
+    }
+    if (extras.findings) {
+      doc.pageBreak();
+      findingsSection(doc, *extras.findings);
+    }
     doc.pageBreak();
     snapshots(doc, scenario, data);
     footer = "spacearm \xE2\x80\x94 " + scenario.name + " \xE2\x80\x94 " + runsText;

@@ -2,6 +2,7 @@
 /// Snapshots and reports without a display: `spacearm-cli snapshot` and
 /// `spacearm-cli report` call these; the GUI's Export does too. Drawn with Qt's QPainter back
 /// ends (no widgets) on the offscreen platform: no display is needed.
+#include <spacearm/findings.hpp>
 #include <spacearm/render/scene.hpp>
 #include <spacearm/simulation.hpp>
 #include <spacearm/study.hpp>
@@ -54,7 +55,17 @@ void checkReportDir(const std::string& dir);
 /// end). Both files are written to temporary names first and renamed only when both are
 /// complete. Throws InputError if `dir` cannot be created or written, or `runs` is empty or
 /// holds a null simulation.
-ReportFiles writeReport(const std::string& dir, const Scenario& scenario, const std::vector<ReportRun>& runs);
+/// What a report adds to its runs when given.
+struct ReportExtras {
+  /// The same controllers on otherAdmissibleSquare(scenario): its own summary, metrics and
+  /// path. Each run must outlive the call.
+  std::vector<ReportRun> other_square;
+  /// The paper's findings checked on the scenario (checkFindings): the table of claims.
+  const FindingsResult* findings = nullptr;
+};
+
+ReportFiles writeReport(const std::string& dir, const Scenario& scenario, const std::vector<ReportRun>& runs,
+                        const ReportExtras& extras = {});
 
 /// Writes report.html and report.pdf of a Monte Carlo study (`name`, a sentence saying what
 /// was drawn) into `dir`, as writeReport does: per controller the runs completed and not,
