@@ -226,12 +226,21 @@ class Checker {
         msac_call = std::max(msac_call, m.ctrl_median_ms);
         msac_second = std::max(msac_second, m.ctrl_median_ms / m.control_period_s);
       }
-    add("NMPC's computation costs much more than MSAC's", kBoth, kAsGiven,
-        "median per call: NMPC " + fmt("%.3g", 1e3 * nmpc_call) + " µs, MSAC's most " + fmt("%.3g", 1e3 * msac_call) +
-            " µs (" + fmt("%.3g", nmpc_call / msac_call) + "×); per simulated second, at each one's rate: NMPC " +
-            fmt("%.3g", nmpc_second) + " ms, MSAC's most " + fmt("%.3g", msac_second) + " ms (" +
-            fmt("%.3g", nmpc_second / msac_second) + "×); this machine's medians",
-        nmpc_call > msac_call);
+    // Machine-dependent: the medians of this run, per call and at each one's own rate. A
+    // ratio within a factor of two, which a loaded machine can turn, decides nothing.
+    auto cost = [&](const std::string& per, const std::string& figures, double ratio) {
+      const bool decided = ratio >= 2 || ratio <= 0.5;
+      add("NMPC's computation costs much more than MSAC's, " + per, kBoth, kAsGiven,
+          figures + " (" + fmt("%.3g", ratio) + "×" + (decided ? "" : ", within a factor of two") + "); this machine's medians",
+          ratio >= 2, decided);
+    };
+    cost("per control call",
+         "median per call: NMPC " + fmt("%.3g", 1e3 * nmpc_call) + " µs, MSAC's most " + fmt("%.3g", 1e3 * msac_call) + " µs",
+         nmpc_call / msac_call);
+    cost("per simulated second",
+         "at each one's own rate (NMPC every " + fmt("%g", nm.control_period_s) + " s): NMPC " + fmt("%.3g", nmpc_second) +
+             " ms, MSAC's most " + fmt("%.3g", msac_second) + " ms",
+         nmpc_second / msac_second);
   }
 
   const Scenario& base_;
