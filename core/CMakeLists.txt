@@ -13,6 +13,9 @@ add_library(spacearm_core
   src/controller.cpp
   src/simulation.cpp
   src/builtin_controllers.cpp
+  src/nmpc_type.cpp
+  src/msac_type.cpp
+  src/pd_controller.cpp
   src/derivatives.cpp
   src/ocp.cpp
   src/ocp_ipopt.cpp

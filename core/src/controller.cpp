@@ -20,10 +20,13 @@ std::string toString(ControlStatus s) {
   return "?";
 }
 
+void registerBuiltinControllers();  // the controllers that ship with the core (builtin_controllers.cpp)
+
 namespace {
 struct Registry {
   std::mutex mutex;
-  std::map<std::string, ControllerFactory> factories;
+  std::vector<ControllerType> types;
+  int generation = 0;
 };
 Registry& registry() {
   static Registry r;
@@ -31,19 +34,32 @@ Registry& registry() {
 }
 }  // namespace
 
-void registerController(const std::string& type, ControllerFactory factory) {
+void registerController(ControllerType type) {
   std::lock_guard<std::mutex> lock(registry().mutex);
-  registry().factories[type] = std::move(factory);
+  auto& types = registry().types;
+  auto it = std::find_if(types.begin(), types.end(), [&](const ControllerType& t) { return t.type == type.type; });
+  if (it != types.end()) *it = std::move(type);
+  else types.push_back(std::move(type));
+  ++registry().generation;
+}
+
+std::vector<ControllerType> registeredControllerTypes() {
+  registerBuiltinControllers();
+  std::lock_guard<std::mutex> lock(registry().mutex);
+  return registry().types;
 }
 
 std::vector<std::string> registeredControllers() {
-  std::lock_guard<std::mutex> lock(registry().mutex);
   std::vector<std::string> names;
-  for (const auto& [k, v] : registry().factories) names.push_back(k);
+  for (const ControllerType& t : registeredControllerTypes()) names.push_back(t.type);
   return names;
 }
 
-void registerBuiltinControllers();  // defined with the controllers that ship with core
+int controllerRegistryGeneration() {
+  registerBuiltinControllers();
+  std::lock_guard<std::mutex> lock(registry().mutex);
+  return registry().generation;
+}
 
 std::unique_ptr<Controller> makeController(const Scenario& s) {
   requirePlanar(s);
@@ -55,8 +71,8 @@ std::unique_ptr<Controller> makeController(const Scenario& s) {
   ControllerFactory f;
   {
     std::lock_guard<std::mutex> lock(registry().mutex);
-    auto it = registry().factories.find(type);
-    if (it != registry().factories.end()) f = it->second;
+    for (const ControllerType& t : registry().types)
+      if (t.type == type) f = t.factory;
   }
   if (!f) throw InputError("controller.type: \"" + type + "\" is not available in this build");
   return f(s);
@@ -135,6 +151,8 @@ std::string controllerDisplayName(const ControllerSpec& c) {
   }
   if (c.type == "open_loop") return "Open loop";
   if (c.type == "none") return "No control";
+  for (const ControllerType& t : registeredControllerTypes())
+    if (t.type == c.type && !t.label.empty()) return t.label;
   return c.type;
 }
 

@@ -1,6 +1,10 @@
+#include <spacearm/controller.hpp>
+#include <spacearm/parameter_declarer.hpp>
 #include <spacearm/parameters.hpp>
 
 #include <cmath>
+#include <deque>
+#include <mutex>
 #include <iomanip>
 #include <map>
 #include <set>
@@ -14,144 +18,9 @@ using Type = Parameter::Type;
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
 
-/// A declaration under construction: key, group, label, unit and the accessors, then the
-/// range, choices, documentation and applicability.
-class Declare {
- public:
-  explicit Declare(std::vector<Parameter>& out) : out_(out) {}
+using Declare = ParameterDeclarer;
+Parameter& doc(Parameter& p, const std::string& text) { return documented(p, text); }
 
-  Parameter& number(const std::string& key, const std::string& group, const std::string& label,
-                    const std::string& unit, std::function<double&(Scenario&)> field) {
-    Parameter& p = add(key, Type::Number, group, label, unit);
-    p.get = [field](const Scenario& s) { return field(const_cast<Scenario&>(s)); };
-    p.set = [field](Scenario& s, double v) { field(s) = v; };
-    return p;
-  }
-  Parameter& integer(const std::string& key, const std::string& group, const std::string& label,
-                     std::function<int&(Scenario&)> field) {
-    Parameter& p = add(key, Type::Integer, group, label, "");
-    p.get = [field](const Scenario& s) { return double(field(const_cast<Scenario&>(s))); };
-    p.set = [field](Scenario& s, double v) { field(s) = static_cast<int>(v); };
-    p.min = 1;
-    return p;
-  }
-  Parameter& boolean(const std::string& key, const std::string& group, const std::string& label,
-                     std::function<bool&(Scenario&)> field) {
-    Parameter& p = add(key, Type::Boolean, group, label, "");
-    p.get = [field](const Scenario& s) { return field(const_cast<Scenario&>(s)) ? 1.0 : 0.0; };
-    p.set = [field](Scenario& s, double v) { field(s) = v > 0.5; };
-    p.min = 0;
-    p.max = 1;
-    return p;
-  }
-  Parameter& choice(const std::string& key, const std::string& group, const std::string& label,
-                    std::vector<std::string> values, std::vector<std::string> labels,
-                    std::function<std::string(const Scenario&)> get, std::function<void(Scenario&, const std::string&)> set) {
-    Parameter& p = add(key, Type::Choice, group, label, "");
-    p.choices = std::move(values);
-    p.choice_labels = std::move(labels);
-    p.get_text = std::move(get);
-    p.set_text = std::move(set);
-    return p;
-  }
-  /// An entry of an array of entries(s) values, through get and set (which size the
-  /// array to entries(s) when it is not).
-  Parameter& numberAt(const std::string& key, const std::string& group, const std::string& label,
-                      const std::string& unit, std::function<int(const Scenario&)> entries,
-                      std::function<double(const Scenario&, int)> get, std::function<void(Scenario&, int, double)> set) {
-    Parameter& p = add(key, Type::Number, group, label, unit);
-    p.entries = std::move(entries);
-    p.get_at = std::move(get);
-    p.set_at = std::move(set);
-    return p;
-  }
-  /// An entry of a vector with one value per entries(s).
-  Parameter& vectorAt(const std::string& key, const std::string& group, const std::string& label, const std::string& unit,
-                      std::function<int(const Scenario&)> entries, std::function<VectorXd&(Scenario&)> vector) {
-    return numberAt(
-        key, group, label, unit, entries,
-        [vector](const Scenario& s, int i) {
-          const VectorXd& v = vector(const_cast<Scenario&>(s));
-          return i < v.size() ? v[i] : 0.0;
-        },
-        [vector, entries](Scenario& s, int i, double x) {
-          VectorXd& v = vector(s);
-          const int n = entries(s);
-          if (v.size() != n) {
-            const VectorXd old = v;
-            v = VectorXd::Zero(n);
-            v.head(std::min<int>(n, old.size())) = old.head(std::min<int>(n, old.size()));
-          }
-          v[i] = x;
-        });
-  }
-  /// A component of a fixed-size vector (its index in the key's last part).
-  Parameter& component(const std::string& key, const std::string& group, const std::string& label,
-                       const std::string& unit, int size, int index, std::function<VectorXd&(Scenario&)> vector) {
-    Parameter& p = add(key, Type::Number, group, label, unit);
-    p.get = [vector, index](const Scenario& s) {
-      const VectorXd& v = vector(const_cast<Scenario&>(s));
-      return index < v.size() ? v[index] : 0.0;
-    };
-    p.set = [vector, index, size](Scenario& s, double x) {
-      VectorXd& v = vector(s);
-      if (v.size() < size) v = VectorXd::Zero(size);
-      v[index] = x;
-    };
-    return p;
-  }
-  /// A number that not every scenario holds: field gives its place, or nullptr (get is
-  /// then 0 and set does nothing; the declaration's `applies` keeps such scenarios away).
-  Parameter& numberIn(const std::string& key, const std::string& group, const std::string& label,
-                      const std::string& unit, std::function<double*(Scenario&)> field) {
-    Parameter& p = add(key, Type::Number, group, label, unit);
-    p.get = [field](const Scenario& s) {
-      const double* x = field(const_cast<Scenario&>(s));
-      return x ? *x : 0.0;
-    };
-    p.set = [field](Scenario& s, double v) {
-      if (double* x = field(s)) *x = v;
-    };
-    return p;
-  }
-  Parameter& text(std::function<std::string&(Scenario&)> field, const std::string& key, const std::string& group,
-                  const std::string& label, std::vector<std::string> values, std::vector<std::string> labels) {
-    return choice(key, group, label, std::move(values), std::move(labels),
-                  [field](const Scenario& s) { return field(const_cast<Scenario&>(s)); },
-                  [field](Scenario& s, const std::string& v) { field(s) = v; });
-  }
-
- private:
-  Parameter& add(const std::string& key, Type type, const std::string& group, const std::string& label,
-                 const std::string& unit) {
-    out_.emplace_back();
-    Parameter& p = out_.back();
-    p.key = key;
-    p.type = type;
-    p.group = group;
-    p.label = label;
-    p.unit = unit;
-    return p;
-  }
-  std::vector<Parameter>& out_;
-};
-
-Parameter& positive(Parameter& p) {
-  p.min = 0;
-  p.min_exclusive = true;
-  return p;
-}
-Parameter& nonNegative(Parameter& p) {
-  p.min = 0;
-  return p;
-}
-Parameter& doc(Parameter& p, const std::string& text) {
-  p.doc = text;
-  return p;
-}
-
-bool isNmpc(const Scenario& s) { return s.controller.type == "nmpc"; }
-bool isMsac(const Scenario& s) { return s.controller.type == "msac"; }
 std::function<bool(const Scenario&)> referenceIs(std::vector<std::string> types) {
   return [types](const Scenario& s) {
     for (const auto& t : types)
@@ -161,128 +30,32 @@ std::function<bool(const Scenario&)> referenceIs(std::vector<std::string> types)
 }
 
 void declareController(Declare& d) {
+  // The type's choices are the registered controllers', then the two the simulator serves.
+  std::vector<std::string> types, labels;
+  std::string described;
+  for (const ControllerType& t : registeredControllerTypes()) {
+    types.push_back(t.type);
+    labels.push_back(t.label);
+    described += t.type + " (" + t.doc + "), ";
+  }
+  types.insert(types.end(), {"open_loop", "none"});
+  labels.insert(labels.end(), {"Open loop (CSV)", "None (zero torque)"});
   doc(d.text([](Scenario& s) -> std::string& { return s.controller.type; }, "controller.type", "Controller",
-             "Controller", {"nmpc", "msac", "open_loop", "none"},
-             {"NMPC", "MSAC", "Open loop (CSV)", "None (zero torque)"}),
-      "nmpc, msac, open_loop (torques from controller.torques, a CSV file t,u1,...,un) or none");
-
-  const std::string gn = "NMPC";
-  auto nmpc = [](Parameter& p) -> Parameter& {
-    p.applies = isNmpc;
-    return p;
-  };
-  nmpc(doc(positive(d.number("controller.horizon", gn, "Horizon T", "s",
-                             [](Scenario& s) -> double& { return s.controller.nmpc.horizon; })),
-           "Prediction horizon (the paper: 1 s)"));
-  nmpc(doc(d.integer("controller.intervals", gn, "Intervals N", [](Scenario& s) -> int& { return s.controller.nmpc.intervals; }),
-           "Shooting intervals over the horizon (the paper: 20)"));
-  auto weight = [&](const std::string& name, const std::string& label, const std::string& unit,
-                    std::function<double&(Scenario&)> field, const std::string& text) {
-    nmpc(doc(nonNegative(d.number("controller.weights." + name, gn, label, unit, std::move(field))), text));
-  };
-  weight("ee_position.x", "Weight e.e. position x", "1/m²",
-         [](Scenario& s) -> double& { return s.controller.nmpc.weights.ee_position.x(); }, "The paper's W (10)");
-  weight("ee_position.y", "Weight e.e. position y", "1/m²",
-         [](Scenario& s) -> double& { return s.controller.nmpc.weights.ee_position.y(); }, "The paper's W (10)");
-  weight("ee_velocity.x", "Weight e.e. velocity x", "s²/m²",
-         [](Scenario& s) -> double& { return s.controller.nmpc.weights.ee_velocity.x(); },
-         "On the end effector's velocity error; damps the torques' alternation between nodes");
-  weight("ee_velocity.y", "Weight e.e. velocity y", "s²/m²",
-         [](Scenario& s) -> double& { return s.controller.nmpc.weights.ee_velocity.y(); },
-         "On the end effector's velocity error; damps the torques' alternation between nodes");
-  weight("base_attitude", "Weight satellite attitude", "1/rad²",
-         [](Scenario& s) -> double& { return s.controller.nmpc.weights.base_attitude; },
-         "On the satellite's attitude, held at its initial value");
-  weight("base_rate", "Weight satellite rate", "s²/rad²",
-         [](Scenario& s) -> double& { return s.controller.nmpc.weights.base_rate; }, "On the satellite's angular rate");
-  weight("joint_rates", "Weight joint rates", "s²/rad²",
-         [](Scenario& s) -> double& { return s.controller.nmpc.weights.joint_rates; },
-         "On the joint rates (their reference's, for a joint motion)");
-  weight("torques", "Weight torques", "1/(N·m)²", [](Scenario& s) -> double& { return s.controller.nmpc.weights.torques; },
-         "On the torques' departure from the plan's feed-forward (zero without a plan)");
-  weight("torque_increments", "Weight torque increments", "1/(N·m)²",
-         [](Scenario& s) -> double& { return s.controller.nmpc.weights.torque_increments; },
-         "On each step of the torques, u_k − u_{k−1}, the first from the torque applied before");
-  weight("torque_rate", "Weight torque rate", "s²/(N·m)²",
-         [](Scenario& s) -> double& { return s.controller.nmpc.weights.torque_rate; },
-         "On ((u_k − u_{k−1})/Δt_k)²: Δt is the control period for the applied torque's step, T/N after it");
-  weight("terminal", "Terminal weight factor", "",
-         [](Scenario& s) -> double& { return s.controller.nmpc.weights.terminal; },
-         "Factor on the last node's position and velocity weights");
-  nmpc(doc(nonNegative(d.number("controller.torque_rate_limit", gn, "Torque rate limit", "N·m/s",
-                                [](Scenario& s) -> double& { return s.controller.nmpc.torque_rate_limit; })),
-           "Hard bound on each joint torque's rate, an actuator's slew limit (0: none): the applied torque's "
-           "step over a control period and the plan's over T/N"));
-
-  nmpc(doc(d.text([](Scenario& s) -> std::string& { return s.controller.nmpc.solver.method; }, "controller.solver.method",
-                  gn, "Solver method", {"ipopt", "rti", "sqp"}, {"Ipopt", "RTI", "SQP"}),
-           "ipopt: interior point, each call to convergence; rti: one Gauss–Newton SQP iteration per call, split "
-           "into a preparation before the state is measured and a feedback once it is; sqp: the same QP iterated "
-           "to convergence"));
-  nmpc(doc(d.text([](Scenario& s) -> std::string& { return s.controller.nmpc.solver.budget; }, "controller.solver.budget",
-                  gn, "Solver budget", {"iterations", "wall_clock"}, {"Iterations", "Wall clock"}),
-           "iterations: max_iterations bounds a call and its time is only measured, so a run does not depend on "
-           "the machine; wall_clock: max_time_ms is enforced (at most the control period)"));
-  nmpc(doc(d.text([](Scenario& s) -> std::string& { return s.controller.nmpc.solver.prediction; },
-                  "controller.solver.prediction", gn, "Prediction model", {"reduced", "full"}, {"Reduced", "Full"}),
-           "reduced: base attitude, joint angles and rates with the momenta held (exact for a free-floating "
-           "system); full: all 2(n+3) states. The exact Hessian needs full"));
-  nmpc(doc(d.integer("controller.solver.max_iterations", gn, "Solver iterations per call",
-                     [](Scenario& s) -> int& { return s.controller.nmpc.solver.max_iterations; }),
-           "Iteration limit of one call"));
-  nmpc(doc(d.integer("controller.solver.qp_max_iterations", gn, "QP iterations per call",
-                     [](Scenario& s) -> int& { return s.controller.nmpc.solver.qp_max_iterations; }),
-           "Active-set iterations of the box QP that RTI and SQP solve when a torque bound is active"));
-  nmpc(doc(positive(d.number("controller.solver.max_time_ms", gn, "Solver time per call", "ms",
-                             [](Scenario& s) -> double& { return s.controller.nmpc.solver.max_time_ms; })),
-           "Enforced with the wall-clock budget, else only measured"));
-  nmpc(doc(d.text([](Scenario& s) -> std::string& { return s.controller.nmpc.solver.hessian; }, "controller.solver.hessian",
-                  gn, "Hessian", {"gauss_newton", "exact"}, {"Gauss–Newton", "Exact"}),
-           "Ipopt's Hessian: Gauss–Newton, or exact (with prediction full)"));
-  nmpc(doc(d.integer("controller.solver.substeps", gn, "RK4 substeps per interval",
-                     [](Scenario& s) -> int& { return s.controller.nmpc.solver.substeps; }),
-           "RK4 steps of the prediction model per shooting interval"));
-  nmpc(doc(positive(d.number("controller.solver.tolerance", gn, "Solver tolerance", "",
-                             [](Scenario& s) -> double& { return s.controller.nmpc.solver.tolerance; })),
-           "Convergence tolerance of Ipopt and SQP"));
-  nmpc(doc(d.boolean("controller.solver.delay_compensation", gn, "Delay compensation",
-                     [](Scenario& s) -> bool& { return s.controller.nmpc.solver.delay_compensation; }),
-           "With simulation.delay, plan from the state predicted at t + delay by the model driven by the "
-           "torques already sent, instead of from the measured state"));
-
-  const std::string gm = "MSAC";
-  auto msac = [](Parameter& p) -> Parameter& {
-    p.applies = isMsac;
-    return p;
-  };
-  msac(doc(d.text([](Scenario& s) -> std::string& { return s.controller.msac.jacobian; }, "controller.jacobian", gm,
-                  "Jacobian variant", {"dynamic_inverse", "dynamic_transpose", "geometric_inverse", "geometric_transpose"},
-                  {"J_Dyn⁻¹  dynamic, inverse", "J_Dynᵀ  dynamic, transpose", "J_M⁻¹  geometric, inverse",
-                   "J_Mᵀ  geometric, transpose"}),
-           "Which Jacobian maps the task-space law to joint torques"));
-  auto gain = [&](const std::string& name, const std::string& label, const std::string& unit,
-                  std::function<double&(Scenario&)> field, const std::string& text) {
-    msac(doc(nonNegative(d.number("controller.gains." + name, gm, label, unit, std::move(field))), text));
-  };
-  gain("kp0", "K_p0", "", [](Scenario& s) -> double& { return s.controller.msac.gains.kp0; }, "Fixed proportional gain");
-  gain("kd0", "K_d0", "", [](Scenario& s) -> double& { return s.controller.msac.gains.kd0; }, "Fixed derivative gain");
-  gain("alpha", "α (y_e = e_v + α e_p)", "1/s", [](Scenario& s) -> double& { return s.controller.msac.gains.alpha; },
-       "Weight of the position error in the adaptation's output error");
-  gain("sigma", "σ-modification", "1/s", [](Scenario& s) -> double& { return s.controller.msac.gains.sigma; },
-       "Leakage that keeps the adaptive gains bounded");
-  gain("gamma_pp", "Γ_pP", "", [](Scenario& s) -> double& { return s.controller.msac.gains.gamma_pp; },
-       "Proportional adaptation of K_p");
-  gain("gamma_pi", "Γ_pI", "", [](Scenario& s) -> double& { return s.controller.msac.gains.gamma_pi; },
-       "Integral adaptation of K_p");
-  gain("gamma_dp", "Γ_dP", "", [](Scenario& s) -> double& { return s.controller.msac.gains.gamma_dp; },
-       "Proportional adaptation of K_d");
-  gain("gamma_di", "Γ_dI", "", [](Scenario& s) -> double& { return s.controller.msac.gains.gamma_di; },
-       "Integral adaptation of K_d");
-  gain("damping", "DLS damping", "m", [](Scenario& s) -> double& { return s.controller.msac.gains.damping; },
-       "Damped least squares near singularities");
-  msac(doc(positive(d.number("controller.gains.period", gm, "MSAC period", "s",
-                             [](Scenario& s) -> double& { return s.controller.msac.gains.period; })),
-           "MSAC's own update period (it runs faster than the control period)"));
+             "Controller", types, labels),
+      described + "open_loop (torques from controller.torques, a CSV file t,u1,...,un) or none");
+  // Each type's own section, declared with its factory, applies to that type alone.
+  for (const ControllerType& t : registeredControllerTypes()) {
+    if (!t.parameters) continue;
+    std::vector<Parameter> own;
+    Declare section(own);
+    t.parameters(section);
+    for (Parameter& p : own) {
+      p.applies = [type = t.type, also = p.applies](const Scenario& s) {
+        return s.controller.type == type && (!also || also(s));
+      };
+      d.adopt(std::move(p));
+    }
+  }
 }
 
 void declareSimulation(Declare& d) {
@@ -764,17 +537,33 @@ std::string Parameter::valueText(const Scenario& s) const {
   }
 }
 
-const std::vector<Parameter>& scenarioParameters() {
-  static const std::vector<Parameter> all = declareAll();
-  return all;
+namespace {
+/// The declarations as of the controller registry's last change. Every earlier set is
+/// kept, so that references handed out stay valid when a controller registers later.
+struct Schema {
+  std::vector<Parameter> all;
+  std::map<std::string, const Parameter*> index;
+};
+const Schema& currentSchema() {
+  static std::mutex mutex;
+  static std::deque<Schema> generations;
+  static int built_for = -1;
+  const int generation = controllerRegistryGeneration();
+  std::lock_guard<std::mutex> lock(mutex);
+  if (generation != built_for) {
+    Schema& next = generations.emplace_back();
+    next.all = declareAll();
+    for (const Parameter& p : next.all) next.index[p.key] = &p;
+    built_for = generation;
+  }
+  return generations.back();
 }
+}  // namespace
+
+const std::vector<Parameter>& scenarioParameters() { return currentSchema().all; }
 
 const Parameter* findParameter(const std::string& key) {
-  static const std::map<std::string, const Parameter*> index = [] {
-    std::map<std::string, const Parameter*> m;
-    for (const Parameter& p : scenarioParameters()) m[p.key] = &p;
-    return m;
-  }();
+  const auto& index = currentSchema().index;
   auto it = index.find(key);
   return it == index.end() ? nullptr : it->second;
 }

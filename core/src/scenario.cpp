@@ -156,6 +156,20 @@ void readReference(ObjectReader& r, Scenario& s) {
   }
 }
 
+/// The objects under "controller" that the declarations applying to s live in, in the
+/// order of the declarations.
+std::vector<std::string> controllerSubsections(const Scenario& s) {
+  std::vector<std::string> out;
+  const std::string prefix = "controller.";
+  for (const Parameter& p : scenarioParameters()) {
+    const std::string section = p.section();
+    if (section.rfind(prefix, 0) != 0 || !p.appliesTo(s)) continue;
+    const std::string sub = section.substr(prefix.size());
+    if (sub.find('.') == std::string::npos && std::find(out.begin(), out.end(), sub) == out.end()) out.push_back(sub);
+  }
+  return out;
+}
+
 void readController(ObjectReader& r, Scenario& s, const std::string& base_dir) {
   ControllerSpec& c = s.controller;
   readDeclared(r, s);
@@ -163,21 +177,17 @@ void readController(ObjectReader& r, Scenario& s, const std::string& base_dir) {
     const std::string f = r.string("torques", "");
     if (f.empty()) ObjectReader::fail(r.key("torques"), "missing (expected the path of a CSV file t,u1,...,un)");
     c.torques_file = fs::path(f).is_absolute() ? f : (fs::path(base_dir) / f).lexically_normal().string();
-  } else if (c.type == "nmpc") {
-    r.object("weights", [&](ObjectReader& w) { readDeclared(w, s); });
-    r.object("solver", [&](ObjectReader& sr) {
-      readDeclared(sr, s);
-      // The second derivatives are those of the full model's integrator: the reduced
-      // prediction has none to offer.
-      const NmpcSolverSpec& S = c.nmpc.solver;
-      if (S.hessian == "exact" && S.prediction == "reduced")
-        ObjectReader::fail(sr.key("hessian"), "\"exact\" needs the full model's second derivatives, but "
-                                              "controller.solver.prediction is \"reduced\"; set prediction to \"full\" "
-                                              "or use \"gauss_newton\"");
-    });
-  } else if (c.type == "msac") {
-    r.object("gains", [&](ObjectReader& g) { readDeclared(g, s); });
   }
+  // The objects of the type's own section ("weights", "solver", "gains", "pd", …).
+  for (const std::string& sub : controllerSubsections(s))
+    r.object(sub, [&](ObjectReader& o) { readDeclared(o, s); });
+  // The second derivatives are those of the full model's integrator: the reduced
+  // prediction has none to offer.
+  const NmpcSolverSpec& S = c.nmpc.solver;
+  if (c.type == "nmpc" && S.hessian == "exact" && S.prediction == "reduced")
+    ObjectReader::fail("controller.solver.hessian", "\"exact\" needs the full model's second derivatives, but "
+                                                    "controller.solver.prediction is \"reduced\"; set prediction to "
+                                                    "\"full\" or use \"gauss_newton\"");
 }
 
 /// simulation.delay: "none", "one_period" or a non-negative number of seconds (0 is none),
@@ -477,9 +487,9 @@ std::string scenarioToJson(const Scenario& s) {
   json c = json::object();
   writeDeclared(c, "controller", s);
   if (C.type == "open_loop") c["torques"] = C.torques_file;
-  for (const char* section : {"weights", "solver", "gains"}) {
+  for (const std::string& section : controllerSubsections(s)) {
     json sub = json::object();
-    writeDeclared(sub, std::string("controller.") + section, s);
+    writeDeclared(sub, "controller." + section, s);
     if (!sub.empty()) c[section] = sub;
   }
   j["controller"] = c;

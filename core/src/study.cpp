@@ -1,3 +1,4 @@
+#include <spacearm/controller.hpp>
 #include <spacearm/study.hpp>
 
 #include <nlohmann/json.hpp>
@@ -20,6 +21,19 @@ std::string ControllerChoice::folder() const {
   return f;
 }
 
+namespace {
+bool isRegistered(const std::string& type) {
+  const std::vector<std::string> types = registeredControllers();
+  return std::find(types.begin(), types.end(), type) != types.end();
+}
+/// "nmpc, msac:VARIANT, pd": what --controllers takes.
+std::string registeredList() {
+  std::string out;
+  for (const std::string& t : registeredControllers()) out += (out.empty() ? "" : ", ") + t + (t == "msac" ? ":VARIANT" : "");
+  return out;
+}
+}  // namespace
+
 std::vector<ControllerChoice> parseControllerList(const std::string& list) {
   std::vector<ControllerChoice> out;
   std::stringstream ss(list);
@@ -37,8 +51,8 @@ std::vector<ControllerChoice> parseControllerList(const std::string& list) {
       if (std::find(variants.begin(), variants.end(), c.jacobian) == variants.end())
         throw InputError("--controllers: \"" + item + "\": expected msac:geometric_transpose, msac:geometric_inverse, "
                          "msac:dynamic_transpose or msac:dynamic_inverse");
-    } else if (c.type != "nmpc" && c.type != "none") {
-      throw InputError("--controllers: \"" + item + "\": expected nmpc, msac:VARIANT or none");
+    } else if (c.type != "none" && !isRegistered(c.type)) {
+      throw InputError("--controllers: \"" + item + "\": expected " + registeredList() + " or none");
     } else if (colon != std::string::npos) {
       throw InputError("--controllers: \"" + item + "\": only msac takes a variant");
     }

@@ -23,8 +23,9 @@ namespace {
 /// the files a user would write.
 const std::vector<std::string>& bases() {
   static const std::vector<std::string> b = [] {
-    std::vector<Scenario> v(9, paperScenario());
+    std::vector<Scenario> v(10, paperScenario());
     v[1].controller.type = "msac";
+    v[9].controller.type = "pd";  // a controller type whose section registered with its factory
     v[2].reference.type = "circle";
     v[3].reference.type = "polyline";
     v[3].reference.waypoints = {Vector2d(-1.5, 0.4), Vector2d(-1.5, 0.3)};

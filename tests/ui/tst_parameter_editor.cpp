@@ -8,6 +8,7 @@
 #include <QLabel>
 #include <QLineEdit>
 #include <QUndoStack>
+#include <spacearm/controller.hpp>
 #include <spacearm/parameters.hpp>
 #include <spacearm/ui/parameter_editor.hpp>
 #include <spacearm/ui/trajectory_designer.hpp>
@@ -410,17 +411,20 @@ class TestParameterEditor : public QObject {
   }
 
   void everyScenarioKeyHasAField() {
-    // Every key the scenario file holds for NMPC, MSAC and the simulation can be edited in
-    // the studio.
+    // Every key the scenario file holds for each controller type and the simulation can be
+    // edited in the studio.
     test::Fixture f;
     const QStringList editor_keys = f.w().editor()->keys();
     Scenario nmpc = paperScenario();
     nmpc.controller.type = "nmpc";
-    Scenario msac = paperScenario();
-    msac.controller.type = "msac";
-    QStringList keys = scenarioKeys(nmpc, QStringLiteral("controller")) +
-                       scenarioKeys(msac, QStringLiteral("controller")) +
-                       scenarioKeys(nmpc, QStringLiteral("simulation"));
+    QStringList keys = scenarioKeys(nmpc, QStringLiteral("simulation"));
+    // Every registered controller type's section, each declared with its factory.
+    for (const std::string& type : registeredControllers()) {
+      Scenario s = paperScenario();
+      s.controller.type = type;
+      keys += scenarioKeys(s, QStringLiteral("controller"));
+    }
+    QVERIFY(keys.contains(QStringLiteral("controller.pd.kp")));
     keys.removeDuplicates();
     QVERIFY(keys.contains(QStringLiteral("controller.solver.method")));
     QVERIFY(keys.contains(QStringLiteral("controller.gains.period")));

@@ -11,6 +11,7 @@
 #include <QVBoxLayout>
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <spacearm/dynamics.hpp>
 #include <spacearm/parameters.hpp>
 #include <spacearm/ui/parameter_editor.hpp>
@@ -18,6 +19,20 @@
 #include <spacearm/ui/theme.hpp>
 
 namespace spacearm::ui {
+
+namespace {
+
+/// For a group of one controller type's settings ("NMPC", "MSAC", "PD", …): whether they
+/// apply to s, i.e. whether it is the selected type; nothing for any other group.
+std::optional<bool> controllerGroupApplies(const QString& group, const Scenario& s) {
+  std::optional<bool> out;
+  for (const Parameter& p : scenarioParameters())
+    if (QString::fromStdString(p.group) == group && p.key.rfind("controller.", 0) == 0 && p.key != "controller.type")
+      out = out.value_or(false) || p.appliesTo(s);
+  return out;
+}
+
+}  // namespace
 
 namespace {
 
@@ -242,8 +257,8 @@ ParameterEditor::ParameterEditor(ScenarioDocument* doc, Sections sections, QWidg
     const std::string& type = doc_->scenario().controller.type;
     if (type != controller_type_) {
       controller_type_ = type;
-      if (auto* g = groups_.value(tr("NMPC"))) g->setExpanded(type == "nmpc");
-      if (auto* g = groups_.value(tr("MSAC"))) g->setExpanded(type == "msac");
+      for (auto it = groups_.begin(); it != groups_.end(); ++it)
+        if (const auto applies = controllerGroupApplies(it.key(), doc_->scenario())) it.value()->setExpanded(*applies);
     }
   });
   controller_type_ = doc_->scenario().controller.type;
@@ -352,8 +367,7 @@ void ParameterEditor::rebuild() {
     bool open = expanded.value(it.key(), true);
     // The controller that is not selected starts folded.
     if (!expanded.contains(it.key())) {
-      if (it.key() == tr("MSAC") && s.controller.type != "msac") open = false;
-      if (it.key() == tr("NMPC") && s.controller.type != "nmpc") open = false;
+      if (const auto applies = controllerGroupApplies(it.key(), s)) open = *applies;
       if (it.key() == tr("Plant mismatch") && !s.plant) open = true;
     }
     it.value()->setExpanded(open);

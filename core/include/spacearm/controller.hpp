@@ -66,9 +66,27 @@ class Controller {
 /// Builds a controller from the scenario's controller section, with the scenario's
 /// system as its model. Throws InputError for bad parameters.
 using ControllerFactory = std::function<std::unique_ptr<Controller>(const Scenario&)>;
-void registerController(const std::string& type, ControllerFactory factory);
+
+class ParameterDeclarer;
+/// A controller type as it registers: its name in the file, its factory and its own section
+/// of the scenario's parameters (declared under "controller."; each applies only to a
+/// scenario of this type). With that, the file's reader and writer, --set, sweeps, tune,
+/// the studio's editor, the report and docs/scenario.md know the controller.
+struct ControllerType {
+  std::string type;   ///< controller.type in the file, e.g. "pd"
+  std::string label;  ///< for a person, e.g. "PD (J_Mᵀ)"
+  std::string doc;    ///< one line for controller.type's documentation
+  ControllerFactory factory;
+  std::function<void(ParameterDeclarer&)> parameters;
+};
+/// Registers (or replaces) a controller type. Register before reading scenarios of it.
+void registerController(ControllerType type);
 std::unique_ptr<Controller> makeController(const Scenario& s);
+/// The registered types, the core's first, in the order they registered.
+std::vector<ControllerType> registeredControllerTypes();
 std::vector<std::string> registeredControllers();
+/// Changes whenever a type registers: the parameter schema is rebuilt then.
+int controllerRegistryGeneration();
 
 struct ControllerSpec;
 /// What a person calls a controller, the same in the studio and the reports, with the

@@ -11,6 +11,7 @@
 #include <memory>
 #include <optional>
 #include <stdexcept>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -69,10 +70,13 @@ struct ReferenceSpec {
 };
 
 struct ControllerSpec {
-  std::string type = "nmpc";  ///< nmpc | msac | open_loop | none
+  std::string type = "nmpc";  ///< a registered controller type (nmpc, msac, pd, …), open_loop or none
   NmpcSettings nmpc;          ///< controller.horizon, .intervals, .weights, .torque_rate_limit, .solver
   MsacSettings msac;          ///< controller.jacobian, .gains
   std::string torques_file;   ///< open_loop: resolved against the scenario's folder
+  /// The numbers of the other registered controllers, by key path ("controller.pd.kp"),
+  /// declared with ParameterDeclarer::setting; a number absent here has its default.
+  std::map<std::string, double> settings;
 };
 
 struct SimulationSpec {

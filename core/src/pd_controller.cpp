@@ -1,0 +1,74 @@
+// A fixed-gain task-space PD through the transpose of the generalized Jacobian J*
+// (Umetani–Yoshida): u = J*ᵀ (K_p e_p + K_d e_v), the baseline that shows what MSAC's
+// adaptation adds. The whole controller type is this file: the law, its factory and its
+// parameters (controller.pd.*).
+#include <spacearm/controller.hpp>
+#include <spacearm/dynamics.hpp>
+#include <spacearm/parameter_declarer.hpp>
+#include <spacearm/scenario.hpp>
+
+namespace spacearm {
+
+namespace {
+
+constexpr const char* kKp = "controller.pd.kp";
+constexpr const char* kKd = "controller.pd.kd";
+constexpr const char* kPeriod = "controller.pd.period";
+
+class PdController : public Controller {
+ public:
+  PdController(const SystemParams& model, double kp, double kd, double period, bool feedforward)
+      : sys_(model), kp_(kp), kd_(kd), period_(period), feedforward_(feedforward) {}
+
+  std::string name() const override { return "pd"; }
+  double period() const override { return period_; }
+
+  ControlOutput compute(const ControlInput& in) override {
+    const State& x = *in.state;
+    const ReferencePoint& r = in.preview->front();
+    ControlOutput out;
+    out.torque = VectorXd::Zero(sys_.joints());
+    if (feedforward_ && r.u_ff.size() == sys_.joints()) out.torque = r.u_ff;
+    if (!r.has_ee) {
+      out.status = ControlStatus::SolverFailure;
+      out.message = "pd tracks end-effector references only";
+      return out;
+    }
+    const Vector2d ep = r.p - endEffector(sys_, x.q);
+    const Vector2d ev = r.v - endEffectorVelocity(sys_, x.q, x.v);
+    out.torque += dynamicJacobian(sys_, x.q).topRows(2).transpose() * (kp_ * ep + kd_ * ev);
+    return out;
+  }
+
+ private:
+  SystemParams sys_;
+  double kp_, kd_, period_;
+  bool feedforward_;
+};
+
+void declarePdParameters(ParameterDeclarer& d) {
+  const std::string g = "PD";
+  documented(nonNegative(d.setting(kKp, g, "K_p", "N/m", 400.0)), "Proportional gain on the end-effector position error");
+  documented(nonNegative(d.setting(kKd, g, "K_d", "N·s/m", 40.0)), "Derivative gain on the end-effector velocity error");
+  documented(positive(d.setting(kPeriod, g, "PD period", "s", 0.002)),
+             "The PD's own update period (it runs faster than the control period)");
+}
+
+double setting(const Scenario& s, const char* key) { return findParameter(s, key)->get(s); }
+
+}  // namespace
+
+void registerPd() {
+  registerController({"pd", "PD J*ᵀ", "a fixed-gain PD through the transpose of the generalized Jacobian",
+                      [](const Scenario& s) -> std::unique_ptr<Controller> {
+                        if (s.reference.type == "joint")
+                          throw InputError(
+                              "controller.type: \"pd\" tracks end-effector references; reference.type \"joint\" needs \"nmpc\"");
+                        const bool ff = s.reference.type == "planned" && s.reference.feedforward;
+                        return std::make_unique<PdController>(s.system, setting(s, kKp), setting(s, kKd),
+                                                              setting(s, kPeriod), ff);
+                      },
+                      declarePdParameters});
+}
+
+}  // namespace spacearm
