@@ -9,6 +9,7 @@
 #include <memory>
 #include <spacearm/ui/designer_canvas.hpp>
 #include <spacearm/ui/main_window.hpp>
+#include <spacearm/ui/plot_panel.hpp>
 #include <spacearm/ui/parameter_editor.hpp>
 #include <spacearm/ui/run_slot.hpp>
 #include <spacearm/ui/scenario_document.hpp>
@@ -75,6 +76,9 @@ int main(int argc, char** argv) {
   QCommandLineOption study_opt(QStringLiteral("study-grid"),
                                QStringLiteral("Run a study over two keys at once: KEY=V1,V2,...;KEY=V1,V2,..."),
                                QStringLiteral("GRID"));
+  QCommandLineOption cursor_opt(QStringLiteral("cursor-at"), QStringLiteral("Put the time cursor here after the runs [s]."),
+                                QStringLiteral("SECONDS"));
+  cursor_opt.setFlags(QCommandLineOption::HiddenFromHelp);
   study_opt.setFlags(QCommandLineOption::HiddenFromHelp);
   zoom_opt.setFlags(QCommandLineOption::HiddenFromHelp);
   show_param_opt.setFlags(QCommandLineOption::HiddenFromHelp);
@@ -82,7 +86,7 @@ int main(int argc, char** argv) {
   ready_opt.setFlags(QCommandLineOption::HiddenFromHelp);
   size_opt.setFlags(QCommandLineOption::HiddenFromHelp);
   cli.addOptions({run_opt, compare_opt, against_opt, set_opt, designer_opt, speed_opt, settings_opt, pause_at_opt,
-                  ready_opt, size_opt, zoom_opt, show_param_opt, study_opt});
+                  ready_opt, size_opt, zoom_opt, show_param_opt, study_opt, cursor_opt});
   cli.process(app);
 
   std::unique_ptr<QSettings> settings;
@@ -158,6 +162,13 @@ int main(int argc, char** argv) {
     }
   }
   if (cli.isSet(run_opt) || cli.isSet(compare_opt)) {
+    if (cli.isSet(cursor_opt)) {
+      const double t = cli.value(cursor_opt).toDouble();
+      QObject::connect(&window, &spacearm::ui::MainWindow::runsFinished, &window, [&window, t] {
+        window.plots()->setCursorTime(t);
+        Q_EMIT window.plots()->cursorMoved(t);
+      });
+    }
     if (!cli.isSet(pause_at_opt))
       QObject::connect(&window, &spacearm::ui::MainWindow::runsFinished, &window,
                        [ready] { signalReady(ready, 1200); });

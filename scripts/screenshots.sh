@@ -5,7 +5,7 @@
 #
 # BUILD_DIR holds a built app/spacearm (this script builds nothing); OUT_DIR defaults to
 # the repository's screenshots/. Writes main-window.png (the paper's square mid-run with
-# NMPC; main-window-1280x800.png the same in a 1280 × 800 window), compare.png (NMPC against MSAC, overlaid), study.png (a grid study's heat map) and
+# NMPC; main-window-1280x800.png the same in a 1280 × 800 window), compare.png (NMPC against MSAC, overlaid, the time cursor at t = 7.05 s), study.png (a grid study's heat map) and
 # designer.png (the trajectory designer with the planner's path around obstacles). Needs Xvfb and ImageMagick's `import`.
 set -euo pipefail
 
@@ -75,8 +75,9 @@ shot main-window 300 "$paper" --run --speed 1 --pause-at 7.5
 # 1b. The same on a 1280 × 800 screen: the parameters keep their three columns.
 shot_size=1280x800 shot main-window-1280x800 300 "$paper" --run --speed 1 --pause-at 7.5
 
-# 2. NMPC against MSAC (inverse of the dynamic Jacobian), both runs to the end.
-shot compare 600 "$paper" --compare --against msac:dynamic_inverse
+# 2. NMPC against MSAC (inverse of the dynamic Jacobian), both runs to the end, the time
+#    cursor on the second corner: the plots read out there and the scene shows that instant.
+shot compare 600 "$paper" --compare --against msac:dynamic_inverse --cursor-at 7.05
 
 # 3. A study in the studio: the tracking error over the NMPC's horizon and intervals.
 shot study 300 "$paper" --set simulation.control_period=0.01 \

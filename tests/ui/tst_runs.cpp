@@ -1,6 +1,8 @@
 // Runs on the worker thread: the plots receive data and the run finishes; a stop in the
 // middle returns promptly and a new run starts clean; repeated start/stop leaks no threads;
-// Reset clears the run's status; a failure's banner goes when the scenario changes.
+// Reset clears the run's status; a failure's banner goes when the scenario changes; after a run the
+// time cursor reads out every time plot and shows the arm at its instant.
+
 #include <qcustomplot.h>
 
 #include <QElapsedTimer>
@@ -48,6 +50,57 @@ class TestRuns : public QObject {
     QTRY_VERIFY_WITH_TIMEOUT(!f.w().scene()->frame().isNull(), 10000);
     qInfo("scene view: %s, last frame %.1f ms", f.w().scene()->usesRenderer() ? "OSMesa renderer" : "QPainter",
           f.w().scene()->lastRenderMs());
+  }
+
+  void theTimeCursorShowsTheArmAtItsInstantOnEveryPlot() {
+    test::Fixture f(true);
+    f.doc().reset(test::shortScenario("msac", 3.0));
+    QSignalSpy finished(&f.w(), &MainWindow::runsFinished);
+    f.w().run();
+    QTRY_COMPARE_WITH_TIMEOUT(finished.count(), 1, 60000);
+    PlotPanel* p = f.w().plots();
+    QCustomPlot* torque = p->torquePlot();
+    QCustomPlot* error = p->errorPlot();
+    torque->replot();
+    QCOMPARE(p->cursorTime(), -1.0);
+    // A click on the torque plot at t = 1.5 s puts the cursor there.
+    const QRect rect = torque->axisRect()->rect();
+    const QPoint at(qRound(torque->xAxis->coordToPixel(1.5)), rect.center().y());
+    QSignalSpy moved(p, &PlotPanel::cursorMoved);
+    QTest::mouseClick(torque, Qt::LeftButton, {}, at);
+    QCOMPARE(moved.count(), 1);
+    const double t = p->cursorTime();
+    const double pixel = torque->xAxis->pixelToCoord(at.x() + 1) - torque->xAxis->pixelToCoord(at.x());
+    QVERIFY2(std::abs(t - 1.5) <= std::abs(pixel), qPrintable(QString::number(t)));
+    // The scene shows the arm of the last sample at or before t, as the run recorded it.
+    const RunResult& run = f.w().lastResult(0);
+    QVERIFY(run.simulation);
+    const Sample* expected = nullptr;
+    for (const Sample& x : run.simulation->samples())
+      if (x.t <= t) expected = &x;
+    QVERIFY(expected);
+    QCOMPARE(f.w().scene()->time(), expected->t);
+    QVERIFY((f.w().scene()->configuration() - expected->x.q).norm() == 0.0);
+    // Every time plot reads out its series at t: the first torque is the sample's own.
+    const QString readout = p->cursorReadout(torque);
+    QVERIFY2(readout.contains(QStringLiteral("t = %1 s").arg(t, 0, 'f', 3)), qPrintable(readout));
+    QVERIFY2(readout.contains(QString::number(expected->u[0], 'g', 4)), qPrintable(readout));
+    QVERIFY(!p->cursorReadout(error).isEmpty());
+    QVERIFY(!p->cursorReadout(p->timingPlot()).isEmpty());
+    // Dragging the line moves the cursor, not the axes.
+    const QCPRange before = torque->xAxis->range();
+    QTest::mousePress(torque, Qt::LeftButton, {}, at);
+    QMouseEvent move(QEvent::MouseMove, QPointF(at + QPoint(40, 0)), torque->mapToGlobal(QPointF(at + QPoint(40, 0))),
+                     Qt::NoButton, Qt::LeftButton, Qt::NoModifier);
+    QApplication::sendEvent(torque, &move);
+    QTest::mouseRelease(torque, Qt::LeftButton, {}, at + QPoint(40, 0));
+    QVERIFY(p->cursorTime() > t);
+    QCOMPARE(torque->xAxis->range().lower, before.lower);
+    QVERIFY(f.w().scene()->time() > expected->t);
+    // The time axes zoom together.
+    torque->xAxis->setRange(0.5, 2.0);
+    QCOMPARE(error->xAxis->range().lower, 0.5);
+    QCOMPARE(p->timingPlot()->xAxis->range().upper, 2.0);
   }
 
   void solverBudgetOverrunsAreListedInTheEventsPanel() {

@@ -116,6 +116,7 @@ MainWindow::MainWindow(QSettings* settings, QWidget* parent) : QMainWindow(paren
   // A click in the scene takes the keyboard from the field edited last.
   scene_->setFocusPolicy(Qt::ClickFocus);
   plots_ = new PlotPanel(this);
+  connect(plots_, &PlotPanel::cursorMoved, this, &MainWindow::showInstant);
   auto* live = new QSplitter(Qt::Horizontal, this);
   live->setObjectName(QStringLiteral("liveSplitter"));
   live->addWidget(scene_);

@@ -34,6 +34,17 @@ std::vector<Vector2d> quickReferencePath(const Scenario& s) {
 }
 }  // namespace
 
+void MainWindow::showInstant(double t) {
+  // While a run is on, the scene follows it; the cursor only reads the plots.
+  const RunResult& r = last_results_[0];
+  if (isRunning() || !r.simulation || r.simulation->samples().empty()) return;
+  const std::vector<Sample>& samples = r.simulation->samples();
+  auto it = std::upper_bound(samples.begin(), samples.end(), t, [](double x, const Sample& s) { return x < s.t; });
+  if (it != samples.begin()) --it;
+  scene_->setConfiguration(it->x.q, it->t);
+  scene_->setPredicted(it->predicted_ee);
+}
+
 bool MainWindow::isRunning() const { return lanes_[0]->isActive() || lanes_[1]->isActive(); }
 
 void MainWindow::setCompareWith(const QString& key) {

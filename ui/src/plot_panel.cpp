@@ -1,5 +1,6 @@
 #include <qcustomplot.h>
 
+#include <QMouseEvent>
 #include <QTimer>
 
 #include <QFileInfo>
@@ -68,6 +69,16 @@ PlotPanel::PlotPanel(QWidget* parent) : QWidget(parent) {
     limit_note_->setFont(f);
   }
   limit_note_->setVisible(false);
+  makeCursor();
+  // Zooming or panning one time axis moves the others with it.
+  for (QCustomPlot* a : timePlots())
+    connect(a->xAxis, qOverload<const QCPRange&>(&QCPAxis::rangeChanged), this, [this, a](const QCPRange& r) {
+      for (QCustomPlot* b : timePlots())
+        if (b != a && b->xAxis->range() != r) {
+          b->xAxis->setRange(r);
+          b->replot(QCustomPlot::rpQueuedReplot);
+        }
+    });
   // Double-click frames the path again after zooming or dragging.
   connect(xy_, &QCustomPlot::mouseDoubleClick, this, [this] { fitPath(); });
 
@@ -144,6 +155,8 @@ void PlotPanel::clearLane(int lane) {
   drop(xy_, l.predicted);
   drop(xy_, l.marker);
   drop(xy_, l.ref_marker);
+  drop(xy_, cursor_marks_[lane]);
+  cursor_marks_[lane] = nullptr;
   drop(error_, l.error);
   drop(timing_, l.timing);
   drop(timing_, l.prep);
@@ -157,6 +170,7 @@ void PlotPanel::clearLane(int lane) {
 
 void PlotPanel::clearAll() {
   for (int i = 0; i < kLanes; ++i) clearLane(i);
+  setCursorTime(-1);
 }
 
 void PlotPanel::beginRun(int lane, const QString& label, int joints) {
@@ -362,7 +376,126 @@ void PlotPanel::withEqualAspectAt(int width, int height, const std::function<voi
   xy_->replot(QCustomPlot::rpQueuedReplot);
 }
 
+void PlotPanel::makeCursor() {
+  const auto plots = timePlots();
+  for (size_t i = 0; i < plots.size(); ++i) {
+    auto* line = new QCPItemStraightLine(plots[i]);
+    line->setPen(QPen(theme::text(), 1.0, Qt::DashDotLine));
+    line->setSelectable(false);
+    line->setVisible(false);
+    auto* text = new QCPItemText(plots[i]);
+    text->position->setType(QCPItemPosition::ptAxisRectRatio);
+    text->position->setCoords(0.02, 0.03);
+    text->setPositionAlignment(Qt::AlignTop | Qt::AlignLeft);
+    text->setTextAlignment(Qt::AlignLeft);
+    text->setColor(theme::text());
+    text->setBrush(QBrush(QColor(0, 0, 0, 150)));
+    text->setPadding(QMargins(4, 2, 4, 2));
+    QFont f = plots[i]->font();
+    f.setPointSizeF(8);
+    text->setFont(f);
+    text->setSelectable(false);
+    text->setVisible(false);
+    cursor_lines_[i] = line;
+    cursor_texts_[i] = text;
+  }
+}
+
+void PlotPanel::setCursorTime(double t) {
+  cursor_t_ = t;
+  updateCursor();
+}
+
+QString PlotPanel::cursorReadout(const QCustomPlot* plot) const {
+  const auto plots = timePlots();
+  for (size_t i = 0; i < plots.size(); ++i)
+    if (plots[i] == plot && cursor_texts_[i]->visible()) return cursor_texts_[i]->text();
+  return {};
+}
+
+void PlotPanel::updateCursor() {
+  const bool on = cursor_t_ >= 0;
+  const double t = cursor_t_;
+  // The last value at or before t of each named series.
+  auto valueAt = [t](const QCPGraph* g, double* v) {
+    auto it = g->data()->findEnd(t, false);
+    if (it == g->data()->constBegin()) return false;
+    *v = (--it)->value;
+    return true;
+  };
+  const auto plots = timePlots();
+  for (size_t i = 0; i < plots.size(); ++i) {
+    QStringList lines{tr("t = %1 s").arg(t, 0, 'f', 3)};
+    for (int k = 0; on && k < plots[i]->graphCount(); ++k) {
+      const QCPGraph* g = plots[i]->graph(k);
+      double v = 0;
+      if (g->visible() && !g->name().isEmpty() && valueAt(g, &v)) lines << QStringLiteral("%1  %2").arg(g->name()).arg(v, 0, 'g', 4);
+    }
+    cursor_lines_[i]->point1->setCoords(t, 0);
+    cursor_lines_[i]->point2->setCoords(t, 1);
+    cursor_lines_[i]->setVisible(on);
+    cursor_texts_[i]->setText(lines.join(QLatin1Char('\n')));
+    cursor_texts_[i]->setVisible(on);
+    plots[i]->replot(QCustomPlot::rpQueuedReplot);
+  }
+  for (int lane = 0; lane < kLanes; ++lane) {
+    QCPGraph*& mark = cursor_marks_[lane];
+    const QCPCurve* path = lanes_[lane].path;
+    if (mark && (!on || !path)) mark->setVisible(false);
+    if (!on || !path || path->data()->isEmpty()) continue;
+    if (!mark) {
+      mark = xy_->addGraph();
+      mark->setLineStyle(QCPGraph::lsNone);
+      mark->removeFromLegend();
+      mark->setSelectable(QCP::stNone);
+    }
+    mark->setScatterStyle(QCPScatterStyle(QCPScatterStyle::ssCrossCircle, path->pen().color(), 11));
+    auto it = path->data()->findEnd(t, false);
+    if (it != path->data()->constBegin()) --it;
+    mark->setData(QVector<double>{it->key}, QVector<double>{it->value});
+    mark->setVisible(true);
+  }
+  xy_->replot(QCustomPlot::rpQueuedReplot);
+}
+
+bool PlotPanel::cursorMouseEvent(QCustomPlot* plot, QEvent* event) {
+  auto* me = static_cast<QMouseEvent*>(event);
+  const QPoint at = me->position().toPoint();
+  const auto timeAt = [plot](const QPoint& p) { return std::clamp(plot->xAxis->pixelToCoord(p.x()), 0.0, 1e9); };
+  switch (event->type()) {
+    case QEvent::MouseButtonPress:
+      if (me->button() != Qt::LeftButton) return false;
+      press_at_ = at;
+      // A press on the line drags the cursor instead of the axes.
+      dragging_cursor_ = cursor_t_ >= 0 && std::abs(plot->xAxis->coordToPixel(cursor_t_) - at.x()) <= 5;
+      if (dragging_cursor_) plot->setInteraction(QCP::iRangeDrag, false);
+      return false;
+    case QEvent::MouseMove:
+      if (!dragging_cursor_ || !(me->buttons() & Qt::LeftButton)) return false;
+      setCursorTime(timeAt(at));
+      Q_EMIT cursorMoved(cursor_t_);
+      return true;
+    case QEvent::MouseButtonRelease: {
+      if (me->button() != Qt::LeftButton) return false;
+      const bool was_drag = dragging_cursor_;
+      dragging_cursor_ = false;
+      plot->setInteraction(QCP::iRangeDrag, true);
+      // A click (not a pan) inside the axes puts the cursor there.
+      if (!was_drag && (at - press_at_).manhattanLength() <= 3 && plot->axisRect()->rect().contains(at)) {
+        setCursorTime(timeAt(at));
+        Q_EMIT cursorMoved(cursor_t_);
+      }
+      return false;
+    }
+    default: return false;
+  }
+}
+
 bool PlotPanel::eventFilter(QObject* watched, QEvent* event) {
+  if (auto* plot = qobject_cast<QCustomPlot*>(watched); plot && plot != xy_ &&
+      (event->type() == QEvent::MouseButtonPress || event->type() == QEvent::MouseMove ||
+       event->type() == QEvent::MouseButtonRelease))
+    if (cursorMouseEvent(plot, event)) return true;
   if (event->type() == QEvent::Resize)
     if (auto* plot = qobject_cast<QCustomPlot*>(watched)) fitLegend(plot);
   if (watched == xy_ && event->type() == QEvent::Resize) {

@@ -113,7 +113,7 @@ std::string controllerSummary(const Scenario& s) {
   } else if (c.type == "open_loop") {
     os << "open loop from " << c.torques_file;
   } else {
-    os << c.type;
+    os << controllerDisplayName(c);
   }
   os << "; control period " << sig(1000 * s.simulation.control_period) << " ms";
   return os.str();
@@ -425,9 +425,14 @@ void parameterTables(Document& doc, const Scenario& sc, const std::vector<RunDat
   ct.widths = {1.0, 3.6};
   for (const auto& run : runs) ct.rows.push_back({{run.label, run.colour, true}, {controllerSummary(run.sim->scenario())}});
   doc.table(ct);
-  if (sc.controller.type == "nmpc" || sc.controller.type == "msac") {
+  // The controller's own section, whichever type registered it.
+  std::vector<std::pair<std::string, std::string>> own;
+  for (const Parameter& p : parametersOf(sc))
+    if (p.key.rfind("controller.", 0) == 0)
+      own.push_back({p.label, p.valueText(sc) + (p.unit.empty() ? "" : " " + p.unit)});
+  if (own.size() > 1) {
     doc.heading("Settings of the scenario's controller", 3);
-    doc.table(kv2(declaredRows(sc, {"Controller", "NMPC", "MSAC"})));
+    doc.table(kv2(own));
   }
   bool anyWarning = false;
   for (const auto& run : runs) anyWarning |= !run.sim->warnings().empty();

@@ -66,6 +66,8 @@ class MainWindow : public QMainWindow {
   ScenarioDocument* document() const { return doc_; }
   PlotPanel* plots() const { return plots_; }
   SceneView* scene() const { return scene_; }
+  /// The latest finished run of a lane (empty before one).
+  const RunResult& lastResult(int lane) const { return last_results_[lane]; }
   ParameterEditor* editor() const { return editor_; }
   TrajectoryDesigner* designer() const { return designer_; }
   MetricsTable* metrics() const { return metrics_; }
@@ -142,6 +144,8 @@ class MainWindow : public QMainWindow {
   void onPrepared(int lane, const RunInfo& info);
   void onSamples(int lane, const SampleBatch& batch);
   void onFinished(int lane, const RunResult& result);
+  /// After a run, the scene shows the arm of the first lane's run at the time cursor's t.
+  void showInstant(double t);
   void updateActions();
   void updateTitle();
   void updateStatus();

@@ -53,9 +53,20 @@ class PlotPanel : public QWidget {
   QCustomPlot* errorPlot() const { return error_; }
   QCustomPlot* timingPlot() const { return timing_; }
 
+  /// The time cursor: a line at t on the three time plots, each plot's values at t read
+  /// out beside it, and each run's end effector at t marked on the path. t < 0 hides it.
+  void setCursorTime(double t);
+  double cursorTime() const { return cursor_t_; }
+  /// What the cursor reads out on a time plot (one line per series: its name and value).
+  QString cursorReadout(const QCustomPlot* plot) const;
+
   /// All four plots in a 2 x 2 sheet, as PNG or as vector PDF. Returns false with a reason.
   bool exportPng(const QString& path, QString* error = nullptr, int width = 1800, int height = 1200);
   bool exportPdf(const QString& path, QString* error = nullptr);
+
+ Q_SIGNALS:
+  /// The user put the time cursor at t: a click on a time plot, or a drag of its line.
+  void cursorMoved(double t);
 
  protected:
   bool eventFilter(QObject* watched, QEvent* event) override;
@@ -80,6 +91,12 @@ class PlotPanel : public QWidget {
     Vector2d last_kept = Vector2d::Zero();
   };
   QCustomPlot* makePlot(const QString& title, const QString& xlabel, const QString& ylabel);
+  /// The three plots against time, whose x axes zoom and pan together.
+  std::array<QCustomPlot*, 3> timePlots() const { return {torque_, error_, timing_}; }
+  void makeCursor();
+  /// Clicks and drags of the cursor on a time plot; whether the event was the cursor's.
+  bool cursorMouseEvent(QCustomPlot* plot, QEvent* event);
+  void updateCursor();
   /// Runs `render` with the path plot framed for an export of width × height pixels.
   void withEqualAspectAt(int width, int height, const std::function<void()>& render);
   void applyEqualAspect();
@@ -103,6 +120,12 @@ class PlotPanel : public QWidget {
   double duration_ = 22.0;
   double torque_limit_ = 50.0;
   double xy_cx_ = 0, xy_cy_ = 0, xy_w_ = 1, xy_h_ = 1;  ///< what the XY plot must show [m]
+  double cursor_t_ = -1;
+  std::array<QCPItemStraightLine*, 3> cursor_lines_{};  ///< on the time plots, in timePlots() order
+  std::array<QCPItemText*, 3> cursor_texts_{};
+  std::array<QCPGraph*, kLanes> cursor_marks_{};  ///< each lane's end effector at the cursor
+  QPoint press_at_;
+  bool dragging_cursor_ = false;
 };
 
 }  // namespace spacearm::ui

@@ -41,6 +41,9 @@ class SceneView : public QWidget {
   /// Frames the view on them.
   void setScene(const Scenario& s, const std::vector<Vector2d>& reference_path);
   void setConfiguration(const VectorXd& q, double t);
+  /// The configuration shown and its time.
+  const VectorXd& configuration() const { return q_; }
+  double time() const { return t_; }
   void setPredicted(std::vector<Vector2d> predicted);
   void appendTrace(int lane, const std::vector<Vector2d>& points);
   void clearTraces();
