@@ -560,6 +560,36 @@ const Schema& currentSchema() {
 }
 }  // namespace
 
+std::vector<ParameterChange> parameterChanges(const Scenario& base, const Scenario& s) {
+  const std::vector<Parameter> a = parametersOf(base), b = parametersOf(s);
+  std::map<std::string, const Parameter*> in_base;
+  for (const Parameter& p : a) in_base[p.key] = &p;
+  std::vector<ParameterChange> out;
+  std::set<std::string> seen;
+  for (const Parameter& p : b) {
+    seen.insert(p.key);
+    const auto it = in_base.find(p.key);
+    const std::string from = it == in_base.end() ? "—" : it->second->valueText(base), to = p.valueText(s);
+    if (from != to) out.push_back({p.key, p.label, p.unit, from, to});
+  }
+  for (const Parameter& p : a)
+    if (!seen.count(p.key)) out.push_back({p.key, p.label, p.unit, p.valueText(base), "—"});
+  return out;
+}
+
+std::string changesSummary(const std::vector<ParameterChange>& changes, int most) {
+  std::string out;
+  int shown = 0;
+  for (const ParameterChange& c : changes) {
+    // A setting that came or went with another controller type is said by the type.
+    if (c.key == "controller.type" || c.key == "controller.jacobian" || c.from == "—" || c.to == "—") continue;
+    if (shown == most) return out + ", …";
+    const std::string name = c.key.substr(c.key.find('.') + 1);
+    out += (shown++ ? ", " : "") + name + " " + c.to + (c.unit.empty() ? "" : " " + c.unit);
+  }
+  return out;
+}
+
 const std::vector<Parameter>& scenarioParameters() { return currentSchema().all; }
 
 const Parameter* findParameter(const std::string& key) {

@@ -265,3 +265,36 @@ TEST(Parameters, TheFuzzDictionaryHoldsEveryDeclaredKey) {
     for (const auto& c : p.choices) EXPECT_TRUE(words.count(c)) << c;
   }
 }
+
+TEST(Parameters, ChangesBetweenScenariosAreListedAndSummarised) {
+  const Scenario base = paperScenario();
+  EXPECT_TRUE(parameterChanges(base, base).empty());
+  Scenario s = base;
+  s.controller.nmpc.horizon = 2.0;
+  s.controller.nmpc.intervals = 40;
+  s.controller.nmpc.weights.ee_velocity.x() = 0.05;
+  s.system.links[1].mass = 2.5;
+  const std::vector<ParameterChange> changes = parameterChanges(base, s);
+  ASSERT_EQ(changes.size(), 4u);
+  // In the order of the declarations: the system before the controller.
+  EXPECT_EQ(changes[0].key, "system.links.1.mass");
+  EXPECT_EQ(changes[0].from, "1.5");
+  EXPECT_EQ(changes[0].to, "2.5");
+  EXPECT_EQ(changes[1].key, "controller.horizon");
+  EXPECT_EQ(changes[1].unit, "s");
+  EXPECT_EQ(changesSummary(changes), "links.1.mass 2.5 kg, horizon 2 s, intervals 40, …");
+  EXPECT_EQ(changesSummary(changes, 10), "links.1.mass 2.5 kg, horizon 2 s, intervals 40, weights.ee_velocity.x 0.05 s²/m²");
+  // Another controller: its type is named by the run, the settings that no longer apply are
+  // listed as gone, and the new ones as they are.
+  Scenario msac = base;
+  msac.controller.type = "msac";
+  const std::vector<ParameterChange> switched = parameterChanges(base, msac);
+  bool type = false, horizon_gone = false, gain_new = false;
+  for (const ParameterChange& c : switched) {
+    type |= c.key == "controller.type" && c.from == "nmpc" && c.to == "msac";
+    horizon_gone |= c.key == "controller.horizon" && c.to == "—";
+    gain_new |= c.key == "controller.gains.kp0" && c.from == "—" && c.to == "400";
+  }
+  EXPECT_TRUE(type && horizon_gone && gain_new);
+  EXPECT_EQ(changesSummary(switched), "");  // the type says it all
+}

@@ -1,7 +1,8 @@
 // Runs on the worker thread: the plots receive data and the run finishes; a stop in the
 // middle returns promptly and a new run starts clean; repeated start/stop leaks no threads;
 // Reset clears the run's status; a failure's banner goes when the scenario changes; after a run the
-// time cursor reads out every time plot and shows the arm at its instant.
+// time cursor reads out every time plot and shows the arm at its instant; a run is named
+// for what it changed.
 
 #include <qcustomplot.h>
 
@@ -18,8 +19,10 @@
 #include <spacearm/ui/scene_view.hpp>
 #include <spacearm/ui/simulation_worker.hpp>
 #include <spacearm/ui/trajectory_designer.hpp>
+#include <spacearm/ui/types.hpp>
 
 #include <QDockWidget>
+#include <QTableWidget>
 #include <QTreeWidget>
 #include <spacearm/ui/events_panel.hpp>
 #include "ui_test_support.hpp"
@@ -50,6 +53,34 @@ class TestRuns : public QObject {
     QTRY_VERIFY_WITH_TIMEOUT(!f.w().scene()->frame().isNull(), 10000);
     qInfo("scene view: %s, last frame %.1f ms", f.w().scene()->usesRenderer() ? "OSMesa renderer" : "QPainter",
           f.w().scene()->lastRenderMs());
+  }
+
+  void aRunIsNamedForWhatItChangedFromTheOpenedScenario() {
+    test::Fixture f(true);
+    const Scenario opened = test::shortScenario("msac", 1.0);
+    f.doc().reset(opened);
+    Scenario edited = opened;
+    edited.controller.msac.gains.kd0 = 55;
+    edited.simulation.control_period = 0.01;
+    QVERIFY(f.doc().apply(edited, QStringLiteral("test edit")));
+    QSignalSpy finished(&f.w(), &MainWindow::runsFinished);
+    f.w().run();
+    QTRY_COMPARE_WITH_TIMEOUT(finished.count(), 1, 60000);
+    const QString name = f.w().plots()->laneLabel(0);
+    QVERIFY2(name.startsWith(controllerLabel(edited)), qPrintable(name));
+    QVERIFY2(name.contains(QStringLiteral("gains.kd0 55")), qPrintable(name));
+    QVERIFY2(name.contains(QStringLiteral("control_period 0.01 s")), qPrintable(name));
+    // The metrics row says each change, from and to, on its name.
+    QTableWidget* table = f.w().metrics()->table();
+    QTableWidgetItem* head = table->verticalHeaderItem(0);
+    QVERIFY(head);
+    QVERIFY2(head->text().startsWith(name), qPrintable(head->text()));
+    QVERIFY2(head->toolTip().contains(QStringLiteral("K_d0: 40 \u2192 55")), qPrintable(head->toolTip()));
+    // Saved, the scenario is the new baseline: the next run has the controller's name alone.
+    f.doc().reset(edited);
+    f.w().run();
+    QTRY_COMPARE_WITH_TIMEOUT(finished.count(), 2, 60000);
+    QCOMPARE(f.w().plots()->laneLabel(0), controllerLabel(edited));
   }
 
   void theTimeCursorShowsTheArmAtItsInstantOnEveryPlot() {

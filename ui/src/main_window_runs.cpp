@@ -14,6 +14,7 @@
 #include <spacearm/ui/parameter_editor.hpp>
 #include <spacearm/ui/plot_panel.hpp>
 #include <spacearm/ui/scenario_document.hpp>
+#include <spacearm/parameters.hpp>
 #include <spacearm/ui/scene_view.hpp>
 #include <spacearm/ui/study_panel.hpp>
 #include <spacearm/ui/theme.hpp>
@@ -32,6 +33,27 @@ std::vector<Vector2d> quickReferencePath(const Scenario& s) {
     return {};
   }
 }
+}  // namespace
+
+namespace {
+
+/// A run's name: its controller and what it changed from the opened scenario
+/// ("NMPC RTI · horizon 2 s, intervals 40").
+QString runName(const Scenario& baseline, const Scenario& s) {
+  const std::string changes = changesSummary(parameterChanges(baseline, s));
+  return changes.empty() ? controllerLabel(s) : controllerLabel(s) + QStringLiteral(" \u00b7 ") + QString::fromStdString(changes);
+}
+
+/// Every change from the opened scenario, one per line: "Horizon T: 1 → 2 s".
+QString changesToolTip(const Scenario& baseline, const Scenario& s) {
+  QStringList lines;
+  for (const ParameterChange& c : parameterChanges(baseline, s))
+    lines << QStringLiteral("%1: %2 \u2192 %3%4")
+                 .arg(QString::fromStdString(c.label), QString::fromStdString(c.from), QString::fromStdString(c.to),
+                      c.unit.empty() ? QString() : QStringLiteral(" ") + QString::fromStdString(c.unit));
+  return lines.isEmpty() ? QObject::tr("As opened") : QObject::tr("Changed from the opened scenario:\n") + lines.join(QLatin1Char('\n'));
+}
+
 }  // namespace
 
 void MainWindow::showInstant(double t) {
@@ -95,7 +117,7 @@ void MainWindow::prepareLane(int lane, const Scenario& s, const QString& label) 
     last_iterations_ = 0;
     last_prep_ms_ = last_feedback_ms_ = 0;
   }
-  metrics_->beginRun(lane, label, theme::run(lane), s.simulation.control_period);
+  metrics_->beginRun(lane, label, theme::run(lane), s.simulation.control_period, changesToolTip(doc_->baseline(), s));
   events_->beginRun(lane, label);
   last_t_[lane] = 0;
   run_revision_[lane] = doc_revision_;
@@ -115,10 +137,10 @@ void MainWindow::startLanes(bool compare) {
   plots_->setScenario(s, path);
   scene_->setScene(s, path);
   probe_->restart();
-  QString label0 = controllerLabel(s);
+  QString label0 = runName(doc_->baseline(), s);
   if (compare) {
     const Scenario other = compareScenario(s);
-    QString label1 = controllerLabel(other);
+    QString label1 = runName(doc_->baseline(), other);
     if (label1 == label0) label1 += tr(" (2)");
     scene_->setLaneLabels(label0, label1);
     prepareLane(0, s, label0);

@@ -146,12 +146,14 @@ void MetricsTable::fill(int row, const Metrics& m, bool live) {
   }
 }
 
-void MetricsTable::beginRun(int lane, const QString& label, const QColor& colour, double control_period) {
+void MetricsTable::beginRun(int lane, const QString& label, const QColor& colour, double control_period,
+                            const QString& tooltip) {
   dropRun(lane);
   Live& l = live_[lane];
   l = Live{};
   l.active = true;
   l.label = label;
+  l.tooltip = tooltip;
   l.colour = colour;
   l.dt = control_period;
   l.m.steps = 0;
@@ -159,6 +161,7 @@ void MetricsTable::beginRun(int lane, const QString& label, const QColor& colour
   const Live& other = live_[1 - lane];
   const int at = (lane == 1 && other.active) ? other.row + 1 : 0;
   l.row = insertRow(tr("%1 \u25b6").arg(label), colour, true, at);
+  if (auto* head = table_->verticalHeaderItem(l.row)) head->setToolTip(tooltip);
   fill(l.row, l.m, true);
 }
 
@@ -206,6 +209,7 @@ void MetricsTable::finishRun(int lane, const Metrics& m, const QString& note) {
   QFont f = head->font();
   f.setBold(true);
   head->setFont(f);
+  head->setToolTip(l.tooltip);
   table_->setVerticalHeaderItem(l.row, head);
   fill(l.row, m, false);
   l.active = false;

@@ -60,6 +60,7 @@ void ScenarioDocument::reset(const Scenario& s, const QString& path) {
     path_ = path;
     Q_EMIT filePathChanged(path_);
   }
+  baseline_ = scenario_;
   undo_.setClean();
   Q_EMIT modifiedChanged(false);
 }
@@ -92,6 +93,7 @@ bool ScenarioDocument::save(const QString& path, QString* error) {
     path_ = target;
     Q_EMIT filePathChanged(path_);
   }
+  baseline_ = scenario_;
   undo_.setClean();
   return true;
 }

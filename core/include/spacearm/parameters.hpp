@@ -93,6 +93,20 @@ const Parameter* findParameter(const std::string& key);
 std::vector<Parameter> parametersOf(const Scenario& s);
 /// The parameter of a key path in s (an array's entries by index), if it applies to s.
 std::optional<Parameter> findParameter(const Scenario& s, const std::string& key);
+/// A declared parameter whose value differs between two scenarios.
+struct ParameterChange {
+  std::string key, label, unit;
+  std::string from, to;  ///< as the file writes them; "—" where the parameter does not apply
+};
+/// The declared parameters (array entries each their own) whose values differ from `base`
+/// to `s`, in the order of the declarations.
+std::vector<ParameterChange> parameterChanges(const Scenario& base, const Scenario& s);
+/// The changes in a few words for a run's name, "horizon 2 s, intervals 40": the key without
+/// its section, the new value and its unit, at most `most` of them (then "…"); the
+/// controller's type and Jacobian, and the settings that came or went with them, are left
+/// out, since the controller's name says them.
+std::string changesSummary(const std::vector<ParameterChange>& changes, int most = 3);
+
 /// The reference page of the declared parameters (Markdown), as in docs/scenario.md.
 std::string parametersMarkdown();
 

@@ -21,7 +21,9 @@ class MetricsTable : public QWidget {
   explicit MetricsTable(QWidget* parent = nullptr);
 
   /// Starts the live row of a run in `lane` (replacing that lane's previous live row).
-  void beginRun(int lane, const QString& label, const QColor& colour, double control_period);
+  /// `tooltip` says on its name what the run changed (parameter by parameter).
+  void beginRun(int lane, const QString& label, const QColor& colour, double control_period,
+                const QString& tooltip = {});
   /// Folds samples into the lane's live row (refreshed at most every 250 ms).
   void addSamples(int lane, const std::vector<Sample>& samples);
   /// Replaces the lane's live row by the finished (or stopped) run's metrics.
@@ -41,7 +43,7 @@ class MetricsTable : public QWidget {
   struct Live {
     bool active = false;
     int row = -1;
-    QString label;
+    QString label, tooltip;
     QColor colour;
     double dt = 0.05;
     Metrics m;

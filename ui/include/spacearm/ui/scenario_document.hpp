@@ -18,6 +18,8 @@ class ScenarioDocument : public QObject {
   explicit ScenarioDocument(QObject* parent = nullptr);
 
   const Scenario& scenario() const { return scenario_; }
+  /// The scenario as last opened, reset or saved: what a run's name says it differs from.
+  const Scenario& baseline() const { return baseline_; }
   QString filePath() const { return path_; }
   /// File name for titles; the scenario's name while it has no file.
   QString displayName() const;
@@ -57,6 +59,7 @@ class ScenarioDocument : public QObject {
   void set(const Scenario& s, bool edit);
 
   Scenario scenario_;
+  Scenario baseline_;
   QString path_;
   QUndoStack undo_;
   Normalizer normalizer_;
