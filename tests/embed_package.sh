@@ -12,3 +12,9 @@ echo "$out"
 # Eleven lines of torques, every call solved, the first one the paper run's start torque.
 test "$(grep -c ' ok$' <<<"$out")" -eq 11
 grep -q '^t = 0.00 s  u = (+2.90' <<<"$out"
+# A controller type of one's own: read from the file with its own keys, run, and checked.
+out="$("$work/build/custom_controller")"
+echo "$out"
+grep -q '^controller hold, kp 40, kd 8$' <<<"$out"
+grep -q 'joints are [0-9.]*e-0[4-9] rad from their start' <<<"$out"
+grep -q '^refused: .*controller.hold.kp' <<<"$out"
