@@ -59,7 +59,8 @@ usage:
 )"
 #ifdef SPACEARM_HAVE_RENDER
 R"(  spacearm-cli snapshot SCENARIO --out FILE.png [--t TIME] [--size WxH] [--set ...]
-  spacearm-cli report SCENARIO --out DIR [--controllers nmpc,msac:dynamic_inverse,...] [--findings [--jobs N]] [--set ...]
+  spacearm-cli report SCENARIO --out DIR [--controllers nmpc,msac:dynamic_inverse,...] [--findings [--evaluations N] [--jobs N]]
+                [--set ...]
 )"
 #endif
 R"(  spacearm-cli schema
@@ -278,6 +279,7 @@ int cmdCompare(int argc, char** argv) {
 }
 
 int jobsOption(const Args& a);
+void countOption(const Args& a, const char* key, int& into, int least);
 
 #ifdef SPACEARM_HAVE_RENDER
 int cmdSnapshot(int argc, char** argv) {
@@ -299,7 +301,7 @@ int cmdSnapshot(int argc, char** argv) {
 }
 
 int cmdReport(int argc, char** argv) {
-  const Args a = Args::parse(argc, argv, {"out", "set", "controllers", "jobs"}, {"findings"});
+  const Args a = Args::parse(argc, argv, {"out", "set", "controllers", "jobs", "evaluations"}, {"findings"});
   const std::string out = a.need("out");
   const Scenario base = loadScenario(a.scenarioPath(), a.sets);
   ControllerChoice own;
@@ -311,6 +313,7 @@ int cmdReport(int argc, char** argv) {
   const std::vector<ControllerChoice> choices = controllerChoices(a, {own});
   FindingsSpec findings_spec;
   findings_spec.jobs = jobsOption(a);
+  countOption(a, "evaluations", findings_spec.evaluations, 4);
   if (a.options.count("findings")) checkFindingsInput(base, findings_spec);
   const Comparison c = runComparison(base, choices);
   const std::string md = writeComparison(out, base, c);

@@ -266,7 +266,7 @@ TEST(Cli, ReportComparesControllersIntoHtmlAndPdf) {
   const fs::path out = freshDir("report");
   const Result r = cli("report " + source("resources/scenarios/paper_square.json") + " --out " + out.string() +
                        " --controllers nmpc,msac:dynamic_inverse --set simulation.duration=2 --set reference.side_duration=1 --set reference.hold=0"
-                       " --findings --jobs 2");
+                       " --findings --evaluations 4 --jobs 2");
   ASSERT_EQ(r.status, 0) << r.output;
   EXPECT_TRUE(fs::exists(out / "report.html"));
   const std::string pdf = slurp(out / "report.pdf");

@@ -41,8 +41,8 @@ const FindingsRun& runOf(const FindingsResult& r, const std::string& condition, 
 
 }  // namespace
 
-TEST(Findings, EachConditionRunsWithinItsBoundAtItsRateAndDelay) {
-  const FindingsResult& r = shortSquareFindings();
+/// Each condition runs within its bound, at its rate and delay.
+static void checkConditions(const FindingsResult& r) {
   ASSERT_EQ(r.conditions.size(), 4u);
   ASSERT_EQ(r.descriptions.size(), 4u);
   // NMPC and two MSAC variants as given and at equal rate; the two variants tuned twice more.
@@ -80,8 +80,8 @@ TEST(Findings, EachConditionRunsWithinItsBoundAtItsRateAndDelay) {
   EXPECT_NE(tuned.controller.msac.gains.kp0, paperScenario().controller.msac.gains.kp0);
 }
 
-TEST(Findings, EveryTrackingVerdictFollowsFromTheRunsCornerErrors) {
-  const FindingsResult& r = shortSquareFindings();
+/// Every tracking verdict follows from the runs' corner errors.
+static void checkVerdicts(const FindingsResult& r) {
   std::map<std::string, int> tracking;
   for (const Finding& f : r.findings) {
     EXPECT_FALSE(f.source.empty()) << f.claim;
@@ -121,6 +121,13 @@ TEST(Findings, EveryTrackingVerdictFollowsFromTheRunsCornerErrors) {
   EXPECT_EQ(md.find("peak |u|"), std::string::npos);
   const std::string csv = findingsCsv(r);
   EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), static_cast<long>(r.findings.size()) + 1);
+}
+
+TEST(Findings, EachConditionRunsAsItSaysAndEachVerdictFollowsFromItsRuns) {
+  // Both checks on one computation of the findings (a test runs in a process of its own).
+  const FindingsResult& r = shortSquareFindings();
+  checkConditions(r);
+  checkVerdicts(r);
 }
 
 TEST(Findings, RefusesAReferenceWithoutCornersAndAnUnknownVariant) {
