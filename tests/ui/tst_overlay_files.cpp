@@ -1,10 +1,11 @@
 // Two runs overlaid (NMPC against MSAC when NMPC is available, else two MSAC variants) show
 // two series; save then open gives the same scenario; Save As keeps off the shipped scenarios;
 // recent files and the unsaved-changes prompt; plots export to PNG and PDF; the window's
-// shortcuts work wherever the focus is.
+// shortcuts work wherever the focus is, and the user guide lists them.
 #include <qcustomplot.h>
 
 #include <QAction>
+#include <QDialog>
 #include <QDir>
 #include <QFile>
 #include <QFileInfo>
@@ -16,6 +17,7 @@
 #include <QProcess>
 #include <QStandardPaths>
 #include <QStatusBar>
+#include <QTextBrowser>
 #include <QUndoStack>
 #include <spacearm/ui/designer_canvas.hpp>
 #include <spacearm/ui/metrics_table.hpp>
@@ -179,6 +181,28 @@ class TestOverlayFiles : public QObject {
     f.settings->sync();
     QSettings again(f.settings->fileName(), QSettings::IniFormat);
     QCOMPARE(again.value(QStringLiteral("files/recent")).toStringList().value(0), QFileInfo(path).absoluteFilePath());
+  }
+
+  void theUserGuideOpensOnF1AndListsEveryShortcut() {
+    test::Fixture f(true);
+    QAction* guide = nullptr;
+    for (QAction* a : f.w().findChildren<QAction*>())
+      if (a->shortcut() == QKeySequence(Qt::Key_F1)) guide = a;
+    QVERIFY(guide);
+    guide->trigger();
+    auto* dialog = f.w().findChild<QDialog*>(QStringLiteral("userGuide"));
+    QVERIFY(dialog && dialog->isVisible());
+    auto* browser = dialog->findChild<QTextBrowser*>();
+    QVERIFY(browser);
+    const QString text = browser->toPlainText();
+    for (const char* part : {"The workflow", "Keyboard shortcuts", "What the metrics mean", "RMS err", "time cursor"})
+      QVERIFY2(text.contains(QLatin1String(part)), part);
+    // Every shortcut of the window's actions is in the guide.
+    QStringList missing;
+    for (QAction* a : f.w().findChildren<QAction*>())
+      for (const QKeySequence& k : a->shortcuts())
+        if (!text.contains(k.toString(QKeySequence::PortableText))) missing << k.toString(QKeySequence::PortableText);
+    QVERIFY2(missing.isEmpty(), qPrintable(QStringLiteral("not in the guide: ") + missing.join(QStringLiteral(", "))));
   }
 
   void windowShortcutsWorkWhateverHasFocus() {

@@ -3,7 +3,9 @@
 #include <QApplication>
 #include <QComboBox>
 #include <QDateTime>
+#include <QDialog>
 #include <QDockWidget>
+#include <QFile>
 #include <QFileInfo>
 #include <QHBoxLayout>
 #include <QKeyEvent>
@@ -17,6 +19,7 @@
 #include <QGuiApplication>
 #include <QScreen>
 #include <QTabWidget>
+#include <QTextBrowser>
 #include <QToolBar>
 #include <QToolButton>
 #include <QUndoStack>
@@ -411,6 +414,9 @@ void MainWindow::buildMenus() {
   connect(fit, &QAction::triggered, plots_, &PlotPanel::fitPath);
 
   QMenu* help = menuBar()->addMenu(tr("&Help"));
+  auto* guide = help->addAction(tr("&User guide"));
+  guide->setShortcut(QKeySequence(tr("F1")));
+  connect(guide, &QAction::triggered, this, &MainWindow::showUserGuide);
   help->addAction(tr("&About spacearm"), this, [this] {
     QMessageBox::about(this, tr("About spacearm"),
                        tr("<h3>spacearm %1</h3><p>Control design for a manipulator on a free-floating satellite: "
@@ -419,6 +425,25 @@ void MainWindow::buildMenus() {
                           "Archives of Control Sciences 28(1), 2018.</p>")
                            .arg(QStringLiteral(SPACEARM_VERSION)));
   });
+}
+
+void MainWindow::showUserGuide() {
+  // One window, kept: reopening it returns to where the reader was.
+  if (!guide_) {
+    guide_ = new QDialog(this);
+    guide_->setObjectName(QStringLiteral("userGuide"));
+    guide_->setWindowTitle(tr("spacearm user guide"));
+    auto* text = new QTextBrowser(guide_);
+    QFile file(QStringLiteral(":/docs/user-guide.md"));
+    file.open(QIODevice::ReadOnly);
+    text->setMarkdown(QString::fromUtf8(file.readAll()));
+    auto* layout = new QVBoxLayout(guide_);
+    layout->setContentsMargins(0, 0, 0, 0);
+    layout->addWidget(text);
+    guide_->resize(780, 760);
+  }
+  guide_->show();
+  guide_->raise();
 }
 
 void MainWindow::buildToolBar() {

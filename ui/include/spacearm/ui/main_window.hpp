@@ -21,6 +21,7 @@ class QSettings;
 class QTabWidget;
 
 class QDockWidget;
+class QDialog;
 
 namespace spacearm::ui {
 
@@ -95,6 +96,8 @@ class MainWindow : public QMainWindow {
   /// Simulated seconds per wall second (0 = as fast as possible).
   void setPace(double pace);
   void showDesigner();
+  /// Help → User guide (F1): the workflow, the shortcuts and the metrics (docs/user-guide.md).
+  void showUserGuide();
   void showLive();
 
   /// What to answer to the unsaved-changes question (tests and scripted use); by default
@@ -164,6 +167,7 @@ class MainWindow : public QMainWindow {
   RunSlot* lanes_[2] = {nullptr, nullptr};
   PlotPanel* plots_ = nullptr;
   SceneView* scene_ = nullptr;
+  QDialog* guide_ = nullptr;
   ParameterEditor* editor_ = nullptr;
   TrajectoryDesigner* designer_ = nullptr;
   MetricsTable* metrics_ = nullptr;
