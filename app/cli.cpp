@@ -9,6 +9,7 @@
 #include <spacearm/tune.hpp>
 #include <spacearm/scenario.hpp>
 #include <spacearm/simulation.hpp>
+#include <spacearm/spatial_simulation.hpp>
 #include <spacearm/spatial.hpp>
 #include <spacearm/study.hpp>
 #ifdef SPACEARM_HAVE_RENDER
@@ -165,7 +166,8 @@ class Progress {
   bool tty_;
 };
 
-void printMetrics(const Metrics& m, std::ostream& os) {
+/// The run's summary; a spatial run's base drift has three coordinates.
+void printMetrics(const Metrics& m, std::ostream& os, bool spatial = false) {
   os << std::setprecision(4);
   os << "rms error        " << m.rms_error_m * 1e3 << " mm\n";
   os << "max error        " << m.max_error_m * 1e3 << " mm\n";
@@ -174,8 +176,9 @@ void printMetrics(const Metrics& m, std::ostream& os) {
   os << " N m\n";
   os << "effort           " << m.effort << " N^2 m^2 s\n";
   os << "max torque rate  " << m.max_torque_rate << " N m/s\n";
-  os << "base drift       " << m.base_drift_position.x() << ", " << m.base_drift_position.y() << " m, "
-     << m.base_drift_attitude << " rad\n";
+  os << "base drift       " << m.base_drift_position.x() << ", " << m.base_drift_position.y();
+  if (spatial) os << ", " << m.base_drift_position.z();
+  os << " m, " << m.base_drift_attitude << " rad\n";
   os << "momentum drift   " << m.linear_momentum_drift << " N s linear, " << m.angular_momentum_drift << " N m s angular\n";
   os << "controller time  median " << m.ctrl_median_ms << " ms, p95 " << m.ctrl_p95_ms << " ms, max " << m.ctrl_max_ms << " ms\n";
   os << "wall time        " << m.wall_time_s << " s (real-time factor " << m.real_time_factor << ")\n";
@@ -200,10 +203,30 @@ void runSimulation(Simulation& sim, const std::string& label) {
   sim.run(nullptr, [&](const Sample&) { progress.update(++done, total); });
 }
 
+/// A spatial scenario's run: the same output files and summary as a planar one.
+int runSpatial(const Scenario& s, const std::string& out) {
+  SpatialSimulation sim(s);
+  checkOutputDir(out);
+  for (const auto& w : sim.warnings()) std::cerr << "warning: " << w << "\n";
+  Progress progress(s.name);
+  int done = 0;
+  sim.run(nullptr, [&](const SpatialSample&) { progress.update(++done, sim.totalSteps()); });
+  writeSpatialResults(out, sim);
+  std::cout << s.name << " (" << sim.controller().name() << ", spatial)\n";
+  printMetrics(sim.metrics(), std::cout, true);
+  std::cout << "results in " << out << "\n";
+  if (!sim.fault().empty()) {
+    std::cerr << "spacearm-cli: the run stopped: " << sim.fault() << "\n";
+    return 3;
+  }
+  return 0;
+}
+
 int cmdRun(int argc, char** argv) {
   const Args a = Args::parse(argc, argv, {"out", "set"}, {});
   const std::string out = a.need("out");
   Scenario s = loadScenario(a.scenarioPath(), a.sets);
+  if (s.spatial) return runSpatial(s, out);
   Simulation sim(s);
   checkOutputDir(out);
   runSimulation(sim, s.name);

@@ -12,6 +12,9 @@ add_library(spacearm_core
   src/files.cpp
   src/controller.cpp
   src/simulation.cpp
+  src/control_loop.cpp
+  src/spatial_reference.cpp
+  src/spatial_simulation.cpp
   src/builtin_controllers.cpp
   src/nmpc_type.cpp
   src/msac_type.cpp

@@ -78,10 +78,36 @@ std::unique_ptr<Controller> makeController(const Scenario& s) {
   return f(s);
 }
 
-OpenLoopController::OpenLoopController(std::vector<double> times, std::vector<VectorXd> torques)
+std::unique_ptr<SpatialController> makeSpatialController(const Scenario& s) {
+  registerBuiltinControllers();
+  const std::string& type = s.controller.type;
+  const int n = s.spatial ? s.spatial->joints() : 0;
+  if (type == "open_loop") return SpatialOpenLoopController::fromCsv(s.controller.torques_file, n);
+  if (type == "none")
+    return std::make_unique<SpatialOpenLoopController>(std::vector<double>{0.0}, std::vector<VectorXd>{VectorXd::Zero(n)});
+  SpatialControllerFactory f;
+  bool known = false;
+  {
+    std::lock_guard<std::mutex> lock(registry().mutex);
+    for (const ControllerType& t : registry().types)
+      if (t.type == type) {
+        known = true;
+        f = t.spatial_factory;
+      }
+  }
+  if (!known) throw InputError("controller.type: \"" + type + "\" is not available in this build");
+  if (!f)
+    throw InputError("controller.type: \"" + type +
+                     "\" has no spatial form yet (system.dimension is \"spatial\"); use a type that has one, e.g. \"msac\"");
+  return f(s);
+}
+
+template <class Input>
+OpenLoopFor<Input>::OpenLoopFor(std::vector<double> times, std::vector<VectorXd> torques)
     : times_(std::move(times)), torques_(std::move(torques)) {}
 
-std::unique_ptr<OpenLoopController> OpenLoopController::fromCsv(const std::string& path, int joints) {
+template <class Input>
+std::unique_ptr<OpenLoopFor<Input>> OpenLoopFor<Input>::fromCsv(const std::string& path, int joints) {
   std::ifstream f(path);
   if (!f) throw InputError("controller.torques: cannot open " + path);
   std::string line;
@@ -121,10 +147,11 @@ std::unique_ptr<OpenLoopController> OpenLoopController::fromCsv(const std::strin
     torques.push_back(Eigen::Map<VectorXd>(vals.data() + 1, joints));
   }
   if (times.empty()) throw InputError(path + ": no torque rows");
-  return std::make_unique<OpenLoopController>(times, torques);
+  return std::make_unique<OpenLoopFor>(times, torques);
 }
 
-ControlOutput OpenLoopController::compute(const ControlInput& in) {
+template <class Input>
+ControlOutput OpenLoopFor<Input>::compute(const Input& in) {
   ControlOutput out;
   // Zero-order hold: the last row at or before t (the first row before it starts).
   auto it = std::upper_bound(times_.begin(), times_.end(), in.t + 1e-12);
@@ -132,6 +159,9 @@ ControlOutput OpenLoopController::compute(const ControlInput& in) {
   out.torque = torques_[k];
   return out;
 }
+
+template class OpenLoopFor<ControlInput>;
+template class OpenLoopFor<SpatialControlInput>;
 
 std::string solverMethodName(const std::string& method) {
   if (method == "rti") return "RTI";

@@ -30,31 +30,42 @@ const char* variantName(MsacJacobian v) {
 }
 }  // namespace
 
-MatrixXd msacMapping(const SystemParams& sys, const VectorXd& q, MsacJacobian variant, double damping) {
-  const bool dynamic = variant == MsacJacobian::DynamicTranspose || variant == MsacJacobian::DynamicInverse;
-  // Translational rows: the position task (2 x n).
-  const MatrixXd J = (dynamic ? dynamicJacobian(sys, q) : manipulatorJacobian(sys, q)).topRows(2);
-  if (variant == MsacJacobian::GeometricTranspose || variant == MsacJacobian::DynamicTranspose) return J.transpose();
+bool msacUsesDynamicJacobian(MsacJacobian v) {
+  return v == MsacJacobian::DynamicTranspose || v == MsacJacobian::DynamicInverse;
+}
+bool msacUsesTranspose(MsacJacobian v) {
+  return v == MsacJacobian::GeometricTranspose || v == MsacJacobian::DynamicTranspose;
+}
+
+MatrixXd msacMappingOf(const MatrixXd& J, bool transpose, double damping) {
+  if (transpose) return J.transpose();
   constexpr double eps = 0.1;
   const double smin = Eigen::JacobiSVD<MatrixXd>(J).singularValues().minCoeff();
   const double lambda2 = smin < eps ? damping * damping * (1.0 - (smin / eps) * (smin / eps)) : 0.0;
-  const Eigen::Matrix2d JJt = J * J.transpose() + lambda2 * Eigen::Matrix2d::Identity();
+  const MatrixXd JJt = J * J.transpose() + lambda2 * MatrixXd::Identity(J.rows(), J.rows());
   return J.transpose() * JJt.inverse();
+}
+
+MatrixXd msacMapping(const SystemParams& sys, const VectorXd& q, MsacJacobian variant, double damping) {
+  // Translational rows: the position task (2 x n).
+  const bool dynamic = msacUsesDynamicJacobian(variant);
+  return msacMappingOf((dynamic ? dynamicJacobian(sys, q) : manipulatorJacobian(sys, q)).topRows(2),
+                       msacUsesTranspose(variant), damping);
+}
+
+MatrixXd msacMapping(const SpatialSystem& sys, const VectorXd& q, MsacJacobian variant, double damping) {
+  const bool dynamic = msacUsesDynamicJacobian(variant);
+  return msacMappingOf((dynamic ? dynamicJacobian(sys, q) : manipulatorJacobian(sys, q)).topRows(3),
+                       msacUsesTranspose(variant), damping);
 }
 
 MsacController::MsacController(const SystemParams& model, const MsacGains& gains, MsacJacobian variant,
                                bool use_feedforward)
-    : sys_(model), gains_(gains), variant_(variant), feedforward_(use_feedforward) {
-  reset();
-}
+    : sys_(model), gains_(gains), variant_(variant), feedforward_(use_feedforward), law_(gains) {}
 
 std::string MsacController::name() const { return std::string("msac:") + variantName(variant_); }
 
-void MsacController::reset() {
-  kp_i_.setZero();
-  kd_i_.setZero();
-  last_t_ = -1;
-}
+void MsacController::reset() { law_.reset(); }
 
 ControlOutput MsacController::compute(const ControlInput& in) {
   const State& x = *in.state;
@@ -70,20 +81,34 @@ ControlOutput MsacController::compute(const ControlInput& in) {
   }
   const Vector2d ep = r.p - endEffector(sys_, x.q);
   const Vector2d ev = r.v - endEffectorVelocity(sys_, x.q, x.v);
-  const Vector2d ye = ev + gains_.alpha * ep;
-  const MsacGains& g = gains_;
-  // Integral adaptive gains: K̇_I = y_e eᵀ Γ_I − σ K_I, the leak integrated exactly.
-  const double dt = last_t_ < 0 ? 0.0 : in.t - last_t_;
-  last_t_ = in.t;
-  const double leak = std::exp(-g.sigma * dt);
-  kp_i_ = leak * kp_i_ + dt * g.gamma_pi * ye * ep.transpose();
-  kd_i_ = leak * kd_i_ + dt * g.gamma_di * ye * ev.transpose();
-  const Eigen::Matrix2d I = Eigen::Matrix2d::Identity();
-  const Eigen::Matrix2d Kp = g.kp0 * I + g.gamma_pp * ye * ep.transpose() + kp_i_;
-  const Eigen::Matrix2d Kd = g.kd0 * I + g.gamma_dp * ye * ev.transpose() + kd_i_;
-  const Vector2d command = Kp * ep + Kd * ev;
-  out.torque += msacMapping(sys_, x.q, variant_, g.damping) * command;  // eq. (20)
-  out.extras = {Kp.norm(), Kd.norm()};
+  double kp_norm = 0, kd_norm = 0;
+  const Vector2d command = law_.command(in.t, ep, ev, &kp_norm, &kd_norm);
+  out.torque += msacMapping(sys_, x.q, variant_, gains_.damping) * command;  // eq. (20)
+  out.extras = {kp_norm, kd_norm};
+  return out;
+}
+
+SpatialMsacController::SpatialMsacController(const SpatialSystem& model, const MsacSettings& settings)
+    : sys_(model), variant_(msacJacobianFromString(settings.jacobian)), law_(settings.gains) {}
+
+std::string SpatialMsacController::name() const { return std::string("msac:") + variantName(variant_); }
+
+ControlOutput SpatialMsacController::compute(const SpatialControlInput& in) {
+  const State& x = *in.state;
+  const SpatialReferencePoint& r = in.preview->front();
+  ControlOutput out;
+  out.torque = VectorXd::Zero(sys_.joints());
+  if (!r.has_ee) {
+    out.message = "msac tracks end-effector references only";
+    out.status = ControlStatus::SolverFailure;
+    return out;
+  }
+  const Vector3d ep = r.p - kinematics(sys_, x.q).ee;
+  const Vector3d ev = r.v - endEffectorVelocity(sys_, x.q, x.v).head<3>();
+  double kp_norm = 0, kd_norm = 0;
+  const Vector3d command = law_.command(in.t, ep, ev, &kp_norm, &kd_norm);
+  out.torque = msacMapping(sys_, x.q, variant_, law_.gains().damping) * command;  // eq. (20)
+  out.extras = {kp_norm, kd_norm};
   return out;
 }
 

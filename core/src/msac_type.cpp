@@ -50,7 +50,12 @@ void registerMsac() {
                         const bool ff = s.reference.type == "planned" && s.reference.feedforward;
                         return std::make_unique<MsacController>(s.system, s.controller.msac, ff);
                       },
-                      declareMsacParameters});
+                      declareMsacParameters, [](const Scenario& s) -> std::unique_ptr<SpatialController> {
+                        if (s.reference.type == "joint")
+                          throw InputError(
+                              "controller.type: \"msac\" tracks end-effector references, not reference.type \"joint\"");
+                        return std::make_unique<SpatialMsacController>(*s.spatial, s.controller.msac);
+                      }});
 }
 
 }  // namespace spacearm

@@ -129,7 +129,7 @@ void declareReference(Declare& d) {
       "Polyline and joint motion: the progress along each segment in time")
       .applies = referenceIs({"polyline", "joint"});
 
-  auto joints = [](const Scenario& s) { return s.system.joints(); };
+  auto joints = [](const Scenario& s) { return s.spatial ? s.spatial->joints() : s.system.joints(); };
   Parameter& target = doc(d.vectorAt("reference.target.*", gr, "Target θ_{i}", "rad", joints,
                                      [](Scenario& s) -> VectorXd& { return s.reference.target_joints; }),
                           "Joint motion: the target angles");
@@ -433,6 +433,40 @@ void declareSpatial(Declare& d) {
   for (int k = 0; k < 3; ++k)
     state("initial_state.base_rate." + std::to_string(k), std::string("Satellite rate ω_") + xyz[k], "rad/s", false,
           3 + k, "The satellite's angular velocity in its own (body) frame at t = 0", "0");
+
+  // The plane a spatial square or circle lies in.
+  const std::string gr = "Spatial reference";
+  auto inPlane = [](const Scenario& s) {
+    return s.spatial && (s.reference.type == "square" || s.reference.type == "circle");
+  };
+  for (int k = 0; k < 3; ++k) {
+    Parameter& c = d.numberIn("reference.centre." + std::to_string(k), gr, std::string("Path centre ") + xyz[k], "m",
+                              [k](Scenario& s) -> double* {
+                                if (!s.spatial) return nullptr;
+                                if (!s.reference.centre) s.reference.centre = Vector3d::Zero();
+                                return &(*s.reference.centre)[k];
+                              });
+    c.get = [k](const Scenario& s) { return s.reference.centre ? (*s.reference.centre)[k] : 0.0; };
+    c.applies = inPlane;
+    c.present = [](const Scenario& s) { return s.reference.centre.has_value(); };
+    c.default_text = "the path starts at the initial end effector";
+    c.doc = "The square's or circle's centre in the world frame";
+  }
+  for (int a = 0; a < 2; ++a)
+    for (int k = 0; k < 3; ++k) {
+      Parameter& p = d.numberIn(std::string(a ? "reference.second_axis." : "reference.first_axis.") + std::to_string(k),
+                                gr, std::string(a ? "Second axis " : "First axis ") + xyz[k], "",
+                                [a, k](Scenario& s) -> double* {
+                                  if (!s.spatial) return nullptr;
+                                  return &(a ? s.reference.second_axis : s.reference.first_axis)[k];
+                                });
+      p.applies = inPlane;
+      p.default_text = a == k ? "1" : "0";
+      p.doc = a ? "A second direction in the plane, not parallel to the first: the square's second side and the "
+                  "circle's first heading run along its part orthogonal to first_axis"
+                : "The plane's first direction (scaled to unit length): the square's first side runs along it, the "
+                  "circle starts at centre + radius·first_axis";
+    }
 }
 
 std::vector<Parameter> declareAll() {
@@ -447,8 +481,20 @@ std::vector<Parameter> declareAll() {
   declareDisturbances(d);
   // These describe a planar scenario, but for the quantities a spatial one shares: in a
   // spatial file the others are unknown keys.
-  const std::set<std::string> shared = {"system.satellite.mass", "system.links.*.mass", "system.torque_limit.*",
-                                        "initial_state.joints.*", "initial_state.joint_velocity.*"};
+  std::set<std::string> shared = {"system.satellite.mass", "system.links.*.mass", "system.torque_limit.*",
+                                  "initial_state.joints.*", "initial_state.joint_velocity.*", "reference.type",
+                                  "reference.hold", "reference.side", "reference.side_duration", "reference.radius",
+                                  "reference.period", "reference.duration", "reference.time_law", "reference.target.*",
+                                  "controller.type", "simulation.duration", "simulation.step",
+                                  "simulation.control_period", "simulation.corner_window"};
+  // The sections of the controller types that have a spatial form serve both dimensions.
+  for (const ControllerType& t : registeredControllerTypes()) {
+    if (!t.spatial_factory || !t.parameters) continue;
+    std::vector<Parameter> own;
+    Declare section(own);
+    t.parameters(section);
+    for (const Parameter& p : own) shared.insert(p.key);
+  }
   for (Parameter& p : out)
     if (!shared.count(p.key))
       p.applies = [planar = p.applies](const Scenario& s) { return !s.spatial && (!planar || planar(s)); };
@@ -642,11 +688,12 @@ std::string parametersMarkdown() {
         "as `system`, each defaulting to the model's. Keep-out zones, waypoints, impulses, the\n"
         "delay and the uncertainty section are described in the README.\n\n"
         "`system.dimension` is `\"planar\"` (the default) or `\"spatial\"`. A spatial file holds\n"
-        "`schema`, `name`, `system` and `initial_state` only (its model is all that is available\n"
-        "so far, through `spacearm-cli model`): the satellite's and links' masses, the torque\n"
-        "limits and the joint angles and rates are the keys below that serve both dimensions,\n"
-        "the rest of a spatial system is in the sections \"Spatial …\", and the planar keys are\n"
-        "unknown keys there (and the spatial ones in a planar file).\n";
+        "`schema`, `name`, `system`, `initial_state`, `reference` (a square or circle in a plane,\n"
+        "or a joint motion), `controller` (MSAC, open_loop or none) and `simulation`: the keys\n"
+        "below that serve both dimensions (the masses, torque limits, joint angles and rates, the\n"
+        "square's and circle's sizes and times, MSAC's gains, the simulation's times) and those\n"
+        "of the sections \"Spatial …\". The planar keys are unknown keys there (and the spatial\n"
+        "ones in a planar file).\n";
   const Scenario defaults;
   std::string group;
   for (const Parameter& p : scenarioParameters()) {

@@ -1,3 +1,4 @@
+#include <spacearm/controller.hpp>
 #include <spacearm/dynamics.hpp>
 #include <spacearm/files.hpp>
 #include <spacearm/parameters.hpp>
@@ -6,6 +7,7 @@
 
 #include "declared_json.hpp"
 
+#include <Eigen/Geometry>
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
@@ -28,7 +30,8 @@ namespace fs = std::filesystem;
 
 namespace {
 
-const char* const kSpatialOnlyModel = "spatial scenarios: only `spacearm-cli model` is available so far";
+const char* const kSpatialOnlyModel =
+    "this needs a planar scenario; spatial ones run with `spacearm-cli run` and evaluate with `spacearm-cli model` so far";
 const char* const kSpatialNote = "system.dimension is \"spatial\"";
 
 /// Reads a spatial `system` into s.spatial. Link 1's joint_origin is the mount: the
@@ -105,6 +108,13 @@ void readSystem(ObjectReader& r, Scenario& s, bool plant) {
 void readReference(ObjectReader& r, Scenario& s) {
   ReferenceSpec& ref = s.reference;
   readDeclared(r, s);
+  if (s.spatial) {
+    // The planar paths laid into a plane (reference.centre and the two axes), or a joint motion.
+    if (ref.type != "square" && ref.type != "circle" && ref.type != "joint")
+      ObjectReader::fail(r.key("type"), "\"" + ref.type + "\" is not available for spatial scenarios yet (" +
+                                            kSpatialNote + "): expected \"square\", \"circle\" or \"joint\"");
+    return;
+  }
   auto readStart = [&] {
     if (r.has("start")) ref.start = r.vec2("start", Vector2d::Zero());
   };
@@ -173,6 +183,8 @@ std::vector<std::string> controllerSubsections(const Scenario& s) {
 void readController(ObjectReader& r, Scenario& s, const std::string& base_dir) {
   ControllerSpec& c = s.controller;
   readDeclared(r, s);
+  // A type without a spatial form has no keys here; its run is refused by name (makeSpatialController).
+  if (s.spatial) r.note(kSpatialNote);
   if (c.type == "open_loop") {
     const std::string f = r.string("torques", "");
     if (f.empty()) ObjectReader::fail(r.key("torques"), "missing (expected the path of a CSV file t,u1,...,un)");
@@ -320,13 +332,12 @@ std::string readFile(const std::string& path) {
   return ss.str();
 }
 
-/// The rest of a spatial scenario after its system: the initial state, and no section a
-/// run would need.
-Scenario readSpatialRest(ObjectReader& r, Scenario& s) {
-  for (const char* section : {"plant", "reference", "controller", "simulation", "disturbances", "uncertainty"})
+/// The initial state of a spatial scenario, and the sections a spatial run does not have yet.
+void readSpatialInitialState(ObjectReader& r, Scenario& s) {
+  for (const char* section : {"plant", "disturbances", "uncertainty"})
     if (r.has(section))
-      ObjectReader::fail(section, std::string(kSpatialOnlyModel) +
-                                      ", so a spatial file holds only schema, name, system and initial_state");
+      ObjectReader::fail(section, std::string("spatial scenarios have no ") + section +
+                                      " section yet (system.dimension is \"spatial\")");
   const SpatialSystem& sys = *s.spatial;
   s.initial.q = VectorXd::Zero(sys.configurations());
   s.initial.q[3] = 1.0;  // the identity attitude
@@ -339,13 +350,15 @@ Scenario readSpatialRest(ObjectReader& r, Scenario& s) {
   if (std::abs(norm - 1.0) > 1e-9)
     ObjectReader::fail("initial_state.attitude", "expected a unit quaternion [qw, qx, qy, qz] (norm 1 within 1e-9), got norm " +
                                                      show(json(norm)));
-  r.finish();
-  try {
-    sys.validate();
-  } catch (const std::invalid_argument& e) {
-    throw InputError(std::string("system.") + e.what());
-  }
-  return s;
+}
+
+/// The plane of a spatial reference: two directions, neither zero, not parallel.
+void checkReferencePlane(const ReferenceSpec& R) {
+  if (!(R.first_axis.norm() > 1e-9)) ObjectReader::fail("reference.first_axis", "expected a non-zero vector");
+  if (!(R.first_axis.normalized().cross(R.second_axis).norm() > 1e-6 * R.second_axis.norm()) ||
+      !(R.second_axis.norm() > 1e-9))
+    ObjectReader::fail("reference.second_axis", "expected a vector not parallel to reference.first_axis (the two "
+                                                "span the path's plane)");
 }
 }  // namespace
 
@@ -368,16 +381,20 @@ Scenario parseScenario(const std::string& text, const std::string& base_dir, con
   if (!r.has("system")) ObjectReader::fail("system", "missing (expected the system's parameters)");
   s.system.links.clear();
   r.object("system", [&](ObjectReader& sr) { readSystem(sr, s, false); });
-  if (s.spatial) return readSpatialRest(r, s);
-  const int n = s.system.joints();
-  r.object("plant", [&](ObjectReader& pr) {
-    s.plant = s.system;
-    readSystem(pr, s, true);
-  });
-  s.initial.q = VectorXd::Zero(3 + n);
-  s.initial.v = VectorXd::Zero(3 + n);
-  r.object("initial_state", [&](ObjectReader& ir) { readDeclared(ir, s); });
+  if (s.spatial) {
+    readSpatialInitialState(r, s);
+  } else {
+    const int n = s.system.joints();
+    r.object("plant", [&](ObjectReader& pr) {
+      s.plant = s.system;
+      readSystem(pr, s, true);
+    });
+    s.initial.q = VectorXd::Zero(3 + n);
+    s.initial.v = VectorXd::Zero(3 + n);
+    r.object("initial_state", [&](ObjectReader& ir) { readDeclared(ir, s); });
+  }
   r.object("reference", [&](ObjectReader& rr) { readReference(rr, s); });
+  if (s.spatial) checkReferencePlane(s.reference);
   r.object("controller", [&](ObjectReader& cr) { readController(cr, s, base_dir); });
   r.object("simulation", [&](ObjectReader& sr) {
     SimulationSpec& S = s.simulation;
@@ -429,8 +446,12 @@ Scenario parseScenario(const std::string& text, const std::string& base_dir, con
   });
   r.finish();
   try {
-    s.system.validate();
-    if (s.plant) s.plant->validate();
+    if (s.spatial) {
+      s.spatial->validate();
+    } else {
+      s.system.validate();
+      if (s.plant) s.plant->validate();
+    }
   } catch (const std::invalid_argument& e) {
     throw InputError(std::string("system.") + e.what());
   }
@@ -457,8 +478,6 @@ std::string scenarioToJson(const Scenario& s) {
   if (s.plant && !s.spatial) j["plant"] = systemJson(s, true);
   j["initial_state"] = json::object();
   writeDeclared(j["initial_state"], "initial_state", s);
-  // A spatial scenario has nothing yet that would run it.
-  if (s.spatial) return j.dump(2) + "\n";
   const ReferenceSpec& R = s.reference;
   json ref = json::object();
   writeDeclared(ref, "reference", s);

@@ -78,53 +78,16 @@ void Simulation::init() {
     os << " rad) in a zero-momentum motion along the reference";
     warnings_.push_back(os.str());
   }
-  // Corners: the reference's key times after its start, up to the end of its motion (the
-  // hold that follows changes nothing).
-  corners_.clear();
-  const double motion_end = reference_->duration() - scenario_.reference.hold;
-  for (double t : reference_->keyTimes())
-    if (t > 1e-9 && t <= motion_end + 1e-9) corners_.push_back(t);
+  corners_ = detail::cornerTimes(reference_->keyTimes(), reference_->duration() - scenario_.reference.hold);
   x_ = scenario_.initial;
   t_ = 0;
   k_ = 0;
-  period_ = controller_->period() > 0 ? controller_->period() : sim.control_period;
-  const double ratio = period_ / sim.step;
-  if (ratio < 1 - 1e-9 || std::abs(ratio - std::round(ratio)) > 1e-6)
-    throw InputError("the controller's period (" + std::to_string(period_) +
-                     " s) must be a whole multiple of simulation.step (" + std::to_string(sim.step) + " s)");
-  if (std::abs(period_ - sim.control_period) > 1e-12) {
-    std::ostringstream os;
-    os << controller_->name() << " runs every " << period_ << " s (its own period), not every simulation.control_period = "
-       << sim.control_period << " s";
-    warnings_.push_back(os.str());
-  }
-  substeps_ = std::max(1, static_cast<int>(std::lround(period_ / sim.step)));
-  // The delay must fall on a plant step: torques only change between steps.
-  const double h = period_ / substeps_;
-  delay_ = sim.delayFor(period_);
-  const double delay_in_steps = delay_ / h;
-  if (!std::isfinite(delay_) || delay_ < 0 || std::abs(delay_in_steps - std::round(delay_in_steps)) > 1e-6) {
-    std::ostringstream os;
-    os << "simulation.delay: expected a non-negative whole multiple of the plant step (" << h << " s), got " << delay_
-       << " s";
-    throw InputError(os.str());
-  }
-  delay_steps_ = static_cast<int>(std::lround(delay_in_steps));
-  in_flight_.clear();
-  acting_ = VectorXd::Zero(scenario_.system.joints());
-  actuator_ = acting_;
-  // Every control instant is recorded (some hundred bytes each): a run is held to 1e7 of
-  // them, and the count must fit before it is converted.
-  constexpr double kMaxControlSteps = 1e7;
-  const double steps = std::ceil(sim.duration / period_ - 1e-9);
-  if (!(steps <= kMaxControlSteps)) {
-    std::ostringstream os;
-    os << "simulation.duration: " << sim.duration << " s is " << steps << " control periods of " << period_
-       << " s; a run records at most " << kMaxControlSteps
-       << " (shorten the duration or lengthen simulation.control_period)";
-    throw InputError(os.str());
-  }
-  total_steps_ = static_cast<int>(steps);
+  const detail::LoopTiming timing = detail::loopTiming(sim, controller_->period(), controller_->name(), warnings_);
+  period_ = timing.period;
+  substeps_ = timing.substeps;
+  delay_ = timing.delay;
+  total_steps_ = timing.total_steps;
+  actuators_.reset(scenario_.system.joints(), timing.delay_steps);
   samples_.clear();
   samples_.reserve(total_steps_);
   rng_.seed(scenario_.disturbances.seed);
@@ -134,25 +97,6 @@ void Simulation::init() {
 
 bool Simulation::finished() const { return k_ >= total_steps_ || !fault_.empty(); }
 
-namespace {
-
-/// Why the plant's state stopped being finite after a step from x under torque u.
-std::string faultCause(const SystemParams& plant, const State& x, const VectorXd& u) {
-  if (!u.allFinite()) return "the torque was not finite";
-  const Eigen::SelfAdjointEigenSolver<MatrixXd> eig(massMatrix(plant, x.q), Eigen::EigenvaluesOnly);
-  const double lo = eig.eigenvalues().minCoeff(), hi = eig.eigenvalues().maxCoeff();
-  std::ostringstream os;
-  os.precision(3);
-  if (!(lo > 1e-12 * hi))
-    os << "the plant's mass matrix is singular there (eigenvalues " << lo << " to " << hi
-       << "): check the plant's masses and inertias";
-  else
-    os << "its accelerations overflowed (max |u| " << u.cwiseAbs().maxCoeff() << " N m, max |q_dot| "
-       << x.v.cwiseAbs().maxCoeff() << ")";
-  return os.str();
-}
-
-}  // namespace
 
 const Sample& Simulation::step() {
   const auto wall0 = Clock::now();
@@ -201,45 +145,19 @@ const Sample& Simulation::step() {
   smp.feedback_ms = out.feedback_ms;
   smp.predicted_ee = std::move(out.predicted_ee);
   smp.extras = std::move(out.extras);
-  VectorXd u = out.torque.size() == n ? out.torque : VectorXd::Zero(n);
-  if (out.torque.size() != n) {
-    smp.status = ControlStatus::SolverFailure;
-    smp.message = "controller returned " + std::to_string(out.torque.size()) + " torques, expected " + std::to_string(n);
-  } else if (!u.allFinite()) {
-    smp.status = ControlStatus::NonFinite;
-    smp.message = "non-finite torque replaced by zero";
-    u = u.unaryExpr([](double x) { return std::isfinite(x) ? x : 0.0; });
-  }
-  const VectorXd& lim = real.torque_limit;
-  for (int i = 0; i < n; ++i) u[i] = std::clamp(u[i], -lim[i], lim[i]);
-
-  // The torque reaches the plant delay_steps_ plant steps from now and is held until the
-  // next one arrives; before the first arrives the joints are unactuated (zero torque).
   const long first_step = static_cast<long>(k_) * substeps_;
-  in_flight_.emplace_back(first_step + delay_steps_, std::move(u));
-  auto arrivals = [this](long plant_step) {
-    while (!in_flight_.empty() && in_flight_.front().first <= plant_step) {
-      acting_ = std::move(in_flight_.front().second);
-      in_flight_.pop_front();
-    }
-  };
-  arrivals(first_step);
+  actuators_.command(first_step, detail::Actuators::checked(out, n, real.torque_limit, smp.status, smp.message));
 
-  // The plant, with the torque in force at each plant step: the actuators follow the
-  // command at their slew rate, if limited.
+  // The plant, with the torque in force at each plant step.
   const double h = period_ / substeps_;
-  const VectorXd& slew = dist.torque_rate_limit;
   VectorXd u_plant;
   for (int s = 0; s < substeps_; ++s) {
     const double ts = t_ + s * h;
-    arrivals(first_step + s);
-    for (int i = 0; i < n; ++i)
-      actuator_[i] = slew.size() ? actuator_[i] + std::clamp(acting_[i] - actuator_[i], -slew[i] * h, slew[i] * h)
-                                 : acting_[i];
-    if (s == 0) smp.u = actuator_;
-    u_plant = actuator_;
+    const VectorXd& actuator = actuators_.at(first_step + s, h, dist.torque_rate_limit);
+    if (s == 0) smp.u = actuator;
+    u_plant = actuator;
     if (dist.torque_noise_std.size())
-      for (int i = 0; i < n; ++i) u_plant[i] = actuator_[i] + std::normal_distribution<double>(0.0, dist.torque_noise_std[i])(rng_);
+      for (int i = 0; i < n; ++i) u_plant[i] = actuator[i] + std::normal_distribution<double>(0.0, dist.torque_noise_std[i])(rng_);
     Wrench w;
     for (const Impulse& im : dist.impulses)
       if (ts >= im.t - 1e-12 && ts < im.t + im.duration - 1e-12) {
@@ -247,29 +165,13 @@ const Sample& Simulation::step() {
         w.torque += im.torque;
       }
     const ReferencePoint r = reference_->at(ts);
-    if (r.has_ee) {
-      const double e = (endEffector(real, x_.q) - r.p).norm();
-      smp.error_sq_sum += e * e;
-      smp.error_max = std::max(smp.error_max, e);
-      ++smp.error_count;
-      const double w = sim_spec.corner_window;
-      if (std::any_of(corners_.begin(), corners_.end(), [&](double c) { return std::abs(ts - c) <= w + 1e-12; })) {
-        smp.corner_sq_sum += e * e;
-        smp.corner_max = std::max(smp.corner_max, e);
-        ++smp.corner_count;
-      }
-      if (ts >= w - 1e-12) {
-        smp.late_sq_sum += e * e;
-        smp.late_max = std::max(smp.late_max, e);
-        ++smp.late_count;
-      }
-    }
+    if (r.has_ee) detail::addError(smp, (endEffector(real, x_.q) - r.p).norm(), ts, corners_, sim_spec.corner_window);
     before_step_ = x_;  // same sizes every step: no allocation
     rk4Step(plant_, x_, u_plant, h, w);
     if (!x_.q.allFinite() || !x_.v.allFinite()) {
       // Stop here and keep what was computed: the state stays the last finite one.
       std::ostringstream os;
-      os << "t = " << ts << " s: the plant's state is no longer finite; " << faultCause(real, before_step_, u_plant);
+      os << "t = " << ts << " s: the plant's state is no longer finite; " << detail::faultCause(real, before_step_, u_plant);
       fault_ = os.str();
       x_ = before_step_;
       smp.status = ControlStatus::NonFinite;
@@ -292,17 +194,6 @@ void Simulation::run(const std::atomic<bool>* cancel, const std::function<void(c
   }
 }
 
-namespace {
-double percentile(std::vector<double> v, double p) {
-  if (v.empty()) return 0;
-  std::sort(v.begin(), v.end());
-  const double pos = p * (v.size() - 1);
-  const size_t i = static_cast<size_t>(pos);
-  const double f = pos - i;
-  return i + 1 < v.size() ? v[i] * (1 - f) + v[i + 1] * f : v[i];
-}
-}  // namespace
-
 SimulationResult Simulation::result() const {
   SimulationResult r;
   r.scenario_ = scenario_;
@@ -323,11 +214,7 @@ SimulationResult Simulation::result() const {
 
 Metrics Simulation::metrics() const {
   Metrics m;
-  const SystemParams& model = scenario_.system;
   const SystemParams& real = scenario_.plantSystem();
-  const int n = model.joints();
-  const double dt = period_;
-  m.max_abs_torque_Nm = VectorXd::Zero(n);
   m.control_period_s = period_;
   m.corner_window_s = scenario_.simulation.corner_window;
   m.corner_times_s = corners_;
@@ -335,10 +222,9 @@ Metrics Simulation::metrics() const {
   m.steps = static_cast<int>(samples_.size());
   m.completed = k_ >= total_steps_ && fault_.empty();
   m.fault = fault_;
+  m.max_abs_torque_Nm = VectorXd::Zero(scenario_.system.joints());
   if (samples_.empty()) return m;
-  double sq = 0, corner_sq = 0, late_sq = 0;
-  int count = 0, corner_count = 0, late_count = 0;
-  std::vector<double> ctrl, prep, feedback;
+  detail::addSampleMetrics(m, samples_, period_, wall_s_, t_);
   const std::vector<Obstacle>& obstacles = scenario_.reference.planner.obstacles;
   const Momentum p0 = samples_.front().momentum;
   const Vector2d c0 = centreOfMass(real, samples_.front().x.q);
@@ -346,21 +232,7 @@ Metrics Simulation::metrics() const {
     m.linear_momentum_drift = std::max(m.linear_momentum_drift, (p.linear - p0.linear).norm());
     m.angular_momentum_drift = std::max(m.angular_momentum_drift, std::abs(p.angular - p0.angular));
   };
-  for (size_t k = 0; k < samples_.size(); ++k) {
-    const Sample& s = samples_[k];
-    // Errors at every plant step, so what happens between control instants counts.
-    sq += s.error_sq_sum;
-    count += s.error_count;
-    m.max_error_m = std::max(m.max_error_m, s.error_max);
-    corner_sq += s.corner_sq_sum;
-    corner_count += s.corner_count;
-    m.corner_max_error_m = std::max(m.corner_max_error_m, s.corner_max);
-    late_sq += s.late_sq_sum;
-    late_count += s.late_count;
-    m.late_max_error_m = std::max(m.late_max_error_m, s.late_max);
-    m.max_abs_torque_Nm = m.max_abs_torque_Nm.cwiseMax(s.u.cwiseAbs());
-    m.effort += s.u.squaredNorm() * dt;
-    if (k > 0) m.max_torque_rate = std::max(m.max_torque_rate, (s.u - samples_[k - 1].u).cwiseAbs().maxCoeff() / dt);
+  for (const Sample& s : samples_) {
     momentumDrift(s.momentum);
     m.min_dynamic_singular_value = std::min(m.min_dynamic_singular_value, dynamicSingularValue(scenario_.system, s.x.q));
     if (!obstacles.empty()) {
@@ -372,28 +244,11 @@ Metrics Simulation::metrics() const {
       }
     }
     m.com_drift_m = std::max(m.com_drift_m, (centreOfMass(real, s.x.q) - c0).norm());
-    ctrl.push_back(s.ctrl_ms);
-    prep.push_back(s.prep_ms);
-    feedback.push_back(s.feedback_ms);
-    m.iterations_mean += s.iterations;
-    m.iterations_max = std::max(m.iterations_max, s.iterations);
-    if (s.status != ControlStatus::Ok) ++m.failures;
   }
   momentumDrift(momentum(real, x_.q, x_.v));
   m.com_drift_m = std::max(m.com_drift_m, (centreOfMass(real, x_.q) - c0).norm());
-  m.rms_error_m = count ? std::sqrt(sq / count) : 0.0;
-  m.corner_rms_error_m = corner_count ? std::sqrt(corner_sq / corner_count) : 0.0;
-  m.late_rms_error_m = late_count ? std::sqrt(late_sq / late_count) : 0.0;
-  m.iterations_mean /= samples_.size();
-  m.base_drift_position = x_.q.head<2>() - scenario_.initial.q.head<2>();
+  m.base_drift_position.head<2>() = x_.q.head<2>() - scenario_.initial.q.head<2>();
   m.base_drift_attitude = x_.q[2] - scenario_.initial.q[2];
-  m.ctrl_median_ms = percentile(ctrl, 0.5);
-  m.ctrl_p95_ms = percentile(ctrl, 0.95);
-  m.ctrl_max_ms = *std::max_element(ctrl.begin(), ctrl.end());
-  m.ctrl_prep_median_ms = percentile(prep, 0.5);
-  m.ctrl_feedback_median_ms = percentile(feedback, 0.5);
-  m.wall_time_s = wall_s_;
-  m.real_time_factor = wall_s_ > 0 ? t_ / wall_s_ : 0.0;
   return m;
 }
 
@@ -407,7 +262,10 @@ std::string Metrics::json() const {
   j["max_abs_torque_Nm"] = std::vector<double>(max_abs_torque_Nm.data(), max_abs_torque_Nm.data() + max_abs_torque_Nm.size());
   j["effort"] = effort;
   j["max_torque_rate"] = max_torque_rate;
-  j["base_drift"] = {{"x_m", base_drift_position.x()}, {"y_m", base_drift_position.y()}, {"attitude_rad", base_drift_attitude}};
+  j["base_drift"] = {{"x_m", base_drift_position.x()},
+                     {"y_m", base_drift_position.y()},
+                     {"z_m", base_drift_position.z()},
+                     {"attitude_rad", base_drift_attitude}};
   j["linear_momentum_drift"] = linear_momentum_drift;
   j["angular_momentum_drift"] = angular_momentum_drift;
   j["com_drift_m"] = com_drift_m;
@@ -443,7 +301,8 @@ Metrics Metrics::fromJson(const std::string& text) {
     m.max_abs_torque_Nm = Eigen::Map<const VectorXd>(u.data(), static_cast<Eigen::Index>(u.size()));
     m.effort = j.at("effort");
     m.max_torque_rate = j.at("max_torque_rate");
-    m.base_drift_position = Vector2d(j.at("base_drift").at("x_m"), j.at("base_drift").at("y_m"));
+    const auto& drift = j.at("base_drift");
+    m.base_drift_position = Eigen::Vector3d(drift.at("x_m"), drift.at("y_m"), drift.value("z_m", 0.0));
     m.base_drift_attitude = j.at("base_drift").at("attitude_rad");
     m.linear_momentum_drift = j.at("linear_momentum_drift");
     m.angular_momentum_drift = j.at("angular_momentum_drift");
@@ -535,13 +394,7 @@ bool completeResults(const std::string& dir, const Scenario& scenario, Metrics* 
 }
 
 void writeResults(const std::string& dir, const SimulationResult& sim) {
-  std::error_code ec;
-  fs::create_directories(dir, ec);
-  if (ec || !fs::is_directory(dir)) throw InputError(dir + ": cannot create the results folder" + (ec ? ": " + ec.message() : ""));
-  const std::string csv = timeseriesCsv(sim), metrics = sim.metrics().json(), scenario = scenarioToJson(sim.scenario());
-  writeFileAtomic((fs::path(dir) / "timeseries.csv").string(), csv);
-  writeFileAtomic((fs::path(dir) / "metrics.json").string(), metrics);
-  writeFileAtomic((fs::path(dir) / "scenario.json").string(), scenario);
+  detail::writeRunFiles(dir, timeseriesCsv(sim), sim.metrics().json(), scenarioToJson(sim.scenario()));
 }
 
 }  // namespace spacearm

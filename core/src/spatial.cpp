@@ -167,6 +167,25 @@ SpatialMomentum momentum(const SpatialSystem& sys, const VectorXd& q, const Vect
   return SpatialMomentum{h.lin, h.ang};
 }
 
+namespace {
+/// J_M: the end effector's twist per joint rate with the satellite held (6 x n).
+template <class Poses>
+MatrixXd manipulatorJacobianAt(const SpatialSystem& sys, const Poses& P, const Vector3d& pee) {
+  const int n = sys.joints();
+  MatrixXd Jm(6, n);
+  for (int b = 1; b <= n; ++b) {
+    const Vector3d a = P.R[b] * sys.links[b - 1].joint_axis;
+    Jm.col(b - 1) << a.cross(pee - P.p[b]), a;
+  }
+  return Jm;
+}
+}  // namespace
+
+MatrixXd manipulatorJacobian(const SpatialSystem& sys, const VectorXd& q) {
+  const auto P = poses(sys, q);
+  return manipulatorJacobianAt(sys, P, P.p[sys.joints()] + P.R[sys.joints()] * sys.ee);
+}
+
 MatrixXd dynamicJacobian(const SpatialSystem& sys, const VectorXd& q) {
   const int n = sys.joints();
   const MatrixXd M = massMatrix(sys, q);
@@ -175,15 +194,11 @@ MatrixXd dynamicJacobian(const SpatialSystem& sys, const VectorXd& q) {
   const MatrixXd base_per_joint = M.topLeftCorner(6, 6).llt().solve(M.topRightCorner(6, n));
   const auto P = poses(sys, q);
   const Vector3d pee = P.p[n] + P.R[n] * sys.ee;
-  MatrixXd Jb = MatrixXd::Zero(6, 6), Jm(6, n);
+  MatrixXd Jb = MatrixXd::Zero(6, 6);
   Jb.topLeftCorner<3, 3>().setIdentity();
   Jb.block<3, 3>(0, 3) = -sd::skew<double>(pee - P.p[0]) * P.R[0];
   Jb.block<3, 3>(3, 3) = P.R[0];
-  for (int b = 1; b <= n; ++b) {
-    const Vector3d a = P.R[b] * sys.links[b - 1].joint_axis;
-    Jm.col(b - 1) << a.cross(pee - P.p[b]), a;
-  }
-  return Jm - Jb * base_per_joint;
+  return manipulatorJacobianAt(sys, P, pee) - Jb * base_per_joint;
 }
 
 struct SpatialForwardDynamics::Impl {

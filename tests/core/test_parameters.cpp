@@ -66,6 +66,7 @@ const std::vector<std::string>& bases() {
     sp.initial.q.segment<4>(3) = Eigen::Vector4d(0.9, 0.1, -0.3, 0.2).normalized();
     sp.initial.v = VectorXd(9);
     sp.initial.v << 0.01, 0.02, -0.03, 0.004, -0.005, 0.006, 0.1, -0.2, 0.3;
+    sp.reference.centre = Vector3d(0.4, -0.1, 0.6);
     std::vector<std::string> out;
     for (const Scenario& s : v) out.push_back(scenarioToJson(s));
     out.push_back(scenarioToJson(sp));

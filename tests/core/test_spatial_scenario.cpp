@@ -139,8 +139,20 @@ TEST(SpatialScenario, WritingAndReadingBackGivesTheSameValues) {
   EXPECT_EQ(scenarioToJson(r), text);  // and the text is a fixed point
   // The file holds the spatial keys only.
   EXPECT_NE(text.find("\"spatial\""), std::string::npos);
-  for (const char* planar : {"\"mount\"", "\"length\"", "\"base\"", "\"controller\"", "\"reference\"", "\"simulation\""})
+  for (const char* planar : {"\"mount\"", "\"length\"", "\"base\"", "\"heading_deg\"", "\"direction\"", "\"obstacles\"",
+                             "\"allow_unreachable\"", "\"horizon\""})
     EXPECT_EQ(text.find(planar), std::string::npos) << planar;
+  // A run's sections, the path's plane with them; the centre only when given.
+  for (const char* run : {"\"controller\"", "\"reference\"", "\"simulation\"", "\"first_axis\""})
+    EXPECT_NE(text.find(run), std::string::npos) << run;
+  EXPECT_EQ(text.find("\"centre\""), std::string::npos);
+  Scenario centred = s;
+  centred.reference.centre = Vector3d(0.5, -0.25, 1.5);
+  centred.reference.first_axis = Vector3d(2, 0, 0);
+  const Scenario back = parseScenario(scenarioToJson(centred), "/tmp");
+  ASSERT_TRUE(back.reference.centre.has_value());
+  EXPECT_EQ(*back.reference.centre, *centred.reference.centre);
+  EXPECT_EQ(back.reference.first_axis, Vector3d(2, 0, 0));
 
   // The shipped file reads back as it was read.
   const Scenario arm = parseScenario(armText(), "/tmp");
@@ -158,10 +170,12 @@ TEST(SpatialScenario, TheDeclaredParametersAreTheSpatialOnes) {
                         "system.links.0.inertia.3", "system.links.3.com.1", "system.links.2.mass", "system.ee.2",
                         "system.torque_limit.5", "initial_state.attitude.3", "initial_state.base_rate.2",
                         "initial_state.joints.5", "initial_state.joint_velocity.0", "initial_state.position.0",
-                        "initial_state.velocity.2"})
+                        "initial_state.velocity.2", "controller.type", "simulation.step", "reference.type",
+                        "reference.side", "reference.first_axis.0", "reference.second_axis.1"})
     EXPECT_TRUE(keys.count(k)) << k;
   for (const char* k : {"system.satellite.inertia", "system.satellite.mount.x", "system.links.0.length", "system.links.0.com",
-                        "initial_state.base.0", "controller.type", "simulation.step", "reference.type"})
+                        "initial_state.base.0", "reference.heading_deg", "reference.direction",
+                        "simulation.allow_unreachable", "controller.horizon"})
     EXPECT_FALSE(keys.count(k)) << k;
   // Entry 3's component of a link vector is that link's.
   const std::optional<Parameter> axis = findParameter(s, "system.links.3.joint_axis.2");
@@ -201,10 +215,15 @@ TEST(SpatialScenario, EveryBadInputClassNamesTheKey) {
       {"system.links.1.inertia=[0.5, 0.5, 0.01, 0.6, 0, 0]", "system.links.1.inertia: expected a positive definite tensor"},
       {"system.links.0.inertia=[0.01, 0.01, 0.03, 0, 0, 0]", "system.links.0.inertia: principal moments"},
       {"system.satellite.inertia=[10, 10, 30, 0, 0, 0]", "system.satellite.inertia: principal moments"},
-      // a spatial file holds no run yet, and no spatial plant
-      {"controller={\"type\": \"nmpc\"}", "controller: spatial scenarios: only `spacearm-cli model` is available so far"},
-      {"simulation={}", "simulation: spatial scenarios"},
-      {"plant={\"dimension\": \"planar\"}", "plant: spatial scenarios"},
+      // what a spatial run does not have yet
+      {"controller={\"type\": \"nmpc\", \"horizon\": 1}", "controller.horizon: unknown key"},
+      {"plant={\"dimension\": \"planar\"}", "plant: spatial scenarios have no plant section yet"},
+      {"disturbances={}", "disturbances: spatial scenarios have no disturbances section yet"},
+      {"reference={\"type\": \"polyline\"}", "reference.type: \"polyline\" is not available for spatial scenarios"},
+      // the plane of a square or circle
+      {"reference.first_axis=[0, 0, 0]", "reference.first_axis: expected a non-zero vector"},
+      {"reference.second_axis=[-2, 0, 0]", "reference.second_axis: expected a vector not parallel to reference.first_axis"},
+      {"reference.centre=[0, 0]", "reference.centre: expected an array of 3 numbers"},
   };
   for (const auto& [set, named] : cases) {
     const std::string e = errorOf(armText(), {set});
@@ -254,7 +273,7 @@ TEST(SpatialScenario, PlanarKeysAreUnknownInASpatialFileAndViceVersa) {
 
 TEST(SpatialScenario, RunningASpatialScenarioIsRefusedByName) {
   const Scenario s = parseScenario(armText(), "/tmp");
-  const std::string expected = "spatial scenarios: only `spacearm-cli model` is available so far";
+  const std::string expected = "this needs a planar scenario; spatial ones run with `spacearm-cli run`";
   auto refused = [&](const std::function<void()>& f, const char* what) {
     try {
       f();

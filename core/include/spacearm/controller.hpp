@@ -3,6 +3,7 @@
 /// state and a preview of the reference; returns the torque and diagnostics.
 #include <spacearm/model.hpp>
 #include <spacearm/reference.hpp>
+#include <spacearm/spatial_reference.hpp>
 
 #include <functional>
 #include <map>
@@ -48,24 +49,40 @@ struct ControlOutput {
   std::vector<double> extras;
 };
 
-class Controller {
+/// The same for a spatial system: the state as in spatial.hpp, the reference in 3-D.
+struct SpatialControlInput {
+  double t = 0;
+  const State* state = nullptr;  ///< q = [x, y, z, qw, qx, qy, qz, θ…], v = [v, ω_body, θ̇…]
+  const std::vector<SpatialReferencePoint>* preview = nullptr;
+  double control_period = 0.05;
+  const SpatialReference* reference = nullptr;
+  double delay = 0;
+};
+
+/// A controller of a planar (ControlInput) or spatial (SpatialControlInput) system.
+template <class Input>
+class ControllerFor {
  public:
-  virtual ~Controller() = default;
+  virtual ~ControllerFor() = default;
   virtual std::string name() const = 0;
   /// The controller's own update period [s], or 0 for the scenario's control period.
   virtual double period() const { return 0.0; }
   /// How many preview points (spaced by the control period) the controller wants.
   virtual int previewCount() const { return 1; }
-  virtual ControlOutput compute(const ControlInput& in) = 0;
+  virtual ControlOutput compute(const Input& in) = 0;
   /// Forget all internal state (warm starts, adaptive gains).
   virtual void reset() {}
   /// Names of the extras this controller reports, for table headers.
   virtual std::vector<std::string> extraNames() const { return {}; }
 };
+using Controller = ControllerFor<ControlInput>;
+using SpatialController = ControllerFor<SpatialControlInput>;
 
 /// Builds a controller from the scenario's controller section, with the scenario's
 /// system as its model. Throws InputError for bad parameters.
 using ControllerFactory = std::function<std::unique_ptr<Controller>(const Scenario&)>;
+/// The same for a spatial scenario (system.dimension "spatial"), with its system as the model.
+using SpatialControllerFactory = std::function<std::unique_ptr<SpatialController>(const Scenario&)>;
 
 class ParameterDeclarer;
 /// A controller type as it registers: its name in the file, its factory and its own section
@@ -78,10 +95,14 @@ struct ControllerType {
   std::string doc;    ///< one line for controller.type's documentation
   ControllerFactory factory;
   std::function<void(ParameterDeclarer&)> parameters;
+  /// The type's spatial form; empty: the type runs planar scenarios only.
+  SpatialControllerFactory spatial_factory = {};
 };
 /// Registers (or replaces) a controller type. Register before reading scenarios of it.
 void registerController(ControllerType type);
 std::unique_ptr<Controller> makeController(const Scenario& s);
+/// The controller of a spatial scenario. Throws InputError for a type with no spatial form.
+std::unique_ptr<SpatialController> makeSpatialController(const Scenario& s);
 /// The registered types, the core's first, in the order they registered.
 std::vector<ControllerType> registeredControllerTypes();
 std::vector<std::string> registeredControllers();
@@ -96,17 +117,23 @@ std::string controllerDisplayName(const ControllerSpec& c);
 /// "RTI", "SQP", "Ipopt".
 std::string solverMethodName(const std::string& method);
 
-/// Torques from a CSV file `t,u1,…,un`, zero-order hold (validation runs).
-class OpenLoopController : public Controller {
+/// Torques from a CSV file `t,u1,…,un`, zero-order hold (validation runs), for a planar
+/// (OpenLoopController) or a spatial (SpatialOpenLoopController) system.
+template <class Input>
+class OpenLoopFor : public ControllerFor<Input> {
  public:
-  OpenLoopController(std::vector<double> times, std::vector<VectorXd> torques);
-  static std::unique_ptr<OpenLoopController> fromCsv(const std::string& path, int joints);  ///< throws InputError
+  OpenLoopFor(std::vector<double> times, std::vector<VectorXd> torques);
+  static std::unique_ptr<OpenLoopFor> fromCsv(const std::string& path, int joints);  ///< throws InputError
   std::string name() const override { return "open_loop"; }
-  ControlOutput compute(const ControlInput& in) override;
+  ControlOutput compute(const Input& in) override;
 
  private:
   std::vector<double> times_;
   std::vector<VectorXd> torques_;
 };
+using OpenLoopController = OpenLoopFor<ControlInput>;
+using SpatialOpenLoopController = OpenLoopFor<SpatialControlInput>;
+extern template class OpenLoopFor<ControlInput>;
+extern template class OpenLoopFor<SpatialControlInput>;
 
 }  // namespace spacearm

@@ -17,13 +17,61 @@
 /// damped least squares near singular configurations.
 #include <spacearm/controller.hpp>
 #include <spacearm/controller_settings.hpp>
+#include <spacearm/spatial.hpp>
 
 #include <Eigen/Core>
+#include <cmath>
 
 namespace spacearm {
 
 enum class MsacJacobian { GeometricTranspose, GeometricInverse, DynamicTranspose, DynamicInverse };
 MsacJacobian msacJacobianFromString(const std::string& s);  ///< throws InputError
+
+bool msacUsesDynamicJacobian(MsacJacobian variant);
+bool msacUsesTranspose(MsacJacobian variant);
+
+/// The gain adaptation above for a task of D coordinates (2 planar, 3 spatial): the
+/// command K_p e_p + K_d e_v, with the integral gains carried from call to call.
+template <int D>
+class MsacAdaptation {
+ public:
+  using Vec = Eigen::Matrix<double, D, 1>;
+  using Mat = Eigen::Matrix<double, D, D>;
+  explicit MsacAdaptation(const MsacGains& gains) : g_(gains) { reset(); }
+  void reset() {
+    kp_i_.setZero();
+    kd_i_.setZero();
+    last_t_ = -1;
+  }
+  /// The command at time t; *kp_norm and *kd_norm get ‖K_p‖ and ‖K_d‖.
+  Vec command(double t, const Vec& ep, const Vec& ev, double* kp_norm, double* kd_norm) {
+    const Vec ye = ev + g_.alpha * ep;
+    // Integral adaptive gains: K̇_I = y_e eᵀ Γ_I − σ K_I, the leak integrated exactly.
+    const double dt = last_t_ < 0 ? 0.0 : t - last_t_;
+    last_t_ = t;
+    const double leak = std::exp(-g_.sigma * dt);
+    kp_i_ = leak * kp_i_ + dt * g_.gamma_pi * ye * ep.transpose();
+    kd_i_ = leak * kd_i_ + dt * g_.gamma_di * ye * ev.transpose();
+    const Mat I = Mat::Identity();
+    const Mat Kp = g_.kp0 * I + g_.gamma_pp * ye * ep.transpose() + kp_i_;
+    const Mat Kd = g_.kd0 * I + g_.gamma_dp * ye * ev.transpose() + kd_i_;
+    *kp_norm = Kp.norm();
+    *kd_norm = Kd.norm();
+    return Kp * ep + Kd * ev;
+  }
+  const Mat& integralKp() const { return kp_i_; }
+  const Mat& integralKd() const { return kd_i_; }
+  const MsacGains& gains() const { return g_; }
+
+ private:
+  MsacGains g_;
+  Mat kp_i_, kd_i_;
+  double last_t_ = -1;
+};
+
+/// 𝒥 (n x D) from the translational rows J (D x n) of the variant's Jacobian: Jᵀ, or the
+/// damped least-squares inverse below.
+MatrixXd msacMappingOf(const MatrixXd& J, bool transpose, double damping);
 
 /// The task-space mapping 𝒥 (n x 2) of a variant at configuration q.
 /// Damped least squares: J⁺ = Jᵀ (J Jᵀ + λ² 1)⁻¹ with λ² = damping² (1 − (σ_min/ε)²) for
@@ -43,16 +91,36 @@ class MsacController : public Controller {
   void reset() override;
   std::vector<std::string> extraNames() const override { return {"kp_norm", "kd_norm"}; }
 
-  const Eigen::Matrix2d& integralKp() const { return kp_i_; }
-  const Eigen::Matrix2d& integralKd() const { return kd_i_; }
+  const Eigen::Matrix2d& integralKp() const { return law_.integralKp(); }
+  const Eigen::Matrix2d& integralKd() const { return law_.integralKd(); }
 
  private:
   SystemParams sys_;
   MsacGains gains_;
   MsacJacobian variant_;
   bool feedforward_;
-  Eigen::Matrix2d kp_i_, kd_i_;
-  double last_t_ = -1;
+  MsacAdaptation<2> law_;
+};
+
+/// The task-space mapping 𝒥 (n x 3) of a variant for a spatial system: the end effector's
+/// position rows of the geometric (manipulatorJacobian) or generalized (dynamicJacobian)
+/// Jacobian, transposed or inverted as for the planar system.
+MatrixXd msacMapping(const SpatialSystem& sys, const VectorXd& q, MsacJacobian variant, double damping);
+
+/// MSAC on a spatial system: the same law on the end effector's three coordinates.
+class SpatialMsacController : public SpatialController {
+ public:
+  SpatialMsacController(const SpatialSystem& model, const MsacSettings& settings);
+  std::string name() const override;
+  double period() const override { return law_.gains().period; }
+  ControlOutput compute(const SpatialControlInput& in) override;
+  void reset() override { law_.reset(); }
+  std::vector<std::string> extraNames() const override { return {"kp_norm", "kd_norm"}; }
+
+ private:
+  SpatialSystem sys_;
+  MsacJacobian variant_;
+  MsacAdaptation<3> law_;
 };
 
 }  // namespace spacearm

@@ -65,6 +65,12 @@ struct ReferenceSpec {
   // planned
   PlannerSpec planner;
   bool feedforward = true;  ///< use the plan's torques as u_ref (eq. 13)
+  // spatial square and circle: the planar path in the plane through `centre` spanned by the
+  // two directions (e₁ = first_axis scaled to unit length, e₂ the unit part of second_axis
+  // orthogonal to it: the square's first side along e₁, its second along e₂; the circle
+  // starts at centre + radius·e₁, heading along e₂)
+  std::optional<Vector3d> centre;  ///< default: the path starts at the initial end effector
+  Vector3d first_axis = Vector3d::UnitX(), second_axis = Vector3d::UnitY();
   // all
   double hold = 2.0;
 };
@@ -146,9 +152,9 @@ struct Scenario {
   std::string name = "scenario";
   SystemParams system;                ///< the controller's model
   std::optional<SystemParams> plant;  ///< the real system, if it differs
-  /// The system of a spatial scenario (system.dimension "spatial"), whose model alone is
-  /// evaluated so far (spacearm-cli model): `system` is then empty, and runs, controllers,
-  /// references and the planner refuse the scenario (requirePlanar).
+  /// The system of a spatial scenario (system.dimension "spatial"): `system` is then empty.
+  /// It runs in a SpatialSimulation (spatial_simulation.hpp); the planar tools (the planner,
+  /// studies, the studio) refuse it (requirePlanar).
   std::optional<SpatialSystem> spatial;
   /// Planar: as State says. Spatial: q = [x, y, z, qw, qx, qy, qz, θ…], v = [v, ω_body, θ̇…]
   /// as in spatial.hpp.
@@ -173,8 +179,8 @@ Scenario parseScenario(const std::string& json_text, const std::string& base_dir
 /// scenarios built in code: NMPC's control period may not exceed its shooting interval
 /// T/N, and a wall-clock budget must fit in the control period. Throws InputError.
 void checkControllerTiming(const Scenario& s);
-/// s itself when it is planar; for a spatial scenario throws InputError: only its model
-/// is available so far.
+/// s itself when it is planar; for a spatial scenario throws InputError: it runs only in a
+/// SpatialSimulation so far.
 const Scenario& requirePlanar(const Scenario& s);
 /// The resolved scenario (all defaults filled in) as JSON text that parseScenario reads back.
 std::string scenarioToJson(const Scenario& s);

@@ -114,6 +114,10 @@ SpatialMomentum momentum(const SpatialSystem& sys, const VectorXd& q, const Vect
 /// (the satellite's velocity then follows from the joint rates).
 MatrixXd dynamicJacobian(const SpatialSystem& sys, const VectorXd& q);
 
+/// The manipulator's (geometric) Jacobian J_M (6 x n): the end effector's linear then
+/// angular velocity in the world frame per joint rate with the satellite held still.
+MatrixXd manipulatorJacobian(const SpatialSystem& sys, const VectorXd& q);
+
 /// An external force and torque on the satellite, both in the world frame, the force
 /// through the satellite's centre of mass. As a generalized force: [force, Rᵀ torque].
 struct SpatialWrench {

@@ -1,0 +1,238 @@
+#include <spacearm/spatial_simulation.hpp>
+
+#include <Eigen/Geometry>
+#include <Eigen/SVD>
+
+#include <chrono>
+#include <cmath>
+#include <iomanip>
+#include <sstream>
+
+namespace spacearm {
+
+using Clock = std::chrono::steady_clock;
+
+std::unique_ptr<SpatialReference> makeSpatialReference(const Scenario& s) {
+  if (!s.spatial) throw InputError("system.dimension: a spatial reference needs a spatial scenario");
+  const SpatialSystem& sys = *s.spatial;
+  const ReferenceSpec& R = s.reference;
+  const Vector3d ee0 = kinematics(sys, s.initial.q).ee;
+  // The plane's orthonormal axes: the first direction, and the second's part orthogonal to it.
+  const Vector3d e1 = R.first_axis.normalized();
+  const Vector3d e2 = (R.second_axis - R.second_axis.dot(e1) * e1).normalized();
+  std::shared_ptr<const Reference> planar;
+  Vector3d centre = Vector3d::Zero();
+  try {
+    if (R.type == "square") {
+      // In the plane's coordinates about the centre: the first corner at (−a/2, −a/2), the
+      // first side along +first_axis, the second along +second_axis.
+      const double half = R.side / 2;
+      planar = makeSquare(Vector2d(-half, -half), R.side, R.side_duration, 0.0, true, R.hold);
+      centre = R.centre ? *R.centre : Vector3d(ee0 + half * (e1 + e2));
+    } else if (R.type == "circle") {
+      // From (r, 0), its centre in direction 180° (the origin), counter-clockwise.
+      planar = std::make_shared<CircleReference>(Vector2d(R.radius, 0), R.radius, 180.0, R.period, true, R.hold);
+      centre = R.centre ? *R.centre : Vector3d(ee0 - R.radius * e1);
+    } else if (R.type == "joint") {
+      planar = std::make_shared<JointReference>(s.initial.q.tail(sys.joints()), R.target_joints, R.duration, R.time_law,
+                                                R.hold);
+    } else {
+      throw InputError("reference.type: \"" + R.type +
+                       "\" is not available for spatial scenarios yet: expected \"square\", \"circle\" or \"joint\"");
+    }
+    return std::make_unique<SpatialReference>(planar, centre, e1, e2);
+  } catch (const std::invalid_argument& e) {
+    throw InputError(std::string("reference: ") + e.what());
+  }
+}
+
+SpatialSimulation::SpatialSimulation(const Scenario& s)
+    : SpatialSimulation(s, s.spatial ? makeSpatialController(s) : nullptr) {}
+
+SpatialSimulation::SpatialSimulation(const Scenario& s, std::unique_ptr<SpatialController> controller)
+    : scenario_(s),
+      controller_(std::move(controller)),
+      plant_(s.spatial ? *s.spatial : SpatialSystem{}) {
+  if (!scenario_.spatial) throw InputError("system.dimension: a spatial simulation needs a spatial scenario");
+  init();
+}
+
+SpatialSimulation::~SpatialSimulation() = default;
+
+void SpatialSimulation::init() {
+  const SimulationSpec& sim = scenario_.simulation;
+  const DisturbanceSpec& D = scenario_.disturbances;
+  if (D.measurement_noise_std.size() || !D.impulses.empty())
+    throw InputError("disturbances: measurement noise and impulses are planar only so far");
+  reference_ = makeSpatialReference(scenario_);
+  corners_ = detail::cornerTimes(reference_->keyTimes(), reference_->duration() - scenario_.reference.hold);
+  x_ = scenario_.initial;
+  t_ = 0;
+  k_ = 0;
+  const detail::LoopTiming timing = detail::loopTiming(sim, controller_->period(), controller_->name(), warnings_);
+  period_ = timing.period;
+  substeps_ = timing.substeps;
+  delay_ = timing.delay;
+  total_steps_ = timing.total_steps;
+  actuators_.reset(scenario_.spatial->joints(), timing.delay_steps);
+  samples_.clear();
+  samples_.reserve(total_steps_);
+  rng_.seed(D.seed);
+  fault_.clear();
+  controller_->reset();
+}
+
+bool SpatialSimulation::finished() const { return k_ >= total_steps_ || !fault_.empty(); }
+
+const SpatialSample& SpatialSimulation::step() {
+  const auto wall0 = Clock::now();
+  const SpatialSystem& sys = *scenario_.spatial;
+  const DisturbanceSpec& dist = scenario_.disturbances;
+  const int n = sys.joints();
+
+  const std::vector<SpatialReferencePoint> preview =
+      reference_->preview(t_, period_, std::max(1, controller_->previewCount()));
+  SpatialControlInput in;
+  in.t = t_;
+  in.state = &x_;
+  in.preview = &preview;
+  in.control_period = period_;
+  in.delay = delay_;
+  in.reference = reference_.get();
+  const auto c0 = Clock::now();
+  ControlOutput out = controller_->compute(in);
+  const double ctrl_ms = std::chrono::duration<double, std::milli>(Clock::now() - c0).count();
+
+  SpatialSample smp;
+  smp.t = t_;
+  smp.x = x_;
+  smp.ee = kinematics(sys, x_.q).ee;
+  smp.ee_vel = endEffectorVelocity(sys, x_.q, x_.v).head<3>();
+  smp.has_ee_ref = preview[0].has_ee;
+  smp.ee_ref = preview[0].has_ee ? preview[0].p : Vector3d::Constant(NAN);
+  smp.momentum = momentum(sys, x_.q, x_.v);
+  smp.status = out.status;
+  smp.message = out.message;
+  smp.iterations = out.iterations;
+  smp.cost = out.cost;
+  smp.ctrl_ms = ctrl_ms;
+  smp.prep_ms = out.prep_ms;
+  smp.feedback_ms = out.feedback_ms;
+  smp.extras = std::move(out.extras);
+  const long first_step = static_cast<long>(k_) * substeps_;
+  actuators_.command(first_step, detail::Actuators::checked(out, n, sys.torque_limit, smp.status, smp.message));
+
+  const double h = period_ / substeps_;
+  VectorXd u_plant;
+  for (int s = 0; s < substeps_; ++s) {
+    const double ts = t_ + s * h;
+    const VectorXd& actuator = actuators_.at(first_step + s, h, dist.torque_rate_limit);
+    if (s == 0) smp.u = actuator;
+    u_plant = actuator;
+    if (dist.torque_noise_std.size())
+      for (int i = 0; i < n; ++i) u_plant[i] += std::normal_distribution<double>(0.0, dist.torque_noise_std[i])(rng_);
+    const SpatialReferencePoint r = reference_->at(ts);
+    if (r.has_ee) detail::addError(smp, (kinematics(sys, x_.q).ee - r.p).norm(), ts, corners_, scenario_.simulation.corner_window);
+    before_step_ = x_;
+    spatialRk4Step(plant_, x_.q, x_.v, u_plant, h);
+    if (!x_.q.allFinite() || !x_.v.allFinite()) {
+      std::ostringstream os;
+      os << "t = " << ts << " s: the plant's state is no longer finite; " << detail::faultCause(sys, before_step_, u_plant);
+      fault_ = os.str();
+      x_ = before_step_;
+      smp.status = ControlStatus::NonFinite;
+      smp.message = fault_;
+      break;
+    }
+  }
+  ++k_;
+  t_ = k_ * period_;
+  samples_.push_back(std::move(smp));
+  wall_s_ += std::chrono::duration<double>(Clock::now() - wall0).count();
+  return samples_.back();
+}
+
+void SpatialSimulation::run(const std::atomic<bool>* cancel, const std::function<void(const SpatialSample&)>& on_sample) {
+  while (!finished()) {
+    if (cancel && cancel->load(std::memory_order_relaxed)) break;
+    const SpatialSample& s = step();
+    if (on_sample) on_sample(s);
+  }
+}
+
+Metrics SpatialSimulation::metrics() const {
+  Metrics m;
+  const SpatialSystem& sys = *scenario_.spatial;
+  m.control_period_s = period_;
+  m.corner_window_s = scenario_.simulation.corner_window;
+  m.corner_times_s = corners_;
+  m.delay_s = delay_;
+  m.steps = static_cast<int>(samples_.size());
+  m.completed = k_ >= total_steps_ && fault_.empty();
+  m.fault = fault_;
+  m.max_abs_torque_Nm = VectorXd::Zero(sys.joints());
+  if (samples_.empty()) return m;
+  detail::addSampleMetrics(m, samples_, period_, wall_s_, t_);
+  const SpatialMomentum p0 = samples_.front().momentum;
+  const Vector3d c0 = centreOfMass(sys, samples_.front().x.q);
+  auto drifts = [&](const VectorXd& q, const SpatialMomentum& p) {
+    m.linear_momentum_drift = std::max(m.linear_momentum_drift, (p.linear - p0.linear).norm());
+    m.angular_momentum_drift = std::max(m.angular_momentum_drift, (p.angular - p0.angular).norm());
+    m.com_drift_m = std::max(m.com_drift_m, (centreOfMass(sys, q) - c0).norm());
+  };
+  for (const SpatialSample& s : samples_) {
+    drifts(s.x.q, s.momentum);
+    // σ_min of J*'s translational rows, as for the planar system.
+    const MatrixXd J = dynamicJacobian(sys, s.x.q).topRows(3);
+    m.min_dynamic_singular_value =
+        std::min(m.min_dynamic_singular_value, Eigen::JacobiSVD<MatrixXd>(J).singularValues().minCoeff());
+  }
+  drifts(x_.q, momentum(sys, x_.q, x_.v));
+  const VectorXd& q0 = scenario_.initial.q;
+  m.base_drift_position = x_.q.head<3>() - q0.head<3>();
+  const Eigen::Quaterniond a0(q0[3], q0[4], q0[5], q0[6]), a1(x_.q[3], x_.q[4], x_.q[5], x_.q[6]);
+  m.base_drift_attitude = a0.angularDistance(a1);
+  return m;
+}
+
+std::string spatialTimeseriesCsv(const SpatialSimulation& sim) {
+  const int n = sim.scenario().spatial->joints();
+  std::ostringstream os;
+  os << std::setprecision(10);
+  os << "t,x,y,z,qw,qx,qy,qz";
+  for (int i = 1; i <= n; ++i) os << ",q" << i;
+  os << ",vx,vy,vz,wx,wy,wz";
+  for (int i = 1; i <= n; ++i) os << ",dq" << i;
+  os << ",x_ee,y_ee,z_ee,x_ref,y_ref,z_ref";
+  for (int i = 1; i <= n; ++i) os << ",u" << i;
+  os << ",error_m,px,py,pz,Lx,Ly,Lz,ctrl_ms,ctrl_prep_ms,ctrl_feedback_ms,iterations,cost,status";
+  const std::vector<std::string> extras = sim.controller().extraNames();
+  for (const auto& e : extras) os << "," << e;
+  os << "\n";
+  for (const SpatialSample& s : sim.samples()) {
+    os << s.t;
+    for (int i = 0; i < s.x.q.size(); ++i) os << "," << s.x.q[i];
+    for (int i = 0; i < s.x.v.size(); ++i) os << "," << s.x.v[i];
+    for (int k = 0; k < 3; ++k) os << "," << s.ee[k];
+    if (s.has_ee_ref)
+      for (int k = 0; k < 3; ++k) os << "," << s.ee_ref[k];
+    else
+      os << ",,,";
+    for (int i = 0; i < n; ++i) os << "," << s.u[i];
+    os << ",";
+    if (s.has_ee_ref) os << (s.ee - s.ee_ref).norm();
+    for (const Vector3d& p : {s.momentum.linear, s.momentum.angular})
+      for (int k = 0; k < 3; ++k) os << "," << p[k];
+    os << "," << s.ctrl_ms << "," << s.prep_ms << "," << s.feedback_ms << "," << s.iterations << "," << s.cost << ","
+       << toString(s.status);
+    for (size_t i = 0; i < extras.size(); ++i) os << "," << (i < s.extras.size() ? s.extras[i] : NAN);
+    os << "\n";
+  }
+  return os.str();
+}
+
+void writeSpatialResults(const std::string& dir, const SpatialSimulation& sim) {
+  detail::writeRunFiles(dir, spatialTimeseriesCsv(sim), sim.metrics().json(), scenarioToJson(sim.scenario()));
+}
+
+}  // namespace spacearm
