@@ -916,6 +916,9 @@ int cmdModel(int argc, char** argv) {
   for (int i = 0; i < nv; ++i)
     for (int j = 0; j < nv; ++j) cols.push_back("M_" + std::to_string(i + 1) + "_" + std::to_string(j + 1));
   for (const char* c : {"x_ee", "y_ee", "px", "py", "Lz"}) cols.push_back(c);
+  // J* at zero momentum (eq. 21), rows x, y (linear) then z (angular), columns the joints.
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < n; ++c) cols.push_back("Jstar_" + std::to_string(r + 1) + "_" + std::to_string(c + 1));
   for (size_t i = 0; i < cols.size(); ++i) os << (i ? "," : "") << cols[i];
   os << "\n";
   ForwardDynamics fd(sys);
@@ -933,7 +936,11 @@ int cmdModel(int argc, char** argv) {
     for (int i = 0; i < nv; ++i) os << "," << bias[i];
     for (int i = 0; i < nv; ++i)
       for (int j = 0; j < nv; ++j) os << "," << M(i, j);
-    os << "," << ee.x() << "," << ee.y() << "," << p.linear.x() << "," << p.linear.y() << "," << p.angular << "\n";
+    os << "," << ee.x() << "," << ee.y() << "," << p.linear.x() << "," << p.linear.y() << "," << p.angular;
+    const MatrixXd J = dynamicJacobian(sys, q);
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < n; ++j) os << "," << J(i, j);
+    os << "\n";
   }
   std::cout << os.str();
   return 0;

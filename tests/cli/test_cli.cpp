@@ -10,6 +10,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <sstream>
 #include <csignal>
 #include <fcntl.h>
@@ -226,10 +227,67 @@ TEST(Cli, ModelPrintsDynamicsPerStateRow) {
   std::stringstream ss(row1);
   std::string cell;
   while (std::getline(ss, cell, ',')) v.push_back(std::stod(cell));
-  ASSERT_EQ(v.size(), 12u + 5 + 5 + 25 + 5);
-  EXPECT_NEAR(v[v.size() - 5], 1.486, 5e-4);
-  EXPECT_NEAR(v[v.size() - 4], 0.360, 1e-3);
-  EXPECT_NEAR(v[v.size() - 1], 0.0, 1e-12);
+  ASSERT_EQ(v.size(), 12u + 5 + 5 + 25 + 5 + 3 * 2);
+  const std::vector<std::string> names = [&] {
+    std::vector<std::string> out;
+    std::stringstream hs(header);
+    while (std::getline(hs, cell, ',')) out.push_back(cell);
+    return out;
+  }();
+  ASSERT_EQ(names.size(), v.size());
+  auto at = [&](const std::string& name) {
+    const auto it = std::find(names.begin(), names.end(), name);
+    EXPECT_NE(it, names.end()) << name;
+    return it == names.end() ? NAN : v[it - names.begin()];
+  };
+  EXPECT_NEAR(at("x_ee"), 1.486, 5e-4);
+  EXPECT_NEAR(at("y_ee"), 0.360, 1e-3);
+  EXPECT_NEAR(at("Lz"), 0.0, 1e-12);
+  // The generalized Jacobian, rows x, y (linear) and z (angular): the spatial model's rows
+  // x, y and ω_z for the same arm with its axes normal to the plane (an independent
+  // computation, from the spatial mass matrix's blocks).
+  const nlohmann::json planar = nlohmann::json::parse(slurp(source("resources/scenarios/paper_square_open_loop.json")));
+  const nlohmann::json& ps = planar["system"];
+  const double Is = ps["satellite"]["inertia"];
+  nlohmann::json links = nlohmann::json::array();
+  nlohmann::json origin = {ps["satellite"]["mount"][0], ps["satellite"]["mount"][1], 0};
+  for (const auto& L : ps["links"]) {
+    const double I = L["inertia"];
+    links.push_back({{"joint_origin", origin}, {"joint_axis", {0, 0, 1}}, {"mass", L["mass"]},
+                     {"com", {L["com"], 0, 0}}, {"inertia", {0.7 * I, 0.9 * I, I, 0, 0, 0}}});
+    origin = {L["length"], 0, 0};
+  }
+  const nlohmann::json spatial = {
+      {"schema", "spacearm.scenario/1"},
+      {"system",
+       {{"dimension", "spatial"},
+        {"satellite", {{"mass", ps["satellite"]["mass"]}, {"inertia", {0.3, 0.25, Is, 0, 0, 0}}}},
+        {"links", links},
+        {"ee", origin}}}};
+  const fs::path spatial_file = fs::temp_directory_path() / ("spacearm_planar_as_spatial_" + std::to_string(::getpid()) + ".json");
+  std::ofstream(spatial_file) << spatial.dump();
+  // Row 1 of the planar states, as a spatial state (a yaw of 0).
+  std::ofstream(states) << "0,0,0,1,0,0,0,0.4,-0.2,0,0,0,0,0,0,0,0,1,0\n";
+  const Result rs = cli("model " + spatial_file.string() + " --states " + states.string());
+  ASSERT_EQ(rs.status, 0) << rs.output;
+  std::istringstream sin(rs.output);
+  std::string sheader, srow;
+  std::getline(sin, sheader);
+  std::getline(sin, srow);
+  std::map<std::string, double> sp;
+  {
+    std::stringstream hs(sheader), vs(srow);
+    std::string name, value;
+    while (std::getline(hs, name, ',') && std::getline(vs, value, ',')) sp[name] = std::stod(value);
+  }
+  const int spatial_row[3] = {1, 2, 6};  // x, y linear; z angular
+  for (int r = 0; r < 3; ++r)
+    for (int c = 1; c <= 2; ++c) {
+      const double expected = sp.at("Jstar_" + std::to_string(spatial_row[r]) + "_" + std::to_string(c));
+      EXPECT_NEAR(at("Jstar_" + std::to_string(r + 1) + "_" + std::to_string(c)), expected, 1e-9 * (1 + std::abs(expected)))
+          << "row " << r + 1 << ", joint " << c;
+    }
+  fs::remove(spatial_file);
   std::ofstream(states) << "1,2,3\n";
   EXPECT_EQ(cli("model " + source("resources/scenarios/paper_square_open_loop.json") + " --states " + states.string()).status, 2);
   fs::remove(states);

@@ -162,37 +162,14 @@ TEST(SpatialPlanar, ArmNormalToThePlaneEqualsThePlanarModel) {
   // x axes, out-of-plane principal moments Ixx = Iyy = Izz (any such values keep the motion
   // planar), the base moving in x, y and yaw.
   const SystemParams planar = paperSystem();
-  SpatialSystem sys;
-  sys.satellite.mass = planar.satellite.mass;
-  sys.satellite.inertia = entries(0.3, 0.25, planar.satellite.inertia);
-  Vector3d origin(planar.satellite.mount.x(), planar.satellite.mount.y(), 0);
-  for (const LinkParams& L : planar.links) {
-    SpatialLink l;
-    l.joint_origin = origin;
-    l.joint_axis = Vector3d::UnitZ();
-    l.mass = L.mass;
-    l.com = Vector3d(L.com, 0, 0);
-    l.inertia = entries(0.7 * L.inertia, 0.9 * L.inertia, L.inertia);
-    sys.links.push_back(l);
-    origin = Vector3d(L.length, 0, 0);
-  }
-  sys.ee = origin;
-  sys.torque_limit = planar.torque_limit;
+  const SpatialSystem sys = spatialFromPlanar(planar);
   ASSERT_NO_THROW(sys.validate());
   const int n = planar.joints();
   // Spatial v indices of the planar [vx, vy, ω, θ̇...].
   std::vector<int> idx = {0, 1, 5};
   for (int i = 0; i < n; ++i) idx.push_back(6 + i);
-  auto toSpatialQ = [&](const VectorXd& qp) {
-    VectorXd q = VectorXd::Zero(sys.configurations());
-    q << qp[0], qp[1], 0, std::cos(0.5 * qp[2]), 0, 0, std::sin(0.5 * qp[2]), qp.tail(n);
-    return q;
-  };
-  auto toSpatialV = [&](const VectorXd& vp) {
-    VectorXd v = VectorXd::Zero(sys.dofs());
-    for (int k = 0; k < planar.dofs(); ++k) v[idx[k]] = vp[k];
-    return v;
-  };
+  auto toSpatialQ = [](const VectorXd& qp) { return spatialConfiguration(qp); };
+  auto toSpatialV = [](const VectorXd& vp) { return spatialVelocity(vp); };
   for (unsigned k = 0; k < 10; ++k) {
     const VectorXd qp = randomVector(planar.dofs(), 300 + k, 3.0), vp = randomVector(planar.dofs(), 400 + k, 2.0);
     const VectorXd u = randomVector(n, 500 + k, 10.0);

@@ -1,0 +1,225 @@
+// Runs of spatial scenarios: the planar arm embedded in 3-D runs as the planar simulator
+// runs it, a free-floating run keeps its momentum and unit quaternion, the references lie
+// in their planes, and MSAC's Jacobians are what they say.
+#include "test_support.hpp"
+
+#include <spacearm/msac.hpp>
+#include <spacearm/simulation.hpp>
+#include <spacearm/spatial_simulation.hpp>
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+
+using namespace spacearm;
+using namespace spacearm::test;
+
+namespace {
+
+/// The paper's scenario under MSAC with a transposed Jacobian, and the same as a spatial
+/// scenario: the arm embedded in the x-y plane, the square laid into that plane with its
+/// first side along −x and its second along −y (the planar square's heading 180°,
+/// counter-clockwise).
+std::pair<Scenario, Scenario> planarAndSpatialSquare(const std::string& jacobian) {
+  Scenario planar = paperScenario();
+  planar.controller.type = "msac";
+  planar.controller.msac.jacobian = jacobian;
+  planar.simulation.duration = 6.0;
+  planar.simulation.control_period = 0.002;
+  Scenario spatial = planar;
+  spatial.system = SystemParams{};
+  spatial.spatial = spatialFromPlanar(planar.system);
+  spatial.initial.q = spatialConfiguration(planar.initial.q);
+  spatial.initial.v = spatialVelocity(planar.initial.v);
+  spatial.reference.first_axis = -Vector3d::UnitX();
+  spatial.reference.second_axis = -Vector3d::UnitY();
+  return {planar, parseScenario(scenarioToJson(spatial), "/tmp")};
+}
+
+Scenario sixDofScenario() { return loadScenario(sourcePath("resources/scenarios/spatial_square_msac.json")); }
+
+}  // namespace
+
+TEST(SpatialRun, ThePlanarArmInThePlaneRunsAsThePlanarSimulatorRunsIt) {
+  for (const std::string jacobian : {"geometric_transpose", "dynamic_transpose"}) {
+    const auto [planar_scenario, spatial_scenario] = planarAndSpatialSquare(jacobian);
+    Simulation planar(planar_scenario);
+    SpatialSimulation spatial(spatial_scenario);
+    planar.run();
+    spatial.run();
+    ASSERT_EQ(planar.samples().size(), spatial.samples().size());
+    double ee = 0, ref = 0, torque = 0, base = 0, attitude = 0;
+    for (size_t k = 0; k < planar.samples().size(); ++k) {
+      const Sample& p = planar.samples()[k];
+      const SpatialSample& s = spatial.samples()[k];
+      ee = std::max(ee, (s.ee - Vector3d(p.ee.x(), p.ee.y(), 0)).norm());
+      ref = std::max(ref, (s.ee_ref - Vector3d(p.ee_ref.x(), p.ee_ref.y(), 0)).norm());
+      torque = std::max(torque, (s.u - p.u).cwiseAbs().maxCoeff());
+      base = std::max(base, (s.x.q.head<2>() - p.x.q.head<2>()).norm());
+      // The yaw of a rotation about z: 2 atan2(qz, qw).
+      attitude = std::max(attitude, std::abs(2 * std::atan2(s.x.q[6], s.x.q[3]) - p.x.q[2]));
+    }
+    EXPECT_LT(ref, 1e-12) << jacobian;
+    EXPECT_LT(ee, 1e-9) << jacobian;
+    EXPECT_LT(base, 1e-9) << jacobian;
+    EXPECT_LT(attitude, 1e-9) << jacobian;
+    EXPECT_LT(torque, 1e-6) << jacobian << " (torques of up to "
+                            << planar.metrics().max_abs_torque_Nm.maxCoeff() << " N m)";
+    const Metrics mp = planar.metrics(), ms = spatial.metrics();
+    EXPECT_NEAR(ms.rms_error_m, mp.rms_error_m, 1e-10) << jacobian;
+    EXPECT_NEAR(ms.corner_rms_error_m, mp.corner_rms_error_m, 1e-10) << jacobian;
+    EXPECT_NEAR(ms.effort, mp.effort, 1e-6 * mp.effort) << jacobian;
+    EXPECT_NEAR(ms.base_drift_attitude, std::abs(mp.base_drift_attitude), 1e-9) << jacobian;
+    EXPECT_EQ(ms.corner_times_s, mp.corner_times_s);
+  }
+}
+
+TEST(SpatialRun, AFreeFloatingRunKeepsItsMomentumCentreOfMassAndUnitQuaternion) {
+  // The 6-DoF arm under MSAC: the torques are internal, so the momentum about the world
+  // origin and the centre of mass stay; the quaternion stays on the unit sphere.
+  Scenario s = sixDofScenario();
+  s.initial.v.tail(6) << 0.05, -0.1, 0.08, 0.2, -0.15, 0.1;  // the arm moving, the base at rest
+  s.initial.v.head(6) = VectorXd::Zero(6);
+  SpatialSimulation sim(s);
+  sim.run();
+  ASSERT_TRUE(sim.fault().empty()) << sim.fault();
+  const Metrics m = sim.metrics();
+  const SpatialMomentum p0 = momentum(*s.spatial, s.initial.q, s.initial.v);
+  EXPECT_GT(p0.angular.norm(), 1e-3);  // not trivially zero
+  EXPECT_LT(m.linear_momentum_drift, 1e-9 * (1 + p0.linear.norm()));
+  EXPECT_LT(m.angular_momentum_drift, 1e-9 * (1 + p0.angular.norm()));
+  double worst_norm = 0;
+  for (const SpatialSample& smp : sim.samples())
+    worst_norm = std::max(worst_norm, std::abs(smp.x.q.segment<4>(3).norm() - 1));
+  EXPECT_LT(worst_norm, 1e-12);
+  // A system that starts with momentum drifts its centre of mass at p/m, no more.
+  EXPECT_NEAR(m.com_drift_m, p0.linear.norm() / s.spatial->totalMass() * sim.time(), 1e-9);
+}
+
+TEST(SpatialRun, TheSixDofArmTracksItsSquareUnderMsacAndTheSamplesAgreeWithTheModel) {
+  SpatialSimulation sim(sixDofScenario());
+  sim.run();
+  const Metrics m = sim.metrics();
+  EXPECT_TRUE(m.completed);
+  EXPECT_EQ(m.failures, 0);
+  // The 0.2 m square within a few millimetres, with torques well inside their limits.
+  EXPECT_LT(m.rms_error_m, 3e-3);
+  EXPECT_LT(m.max_error_m, 10e-3);
+  const VectorXd& limit = sim.scenario().spatial->torque_limit;
+  EXPECT_TRUE((m.max_abs_torque_Nm.array() < 0.5 * limit.array()).all()) << m.max_abs_torque_Nm.transpose();
+  // Each sample's end effector, velocity and momentum are the model's at its state.
+  const SpatialSystem& sys = *sim.scenario().spatial;
+  for (size_t k = 0; k < sim.samples().size(); k += 997) {
+    const SpatialSample& s = sim.samples()[k];
+    EXPECT_EQ(s.ee, kinematics(sys, s.x.q).ee);
+    EXPECT_EQ(s.ee_vel, endEffectorVelocity(sys, s.x.q, s.x.v).head<3>());
+    EXPECT_EQ(s.momentum.angular, momentum(sys, s.x.q, s.x.v).angular);
+  }
+  // The corners are the square's: at the initial end effector, then along +y, then +z.
+  const Vector3d p0 = kinematics(sys, sim.scenario().initial.q).ee;
+  const SpatialReference& r = sim.reference();
+  EXPECT_LT((r.at(0).p - p0).norm(), 1e-12);
+  EXPECT_LT((r.at(5).p - (p0 + Vector3d(0, 0.2, 0))).norm(), 1e-12);
+  EXPECT_LT((r.at(10).p - (p0 + Vector3d(0, 0.2, 0.2))).norm(), 1e-12);
+  EXPECT_LT((r.at(15).p - (p0 + Vector3d(0, 0, 0.2))).norm(), 1e-12);
+  EXPECT_LT((r.at(20).p - p0).norm(), 1e-12);
+}
+
+TEST(SpatialReference, PathsLieInTheirPlaneAndTheAxesAreOrthonormalised) {
+  Scenario s = sixDofScenario();
+  s.reference.first_axis = Vector3d(2, 0, 0);       // scaled to unit length
+  s.reference.second_axis = Vector3d(1, 1, 1);      // its part orthogonal to x: (0, 1, 1)/√2
+  s.reference.centre = Vector3d(0.5, -0.3, 2.0);
+  const Vector3d e1 = Vector3d::UnitX(), e2 = Vector3d(0, 1, 1).normalized(), normal = e1.cross(e2);
+  for (const char* type : {"square", "circle"}) {
+    s.reference.type = type;
+    const auto r = makeSpatialReference(s);
+    double off_plane = 0, off_side = 0, speed_error = 0;
+    // From just after the start, where the reference is at rest.
+    for (double t = 0.005; t <= r->duration(); t += 0.01) {
+      const SpatialReferencePoint p = r->at(t);
+      off_plane = std::max(off_plane, std::abs((p.p - *s.reference.centre).dot(normal)));
+      off_plane = std::max(off_plane, std::abs(p.v.dot(normal)));
+      const Vector3d d = p.p - *s.reference.centre;
+      if (std::string(type) == "circle") {
+        off_side = std::max(off_side, std::abs(d.norm() - s.reference.radius));
+      } else {
+        // On the square's outline: the larger in-plane coordinate is half the side.
+        off_side = std::max(off_side, std::abs(std::max(std::abs(d.dot(e1)), std::abs(d.dot(e2))) - 0.1));
+        if (t < 4 * s.reference.side_duration - 1e-9) speed_error = std::max(speed_error, std::abs(p.v.norm() - 0.2 / 5));
+      }
+    }
+    EXPECT_LT(off_plane, 1e-12) << type;
+    EXPECT_LT(off_side, 1e-12) << type;
+    EXPECT_LT(speed_error, 1e-12) << type;
+  }
+  // The circle starts at centre + r e₁, heading along e₂.
+  s.reference.type = "circle";
+  const auto circle = makeSpatialReference(s);
+  EXPECT_LT((circle->at(0).p - (*s.reference.centre + s.reference.radius * e1)).norm(), 1e-12);
+  EXPECT_GT(circle->at(0.01).v.dot(e2), 0);
+  // Without a centre the path starts at the initial end effector.
+  s.reference.centre.reset();
+  const Vector3d ee0 = kinematics(*s.spatial, s.initial.q).ee;
+  for (const char* type : {"square", "circle"}) {
+    s.reference.type = type;
+    EXPECT_LT((makeSpatialReference(s)->at(0).p - ee0).norm(), 1e-12) << type;
+  }
+}
+
+TEST(SpatialMsac, TheJacobiansAreTheEndEffectorsMotionAndTheInversesRightInverses) {
+  const Scenario s = sixDofScenario();
+  const SpatialSystem& sys = *s.spatial;
+  VectorXd q = s.initial.q;
+  q.tail(6) << 0.3, 0.7, -1.1, 0.4, 0.5, -0.2;
+  q.segment<4>(3) = Eigen::Vector4d(0.9, 0.2, -0.1, 0.3).normalized();
+  // J_M: central differences of the end effector in each joint with the satellite held.
+  const MatrixXd Jm = manipulatorJacobian(sys, q);
+  const double h = 1e-6;
+  for (int i = 0; i < 6; ++i) {
+    VectorXd qp = q, qm = q;
+    qp[7 + i] += h;
+    qm[7 + i] -= h;
+    const Vector3d fd = (kinematics(sys, qp).ee - kinematics(sys, qm).ee) / (2 * h);
+    EXPECT_LT((Jm.col(i).head<3>() - fd).norm(), 1e-8) << "joint " << i + 1;
+  }
+  // The inverse variants: J 𝒥 = 1 on the position task, away from a singularity.
+  for (const auto& [variant, rows] : {std::pair{MsacJacobian::GeometricInverse, Jm},
+                                      std::pair{MsacJacobian::DynamicInverse, dynamicJacobian(sys, q)}}) {
+    const MatrixXd map = msacMapping(sys, q, variant, 0.05);
+    ASSERT_EQ(map.rows(), 6);
+    ASSERT_EQ(map.cols(), 3);
+    EXPECT_LT((rows.topRows(3) * map - Eigen::Matrix3d::Identity()).norm(), 1e-9);
+  }
+  EXPECT_EQ(msacMapping(sys, q, MsacJacobian::GeometricTranspose, 0.05), Jm.topRows(3).transpose());
+}
+
+TEST(SpatialRun, BadRunsAreRefusedByName) {
+  Scenario s = sixDofScenario();
+  s.controller.type = "nmpc";
+  try {
+    SpatialSimulation sim(s);
+    ADD_FAILURE() << "NMPC ran a spatial scenario";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("controller.type: \"nmpc\" has no spatial form yet"), std::string::npos)
+        << e.what();
+  }
+  s = sixDofScenario();
+  s.reference.type = "joint";
+  s.reference.target_joints = VectorXd::Zero(6);
+  try {
+    SpatialSimulation sim(s);
+    ADD_FAILURE() << "MSAC ran a joint motion";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("reference.type \"joint\""), std::string::npos) << e.what();
+  }
+  // A joint motion runs open loop, or unactuated.
+  s.controller.type = "none";
+  SpatialSimulation unactuated(s);
+  unactuated.run();
+  EXPECT_EQ(unactuated.metrics().max_abs_torque_Nm.maxCoeff(), 0.0);
+}
