@@ -25,6 +25,8 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(Threads REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
+# No version file ships with the package: find it without a version.
+find_package(urdfdom REQUIRED)
 
 if(SPACEARM_SANITIZE_THREAD)
   add_compile_options(-fsanitize=thread -g -O1)

@@ -2,6 +2,7 @@ include(GNUInstallDirs)
 add_library(spacearm_core
   src/dynamics.cpp
   src/spatial.cpp
+  src/urdf.cpp
   src/reference.cpp
   src/reach.cpp
   src/scenario.cpp
@@ -34,7 +35,7 @@ add_library(spacearm_core
 add_library(spacearm::core ALIAS spacearm_core)
 target_include_directories(spacearm_core PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
                                                 $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-target_link_libraries(spacearm_core PUBLIC Eigen3::Eigen Threads::Threads PRIVATE nlohmann_json::nlohmann_json PkgConfig::IPOPT)
+target_link_libraries(spacearm_core PUBLIC Eigen3::Eigen Threads::Threads PRIVATE nlohmann_json::nlohmann_json PkgConfig::IPOPT urdfdom::urdfdom_model)
 set_target_properties(spacearm_core PROPERTIES POSITION_INDEPENDENT_CODE ON EXPORT_NAME core)
 
 # The optimal planner: its own library, which serves "planned" references once

@@ -4,7 +4,7 @@ set -euo pipefail
 packages=(
   build-essential cmake ninja-build pkg-config
   qt6-base-dev qt6-svg-dev libqt6opengl6-dev libgl-dev fonts-dejavu-core fonts-dejavu-extra
-  libqcustomplot-dev libeigen3-dev coinor-libipopt-dev libosmesa6-dev
+  libqcustomplot-dev libeigen3-dev coinor-libipopt-dev libosmesa6-dev liburdfdom-dev
   libgtest-dev libbenchmark-dev nlohmann-json3-dev
   xvfb xauth imagemagick poppler-utils
   clang libfuzzer-14-dev

@@ -4,6 +4,7 @@
 #include <spacearm/parameters.hpp>
 #include <spacearm/reference.hpp>
 #include <spacearm/scenario.hpp>
+#include <spacearm/urdf.hpp>
 
 #include "declared_json.hpp"
 
@@ -36,8 +37,40 @@ const char* const kSpatialNote = "system.dimension is \"spatial\"";
 
 /// Reads a spatial `system` into s.spatial. Link 1's joint_origin is the mount: the
 /// satellite has no key for it.
+void readSpatialSystem(ObjectReader& r, Scenario& s);
+
+/// A spatial `system` from a URDF file: `urdf` (its path, against the scenario's folder),
+/// `base_link` (the satellite) and `tip_link`, with `ee` in the tip link's URDF frame and
+/// `torque_limit` (else the joints' <limit effort>, else 50 N m).
+void readUrdfSystem(ObjectReader& r, Scenario& s) {
+  for (const char* k : {"satellite", "links"})
+    if (r.has(k))
+      ObjectReader::fail(r.key(k), "not with system.urdf: the URDF file describes the satellite and the links");
+  const std::string file = r.string("urdf", "");
+  const fs::path path = fs::path(file).is_absolute() ? fs::path(file) : fs::path(s.base_dir) / file;
+  std::ifstream in(path, std::ios::binary);
+  if (file.empty() || !in) ObjectReader::fail(r.key("urdf"), "cannot open the URDF file " + path.string());
+  std::stringstream text;
+  text << in.rdbuf();
+  const std::string base = r.string("base_link", ""), tip = r.string("tip_link", "");
+  if (base.empty()) ObjectReader::fail(r.key("base_link"), "missing (expected the URDF link that is the satellite)");
+  if (tip.empty()) ObjectReader::fail(r.key("tip_link"), "missing (expected the URDF link that is the arm's last)");
+  UrdfArm arm;
+  try {
+    arm = urdfArm(text.str(), base, tip);
+  } catch (const InputError& e) {
+    ObjectReader::fail(r.key("urdf"), path.string() + ": " + e.what());
+  }
+  s.spatial = arm.system;
+  const bool limits = r.has("torque_limit");
+  readDeclared(r, s);
+  s.spatial->ee = arm.tip_rotation * s.spatial->ee;
+  if (!limits && arm.effort_limits.size()) s.spatial->torque_limit = arm.effort_limits;
+}
+
 void readSpatialSystem(ObjectReader& r, Scenario& s) {
   r.note(kSpatialNote);
+  if (r.has("urdf")) return readUrdfSystem(r, s);
   SpatialSystem& sys = s.spatial.emplace();
   sys.links.clear();
   if (!r.has("satellite")) ObjectReader::fail(r.key("satellite"), "missing (expected the satellite's mass and inertia)");

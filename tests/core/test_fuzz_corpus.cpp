@@ -3,6 +3,7 @@
 #include <spacearm/csv.hpp>
 #include <spacearm/scenario.hpp>
 #include <spacearm/simulation.hpp>
+#include <spacearm/spatial_simulation.hpp>
 
 #include <gtest/gtest.h>
 
@@ -83,6 +84,12 @@ TEST(FuzzCorpus, RunInputsRunOrAreRefusedWithFiniteTorques) {
       const Scenario s = parseScenario(text, "/nonexistent");
       if (s.reference.type == "planned") continue;
       checkControllerTiming(s);
+      if (s.spatial) {
+        SpatialSimulation sim(s);
+        for (int k = 0; k < 5 && !sim.finished(); ++k) EXPECT_TRUE(sim.step().u.allFinite()) << name << " step " << k;
+        ++ran;
+        continue;
+      }
       Simulation sim(s);
       for (int k = 0; k < 5 && !sim.finished(); ++k) EXPECT_TRUE(sim.step().u.allFinite()) << name << " step " << k;
       ++ran;

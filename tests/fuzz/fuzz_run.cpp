@@ -2,6 +2,7 @@
 // simulation's together either refuse it (InputError) or run it; nothing non-finite reaches
 // the plant in the first steps.
 #include <spacearm/simulation.hpp>
+#include <spacearm/spatial_simulation.hpp>
 
 #include <algorithm>
 #include <cstdlib>
@@ -25,6 +26,12 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     s.controller.nmpc.intervals = std::min(s.controller.nmpc.intervals, 100);
     s.controller.nmpc.solver.substeps = std::min(s.controller.nmpc.solver.substeps, 10);
     checkControllerTiming(s);
+    if (s.spatial) {
+      SpatialSimulation sim(s);
+      for (int k = 0; k < 5 && !sim.finished(); ++k)
+        if (!sim.step().u.allFinite()) std::abort();
+      return 0;
+    }
     Simulation sim(s);
     // An Ipopt solve costs about 100 ms under the sanitizers (MUMPS's large work arrays are
     // poisoned and unpoisoned each time; the default scenario's five steps took a second):
