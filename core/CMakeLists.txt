@@ -27,6 +27,7 @@ add_library(spacearm_core
   src/box_qp.cpp
   src/ocp_sqp.cpp
   src/nmpc.cpp
+  src/spatial_nmpc.cpp
   src/msac.cpp
   src/study.cpp
   src/tune.cpp

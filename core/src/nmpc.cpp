@@ -130,6 +130,7 @@ namespace {
 using Clock = std::chrono::steady_clock;
 
 double msSince(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
+}  // namespace
 
 ControlStatus controlStatus(OcpStatus s) {
   switch (s) {
@@ -147,7 +148,7 @@ ControlStatus controlStatus(OcpStatus s) {
 /// whole intervals move the nodes, the tail is extended by holding the last control and
 /// integrating the model; a fraction interpolates the states between nodes (the controls
 /// are piecewise constant, so the one in force at each new node is kept).
-void shift(OcpIterate& it, double intervals, ShootingModel& model) {
+void shiftPlan(OcpIterate& it, double intervals, ShootingModel& model) {
   const int N = static_cast<int>(it.u.size()), nx = model.nx(), nu = model.nu();
   int whole = static_cast<int>(std::floor(intervals + 1e-9));
   double fraction = intervals - whole;
@@ -182,7 +183,6 @@ void shift(OcpIterate& it, double intervals, ShootingModel& model) {
     if (next.allFinite()) it.s[N] = (1 - fraction) * it.s[N] + fraction * next;
   }
 }
-}  // namespace
 
 /// The full model's RK4 buffers for the prediction across the actuation delay.
 struct NmpcController::DelayPredictor {
@@ -361,7 +361,7 @@ void NmpcController::buildProblem(double t, const ControlInput& in, OcpProblem& 
 void NmpcController::warmGuess(double t, const VectorXd& x0, const OcpProblem& p, OcpIterate& guess) {
   if (have_previous_ && warm_start_) {
     guess = previous_;
-    shift(guess, std::max(0.0, (t - previous_time_) / (settings_.horizon / settings_.intervals)), *model_);
+    shiftPlan(guess, std::max(0.0, (t - previous_time_) / (settings_.horizon / settings_.intervals)), *model_);
     // The real-time iteration prepares on the predicted initial state and embeds the
     // measured one in its feedback; the converged solvers start from the measurement.
     if (!rti_) guess.s[0] = x0;

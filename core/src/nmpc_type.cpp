@@ -3,12 +3,15 @@
 #include <spacearm/nmpc.hpp>
 #include <spacearm/parameter_declarer.hpp>
 #include <spacearm/scenario.hpp>
+#include <spacearm/spatial_nmpc.hpp>
+
+#include <set>
 
 namespace spacearm {
 
 namespace {
 
-void declareNmpcParameters(ParameterDeclarer& d) {
+void declareNmpcKeys(ParameterDeclarer& d) {
   const std::string gn = "NMPC";
   documented(positive(d.number("controller.horizon", gn, "Horizon T", "s",
                              [](Scenario& s) -> double& { return s.controller.nmpc.horizon; })),
@@ -91,6 +94,35 @@ void declareNmpcParameters(ParameterDeclarer& d) {
 
 }
 
+/// The keys, with those the spatial form has no use for yet kept to planar scenarios, and
+/// the end effector's third weight for spatial ones.
+void declareNmpcParameters(ParameterDeclarer& d) {
+  std::vector<Parameter> keys;
+  ParameterDeclarer own(keys);
+  declareNmpcKeys(own);
+  static const std::set<std::string> planar_only = {
+      "controller.weights.base_attitude", "controller.weights.base_rate",  "controller.weights.torque_rate",
+      "controller.torque_rate_limit",     "controller.solver.prediction",  "controller.solver.hessian",
+      "controller.solver.delay_compensation"};
+  for (Parameter& p : keys) {
+    if (planar_only.count(p.key))
+      p.applies = [also = p.applies](const Scenario& s) { return !s.spatial && (!also || also(s)); };
+    d.adopt(std::move(p));
+  }
+  Parameter& z = documented(nonNegative(d.number("controller.weights.ee_position.z", "NMPC", "Weight e.e. position z",
+                                                 "1/m²", [](Scenario& s) -> double& {
+                                                   return s.controller.nmpc.weights.ee_position_z;
+                                                 })),
+                            "A spatial system's third coordinate");
+  z.applies = [](const Scenario& s) { return s.spatial.has_value(); };
+  Parameter& vz = documented(nonNegative(d.number("controller.weights.ee_velocity.z", "NMPC", "Weight e.e. velocity z",
+                                                  "s²/m²", [](Scenario& s) -> double& {
+                                                    return s.controller.nmpc.weights.ee_velocity_z;
+                                                  })),
+                             "A spatial system's third coordinate");
+  vz.applies = z.applies;
+}
+
 }  // namespace
 
 void registerNmpc() {
@@ -98,7 +130,9 @@ void registerNmpc() {
                         const bool ff = s.reference.type == "planned" && s.reference.feedforward;
                         return std::make_unique<NmpcController>(s.system, s.controller.nmpc, ff);
                       },
-                      declareNmpcParameters});
+                      declareNmpcParameters, [](const Scenario& s) -> std::unique_ptr<SpatialController> {
+                        return std::make_unique<SpatialNmpcController>(*s.spatial, s.controller.nmpc);
+                      }});
 }
 
 }  // namespace spacearm

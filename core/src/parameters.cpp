@@ -542,6 +542,7 @@ int Parameter::component() const {
   const std::string tail = key.substr(dot + 1);
   if (tail == "x") return 0;
   if (tail == "y") return 1;
+  if (tail == "z") return 2;
   if (tail.find_first_not_of("0123456789") != std::string::npos || tail.size() > 6) return -1;
   return std::stoi(tail);
 }

@@ -262,7 +262,7 @@ void readDelay(ObjectReader& r, SimulationSpec& S) {
 }  // namespace
 
 void checkControllerTiming(const Scenario& s) {
-  if (s.spatial || s.controller.type != "nmpc") return;
+  if (s.controller.type != "nmpc") return;
   const NmpcSettings& C = s.controller.nmpc;
   const double period = s.simulation.control_period;
   const double interval = C.horizon / C.intervals;
@@ -278,10 +278,12 @@ void checkControllerTiming(const Scenario& s) {
   // coordinates, and the attitude if weighted) leaves torque directions that no term of the
   // cost sees: the optimal torques are not unique and the solvers wander along them.
   const NmpcWeights& W = C.weights;
-  const int determined = 2 + (W.base_attitude > 0 ? 1 : 0);
-  if (s.reference.type != "joint" && s.system.joints() > determined && !W.weighsEveryTorque())
+  // A spatial end effector has three coordinates (its attitude is not weighed).
+  const int determined = s.spatial ? 3 : 2 + (W.base_attitude > 0 ? 1 : 0);
+  const int joints = s.spatial ? s.spatial->joints() : s.system.joints();
+  if (s.reference.type != "joint" && joints > determined && !W.weighsEveryTorque())
     ObjectReader::fail("controller.weights",
-                       "an arm of " + std::to_string(s.system.joints()) + " joints tracking " +
+                       "an arm of " + std::to_string(joints) + " joints tracking " +
                            std::to_string(determined) +
                            " weighted coordinates leaves torque directions unweighted; set weights.torques, "
                            "weights.torque_increments, weights.torque_rate or weights.joint_rates above zero");
@@ -488,7 +490,9 @@ Scenario parseScenario(const std::string& text, const std::string& base_dir, con
   } catch (const std::invalid_argument& e) {
     throw InputError(std::string("system.") + e.what());
   }
-  checkControllerTiming(s);
+  // A spatial scenario's are checked when it runs (SpatialSimulation): a file of its model
+  // alone defaults to an NMPC its arm may not admit.
+  if (!s.spatial) checkControllerTiming(s);
   return s;
 }
 

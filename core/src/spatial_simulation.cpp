@@ -54,6 +54,7 @@ SpatialSimulation::SpatialSimulation(const Scenario& s, std::unique_ptr<SpatialC
       controller_(std::move(controller)),
       plant_(s.spatial ? *s.spatial : SpatialSystem{}) {
   if (!scenario_.spatial) throw InputError("system.dimension: a spatial simulation needs a spatial scenario");
+  checkControllerTiming(scenario_);
   init();
 }
 

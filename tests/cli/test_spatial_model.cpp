@@ -305,12 +305,13 @@ TEST(SpatialModel, BadInputExitsTwoNamingTheRowAndPrintsNoTable) {
     EXPECT_EQ(r.output.find("qacc_1"), std::string::npos) << "a table was printed: " << r.output;
   }
   fs::remove(f);
-  // A spatial scenario under a controller with no spatial form is not run, and its results
-  // folder is not made.
+  // A spatial scenario whose controller its arm does not admit (the default NMPC, six joints
+  // for three coordinates and no torque weight) is not run, and its results folder is not made.
   const fs::path out = fs::temp_directory_path() / ("spacearm_spatial_run_" + std::to_string(::getpid()));
   fs::remove_all(out);
   const Result run = cli("run " + kArm + " --out " + out.string());
   EXPECT_EQ(run.status, 2) << run.output;
-  EXPECT_NE(run.output.find("controller.type: \"nmpc\" has no spatial form yet"), std::string::npos) << run.output;
+  EXPECT_NE(run.output.find("controller.weights: an arm of 6 joints tracking 3 weighted coordinates"), std::string::npos)
+      << run.output;
   EXPECT_FALSE(fs::exists(out));
 }

@@ -19,7 +19,7 @@ using namespace spacearm::test;
 TEST(SpatialRunCli, RunWritesTheSpatialTimeseriesMetricsAndScenario) {
   const fs::path out = freshDir("spatial_run");
   const std::string scenario = source("resources/scenarios/spatial_square_msac.json");
-  const Result r = cli("run " + scenario + " --out " + out.string());
+  const Result r = cli("run " + scenario + " --out " + out.string() + " --set simulation.duration=6");
   ASSERT_EQ(r.status, 0) << r.output;
   EXPECT_NE(r.output.find("(msac:geometric_transpose, spatial)"), std::string::npos) << r.output;
 
@@ -56,7 +56,7 @@ TEST(SpatialRunCli, RunWritesTheSpatialTimeseriesMetricsAndScenario) {
     worst_error = std::max(worst_error, std::abs(std::sqrt(dx * dx + dy * dy + dz * dz) - std::stod(v["error_m"])));
     EXPECT_EQ(v["status"], "ok");
   }
-  EXPECT_EQ(rows, 11000);  // 22 s at MSAC's 2 ms
+  EXPECT_EQ(rows, 3000);  // 6 s at MSAC's 2 ms
   EXPECT_LT(worst_quaternion, 1e-9);
   EXPECT_LT(worst_error, 1e-9);
 

@@ -5,6 +5,7 @@
 
 #include <spacearm/msac.hpp>
 #include <spacearm/simulation.hpp>
+#include <spacearm/spatial_nmpc.hpp>
 #include <spacearm/spatial_simulation.hpp>
 
 #include <gtest/gtest.h>
@@ -200,12 +201,12 @@ TEST(SpatialMsac, TheJacobiansAreTheEndEffectorsMotionAndTheInversesRightInverse
 
 TEST(SpatialRun, BadRunsAreRefusedByName) {
   Scenario s = sixDofScenario();
-  s.controller.type = "nmpc";
+  s.controller.type = "pd";
   try {
     SpatialSimulation sim(s);
-    ADD_FAILURE() << "NMPC ran a spatial scenario";
+    ADD_FAILURE() << "PD ran a spatial scenario";
   } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("controller.type: \"nmpc\" has no spatial form yet"), std::string::npos)
+    EXPECT_NE(std::string(e.what()).find("controller.type: \"pd\" has no spatial form yet"), std::string::npos)
         << e.what();
   }
   s = sixDofScenario();
@@ -222,4 +223,137 @@ TEST(SpatialRun, BadRunsAreRefusedByName) {
   SpatialSimulation unactuated(s);
   unactuated.run();
   EXPECT_EQ(unactuated.metrics().max_abs_torque_Nm.maxCoeff(), 0.0);
+}
+
+namespace {
+
+/// Central differences of f at x, column by column.
+template <class F>
+MatrixXd centralDifferences(F f, const VectorXd& x, int rows, double h = 1e-6) {
+  MatrixXd J(rows, x.size());
+  for (int i = 0; i < x.size(); ++i) {
+    VectorXd xp = x, xm = x;
+    xp[i] += h;
+    xm[i] -= h;
+    J.col(i) = (f(xp) - f(xm)) / (2 * h);
+  }
+  return J;
+}
+
+}  // namespace
+
+TEST(SpatialNmpc, TheShootingModelsDerivativesAreItsFiniteDifferences) {
+  const SpatialSystem sys = sixDofScenario().spatial.value();
+  SpatialShootingModel model(sys, 0.05, 2);
+  const int nq = sys.configurations(), nx = model.nx(), nu = model.nu();
+  VectorXd x = randomVector(nx, 41, 0.5), u = randomVector(nu, 42, 2.0);
+  x.segment<4>(3).normalize();
+  VectorXd next, y;
+  MatrixXd Fx, Fu, Jy;
+  model.step(x, u, next, &Fx, &Fu);
+  VectorXd plain;
+  model.step(x, u, plain, nullptr, nullptr);
+  EXPECT_LT((next - plain).norm(), 1e-14 * (1 + plain.norm()));
+  // One interval is two RK4 steps of the model's own integrator.
+  VectorXd q = x.head(nq), v = x.tail(nx - nq);
+  SpatialForwardDynamics fd(sys);
+  spatialRk4Step(fd, q, v, u, 0.025);
+  spatialRk4Step(fd, q, v, u, 0.025);
+  EXPECT_LT((plain.head(nq) - q).norm() + (plain.tail(nx - nq) - v).norm(), 1e-12);
+  auto stepOf = [&](const VectorXd& xu) {
+    VectorXd out;
+    model.step(xu.head(nx), xu.tail(nu), out, nullptr, nullptr);
+    return out;
+  };
+  VectorXd xu(nx + nu);
+  xu << x, u;
+  const MatrixXd J = centralDifferences(stepOf, xu, nx);
+  EXPECT_LT((Fx - J.leftCols(nx)).norm(), 1e-6 * (1 + Fx.norm()));
+  EXPECT_LT((Fu - J.rightCols(nu)).norm(), 1e-6 * (1 + Fu.norm()));
+  model.output(x, y, Jy);
+  EXPECT_LT((y.head<3>() - kinematics(sys, x.head(nq)).ee).norm(), 1e-14);
+  EXPECT_LT((y.segment<3>(3) - endEffectorVelocity(sys, x.head(nq), x.tail(nx - nq)).head<3>()).norm(), 1e-13);
+  auto outputOf = [&](const VectorXd& xx) {
+    VectorXd yy;
+    MatrixXd unused;
+    model.output(xx, yy, unused);
+    return yy;
+  };
+  EXPECT_LT((Jy - centralDifferences(outputOf, x, model.ny())).norm(), 1e-7 * (1 + Jy.norm()));
+}
+
+TEST(SpatialNmpc, ThePlanarArmInThePlanePlansAsThePlanarNmpcDoes) {
+  // Converged SQP on both models, the full planar prediction: the same optimal control
+  // problem, so the same torques at every instant to the solvers' tolerance (the two
+  // integrators differ by RK4's error in the attitude's parametrisation only).
+  auto [planar_scenario, spatial_scenario] = planarAndSpatialSquare("dynamic_inverse");
+  for (Scenario* s : {&planar_scenario, &spatial_scenario}) {
+    s->controller.type = "nmpc";
+    s->controller.nmpc.solver.method = "sqp";
+    s->controller.nmpc.solver.prediction = "full";
+    s->controller.nmpc.solver.tolerance = 1e-10;
+    s->simulation.control_period = 0.05;
+    s->simulation.duration = 1.0;
+  }
+  // The same settings (the helper's round trip under MSAC kept the NMPC's defaults).
+  spatial_scenario.controller.nmpc = planar_scenario.controller.nmpc;
+  spatial_scenario = parseScenario(scenarioToJson(spatial_scenario), "/tmp");
+  EXPECT_EQ(spatial_scenario.controller.nmpc.weights.ee_velocity, planar_scenario.controller.nmpc.weights.ee_velocity);
+  Simulation planar(planar_scenario);
+  SpatialSimulation spatial(spatial_scenario);
+  planar.run();
+  spatial.run();
+  ASSERT_EQ(planar.samples().size(), spatial.samples().size());
+  double torque = 0, ee = 0, peak = 0;
+  for (size_t k = 0; k < planar.samples().size(); ++k) {
+    const Sample& p = planar.samples()[k];
+    const SpatialSample& s = spatial.samples()[k];
+    EXPECT_EQ(s.status, ControlStatus::Ok) << s.message;
+    torque = std::max(torque, (s.u - p.u).cwiseAbs().maxCoeff());
+    peak = std::max(peak, p.u.cwiseAbs().maxCoeff());
+    ee = std::max(ee, (s.ee.head<2>() - p.ee).norm());
+  }
+  EXPECT_GT(peak, 0.1);
+  EXPECT_LT(torque, 1e-5 * peak);
+  EXPECT_LT(ee, 1e-8);
+}
+
+TEST(SpatialNmpc, TheSixDofArmTracksItsSquareByRealTimeIterations) {
+  Scenario s = loadScenario(sourcePath("resources/scenarios/spatial_square.json"));
+  ASSERT_EQ(s.controller.nmpc.solver.method, "rti");
+  s.simulation.duration = 3.0;  // the first side's first 3 s
+  SpatialSimulation sim(s);
+  sim.run();
+  const Metrics m = sim.metrics();
+  EXPECT_EQ(m.failures, 0);
+  EXPECT_LT(m.rms_error_m, 0.5e-3);
+  EXPECT_LT(m.max_error_m, 2e-3);
+  EXPECT_GT(m.ctrl_prep_median_ms, 0.0);  // the real-time iteration's two phases
+  EXPECT_GT(m.ctrl_feedback_median_ms, 0.0);
+  // The planar-only settings are unknown keys here, and the spatial z weight unknown in a planar file.
+  auto error = [](const std::string& text, const std::string& set) {
+    try {
+      parseScenario(text, "/tmp", {set});
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  const std::string spatial_text = scenarioToJson(s), planar_text = scenarioToJson(paperScenario());
+  EXPECT_NE(error(spatial_text, "controller.solver.prediction=\"full\"").find("controller.solver.prediction: unknown key"),
+            std::string::npos);
+  EXPECT_NE(error(spatial_text, "controller.weights.base_attitude=1").find("controller.weights.base_attitude: unknown key"),
+            std::string::npos);
+  EXPECT_NE(error(planar_text, "controller.weights.ee_position=[10, 10, 10]").find("controller.weights.ee_position"),
+            std::string::npos);
+  // Six joints for three coordinates: a torque or joint-rate weight makes the torques unique,
+  // which the run checks before it starts.
+  Scenario unweighted = s;
+  unweighted.controller.nmpc.weights.torques = 0;
+  try {
+    SpatialSimulation refused(unweighted);
+    ADD_FAILURE() << "ran with torque directions unweighted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("controller.weights: an arm of 6 joints tracking 3"), std::string::npos) << e.what();
+  }
 }

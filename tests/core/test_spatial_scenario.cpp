@@ -140,7 +140,7 @@ TEST(SpatialScenario, WritingAndReadingBackGivesTheSameValues) {
   // The file holds the spatial keys only.
   EXPECT_NE(text.find("\"spatial\""), std::string::npos);
   for (const char* planar : {"\"mount\"", "\"length\"", "\"base\"", "\"heading_deg\"", "\"direction\"", "\"obstacles\"",
-                             "\"allow_unreachable\"", "\"horizon\""})
+                             "\"allow_unreachable\"", "\"prediction\"", "\"base_attitude\""})
     EXPECT_EQ(text.find(planar), std::string::npos) << planar;
   // A run's sections, the path's plane with them; the centre only when given.
   for (const char* run : {"\"controller\"", "\"reference\"", "\"simulation\"", "\"first_axis\""})
@@ -171,11 +171,12 @@ TEST(SpatialScenario, TheDeclaredParametersAreTheSpatialOnes) {
                         "system.torque_limit.5", "initial_state.attitude.3", "initial_state.base_rate.2",
                         "initial_state.joints.5", "initial_state.joint_velocity.0", "initial_state.position.0",
                         "initial_state.velocity.2", "controller.type", "simulation.step", "reference.type",
-                        "reference.side", "reference.first_axis.0", "reference.second_axis.1"})
+                        "reference.side", "reference.first_axis.0", "reference.second_axis.1", "controller.horizon",
+                        "controller.weights.ee_position.z"})
     EXPECT_TRUE(keys.count(k)) << k;
   for (const char* k : {"system.satellite.inertia", "system.satellite.mount.x", "system.links.0.length", "system.links.0.com",
                         "initial_state.base.0", "reference.heading_deg", "reference.direction",
-                        "simulation.allow_unreachable", "controller.horizon"})
+                        "simulation.allow_unreachable", "controller.solver.prediction", "controller.weights.base_attitude"})
     EXPECT_FALSE(keys.count(k)) << k;
   // Entry 3's component of a link vector is that link's.
   const std::optional<Parameter> axis = findParameter(s, "system.links.3.joint_axis.2");
@@ -216,7 +217,8 @@ TEST(SpatialScenario, EveryBadInputClassNamesTheKey) {
       {"system.links.0.inertia=[0.01, 0.01, 0.03, 0, 0, 0]", "system.links.0.inertia: principal moments"},
       {"system.satellite.inertia=[10, 10, 30, 0, 0, 0]", "system.satellite.inertia: principal moments"},
       // what a spatial run does not have yet
-      {"controller={\"type\": \"nmpc\", \"horizon\": 1}", "controller.horizon: unknown key"},
+      {"controller={\"type\": \"nmpc\", \"solver\": {\"prediction\": \"full\"}}", "controller.solver.prediction: unknown key"},
+      {"controller={\"type\": \"pd\", \"pd\": {\"kp\": 1}}", "controller.pd: unknown key"},
       {"plant={\"dimension\": \"planar\"}", "plant: spatial scenarios have no plant section yet"},
       {"disturbances={}", "disturbances: spatial scenarios have no disturbances section yet"},
       {"reference={\"type\": \"polyline\"}", "reference.type: \"polyline\" is not available for spatial scenarios"},

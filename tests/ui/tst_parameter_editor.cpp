@@ -475,10 +475,19 @@ class TestParameterEditor : public QObject {
     specs.insert(specs.end(), reference.begin(), reference.end());
     // The scenario's own parameters (every link's, the plant's once there is one), and both
     // controllers' whichever is selected.
+    // (Those of a planar scenario: the studio's are.)
     std::vector<Parameter> expected = parametersOf(s);
-    for (const Parameter& d : scenarioParameters())
-      if (!d.isTemplate() && !d.appliesTo(s) && (d.key.rfind("controller.", 0) == 0 || d.key.rfind("simulation.", 0) == 0))
+    for (const Parameter& d : scenarioParameters()) {
+      bool planar = false;
+      for (const std::string& type : registeredControllers()) {
+        Scenario probe = s;
+        probe.controller.type = type;
+        planar = planar || d.appliesTo(probe);
+      }
+      if (!d.isTemplate() && !d.appliesTo(s) && planar &&
+          (d.key.rfind("controller.", 0) == 0 || d.key.rfind("simulation.", 0) == 0))
         expected.push_back(d);
+    }
     int checked = 0;
     for (const Parameter& d : expected) {
       if (d.group == "Disturbances") continue;  // set in the file; not edited in the studio

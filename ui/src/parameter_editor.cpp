@@ -13,6 +13,7 @@
 #include <cmath>
 #include <optional>
 #include <spacearm/dynamics.hpp>
+#include <spacearm/controller.hpp>
 #include <spacearm/parameters.hpp>
 #include <spacearm/ui/parameter_editor.hpp>
 #include <spacearm/ui/scenario_document.hpp>
@@ -161,8 +162,19 @@ std::vector<ParamSpec> ParameterEditor::specs(const Scenario& s, Sections sectio
         },
         tr("Simulate a real system whose masses and inertias differ from the controller's model")));
     declared(out, applicable, {"plant.", "initial_state."});
-    // Both controllers' settings, whichever is selected, so that either can be tuned.
-    declared(out, scenarioParameters(), {"controller.", "simulation."});
+    // Every controller type's settings, whichever is selected, so that any can be tuned;
+    // those of this dimension (the studio's scenarios are planar).
+    std::vector<Parameter> tunable;
+    for (const Parameter& p : scenarioParameters()) {
+      bool applies = false;
+      for (const std::string& type : registeredControllers()) {
+        Scenario probe = s;
+        probe.controller.type = type;
+        applies = applies || p.appliesTo(probe);
+      }
+      if (applies) tunable.push_back(p);
+    }
+    declared(out, tunable, {"controller.", "simulation."});
     const QString gs = tr("Simulation");
     out.push_back(choice(
         "simulation.delay", gs, tr("Actuation delay"), {"none", "one_period", "seconds"},

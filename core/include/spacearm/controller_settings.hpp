@@ -9,7 +9,9 @@ namespace spacearm {
 
 struct NmpcWeights {
   Eigen::Vector2d ee_position = Eigen::Vector2d(10, 10);  ///< the paper's W
+  double ee_position_z = 10;  ///< a spatial system's third coordinate
   Eigen::Vector2d ee_velocity = Eigen::Vector2d::Zero();
+  double ee_velocity_z = 0;  ///< a spatial system's third coordinate
   double base_attitude = 0, base_rate = 0, joint_rates = 0;
   double torques = 0, torque_increments = 0;
   double torque_rate = 0;  ///< on ((u_k − u_{k−1})/Δt_k)², (N·m/s)⁻²: Δt_0 the control period, then T/N

@@ -40,6 +40,13 @@ class SatelliteShootingModel : public ShootingModel {
 
 class ReducedShootingModel;
 
+/// The controller's status of a solver's outcome.
+ControlStatus controlStatus(OcpStatus s);
+/// Shifts a plan forward by `intervals` shooting intervals (any non-negative real): whole
+/// intervals move the nodes, the tail is extended by holding the last control and
+/// integrating the model; a fraction interpolates the states between nodes.
+void shiftPlan(OcpIterate& it, double intervals, ShootingModel& model);
+
 /// The NMPC re-plans at every control instant (the scenario's control period) on a
 /// shooting grid of T/N, warm-started from the previous plan shifted by the elapsed time.
 /// The solver method picks Ipopt (converged), converged SQP, or the real-time

@@ -1,0 +1,60 @@
+#pragma once
+/// NMPC on a spatial system: the planar NMPC's least-squares OCP (ocp.hpp) on the full
+/// spatial model, x = [q; v] with the quaternion in q, RK4 on each shooting interval and the
+/// quaternion scaled back to unit length, first derivatives by forward automatic
+/// differentiation; solved by Ipopt, SQP or the real-time iteration as for the planar system.
+#include <spacearm/controller.hpp>
+#include <spacearm/controller_settings.hpp>
+#include <spacearm/ocp.hpp>
+#include <spacearm/spatial.hpp>
+
+#include <memory>
+
+namespace spacearm {
+
+/// x = [q (7 + n); v (6 + n)], u = joint torques (n), y = [r_ee (3), v_ee (3), θ̇ (n), θ (n)]
+/// (the end effector's position and velocity in the world frame, the joint rates and angles).
+class SpatialShootingModel : public ShootingModel {
+ public:
+  SpatialShootingModel(const SpatialSystem& sys, double interval, int substeps);
+  ~SpatialShootingModel() override;
+  int nx() const override;
+  int nu() const override;
+  int ny() const override;
+  void step(const VectorXd& x, const VectorXd& u, VectorXd& next, MatrixXd* Fx, MatrixXd* Fu) override;
+  void output(const VectorXd& x, VectorXd& y, MatrixXd& Jy) override;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+/// Re-plans at every control instant on a grid of T/N, warm-started from the previous plan
+/// shifted by the elapsed time. Weighs the end effector's position and velocity
+/// (controller.weights.ee_position and .ee_velocity, x, y, z), the joint rates, the torques
+/// and their increments; a joint-space
+/// reference is tracked in the joint angles with the mean position weight.
+class SpatialNmpcController : public SpatialController {
+ public:
+  /// Throws InputError for settings the spatial form does not have.
+  SpatialNmpcController(const SpatialSystem& model, const NmpcSettings& settings);
+  ~SpatialNmpcController() override;
+  std::string name() const override { return "nmpc"; }
+  ControlOutput compute(const SpatialControlInput& in) override;
+  void reset() override;
+
+ private:
+  void buildProblem(double t, const SpatialControlInput& in);
+  SpatialSystem sys_;
+  NmpcSettings settings_;
+  std::unique_ptr<SpatialShootingModel> model_;
+  std::unique_ptr<OcpSolver> solver_;  ///< ipopt or sqp; for rti, its first (cold) call
+  std::unique_ptr<RtiSolver> rti_;
+  OcpProblem problem_;
+  OcpIterate previous_, guess_;
+  bool have_previous_ = false;
+  double previous_time_ = 0;
+  VectorXd u_applied_;
+};
+
+}  // namespace spacearm
