@@ -132,6 +132,59 @@ using Clock = std::chrono::steady_clock;
 double msSince(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
 }  // namespace
 
+OcpBudget nmpcBudget(const NmpcSolverSpec& S, bool first) {
+  OcpBudget budget;
+  budget.max_iterations = S.max_iterations;
+  budget.max_time_ms = S.max_time_ms;
+  budget.tolerance = S.tolerance;
+  budget.max_qp_iterations = S.qp_max_iterations;
+  budget.enforce_time = S.budget == "wall_clock";
+  if (first) {
+    // The first solve starts cold, before the motion does (the system is at rest): it gets
+    // ten times the iterations, as an initialisation solve would on board.
+    budget.max_iterations *= 10;
+    budget.max_time_ms *= 10;
+  }
+  return budget;
+}
+
+void solveNmpcCall(RtiSolver* rti, OcpSolver& solver, bool first, const OcpProblem& p, const OcpIterate& guess,
+                   const VectorXd& x0, const OcpBudget& budget, std::chrono::steady_clock::time_point t_start,
+                   ControlOutput& out, OcpIterate& plan) {
+  OcpResult owned;
+  const OcpResult* result = &owned;
+  if (rti && !first) {
+    // Real-time iteration: preparation on the shifted plan, then feedback on the state.
+    const OcpStatus ps = rti->prepare(p, guess);
+    out.prep_ms = msSince(t_start);
+    const auto t_feedback = Clock::now();
+    if (ps == OcpStatus::Solved) {
+      result = &rti->feedback(p, x0, budget.max_qp_iterations);
+    } else {
+      owned.status = ps;
+      owned.message = "preparation " + toString(ps);
+    }
+    out.feedback_ms = msSince(t_feedback);
+  } else {
+    // Ipopt and SQP solve every call; the real-time iteration's first call converges from
+    // the cold start by SQP on the same QP.
+    owned = solver.solve(p, guess, budget);
+  }
+  const OcpResult& res = *result;
+  out.status = controlStatus(res.status);
+  out.message = res.message;
+  out.iterations = res.iterations;
+  out.cost = res.cost;
+  if (out.status != ControlStatus::Ok || res.solution.u.empty()) {
+    // Never stop the run: apply the shifted previous plan (or the initial guess).
+    if (out.status == ControlStatus::Ok) out.status = ControlStatus::SolverFailure;
+    out.message += "; applied the shifted previous plan";
+    plan = guess;
+  } else {
+    plan = res.solution;
+  }
+}
+
 ControlStatus controlStatus(OcpStatus s) {
   switch (s) {
     case OcpStatus::Solved:
@@ -397,53 +450,9 @@ ControlOutput NmpcController::compute(const ControlInput& in) {
   OcpIterate& guess = guess_;
   warmGuess(t_plan, finite ? x0 : (have_previous_ ? previous_.s[0] : x0), p, guess);
 
-  OcpBudget budget;
-  budget.max_iterations = settings_.solver.max_iterations;
-  budget.max_time_ms = settings_.solver.max_time_ms;
-  budget.tolerance = settings_.solver.tolerance;
-  budget.max_qp_iterations = settings_.solver.qp_max_iterations;
-  budget.enforce_time = settings_.solver.budget == "wall_clock";
-  if (first) {
-    // The first solve starts cold, before the motion does (the system is at rest): it gets
-    // ten times the iterations, as an initialisation solve would on board.
-    budget.max_iterations *= 10;
-    budget.max_time_ms *= 10;
-  }
-
-  OcpResult owned;
-  const OcpResult* result = &owned;
+  const OcpBudget budget = nmpcBudget(settings_.solver, first);
   ControlOutput out;
-  if (rti_ && !first) {
-    // Real-time iteration: preparation on the shifted plan, then feedback on the state.
-    const OcpStatus ps = rti_->prepare(p, guess);
-    out.prep_ms = msSince(t_start);
-    const auto t_feedback = Clock::now();
-    if (ps == OcpStatus::Solved) {
-      result = &rti_->feedback(p, x0, budget.max_qp_iterations);
-    } else {
-      owned.status = ps;
-      owned.message = "preparation " + toString(ps);
-    }
-    out.feedback_ms = msSince(t_feedback);
-  } else {
-    // Ipopt and SQP solve every call; the real-time iteration's first call converges from
-    // the cold start by SQP on the same QP.
-    owned = solver_->solve(p, guess, budget);
-  }
-  const OcpResult& res = *result;
-
-  out.status = controlStatus(res.status);
-  out.message = res.message;
-  out.iterations = res.iterations;
-  out.cost = res.cost;
-  if (out.status != ControlStatus::Ok || res.solution.u.empty()) {
-    // Never stop the run: apply the shifted previous plan (or the initial guess).
-    if (out.status == ControlStatus::Ok) out.status = ControlStatus::SolverFailure;
-    out.message += "; applied the shifted previous plan";
-    previous_ = guess;
-  } else {
-    previous_ = res.solution;
-  }
+  solveNmpcCall(rti_.get(), *solver_, first, p, guess, x0, budget, t_start, out, previous_);
   const OcpIterate* plan = &previous_;
   have_previous_ = true;
   previous_time_ = t_plan;

@@ -136,15 +136,8 @@ const Sample& Simulation::step() {
   smp.has_ee_ref = preview[0].has_ee;
   smp.ee_ref = preview[0].has_ee ? preview[0].p : Vector2d(NAN, NAN);
   smp.momentum = momentum(real, x_.q, x_.v);
-  smp.status = out.status;
-  smp.message = out.message;
-  smp.iterations = out.iterations;
-  smp.cost = out.cost;
-  smp.ctrl_ms = ctrl_ms;
-  smp.prep_ms = out.prep_ms;
-  smp.feedback_ms = out.feedback_ms;
+  detail::takeOutput(smp, out, ctrl_ms);
   smp.predicted_ee = std::move(out.predicted_ee);
-  smp.extras = std::move(out.extras);
   const long first_step = static_cast<long>(k_) * substeps_;
   actuators_.command(first_step, detail::Actuators::checked(out, n, real.torque_limit, smp.status, smp.message));
 
@@ -168,16 +161,7 @@ const Sample& Simulation::step() {
     if (r.has_ee) detail::addError(smp, (endEffector(real, x_.q) - r.p).norm(), ts, corners_, sim_spec.corner_window);
     before_step_ = x_;  // same sizes every step: no allocation
     rk4Step(plant_, x_, u_plant, h, w);
-    if (!x_.q.allFinite() || !x_.v.allFinite()) {
-      // Stop here and keep what was computed: the state stays the last finite one.
-      std::ostringstream os;
-      os << "t = " << ts << " s: the plant's state is no longer finite; " << detail::faultCause(real, before_step_, u_plant);
-      fault_ = os.str();
-      x_ = before_step_;
-      smp.status = ControlStatus::NonFinite;
-      smp.message = fault_;
-      break;
-    }
+    if (!detail::keepFinite(x_, before_step_, real, u_plant, ts, smp, fault_)) break;
   }
   ++k_;
   t_ = k_ * period_;

@@ -242,9 +242,7 @@ void SpatialNmpcController::buildProblem(double t, const SpatialControlInput& in
 }
 
 ControlOutput SpatialNmpcController::compute(const SpatialControlInput& in) {
-  using Clock = std::chrono::steady_clock;
-  auto msSince = [](Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); };
-  const auto t_start = Clock::now();
+  const auto t_start = std::chrono::steady_clock::now();
   const int N = settings_.intervals;
   const double dt = settings_.horizon / N;
   VectorXd x0(model_->nx());
@@ -272,43 +270,8 @@ ControlOutput SpatialNmpcController::compute(const SpatialControlInput& in) {
   }
   for (int k = 0; k < N; ++k) guess.u[k] = guess.u[k].cwiseMax(p.u_min).cwiseMin(p.u_max);
 
-  OcpBudget budget;
-  budget.max_iterations = settings_.solver.max_iterations * (first ? 10 : 1);
-  budget.max_time_ms = settings_.solver.max_time_ms * (first ? 10 : 1);
-  budget.tolerance = settings_.solver.tolerance;
-  budget.max_qp_iterations = settings_.solver.qp_max_iterations;
-  budget.enforce_time = settings_.solver.budget == "wall_clock";
-
   ControlOutput out;
-  OcpResult owned;
-  const OcpResult* result = &owned;
-  if (rti_ && !first) {
-    const OcpStatus ps = rti_->prepare(p, guess);
-    out.prep_ms = msSince(t_start);
-    const auto t_feedback = Clock::now();
-    if (ps == OcpStatus::Solved) {
-      result = &rti_->feedback(p, x0, budget.max_qp_iterations);
-    } else {
-      owned.status = ps;
-      owned.message = "preparation " + toString(ps);
-    }
-    out.feedback_ms = msSince(t_feedback);
-  } else {
-    owned = solver_->solve(p, guess, budget);
-  }
-  const OcpResult& res = *result;
-  out.status = controlStatus(res.status);
-  out.message = res.message;
-  out.iterations = res.iterations;
-  out.cost = res.cost;
-  if (out.status != ControlStatus::Ok || res.solution.u.empty()) {
-    // Never stop the run: apply the shifted previous plan (or the initial guess).
-    if (out.status == ControlStatus::Ok) out.status = ControlStatus::SolverFailure;
-    out.message += "; applied the shifted previous plan";
-    previous_ = guess;
-  } else {
-    previous_ = res.solution;
-  }
+  solveNmpcCall(rti_.get(), *solver_, first, p, guess, x0, nmpcBudget(settings_.solver, first), t_start, out, previous_);
   have_previous_ = true;
   previous_time_ = in.t;
   u_applied_ = previous_.u[0].cwiseMax(p.u_min).cwiseMin(p.u_max);

@@ -112,14 +112,7 @@ const SpatialSample& SpatialSimulation::step() {
   smp.has_ee_ref = preview[0].has_ee;
   smp.ee_ref = preview[0].has_ee ? preview[0].p : Vector3d::Constant(NAN);
   smp.momentum = momentum(sys, x_.q, x_.v);
-  smp.status = out.status;
-  smp.message = out.message;
-  smp.iterations = out.iterations;
-  smp.cost = out.cost;
-  smp.ctrl_ms = ctrl_ms;
-  smp.prep_ms = out.prep_ms;
-  smp.feedback_ms = out.feedback_ms;
-  smp.extras = std::move(out.extras);
+  detail::takeOutput(smp, out, ctrl_ms);
   const long first_step = static_cast<long>(k_) * substeps_;
   actuators_.command(first_step, detail::Actuators::checked(out, n, sys.torque_limit, smp.status, smp.message));
 
@@ -136,15 +129,7 @@ const SpatialSample& SpatialSimulation::step() {
     if (r.has_ee) detail::addError(smp, (kinematics(sys, x_.q).ee - r.p).norm(), ts, corners_, scenario_.simulation.corner_window);
     before_step_ = x_;
     spatialRk4Step(plant_, x_.q, x_.v, u_plant, h);
-    if (!x_.q.allFinite() || !x_.v.allFinite()) {
-      std::ostringstream os;
-      os << "t = " << ts << " s: the plant's state is no longer finite; " << detail::faultCause(sys, before_step_, u_plant);
-      fault_ = os.str();
-      x_ = before_step_;
-      smp.status = ControlStatus::NonFinite;
-      smp.message = fault_;
-      break;
-    }
+    if (!detail::keepFinite(x_, before_step_, sys, u_plant, ts, smp, fault_)) break;
   }
   ++k_;
   t_ = k_ * period_;

@@ -79,11 +79,6 @@ void addError(SampleT& smp, double e, double ts, const std::vector<double>& corn
 
 double percentile(std::vector<double> v, double p);
 
-/// Writes a run's timeseries.csv, metrics.json and scenario.json (last) into dir, each
-/// atomically. Throws InputError if dir cannot be written.
-void writeRunFiles(const std::string& dir, const std::string& timeseries, const std::string& metrics,
-                   const std::string& scenario);
-
 /// Why the plant's state stopped being finite after a step from x under torque u (System:
 /// SystemParams or SpatialSystem, whose massMatrix it reads).
 template <class System>
@@ -101,6 +96,41 @@ std::string faultCause(const System& plant, const State& x, const VectorXd& u) {
        << x.v.cwiseAbs().maxCoeff() << ")";
   return os.str();
 }
+
+/// A sample's controller fields from the controller's output (whose extras it takes).
+template <class SampleT>
+void takeOutput(SampleT& smp, ControlOutput& out, double ctrl_ms) {
+  smp.status = out.status;
+  smp.message = out.message;
+  smp.iterations = out.iterations;
+  smp.cost = out.cost;
+  smp.ctrl_ms = ctrl_ms;
+  smp.prep_ms = out.prep_ms;
+  smp.feedback_ms = out.feedback_ms;
+  smp.extras = std::move(out.extras);
+}
+
+/// After a plant step from `before` under u: whether the state x stayed finite. If not, x
+/// is put back, fault says when (plant time ts) and the likely cause, and the sample is
+/// marked with it.
+template <class SampleT, class System>
+bool keepFinite(State& x, const State& before, const System& plant, const VectorXd& u, double ts, SampleT& smp,
+                std::string& fault) {
+  if (x.q.allFinite() && x.v.allFinite()) return true;
+  std::ostringstream os;
+  os << "t = " << ts << " s: the plant's state is no longer finite; " << faultCause(plant, before, u);
+  fault = os.str();
+  x = before;
+  smp.status = ControlStatus::NonFinite;
+  smp.message = fault;
+  return false;
+}
+
+/// Writes a run's timeseries.csv, metrics.json and scenario.json (last) into dir, each
+/// atomically. Throws InputError if dir cannot be written.
+void writeRunFiles(const std::string& dir, const std::string& timeseries, const std::string& metrics,
+                   const std::string& scenario);
+
 
 /// The metrics every run has, from its samples (errors, torques, effort, torque rate,
 /// controller time, iterations, failures); the caller adds the system's own (drifts).

@@ -8,6 +8,7 @@
 #include <spacearm/controller_settings.hpp>
 #include <spacearm/ocp.hpp>
 
+#include <chrono>
 #include <deque>
 #include <memory>
 
@@ -40,6 +41,15 @@ class SatelliteShootingModel : public ShootingModel {
 
 class ReducedShootingModel;
 
+/// One call's budget: the settings', ten times the iterations and time for the first (cold) call.
+OcpBudget nmpcBudget(const NmpcSolverSpec& solver, bool first);
+/// One NMPC call's solve: the real-time iteration's preparation and feedback (rti, after the
+/// first call; its phases timed from t_start) or a converged solve by `solver`. Fills out's
+/// status, message, iterations and cost; the plan is the solution, or the guess (the shifted
+/// previous plan) when the solve failed.
+void solveNmpcCall(RtiSolver* rti, OcpSolver& solver, bool first, const OcpProblem& p, const OcpIterate& guess,
+                   const VectorXd& x0, const OcpBudget& budget, std::chrono::steady_clock::time_point t_start,
+                   ControlOutput& out, OcpIterate& plan);
 /// The controller's status of a solver's outcome.
 ControlStatus controlStatus(OcpStatus s);
 /// Shifts a plan forward by `intervals` shooting intervals (any non-negative real): whole
