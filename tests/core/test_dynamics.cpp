@@ -14,20 +14,6 @@ using namespace spacearm::test;
 
 namespace {
 
-/// Central finite difference of a vector function f at x (columns per input).
-template <typename F>
-MatrixXd numericJacobian(F f, const VectorXd& x, double h = 1e-6) {
-  const VectorXd f0 = f(x);
-  MatrixXd J(f0.size(), x.size());
-  for (int i = 0; i < x.size(); ++i) {
-    VectorXd xp = x, xm = x;
-    xp[i] += h;
-    xm[i] -= h;
-    J.col(i) = (f(xp) - f(xm)) / (2 * h);
-  }
-  return J;
-}
-
 VectorXd qddOf(const SystemParams& sys, const VectorXd& q, const VectorXd& v, const VectorXd& u) {
   ForwardDynamics fd(sys);
   VectorXd a;

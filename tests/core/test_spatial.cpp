@@ -111,20 +111,6 @@ VectorXd generalizedForce(const SpatialSystem& sys, const VectorXd& q, const Vec
   return Q;
 }
 
-/// Central finite difference of a vector function f at x (columns per input).
-template <typename F>
-MatrixXd numericJacobian(F f, const VectorXd& x, double h = 1e-6) {
-  const VectorXd f0 = f(x);
-  MatrixXd J(f0.size(), x.size());
-  for (int i = 0; i < x.size(); ++i) {
-    VectorXd xp = x, xm = x;
-    xp[i] += h;
-    xm[i] -= h;
-    J.col(i) = (f(xp) - f(xm)) / (2 * h);
-  }
-  return J;
-}
-
 /// Unit quaternion (w, x, y, z) of the rotation vector phi.
 Eigen::Vector4d quaternionExp(const Vector3d& phi) {
   const double a = phi.norm();

@@ -225,22 +225,6 @@ TEST(SpatialRun, BadRunsAreRefusedByName) {
   EXPECT_EQ(unactuated.metrics().max_abs_torque_Nm.maxCoeff(), 0.0);
 }
 
-namespace {
-
-/// Central differences of f at x, column by column.
-template <class F>
-MatrixXd centralDifferences(F f, const VectorXd& x, int rows, double h = 1e-6) {
-  MatrixXd J(rows, x.size());
-  for (int i = 0; i < x.size(); ++i) {
-    VectorXd xp = x, xm = x;
-    xp[i] += h;
-    xm[i] -= h;
-    J.col(i) = (f(xp) - f(xm)) / (2 * h);
-  }
-  return J;
-}
-
-}  // namespace
 
 TEST(SpatialNmpc, TheShootingModelsDerivativesAreItsFiniteDifferences) {
   const SpatialSystem sys = sixDofScenario().spatial.value();
@@ -267,7 +251,7 @@ TEST(SpatialNmpc, TheShootingModelsDerivativesAreItsFiniteDifferences) {
   };
   VectorXd xu(nx + nu);
   xu << x, u;
-  const MatrixXd J = centralDifferences(stepOf, xu, nx);
+  const MatrixXd J = numericJacobian(stepOf, xu);
   EXPECT_LT((Fx - J.leftCols(nx)).norm(), 1e-6 * (1 + Fx.norm()));
   EXPECT_LT((Fu - J.rightCols(nu)).norm(), 1e-6 * (1 + Fu.norm()));
   model.output(x, y, Jy);
@@ -279,7 +263,7 @@ TEST(SpatialNmpc, TheShootingModelsDerivativesAreItsFiniteDifferences) {
     model.output(xx, yy, unused);
     return yy;
   };
-  EXPECT_LT((Jy - centralDifferences(outputOf, x, model.ny())).norm(), 1e-7 * (1 + Jy.norm()));
+  EXPECT_LT((Jy - numericJacobian(outputOf, x)).norm(), 1e-7 * (1 + Jy.norm()));
 }
 
 TEST(SpatialNmpc, ThePlanarArmInThePlanePlansAsThePlanarNmpcDoes) {
