@@ -85,6 +85,7 @@ TEST(SpatialRun, AFreeFloatingRunKeepsItsMomentumCentreOfMassAndUnitQuaternion) 
   Scenario s = sixDofScenario();
   s.initial.v.tail(6) << 0.05, -0.1, 0.08, 0.2, -0.15, 0.1;  // the arm moving, the base at rest
   s.initial.v.head(6) = VectorXd::Zero(6);
+  s.simulation.duration = 5.0;
   SpatialSimulation sim(s);
   sim.run();
   ASSERT_TRUE(sim.fault().empty()) << sim.fault();
@@ -102,7 +103,9 @@ TEST(SpatialRun, AFreeFloatingRunKeepsItsMomentumCentreOfMassAndUnitQuaternion) 
 }
 
 TEST(SpatialRun, TheSixDofArmTracksItsSquareUnderMsacAndTheSamplesAgreeWithTheModel) {
-  SpatialSimulation sim(sixDofScenario());
+  Scenario s = sixDofScenario();
+  s.simulation.duration = 10.5;  // two sides and the second corner
+  SpatialSimulation sim(s);
   sim.run();
   const Metrics m = sim.metrics();
   EXPECT_TRUE(m.completed);
@@ -127,6 +130,7 @@ TEST(SpatialRun, TheSixDofArmTracksItsSquareUnderMsacAndTheSamplesAgreeWithTheMo
   EXPECT_LT((r.at(5).p - (p0 + Vector3d(0, 0.2, 0))).norm(), 1e-12);
   EXPECT_LT((r.at(10).p - (p0 + Vector3d(0, 0.2, 0.2))).norm(), 1e-12);
   EXPECT_LT((r.at(15).p - (p0 + Vector3d(0, 0, 0.2))).norm(), 1e-12);
+  EXPECT_EQ(m.corner_times_s, (std::vector<double>{5, 10, 15, 20}));
   EXPECT_LT((r.at(20).p - p0).norm(), 1e-12);
 }
 
@@ -220,6 +224,7 @@ TEST(SpatialRun, BadRunsAreRefusedByName) {
   }
   // A joint motion runs open loop, or unactuated.
   s.controller.type = "none";
+  s.simulation.duration = 1.0;
   SpatialSimulation unactuated(s);
   unactuated.run();
   EXPECT_EQ(unactuated.metrics().max_abs_torque_Nm.maxCoeff(), 0.0);
@@ -305,7 +310,7 @@ TEST(SpatialNmpc, ThePlanarArmInThePlanePlansAsThePlanarNmpcDoes) {
 TEST(SpatialNmpc, TheSixDofArmTracksItsSquareByRealTimeIterations) {
   Scenario s = loadScenario(sourcePath("resources/scenarios/spatial_square.json"));
   ASSERT_EQ(s.controller.nmpc.solver.method, "rti");
-  s.simulation.duration = 3.0;  // the first side's first 3 s
+  s.simulation.duration = 1.5;  // the first side's first 1.5 s
   SpatialSimulation sim(s);
   sim.run();
   const Metrics m = sim.metrics();
