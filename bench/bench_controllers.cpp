@@ -4,6 +4,8 @@
 #include <spacearm/reduced_model.hpp>
 #include <spacearm/scenario.hpp>
 #include <spacearm/simulation.hpp>
+#include <spacearm/spatial_nmpc.hpp>
+#include <spacearm/spatial_simulation.hpp>
 
 #include <benchmark/benchmark.h>
 
@@ -158,3 +160,51 @@ static void BM_ReducedOutputJacobian(benchmark::State& st) {
   }
 }
 BENCHMARK(BM_ReducedOutputJacobian);
+
+namespace {
+Scenario spatialSquareFile() {
+  return loadScenario(SPACEARM_SOURCE_DIR "/resources/scenarios/spatial_square.json");
+}
+}  // namespace
+
+/// The real-time iteration on the 6-DoF square (N = 20, T = 1 s, re-planning every 50 ms),
+/// over its first 4 s: the mean call as time, the median and p95 as counters.
+static void BM_SpatialNmpcRti(benchmark::State& st) {
+  Scenario s = spatialSquareFile();
+  s.simulation.duration = 4.0;
+  std::vector<double> calls;
+  Metrics m;
+  for (auto _ : st) {
+    SpatialSimulation sim(s);
+    double total = 0;
+    int count = 0;
+    while (!sim.finished()) {
+      total += sim.step().ctrl_ms;
+      ++count;
+    }
+    st.SetIterationTime(total / count * 1e-3);
+    m = sim.metrics();
+  }
+  st.counters["median_us"] = m.ctrl_median_ms * 1e3;
+  st.counters["p95_us"] = m.ctrl_p95_ms * 1e3;
+  st.counters["rms_error_mm"] = m.rms_error_m * 1e3;
+  st.counters["run_wall_s"] = m.wall_time_s;
+  st.counters["failed"] = m.failures;
+}
+BENCHMARK(BM_SpatialNmpcRti)->UseManualTime()->Unit(benchmark::kMicrosecond)->Iterations(1);
+
+/// One 50 ms shooting interval of the 6-DoF model with ∂F/∂x and ∂F/∂u (one RK4 step).
+static void BM_SpatialIntervalSensitivities(benchmark::State& st) {
+  const Scenario s = spatialSquareFile();
+  SpatialShootingModel model(*s.spatial, 0.05, 1);
+  VectorXd x(model.nx()), next;
+  x << s.initial.q, s.initial.v;
+  x.tail(6).setConstant(0.1);
+  const VectorXd u = VectorXd::Constant(model.nu(), 0.5);
+  MatrixXd Fx, Fu;
+  for (auto _ : st) {
+    model.step(x, u, next, &Fx, &Fu);
+    benchmark::DoNotOptimize(Fx.data());
+  }
+}
+BENCHMARK(BM_SpatialIntervalSensitivities)->Unit(benchmark::kMicrosecond);

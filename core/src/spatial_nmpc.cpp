@@ -1,4 +1,5 @@
 #include <spacearm/ad.hpp>
+#include <Eigen/Cholesky>
 #include <Eigen/Geometry>
 #include <spacearm/nmpc.hpp>
 #include <spacearm/scenario.hpp>
@@ -15,7 +16,7 @@ namespace sd = spatial_detail;
 
 namespace {
 
-constexpr int kChunk = 8;  ///< derivative directions per forward-AD pass
+constexpr int kChunk = 10;  ///< derivative directions per forward-AD pass (two for six joints)
 using Dual = ad::Dual<kChunk>;
 
 /// The RK4 stages' storage for one scalar type, reused from call to call.
@@ -74,6 +75,23 @@ void endEffectorOf(const SpatialSystem& sys, const sd::Vec<S>& q, const sd::Vec<
   velocity = origin_velocity + w.cross(position - poses.p[n]);
 }
 
+/// The sensitivities of RK4 steps, propagated stage by stage. At each stage
+/// ∂v̇ = M⁻¹ (E ∂τ − ∂ID/∂q ∂q − ∂ID/∂v ∂v), with ID(q, v, v̇) the recursive Newton–Euler
+/// inverse dynamics at the stage's own acceleration, M from the composite-rigid-body
+/// algorithm and E putting the torques on the joints; ∂q̇ follows from
+/// q̇ = (v_lin, ½ q ⊗ (0, ω), θ̇). Only the inverse dynamics is differentiated by forward AD,
+/// (its torque derivative is M⁻¹ E), which is much cheaper than carrying all 13 + 3n
+/// directions through the articulated-body recursion.
+struct Sensitivities {
+  MatrixXd X0, Xs, K[4];  ///< ∂x at the step's start and at a stage; the stages' ∂ẋ
+  MatrixXd Dq, Dv, M, rhs;
+  Eigen::Matrix4d quat_rate;
+  Eigen::Matrix<double, 4, 3> quat_omega;
+  Eigen::LLT<MatrixXd> llt;
+  VectorXd q0, v0, qs, vs, k_q[4], k_v[4];
+  sd::Vec<Dual> q, v, acc, force;
+};
+
 }  // namespace
 
 struct SpatialShootingModel::Impl {
@@ -83,14 +101,113 @@ struct SpatialShootingModel::Impl {
   sd::Workspace<double> ws;
   sd::Workspace<Dual> ws_dual;
   Stages<double> stages;
-  Stages<Dual> stages_dual;
-  sd::Poses<double> poses;
   sd::Poses<Dual> poses_dual;
-  sd::Vec<Dual> q, v, u;
+  sd::Vec<Dual> q, v;
+  Sensitivities sens;
+
+  void inverseDynamicsJacobian(const VectorXd& q, const VectorXd& v, const VectorXd& a);
+  void stage(const VectorXd& q, const VectorXd& v, const VectorXd& u, const MatrixXd& X, int j);
+  void stepWithSensitivities(VectorXd& q, VectorXd& v, const VectorXd& u);
 };
 
+/// sens.Dq = ∂ID/∂q and sens.Dv = ∂ID/∂v at (q, v, a). Without external forces the inverse
+/// dynamics does not change when the satellite moves or the whole system drifts uniformly
+/// (Galilean invariance): the columns of the satellite's position and linear velocity are
+/// zero, and the remaining 7 + 2n directions are differentiated.
+void SpatialShootingModel::Impl::inverseDynamicsJacobian(const VectorXd& q, const VectorXd& v, const VectorXd& a) {
+  Sensitivities& S = sens;
+  const int nq = sys.configurations(), nv = sys.dofs();
+  const int q_directions = nq - 3, directions = q_directions + nv - 3;
+  S.q.resize(nq);
+  S.v.resize(nv);
+  S.force.resize(nv);
+  S.acc = a.cast<Dual>();
+  S.Dq.setZero(nv, nq);
+  S.Dv.setZero(nv, nv);
+  for (int base = 0; base < directions; base += kChunk) {
+    auto seeded = [&](int direction, double value) {
+      Dual d(value);
+      if (direction >= base && direction < base + kChunk) d.der[direction - base] = 1.0;
+      return d;
+    };
+    for (int i = 0; i < 3; ++i) {
+      S.q[i] = Dual(q[i]);
+      S.v[i] = Dual(v[i]);
+    }
+    for (int i = 3; i < nq; ++i) S.q[i] = seeded(i - 3, q[i]);
+    for (int i = 3; i < nv; ++i) S.v[i] = seeded(q_directions + i - 3, v[i]);
+    sd::inverseDynamics(sys, ws_dual, S.q, S.v, S.acc, S.force);
+    const int cols = std::min(kChunk, directions - base);
+    for (int r = 0; r < nv; ++r) {
+      for (int c = 0; c < cols; ++c) {
+        const int direction = base + c;
+        if (direction < q_directions) {
+          S.Dq(r, 3 + direction) = S.force[r].der[c];
+        } else {
+          S.Dv(r, 3 + direction - q_directions) = S.force[r].der[c];
+        }
+      }
+    }
+  }
+}
+
+/// Stage j's rates into k_q[j], k_v[j] and their sensitivity into K[j], at the stage state
+/// (q, v) of sensitivity X.
+void SpatialShootingModel::Impl::stage(const VectorXd& q, const VectorXd& v, const VectorXd& u, const MatrixXd& X,
+                                       int j) {
+  Sensitivities& S = sens;
+  const int n = sys.joints(), nq = sys.configurations(), nv = sys.dofs();
+  S.k_q[j].resize(nq);
+  S.k_v[j].resize(nv);
+  sd::forwardDynamics(sys, ws, q, v, u, S.k_v[j]);
+  sd::configurationRate(n, q, v, S.k_q[j]);
+  inverseDynamicsJacobian(q, v, S.k_v[j]);
+  sd::massMatrixCrba(sys, ws, q, S.M);
+  S.llt.compute(S.M);
+  // The position and linear velocity columns of the derivatives are zero.
+  S.rhs.noalias() = -S.Dq.rightCols(nq - 3) * X.middleRows(3, nq - 3);
+  S.rhs.noalias() -= S.Dv.rightCols(nv - 3) * X.bottomRows(nv - 3);
+  S.rhs.bottomRightCorner(n, n).diagonal().array() += 1.0;  // E ∂τ/∂u
+  S.llt.solveInPlace(S.rhs);
+  MatrixXd& K = S.K[j];
+  K.resize(nq + nv, X.cols());
+  K.bottomRows(nv) = S.rhs;
+  // Linear in v, except for the attitude's bilinear term.
+  K.topRows(3) = X.middleRows(nq, 3);
+  K.middleRows(7, n) = X.middleRows(nq + 6, n);
+  const double wx = v[3], wy = v[4], wz = v[5], qw = q[3], qx = q[4], qy = q[5], qz = q[6];
+  S.quat_rate << 0, -wx, -wy, -wz, wx, 0, wz, -wy, wy, -wz, 0, wx, wz, wy, -wx, 0;
+  S.quat_omega << -qx, -qy, -qz, qw, -qz, qy, qz, qw, -qx, -qy, qx, qw;
+  K.middleRows(3, 4).noalias() = 0.5 * S.quat_rate * X.middleRows(3, 4);
+  K.middleRows(3, 4).noalias() += 0.5 * S.quat_omega * X.middleRows(nq + 3, 3);
+}
+
+/// One RK4 step of h, the same as integrate()'s, carrying the sensitivity sens.X0 along.
+void SpatialShootingModel::Impl::stepWithSensitivities(VectorXd& q, VectorXd& v, const VectorXd& u) {
+  Sensitivities& S = sens;
+  const double c[3] = {0.5 * h, 0.5 * h, h};
+  S.q0 = q;
+  S.v0 = v;
+  stage(S.q0, S.v0, u, S.X0, 0);
+  for (int j = 1; j < 4; ++j) {
+    S.qs = S.q0 + c[j - 1] * S.k_q[j - 1];
+    S.vs = S.v0 + c[j - 1] * S.k_v[j - 1];
+    S.Xs = S.X0 + c[j - 1] * S.K[j - 1];
+    stage(S.qs, S.vs, u, S.Xs, j);
+  }
+  q = S.q0 + (h / 6.0) * (S.k_q[0] + 2.0 * S.k_q[1] + 2.0 * S.k_q[2] + S.k_q[3]);
+  v = S.v0 + (h / 6.0) * (S.k_v[0] + 2.0 * S.k_v[1] + 2.0 * S.k_v[2] + S.k_v[3]);
+  S.X0 += (h / 6.0) * (S.K[0] + 2.0 * S.K[1] + 2.0 * S.K[2] + S.K[3]);
+  // The quaternion scaled back to unit length: ∂q̂ = (I − q̂ q̂ᵀ) ∂q / |q|.
+  const double norm = q.segment<4>(3).norm();
+  q.segment<4>(3) /= norm;
+  const Eigen::Vector4d unit = q.segment<4>(3);
+  const Eigen::Matrix4d project = (Eigen::Matrix4d::Identity() - unit * unit.transpose()) / norm;
+  S.X0.middleRows(3, 4) = (project * S.X0.middleRows(3, 4)).eval();
+}
+
 SpatialShootingModel::SpatialShootingModel(const SpatialSystem& sys, double interval, int substeps)
-    : impl_(new Impl{sys, interval / substeps, substeps, sd::Workspace<double>(sys), sd::Workspace<Dual>(sys), {}, {}, {}, {}, {}, {}, {}}) {}
+    : impl_(new Impl{sys, interval / substeps, substeps, sd::Workspace<double>(sys), sd::Workspace<Dual>(sys), {}, {}, {}, {}, {}}) {}
 SpatialShootingModel::~SpatialShootingModel() = default;
 int SpatialShootingModel::nx() const { return impl_->sys.configurations() + impl_->sys.dofs(); }
 int SpatialShootingModel::nu() const { return impl_->sys.joints(); }
@@ -106,37 +223,14 @@ void SpatialShootingModel::step(const VectorXd& x, const VectorXd& u, VectorXd& 
     next << q, v;
     return;
   }
-  // Forward AD in chunks of kChunk of the nx + nu inputs.
-  if (Fx) Fx->resize(nx, nx);
-  if (Fu) Fu->resize(nx, nu);
-  const int inputs = nx + nu;
-  for (int base = 0; base < inputs; base += kChunk) {
-    auto seed = [&](int i, double value) {
-      Dual d(value);
-      if (i >= base && i < base + kChunk) d.der[i - base] = 1.0;
-      return d;
-    };
-    m.q.resize(nq);
-    m.v.resize(nv);
-    m.u.resize(nu);
-    for (int i = 0; i < nq; ++i) m.q[i] = seed(i, x[i]);
-    for (int i = 0; i < nv; ++i) m.v[i] = seed(nq + i, x[nq + i]);
-    for (int i = 0; i < nu; ++i) m.u[i] = seed(nx + i, u[i]);
-    integrate(m.sys, m.ws_dual, m.stages_dual, m.q, m.v, m.u, m.h, m.substeps);
-    const int cols = std::min(kChunk, inputs - base);
-    for (int r = 0; r < nx; ++r) {
-      const Dual& y = r < nq ? m.q[r] : m.v[r - nq];
-      next[r] = y.val;
-      for (int c = 0; c < cols; ++c) {
-        const int col = base + c;
-        if (col < nx) {
-          if (Fx) (*Fx)(r, col) = y.der[c];
-        } else if (Fu) {
-          (*Fu)(r, col - nx) = y.der[c];
-        }
-      }
-    }
-  }
+  Sensitivities& S = m.sens;
+  S.X0.setZero(nx, nx + nu);
+  S.X0.leftCols(nx).setIdentity();
+  VectorXd q = x.head(nq), v = x.tail(nv);
+  for (int s = 0; s < m.substeps; ++s) m.stepWithSensitivities(q, v, u);
+  next << q, v;
+  if (Fx) *Fx = S.X0.leftCols(nx);
+  if (Fu) *Fu = S.X0.rightCols(nu);
 }
 
 void SpatialShootingModel::output(const VectorXd& x, VectorXd& y, MatrixXd& Jy) {

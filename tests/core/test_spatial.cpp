@@ -223,6 +223,21 @@ TEST(SpatialDynamics, MassMatrixIsSpdAndArticulatedBodyEqualsItsSolve) {
   }
 }
 
+TEST(SpatialDynamics, InverseDynamicsIsGalileanInvariant) {
+  // Moving the whole system, or adding a uniform velocity to every body (the satellite's
+  // linear velocity), changes no force: the NMPC's sensitivities rely on it.
+  for (const auto& [name, sys] : spatialVariants()) {
+    for (unsigned k = 0; k < 3; ++k) {
+      VectorXd q = randomConfiguration(sys, 750 + k), v = randomVector(sys.dofs(), 760 + k);
+      const VectorXd a = randomVector(sys.dofs(), 770 + k);
+      const VectorXd Q = inverseDynamics(sys, q, v, a);
+      q.head<3>() += randomVector(3, 780 + k, 5.0);
+      v.head<3>() += randomVector(3, 790 + k, 3.0);
+      EXPECT_LT((inverseDynamics(sys, q, v, a) - Q).norm(), 1e-12 * (1 + Q.norm())) << name;
+    }
+  }
+}
+
 TEST(SpatialEnergy, PowerBalanceAlongTheFlow) {
   // dT/dt = vᵀ Q with Q = [f, Rᵀ n, u]: the body-frame rate pairs with the body-frame torque.
   for (const auto& [name, sys] : spatialVariants()) {

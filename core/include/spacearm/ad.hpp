@@ -7,14 +7,34 @@
 
 namespace spacearm::ad {
 
+/// Every operation is a plain loop over the N directions, forced inline: the recursions
+/// make thousands of these per call, and an out-of-line call or Eigen's expression
+/// machinery per operation costs more than the arithmetic (about 20x the double
+/// recursion's time before, for N = 8).
+#define SPACEARM_AD_INLINE inline __attribute__((always_inline))
+
+/// The N directional derivatives: a plain array (an Eigen vector here would put Eigen's
+/// expression layers into every scalar operation), with Eigen views for reading out.
+template <int N>
+struct Derivatives {
+  alignas(16) double d[N];
+  SPACEARM_AD_INLINE double& operator[](int i) { return d[i]; }
+  SPACEARM_AD_INLINE const double& operator[](int i) const { return d[i]; }
+  double* data() { return d; }
+  const double* data() const { return d; }
+  /// The first k derivatives as an Eigen vector.
+  Eigen::Map<const Eigen::VectorXd> head(int k) const { return Eigen::Map<const Eigen::VectorXd>(d, k); }
+  bool allFinite() const { return head(N).allFinite(); }
+};
+
 template <int N>
 struct Dual {
-  using Deriv = Eigen::Matrix<double, N, 1>;
+  using Deriv = Derivatives<N>;
   double val = 0.0;
-  Deriv der = Deriv::Zero();
+  Deriv der;
 
-  Dual() = default;
-  Dual(double v) : val(v), der(Deriv::Zero()) {}  // NOLINT: constants convert implicitly
+  SPACEARM_AD_INLINE Dual() { fill(0.0); }
+  SPACEARM_AD_INLINE Dual(double v) : val(v) { fill(0.0); }  // NOLINT: constants convert implicitly
   Dual(double v, const Deriv& d) : val(v), der(d) {}
 
   /// A variable: value v, seeded with unit derivative in direction i.
@@ -24,39 +44,64 @@ struct Dual {
     return d;
   }
 
-  Dual& operator+=(const Dual& o) { val += o.val; der += o.der; return *this; }
-  Dual& operator-=(const Dual& o) { val -= o.val; der -= o.der; return *this; }
-  Dual& operator*=(const Dual& o) { der = der * o.val + o.der * val; val *= o.val; return *this; }
-  Dual& operator/=(const Dual& o) {
-    const double inv = 1.0 / o.val;
-    der = (der - o.der * (val * inv)) * inv;
-    val *= inv;
+  SPACEARM_AD_INLINE void fill(double x) {
+    for (int i = 0; i < N; ++i) der.d[i] = x;
+  }
+  SPACEARM_AD_INLINE Dual& operator+=(const Dual& o) {
+    val += o.val;
+    for (int i = 0; i < N; ++i) der.d[i] += o.der.d[i];
     return *this;
   }
-  Dual& operator+=(double o) { val += o; return *this; }
-  Dual& operator-=(double o) { val -= o; return *this; }
-  Dual& operator*=(double o) { val *= o; der *= o; return *this; }
-  Dual& operator/=(double o) { val /= o; der /= o; return *this; }
+  SPACEARM_AD_INLINE Dual& operator-=(const Dual& o) {
+    val -= o.val;
+    for (int i = 0; i < N; ++i) der.d[i] -= o.der.d[i];
+    return *this;
+  }
+  SPACEARM_AD_INLINE Dual& operator*=(const Dual& o) {
+    for (int i = 0; i < N; ++i) der.d[i] = der.d[i] * o.val + o.der.d[i] * val;
+    val *= o.val;
+    return *this;
+  }
+  SPACEARM_AD_INLINE Dual& operator/=(const Dual& o) {
+    const double inv = 1.0 / o.val, r = val * inv;
+    for (int i = 0; i < N; ++i) der.d[i] = (der.d[i] - o.der.d[i] * r) * inv;
+    val = r;
+    return *this;
+  }
+  SPACEARM_AD_INLINE Dual& operator+=(double o) { val += o; return *this; }
+  SPACEARM_AD_INLINE Dual& operator-=(double o) { val -= o; return *this; }
+  SPACEARM_AD_INLINE Dual& operator*=(double o) {
+    val *= o;
+    for (int i = 0; i < N; ++i) der.d[i] *= o;
+    return *this;
+  }
+  SPACEARM_AD_INLINE Dual& operator/=(double o) { return *this *= 1.0 / o; }
+
+  /// f(val) with derivative df: the chain rule.
+  SPACEARM_AD_INLINE Dual chain(double f, double df) const {
+    Dual r;
+    r.val = f;
+    for (int i = 0; i < N; ++i) r.der.d[i] = der.d[i] * df;
+    return r;
+  }
 };
 
-template <int N> inline Dual<N> operator-(const Dual<N>& a) { return Dual<N>(-a.val, -a.der); }
-template <int N> inline Dual<N> operator+(const Dual<N>& a) { return a; }
-template <int N> inline Dual<N> operator+(Dual<N> a, const Dual<N>& b) { return a += b; }
-template <int N> inline Dual<N> operator-(Dual<N> a, const Dual<N>& b) { return a -= b; }
-template <int N> inline Dual<N> operator*(const Dual<N>& a, const Dual<N>& b) {
-  return Dual<N>(a.val * b.val, a.der * b.val + b.der * a.val);
-}
-template <int N> inline Dual<N> operator/(Dual<N> a, const Dual<N>& b) { return a /= b; }
-template <int N> inline Dual<N> operator+(Dual<N> a, double b) { return a += b; }
-template <int N> inline Dual<N> operator+(double a, Dual<N> b) { return b += a; }
-template <int N> inline Dual<N> operator-(Dual<N> a, double b) { return a -= b; }
-template <int N> inline Dual<N> operator-(double a, const Dual<N>& b) { return Dual<N>(a - b.val, -b.der); }
-template <int N> inline Dual<N> operator*(Dual<N> a, double b) { return a *= b; }
-template <int N> inline Dual<N> operator*(double a, Dual<N> b) { return b *= a; }
-template <int N> inline Dual<N> operator/(Dual<N> a, double b) { return a /= b; }
-template <int N> inline Dual<N> operator/(double a, const Dual<N>& b) {
+template <int N> SPACEARM_AD_INLINE Dual<N> operator-(const Dual<N>& a) { return a.chain(-a.val, -1.0); }
+template <int N> SPACEARM_AD_INLINE Dual<N> operator+(const Dual<N>& a) { return a; }
+template <int N> SPACEARM_AD_INLINE Dual<N> operator+(Dual<N> a, const Dual<N>& b) { return a += b; }
+template <int N> SPACEARM_AD_INLINE Dual<N> operator-(Dual<N> a, const Dual<N>& b) { return a -= b; }
+template <int N> SPACEARM_AD_INLINE Dual<N> operator*(Dual<N> a, const Dual<N>& b) { return a *= b; }
+template <int N> SPACEARM_AD_INLINE Dual<N> operator/(Dual<N> a, const Dual<N>& b) { return a /= b; }
+template <int N> SPACEARM_AD_INLINE Dual<N> operator+(Dual<N> a, double b) { return a += b; }
+template <int N> SPACEARM_AD_INLINE Dual<N> operator+(double a, Dual<N> b) { return b += a; }
+template <int N> SPACEARM_AD_INLINE Dual<N> operator-(Dual<N> a, double b) { return a -= b; }
+template <int N> SPACEARM_AD_INLINE Dual<N> operator-(double a, const Dual<N>& b) { return b.chain(a - b.val, -1.0); }
+template <int N> SPACEARM_AD_INLINE Dual<N> operator*(Dual<N> a, double b) { return a *= b; }
+template <int N> SPACEARM_AD_INLINE Dual<N> operator*(double a, Dual<N> b) { return b *= a; }
+template <int N> SPACEARM_AD_INLINE Dual<N> operator/(Dual<N> a, double b) { return a /= b; }
+template <int N> SPACEARM_AD_INLINE Dual<N> operator/(double a, const Dual<N>& b) {
   const double inv = 1.0 / b.val;
-  return Dual<N>(a * inv, b.der * (-a * inv * inv));
+  return b.chain(a * inv, -a * inv * inv);
 }
 
 template <int N> inline bool operator<(const Dual<N>& a, const Dual<N>& b) { return a.val < b.val; }
@@ -64,11 +109,11 @@ template <int N> inline bool operator>(const Dual<N>& a, const Dual<N>& b) { ret
 template <int N> inline bool operator<(const Dual<N>& a, double b) { return a.val < b; }
 template <int N> inline bool operator>(const Dual<N>& a, double b) { return a.val > b; }
 
-template <int N> inline Dual<N> sin(const Dual<N>& a) { return Dual<N>(std::sin(a.val), a.der * std::cos(a.val)); }
-template <int N> inline Dual<N> cos(const Dual<N>& a) { return Dual<N>(std::cos(a.val), a.der * (-std::sin(a.val))); }
+template <int N> inline Dual<N> sin(const Dual<N>& a) { return a.chain(std::sin(a.val), std::cos(a.val)); }
+template <int N> inline Dual<N> cos(const Dual<N>& a) { return a.chain(std::cos(a.val), -std::sin(a.val)); }
 template <int N> inline Dual<N> sqrt(const Dual<N>& a) {
   const double s = std::sqrt(a.val);
-  return Dual<N>(s, a.der * (0.5 / s));
+  return a.chain(s, 0.5 / s);
 }
 template <int N> inline Dual<N> abs(const Dual<N>& a) { return a.val < 0 ? -a : a; }
 template <int N> inline bool isfinite(const Dual<N>& a) { return std::isfinite(a.val) && a.der.allFinite(); }
