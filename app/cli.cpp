@@ -59,7 +59,7 @@ usage:
   spacearm-cli model SCENARIO --states FILE [--set key.path=value]...
 )"
 #ifdef SPACEARM_HAVE_RENDER
-R"(  spacearm-cli snapshot SCENARIO --out FILE.png [--t TIME] [--size WxH] [--set ...]
+R"(  spacearm-cli snapshot SCENARIO --out FILE.png [--t TIME] [--size WxH] [--view AZ,EL[,DIST]] [--set ...]
   spacearm-cli report SCENARIO --out DIR [--controllers nmpc,msac:dynamic_inverse,...] [--findings [--evaluations N] [--jobs N]]
                 [--set ...]
 )"
@@ -72,7 +72,9 @@ compare runs the same plant and reference under each controller (default: nmpc a
         MSAC variants), each into DIR/<controller>/, and tabulates them in DIR/compare.csv and .md
 sweep   runs every combination of the --grid values on all cores into DIR/sweep.csv and .md;
         --resume keeps the points whose complete results are already in DIR
-snapshot renders the scene (OSMesa, no display needed) at TIME, or at the start, to a PNG
+snapshot renders the scene (OSMesa, no display needed) at TIME, or at the start, to a PNG; a
+        spatial scene in 3-D, seen from azimuth AZ and elevation EL (degrees) at DIST metres
+        (default 35,25 and a distance that fits the scene)
 report  runs the scenario (or compares the controllers) and writes DIR/report.html and DIR/report.pdf;
         a square is run the other way round too (DIR/other_square/), and --findings adds
         the paper's findings checked as `findings` does
@@ -306,7 +308,7 @@ void countOption(const Args& a, const char* key, int& into, int least);
 
 #ifdef SPACEARM_HAVE_RENDER
 int cmdSnapshot(int argc, char** argv) {
-  const Args a = Args::parse(argc, argv, {"out", "set", "t", "size"}, {});
+  const Args a = Args::parse(argc, argv, {"out", "set", "t", "size", "view"}, {});
   const std::string out = a.need("out");
   const Scenario s = loadScenario(a.scenarioPath(), a.sets);
   const auto [w, h] = render::parseSize(a.options.count("size") ? a.options.at("size") : "1200x800");
@@ -317,7 +319,9 @@ int cmdSnapshot(int argc, char** argv) {
     t = std::strtod(text.c_str(), &end);
     if (text.empty() || *end || !std::isfinite(t)) throw InputError("--t: expected a time in seconds, got \"" + text + "\"");
   }
-  render::writeSnapshot(s, t, w, h, out);
+  std::optional<render::OrbitView> view;
+  if (a.options.count("view")) view = render::parseOrbitView(a.options.at("view"));
+  render::writeSnapshot(s, t, w, h, out, view ? &*view : nullptr);
   std::cout << "snapshot of " << s.name << (t >= 0 ? " at t = " + std::to_string(t) + " s" : " at the start")
             << " in " << out << "\n";
   return 0;

@@ -3,3 +3,7 @@ file(GLOB SPACEARM_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*
 add_executable(spacearm_bench ${SPACEARM_BENCH_SOURCES})
 target_link_libraries(spacearm_bench PRIVATE spacearm::core benchmark::benchmark_main)
 target_compile_definitions(spacearm_bench PRIVATE SPACEARM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+if(TARGET spacearm::render)
+  target_link_libraries(spacearm_bench PRIVATE spacearm::render)
+  target_compile_definitions(spacearm_bench PRIVATE SPACEARM_HAVE_RENDER=1)
+endif()

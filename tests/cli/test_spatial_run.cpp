@@ -84,3 +84,26 @@ TEST(SpatialRunCli, ARunOfAToolThatIsPlanarOnlyIsRefusedByName) {
   EXPECT_NE(r.output.find("this needs a planar scenario"), std::string::npos) << r.output;
   EXPECT_FALSE(fs::exists(out));
 }
+
+#ifdef SPACEARM_HAVE_RENDER
+TEST(SpatialRunCli, SnapshotDrawsTheSpatialSceneFromTheViewAndRefusesABadOne) {
+  const std::string scenario = source("resources/scenarios/spatial_square.json");
+  const fs::path png = fs::temp_directory_path() / ("spacearm_spatial_snap_" + std::to_string(::getpid()) + ".png");
+  fs::remove(png);
+  const Result r = cli("snapshot " + scenario + " --out " + png.string() + " --view 200,35,9 --size 400x300");
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_EQ(slurp(png).substr(1, 3), "PNG");
+  fs::remove(png);
+  for (const std::string view : {"200", "200,95", "200,35,-2", "east"}) {
+    const Result bad = cli("snapshot " + scenario + " --out " + png.string() + " --view " + view);
+    EXPECT_EQ(bad.status, 2) << view << "\n" << bad.output;
+    EXPECT_NE(bad.output.find("--view \"" + view + "\""), std::string::npos) << bad.output;
+    EXPECT_FALSE(fs::exists(png));
+  }
+  const Result planar = cli("snapshot " + source("resources/scenarios/paper_square.json") + " --out " + png.string() +
+                            " --view 10,20");
+  EXPECT_EQ(planar.status, 2) << planar.output;
+  EXPECT_NE(planar.output.find("--view"), std::string::npos) << planar.output;
+  EXPECT_FALSE(fs::exists(png));
+}
+#endif

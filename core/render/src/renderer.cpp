@@ -5,6 +5,9 @@
 #include <spacearm/dynamics.hpp>
 
 #include "geometry.hpp"
+#include "geometry3d.hpp"
+
+#include <Eigen/Geometry>
 #include "painter_canvas.hpp"
 
 #include <GL/osmesa.h>
@@ -84,6 +87,8 @@ struct GlApi {
   PFNGLRENDERBUFFERSTORAGEMULTISAMPLEPROC RenderbufferStorageMultisample = nullptr;
   PFNGLSHADERSOURCEPROC ShaderSource = nullptr;
   PFNGLUNIFORM2FPROC Uniform2f = nullptr;
+  PFNGLUNIFORM3FPROC Uniform3f = nullptr;
+  PFNGLUNIFORMMATRIX4FVPROC UniformMatrix4fv = nullptr;
   PFNGLUSEPROGRAMPROC UseProgram = nullptr;
   PFNGLVERTEXATTRIBPOINTERPROC VertexAttribPointer = nullptr;
   decltype(&::glViewport) Viewport = nullptr;
@@ -137,6 +142,8 @@ struct GlApi {
     get(RenderbufferStorageMultisample, "glRenderbufferStorageMultisample");
     get(ShaderSource, "glShaderSource");
     get(Uniform2f, "glUniform2f");
+    get(Uniform3f, "glUniform3f");
+    get(UniformMatrix4fv, "glUniformMatrix4fv");
     get(UseProgram, "glUseProgram");
     get(VertexAttribPointer, "glVertexAttribPointer");
     get(Viewport, "glViewport");
@@ -159,6 +166,45 @@ const char* kFragmentShader = R"(#version 330 core
 in vec4 vcol;
 out vec4 frag;
 void main() { frag = vcol; }
+)";
+
+/// The 3-D scene: world positions through one view-projection matrix, a head light
+/// (Lambert, two-sided, so thin panels light from either side) with a little Blinn-Phong
+/// highlight; a zero normal is drawn in its flat colour.
+const char* kVertexShader3d = R"(#version 330 core
+layout(location = 0) in vec3 pos;
+layout(location = 1) in vec3 normal;
+layout(location = 2) in vec4 col;
+uniform mat4 mvp;
+out vec3 vpos;
+out vec3 vnormal;
+out vec4 vcol;
+void main() {
+  gl_Position = mvp * vec4(pos, 1.0);
+  vpos = pos;
+  vnormal = normal;
+  vcol = col;
+}
+)";
+
+const char* kFragmentShader3d = R"(#version 330 core
+in vec3 vpos;
+in vec3 vnormal;
+in vec4 vcol;
+uniform vec3 eye;
+uniform vec3 light;
+out vec4 frag;
+void main() {
+  float len = length(vnormal);
+  if (len < 1e-6) { frag = vcol; return; }
+  vec3 n = vnormal / len;
+  vec3 v = normalize(eye - vpos);
+  if (dot(n, v) < 0.0) n = -n;
+  vec3 l = normalize(light);
+  float diffuse = max(dot(n, l), 0.0);
+  float highlight = pow(max(dot(n, normalize(l + v)), 0.0), 40.0);
+  frag = vec4(vcol.rgb * (0.28 + 0.72 * diffuse) + vec3(0.22 * highlight), vcol.a);
+}
 )";
 
 GLuint compile(const GlApi& gl, GLenum type, const char* src) {
@@ -184,8 +230,23 @@ struct OffscreenRenderer::Impl {
   OSMesaContext ctx = nullptr;
   std::vector<std::uint8_t> buffer;  // OSMesa's own colour buffer (unused for drawing)
   GLuint program = 0, vao = 0, vbo = 0;
-  GLuint msFbo = 0, msColour = 0, fbo = 0, colour = 0;
-  GLint sizeLoc = -1;
+  GLuint program3d = 0, vao3d = 0, vbo3d = 0;
+  GLuint msFbo = 0, msColour = 0, msDepth = 0, fbo = 0, colour = 0, depth = 0;
+  GLint sizeLoc = -1, mvpLoc = -1, eyeLoc = -1, lightLoc = -1;
+
+  GLuint link(const char* vertex, const char* fragment) {
+    GLuint vs = compile(gl, GL_VERTEX_SHADER, vertex), fs = compile(gl, GL_FRAGMENT_SHADER, fragment);
+    GLuint p = gl.CreateProgram();
+    gl.AttachShader(p, vs);
+    gl.AttachShader(p, fs);
+    gl.LinkProgram(p);
+    gl.DeleteShader(vs);
+    gl.DeleteShader(fs);
+    GLint ok = 0;
+    gl.GetProgramiv(p, GL_LINK_STATUS, &ok);
+    if (!ok) throw std::runtime_error("shader program link failed");
+    return p;
+  }
 
   void makeCurrent() {
     if (!OSMesaMakeCurrent(ctx, buffer.data(), GL_UNSIGNED_BYTE, w, h))
@@ -201,17 +262,12 @@ struct OffscreenRenderer::Impl {
     buffer.assign(static_cast<std::size_t>(w) * h * 4, 0);
     makeCurrent();
     gl.load();
-    GLuint vs = compile(gl, GL_VERTEX_SHADER, kVertexShader), fs = compile(gl, GL_FRAGMENT_SHADER, kFragmentShader);
-    program = gl.CreateProgram();
-    gl.AttachShader(program, vs);
-    gl.AttachShader(program, fs);
-    gl.LinkProgram(program);
-    gl.DeleteShader(vs);
-    gl.DeleteShader(fs);
-    GLint ok = 0;
-    gl.GetProgramiv(program, GL_LINK_STATUS, &ok);
-    if (!ok) throw std::runtime_error("shader program link failed");
+    program = link(kVertexShader, kFragmentShader);
     sizeLoc = gl.GetUniformLocation(program, "size");
+    program3d = link(kVertexShader3d, kFragmentShader3d);
+    mvpLoc = gl.GetUniformLocation(program3d, "mvp");
+    eyeLoc = gl.GetUniformLocation(program3d, "eye");
+    lightLoc = gl.GetUniformLocation(program3d, "light");
 
     gl.GenVertexArrays(1, &vao);
     gl.BindVertexArray(vao);
@@ -221,6 +277,15 @@ struct OffscreenRenderer::Impl {
     gl.VertexAttribPointer(0, 2, GL_FLOAT, GL_FALSE, 6 * sizeof(float), nullptr);
     gl.EnableVertexAttribArray(1);
     gl.VertexAttribPointer(1, 4, GL_FLOAT, GL_FALSE, 6 * sizeof(float), reinterpret_cast<void*>(2 * sizeof(float)));
+    gl.GenVertexArrays(1, &vao3d);
+    gl.BindVertexArray(vao3d);
+    gl.GenBuffers(1, &vbo3d);
+    gl.BindBuffer(GL_ARRAY_BUFFER, vbo3d);
+    const GLsizei stride3d = detail::Mesh3d::kFloats * sizeof(float);
+    for (GLuint a = 0; a < 3; ++a) {
+      gl.EnableVertexAttribArray(a);
+      gl.VertexAttribPointer(a, a == 2 ? 4 : 3, GL_FLOAT, GL_FALSE, stride3d, reinterpret_cast<void*>(3 * a * sizeof(float)));
+    }
 
     GLint maxSamples = 0;
     gl.GetIntegerv(GL_MAX_SAMPLES, &maxSamples);
@@ -232,6 +297,10 @@ struct OffscreenRenderer::Impl {
     gl.GenFramebuffers(1, &fbo);
     gl.BindFramebuffer(GL_FRAMEBUFFER, fbo);
     gl.FramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, colour);
+    gl.GenRenderbuffers(1, &depth);
+    gl.BindRenderbuffer(GL_RENDERBUFFER, depth);
+    gl.RenderbufferStorage(GL_RENDERBUFFER, GL_DEPTH_COMPONENT24, w, h);
+    gl.FramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, depth);
     if (gl.CheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
       throw std::runtime_error("off-screen framebuffer incomplete");
     if (samples > 1) {
@@ -241,11 +310,16 @@ struct OffscreenRenderer::Impl {
       gl.GenFramebuffers(1, &msFbo);
       gl.BindFramebuffer(GL_FRAMEBUFFER, msFbo);
       gl.FramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, msColour);
+      gl.GenRenderbuffers(1, &msDepth);
+      gl.BindRenderbuffer(GL_RENDERBUFFER, msDepth);
+      gl.RenderbufferStorageMultisample(GL_RENDERBUFFER, samples, GL_DEPTH_COMPONENT24, w, h);
+      gl.FramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, msDepth);
       if (gl.CheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE) {
         // Fall back to no multisampling rather than failing.
         gl.DeleteFramebuffers(1, &msFbo);
         gl.DeleteRenderbuffers(1, &msColour);
-        msFbo = msColour = 0;
+        gl.DeleteRenderbuffers(1, &msDepth);
+        msFbo = msColour = msDepth = 0;
         samples = 0;
       }
     }
@@ -259,6 +333,11 @@ struct OffscreenRenderer::Impl {
       if (msColour) gl.DeleteRenderbuffers(1, &msColour);
       if (fbo) gl.DeleteFramebuffers(1, &fbo);
       if (colour) gl.DeleteRenderbuffers(1, &colour);
+      if (msDepth) gl.DeleteRenderbuffers(1, &msDepth);
+      if (depth) gl.DeleteRenderbuffers(1, &depth);
+      if (vbo3d) gl.DeleteBuffers(1, &vbo3d);
+      if (vao3d) gl.DeleteVertexArrays(1, &vao3d);
+      if (program3d) gl.DeleteProgram(program3d);
       if (vbo) gl.DeleteBuffers(1, &vbo);
       if (vao) gl.DeleteVertexArrays(1, &vao);
       if (program) gl.DeleteProgram(program);
@@ -266,17 +345,21 @@ struct OffscreenRenderer::Impl {
     OSMesaDestroyContext(ctx);
   }
 
-  Image draw(const Mesh& mesh, std::uint32_t background) {
+  void begin(std::uint32_t background) {
     makeCurrent();
     gl.BindFramebuffer(GL_FRAMEBUFFER, msFbo ? msFbo : fbo);
     gl.Viewport(0, 0, w, h);
     const auto bg = detail::rgba(background);
     gl.ClearColor(bg.r, bg.g, bg.b, 1.0f);
-    gl.Clear(GL_COLOR_BUFFER_BIT);
+    gl.Clear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
     gl.Enable(GL_BLEND);
     gl.BlendFuncSeparate(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA, GL_ONE, GL_ONE_MINUS_SRC_ALPHA);
-    gl.Disable(GL_DEPTH_TEST);
     gl.Disable(GL_CULL_FACE);
+  }
+
+  Image draw(const Mesh& mesh, std::uint32_t background) {
+    begin(background);
+    gl.Disable(GL_DEPTH_TEST);
     gl.UseProgram(program);
     gl.Uniform2f(sizeLoc, static_cast<float>(w), static_cast<float>(h));
     gl.BindVertexArray(vao);
@@ -284,6 +367,31 @@ struct OffscreenRenderer::Impl {
     gl.BufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(mesh.data().size() * sizeof(float)), mesh.data().data(),
                  GL_STREAM_DRAW);
     gl.DrawArrays(GL_TRIANGLES, 0, static_cast<GLsizei>(mesh.vertices()));
+    return readBack();
+  }
+
+  Image draw(const detail::Mesh3d& mesh, const OrbitView& view, std::uint32_t background) {
+    begin(background);
+    gl.Enable(GL_DEPTH_TEST);
+    gl.UseProgram(program3d);
+    const Eigen::Matrix4f mvp = detail::viewProjection(view, w, h).cast<float>();  // column-major, as GL reads it
+    gl.UniformMatrix4fv(mvpLoc, 1, GL_FALSE, mvp.data());
+    const Vector3d eye = detail::eyePosition(view);
+    // The light comes from over the viewer's right shoulder.
+    const Vector3d forward = (view.target - eye).normalized(), right = forward.cross(Vector3d::UnitZ()).normalized();
+    const Vector3d light = -forward + 0.5 * right + 0.6 * right.cross(forward);
+    gl.Uniform3f(eyeLoc, static_cast<float>(eye.x()), static_cast<float>(eye.y()), static_cast<float>(eye.z()));
+    gl.Uniform3f(lightLoc, static_cast<float>(light.x()), static_cast<float>(light.y()), static_cast<float>(light.z()));
+    gl.BindVertexArray(vao3d);
+    gl.BindBuffer(GL_ARRAY_BUFFER, vbo3d);
+    gl.BufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(mesh.data().size() * sizeof(float)), mesh.data().data(),
+                 GL_STREAM_DRAW);
+    gl.DrawArrays(GL_TRIANGLES, 0, static_cast<GLsizei>(mesh.vertices()));
+    gl.Disable(GL_DEPTH_TEST);
+    return readBack();
+  }
+
+  Image readBack() {
     if (msFbo) {
       gl.BindFramebuffer(GL_READ_FRAMEBUFFER, msFbo);
       gl.BindFramebuffer(GL_DRAW_FRAMEBUFFER, fbo);
@@ -382,6 +490,16 @@ Image OffscreenRenderer::render(const SceneContent& content, const View& view, c
   const double u = std::max(1.0, std::min(w, h) / 500.0);
   const int ts = deco.text_scale > 0 ? deco.text_scale : std::max(1, static_cast<int>(std::lround(std::min(w, h) / 380.0)));
   drawOverlay(im, deco, drawing.labels, u, ts);
+  return im;
+}
+
+Image OffscreenRenderer::render(const SpatialSceneContent& content, const OrbitView& view, const Decorations& deco) {
+  const detail::Mesh3d mesh = detail::spatialSceneMesh(content);
+  Image im = impl_->draw(mesh, view, Palette::background);
+  const int w = impl_->w, h = impl_->h;
+  const double u = std::max(1.0, std::min(w, h) / 500.0);
+  const int ts = deco.text_scale > 0 ? deco.text_scale : std::max(1, static_cast<int>(std::lround(std::min(w, h) / 380.0)));
+  drawOverlay(im, deco, {}, u, ts);
   return im;
 }
 

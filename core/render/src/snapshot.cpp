@@ -3,8 +3,10 @@
 
 #include <spacearm/dynamics.hpp>
 #include <spacearm/reach.hpp>
+#include <spacearm/spatial_simulation.hpp>
 
 #include "files.hpp"
+#include "geometry3d.hpp"
 #include "inset.hpp"
 
 #include <cmath>
@@ -64,11 +66,55 @@ SceneContent sceneAt(const SimulationResult& sim, double t) {
   return c;
 }
 
-void writeSnapshot(const Scenario& scenario, double t, int width_px, int height_px, const std::string& png_path) {
+namespace {
+
+std::string captionAt(const Scenario& scenario, double shown) {
+  char caption[160];
+  std::snprintf(caption, sizeof caption, "%s  t = %.2f s", scenario.name.c_str(), shown);
+  return caption;
+}
+
+void writeSpatialSnapshot(const Scenario& scenario, double t, int width_px, int height_px, const std::string& png_path,
+                          const OrbitView* view) {
+  SpatialSimulation sim(scenario);
+  if (t > 0)
+    while (!sim.finished() && sim.time() < t - 1e-9) sim.step();
+  const SpatialSceneContent content = spatialSceneAt(sim, t > 0 ? sim.time() : -1.0);
+  const OrbitView chosen = view ? *view : OrbitView{};
+  const OrbitView fitted = fitOrbitView(content, chosen, width_px, height_px, chosen.distance_m > 0 && view);
+  OffscreenRenderer renderer(width_px, height_px);
+  Decorations deco;
+  char where[96];
+  std::snprintf(where, sizeof where, "  view %.0f°, %.0f°, %.2f m", fitted.azimuth_deg, fitted.elevation_deg,
+                fitted.distance_m);
+  deco.caption = captionAt(scenario, t > 0 ? sim.time() : 0.0) + where;
+  deco.legend.push_back({Palette::reference, "reference"});
+  if (content.trace.size() >= 2) deco.legend.push_back({Palette::trace, "end effector"});
+  Image im = renderer.render(content, fitted, deco);
+  const int iw = width_px * 3 / 10, ih = iw * 3 / 4;
+  if (width_px >= 320 && height_px >= 240) {
+    if (auto zoom = detail::insetOrbitView(content, fitted, width_px, height_px, iw, ih)) {
+      // Thin geometry and no satellite, so that nothing hides the path.
+      SpatialSceneContent thin = content;
+      thin.link_radius_m = 0.006 * zoom->distance_m;
+      thin.satellite = false;
+      OffscreenRenderer small(iw, ih);
+      detail::pasteInset(im, small.render(thin, *zoom, Decorations{}));
+    }
+  }
+  writePng(im, png_path);
+}
+
+}  // namespace
+
+void writeSnapshot(const Scenario& scenario, double t, int width_px, int height_px, const std::string& png_path,
+                   const OrbitView* orbit) {
   if (width_px <= 0 || height_px <= 0 || width_px > 4096 || height_px > 4096)
     throw InputError("bad image size " + std::to_string(width_px) + "x" + std::to_string(height_px) +
                      ": each side must be 1..4096 pixels");
   detail::checkWritableFile(png_path);
+  if (scenario.spatial) return writeSpatialSnapshot(scenario, t, width_px, height_px, png_path, orbit);
+  if (orbit) throw InputError("--view: a planar scenario is drawn in its own plane; the view is for spatial scenarios");
   Simulation sim(scenario);
   if (t > 0)
     while (!sim.finished() && sim.time() < t - 1e-9) sim.step();
@@ -76,9 +122,7 @@ void writeSnapshot(const Scenario& scenario, double t, int width_px, int height_
   SceneContent content = sceneAt(sim.result(), t > 0 ? sim.time() : -1.0);
   OffscreenRenderer renderer(width_px, height_px);
   Decorations deco;
-  char caption[160];
-  std::snprintf(caption, sizeof caption, "%s  t = %.2f s", scenario.name.c_str(), shown);
-  deco.caption = caption;
+  deco.caption = captionAt(scenario, shown);
   deco.legend.push_back({Palette::reference, "reference"});
   if (content.trace.size() >= 2) deco.legend.push_back({Palette::trace, "end effector"});
   if (!content.predicted.empty()) deco.legend.push_back({Palette::predicted, "predicted"});

@@ -27,7 +27,11 @@ SceneContent sceneAt(const SimulationResult& run, double t);
 /// initial state, nothing simulated; t past the end: the final state). Throws InputError
 /// for a bad size (1..4096 on each side), an output path that cannot be written, or a
 /// scenario that cannot run; nothing is written then (the PNG is written atomically).
-void writeSnapshot(const Scenario& scenario, double t, int width_px, int height_px, const std::string& png_path);
+/// A spatial scenario is simulated with SpatialSimulation and drawn in 3-D from `view`
+/// (nullptr: the default orbit; a zero distance is fitted to the scene); a planar scenario
+/// refuses a view with InputError, its scene being the plane itself.
+void writeSnapshot(const Scenario& scenario, double t, int width_px, int height_px, const std::string& png_path,
+                   const OrbitView* view = nullptr);
 
 /// One run of a report: its label (e.g. "NMPC", "MSAC dynamic inverse") and the results
 /// of a finished (or stopped) simulation, which must outlive the call.

@@ -5,6 +5,7 @@
 /// scene view all draw through this one renderer (OSMesa, no display, no GPU).
 #include <spacearm/model.hpp>
 #include <spacearm/reach.hpp>
+#include <spacearm/render/scene3d.hpp>
 #include <spacearm/scenario.hpp>
 
 #include <cstdint>
@@ -98,6 +99,9 @@ class OffscreenRenderer {
   Image render(const SceneContent& content, const View& view);
   /// The same scene with a grid, a scale bar, a caption or a legend on top.
   Image render(const SceneContent& content, const View& view, const Decorations& decorations);
+  /// A spatial system's 3-D scene (scene3d.hpp), lit, with a depth buffer; the grid and
+  /// scale bar of the decorations do not apply.
+  Image render(const SpatialSceneContent& content, const OrbitView& view, const Decorations& decorations);
   int width() const;
   int height() const;
 
