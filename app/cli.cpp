@@ -279,13 +279,44 @@ bool reportFaults(const Comparison& c) {
   return any;
 }
 
+/// Writes the tables compare.csv and .md of a comparison's rows; returns the Markdown.
+std::string writeComparisonTables(const std::string& out, const Scenario& base, const std::vector<StudyRow>& rows) {
+  const std::string md = metricsTableMarkdown(rows);
+  writeFileAtomic((fs::path(out) / "compare.csv").string(), metricsTableCsv(rows));
+  writeFileAtomic((fs::path(out) / "compare.md").string(), "# " + base.name + "\n\n" + md);
+  return md;
+}
+
 /// Writes each run's results into DIR/<controller>/ and the tables compare.csv and .md.
 std::string writeComparison(const std::string& out, const Scenario& base, const Comparison& c) {
   for (size_t i = 0; i < c.choices.size(); ++i) writeResults((fs::path(out) / c.choices[i].folder()).string(), c.runs[i]);
-  const std::string md = metricsTableMarkdown(c.rows);
-  writeFileAtomic((fs::path(out) / "compare.csv").string(), metricsTableCsv(c.rows));
-  writeFileAtomic((fs::path(out) / "compare.md").string(), "# " + base.name + "\n\n" + md);
-  return md;
+  return writeComparisonTables(out, base, c.rows);
+}
+
+/// A spatial scenario's comparison: each controller's run in DIR/<controller>/ as `run`
+/// writes it, and the same tables. Every simulation is built before any runs.
+int compareSpatial(const Scenario& base, const std::vector<ControllerChoice>& choices, const std::string& out) {
+  std::vector<std::unique_ptr<SpatialSimulation>> sims;
+  for (const auto& ch : choices) sims.push_back(std::make_unique<SpatialSimulation>(withController(base, ch)));
+  std::vector<StudyRow> rows;
+  bool faulted = false;
+  for (size_t i = 0; i < choices.size(); ++i) {
+    SpatialSimulation& sim = *sims[i];
+    for (const auto& w : sim.warnings()) std::cerr << "warning: " << w << "\n";
+    Progress progress(choices[i].label);
+    int done = 0;
+    sim.run(nullptr, [&](const SpatialSample&) { progress.update(++done, sim.totalSteps()); });
+    writeSpatialResults((fs::path(out) / choices[i].folder()).string(), sim);
+    rows.push_back({choices[i].label, sim.metrics(), "", ""});
+    if (!sim.fault().empty()) {
+      std::cerr << "spacearm-cli: " << choices[i].label << " stopped: " << sim.fault() << "\n";
+      faulted = true;
+    }
+    sims[i].reset();
+  }
+  const std::string md = writeComparisonTables(out, base, rows);
+  std::cout << base.name << " (spatial)\n\n" << md << "\nresults in " << out << "\n";
+  return faulted ? 3 : 0;
 }
 
 std::vector<ControllerChoice> controllerChoices(const Args& a, const std::vector<ControllerChoice>& fallback) {
@@ -297,6 +328,7 @@ int cmdCompare(int argc, char** argv) {
   const std::string out = a.need("out");
   const Scenario base = loadScenario(a.scenarioPath(), a.sets);
   checkOutputDir(out);
+  if (base.spatial) return compareSpatial(base, controllerChoices(a, paperControllers()), out);
   const Comparison c = runComparison(base, controllerChoices(a, paperControllers()));
   const std::string md = writeComparison(out, base, c);
   std::cout << base.name << "\n\n" << md << "\nresults in " << out << "\n";
@@ -418,11 +450,12 @@ class StudyProgress {
 /// The study's points on `jobs` threads (see runStudy), with a progress line on a terminal.
 void runAll(const std::vector<std::function<Scenario()>>& points, std::vector<StudyRow>& rows, int jobs,
             const char* what, const std::string& path, const std::function<void(size_t, const SimulationResult&)>& done,
-            const decltype(StudyCallbacks::skip)& skip = {}) {
+            const decltype(StudyCallbacks::skip)& skip = {}, const decltype(StudyCallbacks::spatial_done)& spatial_done = {}) {
   StudyProgress progress(what, static_cast<int>(points.size()));
   StudyCallbacks cb;
   cb.done = done;
   cb.skip = skip;
+  cb.spatial_done = spatial_done;
   cb.progress = [&progress](bool failed) { progress.point(failed); };
   runStudy(points, rows, jobs, path, cb);
 }
@@ -500,6 +533,10 @@ int cmdSweep(int argc, char** argv) {
         rows[i].label = controller;
         ++resumed;
         return true;
+      },
+      [&](size_t i, const SpatialSimulation& sim) {
+        rows[i].label = sim.controller().name();
+        writeSpatialResults(folder(i), sim);
       });
   if (resumed > 0) std::cerr << resumed << " points taken from the earlier results in " << out << "\n";
   std::vector<std::string> keys{"point"};
@@ -558,7 +595,7 @@ int cmdTune(int argc, char** argv) {
                              {});
   const std::string out = a.need("out");
   const std::string path = a.scenarioPath();
-  const Scenario base = loadScenario(path, a.sets);
+  const Scenario base = requirePlanar(loadScenario(path, a.sets));
   TuneSpec spec;
   // --vary may repeat: Args keeps the last, so collect them from argv directly.
   for (int i = 2; i < argc; ++i) {
@@ -639,7 +676,7 @@ int cmdTune(int argc, char** argv) {
 int cmdFindings(int argc, char** argv) {
   const Args a = Args::parse(argc, argv, {"out", "set", "msac", "evaluations", "jobs"}, {});
   const std::string out = a.need("out");
-  const Scenario base = loadScenario(a.scenarioPath(), a.sets);
+  const Scenario base = requirePlanar(loadScenario(a.scenarioPath(), a.sets));
   FindingsSpec spec;
   if (a.options.count("msac")) {
     spec.msac_variants.clear();
@@ -670,7 +707,7 @@ int cmdMonteCarlo(int argc, char** argv) {
   const Shard shard = shardOption(a);
   const std::string out = a.need("out");
   const std::string path = a.scenarioPath();
-  const Scenario nominal = loadScenario(path, a.sets);
+  const Scenario nominal = requirePlanar(loadScenario(path, a.sets));
   if (!nominal.uncertainty.any())
     throw InputError("uncertainty: missing (expected the scenario's \"uncertainty\" section, with parameters)");
   auto integerOption = [&](const char* name, long fallback, long min) {

@@ -32,7 +32,8 @@ namespace fs = std::filesystem;
 namespace {
 
 const char* const kSpatialOnlyModel =
-    "this needs a planar scenario; spatial ones run with `spacearm-cli run` and evaluate with `spacearm-cli model` so far";
+    "this needs a planar scenario; spatial ones work with `spacearm-cli run`, `compare`, `sweep`, `snapshot` and "
+    "`model` so far";
 const char* const kSpatialNote = "system.dimension is \"spatial\"";
 
 /// Reads a spatial `system` into s.spatial. Link 1's joint_origin is the mount: the

@@ -1,5 +1,6 @@
 #include <spacearm/controller.hpp>
 #include <spacearm/study.hpp>
+#include <spacearm/spatial_simulation.hpp>
 
 #include <nlohmann/json.hpp>
 
@@ -505,25 +506,37 @@ void runStudy(const std::vector<std::function<Scenario()>>& points, std::vector<
         continue;
       }
       row.status = "ok";
-      try {
-        Simulation sim(points[i]());
-        if (cb.skip && cb.skip(i, sim.scenario(), sim.controller().name())) {
-          over(false);
-          continue;
-        }
+      // Runs a made simulation of either kind into the row; whether it ran (not skipped).
+      auto runMade = [&](auto& sim, const auto& finish) {
+        if (cb.skip && cb.skip(i, sim.scenario(), sim.controller().name())) return;
         try {
           sim.run();
-          // The metrics once: result() computes them too.
-          const SimulationResult run = cb.done ? sim.result() : SimulationResult();
-          row.metrics = cb.done ? run.metrics() : sim.metrics();
+          finish(sim);
           if (!sim.fault().empty()) {
             row.status = "failed";
             row.reason = sim.fault();
           }
-          if (cb.done) cb.done(i, run);
         } catch (const std::exception& e) {
           row.status = "failed";
           row.reason = reason(e);
+        }
+      };
+      try {
+        Scenario scenario = points[i]();
+        if (scenario.spatial) {
+          SpatialSimulation sim(scenario);
+          runMade(sim, [&](const SpatialSimulation& done) {
+            row.metrics = done.metrics();
+            if (cb.spatial_done) cb.spatial_done(i, done);
+          });
+        } else {
+          Simulation sim(scenario);
+          runMade(sim, [&](Simulation& done) {
+            // The metrics once: result() computes them too.
+            const SimulationResult run = cb.done ? done.result() : SimulationResult();
+            row.metrics = cb.done ? run.metrics() : done.metrics();
+            if (cb.done) cb.done(i, run);
+          });
         }
       } catch (const InputError& e) {
         row.status = "invalid";

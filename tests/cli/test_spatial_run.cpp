@@ -76,13 +76,77 @@ TEST(SpatialRunCli, RunWritesTheSpatialTimeseriesMetricsAndScenario) {
   fs::remove_all(again);
 }
 
-TEST(SpatialRunCli, ARunOfAToolThatIsPlanarOnlyIsRefusedByName) {
-  const std::string scenario = source("resources/scenarios/spatial_square_msac.json");
-  const fs::path out = freshDir("spatial_compare");
-  const Result r = cli("compare " + scenario + " --out " + out.string() + " --controllers msac");
-  EXPECT_EQ(r.status, 2) << r.output;
-  EXPECT_NE(r.output.find("this needs a planar scenario"), std::string::npos) << r.output;
-  EXPECT_FALSE(fs::exists(out));
+namespace {
+/// A column of a CSV file with a header row, by name.
+std::vector<std::string> csvColumn(const std::string& text, const std::string& name) {
+  std::istringstream in(text);
+  std::string line, cell;
+  std::getline(in, line);
+  std::stringstream header(line);
+  int index = -1;
+  for (int i = 0; std::getline(header, cell, ','); ++i)
+    if (cell == name) index = i;
+  std::vector<std::string> out;
+  if (index < 0) return out;
+  while (std::getline(in, line)) {
+    std::stringstream row(line);
+    for (int i = 0; std::getline(row, cell, ','); ++i)
+      if (i == index) out.push_back(cell);
+  }
+  return out;
+}
+}  // namespace
+
+TEST(SpatialRunCli, CompareRunsEachControllerAsRunDoesAndTabulatesThem) {
+  const fs::path out = freshDir("spatial_compare"), single = freshDir("spatial_compare_single");
+  const std::string scenario = source("resources/scenarios/spatial_square.json");
+  const std::string sets = " --set simulation.duration=1.5";
+  const Result r = cli("compare " + scenario + " --out " + out.string() + sets +
+                       " --controllers nmpc,msac:dynamic_transpose");
+  ASSERT_EQ(r.status, 0) << r.output;
+  const std::string table = slurp(out / "compare.csv");
+  EXPECT_EQ(csvColumn(table, "controller"), (std::vector<std::string>{"nmpc", "msac:dynamic_transpose"})) << table;
+  ASSERT_EQ(csvColumn(table, "max_abs_u6_Nm").size(), 2u) << table;
+  // Each controller's folder holds what `run` writes, and the same run gives the same numbers.
+  for (const std::string folder : {"nmpc", "msac_dynamic_transpose"}) {
+    EXPECT_TRUE(fs::exists(out / folder / "timeseries.csv")) << folder;
+    EXPECT_TRUE(fs::exists(out / folder / "metrics.json")) << folder;
+  }
+  ASSERT_EQ(cli("run " + scenario + " --out " + single.string() + sets).status, 0);
+  const std::string alone = slurp(single / "timeseries.csv"), compared = slurp(out / "nmpc" / "timeseries.csv");
+  for (const std::string column : {"x_ee", "z_ee", "u1", "u6"}) {
+    EXPECT_FALSE(csvColumn(alone, column).empty()) << column;
+    EXPECT_EQ(csvColumn(alone, column), csvColumn(compared, column)) << column;
+  }
+  const double rms_mm = nlohmann::json::parse(slurp(single / "metrics.json")).at("rms_error_m").get<double>() * 1e3;
+  EXPECT_NEAR(std::stod(csvColumn(table, "rms_error_mm").at(0)), rms_mm, 1e-3 * rms_mm) << table;
+}
+
+TEST(SpatialRunCli, SweepRunsSpatialPointsResumesThemAndTheOtherStudiesRefuseByName) {
+  const fs::path out = freshDir("spatial_sweep");
+  const std::string scenario = source("resources/scenarios/spatial_square.json");
+  const std::string args = "sweep " + scenario + " --out " + out.string() +
+                           " --set simulation.duration=1 --grid controller.intervals=10,20 --jobs 2";
+  const Result r = cli(args);
+  ASSERT_EQ(r.status, 0) << r.output;
+  const std::string table = slurp(out / "sweep.csv");
+  EXPECT_EQ(csvColumn(table, "status"), (std::vector<std::string>{"ok", "ok"})) << table;
+  EXPECT_EQ(csvColumn(table, "controller.intervals"), (std::vector<std::string>{"10", "20"})) << table;
+  // Each point's folder is a spatial run's.
+  const std::string header = slurp(out / "point_1" / "timeseries.csv").substr(0, 40);
+  EXPECT_EQ(header.rfind("t,x,y,z,qw,qx,qy,qz,q1", 0), 0u) << header;
+  // Resumed, the points are taken from their folders and the table is the same.
+  const Result again = cli(args + " --resume");
+  ASSERT_EQ(again.status, 0) << again.output;
+  EXPECT_NE(again.output.find("2 points taken from the earlier results"), std::string::npos) << again.output;
+  EXPECT_EQ(csvColumn(slurp(out / "sweep.csv"), "rms_error_mm"), csvColumn(table, "rms_error_mm"));
+  for (const std::string study : {"tune", "findings", "montecarlo --runs 2"}) {
+    const fs::path none = freshDir("spatial_refused");
+    const Result refused = cli(study + " " + scenario + " --out " + none.string());
+    EXPECT_EQ(refused.status, 2) << study << "\n" << refused.output;
+    EXPECT_NE(refused.output.find("system.dimension: this needs a planar scenario"), std::string::npos) << refused.output;
+    EXPECT_TRUE(!fs::exists(none) || fs::is_empty(none)) << study;
+  }
 }
 
 #ifdef SPACEARM_HAVE_RENDER

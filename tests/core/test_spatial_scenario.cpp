@@ -275,7 +275,7 @@ TEST(SpatialScenario, PlanarKeysAreUnknownInASpatialFileAndViceVersa) {
 
 TEST(SpatialScenario, RunningASpatialScenarioIsRefusedByName) {
   const Scenario s = parseScenario(armText(), "/tmp");
-  const std::string expected = "this needs a planar scenario; spatial ones run with `spacearm-cli run`";
+  const std::string expected = "this needs a planar scenario; spatial ones work with `spacearm-cli run`";
   auto refused = [&](const std::function<void()>& f, const char* what) {
     try {
       f();

@@ -11,6 +11,8 @@
 
 namespace spacearm {
 
+class SpatialSimulation;
+
 /// A controller of a comparison: "nmpc", "msac:dynamic_inverse", …
 struct ControllerChoice {
   std::string label;     ///< as given, e.g. "msac:dynamic_inverse"
@@ -44,6 +46,8 @@ std::string metricsTableMarkdown(const std::vector<StudyRow>& rows, const std::v
 struct StudyCallbacks {
   /// A point ran (ok or failed): its run.
   std::function<void(size_t, const SimulationResult&)> done;
+  /// A spatial point ran (SpatialSimulation): its simulation.
+  std::function<void(size_t, const SpatialSimulation&)> spatial_done;
   /// May take a point's results from elsewhere before it runs (true: it is not run); it
   /// sees the point's scenario and the controller's name.
   std::function<bool(size_t, const Scenario&, const std::string& controller)> skip;
