@@ -315,7 +315,8 @@ void declareInitialState(Declare& d) {
 
 void declareDisturbances(Declare& d) {
   const std::string g = "Disturbances";
-  auto joints = [](const Scenario& s) { return s.system.joints(); };
+  auto joints = [](const Scenario& s) { return s.spatial ? s.spatial->joints() : s.system.joints(); };
+  auto dofs = [](const Scenario& s) { return s.spatial ? s.spatial->dofs() : s.system.dofs(); };
   auto optional = [&](const std::string& name, const std::string& label, const std::string& unit,
                       std::function<int(const Scenario&)> entries, VectorXd DisturbanceSpec::*field,
                       const std::string& text) -> Parameter& {
@@ -330,9 +331,10 @@ void declareDisturbances(Declare& d) {
                        "White noise on each joint's torque, held over each plant step (standard deviation)"));
   positive(optional("torque_rate_limit", "actuator slew limit {i}", "N·m/s", joints, &DisturbanceSpec::torque_rate_limit,
                     "The fastest each actuator changes its torque: the command is reached at this slew rate"));
-  nonNegative(optional("measurement_noise_std", "measurement noise σ_{i}", "", [](const Scenario& s) { return 2 * s.system.dofs(); },
+  nonNegative(optional("measurement_noise_std", "measurement noise σ_{i}", "", [dofs](const Scenario& s) { return 2 * dofs(s); },
                        &DisturbanceSpec::measurement_noise_std,
-                       "Noise on q and v as the controller sees them (standard deviations in each coordinate's unit, q's then v's)"));
+                       "Noise on q and v as the controller sees them (standard deviations in each coordinate's unit, q's then v's; "
+                       "a spatial system's attitude noise is a rotation vector in the satellite frame, rad)"));
   Parameter& seed = doc(d.integer("disturbances.seed", g, "Noise seed",
                                   // an int may name an unsigned object
                                   [](Scenario& s) -> int& { return reinterpret_cast<int&>(s.disturbances.seed); }),
@@ -486,7 +488,9 @@ std::vector<Parameter> declareAll() {
                                   "reference.hold", "reference.side", "reference.side_duration", "reference.radius",
                                   "reference.period", "reference.duration", "reference.time_law", "reference.target.*",
                                   "controller.type", "simulation.duration", "simulation.step",
-                                  "simulation.control_period", "simulation.corner_window"};
+                                  "simulation.control_period", "simulation.corner_window",
+                                  "disturbances.torque_noise_std.*", "disturbances.torque_rate_limit.*",
+                                  "disturbances.measurement_noise_std.*", "disturbances.seed"};
   // The sections of the controller types that have a spatial form serve both dimensions.
   for (const ControllerType& t : registeredControllerTypes()) {
     if (!t.spatial_factory || !t.parameters) continue;

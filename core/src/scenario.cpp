@@ -370,7 +370,7 @@ std::string readFile(const std::string& path) {
 
 /// The initial state of a spatial scenario, and the sections a spatial run does not have yet.
 void readSpatialInitialState(ObjectReader& r, Scenario& s) {
-  for (const char* section : {"plant", "disturbances", "uncertainty"})
+  for (const char* section : {"plant", "uncertainty"})
     if (r.has(section))
       ObjectReader::fail(section, std::string("spatial scenarios have no ") + section +
                                       " section yet (system.dimension is \"spatial\")");
@@ -444,6 +444,8 @@ Scenario parseScenario(const std::string& text, const std::string& base_dir, con
   r.object("disturbances", [&](ObjectReader& dr) {
     DisturbanceSpec& D = s.disturbances;
     readDeclared(dr, s);
+    if (s.spatial && dr.has("impulses"))
+      ObjectReader::fail(dr.key("impulses"), "spatial scenarios have no impulses yet (system.dimension is \"spatial\")");
     dr.objects("impulses", [&](ObjectReader& ir) {
       Impulse im;
       im.t = ir.requiredNumber("t", Range::NonNegative);

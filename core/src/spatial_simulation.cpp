@@ -63,8 +63,7 @@ SpatialSimulation::~SpatialSimulation() = default;
 void SpatialSimulation::init() {
   const SimulationSpec& sim = scenario_.simulation;
   const DisturbanceSpec& D = scenario_.disturbances;
-  if (D.measurement_noise_std.size() || !D.impulses.empty())
-    throw InputError("disturbances: measurement noise and impulses are planar only so far");
+  if (!D.impulses.empty()) throw InputError("disturbances.impulses: spatial scenarios have no impulses yet");
   reference_ = makeSpatialReference(scenario_);
   corners_ = detail::cornerTimes(reference_->keyTimes(), reference_->duration() - scenario_.reference.hold);
   x_ = scenario_.initial;
@@ -83,6 +82,26 @@ void SpatialSimulation::init() {
   controller_->reset();
 }
 
+State SpatialSimulation::measuredState() {
+  const VectorXd& sigma = scenario_.disturbances.measurement_noise_std;
+  if (!sigma.size()) return x_;
+  const int nv = scenario_.spatial->dofs(), n = scenario_.spatial->joints();
+  VectorXd noise(2 * nv);
+  for (int i = 0; i < 2 * nv; ++i) noise[i] = std::normal_distribution<double>(0.0, sigma[i])(rng_);
+  State m = x_;
+  m.q.head<3>() += noise.head<3>();
+  // The attitude turned by the noise's rotation vector, in the satellite frame.
+  const Eigen::Vector3d turn = noise.segment<3>(3);
+  const Eigen::Quaterniond attitude(x_.q[3], x_.q[4], x_.q[5], x_.q[6]);
+  const double angle = turn.norm();
+  const Eigen::Quaterniond noisy =
+      angle > 0 ? attitude * Eigen::Quaterniond(Eigen::AngleAxisd(angle, turn / angle)) : attitude;
+  m.q.segment<4>(3) << noisy.w(), noisy.x(), noisy.y(), noisy.z();
+  m.q.tail(n) += noise.segment(6, n);
+  m.v += noise.tail(nv);
+  return m;
+}
+
 bool SpatialSimulation::finished() const { return k_ >= total_steps_ || !fault_.empty(); }
 
 const SpatialSample& SpatialSimulation::step() {
@@ -93,9 +112,10 @@ const SpatialSample& SpatialSimulation::step() {
 
   const std::vector<SpatialReferencePoint> preview =
       reference_->preview(t_, period_, std::max(1, controller_->previewCount()));
+  const State measured = measuredState();
   SpatialControlInput in;
   in.t = t_;
-  in.state = &x_;
+  in.state = &measured;
   in.preview = &preview;
   in.control_period = period_;
   in.delay = delay_;

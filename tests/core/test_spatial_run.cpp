@@ -9,6 +9,7 @@
 #include <spacearm/spatial_simulation.hpp>
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include <Eigen/Geometry>
 
@@ -345,4 +346,90 @@ TEST(SpatialNmpc, TheSixDofArmTracksItsSquareByRealTimeIterations) {
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("controller.weights: an arm of 6 joints tracking 3"), std::string::npos) << e.what();
   }
+}
+
+namespace {
+/// Applies a fixed torque and keeps the states it was shown.
+class RecordingController : public SpatialController {
+ public:
+  explicit RecordingController(VectorXd torque) : torque_(std::move(torque)) {}
+  std::string name() const override { return "recording"; }
+  ControlOutput compute(const SpatialControlInput& in) override {
+    seen.push_back(*in.state);
+    ControlOutput out;
+    out.torque = torque_;
+    return out;
+  }
+  std::vector<State> seen;
+
+ private:
+  VectorXd torque_;
+};
+}  // namespace
+
+TEST(SpatialRun, MeasurementNoiseIsWhatTheControllerSeesAndTheActuatorsSlewAtTheirLimit) {
+  Scenario s = sixDofScenario();
+  s.simulation.duration = 4.0;
+  s.simulation.control_period = 0.01;
+  const int n = s.spatial->joints(), nv = s.spatial->dofs();
+  VectorXd sigma(2 * nv);
+  for (int i = 0; i < 2 * nv; ++i) sigma[i] = 1e-3 * (1 + i % 4);
+  s.disturbances.measurement_noise_std = sigma;
+  s.disturbances.torque_rate_limit = VectorXd::Constant(n, 5.0);
+  s = parseScenario(scenarioToJson(s), "/tmp");  // the file's form reads back
+  ASSERT_EQ(s.disturbances.measurement_noise_std, sigma);
+  auto controller = std::make_unique<RecordingController>(VectorXd::Constant(n, 2.0));
+  RecordingController& recorder = *controller;
+  SpatialSimulation sim(s, std::move(controller));
+  sim.run();
+  ASSERT_EQ(recorder.seen.size(), sim.samples().size());
+  // Per coordinate: the noise's mean near 0 and its spread near σ (400 draws: within 20 %).
+  // The attitude's noise is the rotation from the true attitude to the seen one, in the
+  // satellite frame; the seen quaternion is a unit one.
+  const int count = static_cast<int>(recorder.seen.size());
+  VectorXd sum = VectorXd::Zero(2 * nv), sum_sq = VectorXd::Zero(2 * nv);
+  double worst_norm = 0;
+  for (int k = 0; k < count; ++k) {
+    const State& truth = sim.samples()[k].x;
+    const State& seen = recorder.seen[k];
+    VectorXd e(2 * nv);
+    e.head<3>() = seen.q.head<3>() - truth.q.head<3>();
+    const Eigen::Quaterniond qt(truth.q[3], truth.q[4], truth.q[5], truth.q[6]), qs(seen.q[3], seen.q[4], seen.q[5], seen.q[6]);
+    const Eigen::AngleAxisd turn(qt.conjugate() * qs);
+    e.segment<3>(3) = turn.angle() * turn.axis();
+    e.segment(6, n) = seen.q.tail(n) - truth.q.tail(n);
+    e.tail(nv) = seen.v - truth.v;
+    sum += e;
+    sum_sq += e.cwiseAbs2();
+    worst_norm = std::max(worst_norm, std::abs(qs.norm() - 1));
+  }
+  for (int i = 0; i < 2 * nv; ++i) {
+    const double mean = sum[i] / count, spread = std::sqrt(sum_sq[i] / count - mean * mean);
+    EXPECT_LT(std::abs(mean), 4 * sigma[i] / std::sqrt(count)) << i;
+    EXPECT_NEAR(spread, sigma[i], 0.2 * sigma[i]) << i;
+  }
+  EXPECT_LT(worst_norm, 1e-14);
+  // From zero, the commanded 2 N m is reached at 5 N m/s, plant step by plant step: an
+  // instant's first step acts with 5 N m/s · (t + 1 ms).
+  for (int k = 0; k < 60; ++k)
+    EXPECT_NEAR(sim.samples()[k].u[0], std::min(2.0, 5.0 * (0.01 * k + 0.001)), 1e-12) << k;
+}
+
+TEST(SpatialRun, ImpulsesAndAPlanarSizedNoiseAreRefusedByName) {
+  const std::string file = scenarioToJson(sixDofScenario());
+  auto errorOf = [&](const std::string& key, const std::string& value) {
+    nlohmann::json j = nlohmann::json::parse(file);
+    j["disturbances"][key] = nlohmann::json::parse(value);
+    try {
+      parseScenario(j.dump(), "/tmp");
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  const std::string impulses = errorOf("impulses", R"([{"t": 1, "force": [1, 0], "torque": 0}])");
+  EXPECT_NE(impulses.find("disturbances.impulses: spatial scenarios have no impulses yet"), std::string::npos) << impulses;
+  const std::string planar_size = errorOf("measurement_noise_std", "[0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0]");
+  EXPECT_NE(planar_size.find("disturbances.measurement_noise_std"), std::string::npos) << planar_size;
+  EXPECT_NE(planar_size.find("24"), std::string::npos) << planar_size;
 }

@@ -220,7 +220,8 @@ TEST(SpatialScenario, EveryBadInputClassNamesTheKey) {
       {"controller={\"type\": \"nmpc\", \"solver\": {\"prediction\": \"full\"}}", "controller.solver.prediction: unknown key"},
       {"controller={\"type\": \"pd\", \"pd\": {\"kp\": 1}}", "controller.pd: unknown key"},
       {"plant={\"dimension\": \"planar\"}", "plant: spatial scenarios have no plant section yet"},
-      {"disturbances={}", "disturbances: spatial scenarios have no disturbances section yet"},
+      {"uncertainty={\"runs\": 2}", "uncertainty: spatial scenarios have no uncertainty section yet"},
+      {"disturbances.torque_noise_std=[1, 1]", "disturbances.torque_noise_std: expected 6 numbers, got 2"},
       {"reference={\"type\": \"polyline\"}", "reference.type: \"polyline\" is not available for spatial scenarios"},
       // the plane of a square or circle
       {"reference.first_axis=[0, 0, 0]", "reference.first_axis: expected a non-zero vector"},

@@ -74,6 +74,10 @@ class SpatialSimulation {
 
  private:
   void init();
+  /// The state as the controller sees it: with disturbances.measurement_noise_std, noise on
+  /// the position, the attitude (a rotation vector in the satellite frame), the joint angles
+  /// and every velocity.
+  State measuredState();
   Scenario scenario_;
   std::shared_ptr<const SpatialReference> reference_;
   std::unique_ptr<SpatialController> controller_;
