@@ -16,7 +16,7 @@ namespace sd = spatial_detail;
 
 namespace {
 
-constexpr int kChunk = 10;  ///< derivative directions per forward-AD pass (two for six joints)
+constexpr int kChunk = 8;  ///< derivative directions per forward-AD pass (two for six joints)
 using Dual = ad::Dual<kChunk>;
 
 /// The RK4 stages' storage for one scalar type, reused from call to call.
@@ -84,7 +84,7 @@ void endEffectorOf(const SpatialSystem& sys, const sd::Vec<S>& q, const sd::Vec<
 /// directions through the articulated-body recursion.
 struct Sensitivities {
   MatrixXd X0, Xs, K[4];  ///< ∂x at the step's start and at a stage; the stages' ∂ẋ
-  MatrixXd Dq, Dv, M, rhs;
+  MatrixXd Dq, Dv, M, M_inverse, rhs;
   Eigen::Matrix4d quat_rate;
   Eigen::Matrix<double, 4, 3> quat_omega;
   Eigen::LLT<MatrixXd> llt;
@@ -110,15 +110,19 @@ struct SpatialShootingModel::Impl {
   void stepWithSensitivities(VectorXd& q, VectorXd& v, const VectorXd& u);
 };
 
-/// sens.Dq = ∂ID/∂q and sens.Dv = ∂ID/∂v at (q, v, a). Without external forces the inverse
+/// sens.Dq = ∂ID/∂q and sens.Dv = ∂ID/∂v at (q, v, a), a the forward dynamics' own
+/// acceleration and sens.M the mass matrix at q. Without external forces the inverse
 /// dynamics does not change when the satellite moves or the whole system drifts uniformly
 /// (Galilean invariance): the columns of the satellite's position and linear velocity are
-/// zero, and the remaining 7 + 2n directions are differentiated.
+/// zero. Nor does it see the attitude except through the world-frame linear acceleration
+/// p̈ (and its world-frame force, zero at a): turning the satellite by δφ in its own frame
+/// changes it by M_{:,0:3} [p̈]× R δφ, and δφ = 2 Ξ(q̂)ᵀ δq / |q| for the quaternion q.
+/// The 3 + 2n joint-angle and velocity directions left are differentiated by forward AD.
 void SpatialShootingModel::Impl::inverseDynamicsJacobian(const VectorXd& q, const VectorXd& v, const VectorXd& a) {
   Sensitivities& S = sens;
-  const int nq = sys.configurations(), nv = sys.dofs();
-  const int q_directions = nq - 3, directions = q_directions + nv - 3;
-  S.q.resize(nq);
+  const int n = sys.joints(), nq = sys.configurations(), nv = sys.dofs();
+  const int directions = n + nv - 3;
+  S.q = q.cast<Dual>();
   S.v.resize(nv);
   S.force.resize(nv);
   S.acc = a.cast<Dual>();
@@ -130,25 +134,31 @@ void SpatialShootingModel::Impl::inverseDynamicsJacobian(const VectorXd& q, cons
       if (direction >= base && direction < base + kChunk) d.der[direction - base] = 1.0;
       return d;
     };
-    for (int i = 0; i < 3; ++i) {
-      S.q[i] = Dual(q[i]);
-      S.v[i] = Dual(v[i]);
-    }
-    for (int i = 3; i < nq; ++i) S.q[i] = seeded(i - 3, q[i]);
-    for (int i = 3; i < nv; ++i) S.v[i] = seeded(q_directions + i - 3, v[i]);
+    for (int i = 0; i < n; ++i) S.q[7 + i] = seeded(i, q[7 + i]);
+    for (int i = 0; i < 3; ++i) S.v[i] = Dual(v[i]);
+    for (int i = 3; i < nv; ++i) S.v[i] = seeded(n + i - 3, v[i]);
     sd::inverseDynamics(sys, ws_dual, S.q, S.v, S.acc, S.force);
     const int cols = std::min(kChunk, directions - base);
     for (int r = 0; r < nv; ++r) {
       for (int c = 0; c < cols; ++c) {
         const int direction = base + c;
-        if (direction < q_directions) {
-          S.Dq(r, 3 + direction) = S.force[r].der[c];
+        if (direction < n) {
+          S.Dq(r, 7 + direction) = S.force[r].der[c];
         } else {
-          S.Dv(r, 3 + direction - q_directions) = S.force[r].der[c];
+          S.Dv(r, 3 + direction - n) = S.force[r].der[c];
         }
       }
     }
   }
+  const double norm = q.segment<4>(3).norm();
+  const Eigen::Vector4d u = q.segment<4>(3) / norm;
+  const Matrix3d R = sd::quaternionRotation<double>(u[0], u[1], u[2], u[3]);
+  const Vector3d pdd = a.head<3>();
+  Matrix3d pdd_cross;
+  pdd_cross << 0, -pdd.z(), pdd.y(), pdd.z(), 0, -pdd.x(), -pdd.y(), pdd.x(), 0;
+  Eigen::Matrix<double, 4, 3> xi;  // Ξ(q̂): δq̂ = ½ Ξ δφ
+  xi << -u[1], -u[2], -u[3], u[0], -u[3], u[2], u[3], u[0], -u[1], -u[2], u[1], u[0];
+  S.Dq.middleCols<4>(3).noalias() = (S.M.leftCols<3>() * (pdd_cross * R)) * ((2.0 / norm) * xi.transpose());
 }
 
 /// Stage j's rates into k_q[j], k_v[j] and their sensitivity into K[j], at the stage state
@@ -161,17 +171,18 @@ void SpatialShootingModel::Impl::stage(const VectorXd& q, const VectorXd& v, con
   S.k_v[j].resize(nv);
   sd::forwardDynamics(sys, ws, q, v, u, S.k_v[j]);
   sd::configurationRate(n, q, v, S.k_q[j]);
-  inverseDynamicsJacobian(q, v, S.k_v[j]);
   sd::massMatrixCrba(sys, ws, q, S.M);
+  inverseDynamicsJacobian(q, v, S.k_v[j]);
   S.llt.compute(S.M);
+  S.M_inverse.setIdentity(nv, nv);
+  S.llt.solveInPlace(S.M_inverse);
   // The position and linear velocity columns of the derivatives are zero.
-  S.rhs.noalias() = -S.Dq.rightCols(nq - 3) * X.middleRows(3, nq - 3);
-  S.rhs.noalias() -= S.Dv.rightCols(nv - 3) * X.bottomRows(nv - 3);
+  S.rhs.noalias() = -S.Dq.rightCols(nq - 3).lazyProduct(X.middleRows(3, nq - 3));
+  S.rhs.noalias() -= S.Dv.rightCols(nv - 3).lazyProduct(X.bottomRows(nv - 3));
   S.rhs.bottomRightCorner(n, n).diagonal().array() += 1.0;  // E ∂τ/∂u
-  S.llt.solveInPlace(S.rhs);
   MatrixXd& K = S.K[j];
   K.resize(nq + nv, X.cols());
-  K.bottomRows(nv) = S.rhs;
+  K.bottomRows(nv).noalias() = S.M_inverse.lazyProduct(S.rhs);
   // Linear in v, except for the attitude's bilinear term.
   K.topRows(3) = X.middleRows(nq, 3);
   K.middleRows(7, n) = X.middleRows(nq + 6, n);
