@@ -188,10 +188,16 @@ void declareSystem(Declare& d, bool plant) {
   // The satellite's and the links' masses and the torque limits are the same quantities in
   // a spatial system: the model's declarations serve both dimensions.
   auto joints = [plant](const Scenario& s) {
-    return plant ? (s.plant ? s.plant->joints() : 0) : s.spatial ? s.spatial->joints() : s.system.joints();
+    if (plant) return s.plant ? s.plant->joints() : s.spatial_plant ? s.spatial_plant->joints() : 0;
+    return s.spatial ? s.spatial->joints() : s.system.joints();
+  };
+  // The spatial system (or plant) of a spatial scenario, for the quantities both dimensions have.
+  auto spatialOf = [plant](Scenario& s) -> SpatialSystem* {
+    if (plant) return s.spatial_plant ? &*s.spatial_plant : nullptr;
+    return s.spatial ? &*s.spatial : nullptr;
   };
   std::function<bool(const Scenario&)> applies;
-  if (plant) applies = [](const Scenario& s) { return s.plant.has_value(); };
+  if (plant) applies = [](const Scenario& s) { return s.plant.has_value() || s.spatial_plant.has_value(); };
   auto finish = [&](Parameter& p, const std::string& text, const std::string& def = {}) -> Parameter& {
     p.doc = text;
     p.applies = applies;
@@ -199,8 +205,9 @@ void declareSystem(Declare& d, bool plant) {
     return p;
   };
   finish(positive(d.number(prefix + ".satellite.mass", gsat, who + (plant ? "satellite mass m_s" : "Satellite mass m_s"), "kg",
-                           [sys, plant](Scenario& s) -> double& {
-                             return !plant && s.spatial ? s.spatial->satellite.mass : sys(s).satellite.mass;
+                           [sys, spatialOf](Scenario& s) -> double& {
+                             SpatialSystem* spatial = spatialOf(s);
+                             return spatial ? spatial->satellite.mass : sys(s).satellite.mass;
                            })),
          plant ? "The satellite's mass" : "The satellite's mass (required in a spatial system)");
   finish(positive(d.number(prefix + ".satellite.inertia", gsat,
@@ -216,8 +223,8 @@ void declareSystem(Declare& d, bool plant) {
   auto link = [&](const std::string& name, const std::string& label, const std::string& unit, double LinkParams::*field,
                   const std::string& text, double SpatialLink::*spatial = nullptr) -> Parameter& {
     // A field a spatial link has too (`spatial`) is the spatial system's in a spatial scenario.
-    auto at = [sys, field, spatial, plant](Scenario& s, int i) -> double& {
-      if (spatial && !plant && s.spatial) return s.spatial->links[i].*spatial;
+    auto at = [sys, field, spatial, spatialOf](Scenario& s, int i) -> double& {
+      if (spatial && spatialOf(s)) return spatialOf(s)->links[i].*spatial;
       return sys(s).links[i].*field;
     };
     Parameter& p = finish(
@@ -239,16 +246,19 @@ void declareSystem(Declare& d, bool plant) {
   if (!plant) com.default_text = "l/2";
   Parameter& limit = finish(positive(d.numberAt(
                                 prefix + ".torque_limit.*", glink, whose + "torque limit |u_{i}|", "N·m", joints,
-                                [sys, plant](const Scenario& s, int i) {
-                                  const VectorXd& l = !plant && s.spatial ? s.spatial->torque_limit
-                                                                          : sys(const_cast<Scenario&>(s)).torque_limit;
+                                [sys, spatialOf](const Scenario& s, int i) {
+                                  SpatialSystem* spatial = spatialOf(const_cast<Scenario&>(s));
+                                  const VectorXd& l = spatial ? spatial->torque_limit
+                                                              : sys(const_cast<Scenario&>(s)).torque_limit;
                                   return i < l.size() ? l[i] : 50.0;
                                 },
-                                [sys, plant](Scenario& s, int i, double v) {
-                                  if (!plant && s.spatial) {
-                                    VectorXd& l = s.spatial->torque_limit;
-                                    if (l.size() != s.spatial->joints()) l = VectorXd::Constant(s.spatial->joints(), 50.0);
+                                [sys, plant, spatialOf](Scenario& s, int i, double v) {
+                                  if (SpatialSystem* spatial = spatialOf(s)) {
+                                    VectorXd& l = spatial->torque_limit;
+                                    if (l.size() != spatial->joints()) l = VectorXd::Constant(spatial->joints(), 50.0);
                                     l[i] = v;
+                                    if (!plant && s.spatial_plant && s.spatial_plant->torque_limit.size() == l.size())
+                                      s.spatial_plant->torque_limit[i] = v;
                                     return;
                                   }
                                   VectorXd& l = sys(s).torque_limit;
@@ -346,47 +356,58 @@ void declareDisturbances(Declare& d) {
 
 bool isSpatial(const Scenario& s) { return s.spatial.has_value(); }
 
-/// The spatial system (system.dimension "spatial") and its initial state. Its satellite
-/// has no mount: link 1's joint_origin places joint 1 in the satellite frame.
-void declareSpatial(Declare& d) {
-  const std::string gs = "Spatial system", gl = "Spatial link {i}", gi = "Spatial initial state";
+/// A spatial system's own parameters: the model's (`system`, required) or the plant's
+/// (`plant`, each defaulting to the model's).
+void declareSpatialSystem(Declare& d, bool plant) {
+  const std::string prefix = plant ? "plant" : "system";
+  const std::string gs = plant ? "Spatial plant mismatch" : "Spatial system",
+                    gl = plant ? "Spatial plant mismatch" : "Spatial link {i}";
+  const std::string who = plant ? "Plant " : "";
   const char* xyz[3] = {"x", "y", "z"};
   const char* tensor[6] = {"Ixx", "Iyy", "Izz", "Ixy", "Ixz", "Iyz"};
-  auto spatial = [](Parameter& p) -> Parameter& {
-    p.applies = isSpatial;
-    return p;
+  auto of = [plant](Scenario& s) -> SpatialSystem* {
+    if (plant) return s.spatial_plant ? &*s.spatial_plant : nullptr;
+    return s.spatial ? &*s.spatial : nullptr;
   };
-  auto required = [&](Parameter& p, const std::string& text) -> Parameter& {
+  auto required = [plant](Parameter& p, const std::string& text) -> Parameter& {
     p.doc = text;
-    p.required = true;
-    return spatial(p);
+    p.required = !plant;
+    if (plant) p.default_text = "the model's";
+    p.applies = plant ? std::function<bool(const Scenario&)>([](const Scenario& s) { return s.spatial_plant.has_value(); })
+                      : std::function<bool(const Scenario&)>(isSpatial);
+    return p;
   };
   const std::string inertia_doc =
       "[Ixx, Iyy, Izz, Ixy, Ixz, Iyz] of the symmetric inertia tensor (Ixy = −∫ x y dm), positive definite, its "
       "principal moments within the triangle inequality";
   for (int k = 0; k < 6; ++k) {
-    Parameter& p = required(d.numberIn("system.satellite.inertia." + std::to_string(k), gs,
-                                       std::string("Satellite inertia ") + tensor[k], "kg·m²",
-                                       [k](Scenario& s) { return s.spatial ? &s.spatial->satellite.inertia[k] : nullptr; }),
+    Parameter& p = required(d.numberIn(prefix + ".satellite.inertia." + std::to_string(k), gs,
+                                       who + "Satellite inertia " + tensor[k], "kg·m²",
+                                       [k, of](Scenario& s) { return of(s) ? &of(s)->satellite.inertia[k] : nullptr; }),
                             "About the satellite's centre of mass in the satellite frame: " + inertia_doc);
     if (k < 3) positive(p);
   }
   for (int k = 0; k < 3; ++k)
-    required(d.numberIn("system.ee." + std::to_string(k), gs, std::string("End effector ") + xyz[k], "m",
-                        [k](Scenario& s) { return s.spatial ? &s.spatial->ee[k] : nullptr; }),
+    required(d.numberIn(prefix + ".ee." + std::to_string(k), gs, who + "End effector " + xyz[k], "m",
+                        [k, of](Scenario& s) { return of(s) ? &of(s)->ee[k] : nullptr; }),
              "The end-effector point in the last link's frame");
 
-  auto joints = [](const Scenario& s) { return s.spatial ? s.spatial->joints() : 0; };
+  auto joints = [of](const Scenario& s) {
+    const SpatialSystem* sys = of(const_cast<Scenario&>(s));
+    return sys ? sys->joints() : 0;
+  };
   // Component k of a link's vector field.
   auto field = [&](const std::string& name, const std::string& label, const std::string& unit, int k,
                    std::function<double&(SpatialLink&, int)> at, const std::string& text) -> Parameter& {
     return required(d.numberAt(
-                        "system.links.*." + name + "." + std::to_string(k), gl, label, unit, joints,
-                        [at, k](const Scenario& s, int i) {
-                          return s.spatial && i < s.spatial->joints() ? at(const_cast<Scenario&>(s).spatial->links[i], k) : 0.0;
+                        prefix + ".links.*." + name + "." + std::to_string(k), gl, who + label, unit, joints,
+                        [at, k, of](const Scenario& s, int i) {
+                          SpatialSystem* sys = of(const_cast<Scenario&>(s));
+                          return sys && i < sys->joints() ? at(sys->links[i], k) : 0.0;
                         },
-                        [at, k](Scenario& s, int i, double v) {
-                          if (s.spatial && i < s.spatial->joints()) at(s.spatial->links[i], k) = v;
+                        [at, k, of](Scenario& s, int i, double v) {
+                          SpatialSystem* sys = of(s);
+                          if (sys && i < sys->joints()) at(sys->links[i], k) = v;
                         }),
                     text);
   };
@@ -409,6 +430,19 @@ void declareSpatial(Declare& d) {
     if (k < 3) positive(p);
   }
 
+}
+
+/// The spatial system (system.dimension "spatial"), its plant and its initial state. Its
+/// satellite has no mount: link 1's joint_origin places joint 1 in the satellite frame.
+void declareSpatial(Declare& d) {
+  declareSpatialSystem(d, false);
+  declareSpatialSystem(d, true);
+  const std::string gi = "Spatial initial state";
+  const char* xyz[3] = {"x", "y", "z"};
+  auto spatial = [](Parameter& p) -> Parameter& {
+    p.applies = isSpatial;
+    return p;
+  };
   // q = [x, y, z, qw, qx, qy, qz, θ…], v = [v, ω_body, θ̇…] (spatial.hpp).
   auto state = [&](const std::string& key, const std::string& label, const std::string& unit, bool is_q, int index,
                    const std::string& text, const std::string& def) {
@@ -484,6 +518,7 @@ std::vector<Parameter> declareAll() {
   // These describe a planar scenario, but for the quantities a spatial one shares: in a
   // spatial file the others are unknown keys.
   std::set<std::string> shared = {"system.satellite.mass", "system.links.*.mass", "system.torque_limit.*",
+                                  "plant.satellite.mass", "plant.links.*.mass", "plant.torque_limit.*",
                                   "initial_state.joints.*", "initial_state.joint_velocity.*", "reference.type",
                                   "reference.hold", "reference.side", "reference.side_duration", "reference.radius",
                                   "reference.period", "reference.duration", "reference.time_law", "reference.target.*",
@@ -693,12 +728,13 @@ std::string parametersMarkdown() {
         "as `system`, each defaulting to the model's. Keep-out zones, waypoints, impulses, the\n"
         "delay and the uncertainty section are described in the README.\n\n"
         "`system.dimension` is `\"planar\"` (the default) or `\"spatial\"`. A spatial file holds\n"
-        "`schema`, `name`, `system`, `initial_state`, `reference` (a square or circle in a plane,\n"
-        "or a joint motion), `controller` (MSAC, open_loop or none) and `simulation`: the keys\n"
-        "below that serve both dimensions (the masses, torque limits, joint angles and rates, the\n"
-        "square's and circle's sizes and times, MSAC's gains, the simulation's times) and those\n"
-        "of the sections \"Spatial …\". The planar keys are unknown keys there (and the spatial\n"
-        "ones in a planar file).\n";
+        "`schema`, `name`, `system`, `plant`, `initial_state`, `reference` (a square or circle in\n"
+        "a plane, or a joint motion), `controller` (NMPC, MSAC, open_loop or none), `simulation`\n"
+        "and `disturbances` (no impulses): the keys below that serve both dimensions (the masses,\n"
+        "torque limits, joint angles and rates, the square's and circle's sizes and times, the\n"
+        "controllers' settings that have a spatial form, the simulation's times, the noise) and\n"
+        "those of the sections \"Spatial …\". The planar keys are unknown keys there (and the\n"
+        "spatial ones in a planar file).\n";
   const Scenario defaults;
   std::string group;
   for (const Parameter& p : scenarioParameters()) {

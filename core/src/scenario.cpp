@@ -95,12 +95,34 @@ void readSpatialSystem(ObjectReader& r, Scenario& s) {
   readDeclared(r, s);
 }
 
+/// A spatial `plant` section: the model's values where it gives none; as many links.
+void readSpatialPlant(ObjectReader& r, Scenario& s) {
+  r.note(kSpatialNote);
+  if (r.has("urdf")) ObjectReader::fail(r.key("urdf"), "a plant is the model's values with the ones it changes, not a URDF file");
+  s.spatial_plant = *s.spatial;
+  r.object("satellite", [&](ObjectReader& sr) { readDeclared(sr, s); });
+  if (const json* links = r.get("links")) {
+    if (!links->is_array() || static_cast<int>(links->size()) != s.spatial->joints())
+      ObjectReader::fail(r.key("links"), "expected " + std::to_string(s.spatial->joints()) + " links (as in system), got " +
+                                             (links->is_array() ? std::to_string(links->size()) : typeName(*links)));
+    for (size_t i = 0; i < links->size(); ++i) {
+      ObjectReader l((*links)[i], r.key("links") + "." + std::to_string(i));
+      l.note(kSpatialNote);
+      readDeclared(l, s);
+      l.finish();
+    }
+  }
+  readDeclared(r, s);
+}
+
 /// Reads a `system` (or, with `plant`, a `plant` section, whose values default to the
 /// system's).
 void readSystem(ObjectReader& r, Scenario& s, bool plant) {
-  const std::string dim = r.string("dimension", "planar", {"planar", "spatial"});
-  if (dim == "spatial" && plant)
-    ObjectReader::fail(r.key("dimension"), "a spatial plant is not available yet: the plant section is planar only");
+  const std::string dim = r.string("dimension", plant && s.spatial ? "spatial" : "planar", {"planar", "spatial"});
+  if (plant && (dim == "spatial") != s.spatial.has_value())
+    ObjectReader::fail(r.key("dimension"), std::string("expected \"") + (s.spatial ? "spatial" : "planar") +
+                                               "\", as the system's");
+  if (plant && s.spatial) return readSpatialPlant(r, s);
   if (dim == "spatial") {
     try {
       readSpatialSystem(r, s);
@@ -346,11 +368,13 @@ json vec2(const Vector2d& v) { return json::array({v.x(), v.y()}); }
 /// The `system` (or, with `plant`, the `plant`) section.
 json systemJson(const Scenario& s, bool plant) {
   const std::string prefix = plant ? "plant" : "system";
-  const bool spatial = !plant && s.spatial;
+  const bool spatial = s.spatial.has_value();
+  const int joints = plant ? (spatial ? s.spatial_plant->joints() : s.plant->joints())
+                           : (spatial ? s.spatial->joints() : s.system.joints());
   json j = {{"dimension", spatial ? "spatial" : "planar"}, {"satellite", json::object()}};
   writeDeclared(j["satellite"], prefix + ".satellite", s);
   json links = json::array();
-  for (int i = 0; i < (plant ? s.plant->joints() : spatial ? s.spatial->joints() : s.system.joints()); ++i) {
+  for (int i = 0; i < joints; ++i) {
     json link = json::object();
     writeDeclared(link, prefix + ".links.*", s, i);
     links.push_back(link);
@@ -370,7 +394,7 @@ std::string readFile(const std::string& path) {
 
 /// The initial state of a spatial scenario, and the sections a spatial run does not have yet.
 void readSpatialInitialState(ObjectReader& r, Scenario& s) {
-  for (const char* section : {"plant", "uncertainty"})
+  for (const char* section : {"uncertainty"})
     if (r.has(section))
       ObjectReader::fail(section, std::string("spatial scenarios have no ") + section +
                                       " section yet (system.dimension is \"spatial\")");
@@ -418,6 +442,7 @@ Scenario parseScenario(const std::string& text, const std::string& base_dir, con
   s.system.links.clear();
   r.object("system", [&](ObjectReader& sr) { readSystem(sr, s, false); });
   if (s.spatial) {
+    r.object("plant", [&](ObjectReader& pr) { readSystem(pr, s, true); });
     readSpatialInitialState(r, s);
   } else {
     const int n = s.system.joints();
@@ -493,6 +518,11 @@ Scenario parseScenario(const std::string& text, const std::string& base_dir, con
   } catch (const std::invalid_argument& e) {
     throw InputError(std::string("system.") + e.what());
   }
+  try {
+    if (s.spatial_plant) s.spatial_plant->validate();
+  } catch (const std::invalid_argument& e) {
+    throw InputError(std::string("plant.") + e.what());
+  }
   // A spatial scenario's are checked when it runs (SpatialSimulation): a file of its model
   // alone defaults to an NMPC its arm may not admit.
   if (!s.spatial) checkControllerTiming(s);
@@ -515,7 +545,7 @@ std::string scenarioToJson(const Scenario& s) {
   j["schema"] = "spacearm.scenario/1";
   j["name"] = s.name;
   j["system"] = systemJson(s, false);
-  if (s.plant && !s.spatial) j["plant"] = systemJson(s, true);
+  if ((s.plant && !s.spatial) || s.spatial_plant) j["plant"] = systemJson(s, true);
   j["initial_state"] = json::object();
   writeDeclared(j["initial_state"], "initial_state", s);
   const ReferenceSpec& R = s.reference;

@@ -52,7 +52,7 @@ SpatialSimulation::SpatialSimulation(const Scenario& s)
 SpatialSimulation::SpatialSimulation(const Scenario& s, std::unique_ptr<SpatialController> controller)
     : scenario_(s),
       controller_(std::move(controller)),
-      plant_(s.spatial ? *s.spatial : SpatialSystem{}) {
+      plant_(s.spatial ? s.spatialPlant() : SpatialSystem{}) {
   if (!scenario_.spatial) throw InputError("system.dimension: a spatial simulation needs a spatial scenario");
   checkControllerTiming(scenario_);
   init();
@@ -106,7 +106,7 @@ bool SpatialSimulation::finished() const { return k_ >= total_steps_ || !fault_.
 
 const SpatialSample& SpatialSimulation::step() {
   const auto wall0 = Clock::now();
-  const SpatialSystem& sys = *scenario_.spatial;
+  const SpatialSystem& sys = scenario_.spatialPlant();  // where the arm really is
   const DisturbanceSpec& dist = scenario_.disturbances;
   const int n = sys.joints();
 
@@ -168,7 +168,7 @@ void SpatialSimulation::run(const std::atomic<bool>* cancel, const std::function
 
 Metrics SpatialSimulation::metrics() const {
   Metrics m;
-  const SpatialSystem& sys = *scenario_.spatial;
+  const SpatialSystem& sys = scenario_.spatialPlant();
   m.control_period_s = period_;
   m.corner_window_s = scenario_.simulation.corner_window;
   m.corner_times_s = corners_;
@@ -189,7 +189,7 @@ Metrics SpatialSimulation::metrics() const {
   for (const SpatialSample& s : samples_) {
     drifts(s.x.q, s.momentum);
     // σ_min of J*'s translational rows, as for the planar system.
-    const MatrixXd J = dynamicJacobian(sys, s.x.q).topRows(3);
+    const MatrixXd J = dynamicJacobian(*scenario_.spatial, s.x.q).topRows(3);  // the model's, as the planar metric
     m.min_dynamic_singular_value =
         std::min(m.min_dynamic_singular_value, Eigen::JacobiSVD<MatrixXd>(J).singularValues().minCoeff());
   }

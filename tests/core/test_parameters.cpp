@@ -67,9 +67,27 @@ const std::vector<std::string>& bases() {
     sp.initial.v = VectorXd(9);
     sp.initial.v << 0.01, 0.02, -0.03, 0.004, -0.005, 0.006, 0.1, -0.2, 0.3;
     sp.reference.centre = Vector3d(0.4, -0.1, 0.6);
+    // The same with a plant that differs in every value, and every spatial disturbance.
+    Scenario spp = sp;
+    spp.name = "spatial plant";
+    SpatialSystem& plant = spp.spatial_plant.emplace(sys);
+    plant.satellite.mass = 360;
+    plant.satellite.inertia << 91, 81, 71, 1.4, -0.9, 0.6;
+    for (SpatialLink& l : plant.links) {
+      l.joint_origin += Vector3d(0.01, 0.02, -0.01);
+      l.joint_axis = (l.joint_axis + Vector3d(0.1, 0, 0)).normalized();
+      l.mass *= 1.1;
+      l.com += Vector3d(0.01, -0.01, 0.02);
+      l.inertia *= 1.05;
+    }
+    plant.ee = Vector3d(0.06, 0.01, 0.12);
+    spp.disturbances.torque_noise_std = Eigen::Vector3d(0.1, 0.2, 0.3);
+    spp.disturbances.torque_rate_limit = Eigen::Vector3d(100.0, 120.0, 140.0);
+    spp.disturbances.measurement_noise_std = VectorXd::Constant(18, 1e-4);
     std::vector<std::string> out;
     for (const Scenario& s : v) out.push_back(scenarioToJson(s));
     out.push_back(scenarioToJson(sp));
+    out.push_back(scenarioToJson(spp));
     return out;
   }();
   return b;

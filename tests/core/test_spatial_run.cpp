@@ -433,3 +433,47 @@ TEST(SpatialRun, ImpulsesAndAPlanarSizedNoiseAreRefusedByName) {
   EXPECT_NE(planar_size.find("disturbances.measurement_noise_std"), std::string::npos) << planar_size;
   EXPECT_NE(planar_size.find("24"), std::string::npos) << planar_size;
 }
+
+TEST(SpatialRun, ThePlantIsWhatMovesAndTheModelWhatTheControllerKnows) {
+  // A heavier wrist and a longer tool on the plant. Under a controller that ignores its
+  // model the run is the run of the plant's values as the model; NMPC plans on the model.
+  Scenario mismatched = sixDofScenario();
+  mismatched.simulation.duration = 1.0;
+  SpatialSystem plant = *mismatched.spatial;
+  plant.links[5].mass *= 1.5;
+  plant.links[4].com.z() += 0.02;
+  plant.ee.z() += 0.03;
+  mismatched.spatial_plant = plant;
+  mismatched = parseScenario(scenarioToJson(mismatched), "/tmp");  // the file's form reads back
+  ASSERT_TRUE(mismatched.spatial_plant.has_value());
+  EXPECT_EQ(mismatched.spatial_plant->links[5].mass, plant.links[5].mass);
+  EXPECT_EQ(mismatched.spatial_plant->ee, plant.ee);
+  Scenario as_model = mismatched;
+  as_model.spatial = plant;
+  as_model.spatial_plant.reset();
+  const VectorXd torque = (VectorXd(6) << 0.5, -0.4, 0.3, 0.1, -0.1, 0.05).finished();
+  SpatialSimulation a(mismatched, std::make_unique<RecordingController>(torque));
+  SpatialSimulation b(as_model, std::make_unique<RecordingController>(torque));
+  a.run();
+  b.run();
+  ASSERT_EQ(a.samples().size(), b.samples().size());
+  for (size_t k = 0; k < a.samples().size(); ++k) {
+    EXPECT_EQ(a.samples()[k].x.q, b.samples()[k].x.q) << k;
+    EXPECT_EQ(a.samples()[k].ee, b.samples()[k].ee) << k;
+  }
+  EXPECT_EQ(a.metrics().angular_momentum_drift, b.metrics().angular_momentum_drift);
+  // The model's NMPC sees the mismatch as a tracking error it did not plan for.
+  Scenario nmpc = sixDofScenario();
+  nmpc.controller.type = "nmpc";
+  nmpc.controller.nmpc.weights.torques = 1e-6;
+  nmpc.controller.nmpc.solver.method = "rti";
+  nmpc.simulation.control_period = 0.05;
+  nmpc.simulation.duration = 1.0;
+  Scenario nmpc_mismatched = nmpc;
+  nmpc_mismatched.spatial_plant = plant;
+  SpatialSimulation exact(nmpc), off(nmpc_mismatched);
+  exact.run();
+  off.run();
+  EXPECT_GT(off.metrics().rms_error_m, 10 * exact.metrics().rms_error_m)
+      << off.metrics().rms_error_m << " vs " << exact.metrics().rms_error_m;
+}

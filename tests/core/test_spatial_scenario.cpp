@@ -219,7 +219,11 @@ TEST(SpatialScenario, EveryBadInputClassNamesTheKey) {
       // what a spatial run does not have yet
       {"controller={\"type\": \"nmpc\", \"solver\": {\"prediction\": \"full\"}}", "controller.solver.prediction: unknown key"},
       {"controller={\"type\": \"pd\", \"pd\": {\"kp\": 1}}", "controller.pd: unknown key"},
-      {"plant={\"dimension\": \"planar\"}", "plant: spatial scenarios have no plant section yet"},
+      {"plant={\"dimension\": \"planar\"}", "plant.dimension: expected \"spatial\", as the system's"},
+      {"plant={\"links\": [{\"mass\": 4}]}", "plant.links: expected 6 links (as in system), got 1"},
+      {"plant={\"urdf\": \"arm.urdf\"}", "plant.urdf: a plant is the model's values"},
+      {"plant={\"satellite\": {\"inertia\": [10, 10, 30, 0, 0, 0]}}", "plant.satellite.inertia: principal moments"},
+      {"plant={\"links\": [{}, {\"joint_axis\": [0, 2, 0]}, {}, {}, {}, {}]}", "plant.links.1.joint_axis"},
       {"uncertainty={\"runs\": 2}", "uncertainty: spatial scenarios have no uncertainty section yet"},
       {"disturbances.torque_noise_std=[1, 1]", "disturbances.torque_noise_std: expected 6 numbers, got 2"},
       {"reference={\"type\": \"polyline\"}", "reference.type: \"polyline\" is not available for spatial scenarios"},
@@ -237,7 +241,7 @@ TEST(SpatialScenario, EveryBadInputClassNamesTheKey) {
   EXPECT_EQ(errorOf(armText(), {"initial_state.attitude=[1.0000000005, 0, 0, 0]"}), "");
   // A planar model with a spatial plant.
   const std::string planar = scenarioToJson(paperScenario());
-  EXPECT_NE(errorOf(planar, {"plant={\"dimension\": \"spatial\"}"}).find("plant.dimension: a spatial plant is not available"),
+  EXPECT_NE(errorOf(planar, {"plant={\"dimension\": \"spatial\"}"}).find("plant.dimension: expected \"planar\", as the system's"),
             std::string::npos);
 }
 

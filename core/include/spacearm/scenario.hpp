@@ -156,6 +156,8 @@ struct Scenario {
   /// It runs in a SpatialSimulation (spatial_simulation.hpp); the planar tools (the planner,
   /// studies, the studio) refuse it (requirePlanar).
   std::optional<SpatialSystem> spatial;
+  /// The real spatial system, if it differs from `spatial` (a spatial `plant` section).
+  std::optional<SpatialSystem> spatial_plant;
   /// Planar: as State says. Spatial: q = [x, y, z, qw, qx, qy, qz, θ…], v = [v, ω_body, θ̇…]
   /// as in spatial.hpp.
   State initial;
@@ -167,6 +169,8 @@ struct Scenario {
   std::string base_dir = ".";  ///< folder relative paths resolve against
 
   const SystemParams& plantSystem() const { return plant ? *plant : system; }
+  /// The real system of a spatial scenario: its plant, or its model when they are the same.
+  const SpatialSystem& spatialPlant() const { return spatial_plant ? *spatial_plant : *spatial; }
 };
 
 /// Reads a scenario file; `overrides` are "key.path=value" (value as JSON, else a string).

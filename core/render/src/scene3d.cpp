@@ -335,7 +335,7 @@ OrbitView detail::fitToPoints(const std::vector<Vector3d>& pts, OrbitView view, 
 SpatialSceneContent spatialSceneAt(const SpatialSimulation& sim, double t) {
   const Scenario& sc = sim.scenario();
   SpatialSceneContent c;
-  c.system = *sc.spatial;
+  c.system = sc.spatialPlant();  // the real arm
   c.reference = sim.reference().path();
   const auto& samples = sim.samples();
   if (t < 0 || samples.empty()) {
