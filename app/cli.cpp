@@ -707,7 +707,7 @@ int cmdMonteCarlo(int argc, char** argv) {
   const Shard shard = shardOption(a);
   const std::string out = a.need("out");
   const std::string path = a.scenarioPath();
-  const Scenario nominal = requirePlanar(loadScenario(path, a.sets));
+  const Scenario nominal = loadScenario(path, a.sets);
   if (!nominal.uncertainty.any())
     throw InputError("uncertainty: missing (expected the scenario's \"uncertainty\" section, with parameters)");
   auto integerOption = [&](const char* name, long fallback, long min) {

@@ -32,8 +32,8 @@ namespace fs = std::filesystem;
 namespace {
 
 const char* const kSpatialOnlyModel =
-    "this needs a planar scenario; spatial ones work with `spacearm-cli run`, `compare`, `sweep`, `snapshot` and "
-    "`model` so far";
+    "this needs a planar scenario; spatial ones work with `spacearm-cli run`, `compare`, `sweep`, `montecarlo`, "
+    "`snapshot` and `model` so far";
 const char* const kSpatialNote = "system.dimension is \"spatial\"";
 
 /// Reads a spatial `system` into s.spatial. Link 1's joint_origin is the mount: the
@@ -394,10 +394,6 @@ std::string readFile(const std::string& path) {
 
 /// The initial state of a spatial scenario, and the sections a spatial run does not have yet.
 void readSpatialInitialState(ObjectReader& r, Scenario& s) {
-  for (const char* section : {"uncertainty"})
-    if (r.has(section))
-      ObjectReader::fail(section, std::string("spatial scenarios have no ") + section +
-                                      " section yet (system.dimension is \"spatial\")");
   const SpatialSystem& sys = *s.spatial;
   s.initial.q = VectorXd::Zero(sys.configurations());
   s.initial.q[3] = 1.0;  // the identity attitude

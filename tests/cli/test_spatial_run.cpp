@@ -6,6 +6,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include <fstream>
+
 #include <cmath>
 #include <filesystem>
 #include <map>
@@ -122,7 +124,7 @@ TEST(SpatialRunCli, CompareRunsEachControllerAsRunDoesAndTabulatesThem) {
   EXPECT_NEAR(std::stod(csvColumn(table, "rms_error_mm").at(0)), rms_mm, 1e-3 * rms_mm) << table;
 }
 
-TEST(SpatialRunCli, SweepRunsSpatialPointsResumesThemAndTheOtherStudiesRefuseByName) {
+TEST(SpatialRunCli, SweepRunsSpatialPointsResumesThemAndTuneAndFindingsRefuseByName) {
   const fs::path out = freshDir("spatial_sweep");
   const std::string scenario = source("resources/scenarios/spatial_square.json");
   const std::string args = "sweep " + scenario + " --out " + out.string() +
@@ -140,13 +142,46 @@ TEST(SpatialRunCli, SweepRunsSpatialPointsResumesThemAndTheOtherStudiesRefuseByN
   ASSERT_EQ(again.status, 0) << again.output;
   EXPECT_NE(again.output.find("2 points taken from the earlier results"), std::string::npos) << again.output;
   EXPECT_EQ(csvColumn(slurp(out / "sweep.csv"), "rms_error_mm"), csvColumn(table, "rms_error_mm"));
-  for (const std::string study : {"tune", "findings", "montecarlo --runs 2"}) {
+  for (const std::string study : {"tune", "findings"}) {
     const fs::path none = freshDir("spatial_refused");
     const Result refused = cli(study + " " + scenario + " --out " + none.string());
     EXPECT_EQ(refused.status, 2) << study << "\n" << refused.output;
     EXPECT_NE(refused.output.find("system.dimension: this needs a planar scenario"), std::string::npos) << refused.output;
     EXPECT_TRUE(!fs::exists(none) || fs::is_empty(none)) << study;
   }
+}
+
+TEST(SpatialRunCli, MonteCarloDrawsTheSpatialPlantAndRunsEachDraw) {
+  nlohmann::json j = nlohmann::json::parse(slurp(source("resources/scenarios/spatial_square.json")));
+  j["simulation"]["duration"] = 1.0;
+  j["uncertainty"] = nlohmann::json::parse(R"({"runs": 3, "seed": 7, "parameters": [
+      {"key": "plant.links.*.mass", "distribution": "uniform", "low": -0.2, "high": 0.2},
+      {"key": "plant.ee.2", "distribution": "normal", "relative": false, "mean": 0, "std": 0.005}]})");
+  const fs::path file = fs::temp_directory_path() / ("spacearm_spatial_mc_" + std::to_string(::getpid()) + ".json");
+  std::ofstream(file) << j.dump();
+  const fs::path out = freshDir("spatial_montecarlo");
+  const Result r = cli("montecarlo " + file.string() + " --out " + out.string() + " --controllers nmpc,msac:dynamic_transpose");
+  fs::remove(file);
+  ASSERT_EQ(r.status, 0) << r.output;
+  const std::string table = slurp(out / "montecarlo.csv");
+  EXPECT_EQ(csvColumn(table, "status"), std::vector<std::string>(6, "ok")) << table;
+  // Each draw's masses within ±20 % of the model's, and the draws differ.
+  const double nominal[6] = {4.0, 8.0, 6.0, 2.0, 1.5, 1.5};
+  for (int link = 0; link < 6; ++link) {
+    const std::vector<std::string> masses = csvColumn(table, "plant.links." + std::to_string(link) + ".mass");
+    ASSERT_EQ(masses.size(), 6u) << table;
+    for (const std::string& m : masses) {
+      EXPECT_GE(std::stod(m), 0.8 * nominal[link] - 1e-9) << m;
+      EXPECT_LE(std::stod(m), 1.2 * nominal[link] + 1e-9) << m;
+    }
+    EXPECT_NE(masses[0], masses[2]);
+  }
+  const std::vector<std::string> tool = csvColumn(table, "plant.ee.2");
+  ASSERT_EQ(tool.size(), 6u);
+  EXPECT_NE(tool[0], tool[2]);
+  // A longer or shorter tool the model does not know: the NMPC's error differs per draw.
+  const std::vector<std::string> rms = csvColumn(table, "rms_error_mm");
+  EXPECT_NE(rms[0], rms[2]);
 }
 
 #ifdef SPACEARM_HAVE_RENDER

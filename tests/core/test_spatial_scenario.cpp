@@ -224,7 +224,7 @@ TEST(SpatialScenario, EveryBadInputClassNamesTheKey) {
       {"plant={\"urdf\": \"arm.urdf\"}", "plant.urdf: a plant is the model's values"},
       {"plant={\"satellite\": {\"inertia\": [10, 10, 30, 0, 0, 0]}}", "plant.satellite.inertia: principal moments"},
       {"plant={\"links\": [{}, {\"joint_axis\": [0, 2, 0]}, {}, {}, {}, {}]}", "plant.links.1.joint_axis"},
-      {"uncertainty={\"runs\": 2}", "uncertainty: spatial scenarios have no uncertainty section yet"},
+      {"uncertainty={\"runs\": 2}", "uncertainty.parameters: expected at least one uncertain parameter"},
       {"disturbances.torque_noise_std=[1, 1]", "disturbances.torque_noise_std: expected 6 numbers, got 2"},
       {"reference={\"type\": \"polyline\"}", "reference.type: \"polyline\" is not available for spatial scenarios"},
       // the plane of a square or circle

@@ -153,8 +153,8 @@ struct Scenario {
   SystemParams system;                ///< the controller's model
   std::optional<SystemParams> plant;  ///< the real system, if it differs
   /// The system of a spatial scenario (system.dimension "spatial"): `system` is then empty.
-  /// It runs in a SpatialSimulation (spatial_simulation.hpp); the planar tools (the planner,
-  /// studies, the studio) refuse it (requirePlanar).
+  /// It runs in a SpatialSimulation (spatial_simulation.hpp); the planar-only tools (the
+  /// planner, tune, findings, the report, the studio) refuse it (requirePlanar).
   std::optional<SpatialSystem> spatial;
   /// The real spatial system, if it differs from `spatial` (a spatial `plant` section).
   std::optional<SpatialSystem> spatial_plant;
