@@ -66,17 +66,18 @@ static void BM_MsacCall(benchmark::State& st) {
 BENCHMARK(BM_MsacCall)->DenseRange(0, 3);
 
 namespace {
-/// Runs a scenario's simulation and reports its NMPC calls: Google Benchmark's time is the
-/// mean controller call (manual time); the median, p95 and the two phases are counters.
+/// Runs a scenario's simulation (planar or spatial) and reports its NMPC calls: Google
+/// Benchmark's time is the mean controller call (manual time); the median, p95 and the two
+/// phases are counters.
+template <class Sim = Simulation>
 void reportControllerCalls(benchmark::State& st, const Scenario& s) {
-  std::vector<double> calls;
   Metrics m;
   for (auto _ : st) {
-    Simulation sim(s);
+    Sim sim(s);
     double total = 0;
     int count = 0;
     while (!sim.finished()) {
-      const Sample& smp = sim.step();
+      const auto& smp = sim.step();
       total += smp.ctrl_ms;
       ++count;
     }
@@ -168,28 +169,11 @@ Scenario spatialSquareFile() {
 }  // namespace
 
 /// The real-time iteration on the 6-DoF square (N = 20, T = 1 s, re-planning every 50 ms),
-/// over its first 4 s: the mean call as time, the median and p95 as counters.
+/// over its first 4 s.
 static void BM_SpatialNmpcRti(benchmark::State& st) {
   Scenario s = spatialSquareFile();
   s.simulation.duration = 4.0;
-  std::vector<double> calls;
-  Metrics m;
-  for (auto _ : st) {
-    SpatialSimulation sim(s);
-    double total = 0;
-    int count = 0;
-    while (!sim.finished()) {
-      total += sim.step().ctrl_ms;
-      ++count;
-    }
-    st.SetIterationTime(total / count * 1e-3);
-    m = sim.metrics();
-  }
-  st.counters["median_us"] = m.ctrl_median_ms * 1e3;
-  st.counters["p95_us"] = m.ctrl_p95_ms * 1e3;
-  st.counters["rms_error_mm"] = m.rms_error_m * 1e3;
-  st.counters["run_wall_s"] = m.wall_time_s;
-  st.counters["failed"] = m.failures;
+  reportControllerCalls<SpatialSimulation>(st, s);
 }
 BENCHMARK(BM_SpatialNmpcRti)->UseManualTime()->Unit(benchmark::kMicrosecond)->Iterations(1);
 

@@ -79,9 +79,9 @@ void endEffectorOf(const SpatialSystem& sys, const sd::Vec<S>& q, const sd::Vec<
 /// ∂v̇ = M⁻¹ (E ∂τ − ∂ID/∂q ∂q − ∂ID/∂v ∂v), with ID(q, v, v̇) the recursive Newton–Euler
 /// inverse dynamics at the stage's own acceleration, M from the composite-rigid-body
 /// algorithm and E putting the torques on the joints; ∂q̇ follows from
-/// q̇ = (v_lin, ½ q ⊗ (0, ω), θ̇). Only the inverse dynamics is differentiated by forward AD,
-/// (its torque derivative is M⁻¹ E), which is much cheaper than carrying all 13 + 3n
-/// directions through the articulated-body recursion.
+/// q̇ = (v_lin, ½ q ⊗ (0, ω), θ̇). Only the inverse dynamics is differentiated by forward AD
+/// (the torques' part is M⁻¹ E alone): much cheaper than carrying all 13 + 3n directions
+/// through the articulated-body recursion.
 struct Sensitivities {
   MatrixXd X0, Xs, K[4];  ///< ∂x at the step's start and at a stage; the stages' ∂ẋ
   MatrixXd Dq, Dv, M, M_inverse, rhs;
@@ -151,13 +151,13 @@ void SpatialShootingModel::Impl::inverseDynamicsJacobian(const VectorXd& q, cons
     }
   }
   const double norm = q.segment<4>(3).norm();
-  const Eigen::Vector4d u = q.segment<4>(3) / norm;
-  const Matrix3d R = sd::quaternionRotation<double>(u[0], u[1], u[2], u[3]);
+  const Eigen::Vector4d w = q.segment<4>(3) / norm;  // q̂ = (w, x, y, z)
+  const Matrix3d R = sd::quaternionRotation<double>(w[0], w[1], w[2], w[3]);
   const Vector3d pdd = a.head<3>();
   Matrix3d pdd_cross;
   pdd_cross << 0, -pdd.z(), pdd.y(), pdd.z(), 0, -pdd.x(), -pdd.y(), pdd.x(), 0;
   Eigen::Matrix<double, 4, 3> xi;  // Ξ(q̂): δq̂ = ½ Ξ δφ
-  xi << -u[1], -u[2], -u[3], u[0], -u[3], u[2], u[3], u[0], -u[1], -u[2], u[1], u[0];
+  xi << -w[1], -w[2], -w[3], w[0], -w[3], w[2], w[3], w[0], -w[1], -w[2], w[1], w[0];
   S.Dq.middleCols<4>(3).noalias() = (S.M.leftCols<3>() * (pdd_cross * R)) * ((2.0 / norm) * xi.transpose());
 }
 

@@ -18,6 +18,12 @@ class Mesh3d {
   std::size_t vertices() const { return data_.size() / kFloats; }
 
   void triangle(const Vector3d& a, const Vector3d& b, const Vector3d& c, const Vector3d& normal, std::uint32_t colour);
+  /// A vertex with its own normal (smooth shading across a curved surface).
+  struct Corner {
+    Vector3d position, normal;
+  };
+  /// The quadrilateral a, b, c, d as two triangles.
+  void quad(const Corner& a, const Corner& b, const Corner& c, const Corner& d, std::uint32_t colour);
   /// A box of half-extents `half` along the columns of R, centred at c.
   void box(const Vector3d& c, const Eigen::Matrix3d& R, const Vector3d& half, std::uint32_t colour);
   /// A closed cylinder from a to b.

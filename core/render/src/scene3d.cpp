@@ -109,6 +109,10 @@ void Mesh3d::vertex(const Vector3d& p, const Vector3d& n, std::uint32_t colour) 
                              rgba[1], rgba[2], rgba[3]});
 }
 
+void Mesh3d::quad(const Corner& a, const Corner& b, const Corner& c, const Corner& d, std::uint32_t colour) {
+  for (const Corner* k : {&a, &b, &c, &a, &c, &d}) vertex(k->position, k->normal, colour);
+}
+
 void Mesh3d::triangle(const Vector3d& a, const Vector3d& b, const Vector3d& c, const Vector3d& normal,
                       std::uint32_t colour) {
   vertex(a, normal, colour);
@@ -137,12 +141,7 @@ void Mesh3d::cylinder(const Vector3d& a, const Vector3d& b, double radius, std::
   for (int k = 0; k < sides; ++k) {
     const double t0 = 2 * kPi * k / sides, t1 = 2 * kPi * (k + 1) / sides;
     const Vector3d n0 = std::cos(t0) * e1 + std::sin(t0) * e2, n1 = std::cos(t1) * e1 + std::sin(t1) * e2;
-    vertex(a + radius * n0, n0, colour);
-    vertex(a + radius * n1, n1, colour);
-    vertex(b + radius * n1, n1, colour);
-    vertex(a + radius * n0, n0, colour);
-    vertex(b + radius * n1, n1, colour);
-    vertex(b + radius * n0, n0, colour);
+    quad({a + radius * n0, n0}, {a + radius * n1, n1}, {b + radius * n1, n1}, {b + radius * n0, n0}, colour);
     triangle(a, a + radius * n1, a + radius * n0, -d / length, colour);
     triangle(b, b + radius * n0, b + radius * n1, d / length, colour);
   }
@@ -156,12 +155,7 @@ void Mesh3d::sphere(const Vector3d& c, double radius, std::uint32_t colour, int 
   for (int j = 0; j < stacks; ++j) {
     for (int i = 0; i < slices; ++i) {
       const Vector3d p00 = point(i, j), p10 = point(i + 1, j), p01 = point(i, j + 1), p11 = point(i + 1, j + 1);
-      vertex(c + radius * p00, p00, colour);
-      vertex(c + radius * p01, p01, colour);
-      vertex(c + radius * p11, p11, colour);
-      vertex(c + radius * p00, p00, colour);
-      vertex(c + radius * p11, p11, colour);
-      vertex(c + radius * p10, p10, colour);
+      quad({c + radius * p00, p00}, {c + radius * p01, p01}, {c + radius * p11, p11}, {c + radius * p10, p10}, colour);
     }
   }
 }
