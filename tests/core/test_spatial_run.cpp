@@ -7,6 +7,7 @@
 #include <spacearm/simulation.hpp>
 #include <spacearm/spatial_nmpc.hpp>
 #include <spacearm/spatial_simulation.hpp>
+#include <spacearm/study.hpp>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -476,4 +477,26 @@ TEST(SpatialRun, ThePlantIsWhatMovesAndTheModelWhatTheControllerKnows) {
   off.run();
   EXPECT_GT(off.metrics().rms_error_m, 10 * exact.metrics().rms_error_m)
       << off.metrics().rms_error_m << " vs " << exact.metrics().rms_error_m;
+}
+
+TEST(SpatialRun, AnNmpcSwitchedToOnTheRedundantArmGetsTheRedundancyWeight) {
+  // The MSAC file has no NMPC weights: switched to NMPC (a comparison's lane), its six
+  // joints for three coordinates get the light torque weight, and it runs.
+  const Scenario msac = sixDofScenario();
+  const Scenario nmpc = withController(msac, parseControllerList("nmpc").front());
+  EXPECT_EQ(nmpc.controller.nmpc.weights.torques, kRedundancyTorqueWeight);
+  Scenario shorter = nmpc;
+  shorter.simulation.duration = 0.2;
+  shorter.controller.nmpc.solver.method = "rti";
+  shorter.simulation.control_period = 0.05;
+  SpatialSimulation sim(shorter);
+  sim.run();
+  EXPECT_TRUE(sim.metrics().completed);
+  // Weights of its own are kept, and the paper's two-joint arm is not redundant.
+  Scenario weighted = msac;
+  weighted.controller.nmpc.weights.joint_rates = 0.1;
+  EXPECT_EQ(withController(weighted, parseControllerList("nmpc").front()).controller.nmpc.weights.torques, 0.0);
+  Scenario paper = paperScenario();
+  paper.controller.type = "msac";
+  EXPECT_EQ(withController(paper, parseControllerList("nmpc").front()).controller.nmpc.weights.torques, 0.0);
 }

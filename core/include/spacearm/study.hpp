@@ -24,7 +24,9 @@ struct ControllerChoice {
 std::vector<ControllerChoice> parseControllerList(const std::string& list);
 /// The paper's comparison: NMPC and the four MSAC variants.
 std::vector<ControllerChoice> paperControllers();
-/// The scenario with its controller switched (the other settings kept).
+/// The scenario with its controller switched (the other settings kept). An NMPC switched to
+/// on a redundant arm (more joints than the end effector's coordinates) without a torque,
+/// increment or joint-rate weight gets the torque weight kRedundancyTorqueWeight.
 Scenario withController(Scenario s, const ControllerChoice& c);
 
 struct StudyRow {
