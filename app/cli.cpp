@@ -295,13 +295,21 @@ std::string writeComparison(const std::string& out, const Scenario& base, const 
 
 /// A spatial scenario's comparison: each controller's run in DIR/<controller>/ as `run`
 /// writes it, and the same tables. Every simulation is built before any runs.
-int compareSpatial(const Scenario& base, const std::vector<ControllerChoice>& choices, const std::string& out) {
+/// Spatial runs of the same scenario under each controller, their results written into
+/// out/<controller>/ and tabulated in out/compare.csv and .md.
+struct SpatialComparison {
   std::vector<std::unique_ptr<SpatialSimulation>> sims;
-  for (const auto& ch : choices) sims.push_back(std::make_unique<SpatialSimulation>(withController(base, ch)));
-  std::vector<StudyRow> rows;
+  std::string markdown;
   bool faulted = false;
+};
+
+SpatialComparison runSpatialComparison(const Scenario& base, const std::vector<ControllerChoice>& choices,
+                                       const std::string& out) {
+  SpatialComparison c;
+  for (const auto& ch : choices) c.sims.push_back(std::make_unique<SpatialSimulation>(withController(base, ch)));
+  std::vector<StudyRow> rows;
   for (size_t i = 0; i < choices.size(); ++i) {
-    SpatialSimulation& sim = *sims[i];
+    SpatialSimulation& sim = *c.sims[i];
     for (const auto& w : sim.warnings()) std::cerr << "warning: " << w << "\n";
     Progress progress(choices[i].label);
     int done = 0;
@@ -310,13 +318,17 @@ int compareSpatial(const Scenario& base, const std::vector<ControllerChoice>& ch
     rows.push_back({choices[i].label, sim.metrics(), "", ""});
     if (!sim.fault().empty()) {
       std::cerr << "spacearm-cli: " << choices[i].label << " stopped: " << sim.fault() << "\n";
-      faulted = true;
+      c.faulted = true;
     }
-    sims[i].reset();
   }
-  const std::string md = writeComparisonTables(out, base, rows);
-  std::cout << base.name << " (spatial)\n\n" << md << "\nresults in " << out << "\n";
-  return faulted ? 3 : 0;
+  c.markdown = writeComparisonTables(out, base, rows);
+  return c;
+}
+
+int compareSpatial(const Scenario& base, const std::vector<ControllerChoice>& choices, const std::string& out) {
+  const SpatialComparison c = runSpatialComparison(base, choices, out);
+  std::cout << base.name << " (spatial)\n\n" << c.markdown << "\nresults in " << out << "\n";
+  return c.faulted ? 3 : 0;
 }
 
 std::vector<ControllerChoice> controllerChoices(const Args& a, const std::vector<ControllerChoice>& fallback) {
@@ -359,6 +371,26 @@ int cmdSnapshot(int argc, char** argv) {
   return 0;
 }
 
+/// The report of a spatial scenario under each controller, and on the other admissible
+/// square when the reference is a square.
+int reportSpatial(const Scenario& base, const std::vector<ControllerChoice>& choices, const std::string& out) {
+  const SpatialComparison c = runSpatialComparison(base, choices, out);
+  std::vector<render::ReportRun> runs;
+  for (const auto& sim : c.sims) runs.push_back({controllerDisplayName(sim->scenario().controller), nullptr, sim.get()});
+  render::ReportExtras extras;
+  SpatialComparison other;
+  if (base.reference.type == "square") {
+    std::cerr << "the other admissible square\n";
+    other = runSpatialComparison(otherAdmissibleSquare(base), choices, (fs::path(out) / "other_square").string());
+    for (const auto& sim : other.sims)
+      extras.other_square.push_back({controllerDisplayName(sim->scenario().controller), nullptr, sim.get()});
+  }
+  const render::ReportFiles files = render::writeReport(out, base, runs, extras);
+  std::cout << base.name << " (spatial)\n\n" << c.markdown << "\nreport in " << files.html << " and " << files.pdf << " ("
+            << files.pdf_pages << " pages)\n";
+  return c.faulted || other.faulted ? 3 : 0;
+}
+
 int cmdReport(int argc, char** argv) {
   const Args a = Args::parse(argc, argv, {"out", "set", "controllers", "jobs", "evaluations"}, {"findings"});
   const std::string out = a.need("out");
@@ -374,6 +406,7 @@ int cmdReport(int argc, char** argv) {
   findings_spec.jobs = jobsOption(a);
   countOption(a, "evaluations", findings_spec.evaluations, 4);
   if (a.options.count("findings")) checkFindingsInput(base, findings_spec);
+  if (base.spatial) return reportSpatial(base, choices, out);
   const Comparison c = runComparison(base, choices);
   const std::string md = writeComparison(out, base, c);
   std::vector<render::ReportRun> runs;

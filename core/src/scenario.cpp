@@ -33,7 +33,7 @@ namespace {
 
 const char* const kSpatialOnlyModel =
     "this needs a planar scenario; spatial ones work with `spacearm-cli run`, `compare`, `sweep`, `montecarlo`, "
-    "`snapshot` and `model` so far";
+    "`report`, `snapshot` and `model` so far";
 const char* const kSpatialNote = "system.dimension is \"spatial\"";
 
 /// Reads a spatial `system` into s.spatial. Link 1's joint_origin is the mount: the
@@ -615,6 +615,15 @@ void saveScenario(const Scenario& s, const std::string& path) { writeFileAtomic(
 Scenario otherAdmissibleSquare(Scenario s) {
   if (s.reference.type != "square")
     throw InputError("reference.type: \"" + s.reference.type + "\" is not a square; only a square has another admissible one");
+  if (s.spatial) {
+    // The square's first corner and its centre are symmetric in e₁ and e₂: exchanging them
+    // keeps the start and the corners and reverses the order.
+    const Vector3d e1 = s.reference.first_axis.normalized();
+    const Vector3d e2 = s.reference.second_axis - s.reference.second_axis.dot(e1) * e1;
+    s.reference.first_axis = e2.normalized();
+    s.reference.second_axis = e1;
+    return s;
+  }
   // The corners s, s+a, s+a+b, s+b with b = a turned by ±90°: the other way round, the first
   // side is b, and b's heading is a's turned towards the first turn.
   s.reference.heading_deg = std::fmod(s.reference.heading_deg + (s.reference.ccw ? 90.0 : 270.0), 360.0);

@@ -1,5 +1,7 @@
 #include <spacearm/spatial_reference.hpp>
 
+#include <Eigen/Geometry>
+
 #include <cmath>
 #include <stdexcept>
 
@@ -37,6 +39,11 @@ std::vector<Vector3d> SpatialReference::path() const {
   std::vector<Vector3d> out;
   for (const Vector2d& p : planar_->path()) out.push_back(worldPoint(p));
   return out;
+}
+
+Vector3d SpatialReference::planeCoordinates(const Vector3d& world) const {
+  const Vector3d d = world - origin_;
+  return {axes_.col(0).dot(d), axes_.col(1).dot(d), axes_.col(0).cross(axes_.col(1)).dot(d)};
 }
 
 std::vector<SpatialReferencePoint> SpatialReference::preview(double t0, double dt, int count) const {

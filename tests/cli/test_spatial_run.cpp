@@ -205,4 +205,37 @@ TEST(SpatialRunCli, SnapshotDrawsTheSpatialSceneFromTheViewAndRefusesABadOne) {
   EXPECT_NE(planar.output.find("--view"), std::string::npos) << planar.output;
   EXPECT_FALSE(fs::exists(png));
 }
+
+TEST(SpatialRunCli, ReportRunsBothAdmissibleSquaresAndRefusesTheFindings) {
+  const std::string scenario = source("resources/scenarios/spatial_square.json");
+  const fs::path out = freshDir("spatial_report");
+  const Result r = cli("report " + scenario + " --out " + out.string() + " --set simulation.duration=1.5");
+  ASSERT_EQ(r.status, 0) << r.output;
+  for (const fs::path file : {out / "report.html", out / "report.pdf", out / "compare.csv", out / "nmpc" / "timeseries.csv",
+                              out / "other_square" / "compare.csv", out / "other_square" / "nmpc" / "timeseries.csv"})
+    EXPECT_TRUE(fs::exists(file)) << file;
+  // This square's first side runs along e₁ = +y, the other's along e₂ = +z: on each, the
+  // other coordinate of the reference stays where it started.
+  auto spread = [](const std::vector<std::string>& column) {
+    double low = 1e300, high = -1e300;
+    for (const std::string& v : column) low = std::min(low, std::stod(v)), high = std::max(high, std::stod(v));
+    return high - low;
+  };
+  const std::string own = slurp(out / "nmpc" / "timeseries.csv"), other = slurp(out / "other_square" / "nmpc" / "timeseries.csv");
+  EXPECT_GT(spread(csvColumn(own, "y_ref")), 1e-3);
+  EXPECT_LT(spread(csvColumn(own, "z_ref")), 1e-12);
+  EXPECT_GT(spread(csvColumn(other, "z_ref")), 1e-3);
+  EXPECT_LT(spread(csvColumn(other, "y_ref")), 1e-12);
+  EXPECT_EQ(csvColumn(own, "x_ref").front(), csvColumn(other, "x_ref").front());
+  const nlohmann::json axes = nlohmann::json::parse(slurp(out / "other_square" / "nmpc" / "scenario.json")).at("reference");
+  EXPECT_EQ(axes.at("first_axis"), nlohmann::json::parse("[0, 0, 1]")) << axes;
+  EXPECT_EQ(axes.at("second_axis"), nlohmann::json::parse("[0, 1, 0]")) << axes;
+
+  const fs::path none = freshDir("spatial_report_findings");
+  const Result refused = cli("report " + scenario + " --out " + none.string() + " --findings");
+  EXPECT_EQ(refused.status, 2) << refused.output;
+  EXPECT_NE(refused.output.find("system.dimension: this needs a planar scenario"), std::string::npos) << refused.output;
+  EXPECT_TRUE(!fs::exists(none) || fs::is_empty(none));
+}
 #endif
+

@@ -178,6 +178,45 @@ TEST(SpatialReference, PathsLieInTheirPlaneAndTheAxesAreOrthonormalised) {
   }
 }
 
+TEST(SpatialReference, PlaneCoordinatesInvertWorldPointsAndMeasureTheDistanceFromThePlane) {
+  Scenario s = sixDofScenario();
+  s.reference.first_axis = Vector3d(0, 3, 0);
+  s.reference.second_axis = Vector3d(1, 1, 1);  // its part orthogonal to y: (1, 0, 1)/√2, so e₁ × e₂ = (1, 0, −1)/√2
+  s.reference.centre = Vector3d(0.4, 0.1, 1.9);
+  const auto r = makeSpatialReference(s);
+  const Vector3d normal = r->axis(0).cross(r->axis(1));
+  EXPECT_LT(std::abs(normal.norm() - 1), 1e-12);
+  for (const Vector2d in_plane : {Vector2d(0, 0), Vector2d(0.3, -0.2), Vector2d(-1.5, 2.5)})
+    for (const double off : {0.0, 0.25, -0.7}) {
+      const Vector3d world = r->worldPoint(in_plane) + off * normal;
+      const Vector3d c = r->planeCoordinates(world);
+      EXPECT_LT((c.head<2>() - in_plane).norm(), 1e-12) << in_plane.transpose() << " " << off;
+      EXPECT_NEAR(c.z(), off, 1e-12);
+      // The same distance as measured from the centre along the axes' own cross product.
+      EXPECT_NEAR(c.z(), (world - *s.reference.centre).dot(Vector3d(1, 0, -1).normalized()), 1e-12);
+    }
+}
+
+TEST(SpatialReference, TheOtherAdmissibleSquareVisitsTheSameCornersTheOtherWayRound) {
+  Scenario s = sixDofScenario();
+  s.reference.type = "square";
+  for (const bool centred : {false, true}) {
+    s.reference.first_axis = Vector3d(0, 2, 0);
+    s.reference.second_axis = Vector3d(0.3, 0.4, 1);  // not orthogonal: its orthogonal part is the second side
+    if (centred) s.reference.centre = Vector3d(0.2, 0.1, 2.6);
+    const Scenario other = otherAdmissibleSquare(s);
+    const std::vector<Vector3d> a = makeSpatialReference(s)->path(), b = makeSpatialReference(other)->path();
+    ASSERT_EQ(a.size(), b.size());
+    ASSERT_GE(a.size(), 5u);
+    for (size_t i = 0; i < a.size(); ++i) EXPECT_LT((a[i] - b[a.size() - 1 - i]).norm(), 1e-12) << centred << " " << i;
+    // It turns the other way: the first sides leave the start in different directions.
+    EXPECT_LT(std::abs((a[1] - a[0]).dot(b[1] - b[0])), 1e-12);
+    // Twice: the same square as the first.
+    const std::vector<Vector3d> c = makeSpatialReference(otherAdmissibleSquare(other))->path();
+    for (size_t i = 0; i < a.size(); ++i) EXPECT_LT((a[i] - c[i]).norm(), 1e-12) << centred << " " << i;
+  }
+}
+
 TEST(SpatialMsac, TheJacobiansAreTheEndEffectorsMotionAndTheInversesRightInverses) {
   const Scenario s = sixDofScenario();
   const SpatialSystem& sys = *s.spatial;

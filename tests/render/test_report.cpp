@@ -6,6 +6,7 @@
 #include <spacearm/render/report.hpp>
 #include <spacearm/scenario.hpp>
 #include <spacearm/simulation.hpp>
+#include <spacearm/spatial_simulation.hpp>
 
 #include <gtest/gtest.h>
 
@@ -77,6 +78,13 @@ int countPages(const fs::path& pdf) {
   std::smatch m;
   if (status != 0 || !std::regex_search(out, m, std::regex("Pages:\\s+(\\d+)"))) return -1;
   return std::stoi(m[1]);
+}
+
+/// A millimetre figure as the report's tables print it.
+std::string fmtFixed(double v) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.2f", v);
+  return b;
 }
 
 /// The text poppler's pdftotext gets back from the file (UTF-8).
@@ -314,6 +322,46 @@ TEST(Report, ListsTheControllersDeclaredSettingsWithTheirGreekIntactInThePdf) {
   EXPECT_NE(text.find("MSAC J_Mᵀ"), std::string::npos);
   EXPECT_NE(text.find("MSAC J_Dyn⁻¹"), std::string::npos);
   EXPECT_EQ(text.find('?'), std::string::npos);
+}
+
+TEST(Report, ASpatialRunIsDrawnInItsReferencePlaneWithItsSystemAndThreeDimensionalSnapshots) {
+  Scenario sc = loadScenario(std::string(SPACEARM_SOURCE_DIR) + "/resources/scenarios/spatial_square_msac.json");
+  sc.simulation.duration = 6.0;  // the first side and its corner at 5 s
+  SpatialSimulation gentle(sc);
+  Scenario stiff_sc = sc;
+  stiff_sc.controller.msac.gains.kp0 *= 4;
+  SpatialSimulation stiff(stiff_sc);
+  gentle.run();
+  stiff.run();
+  const fs::path dir = freshDir("report_spatial");
+  const ReportFiles files =
+      writeReport(dir.string(), sc, {{"gentle", nullptr, &gentle}, {"stiff", nullptr, &stiff}});
+  EXPECT_EQ(countPages(files.pdf), files.pdf_pages);
+  const std::string text = pdfText(files.pdf);
+  // The 3-D system: the six inertia entries, each link's origin and axis, the 3-D state.
+  for (const std::string expected :
+       {"Satellite inertia [Ixx, Iyy, Izz, Ixy, Ixz, Iyz]", "[113.3, 113.3, 96, 0, 0, 0]", "Joint origin [m]",
+        "Initial q = [x, y, z, qw, qx, qy, qz, θ_1 …]", "e₁ = (0, 1, 0)", "e₂ = (0, 0, 1)", "distance from the plane [mm]",
+        "e₁ [m]", "e₂ [m]"})
+    EXPECT_NE(text.find(expected), std::string::npos) << expected << "\n" << text;
+  EXPECT_EQ(text.find('?'), std::string::npos);
+  // A snapshot per run at the start, the first corner and the end.
+  const auto [images, status] = shell("pdfimages -list '" + files.pdf + "'");
+  EXPECT_EQ(status, 0) << images;
+  EXPECT_EQ(std::count(images.begin(), images.end(), '\n'), 2 + 2 * 3) << images;
+  // The tracking error is the spatial run's own.
+  const Metrics m = gentle.metrics();
+  EXPECT_NE(slurp(files.html).find(">" + std::string(fmtFixed(1000 * m.rms_error_m)) + "<"), std::string::npos);
+  // Runs of the other dimension are refused, and nothing is written.
+  const fs::path refused = freshDir("report_spatial_refused");
+  Scenario planar = paper();
+  planar.simulation.duration = 0.2;
+  Simulation planar_sim(planar, std::make_unique<EePd>(planar.system, 400, 40));
+  planar_sim.run();
+  const SimulationResult planar_run = planar_sim.result();
+  EXPECT_THROW(writeReport(refused.string(), sc, {{"planar", &planar_run}}), InputError);
+  EXPECT_THROW(writeReport(refused.string(), planar, {{"spatial", nullptr, &gentle}}), InputError);
+  EXPECT_FALSE(fs::exists(refused));
 }
 
 // ---------------------------------------------------------------------------------------

@@ -194,8 +194,9 @@ void saveScenario(const Scenario& s, const std::string& path);
 Scenario paperScenario();
 /// The other admissible square of a square reference: the same start and corners visited the
 /// other way round (counter-clockwise with its first side along the heading becomes clockwise
-/// with its first side along the last side reversed). Applied twice it gives `s` back.
-/// Throws InputError unless reference.type is "square".
+/// with its first side along the last side reversed); a spatial square's two in-plane axes
+/// exchanged (the second made orthogonal to the first beforehand). Applied twice it gives
+/// the same square back. Throws InputError unless reference.type is "square".
 Scenario otherAdmissibleSquare(Scenario s);
 
 /// The torque weight a redundant NMPC gets from withLinkAdded.

@@ -36,6 +36,11 @@ class SpatialReference {
   std::vector<SpatialReferencePoint> preview(double t0, double dt, int count) const;
   const Reference& planar() const { return *planar_; }
   Vector3d worldPoint(const Vector2d& in_plane) const { return origin_ + axes_ * in_plane; }
+  /// A world point's coordinates along the two in-plane axes and along their cross product
+  /// (its signed distance from the plane).
+  Vector3d planeCoordinates(const Vector3d& world) const;
+  const Vector3d& origin() const { return origin_; }
+  Vector3d axis(int i) const { return axes_.col(i); }  ///< e₁ (i = 0) or e₂ (i = 1), world frame
 
  private:
   std::shared_ptr<const Reference> planar_;

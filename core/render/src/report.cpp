@@ -4,10 +4,13 @@
 
 #include <spacearm/dynamics.hpp>
 #include <spacearm/parameters.hpp>
+#include <spacearm/render/scene3d.hpp>
+#include <spacearm/spatial_simulation.hpp>
 
 #include "canvas.hpp"
 #include "document.hpp"
 #include "files.hpp"
+#include "geometry3d.hpp"
 #include "inset.hpp"
 #include "plot.hpp"
 
@@ -27,10 +30,21 @@ using namespace detail;
 
 struct RunData {
   std::string label;
-  const SimulationResult* sim = nullptr;
+  const Scenario* scenario = nullptr;  // the run's own, resolved
+  const SimulationResult* sim = nullptr;        // a planar run
+  const SpatialSimulation* spatial = nullptr;   // or a spatial one
   Metrics m;
   std::uint32_t colour = 0;
-  std::vector<double> t, err_mm, ctrl_ms, ex, ey;
+  std::vector<double> t, err_mm, ctrl_ms;
+  // The end-effector path in the path plot's coordinates: the world x, y of a planar run,
+  // the reference plane's (e₁, e₂) of a spatial one, which also records the distance from
+  // that plane.
+  std::vector<double> ex, ey, off_plane_mm;
+  std::vector<Vector2d> ref_path;  // the reference in the same coordinates
+  std::vector<double> key_times;
+  std::vector<std::string> warnings;
+  double end_time = 0;
+  int joints = 0;
   std::vector<std::vector<double>> u;  // per joint
   VectorXd limit;
   std::vector<double> at_limit;  // fraction of the instants at the limit, per joint
@@ -38,25 +52,19 @@ struct RunData {
   bool hits_limit = false;
 };
 
-RunData gather(const ReportRun& r, int index) {
-  RunData d;
-  d.label = r.label.empty() ? "run " + std::to_string(index + 1) : r.label;
-  d.sim = r.run;
-  d.m = r.run->metrics();
-  d.colour = Palette::run(index);
-  const auto& sc = r.run->scenario();
-  const int n = sc.system.joints();
-  d.limit = sc.system.torque_limit;
+/// What both kinds of run record alike: errors, controller times and torques, and the path
+/// through `toPlot` (an end-effector point to its path-plot coordinates).
+template <class Samples, class ToPlot>
+void gatherSamples(RunData& d, const Samples& samples, ToPlot toPlot) {
+  const int n = d.joints;
   d.u.assign(n, {});
   d.at_limit.assign(n, 0);
   int any = 0;
-  const auto& samples = r.run->samples();
   for (const auto& s : samples) {
     d.t.push_back(s.t);
     d.err_mm.push_back(s.has_ee_ref ? 1000.0 * (s.ee - s.ee_ref).norm() : std::nan(""));
     d.ctrl_ms.push_back(s.ctrl_ms);
-    d.ex.push_back(s.ee.x());
-    d.ey.push_back(s.ee.y());
+    toPlot(s.ee);
     bool hit = false;
     for (int j = 0; j < n && j < s.u.size(); ++j) {
       d.u[j].push_back(s.u[j]);
@@ -67,17 +75,59 @@ RunData gather(const ReportRun& r, int index) {
     }
     any += hit;
   }
-  // The final state closes the path.
-  if (!samples.empty() && r.run->endTime() > samples.back().t) {
-    const Vector2d ee = endEffector(sc.plantSystem(), r.run->endState().q);
-    d.ex.push_back(ee.x());
-    d.ey.push_back(ee.y());
-  }
   if (!samples.empty()) {
     for (auto& f : d.at_limit) f /= samples.size();
     d.any_at_limit = static_cast<double>(any) / samples.size();
   }
   d.hits_limit = any > 0;
+}
+
+RunData gather(const ReportRun& r, int index) {
+  RunData d;
+  d.label = r.label.empty() ? "run " + std::to_string(index + 1) : r.label;
+  d.colour = Palette::run(index);
+  if (r.spatial) {
+    const SpatialSimulation& sim = *r.spatial;
+    d.spatial = &sim;
+    d.scenario = &sim.scenario();
+    d.m = sim.metrics();
+    d.warnings = sim.warnings();
+    d.end_time = sim.time();
+    d.key_times = sim.reference().keyTimes();
+    d.ref_path = sim.reference().planar().path();
+    const SpatialSystem& sys = *d.scenario->spatial;
+    d.joints = sys.joints();
+    d.limit = sys.torque_limit;
+    const SpatialReference& ref = sim.reference();
+    auto toPlot = [&](const Vector3d& p) {
+      const Vector3d e = ref.planeCoordinates(p);
+      d.ex.push_back(e.x());
+      d.ey.push_back(e.y());
+      d.off_plane_mm.push_back(1000 * e.z());
+    };
+    gatherSamples(d, sim.samples(), toPlot);
+    // The final state closes the path.
+    if (!sim.samples().empty() && sim.time() > sim.samples().back().t)
+      toPlot(kinematics(d.scenario->spatialPlant(), sim.state().q).ee);
+    return d;
+  }
+  d.sim = r.run;
+  d.scenario = &r.run->scenario();
+  d.m = r.run->metrics();
+  d.warnings = r.run->warnings();
+  d.end_time = r.run->endTime();
+  d.key_times = r.run->reference().keyTimes();
+  d.ref_path = r.run->reference().path();
+  const auto& sc = *d.scenario;
+  d.joints = sc.system.joints();
+  d.limit = sc.system.torque_limit;
+  auto toPlot = [&](const Vector2d& p) {
+    d.ex.push_back(p.x());
+    d.ey.push_back(p.y());
+  };
+  gatherSamples(d, r.run->samples(), toPlot);
+  if (!r.run->samples().empty() && r.run->endTime() > r.run->samples().back().t)
+    toPlot(endEffector(sc.plantSystem(), r.run->endState().q));
   return d;
 }
 
@@ -93,16 +143,19 @@ std::string controllerSummary(const Scenario& s) {
   const ControllerSpec& c = s.controller;
   std::ostringstream os;
   if (c.type == "nmpc") {
-    os << "NMPC: T " << sig(c.nmpc.horizon) << " s, N " << c.nmpc.intervals << ", W diag(" << sig(c.nmpc.weights.ee_position.x())
-       << ", " << sig(c.nmpc.weights.ee_position.y()) << ")";
+    const NmpcWeights& w = c.nmpc.weights;
+    const bool spatial = s.spatial.has_value();
+    os << "NMPC: T " << sig(c.nmpc.horizon) << " s, N " << c.nmpc.intervals << ", W diag(" << sig(w.ee_position.x()) << ", "
+       << sig(w.ee_position.y()) << (spatial ? ", " + sig(w.ee_position_z) : std::string()) << ")";
     if (c.nmpc.weights.torques > 0) os << ", torque weight " << sig(c.nmpc.weights.torques);
     if (c.nmpc.weights.torque_increments > 0) os << ", increment weight " << sig(c.nmpc.weights.torque_increments);
     if (c.nmpc.weights.torque_rate > 0) os << ", rate weight " << sig(c.nmpc.weights.torque_rate);
-    if (c.nmpc.weights.ee_velocity.maxCoeff() > 0)
-      os << ", velocity diag(" << sig(c.nmpc.weights.ee_velocity.x()) << ", " << sig(c.nmpc.weights.ee_velocity.y()) << ")";
+    if (w.ee_velocity.maxCoeff() > 0 || (spatial && w.ee_velocity_z > 0))
+      os << ", velocity diag(" << sig(w.ee_velocity.x()) << ", " << sig(w.ee_velocity.y())
+         << (spatial ? ", " + sig(w.ee_velocity_z) : std::string()) << ")";
     // Kept short: the table does not wrap.
     os << "; " << (c.nmpc.solver.method == "rti" ? "RTI" : c.nmpc.solver.method == "sqp" ? "SQP" : "Ipopt") << ", "
-       << c.nmpc.solver.prediction << " model, ";
+       << (spatial ? "full spatial" : c.nmpc.solver.prediction) << " model, ";
     if (c.nmpc.solver.budget == "wall_clock")
       os << "≤ " << c.nmpc.solver.max_iterations << " it. / " << sig(c.nmpc.solver.max_time_ms) << " ms";
     else
@@ -172,7 +225,7 @@ Table metricsTable(const std::vector<RunData>& runs) {
         plain("%.2f"));
   }
   section("Torques");
-  const int n = runs.front().sim->scenario().system.joints();
+  const int n = runs.front().joints;
   for (int j = 0; j < n; ++j) {
     std::vector<Cell> cells{{"Max |u" + std::to_string(j + 1) + "| [N m]"}};
     double best = 1e300;
@@ -299,14 +352,14 @@ std::vector<Line> summary(const std::vector<RunData>& runs) {
       l.push_back({" " + sig(runs[i].m.ctrl_median_ms) + " ms"});
     }
     bool same = true;
-    const double period_ms = 1000 * runs.front().sim->scenario().simulation.control_period;
-    for (const auto& r : runs) same &= std::abs(1000 * r.sim->scenario().simulation.control_period - period_ms) < 1e-9;
+    const double period_ms = 1000 * runs.front().scenario->simulation.control_period;
+    for (const auto& r : runs) same &= std::abs(1000 * r.scenario->simulation.control_period - period_ms) < 1e-9;
     if (same) {
       l.push_back({" (control period " + sig(period_ms) + " ms)."});
     } else {
       l.push_back({" (control periods "});
       for (std::size_t i = 0; i < runs.size(); ++i)
-        l.push_back({(i ? ", " : "") + sig(1000 * runs[i].sim->scenario().simulation.control_period) + " ms"});
+        l.push_back({(i ? ", " : "") + sig(1000 * runs[i].scenario->simulation.control_period) + " ms"});
       l.push_back({")."});
     }
     out.push_back(l);
@@ -333,43 +386,38 @@ std::vector<std::pair<std::string, std::string>> declaredRows(const Scenario& sc
   return rows;
 }
 
-void parameterTables(Document& doc, const Scenario& sc, const std::vector<RunData>& runs) {
-  auto kv = [](std::vector<std::pair<std::string, std::string>> rows) {
-    Table t;
-    t.header = {{"Parameter", kInk, true}, {"Value", kInk, true}};
-    t.widths = {1.4, 2.6};
-    for (auto& [k, v] : rows) t.rows.push_back({{k}, {v}});
-    return t;
-  };
-  // Two parameters a row, for the long lists of declared settings.
-  auto kv2 = [](const std::vector<std::pair<std::string, std::string>>& rows) {
-    Table t;
-    t.header = {{"Parameter", kInk, true}, {"Value", kInk, true}, {"Parameter", kInk, true}, {"Value", kInk, true}};
-    t.widths = {1.5, 0.9, 1.5, 0.9};
-    const std::size_t half = (rows.size() + 1) / 2;
-    for (std::size_t i = 0; i < half; ++i) {
-      std::vector<Cell> row{{rows[i].first}, {rows[i].second}};
-      if (half + i < rows.size()) {
-        row.push_back({rows[half + i].first});
-        row.push_back({rows[half + i].second});
-      }
-      t.rows.push_back(row);
-    }
-    return t;
-  };
-  auto vec = [](const VectorXd& v, const char* f = "%.3f") {
-    std::string s = "[";
-    for (int i = 0; i < v.size(); ++i) s += (i ? ", " : "") + fmt(f, v[i]);
-    return s + "]";
-  };
+Table keyValueTable(const std::vector<std::pair<std::string, std::string>>& rows) {
+  Table t;
+  t.header = {{"Parameter", kInk, true}, {"Value", kInk, true}};
+  t.widths = {1.4, 2.6};
+  for (auto& [k, v] : rows) t.rows.push_back({{k}, {v}});
+  return t;
+}
+
+std::string vectorText(const VectorXd& v, const char* f = "%.3f") {
+  std::string s = "[";
+  for (int i = 0; i < v.size(); ++i) s += (i ? ", " : "") + fmt(f, v[i]);
+  return s + "]";
+}
+
+/// "(x, y, z)" to four digits, with what rounding left of a zero (1e-16 from a
+/// normalisation) shown as 0.
+std::string pointText(const Vector3d& p) {
+  auto c = [](double x) { return fmt("%.4g", std::abs(x) < 1e-12 ? 0.0 : x); };
+  return "(" + c(p.x()) + ", " + c(p.y()) + ", " + c(p.z()) + ")";
+}
+
+/// The planar system's tables; the initial state's rows go into `rows`.
+void planarSystemTables(Document& doc, const Scenario& sc, const RunData& first,
+                        std::vector<std::pair<std::string, std::string>>& rows) {
   const SystemParams& sys = sc.system;
-  doc.heading("System", 3);
-  doc.table(kv({{"Satellite mass m_s", sig(sys.satellite.mass) + " kg"},
-                {"Satellite inertia I_s", sig(sys.satellite.inertia) + " kg m²"},
-                {"Mount r_g (satellite frame)", "(" + sig(sys.satellite.mount.x()) + ", " + sig(sys.satellite.mount.y()) + ") m"},
-                {"Joints", std::to_string(sys.joints())},
-                {"Total mass", sig(sys.totalMass()) + " kg"},
-                {"Torque limit", vec(sys.torque_limit, "%.1f") + " N m"}}));
+  doc.table(keyValueTable({{"Satellite mass m_s", sig(sys.satellite.mass) + " kg"},
+                           {"Satellite inertia I_s", sig(sys.satellite.inertia) + " kg m²"},
+                           {"Mount r_g (satellite frame)",
+                            "(" + sig(sys.satellite.mount.x()) + ", " + sig(sys.satellite.mount.y()) + ") m"},
+                           {"Joints", std::to_string(sys.joints())},
+                           {"Total mass", sig(sys.totalMass()) + " kg"},
+                           {"Torque limit", vectorText(sys.torque_limit, "%.1f") + " N m"}}));
   Table links;
   links.header = {{"Link", kInk, true}, {"Mass [kg]", kInk, true}, {"Inertia [kg m²]", kInk, true},
                   {"Length [m]", kInk, true}, {"CoM from joint [m]", kInk, true}};
@@ -391,17 +439,82 @@ void parameterTables(Document& doc, const Scenario& sc, const std::vector<RunDat
     doc.paragraph({{"The plant differs from the controllers' model: satellite mass " + sig(sc.plant->satellite.mass) +
                     " kg, inertia " + sig(sc.plant->satellite.inertia) + " kg m².", kBad}});
   }
-  doc.heading("Initial state, reference and simulation", 3);
-  const ReferenceSpec& r = sc.reference;
-  std::vector<std::pair<std::string, std::string>> rows{
-      {"Initial q = [x_s, y_s, Θ_s, θ_1 …]", vec(sc.initial.q)}, {"Initial velocities", vec(sc.initial.v)}};
+  rows.push_back({"Initial q = [x_s, y_s, Θ_s, θ_1 …]", vectorText(sc.initial.q)});
+  rows.push_back({"Initial velocities", vectorText(sc.initial.v)});
   const Vector2d ee0 = endEffector(sys, sc.initial.q);
   rows.push_back({"Initial end effector", "(" + fmt("%.3f", ee0.x()) + ", " + fmt("%.3f", ee0.y()) + ") m"});
-  if (r.type == "joint") rows.push_back({"Target joints", vec(r.target_joints) + " rad"});
-  const SceneContent scene = sceneAt(*runs.front().sim, -1);
+  const SceneContent scene = sceneAt(*first.sim, -1);
   if (scene.reach)
     rows.push_back({"Reachable annulus about the CoM", fmt("%.3f", scene.reach->r_min) + " to " + fmt("%.3f", scene.reach->r_max) +
                                                         " m; start at " + fmt("%.3f", (ee0 - scene.reach->centre).norm()) + " m"});
+}
+
+/// The spatial system's tables (inertias as [Ixx, Iyy, Izz, Ixy, Ixz, Iyz]); the initial
+/// state's rows go into `rows`.
+void spatialSystemTables(Document& doc, const Scenario& sc, std::vector<std::pair<std::string, std::string>>& rows) {
+  const SpatialSystem& sys = *sc.spatial;
+  doc.table(keyValueTable({{"Satellite mass", sig(sys.satellite.mass) + " kg"},
+                           {"Satellite inertia [Ixx, Iyy, Izz, Ixy, Ixz, Iyz]", vectorText(sys.satellite.inertia, "%.4g") + " kg m²"},
+                           {"Joints", std::to_string(sys.joints())},
+                           {"Total mass", sig(sys.totalMass()) + " kg"},
+                           {"End effector (last link frame)", pointText(sys.ee) + " m"},
+                           {"Torque limit", vectorText(sys.torque_limit, "%.1f") + " N m"}}));
+  Table links;
+  links.header = {{"Link", kInk, true},      {"Joint origin [m]", kInk, true}, {"Axis", kInk, true},
+                  {"Mass [kg]", kInk, true}, {"CoM [m]", kInk, true},          {"Inertia [kg m²]", kInk, true}};
+  links.widths = {0.45, 1.05, 0.8, 0.6, 1.05, 2.2};
+  auto addLinks = [&](const SpatialSystem& s, const std::string& prefix) {
+    for (int i = 0; i < s.joints(); ++i) {
+      const SpatialLink& l = s.links[i];
+      links.rows.push_back({{prefix + std::to_string(i + 1)}, {pointText(l.joint_origin)}, {pointText(l.joint_axis)},
+                            {sig(l.mass)}, {pointText(l.com)}, {vectorText(l.inertia, "%.4g")}});
+    }
+  };
+  addLinks(sys, "");
+  if (sc.spatial_plant) {
+    links.sections.push_back(static_cast<int>(links.rows.size()));
+    links.rows.push_back({{"Plant (the real system, where it differs from the model)", kAccent, true}});
+    addLinks(*sc.spatial_plant, "plant ");
+  }
+  doc.table(links);
+  doc.paragraph({{"Link 1's joint origin is the mount, from the satellite's centre of mass in the satellite frame; each "
+                  "other link's is in its parent's frame, and every frame is parallel to its parent's at zero joint angles.",
+                  kMutedInk}});
+  if (sc.spatial_plant) {
+    doc.paragraph({{"The plant differs from the controllers' model: satellite mass " + sig(sc.spatial_plant->satellite.mass) +
+                    " kg, inertia " + vectorText(sc.spatial_plant->satellite.inertia, "%.4g") + " kg m².", kBad}});
+  }
+  rows.push_back({"Initial q = [x, y, z, qw, qx, qy, qz, θ_1 …]", vectorText(sc.initial.q)});
+  rows.push_back({"Initial v = [vx, vy, vz, ωx, ωy, ωz (body), θ̇_1 …]", vectorText(sc.initial.v)});
+  rows.push_back({"Initial end effector", pointText(kinematics(sys, sc.initial.q).ee) + " m"});
+}
+
+void parameterTables(Document& doc, const Scenario& sc, const std::vector<RunData>& runs) {
+  auto kv = keyValueTable;
+  auto vec = [](const VectorXd& v) { return vectorText(v); };
+  // Two parameters a row, for the long lists of declared settings.
+  auto kv2 = [](const std::vector<std::pair<std::string, std::string>>& rows) {
+    Table t;
+    t.header = {{"Parameter", kInk, true}, {"Value", kInk, true}, {"Parameter", kInk, true}, {"Value", kInk, true}};
+    t.widths = {1.5, 0.9, 1.5, 0.9};
+    const std::size_t half = (rows.size() + 1) / 2;
+    for (std::size_t i = 0; i < half; ++i) {
+      std::vector<Cell> row{{rows[i].first}, {rows[i].second}};
+      if (half + i < rows.size()) {
+        row.push_back({rows[half + i].first});
+        row.push_back({rows[half + i].second});
+      }
+      t.rows.push_back(row);
+    }
+    return t;
+  };
+  doc.heading("System", 3);
+  std::vector<std::pair<std::string, std::string>> rows;
+  if (sc.spatial) spatialSystemTables(doc, sc, rows);
+  else planarSystemTables(doc, sc, runs.front(), rows);
+  doc.heading("Initial state, reference and simulation", 3);
+  const ReferenceSpec& r = sc.reference;
+  if (r.type == "joint") rows.push_back({"Target joints", vec(r.target_joints) + " rad"});
   if (sc.disturbances.any()) {
     std::string d;
     if (sc.disturbances.torque_noise_std.size()) d += "torque noise " + vec(sc.disturbances.torque_noise_std) + " N m; ";
@@ -423,7 +536,7 @@ void parameterTables(Document& doc, const Scenario& sc, const std::vector<RunDat
   Table ct;
   ct.header = {{"Run", kInk, true}, {"Controller", kInk, true}};
   ct.widths = {1.0, 3.6};
-  for (const auto& run : runs) ct.rows.push_back({{run.label, run.colour, true}, {controllerSummary(run.sim->scenario())}});
+  for (const auto& run : runs) ct.rows.push_back({{run.label, run.colour, true}, {controllerSummary(*run.scenario)}});
   doc.table(ct);
   // The controller's own section, whichever type registered it.
   std::vector<std::pair<std::string, std::string>> own;
@@ -435,11 +548,11 @@ void parameterTables(Document& doc, const Scenario& sc, const std::vector<RunDat
     doc.table(kv2(own));
   }
   bool anyWarning = false;
-  for (const auto& run : runs) anyWarning |= !run.sim->warnings().empty();
+  for (const auto& run : runs) anyWarning |= !run.warnings.empty();
   if (anyWarning) {
     std::vector<Line> w;
     for (const auto& run : runs)
-      for (const auto& msg : run.sim->warnings()) w.push_back({{run.label + ": ", run.colour, true}, {msg, kBad}});
+      for (const auto& msg : run.warnings) w.push_back({{run.label + ": ", run.colour, true}, {msg, kBad}});
     doc.heading("Warnings", 3);
     doc.bullets(w);
   }
@@ -457,17 +570,17 @@ Series runSeries(const RunData& r, const std::vector<double>& x, const std::vect
   return s;
 }
 
-std::vector<double> keyTimesOf(const RunData& r) {
-  std::vector<double> k = r.sim->reference().keyTimes();
-  return k;
+/// The path plot's axis names: the world's x and y, or the reference plane's e₁ and e₂.
+std::pair<std::string, std::string> pathAxes(const RunData& r) {
+  if (r.spatial) return {"e\xE2\x82\x81", "e\xE2\x82\x82"};
+  return {"x", "y"};
 }
 
 /// Each corner of a polyline reference, zoomed: where the controllers cut or overshoot.
 void cornerDetails(Document& doc, const std::vector<RunData>& runs) {
-  const SimulationResult& first = *runs.front().sim;
-  const std::vector<Vector2d> path = first.reference().path();
+  const std::vector<Vector2d>& path = runs.front().ref_path;
   if (path.size() < 3 || path.size() > 12) return;
-  std::vector<double> keys = first.reference().keyTimes();
+  const std::vector<double>& keys = runs.front().key_times;
   double maxErr = 0, shortest = 1e300;
   for (const auto& r : runs) maxErr = std::max(maxErr, r.m.max_error_m);
   for (std::size_t i = 1; i < path.size(); ++i) shortest = std::min(shortest, (path[i] - path[i - 1]).norm());
@@ -486,7 +599,8 @@ void cornerDetails(Document& doc, const std::vector<RunData>& runs) {
     PlotSpec p;
     p.title = "Corner " + std::to_string(c);
     if (c < keys.size()) p.title += " (t = " + sig(keys[c]) + " s)";
-    p.xlabel = "x - x_c [mm]";
+    const auto [ax, ay] = pathAxes(runs.front());
+    p.xlabel = ax + " \xE2\x88\x92 " + ax + "_c [mm]";
     p.equal_aspect = true;
     p.xrange = std::make_pair(-1000 * half, 1000 * half);
     p.yrange = std::make_pair(-1000 * half, 1000 * half);
@@ -518,14 +632,14 @@ void cornerDetails(Document& doc, const std::vector<RunData>& runs) {
 
 /// The end-effector paths of the runs against the reference, on equal axes.
 void pathPlot(Document& doc, const std::vector<RunData>& runs) {
-  const SimulationResult& first = *runs.front().sim;
   {
     PlotSpec p;
-    p.xlabel = "x [m]";
-    p.ylabel = "y [m]";
+    const auto [ax, ay] = pathAxes(runs.front());
+    p.xlabel = ax + " [m]";
+    p.ylabel = ay + " [m]";
     p.equal_aspect = true;
     Series ref;
-    for (const auto& pt : first.reference().path()) {
+    for (const auto& pt : runs.front().ref_path) {
       ref.x.push_back(pt.x());
       ref.y.push_back(pt.y());
     }
@@ -544,15 +658,36 @@ void pathPlot(Document& doc, const std::vector<RunData>& runs) {
       p.series.push_back(start);
     }
     doc.plot(p, 260);
-    doc.paragraph({{"Equal scale on both axes; the dot marks the start. Dashed lines over time mark the key times.", kMutedInk}});
+    std::string where;
+    if (const SpatialSimulation* sim = runs.front().spatial) {
+      const SpatialReference& ref = sim->reference();
+      where = "In the reference plane through c = " + pointText(ref.origin()) + " m spanned by e\xE2\x82\x81 = " +
+              pointText(ref.axis(0)) + " and e\xE2\x82\x82 = " + pointText(ref.axis(1)) + " (world frame), about c. ";
+    }
+    doc.paragraph({{where + "Equal scale on both axes; the dot marks the start. Dashed lines over time mark the key times.",
+                    kMutedInk}});
+  }
+  if (runs.front().spatial) {
+    PlotSpec p;
+    p.xlabel = "t [s]";
+    p.ylabel = "distance from the plane [mm]";
+    for (double t : runs.front().key_times)
+      if (t > 1e-9 && t < runs.front().end_time - 1e-9) p.vlines.push_back(t);
+    for (const auto& r : runs) {
+      std::vector<double> t = r.t;
+      t.resize(r.off_plane_mm.size(), r.end_time);  // the final state closes the path
+      p.series.push_back(runSeries(r, t, r.off_plane_mm));
+    }
+    p.hlines.push_back({0.0, Stroke{kRefInk, 0.8, {4, 3}}, ""});
+    doc.plot(p, 150);
   }
 }
 
 void plots(Document& doc, const std::vector<RunData>& runs) {
-  const SimulationResult& first = *runs.front().sim;
+  const RunData& first = runs.front();
   std::vector<double> corners;
-  for (double t : keyTimesOf(runs.front()))
-    if (t > 1e-9 && t < first.endTime() - 1e-9) corners.push_back(t);
+  for (double t : first.key_times)
+    if (t > 1e-9 && t < first.end_time - 1e-9) corners.push_back(t);
 
   doc.heading("End-effector path");
   pathPlot(doc, runs);
@@ -571,14 +706,14 @@ void plots(Document& doc, const std::vector<RunData>& runs) {
   }
   doc.pageBreak();
   doc.heading("Joint torques");
-  const int n = first.scenario().system.joints();
+  const int n = first.joints;
   for (int j = 0; j < n; ++j) {
     PlotSpec p;
     p.title = "Joint " + std::to_string(j + 1);
     p.xlabel = "t [s]";
     p.ylabel = "u" + std::to_string(j + 1) + " [N m]";
     p.vlines = corners;
-    const VectorXd& lim = first.scenario().system.torque_limit;
+    const VectorXd& lim = first.limit;
     double peak = 0;
     for (const auto& r : runs)
       if (j < r.m.max_abs_torque_Nm.size()) peak = std::max(peak, r.m.max_abs_torque_Nm[j]);
@@ -622,7 +757,7 @@ void plots(Document& doc, const std::vector<RunData>& runs) {
     for (const auto& r : runs) {
       p.series.push_back(runSeries(r, r.t, r.ctrl_ms, 0.9));
     }
-    const double period = 1000 * first.scenario().simulation.control_period;
+    const double period = 1000 * first.scenario->simulation.control_period;
     p.hlines.push_back({period, Stroke{kMutedInk, 0.8, {5, 3}}, "control period " + sig(period) + " ms"});
     doc.plot(p, 200);
   }
@@ -635,6 +770,80 @@ std::string keyLabel(const std::string& type, int k) {
   return "key time " + std::to_string(k);
 }
 
+/// When a run is shown: the start, the reference's key times within the run and the end,
+/// at most nine of them.
+std::vector<double> snapshotTimes(const RunData& r) {
+  std::vector<double> t{0.0};
+  for (double k : r.key_times)
+    if (k > 0 && k <= r.end_time + 1e-9) t.push_back(k);
+  t.push_back(r.end_time);
+  std::sort(t.begin(), t.end());
+  t.erase(std::unique(t.begin(), t.end(), [](double a, double b) { return std::abs(a - b) < 1e-6; }), t.end());
+  if (t.size() > 9) {
+    std::vector<double> keep;
+    for (int k = 0; k < 9; ++k) keep.push_back(t[static_cast<std::size_t>(std::lround(k * (t.size() - 1) / 8.0))]);
+    t = keep;
+  }
+  return t;
+}
+
+std::string snapshotCaption(const std::string& reference_type, const std::vector<double>& t, std::size_t k) {
+  const std::string what =
+      k == 0 ? "start" : k + 1 == t.size() ? "end" : keyLabel(reference_type, static_cast<int>(k));
+  return "t = " + fmt("%.2f", t[k]) + " s \xE2\x80\x94 " + what;
+}
+
+/// The 3-D scene of each spatial run at its snapshot times, all from one orbit view that
+/// holds every arm shown, with a zoomed inset of the path.
+void spatialSnapshots(Document& doc, const Scenario& scenario, const std::vector<RunData>& runs) {
+  constexpr int W = 640, H = 480;
+  std::vector<std::vector<double>> times(runs.size());
+  SpatialSceneContent frame = spatialSceneAt(*runs.front().spatial, -1);
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    times[i] = snapshotTimes(runs[i]);
+    for (double tk : times[i]) {
+      const SpatialSceneContent c = spatialSceneAt(*runs[i].spatial, tk);
+      const SpatialKinematics k = kinematics(c.system, c.q);
+      for (const auto& j : k.joints) frame.trace.push_back(j);
+      frame.trace.push_back(k.ee);
+      frame.trace.push_back(k.base);
+    }
+  }
+  const OrbitView view = fitOrbitView(frame, OrbitView{}, W, H);
+  OffscreenRenderer renderer(W, H);
+  constexpr int IW = 256, IH = 192;
+  std::optional<OffscreenRenderer> insetRenderer;
+  Decorations deco;
+  deco.text_scale = 2;
+  doc.heading("Snapshots");
+  doc.paragraph({{"The scene at the start, at each key time of the reference and at the end, for every run, seen from azimuth " +
+                  sig(view.azimuth_deg) + "\xC2\xB0 and elevation " + sig(view.elevation_deg) + "\xC2\xB0: "},
+                 {"green", 0x2E9E45FF, true}, {" the reference, "}, {"blue", Palette::trace, true},
+                 {" the end-effector trace; the inset in the bottom-right corner zooms on the path."}});
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    std::vector<Snap> snaps;
+    const auto& t = times[i];
+    for (std::size_t k = 0; k < t.size(); ++k) {
+      const SpatialSceneContent c = spatialSceneAt(*runs[i].spatial, t[k]);
+      Snap s;
+      s.image = renderer.render(c, view, deco);
+      if (auto zoom = detail::insetOrbitView(c, view, W, H, IW, IH)) {
+        // Thin geometry and no satellite, so that nothing hides the path.
+        SpatialSceneContent thin = c;
+        thin.link_radius_m = 0.006 * zoom->distance_m;
+        thin.satellite = false;
+        if (!insetRenderer) insetRenderer.emplace(IW, IH);
+        pasteInset(s.image, insetRenderer->render(thin, *zoom, Decorations{}));
+      }
+      s.png = encodePng(s.image);
+      s.caption = snapshotCaption(scenario.reference.type, t, k);
+      snaps.push_back(std::move(s));
+    }
+    doc.heading(runs[i].label, 3);
+    doc.snaps(std::move(snaps), 3);
+  }
+}
+
 void snapshots(Document& doc, const Scenario& scenario, const std::vector<RunData>& runs) {
   constexpr int W = 640, H = 480;
   // One view for every snapshot: the satellite, the arm and the paths of all runs.
@@ -643,17 +852,7 @@ void snapshots(Document& doc, const Scenario& scenario, const std::vector<RunDat
   frame.reach.reset();
   for (std::size_t i = 0; i < runs.size(); ++i) {
     const SimulationResult& sim = *runs[i].sim;
-    std::vector<double> t{0.0};
-    for (double k : sim.reference().keyTimes())
-      if (k > 0 && k <= sim.endTime() + 1e-9) t.push_back(k);
-    t.push_back(sim.endTime());
-    std::sort(t.begin(), t.end());
-    t.erase(std::unique(t.begin(), t.end(), [](double a, double b) { return std::abs(a - b) < 1e-6; }), t.end());
-    if (t.size() > 9) {
-      std::vector<double> keep;
-      for (int k = 0; k < 9; ++k) keep.push_back(t[static_cast<std::size_t>(std::lround(k * (t.size() - 1) / 8.0))]);
-      t = keep;
-    }
+    const std::vector<double> t = snapshotTimes(runs[i]);
     times[i] = t;
     for (double tk : t) {
       const SceneContent c = sceneAt(sim, tk);
@@ -691,8 +890,7 @@ void snapshots(Document& doc, const Scenario& scenario, const std::vector<RunDat
         pasteInset(s.image, insetRenderer->render(zoom, *iview, insetDeco));
       }
       s.png = encodePng(s.image);
-      const std::string what = k == 0 ? "start" : k + 1 == t.size() ? "end" : keyLabel(scenario.reference.type, static_cast<int>(k));
-      s.caption = "t = " + fmt("%.2f", t[k]) + " s \xE2\x80\x94 " + what;
+      s.caption = snapshotCaption(scenario.reference.type, t, k);
       snaps.push_back(std::move(s));
     }
     doc.heading(runs[i].label, 3);
@@ -707,9 +905,14 @@ void checkReportDir(const std::string& dir) { checkCreatableDir(dir); }
 /// The same controllers on the other admissible square: which way it turns, its summary,
 /// metrics and path.
 void otherSquare(Document& doc, const Scenario& scenario, const std::vector<RunData>& runs) {
-  const ReferenceSpec& other = runs.front().sim->scenario().reference;
+  const ReferenceSpec& other = runs.front().scenario->reference;
   doc.heading("The other admissible square");
-  doc.paragraph({{"The same start and corners visited the other way round: " +
+  if (scenario.spatial)
+    doc.paragraph({{"The same start and corners visited the other way round: the first side along e\xE2\x82\x81 = " +
+                    pointText(other.first_axis) + ", the second along e\xE2\x82\x82 = " + pointText(other.second_axis) +
+                    " (this report's square: first along " + pointText(scenario.reference.first_axis.normalized()) + ")."}});
+  else
+    doc.paragraph({{"The same start and corners visited the other way round: " +
                   std::string(other.ccw ? "counter-clockwise" : "clockwise") + ", the first side heading " +
                   sig(other.heading_deg) + "\xC2\xB0 (this report's square: " +
                   (scenario.reference.ccw ? "counter-clockwise" : "clockwise") + ", heading " +
@@ -739,10 +942,15 @@ void findingsSection(Document& doc, const FindingsResult& f) {
 ReportFiles writeReport(const std::string& dir, const Scenario& scenario, const std::vector<ReportRun>& runs,
                         const ReportExtras& extras) {
   if (runs.empty()) throw InputError("report: no runs to report");
-  for (const auto& r : runs)
-    if (!r.run) throw InputError("report: run '" + r.label + "' has no results");
-  for (const auto& r : extras.other_square)
-    if (!r.run) throw InputError("report: run '" + r.label + "' on the other square has no results");
+  const bool spatial = scenario.spatial.has_value();
+  auto check = [&](const ReportRun& r, const std::string& where) {
+    if (!(spatial ? r.spatial != nullptr : r.run != nullptr) || (r.run && r.spatial))
+      throw InputError("report: run '" + r.label + "'" + where + " has no " + (spatial ? "spatial" : "planar") +
+                       " results, as its scenario '" + scenario.name + "' needs");
+  };
+  for (const auto& r : runs) check(r, "");
+  for (const auto& r : extras.other_square) check(r, " on the other square");
+  if (extras.findings && spatial) throw InputError("report: the paper's findings are checked on planar scenarios only");
   return writeReportFiles(dir, [&](std::string& footer) {
     std::vector<RunData> data;
     for (std::size_t i = 0; i < runs.size(); ++i) data.push_back(gather(runs[i], static_cast<int>(i)));
@@ -778,7 +986,8 @@ ReportFiles writeReport(const std::string& dir, const Scenario& scenario, const 
       findingsSection(doc, *extras.findings);
     }
     doc.pageBreak();
-    snapshots(doc, scenario, data);
+    if (scenario.spatial) spatialSnapshots(doc, scenario, data);
+    else snapshots(doc, scenario, data);
     footer = "spacearm \xE2\x80\x94 " + scenario.name + " \xE2\x80\x94 " + runsText;
     return doc;
   });

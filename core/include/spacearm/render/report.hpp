@@ -11,6 +11,10 @@
 #include <utility>
 #include <vector>
 
+namespace spacearm {
+class SpatialSimulation;
+}
+
 namespace spacearm::render {
 
 /// Parses an image size "WxH" (e.g. "800x600"). Throws InputError naming the text for
@@ -34,10 +38,12 @@ void writeSnapshot(const Scenario& scenario, double t, int width_px, int height_
                    const OrbitView* view = nullptr);
 
 /// One run of a report: its label (e.g. "NMPC", "MSAC dynamic inverse") and the results
-/// of a finished (or stopped) simulation, which must outlive the call.
+/// of a finished (or stopped) simulation, planar (`run`) or spatial (`spatial`), which
+/// must outlive the call.
 struct ReportRun {
   std::string label;
   const SimulationResult* run = nullptr;
+  const SpatialSimulation* spatial = nullptr;
 };
 
 struct ReportFiles {
@@ -56,9 +62,11 @@ void checkReportDir(const std::string& dir);
 /// the limit, the metrics table (one column per run), the end-effector path against the
 /// reference, the error, the torques with the limit lines and the controller time per call
 /// against time, and snapshots of each run at the reference's key times (start, corners,
-/// end). Both files are written to temporary names first and renamed only when both are
-/// complete. Throws InputError if `dir` cannot be created or written, or `runs` is empty or
-/// holds a null simulation.
+/// end). A spatial scenario's runs are drawn in the reference plane's coordinates, with
+/// their distance from that plane, the system's 3-D parameters and 3-D snapshots. Both
+/// files are written to temporary names first and renamed only when both are complete.
+/// Throws InputError if `dir` cannot be created or written, or `runs` is empty, holds a run
+/// without results, or a run of the other dimension than the scenario's.
 /// What a report adds to its runs when given.
 struct ReportExtras {
   /// The same controllers on otherAdmissibleSquare(scenario): its own summary, metrics and
