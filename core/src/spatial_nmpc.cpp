@@ -84,7 +84,8 @@ void endEffectorOf(const SpatialSystem& sys, const sd::Vec<S>& q, const sd::Vec<
 /// through the articulated-body recursion.
 struct Sensitivities {
   MatrixXd X0, Xs, K[4];  ///< ∂x at the step's start and at a stage; the stages' ∂ẋ
-  MatrixXd Dq, Dv, M, M_inverse, rhs;
+  MatrixXd Dq, Dv, M, rhs;
+  VectorXd zero, bias;
   Eigen::Matrix4d quat_rate;
   Eigen::Matrix<double, 4, 3> quat_omega;
   Eigen::LLT<MatrixXd> llt;
@@ -106,8 +107,8 @@ struct SpatialShootingModel::Impl {
   Sensitivities sens;
 
   void inverseDynamicsJacobian(const VectorXd& q, const VectorXd& v, const VectorXd& a);
-  void stage(const VectorXd& q, const VectorXd& v, const VectorXd& u, const MatrixXd& X, int j);
-  void stepWithSensitivities(VectorXd& q, VectorXd& v, const VectorXd& u);
+  void stage(const VectorXd& q, const VectorXd& v, const VectorXd& u, const MatrixXd& X, int j, bool from_identity);
+  void stepWithSensitivities(VectorXd& q, VectorXd& v, const VectorXd& u, bool from_identity);
 };
 
 /// sens.Dq = ∂ID/∂q and sens.Dv = ∂ID/∂v at (q, v, a), a the forward dynamics' own
@@ -162,27 +163,50 @@ void SpatialShootingModel::Impl::inverseDynamicsJacobian(const VectorXd& q, cons
 }
 
 /// Stage j's rates into k_q[j], k_v[j] and their sensitivity into K[j], at the stage state
-/// (q, v) of sensitivity X.
+/// (q, v) of sensitivity X; `from_identity`: X is [I 0] (the first stage of a step that
+/// starts the interval), whose products are the derivatives themselves.
 void SpatialShootingModel::Impl::stage(const VectorXd& q, const VectorXd& v, const VectorXd& u, const MatrixXd& X,
-                                       int j) {
+                                       int j, bool from_identity) {
   Sensitivities& S = sens;
-  const int n = sys.joints(), nq = sys.configurations(), nv = sys.dofs();
+  const int n = sys.joints(), nq = sys.configurations(), nv = sys.dofs(), nx = nq + nv, cols = X.cols();
   S.k_q[j].resize(nq);
-  S.k_v[j].resize(nv);
-  sd::forwardDynamics(sys, ws, q, v, u, S.k_v[j]);
   sd::configurationRate(n, q, v, S.k_q[j]);
+  // v̇ = M⁻¹ (E τ − h): h the bias forces, the inverse dynamics at zero acceleration; the
+  // Cholesky factor of M serves the sensitivities too.
   sd::massMatrixCrba(sys, ws, q, S.M);
-  inverseDynamicsJacobian(q, v, S.k_v[j]);
   S.llt.compute(S.M);
-  S.M_inverse.setIdentity(nv, nv);
-  S.llt.solveInPlace(S.M_inverse);
-  // The position and linear velocity columns of the derivatives are zero.
-  S.rhs.noalias() = -S.Dq.rightCols(nq - 3).lazyProduct(X.middleRows(3, nq - 3));
-  S.rhs.noalias() -= S.Dv.rightCols(nv - 3).lazyProduct(X.bottomRows(nv - 3));
-  S.rhs.bottomRightCorner(n, n).diagonal().array() += 1.0;  // E ∂τ/∂u
+  S.zero.setZero(nv);
+  S.bias.resize(nv);
+  sd::inverseDynamics(sys, ws, q, v, S.zero, S.bias);
+  S.k_v[j] = -S.bias;
+  S.k_v[j].tail(n) += u;
+  S.llt.solveInPlace(S.k_v[j]);
+  inverseDynamicsJacobian(q, v, S.k_v[j]);
+  // ∂v̇ = M⁻¹ (E ∂u − ∂ID/∂q ∂q − ∂ID/∂v ∂v). The position and linear velocity columns of
+  // the derivatives are zero, and so are the rows of ∂q, ∂v below them in the columns of
+  // the start's position and linear velocity (nothing else depends on those): the products
+  // run over the attitude-and-joint columns and the angular-velocity-joint-rate-torque
+  // columns only.
+  S.rhs.resize(nv, cols);
+  S.rhs.leftCols<3>().setZero();
+  S.rhs.middleCols<3>(nq).setZero();
+  const int first = 3, first_count = nq - 3, second = nq + 3, second_count = cols - nq - 3;
+  if (from_identity) {
+    S.rhs.middleCols(first, first_count) = -S.Dq.rightCols(nq - 3);
+    S.rhs.middleCols(second, nv - 3) = -S.Dv.rightCols(nv - 3);
+    S.rhs.rightCols(cols - nx).setZero();
+  } else {
+    for (const auto [c0, count] : {std::pair{first, first_count}, std::pair{second, second_count}}) {
+      S.rhs.middleCols(c0, count).noalias() = -S.Dq.rightCols(nq - 3).lazyProduct(X.block(3, c0, nq - 3, count));
+      S.rhs.middleCols(c0, count).noalias() -= S.Dv.rightCols(nv - 3).lazyProduct(X.block(nq + 3, c0, nv - 3, count));
+    }
+  }
+  S.rhs.bottomRightCorner(n, n).diagonal().array() += 1.0;  // E ∂u/∂u
+  S.llt.solveInPlace(S.rhs.middleCols(first, first_count));
+  S.llt.solveInPlace(S.rhs.middleCols(second, second_count));
   MatrixXd& K = S.K[j];
-  K.resize(nq + nv, X.cols());
-  K.bottomRows(nv).noalias() = S.M_inverse.lazyProduct(S.rhs);
+  K.resize(nx, cols);
+  K.bottomRows(nv) = S.rhs;
   // Linear in v, except for the attitude's bilinear term.
   K.topRows(3) = X.middleRows(nq, 3);
   K.middleRows(7, n) = X.middleRows(nq + 6, n);
@@ -193,18 +217,19 @@ void SpatialShootingModel::Impl::stage(const VectorXd& q, const VectorXd& v, con
   K.middleRows(3, 4).noalias() += 0.5 * S.quat_omega * X.middleRows(nq + 3, 3);
 }
 
-/// One RK4 step of h, the same as integrate()'s, carrying the sensitivity sens.X0 along.
-void SpatialShootingModel::Impl::stepWithSensitivities(VectorXd& q, VectorXd& v, const VectorXd& u) {
+/// One RK4 step of h, as integrate()'s, carrying the sensitivity sens.X0 along;
+/// `from_identity`: sens.X0 is [I 0].
+void SpatialShootingModel::Impl::stepWithSensitivities(VectorXd& q, VectorXd& v, const VectorXd& u, bool from_identity) {
   Sensitivities& S = sens;
   const double c[3] = {0.5 * h, 0.5 * h, h};
   S.q0 = q;
   S.v0 = v;
-  stage(S.q0, S.v0, u, S.X0, 0);
+  stage(S.q0, S.v0, u, S.X0, 0, from_identity);
   for (int j = 1; j < 4; ++j) {
     S.qs = S.q0 + c[j - 1] * S.k_q[j - 1];
     S.vs = S.v0 + c[j - 1] * S.k_v[j - 1];
     S.Xs = S.X0 + c[j - 1] * S.K[j - 1];
-    stage(S.qs, S.vs, u, S.Xs, j);
+    stage(S.qs, S.vs, u, S.Xs, j, false);
   }
   q = S.q0 + (h / 6.0) * (S.k_q[0] + 2.0 * S.k_q[1] + 2.0 * S.k_q[2] + S.k_q[3]);
   v = S.v0 + (h / 6.0) * (S.k_v[0] + 2.0 * S.k_v[1] + 2.0 * S.k_v[2] + S.k_v[3]);
@@ -238,7 +263,7 @@ void SpatialShootingModel::step(const VectorXd& x, const VectorXd& u, VectorXd& 
   S.X0.setZero(nx, nx + nu);
   S.X0.leftCols(nx).setIdentity();
   VectorXd q = x.head(nq), v = x.tail(nv);
-  for (int s = 0; s < m.substeps; ++s) m.stepWithSensitivities(q, v, u);
+  for (int s = 0; s < m.substeps; ++s) m.stepWithSensitivities(q, v, u, s == 0);
   next << q, v;
   if (Fx) *Fx = S.X0.leftCols(nx);
   if (Fu) *Fu = S.X0.rightCols(nu);

@@ -36,9 +36,23 @@ struct SV {
   S dot(const SV& o) const { return ang.dot(o.ang) + lin.dot(o.lin); }
 };
 
+/// a × b, written out so that it inlines for dual numbers; a may be a constant (double)
+/// vector, which halves the work of a dual product.
+template <typename T, typename S> SPACEARM_AD_INLINE V3<S> cross(const Eigen::Matrix<T, 3, 1>& a, const V3<S>& b) {
+  return V3<S>(a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]);
+}
+/// a s for a constant vector a.
+template <typename S> SPACEARM_AD_INLINE V3<S> scaled(const Vector3d& a, const S& s) {
+  return V3<S>(a[0] * s, a[1] * s, a[2] * s);
+}
+/// aᵀ x for a constant vector a.
+template <typename S> SPACEARM_AD_INLINE S dotConstant(const Vector3d& a, const V3<S>& x) {
+  return a[0] * x[0] + a[1] * x[1] + a[2] * x[2];
+}
+
 /// Force cross product a ×* f.
 template <typename S> inline SV<S> crossForce(const SV<S>& a, const SV<S>& f) {
-  return SV<S>{a.ang.cross(f.ang) + a.lin.cross(f.lin), a.ang.cross(f.lin)};
+  return SV<S>{cross(a.ang, f.ang) + cross(a.lin, f.lin), cross(a.ang, f.lin)};
 }
 
 template <typename S> inline M3<S> skew(const V3<S>& r) {
@@ -52,8 +66,23 @@ template <typename S> inline M3<S> skew(const V3<S>& r) {
 template <typename S>
 struct Inertia {
   M3<S> A, B, C;
-  SV<S> operator*(const SV<S>& m) const {
-    return SV<S>{A * m.ang + B * m.lin, B.transpose() * m.ang + C * m.lin};
+  /// Of a motion vector of any scalar T that S's products with it give (a constant
+  /// rigid inertia times a dual velocity costs half a dual product).
+  template <typename T>
+  SV<T> operator*(const SV<T>& m) const {
+    // Written out: Eigen's mixed-scalar products reduce through out-of-line sums.
+    SV<T> out;
+    for (int i = 0; i < 3; ++i) {
+      out.ang[i] = A(i, 0) * m.ang[0] + A(i, 1) * m.ang[1] + A(i, 2) * m.ang[2] + B(i, 0) * m.lin[0] +
+                   B(i, 1) * m.lin[1] + B(i, 2) * m.lin[2];
+      out.lin[i] = B(0, i) * m.ang[0] + B(1, i) * m.ang[1] + B(2, i) * m.ang[2] + C(i, 0) * m.lin[0] +
+                   C(i, 1) * m.lin[1] + C(i, 2) * m.lin[2];
+    }
+    return out;
+  }
+  template <typename T>
+  Inertia<T> cast() const {
+    return Inertia<T>{A.template cast<T>(), B.template cast<T>(), C.template cast<T>()};
   }
   /// Of a rigid body of mass m, tensor Ic about its centre of mass at c, about the origin.
   static Inertia rigid(double m, const Matrix3d& Ic, const Vector3d& c) {
@@ -133,7 +162,7 @@ struct Xform {
   int k = -1;  ///< 0, 1, 2: about ±e_k; −1: a general axis
   S c, s;      ///< cos and sin of the turn about +e_k
   M3<S> R;     ///< general axis only
-  V3<S> r;
+  Vector3d r;  ///< constant: the joint's origin
 
   void set(const Vector3d& axis, int kind, const S& angle, const Vector3d& origin) {
     k = kind;
@@ -143,7 +172,7 @@ struct Xform {
     } else {
       R = axisRotation<S>(axis, angle);
     }
-    r = origin.template cast<S>();
+    r = origin;
   }
   /// R x (child to parent coordinates).
   V3<S> rotate(V3<S> x) const {
@@ -173,18 +202,19 @@ struct Xform {
     }
   }
   /// Parent motion vector to child coordinates.
-  SV<S> motion(const SV<S>& m) const { return SV<S>{rotateBack(m.ang), rotateBack(m.lin - r.cross(m.ang))}; }
+  SV<S> motion(const SV<S>& m) const { return SV<S>{rotateBack(m.ang), rotateBack(m.lin - cross(r, m.ang))}; }
   /// Child force vector to parent coordinates (Xᵀ f).
   SV<S> forceToParent(const SV<S>& f) const {
     const V3<S> fl = rotate(f.lin);
-    return SV<S>{rotate(f.ang) + r.cross(fl), fl};
+    return SV<S>{rotate(f.ang) + cross(r, fl), fl};
   }
   /// Adds the child inertia I in parent coordinates (Xᵀ I X) to P: rotate the blocks,
   /// then shift them by r. With rx = [r]×: A' = A − B rx + rx Bᵀ − rx C rx,
   /// B' = B + rx C, C' = C, where rx Bᵀ = −(B rx)ᵀ since rxᵀ = −rx.
   void addToParent(const Inertia<S>& I, Inertia<S>& P) const {
     const M3<S> A = rotate(I.A), B = rotate(I.B), C = rotate(I.C);
-    const M3<S> rxC = skewTimes<S>(r, C), Brx = timesSkew<S>(B, r), rxCrx = timesSkew<S>(rxC, r);
+    const V3<S> rs = r.template cast<S>();
+    const M3<S> rxC = skewTimes<S>(rs, C), Brx = timesSkew<S>(B, rs), rxCrx = timesSkew<S>(rxC, rs);
     P.A += A - Brx - Brx.transpose() - rxCrx;
     P.B += B + rxC;
     P.C += C;
@@ -205,7 +235,7 @@ template <typename S> inline M3<S> quaternionRotation(const S& w, const S& x, co
 /// Scratch of the recursions, made once per system and scalar. Index b = body.
 template <typename S>
 struct Workspace {
-  std::vector<Inertia<S>> I;  ///< rigid inertias in the bodies' own frames (constant)
+  std::vector<Inertia<double>> I;  ///< rigid inertias in the bodies' own frames (constant)
   std::vector<Xform<S>> X;    ///< X[b]: parent of b → b (X[0] unused)
   std::vector<SV<S>> vel, c, pA, acc, U;
   std::vector<Inertia<S>> IA;
@@ -218,10 +248,10 @@ struct Workspace {
   void reset(const SpatialSystem& sys) {
     const int n = sys.joints();
     I.resize(n + 1);
-    I[0] = Inertia<S>::rigid(sys.satellite.mass, inertiaTensor(sys.satellite.inertia), Vector3d::Zero());
+    I[0] = Inertia<double>::rigid(sys.satellite.mass, inertiaTensor(sys.satellite.inertia), Vector3d::Zero());
     for (int b = 1; b <= n; ++b) {
       const SpatialLink& L = sys.links[b - 1];
-      I[b] = Inertia<S>::rigid(L.mass, inertiaTensor(L.inertia), L.com);
+      I[b] = Inertia<double>::rigid(L.mass, inertiaTensor(L.inertia), L.com);
     }
     X.resize(n + 1);
     axis_kind.assign(n + 1, -1);
@@ -250,11 +280,11 @@ void velocityPass(const SpatialSystem& sys, Workspace<S>& ws, const Q& q, const 
     const SpatialLink& L = sys.links[b - 1];
     Xform<S>& X = ws.X[b];
     X.set(L.joint_axis, ws.axis_kind[b], S(q[6 + b]), L.joint_origin);
-    const V3<S> sq = L.joint_axis.template cast<S>() * S(v[5 + b]);
+    const V3<S> sq = scaled(L.joint_axis, S(v[5 + b]));
     SV<S> vel = X.motion(ws.vel[b - 1]);
     vel.ang += sq;
     ws.vel[b] = vel;
-    ws.c[b] = SV<S>{vel.ang.cross(sq), vel.lin.cross(sq)};
+    ws.c[b] = SV<S>{cross(vel.ang, sq), cross(vel.lin, sq)};
   }
 }
 
@@ -299,7 +329,7 @@ void forwardDynamics(const SpatialSystem& sys, Workspace<S>& ws, const Q& q, con
   const int n = sys.joints();
   velocityPass(sys, ws, q, v);
   for (int b = 0; b <= n; ++b) {
-    ws.IA[b] = ws.I[b];
+    ws.IA[b] = ws.I[b].template cast<S>();
     ws.pA[b] = crossForce<S>(ws.vel[b], ws.I[b] * ws.vel[b]);
   }
   ws.pA[0] -= SV<S>{ws.R0.transpose() * ext_torque, ws.R0.transpose() * ext_force};
@@ -337,7 +367,7 @@ void forwardDynamics(const SpatialSystem& sys, Workspace<S>& ws, const Q& q, con
   }
   // The satellite's spatial acceleration in its frame is (ẇ_b; Rᵀ p̈ − w_b × v_b).
   const V3<S> w(v[3], v[4], v[5]);
-  const V3<S> pdd = ws.R0 * (a0.lin + w.cross(ws.vb));
+  const V3<S> pdd = ws.R0 * (a0.lin + cross(w, ws.vb));
   for (int k = 0; k < 3; ++k) {
     vdot[k] = pdd[k];
     vdot[3 + k] = a0.ang[k];
@@ -351,11 +381,11 @@ void inverseDynamics(const SpatialSystem& sys, Workspace<S>& ws, const Q& q, con
   velocityPass(sys, ws, q, v);
   const V3<S> w(v[3], v[4], v[5]);
   ws.acc[0] = SV<S>{V3<S>(vdot[3], vdot[4], vdot[5]),
-                    ws.R0.transpose() * V3<S>(vdot[0], vdot[1], vdot[2]) - w.cross(ws.vb)};
+                    ws.R0.transpose() * V3<S>(vdot[0], vdot[1], vdot[2]) - cross(w, ws.vb)};
   for (int b = 1; b <= n; ++b) {
     SV<S> ab = ws.X[b].motion(ws.acc[b - 1]);
     ab += ws.c[b];
-    ab.ang += sys.links[b - 1].joint_axis.template cast<S>() * S(vdot[5 + b]);
+    ab.ang += scaled(sys.links[b - 1].joint_axis, S(vdot[5 + b]));
     ws.acc[b] = ab;
   }
   for (int b = 0; b <= n; ++b) {
@@ -363,7 +393,7 @@ void inverseDynamics(const SpatialSystem& sys, Workspace<S>& ws, const Q& q, con
     ws.pA[b] += crossForce<S>(ws.vel[b], ws.I[b] * ws.vel[b]);
   }
   for (int b = n; b >= 1; --b) {
-    out[5 + b] = ws.pA[b].ang.dot(sys.links[b - 1].joint_axis.template cast<S>());
+    out[5 + b] = dotConstant(sys.links[b - 1].joint_axis, ws.pA[b].ang);
     ws.pA[b - 1] += ws.X[b].forceToParent(ws.pA[b]);
   }
   const V3<S> f = ws.R0 * ws.pA[0].lin;
@@ -380,7 +410,7 @@ void massMatrixCrba(const SpatialSystem& sys, Workspace<S>& ws, const Q& q, Mat<
   const Vec<S> zero = Vec<S>::Zero(nv);
   velocityPass(sys, ws, q, zero);
   M.resize(nv, nv);
-  for (int b = 0; b <= n; ++b) ws.IA[b] = ws.I[b];
+  for (int b = 0; b <= n; ++b) ws.IA[b] = ws.I[b].template cast<S>();
   for (int b = n; b >= 1; --b) ws.X[b].addToParent(ws.IA[b], ws.IA[b - 1]);
   const M3<S>& R = ws.R0;
   for (int b = 1; b <= n; ++b) {
@@ -430,7 +460,7 @@ SV<S> momentumAboutOrigin(const SpatialSystem& sys, Workspace<S>& ws, const Q& q
   }
   const V3<S> p0(q[0], q[1], q[2]);
   const V3<S> L = ws.R0 * h.lin;
-  return SV<S>{ws.R0 * h.ang + p0.cross(L), L};
+  return SV<S>{ws.R0 * h.ang + cross(p0, L), L};
 }
 
 /// World poses: R[b] body b's frame → world, p[b] its origin; b = 0 the satellite.
