@@ -23,14 +23,14 @@ using namespace spacearm::test;
 
 namespace {
 
-/// The paper's scenario under MSAC with a transposed Jacobian, and the same as a spatial
-/// scenario: the arm embedded in the x-y plane, the square laid into that plane with its
-/// first side along −x and its second along −y (the planar square's heading 180°,
-/// counter-clockwise).
-std::pair<Scenario, Scenario> planarAndSpatialSquare(const std::string& jacobian) {
+/// The paper's scenario under a controller (MSAC with one of its Jacobians, or PD), and the
+/// same as a spatial scenario: the arm embedded in the x-y plane, the square laid into that
+/// plane with its first side along −x and its second along −y (the planar square's
+/// heading 180°, counter-clockwise).
+std::pair<Scenario, Scenario> planarAndSpatialSquare(const std::string& type, const std::string& jacobian) {
   Scenario planar = paperScenario();
-  planar.controller.type = "msac";
-  planar.controller.msac.jacobian = jacobian;
+  planar.controller.type = type;
+  if (type == "msac") planar.controller.msac.jacobian = jacobian;
   planar.simulation.duration = 6.0;
   planar.simulation.control_period = 0.002;
   Scenario spatial = planar;
@@ -48,8 +48,9 @@ Scenario sixDofScenario() { return loadScenario(sourcePath("resources/scenarios/
 }  // namespace
 
 TEST(SpatialRun, ThePlanarArmInThePlaneRunsAsThePlanarSimulatorRunsIt) {
-  for (const std::string jacobian : {"geometric_transpose", "dynamic_transpose"}) {
-    const auto [planar_scenario, spatial_scenario] = planarAndSpatialSquare(jacobian);
+  for (const auto& [type, jacobian] : std::vector<std::pair<std::string, std::string>>{
+           {"msac", "geometric_transpose"}, {"msac", "dynamic_transpose"}, {"pd", "J*ᵀ"}}) {
+    const auto [planar_scenario, spatial_scenario] = planarAndSpatialSquare(type, jacobian);
     Simulation planar(planar_scenario);
     SpatialSimulation spatial(spatial_scenario);
     planar.run();
@@ -316,7 +317,7 @@ TEST(SpatialNmpc, ThePlanarArmInThePlanePlansAsThePlanarNmpcDoes) {
   // Converged SQP on both models, the full planar prediction: the same optimal control
   // problem, so the same torques at every instant to the solvers' tolerance (the two
   // integrators differ by RK4's error in the attitude's parametrisation only).
-  auto [planar_scenario, spatial_scenario] = planarAndSpatialSquare("dynamic_inverse");
+  auto [planar_scenario, spatial_scenario] = planarAndSpatialSquare("msac", "dynamic_inverse");
   for (Scenario* s : {&planar_scenario, &spatial_scenario}) {
     s->controller.type = "nmpc";
     s->controller.nmpc.solver.method = "sqp";
