@@ -106,6 +106,7 @@ class ObjectReader {
     return v ? toVector(*v, key(k), size, range) : def;
   }
   Vector2d vec2(const std::string& k, const Vector2d& def) { return vector(k, def, 2); }
+  Vector3d vec3(const std::string& k, const Vector3d& def) { return vector(k, def, 3); }
   /// An array of objects, each read by f(reader).
   void objects(const std::string& k, const std::function<void(ObjectReader&)>& f) {
     const json* v = get(k);

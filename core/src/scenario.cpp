@@ -364,6 +364,7 @@ void applyOverride(json& root, const std::string& assignment) {
 }
 
 json vec2(const Vector2d& v) { return json::array({v.x(), v.y()}); }
+json vec3(const Vector3d& v) { return json::array({v.x(), v.y(), v.z()}); }
 
 /// The `system` (or, with `plant`, the `plant`) section.
 json systemJson(const Scenario& s, bool plant) {
@@ -465,14 +466,19 @@ Scenario parseScenario(const std::string& text, const std::string& base_dir, con
   r.object("disturbances", [&](ObjectReader& dr) {
     DisturbanceSpec& D = s.disturbances;
     readDeclared(dr, s);
-    if (s.spatial && dr.has("impulses"))
-      ObjectReader::fail(dr.key("impulses"), "spatial scenarios have no impulses yet (system.dimension is \"spatial\")");
+    // A spatial impulse's force and torque are [x, y, z]; a planar one's force [x, y] and
+    // its torque the number about z.
     dr.objects("impulses", [&](ObjectReader& ir) {
       Impulse im;
       im.t = ir.requiredNumber("t", Range::NonNegative);
       im.duration = ir.number("duration", im.duration, Range::Positive);
-      im.force = ir.vec2("force", im.force);
-      im.torque = ir.number("torque", im.torque);
+      if (s.spatial) {
+        im.force = ir.vec3("force", im.force);
+        im.torque = ir.vec3("torque", im.torque);
+      } else {
+        im.force.head<2>() = ir.vec2("force", Vector2d::Zero());
+        im.torque.z() = ir.number("torque", 0.0);
+      }
       D.impulses.push_back(im);
     });
   });
@@ -591,8 +597,12 @@ std::string scenarioToJson(const Scenario& s) {
     json d = json::object();
     writeDeclared(d, "disturbances", s);
     json imp = json::array();
-    for (const auto& i : D.impulses)
-      imp.push_back({{"t", i.t}, {"duration", i.duration}, {"force", vec2(i.force)}, {"torque", i.torque}});
+    for (const auto& i : D.impulses) {
+      if (s.spatial)
+        imp.push_back({{"t", i.t}, {"duration", i.duration}, {"force", vec3(i.force)}, {"torque", vec3(i.torque)}});
+      else
+        imp.push_back({{"t", i.t}, {"duration", i.duration}, {"force", vec2(i.force.head<2>())}, {"torque", i.torque.z()}});
+    }
     if (!D.impulses.empty()) d["impulses"] = imp;
     j["disturbances"] = d;
   }

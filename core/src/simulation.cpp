@@ -154,8 +154,8 @@ const Sample& Simulation::step() {
     Wrench w;
     for (const Impulse& im : dist.impulses)
       if (ts >= im.t - 1e-12 && ts < im.t + im.duration - 1e-12) {
-        w.force += im.force;
-        w.torque += im.torque;
+        w.force += im.force.head<2>();
+        w.torque += im.torque.z();
       }
     const ReferencePoint r = reference_->at(ts);
     if (r.has_ee) detail::addError(smp, (endEffector(real, x_.q) - r.p).norm(), ts, corners_, sim_spec.corner_window);

@@ -63,7 +63,6 @@ SpatialSimulation::~SpatialSimulation() = default;
 void SpatialSimulation::init() {
   const SimulationSpec& sim = scenario_.simulation;
   const DisturbanceSpec& D = scenario_.disturbances;
-  if (!D.impulses.empty()) throw InputError("disturbances.impulses: spatial scenarios have no impulses yet");
   reference_ = makeSpatialReference(scenario_);
   corners_ = detail::cornerTimes(reference_->keyTimes(), reference_->duration() - scenario_.reference.hold);
   x_ = scenario_.initial;
@@ -147,8 +146,14 @@ const SpatialSample& SpatialSimulation::step() {
       for (int i = 0; i < n; ++i) u_plant[i] += std::normal_distribution<double>(0.0, dist.torque_noise_std[i])(rng_);
     const SpatialReferencePoint r = reference_->at(ts);
     if (r.has_ee) detail::addError(smp, (kinematics(sys, x_.q).ee - r.p).norm(), ts, corners_, scenario_.simulation.corner_window);
+    SpatialWrench w;
+    for (const Impulse& im : dist.impulses)
+      if (ts >= im.t - 1e-12 && ts < im.t + im.duration - 1e-12) {
+        w.force += im.force;
+        w.torque += im.torque;
+      }
     before_step_ = x_;
-    spatialRk4Step(plant_, x_.q, x_.v, u_plant, h);
+    spatialRk4Step(plant_, x_.q, x_.v, u_plant, h, w);
     if (!detail::keepFinite(x_, before_step_, sys, u_plant, ts, smp, fault_)) break;
   }
   ++k_;

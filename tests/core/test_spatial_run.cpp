@@ -456,7 +456,49 @@ TEST(SpatialRun, MeasurementNoiseIsWhatTheControllerSeesAndTheActuatorsSlewAtThe
     EXPECT_NEAR(sim.samples()[k].u[0], std::min(2.0, 5.0 * (0.01 * k + 0.001)), 1e-12) << k;
 }
 
-TEST(SpatialRun, ImpulsesAndAPlanarSizedNoiseAreRefusedByName) {
+TEST(SpatialRun, AnImpulseChangesTheMomentaByItsForceAndTorqueTimesItsDuration) {
+  // Between the plant steps that the impulse covers the momenta change by exactly what the
+  // external wrench gives: ΔP = F Δt, and ΔL about the world origin = (τ + r_s × F) Δt with
+  // r_s the satellite's centre of mass (the force acts through it). A pure torque leaves P
+  // alone and changes L by τ Δt.
+  Scenario s = sixDofScenario();
+  s.controller.type = "none";
+  s.simulation.duration = 0.3;
+  s.simulation.control_period = 0.01;
+  // Turned, so that a wrench taken in the satellite's frame instead of the world's shows.
+  s.initial.q.segment<4>(3) = Eigen::Vector4d(0.9, 0.1, -0.3, 0.2).normalized();
+  const Vector3d force(3.0, -2.0, 1.5), torque(0.4, 0.7, -0.9);
+  Impulse push;
+  push.t = 0.1;
+  push.duration = 0.02;
+  push.force = force;
+  Impulse twist;
+  twist.t = 0.2;
+  twist.duration = 0.05;
+  twist.torque = torque;
+  s.disturbances.impulses = {push, twist};
+  // Through the file: the spatial impulse's force and torque are 3-vectors.
+  s = parseScenario(scenarioToJson(s), "/tmp");
+  ASSERT_EQ(s.disturbances.impulses.size(), 2u);
+  EXPECT_EQ(s.disturbances.impulses[1].torque, torque);
+  SpatialSimulation sim(s);
+  sim.run();
+  const auto& smp = sim.samples();
+  auto at = [&](double t) -> const SpatialSample& { return smp.at(static_cast<size_t>(std::lround(t / 0.01))); };
+  const SpatialMomentum before_push = at(0.1).momentum, after_push = at(0.12).momentum;
+  EXPECT_LT((after_push.linear - before_push.linear - force * 0.02).norm(), 1e-9);
+  // The satellite barely moves in 20 ms: r_s × F at its start, to the drift's order.
+  const Vector3d r_s = at(0.1).x.q.head<3>();
+  EXPECT_LT((after_push.angular - before_push.angular - r_s.cross(force) * 0.02).norm(), 1e-5);
+  const SpatialMomentum before_twist = at(0.2).momentum, after_twist = at(0.25).momentum;
+  EXPECT_LT((after_twist.linear - before_twist.linear).norm(), 1e-9);
+  EXPECT_LT((after_twist.angular - before_twist.angular - torque * 0.05).norm(), 1e-9);
+  // Outside the impulses nothing acts: the momenta hold.
+  EXPECT_LT((at(0.1).momentum.linear - smp.front().momentum.linear).norm(), 1e-9);
+  EXPECT_LT((smp.back().momentum.angular - after_twist.angular).norm(), 1e-9);
+}
+
+TEST(SpatialRun, APlanarSizedImpulseOrNoiseIsRefusedByName) {
   const std::string file = scenarioToJson(sixDofScenario());
   auto errorOf = [&](const std::string& key, const std::string& value) {
     nlohmann::json j = nlohmann::json::parse(file);
@@ -468,8 +510,10 @@ TEST(SpatialRun, ImpulsesAndAPlanarSizedNoiseAreRefusedByName) {
     }
     return std::string("accepted");
   };
-  const std::string impulses = errorOf("impulses", R"([{"t": 1, "force": [1, 0], "torque": 0}])");
-  EXPECT_NE(impulses.find("disturbances.impulses: spatial scenarios have no impulses yet"), std::string::npos) << impulses;
+  const std::string impulses = errorOf("impulses", R"([{"t": 1, "force": [1, 0], "torque": [0, 0, 0]}])");
+  EXPECT_NE(impulses.find("disturbances.impulses.0.force: expected 3 numbers"), std::string::npos) << impulses;
+  const std::string torque = errorOf("impulses", R"([{"t": 1, "force": [1, 0, 0], "torque": 0}])");
+  EXPECT_NE(torque.find("disturbances.impulses.0.torque"), std::string::npos) << torque;
   const std::string planar_size = errorOf("measurement_noise_std", "[0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0]");
   EXPECT_NE(planar_size.find("disturbances.measurement_noise_std"), std::string::npos) << planar_size;
   EXPECT_NE(planar_size.find("24"), std::string::npos) << planar_size;

@@ -108,10 +108,13 @@ struct SimulationSpec {
   }
 };
 
+/// A force and torque on the satellite from t for `duration`, in the world frame, the force
+/// through the satellite's centre of mass. A planar system uses the force's x, y and the
+/// torque's z.
 struct Impulse {
   double t = 0, duration = 0.01;
-  Vector2d force = Vector2d::Zero();  ///< on the satellite's CoM [N]
-  double torque = 0;                  ///< on the satellite [N m]
+  Vector3d force = Vector3d::Zero();   ///< [N]
+  Vector3d torque = Vector3d::Zero();  ///< [N m]
 };
 
 struct DisturbanceSpec {
