@@ -247,12 +247,16 @@ TEST(SpatialMsac, TheJacobiansAreTheEndEffectorsMotionAndTheInversesRightInverse
 
 TEST(SpatialRun, BadRunsAreRefusedByName) {
   Scenario s = sixDofScenario();
-  s.controller.type = "pd";
+  // A type registered with a planar form only.
+  registerController({"planar_only_test", "Planar only", "a planar controller of the tests",
+                      [](const Scenario&) -> std::unique_ptr<Controller> { return nullptr; }, {}});
+  s.controller.type = "planar_only_test";
   try {
     SpatialSimulation sim(s);
-    ADD_FAILURE() << "PD ran a spatial scenario";
+    ADD_FAILURE() << "a planar-only type ran a spatial scenario";
   } catch (const InputError& e) {
-    EXPECT_NE(std::string(e.what()).find("controller.type: \"pd\" has no spatial form yet"), std::string::npos)
+    EXPECT_NE(std::string(e.what()).find("controller.type: \"planar_only_test\" has no spatial form yet"),
+              std::string::npos)
         << e.what();
   }
   s = sixDofScenario();

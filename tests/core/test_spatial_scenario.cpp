@@ -218,7 +218,7 @@ TEST(SpatialScenario, EveryBadInputClassNamesTheKey) {
       {"system.satellite.inertia=[10, 10, 30, 0, 0, 0]", "system.satellite.inertia: principal moments"},
       // what a spatial run does not have yet
       {"controller={\"type\": \"nmpc\", \"solver\": {\"prediction\": \"full\"}}", "controller.solver.prediction: unknown key"},
-      {"controller={\"type\": \"pd\", \"pd\": {\"kp\": 1}}", "controller.pd: unknown key"},
+      {"controller={\"type\": \"nmpc\", \"solver\": {\"prediction\": \"full\"}}", "controller.solver.prediction: unknown key"},
       {"plant={\"dimension\": \"planar\"}", "plant.dimension: expected \"spatial\", as the system's"},
       {"plant={\"links\": [{\"mass\": 4}]}", "plant.links: expected 6 links (as in system), got 1"},
       {"plant={\"urdf\": \"arm.urdf\"}", "plant.urdf: a plant is the model's values"},
