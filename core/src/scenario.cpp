@@ -164,11 +164,27 @@ void readSystem(ObjectReader& r, Scenario& s, bool plant) {
 void readReference(ObjectReader& r, Scenario& s) {
   ReferenceSpec& ref = s.reference;
   readDeclared(r, s);
+  // The waypoints visited after the start, each of `size` coordinates, and the segments' durations.
+  auto readWaypoints = [&](int size, auto& out) {
+    const char* form = size == 2 ? "[x, y]" : "[x, y, z]";
+    const json* w = r.get("waypoints");
+    if (!w) ObjectReader::fail(r.key("waypoints"), std::string("missing (expected an array of ") + form + ")");
+    if (!w->is_array() || w->empty()) ObjectReader::fail(r.key("waypoints"), std::string("expected a non-empty array of ") + form);
+    out.clear();
+    for (size_t i = 0; i < w->size(); ++i)
+      out.push_back(ObjectReader::toVector((*w)[i], r.key("waypoints") + "." + std::to_string(i), size, Range::Any));
+    if (r.has("segment_durations")) {
+      const VectorXd d = r.vector("segment_durations", VectorXd(), static_cast<int>(out.size()), Range::Positive);
+      ref.segment_durations.assign(d.data(), d.data() + d.size());
+    }
+  };
   if (s.spatial) {
-    // The planar paths laid into a plane (reference.centre and the two axes), or a joint motion.
-    if (ref.type != "square" && ref.type != "circle" && ref.type != "joint")
+    // The planar paths laid into a plane (reference.centre and the two axes), a polyline
+    // from the initial end effector through world points, or a joint motion.
+    if (ref.type != "square" && ref.type != "circle" && ref.type != "polyline" && ref.type != "joint")
       ObjectReader::fail(r.key("type"), "\"" + ref.type + "\" is not available for spatial scenarios yet (" +
-                                            kSpatialNote + "): expected \"square\", \"circle\" or \"joint\"");
+                                            kSpatialNote + "): expected \"square\", \"circle\", \"polyline\" or \"joint\"");
+    if (ref.type == "polyline") readWaypoints(3, ref.spatial_waypoints);
     return;
   }
   auto readStart = [&] {
@@ -190,18 +206,7 @@ void readReference(ObjectReader& r, Scenario& s) {
     readStart();
   } else if (ref.type == "polyline") {
     readStart();
-    if (const json* w = r.get("waypoints")) {
-      if (!w->is_array() || w->empty()) ObjectReader::fail(r.key("waypoints"), "expected a non-empty array of [x, y]");
-      ref.waypoints.clear();
-      for (size_t i = 0; i < w->size(); ++i)
-        ref.waypoints.push_back(ObjectReader::toVector((*w)[i], r.key("waypoints") + "." + std::to_string(i), 2, Range::Any));
-    } else {
-      ObjectReader::fail(r.key("waypoints"), "missing (expected an array of [x, y])");
-    }
-    if (r.has("segment_durations")) {
-      const VectorXd d = r.vector("segment_durations", VectorXd(), static_cast<int>(ref.waypoints.size()), Range::Positive);
-      ref.segment_durations.assign(d.data(), d.data() + d.size());
-    }
+    readWaypoints(2, ref.waypoints);
   } else if (ref.type == "planned") {
     bool have_planner = false;
     r.object("planner", [&](ObjectReader& p) {
@@ -555,7 +560,10 @@ std::string scenarioToJson(const Scenario& s) {
   writeDeclared(ref, "reference", s);
   if (R.type == "polyline") {
     json w = json::array();
-    for (const auto& p : R.waypoints) w.push_back(vec2(p));
+    if (s.spatial)
+      for (const auto& p : R.spatial_waypoints) w.push_back(vec3(p));
+    else
+      for (const auto& p : R.waypoints) w.push_back(vec2(p));
     ref["waypoints"] = w;
     if (!R.segment_durations.empty()) ref["segment_durations"] = R.segment_durations;
   } else if (R.type == "planned") {

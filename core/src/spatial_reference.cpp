@@ -1,6 +1,9 @@
 #include <spacearm/spatial_reference.hpp>
 
 #include <Eigen/Geometry>
+#include <Eigen/SVD>
+
+#include <algorithm>
 
 #include <cmath>
 #include <stdexcept>
@@ -18,11 +21,54 @@ SpatialReference::SpatialReference(std::shared_ptr<const Reference> planar, cons
   axes_.col(1) = second_axis;
 }
 
+std::unique_ptr<SpatialReference> SpatialReference::polyline(std::vector<Vector3d> points,
+                                                             std::vector<double> segment_durations, TimeLaw law,
+                                                             double hold) {
+  std::unique_ptr<SpatialReference> r(new SpatialReference);
+  std::vector<Vector2d> unrolled;
+  double travelled = 0;
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    if (i > 0) travelled += (points[i] - points[i - 1]).norm();
+    r->lengths_.push_back(travelled);
+    unrolled.emplace_back(travelled, 0.0);
+  }
+  r->planar_ = std::make_shared<PolylineReference>(std::move(unrolled), std::move(segment_durations), law, hold);
+  // The plane that fits the points best, through the first: its two principal directions.
+  r->origin_ = points.front();
+  Eigen::Matrix<double, 3, Eigen::Dynamic> spread(3, points.size());
+  for (std::size_t i = 0; i < points.size(); ++i) spread.col(i) = points[i] - r->origin_;
+  const Eigen::JacobiSVD<Eigen::Matrix<double, 3, Eigen::Dynamic>> svd(spread, Eigen::ComputeFullU);
+  const Vector3d s = svd.singularValues();
+  Vector3d e1 = s[0] > 1e-12 ? Vector3d(svd.matrixU().col(0)) : Vector3d::UnitX();
+  Vector3d e2 = s[1] > 1e-12 * std::max(1.0, s[0]) ? Vector3d(svd.matrixU().col(1)) : e1.unitOrthogonal();
+  // Signs that read naturally: e₁ towards the second point, e₂ completing a frame whose
+  // normal points up (world z) where it can.
+  if (e1.dot(points.back() - points.front()) < 0) e1 = -e1;
+  if (e1.cross(e2).z() < 0) e2 = -e2;
+  r->axes_.col(0) = e1;
+  r->axes_.col(1) = e2;
+  r->points_ = std::move(points);
+  return r;
+}
+
 SpatialReferencePoint SpatialReference::at(double t) const {
   const ReferencePoint r = planar_->at(t);
   SpatialReferencePoint p;
   p.t = r.t;
   p.has_ee = r.has_ee;
+  if (!points_.empty()) {
+    // The distance travelled s and its rates, along the segment that holds s.
+    const double s = r.p.x();
+    std::size_t k = std::upper_bound(lengths_.begin(), lengths_.end(), s) - lengths_.begin();
+    k = std::clamp<std::size_t>(k, 1, points_.size() - 1) - 1;
+    const Vector3d d = points_[k + 1] - points_[k];
+    const double length = d.norm();
+    const Vector3d unit = length > 0 ? Vector3d(d / length) : Vector3d::Zero();
+    p.p = points_[k] + (s - lengths_[k]) * unit;
+    p.v = r.v.x() * unit;
+    p.a = r.a.x() * unit;
+    return p;
+  }
   if (r.has_ee) {
     p.p = origin_ + axes_ * r.p;
     p.v = axes_ * r.v;
@@ -36,8 +82,16 @@ SpatialReferencePoint SpatialReference::at(double t) const {
 }
 
 std::vector<Vector3d> SpatialReference::path() const {
+  if (!points_.empty()) return points_;
   std::vector<Vector3d> out;
   for (const Vector2d& p : planar_->path()) out.push_back(worldPoint(p));
+  return out;
+}
+
+std::vector<Vector2d> SpatialReference::planePath() const {
+  if (points_.empty()) return planar_->path();
+  std::vector<Vector2d> out;
+  for (const Vector3d& p : points_) out.push_back(planeCoordinates(p).head<2>());
   return out;
 }
 

@@ -33,12 +33,19 @@ std::unique_ptr<SpatialReference> makeSpatialReference(const Scenario& s) {
       // From (r, 0), its centre in direction 180° (the origin), counter-clockwise.
       planar = std::make_shared<CircleReference>(Vector2d(R.radius, 0), R.radius, 180.0, R.period, true, R.hold);
       centre = R.centre ? *R.centre : Vector3d(ee0 - R.radius * e1);
+    } else if (R.type == "polyline") {
+      std::vector<Vector3d> points{ee0};
+      points.insert(points.end(), R.spatial_waypoints.begin(), R.spatial_waypoints.end());
+      std::vector<double> d = R.segment_durations;
+      if (d.empty())
+        for (size_t i = 1; i < points.size(); ++i) d.push_back(std::max(0.1, (points[i] - points[i - 1]).norm() / R.speed));
+      return SpatialReference::polyline(std::move(points), std::move(d), R.time_law, R.hold);
     } else if (R.type == "joint") {
       planar = std::make_shared<JointReference>(s.initial.q.tail(sys.joints()), R.target_joints, R.duration, R.time_law,
                                                 R.hold);
     } else {
       throw InputError("reference.type: \"" + R.type +
-                       "\" is not available for spatial scenarios yet: expected \"square\", \"circle\" or \"joint\"");
+                       "\" is not available for spatial scenarios yet: expected \"square\", \"circle\", \"polyline\" or \"joint\"");
     }
     return std::make_unique<SpatialReference>(planar, centre, e1, e2);
   } catch (const std::invalid_argument& e) {

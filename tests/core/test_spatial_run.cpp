@@ -218,6 +218,67 @@ TEST(SpatialReference, TheOtherAdmissibleSquareVisitsTheSameCornersTheOtherWayRo
   }
 }
 
+TEST(SpatialReference, APolylineInSpaceReachesEachPointAtItsTimeAndMovesAlongItsSegments) {
+  Scenario s = sixDofScenario();
+  s.reference = ReferenceSpec{};
+  s.reference.type = "polyline";
+  const Vector3d ee0 = kinematics(*s.spatial, s.initial.q).ee;
+  // A rectangle in a plane tilted about x by 30°, from the initial end effector.
+  const Vector3d u(0.2, 0, 0), w = 0.1 * Vector3d(0, std::cos(0.5236), std::sin(0.5236));
+  s.reference.spatial_waypoints = {ee0 + u, ee0 + u + w, ee0 + w, ee0};
+  s.reference.segment_durations = {4, 2, 4, 2};
+  s.reference.hold = 1;
+  for (const TimeLaw law : {TimeLaw::Quintic, TimeLaw::Constant}) {
+    s.reference.time_law = law;
+    // Through the file and back.
+    const Scenario read = parseScenario(scenarioToJson(s), "/tmp");
+    ASSERT_EQ(read.reference.spatial_waypoints.size(), 4u);
+    const auto r = makeSpatialReference(read);
+    const std::vector<double> keys = r->keyTimes();
+    ASSERT_EQ(keys.size(), 6u);  // the start, the four points, the end of the hold
+    const std::vector<Vector3d> points{ee0, ee0 + u, ee0 + u + w, ee0 + w, ee0};
+    for (int i = 0; i < 5; ++i) EXPECT_LT((r->at(keys[i]).p - points[i]).norm(), 1e-12) << i;
+    EXPECT_NEAR(r->duration(), 13.0, 1e-12);
+    double off_segment = 0, velocity = 0, acceleration = 0, off_plane = 0;
+    const Vector3d normal = r->axis(0).cross(r->axis(1));
+    for (double t = 0.013; t < 12; t += 0.05) {
+      const SpatialReferencePoint p = r->at(t);
+      const int k = static_cast<int>(std::upper_bound(keys.begin(), keys.end(), t) - keys.begin()) - 1;
+      const Vector3d d = (points[k + 1] - points[k]).normalized();
+      // On its segment, moving along it, the rates the derivatives of the position.
+      off_segment = std::max(off_segment, ((p.p - points[k]) - (p.p - points[k]).dot(d) * d).norm());
+      off_segment = std::max(off_segment, (p.v - p.v.dot(d) * d).norm());
+      const double h = 1e-5;
+      velocity = std::max(velocity, ((r->at(t + h).p - r->at(t - h).p) / (2 * h) - p.v).norm());
+      if (law == TimeLaw::Quintic) acceleration = std::max(acceleration, ((r->at(t + h).v - r->at(t - h).v) / (2 * h) - p.a).norm());
+      off_plane = std::max(off_plane, std::abs((p.p - r->origin()).dot(normal)));
+    }
+    EXPECT_LT(off_segment, 1e-12);
+    EXPECT_LT(velocity, 1e-8);
+    EXPECT_LT(acceleration, 1e-6);
+    // The rectangle's plane is the points' best fit: every point of the path lies in it.
+    EXPECT_LT(off_plane, 1e-12);
+    EXPECT_LT(std::abs(std::abs(normal.dot(Vector3d(0, -std::sin(0.5236), std::cos(0.5236)))) - 1), 1e-9);
+    const std::vector<Vector2d> flat = r->planePath();
+    ASSERT_EQ(flat.size(), 5u);
+    EXPECT_NEAR((flat[1] - flat[0]).norm(), 0.2, 1e-12);
+    EXPECT_NEAR((flat[2] - flat[1]).norm(), 0.1, 1e-12);
+  }
+  // Rest-to-rest under the quintic law: at rest at every point.
+  s.reference.time_law = TimeLaw::Quintic;
+  const auto r = makeSpatialReference(s);
+  for (double t : r->keyTimes()) EXPECT_LT(r->at(t).v.norm(), 1e-12) << t;
+  // A waypoint of two coordinates is refused by name.
+  nlohmann::json j = nlohmann::json::parse(scenarioToJson(s));
+  j["reference"]["waypoints"][1] = {0.1, 0.2};
+  try {
+    parseScenario(j.dump(), "/tmp");
+    ADD_FAILURE() << "a planar waypoint was read";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("reference.waypoints.1"), std::string::npos) << e.what();
+  }
+}
+
 TEST(SpatialMsac, TheJacobiansAreTheEndEffectorsMotionAndTheInversesRightInverses) {
   const Scenario s = sixDofScenario();
   const SpatialSystem& sys = *s.spatial;

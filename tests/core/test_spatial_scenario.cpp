@@ -226,7 +226,8 @@ TEST(SpatialScenario, EveryBadInputClassNamesTheKey) {
       {"plant={\"links\": [{}, {\"joint_axis\": [0, 2, 0]}, {}, {}, {}, {}]}", "plant.links.1.joint_axis"},
       {"uncertainty={\"runs\": 2}", "uncertainty.parameters: expected at least one uncertain parameter"},
       {"disturbances.torque_noise_std=[1, 1]", "disturbances.torque_noise_std: expected 6 numbers, got 2"},
-      {"reference={\"type\": \"polyline\"}", "reference.type: \"polyline\" is not available for spatial scenarios"},
+      {"reference={\"type\": \"planned\"}", "reference.type: \"planned\" is not available for spatial scenarios"},
+      {"reference={\"type\": \"polyline\"}", "reference.waypoints: missing (expected an array of [x, y, z])"},
       // the plane of a square or circle
       {"reference.first_axis=[0, 0, 0]", "reference.first_axis: expected a non-zero vector"},
       {"reference.second_axis=[-2, 0, 0]", "reference.second_axis: expected a vector not parallel to reference.first_axis"},

@@ -56,6 +56,7 @@ struct ReferenceSpec {
   double period = 10.0;
   // polyline
   std::vector<Vector2d> waypoints;   ///< visited after the start point
+  std::vector<Vector3d> spatial_waypoints;  ///< a spatial polyline's, in the world frame
   std::vector<double> segment_durations;  ///< one per segment; empty = `speed`
   double speed = 0.04;               ///< [m/s] when segment durations are not given
   TimeLaw time_law = TimeLaw::Quintic;

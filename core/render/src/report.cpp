@@ -94,7 +94,7 @@ RunData gather(const ReportRun& r, int index) {
     d.warnings = sim.warnings();
     d.end_time = sim.time();
     d.key_times = sim.reference().keyTimes();
-    d.ref_path = sim.reference().planar().path();
+    d.ref_path = sim.reference().planePath();
     const SpatialSystem& sys = *d.scenario->spatial;
     d.joints = sys.joints();
     d.limit = sys.torque_limit;
