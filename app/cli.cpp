@@ -628,7 +628,7 @@ int cmdTune(int argc, char** argv) {
                              {});
   const std::string out = a.need("out");
   const std::string path = a.scenarioPath();
-  const Scenario base = requirePlanar(loadScenario(path, a.sets));
+  const Scenario base = loadScenario(path, a.sets);
   TuneSpec spec;
   // --vary may repeat: Args keeps the last, so collect them from argv directly.
   for (int i = 2; i < argc; ++i) {
@@ -673,11 +673,14 @@ int cmdTune(int argc, char** argv) {
     const fs::path dir = fs::path(out) / choices[c].folder();
     std::cerr << "tuning " << choices[c].label << " (" << specs[c].parameters.size() << " parameters, at most "
               << specs[c].max_evaluations << " runs)\n";
-    const TuneResult r = tune(scenarios[c], specs[c], [&](size_t i, const SimulationResult& run) {
+    auto folder = [&](size_t i) {
       char name[32];
       std::snprintf(name, sizeof name, "eval_%03zu", i);
-      writeResults((dir / name).string(), run);
-    });
+      return (dir / name).string();
+    };
+    const TuneResult r = tune(
+        scenarios[c], specs[c], [&](size_t i, const SimulationResult& run) { writeResults(folder(i), run); },
+        [&](size_t i, const SpatialSimulation& run) { writeSpatialResults(folder(i), run); });
     writeFileAtomic((dir / "tune.csv").string(), tuneCsv(specs[c], r));
     md << "\n## " << choices[c].label << "\n\n" << r.evaluations.size() << " runs. ";
     if (r.best < 0) {

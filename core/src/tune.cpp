@@ -135,7 +135,8 @@ Scenario withTunedValues(Scenario s, const std::vector<TunedParameter>& paramete
   return s;
 }
 
-TuneResult tune(const Scenario& base, const TuneSpec& spec, const std::function<void(size_t, const SimulationResult&)>& done) {
+TuneResult tune(const Scenario& base, const TuneSpec& spec, const std::function<void(size_t, const SimulationResult&)>& done,
+                const std::function<void(size_t, const SpatialSimulation&)>& spatial_done) {
   const std::vector<TunedParameter>& params = spec.parameters;
   if (params.empty()) throw InputError("tune: no parameter to vary");
   const int d = static_cast<int>(params.size());
@@ -163,6 +164,9 @@ TuneResult tune(const Scenario& base, const TuneSpec& spec, const std::function<
     StudyCallbacks cb;
     cb.done = [&](size_t i, const SimulationResult& run) {
       if (done) done(first + i, run);
+    };
+    cb.spatial_done = [&](size_t i, const SpatialSimulation& run) {
+      if (spatial_done) spatial_done(first + i, run);
     };
     runStudy(points, rows, spec.jobs, "", cb);
     std::vector<double> merits;

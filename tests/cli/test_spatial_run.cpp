@@ -8,6 +8,7 @@
 
 #include <fstream>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <map>
@@ -124,7 +125,7 @@ TEST(SpatialRunCli, CompareRunsEachControllerAsRunDoesAndTabulatesThem) {
   EXPECT_NEAR(std::stod(csvColumn(table, "rms_error_mm").at(0)), rms_mm, 1e-3 * rms_mm) << table;
 }
 
-TEST(SpatialRunCli, SweepRunsSpatialPointsResumesThemAndTuneAndFindingsRefuseByName) {
+TEST(SpatialRunCli, SweepRunsSpatialPointsResumesThemAndFindingsRefusesByName) {
   const fs::path out = freshDir("spatial_sweep");
   const std::string scenario = source("resources/scenarios/spatial_square.json");
   const std::string args = "sweep " + scenario + " --out " + out.string() +
@@ -142,13 +143,40 @@ TEST(SpatialRunCli, SweepRunsSpatialPointsResumesThemAndTuneAndFindingsRefuseByN
   ASSERT_EQ(again.status, 0) << again.output;
   EXPECT_NE(again.output.find("2 points taken from the earlier results"), std::string::npos) << again.output;
   EXPECT_EQ(csvColumn(slurp(out / "sweep.csv"), "rms_error_mm"), csvColumn(table, "rms_error_mm"));
-  for (const std::string study : {"tune", "findings"}) {
-    const fs::path none = freshDir("spatial_refused");
-    const Result refused = cli(study + " " + scenario + " --out " + none.string());
-    EXPECT_EQ(refused.status, 2) << study << "\n" << refused.output;
-    EXPECT_NE(refused.output.find("system.dimension: this needs a planar scenario"), std::string::npos) << refused.output;
-    EXPECT_TRUE(!fs::exists(none) || fs::is_empty(none)) << study;
-  }
+  const fs::path none = freshDir("spatial_refused");
+  const Result refused = cli("findings " + scenario + " --out " + none.string());
+  EXPECT_EQ(refused.status, 2) << refused.output;
+  EXPECT_NE(refused.output.find("system.dimension: this needs a planar scenario"), std::string::npos) << refused.output;
+  EXPECT_TRUE(!fs::exists(none) || fs::is_empty(none));
+}
+
+TEST(SpatialRunCli, TuneSearchesASpatialControllersGainsAndItsBestRunsAgainAsFound) {
+  const fs::path out = freshDir("spatial_tune"), again = freshDir("spatial_tune_again");
+  const std::string scenario = source("resources/scenarios/spatial_square_msac.json");
+  const Result r = cli("tune " + scenario + " --out " + out.string() +
+                       " --set simulation.duration=6 --evaluations 6 --grid-points 2 --jobs 2");
+  ASSERT_EQ(r.status, 0) << r.output;
+  const fs::path dir = out / "msac_geometric_transpose";
+  const std::string table = slurp(dir / "tune.csv");
+  const std::vector<std::string> status = csvColumn(table, "status");
+  EXPECT_EQ(status, std::vector<std::string>(6, "ok")) << table;
+  // Each evaluation's folder is a spatial run's.
+  EXPECT_EQ(slurp(dir / "eval_000" / "timeseries.csv").rfind("t,x,y,z,qw,qx,qy,qz,q1", 0), 0u);
+  // The grid (the first four runs) is the corners of a tenth to ten times the file's gains
+  // (400 and 40).
+  const std::vector<std::string> phase = csvColumn(table, "phase"), kp = csvColumn(table, "controller.gains.kp0"),
+                                 kd = csvColumn(table, "controller.gains.kd0");
+  std::vector<std::string> corners;
+  for (size_t i = 0; i < phase.size(); ++i)
+    if (phase[i] == "grid") corners.push_back(kp[i] + "," + kd[i]);
+  std::sort(corners.begin(), corners.end());
+  EXPECT_EQ(corners, (std::vector<std::string>{"40,4", "40,400", "4000,4", "4000,400"})) << table;
+  // The best scenario, run again, gives the objective the search found for it.
+  double best = 1e300;
+  for (const std::string& v : csvColumn(table, "objective_rms_error_m")) best = std::min(best, std::stod(v));
+  ASSERT_EQ(cli("run " + (dir / "best.json").string() + " --out " + again.string()).status, 0);
+  const double rerun = nlohmann::json::parse(slurp(again / "metrics.json")).at("rms_error_m").get<double>();
+  EXPECT_NEAR(rerun, best, 1e-12 * best);
 }
 
 TEST(SpatialRunCli, MonteCarloDrawsTheSpatialPlantAndRunsEachDraw) {

@@ -6,6 +6,7 @@
 /// budget counts runs, so the result does not depend on the machine.
 #include <spacearm/scenario.hpp>
 #include <spacearm/simulation.hpp>
+#include <spacearm/spatial_simulation.hpp>
 
 #include <functional>
 #include <limits>
@@ -65,10 +66,12 @@ struct TuneResult {
   int best = -1;  ///< the feasible evaluation of least objective, −1 if none
 };
 
-/// Tunes `base`'s controller. `done` sees each evaluation's run as it finishes (index into
-/// the evaluations, its run), on the thread that ran it. Throws InputError for a bad spec.
+/// Tunes `base`'s controller, planar or spatial. `done` (planar) or `spatial_done` sees
+/// each evaluation's run as it finishes (index into the evaluations, its run), on the
+/// thread that ran it. Throws InputError for a bad spec.
 TuneResult tune(const Scenario& base, const TuneSpec& spec,
-                const std::function<void(size_t, const SimulationResult&)>& done = {});
+                const std::function<void(size_t, const SimulationResult&)>& done = {},
+                const std::function<void(size_t, const SpatialSimulation&)>& spatial_done = {});
 
 /// The evaluations as CSV: index, phase, status, the parameter values, objective, peak
 /// torque, feasible, and the metrics' columns.
