@@ -101,7 +101,7 @@ void declareNmpcParameters(ParameterDeclarer& d) {
   ParameterDeclarer own(keys);
   declareNmpcKeys(own);
   static const std::set<std::string> planar_only = {
-      "controller.weights.base_attitude", "controller.weights.base_rate",  "controller.weights.torque_rate",
+      "controller.weights.base_rate",  "controller.weights.torque_rate",
       "controller.torque_rate_limit",     "controller.solver.prediction",  "controller.solver.hessian",
       "controller.solver.delay_compensation"};
   for (Parameter& p : keys) {
@@ -121,6 +121,11 @@ void declareNmpcParameters(ParameterDeclarer& d) {
                                                   })),
                              "A spatial system's third coordinate");
   vz.applies = z.applies;
+  Parameter& orientation = documented(
+      nonNegative(d.number("controller.weights.ee_orientation", "NMPC", "Weight e.e. orientation", "1/rad²",
+                           [](Scenario& s) -> double& { return s.controller.nmpc.weights.ee_orientation; })),
+      "On a spatial end effector's orientation (sin θ · axis from the orientation at the start), held as a soft goal");
+  orientation.applies = z.applies;
 }
 
 }  // namespace

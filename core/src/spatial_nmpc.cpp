@@ -99,6 +99,8 @@ struct SpatialShootingModel::Impl {
   SpatialSystem sys;
   double h;
   int substeps;
+  bool orientations = false;
+  Matrix3d ee_target = Matrix3d::Identity(), base_target = Matrix3d::Identity();
   sd::Workspace<double> ws;
   sd::Workspace<Dual> ws_dual;
   Stages<double> stages;
@@ -242,12 +244,28 @@ void SpatialShootingModel::Impl::stepWithSensitivities(VectorXd& q, VectorXd& v,
   S.X0.middleRows(3, 4) = (project * S.X0.middleRows(3, 4)).eval();
 }
 
-SpatialShootingModel::SpatialShootingModel(const SpatialSystem& sys, double interval, int substeps)
-    : impl_(new Impl{sys, interval / substeps, substeps, sd::Workspace<double>(sys), sd::Workspace<Dual>(sys), {}, {}, {}, {}, {}}) {}
+SpatialShootingModel::SpatialShootingModel(const SpatialSystem& sys, double interval, int substeps, bool orientations)
+    : impl_(new Impl{sys,
+                     interval / substeps,
+                     substeps,
+                     orientations,
+                     Matrix3d::Identity(),
+                     Matrix3d::Identity(),
+                     sd::Workspace<double>(sys),
+                     sd::Workspace<Dual>(sys),
+                     {},
+                     {},
+                     {},
+                     {},
+                     {}}) {}
+void SpatialShootingModel::setOrientationTargets(const Matrix3d& end_effector, const Matrix3d& satellite) {
+  impl_->ee_target = end_effector;
+  impl_->base_target = satellite;
+}
 SpatialShootingModel::~SpatialShootingModel() = default;
 int SpatialShootingModel::nx() const { return impl_->sys.configurations() + impl_->sys.dofs(); }
 int SpatialShootingModel::nu() const { return impl_->sys.joints(); }
-int SpatialShootingModel::ny() const { return 6 + 2 * impl_->sys.joints(); }
+int SpatialShootingModel::ny() const { return 6 + 2 * impl_->sys.joints() + (impl_->orientations ? 6 : 0); }
 
 void SpatialShootingModel::step(const VectorXd& x, const VectorXd& u, VectorXd& next, MatrixXd* Fx, MatrixXd* Fu) {
   Impl& m = *impl_;
@@ -272,8 +290,9 @@ void SpatialShootingModel::step(const VectorXd& x, const VectorXd& u, VectorXd& 
 void SpatialShootingModel::output(const VectorXd& x, VectorXd& y, MatrixXd& Jy) {
   Impl& m = *impl_;
   const int n = m.sys.joints(), nq = m.sys.configurations(), nv = m.sys.dofs(), nx = nq + nv;
-  y.resize(6 + 2 * n);
-  Jy = MatrixXd::Zero(6 + 2 * n, nx);
+  const int ny = this->ny();
+  y.resize(ny);
+  Jy = MatrixXd::Zero(ny, nx);
   // The joint rates and angles are states.
   y.segment(6, n) = x.segment(nq + 6, n);
   y.tail(n) = x.segment(7, n);
@@ -293,12 +312,23 @@ void SpatialShootingModel::output(const VectorXd& x, VectorXd& y, MatrixXd& Jy) 
     }
     endEffectorOf(m.sys, m.q, m.v, m.poses_dual, position, velocity);
     const int cols = std::min(kChunk, nx - base);
+    auto put = [&](int row, const Dual& value) {
+      y[row] = value.val;
+      for (int c = 0; c < cols; ++c) Jy(row, base + c) = value.der[c];
+    };
     for (int r = 0; r < 3; ++r) {
-      y[r] = position[r].val;
-      y[3 + r] = velocity[r].val;
-      for (int c = 0; c < cols; ++c) {
-        Jy(r, base + c) = position[r].der[c];
-        Jy(3 + r, base + c) = velocity[r].der[c];
+      put(r, position[r]);
+      put(3 + r, velocity[r]);
+    }
+    if (m.orientations) {
+      // ½ vee(E − Eᵀ) of E = R_targetᵀ R, for the end effector's last link and the satellite.
+      const int first = 6 + 2 * n;
+      for (const auto& [R, target, row] : {std::tuple{&m.poses_dual.R[n], &m.ee_target, first},
+                                           std::tuple{&m.poses_dual.R[0], &m.base_target, first + 3}}) {
+        const sd::M3<Dual> E = target->transpose() * *R;
+        put(row, 0.5 * (E(2, 1) - E(1, 2)));
+        put(row + 1, 0.5 * (E(0, 2) - E(2, 0)));
+        put(row + 2, 0.5 * (E(1, 0) - E(0, 1)));
       }
     }
   }
@@ -308,7 +338,8 @@ SpatialNmpcController::SpatialNmpcController(const SpatialSystem& model, const N
     : sys_(model), settings_(settings) {
   const NmpcSolverSpec& S = settings_.solver;
   const double interval = settings_.horizon / settings_.intervals;
-  model_ = std::make_unique<SpatialShootingModel>(sys_, interval, S.substeps);
+  const NmpcWeights& W = settings_.weights;
+  model_ = std::make_unique<SpatialShootingModel>(sys_, interval, S.substeps, W.ee_orientation > 0 || W.base_attitude > 0);
   if (S.method == "rti") {
     rti_ = std::make_unique<RtiSolver>();
     solver_ = makeSqpSolver();  // the first call converges from the cold start
@@ -326,6 +357,7 @@ SpatialNmpcController::~SpatialNmpcController() = default;
 
 void SpatialNmpcController::reset() {
   have_previous_ = false;
+  have_targets_ = false;
   previous_time_ = 0;
   u_applied_ = VectorXd::Zero(sys_.joints());
 }
@@ -354,6 +386,10 @@ void SpatialNmpcController::buildProblem(double t, const SpatialControlInput& in
       w.segment<3>(3) = w_ee_velocity * factor;
     }
     w.segment(6, n).setConstant(W.joint_rates * factor);
+    if (ny > 6 + 2 * n) {
+      w.segment<3>(6 + 2 * n).setConstant(W.ee_orientation * factor);
+      w.segment<3>(9 + 2 * n).setConstant(W.base_attitude * factor);
+    }
     if (r.has_joints) {
       yr.segment(6, n) = r.dq;
       yr.tail(n) = r.q;
@@ -378,6 +414,12 @@ ControlOutput SpatialNmpcController::compute(const SpatialControlInput& in) {
   VectorXd x0(model_->nx());
   x0 << in.state->q, in.state->v;
   const bool first = !have_previous_;
+  if (!have_targets_) {
+    // The orientations held: those of the first call.
+    const SpatialKinematics k = kinematics(sys_, in.state->q);
+    model_->setOrientationTargets(k.ee_rotation, k.base_rotation);
+    have_targets_ = true;
+  }
   buildProblem(in.t, in);
   OcpProblem& p = problem_;
   p.x0 = x0;

@@ -378,6 +378,78 @@ TEST(SpatialNmpc, TheShootingModelsDerivativesAreItsFiniteDifferences) {
   EXPECT_LT((Jy - numericJacobian(outputOf, x)).norm(), 1e-7 * (1 + Jy.norm()));
 }
 
+TEST(SpatialNmpc, TheOrientationOutputsAreSinThetaTimesTheAxisAndTheirJacobiansTheirFiniteDifferences) {
+  const SpatialSystem sys = sixDofScenario().spatial.value();
+  SpatialShootingModel model(sys, 0.05, 1, true);
+  const int nq = sys.configurations(), nx = model.nx(), n = sys.joints();
+  ASSERT_EQ(model.ny(), 12 + 2 * n);
+  VectorXd x = randomVector(nx, 43, 0.5);
+  x.segment<4>(3).normalize();
+  const SpatialKinematics k = kinematics(sys, x.head(nq));
+  // Targets turned from the present orientations by known rotations (θ about an axis, in
+  // the target's frame): the outputs are sin θ times that axis, reversed.
+  const Vector3d ee_axis = Vector3d(1, -2, 0.5).normalized(), base_axis = Vector3d(0.3, 0.2, -1).normalized();
+  const double ee_angle = 0.4, base_angle = 1.1;
+  const Matrix3d ee_target = k.ee_rotation * Eigen::AngleAxisd(-ee_angle, ee_axis).toRotationMatrix();
+  const Matrix3d base_target = k.base_rotation * Eigen::AngleAxisd(-base_angle, base_axis).toRotationMatrix();
+  model.setOrientationTargets(ee_target, base_target);
+  VectorXd y;
+  MatrixXd Jy;
+  model.output(x, y, Jy);
+  EXPECT_LT((y.segment<3>(6 + 2 * n) - std::sin(ee_angle) * ee_axis).norm(), 1e-13);
+  EXPECT_LT((y.segment<3>(9 + 2 * n) - std::sin(base_angle) * base_axis).norm(), 1e-13);
+  // At their targets, zero.
+  model.setOrientationTargets(k.ee_rotation, k.base_rotation);
+  model.output(x, y, Jy);
+  EXPECT_LT(y.tail<6>().norm(), 1e-14);
+  model.setOrientationTargets(ee_target, base_target);
+  model.output(x, y, Jy);
+  auto outputOf = [&](const VectorXd& xx) {
+    VectorXd yy;
+    MatrixXd unused;
+    model.output(xx, yy, unused);
+    return yy;
+  };
+  const MatrixXd J = numericJacobian(outputOf, x);
+  EXPECT_LT((Jy.bottomRows(6) - J.bottomRows(6)).norm(), 1e-7 * (1 + Jy.norm()));
+  // The joints do not turn the satellite.
+  EXPECT_LT(Jy.block(9 + 2 * n, 7, 3, n).norm(), 1e-14);
+}
+
+TEST(SpatialNmpc, TheOrientationWeightsHoldTheToolAndTheSatelliteAsTheyStarted) {
+  // The 6-DoF square under RTI: the tool's largest turn from its start over the first side
+  // and corner, and the satellite's attitude drift over the whole square, without and with
+  // their weights.
+  const Scenario s = loadScenario(sourcePath("resources/scenarios/spatial_square.json"));
+  auto run = [](const Scenario& sc) {
+    SpatialSimulation sim(sc);
+    sim.run();
+    const SpatialSystem& sys = *sc.spatial;
+    const Matrix3d ee0 = kinematics(sys, sc.initial.q).ee_rotation;
+    double tool = 0;
+    for (const SpatialSample& smp : sim.samples())
+      tool = std::max(tool, Eigen::AngleAxisd(ee0.transpose() * kinematics(sys, smp.x.q).ee_rotation).angle());
+    const Metrics m = sim.metrics();
+    EXPECT_EQ(m.failures, 0);
+    EXPECT_LT(m.rms_error_m, 0.5e-3);  // still on the square
+    return std::pair{tool, m.base_drift_attitude};
+  };
+  Scenario first_side = s;
+  first_side.simulation.duration = 7.0;
+  const double tool_free = run(first_side).first;
+  first_side.controller.nmpc.weights.ee_orientation = 1.0;
+  const double tool_held = run(first_side).first;
+  // Nothing holds the last joint's turn about the tool's own axis but the weight.
+  EXPECT_GT(tool_free, 1.0);
+  EXPECT_LT(tool_held, 0.01);
+  const double base_free = run(s).second;
+  Scenario base_held = s;
+  base_held.controller.nmpc.weights.base_attitude = 0.01;
+  const double base_with = run(base_held).second;
+  std::printf("tool turn %.4g -> %.4g rad, satellite drift %.4g -> %.4g rad\n", tool_free, tool_held, base_free, base_with);
+  EXPECT_LT(base_with, 0.2 * base_free);
+}
+
 TEST(SpatialNmpc, ThePlanarArmInThePlanePlansAsThePlanarNmpcDoes) {
   // Converged SQP on both models, the full planar prediction: the same optimal control
   // problem, so the same torques at every instant to the solvers' tolerance (the two
@@ -438,7 +510,9 @@ TEST(SpatialNmpc, TheSixDofArmTracksItsSquareByRealTimeIterations) {
   const std::string spatial_text = scenarioToJson(s), planar_text = scenarioToJson(paperScenario());
   EXPECT_NE(error(spatial_text, "controller.solver.prediction=\"full\"").find("controller.solver.prediction: unknown key"),
             std::string::npos);
-  EXPECT_NE(error(spatial_text, "controller.weights.base_attitude=1").find("controller.weights.base_attitude: unknown key"),
+  EXPECT_NE(error(spatial_text, "controller.weights.base_rate=1").find("controller.weights.base_rate: unknown key"),
+            std::string::npos);
+  EXPECT_NE(error(planar_text, "controller.weights.ee_orientation=1").find("controller.weights.ee_orientation: unknown key"),
             std::string::npos);
   EXPECT_NE(error(planar_text, "controller.weights.ee_position=[10, 10, 10]").find("controller.weights.ee_position"),
             std::string::npos);

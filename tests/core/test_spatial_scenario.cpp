@@ -140,7 +140,7 @@ TEST(SpatialScenario, WritingAndReadingBackGivesTheSameValues) {
   // The file holds the spatial keys only.
   EXPECT_NE(text.find("\"spatial\""), std::string::npos);
   for (const char* planar : {"\"mount\"", "\"length\"", "\"base\"", "\"heading_deg\"", "\"direction\"", "\"obstacles\"",
-                             "\"allow_unreachable\"", "\"prediction\"", "\"base_attitude\""})
+                             "\"allow_unreachable\"", "\"prediction\"", "\"torque_rate\""})
     EXPECT_EQ(text.find(planar), std::string::npos) << planar;
   // A run's sections, the path's plane with them; the centre only when given.
   for (const char* run : {"\"controller\"", "\"reference\"", "\"simulation\"", "\"first_axis\""})
@@ -172,11 +172,12 @@ TEST(SpatialScenario, TheDeclaredParametersAreTheSpatialOnes) {
                         "initial_state.joints.5", "initial_state.joint_velocity.0", "initial_state.position.0",
                         "initial_state.velocity.2", "controller.type", "simulation.step", "reference.type",
                         "reference.side", "reference.first_axis.0", "reference.second_axis.1", "controller.horizon",
-                        "controller.weights.ee_position.z"})
+                        "controller.weights.ee_position.z", "controller.weights.ee_orientation",
+                        "controller.weights.base_attitude"})
     EXPECT_TRUE(keys.count(k)) << k;
   for (const char* k : {"system.satellite.inertia", "system.satellite.mount.x", "system.links.0.length", "system.links.0.com",
                         "initial_state.base.0", "reference.heading_deg", "reference.direction",
-                        "simulation.allow_unreachable", "controller.solver.prediction", "controller.weights.base_attitude"})
+                        "simulation.allow_unreachable", "controller.solver.prediction", "controller.weights.base_rate"})
     EXPECT_FALSE(keys.count(k)) << k;
   // Entry 3's component of a link vector is that link's.
   const std::optional<Parameter> axis = findParameter(s, "system.links.3.joint_axis.2");

@@ -13,6 +13,7 @@ struct NmpcWeights {
   Eigen::Vector2d ee_velocity = Eigen::Vector2d::Zero();
   double ee_velocity_z = 0;  ///< a spatial system's third coordinate
   double base_attitude = 0, base_rate = 0, joint_rates = 0;
+  double ee_orientation = 0;  ///< a spatial end effector's orientation, held at its start [1/rad²]
   double torques = 0, torque_increments = 0;
   double torque_rate = 0;  ///< on ((u_k − u_{k−1})/Δt_k)², (N·m/s)⁻²: Δt_0 the control period, then T/N
   double terminal = 1.0;  ///< factor on the last node's position/velocity weights

@@ -13,10 +13,17 @@
 namespace spacearm {
 
 /// x = [q (7 + n); v (6 + n)], u = joint torques (n), y = [r_ee (3), v_ee (3), θ̇ (n), θ (n)]
-/// (the end effector's position and velocity in the world frame, the joint rates and angles).
+/// (the end effector's position and velocity in the world frame, the joint rates and angles),
+/// and with `orientations` two more: the end effector's and the satellite's orientation
+/// errors from their targets, each ½ vee(E − Eᵀ) = sin θ · axis for E = R_targetᵀ R (the
+/// rotation from the target, in the target's frame): the axis-angle error to second order,
+/// and smooth everywhere.
 class SpatialShootingModel : public ShootingModel {
  public:
-  SpatialShootingModel(const SpatialSystem& sys, double interval, int substeps);
+  SpatialShootingModel(const SpatialSystem& sys, double interval, int substeps, bool orientations = false);
+  /// The orientations the errors are taken from (world frame): the end effector's last link
+  /// and the satellite.
+  void setOrientationTargets(const Eigen::Matrix3d& end_effector, const Eigen::Matrix3d& satellite);
   ~SpatialShootingModel() override;
   int nx() const override;
   int nu() const override;
@@ -32,8 +39,10 @@ class SpatialShootingModel : public ShootingModel {
 /// Re-plans at every control instant on a grid of T/N, warm-started from the previous plan
 /// shifted by the elapsed time. Weighs the end effector's position and velocity
 /// (controller.weights.ee_position and .ee_velocity, x, y, z), the joint rates, the torques
-/// and their increments; a joint-space
-/// reference is tracked in the joint angles with the mean position weight.
+/// and their increments, and holds the end effector's orientation and the satellite's
+/// attitude at those of the first call (weights.ee_orientation, .base_attitude) as soft
+/// goals; a joint-space reference is tracked in the joint angles with the mean position
+/// weight.
 class SpatialNmpcController : public SpatialController {
  public:
   /// Throws InputError for settings the spatial form does not have.
@@ -52,7 +61,7 @@ class SpatialNmpcController : public SpatialController {
   std::unique_ptr<RtiSolver> rti_;
   OcpProblem problem_;
   OcpIterate previous_, guess_;
-  bool have_previous_ = false;
+  bool have_previous_ = false, have_targets_ = false;
   double previous_time_ = 0;
   VectorXd u_applied_;
 };
