@@ -101,9 +101,8 @@ void declareNmpcParameters(ParameterDeclarer& d) {
   ParameterDeclarer own(keys);
   declareNmpcKeys(own);
   static const std::set<std::string> planar_only = {
-      "controller.weights.base_rate",  "controller.weights.torque_rate",
-      "controller.torque_rate_limit",     "controller.solver.prediction",  "controller.solver.hessian",
-      "controller.solver.delay_compensation"};
+      "controller.weights.base_rate",   "controller.weights.torque_rate", "controller.torque_rate_limit",
+      "controller.solver.prediction",   "controller.solver.hessian",      "controller.solver.delay_compensation"};
   for (Parameter& p : keys) {
     if (planar_only.count(p.key))
       p.applies = [also = p.applies](const Scenario& s) { return !s.spatial && (!also || also(s)); };

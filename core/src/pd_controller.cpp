@@ -1,7 +1,7 @@
 // A fixed-gain task-space PD through the transpose of the generalized Jacobian J*
 // (Umetani–Yoshida): u = J*ᵀ (K_p e_p + K_d e_v), the baseline that shows what MSAC's
-// adaptation adds, on planar and spatial systems. The whole controller type is this file: the law, its factory and its
-// parameters (controller.pd.*).
+// adaptation adds, on planar and spatial systems. The whole controller type is this file:
+// the laws, their factories and their parameters (controller.pd.*).
 #include <spacearm/controller.hpp>
 #include <spacearm/dynamics.hpp>
 #include <spacearm/parameter_declarer.hpp>

@@ -43,7 +43,7 @@ std::unique_ptr<SpatialReference> SpatialReference::polyline(std::vector<Vector3
   Vector3d e2 = s[1] > 1e-12 * std::max(1.0, s[0]) ? Vector3d(svd.matrixU().col(1)) : e1.unitOrthogonal();
   // Signs that read naturally: e₁ towards the second point, e₂ completing a frame whose
   // normal points up (world z) where it can.
-  if (e1.dot(points.back() - points.front()) < 0) e1 = -e1;
+  if (e1.dot(points[1] - points[0]) < 0) e1 = -e1;
   if (e1.cross(e2).z() < 0) e2 = -e2;
   r->axes_.col(0) = e1;
   r->axes_.col(1) = e2;
