@@ -45,6 +45,7 @@ add_library(spacearm_planner
   src/planner.cpp
   src/planner_transcription.cpp
   src/planner_ipopt.cpp
+  src/planner_spatial.cpp
 )
 add_library(spacearm::planner ALIAS spacearm_planner)
 target_link_libraries(spacearm_planner PUBLIC spacearm_core PRIVATE nlohmann_json::nlohmann_json PkgConfig::IPOPT)

@@ -6,6 +6,8 @@ file(GLOB SPACEARM_CORE_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/core
 add_executable(spacearm_core_tests ${SPACEARM_CORE_TESTS})
 target_link_libraries(spacearm_core_tests PRIVATE spacearm::core spacearm::planner GTest::gtest_main nlohmann_json::nlohmann_json)
 target_compile_definitions(spacearm_core_tests PRIVATE SPACEARM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+# White-box tests of the planner library reach its internal headers.
+target_include_directories(spacearm_core_tests PRIVATE ${PROJECT_SOURCE_DIR}/core/src)
 gtest_discover_tests(spacearm_core_tests DISCOVERY_TIMEOUT 60)
 
 file(GLOB SPACEARM_CLI_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cpp)

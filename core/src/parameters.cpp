@@ -141,12 +141,17 @@ void declareReference(Declare& d) {
   auto toPoint = [planned](bool ee) {
     return [planned, ee](const Scenario& s) { return planned(s) && s.reference.planner.target_is_ee == ee; };
   };
-  for (int k = 0; k < 2; ++k) {
-    Parameter& p = doc(d.number(std::string("reference.planner.target.ee.") + (k ? "y" : "x"), gp,
-                                k ? "Target y" : "Target x", "m",
-                                [k](Scenario& s) -> double& { return s.reference.planner.target_ee[k]; }),
-                       "The end effector's target (or, instead, target.joints: the joint angles)");
-    p.applies = toPoint(true);
+  // A spatial target has a third coordinate, z.
+  for (int k = 0; k < 3; ++k) {
+    const std::string axis(1, "xyz"[k]);
+    Parameter& p = doc(d.number("reference.planner.target.ee." + axis, gp, "Target " + axis, "m",
+                                [k](Scenario& s) -> double& {
+                                  PlannerSpec& P = s.reference.planner;
+                                  return s.spatial ? P.spatial_target_ee[k] : P.target_ee[k];
+                                }),
+                       k < 2 ? "The end effector's target (or, instead, target.joints: the joint angles)"
+                             : "A spatial system's target: its third coordinate");
+    p.applies = [k, point = toPoint(true)](const Scenario& s) { return point(s) && (k < 2 || s.spatial.has_value()); };
     p.required = true;
   }
   Parameter& target_joints = doc(d.vectorAt("reference.planner.target.joints.*", gp, "Target θ_{i}", "rad", joints,
@@ -429,7 +434,20 @@ void declareSpatialSystem(Declare& d, bool plant) {
                          "About the link's centre of mass in the link frame: " + inertia_doc);
     if (k < 3) positive(p);
   }
-
+  Parameter& armature = nonNegative(d.numberAt(
+      prefix + ".links.*.armature", gl, who + "Link {i} drive inertia", "kg·m²", joints,
+      [of](const Scenario& s, int i) {
+        SpatialSystem* sys = of(const_cast<Scenario&>(s));
+        return sys && i < sys->joints() ? sys->links[i].armature : 0.0;
+      },
+      [of](Scenario& s, int i, double v) {
+        SpatialSystem* sys = of(s);
+        if (sys && i < sys->joints()) sys->links[i].armature = v;
+      }));
+  armature.doc = "The joint drive's inertia about its axis (rotor inertia × gear ratio²), added to M's diagonal";
+  armature.default_text = plant ? "the model's" : "0";
+  armature.applies = plant ? std::function<bool(const Scenario&)>([](const Scenario& s) { return s.spatial_plant.has_value(); })
+                           : std::function<bool(const Scenario&)>(isSpatial);
 }
 
 /// The spatial system (system.dimension "spatial"), its plant and its initial state. Its
@@ -522,7 +540,11 @@ std::vector<Parameter> declareAll() {
                                   "initial_state.joints.*", "initial_state.joint_velocity.*", "reference.type",
                                   "reference.hold", "reference.side", "reference.side_duration", "reference.radius",
                                   "reference.period", "reference.duration", "reference.speed", "reference.time_law",
-                                  "reference.target.*",
+                                  "reference.target.*", "reference.planner.target.ee.x", "reference.planner.target.ee.y",
+                                  "reference.planner.target.ee.z", "reference.planner.target.joints.*",
+                                  "reference.planner.duration", "reference.planner.intervals",
+                                  "reference.planner.max_iterations", "reference.planner.min_manipulability",
+                                  "reference.planner.obstacle_margin",
                                   "controller.type", "simulation.duration", "simulation.step",
                                   "simulation.control_period", "simulation.corner_window",
                                   "disturbances.torque_noise_std.*", "disturbances.torque_rate_limit.*",

@@ -4,11 +4,14 @@
 #include <spacearm/files.hpp>
 #include <spacearm/planner.hpp>
 
+#include "planner_guess.hpp"
+#include "planner_spatial.hpp"
 #include "planner_transcription.hpp"
 
 #include <spacearm/dynamics_impl.hpp>
 #include <spacearm/reach.hpp>
 #include <spacearm/simulation.hpp>
+#include <spacearm/spatial_simulation.hpp>
 
 #include <nlohmann/json.hpp>
 
@@ -141,115 +144,6 @@ int defaultSubsteps(const PlannerSpec& P, int requested) {
   return std::max(2, static_cast<int>(std::ceil(h / 0.04 - 1e-9)));
 }
 
-/// Base velocities that keep the momentum zero for joint rates dq: H2 v_b + H3 dq = 0,
-/// the base rows of M q̇ (linear momentum and angular momentum about the base).
-VectorXd zeroMomentumVelocity(const SystemParams& sys, const VectorXd& q, const VectorXd& dq) {
-  const MatrixXd M = massMatrix(sys, q);
-  const int n = sys.joints();
-  VectorXd v(3 + n);
-  v.head<3>() = -M.topLeftCorner<3, 3>().ldlt().solve(M.topRightCorner(3, n) * dq);
-  v.tail(n) = dq;
-  return v;
-}
-
-/// A piecewise-linear path in joint space through waypoints, by its normalized arc length σ ∈ [0, 1].
-struct JointPath {
-  std::vector<VectorXd> pts;
-  std::vector<double> cum;  ///< arc length at each waypoint, normalized to end at 1
-  explicit JointPath(std::vector<VectorXd> p) : pts(std::move(p)) {
-    cum.assign(pts.size(), 0.0);
-    for (size_t i = 1; i < pts.size(); ++i) cum[i] = cum[i - 1] + (pts[i] - pts[i - 1]).norm();
-    const double L = cum.back();
-    for (double& c : cum) c = L > 0 ? c / L : 0.0;
-    if (L == 0 && cum.size() > 1) cum.back() = 1.0;
-  }
-  size_t segment(double sigma) const {
-    size_t i = 1;
-    while (i + 1 < pts.size() && sigma > cum[i]) ++i;
-    return i;
-  }
-  VectorXd at(double sigma) const {
-    const size_t i = segment(sigma);
-    const double len = cum[i] - cum[i - 1];
-    const double w = len > 0 ? std::clamp((sigma - cum[i - 1]) / len, 0.0, 1.0) : 1.0;
-    return pts[i - 1] + w * (pts[i] - pts[i - 1]);
-  }
-  /// dθ/dσ on the segment holding σ.
-  VectorXd tangent(double sigma) const {
-    const size_t i = segment(sigma);
-    const double len = cum[i] - cum[i - 1];
-    return len > 0 ? VectorXd((pts[i] - pts[i - 1]) / len) : VectorXd(VectorXd::Zero(pts[0].size()));
-  }
-};
-
-/// The configurations along a joint path with the base moving so that the momentum stays
-/// zero (its pose is a geometric phase of the path), at σ = i/S, i = 0..S.
-std::vector<VectorXd> followPath(const SystemParams& sys, const VectorXd& q0, const JointPath& path, int S) {
-  std::vector<VectorXd> qs(S + 1);
-  qs[0] = q0;
-  VectorXd q = q0;
-  const double ds = 1.0 / S;
-  for (int i = 0; i < S; ++i) {
-    const double sg = i * ds;
-    const VectorXd k1 = zeroMomentumVelocity(sys, q, path.tangent(sg + 0.25 * ds));
-    const VectorXd k2 = zeroMomentumVelocity(sys, q + 0.5 * ds * k1, path.tangent(sg + 0.5 * ds));
-    q += ds * k2;
-    q.tail(sys.joints()) = path.at(sg + ds);
-    qs[i + 1] = q;
-  }
-  return qs;
-}
-
-/// Adjusts the last waypoint (the final joint angles) so that the end effector ends at the
-/// target: Levenberg-Marquardt with finite-difference Jacobians of the whole path (the base's
-/// final pose depends on the path, so this is not the fixed-base inverse kinematics).
-void solveFinalJoints(const SystemParams& sys, const VectorXd& q0, std::vector<VectorXd>& pts, const Vector2d& target,
-                      int iterations, int S) {
-  const int n = sys.joints();
-  auto endAt = [&](const std::vector<VectorXd>& p) { return endEffector(sys, followPath(sys, q0, JointPath(p), S).back()); };
-  Vector2d e = target - endAt(pts);
-  double lambda2 = 1e-3;
-  for (int it = 0; it < iterations && e.norm() > 1e-7; ++it) {
-    MatrixXd J(2, n);
-    for (int j = 0; j < n; ++j) {
-      std::vector<VectorXd> p = pts;
-      p.back()[j] += 1e-6;
-      J.col(j) = (endAt(p) - (target - e)) / 1e-6;
-    }
-    for (int tries = 0; tries < 8; ++tries) {
-      const Eigen::Matrix2d JJt = J * J.transpose() + lambda2 * Eigen::Matrix2d::Identity();
-      VectorXd step = J.transpose() * JJt.ldlt().solve(e);
-      const double mx = step.cwiseAbs().maxCoeff();
-      if (mx > 0.5) step *= 0.5 / mx;
-      std::vector<VectorXd> p = pts;
-      p.back() += step;
-      const Vector2d e2 = target - endAt(p);
-      if (e2.norm() < e.norm()) {
-        pts = p;
-        e = e2;
-        lambda2 = std::max(1e-12, lambda2 / 10);
-        break;
-      }
-      lambda2 *= 10;
-    }
-  }
-}
-
-/// How badly a path violates the keep-out zones and the manipulability bound (0 if not at all).
-double pathPenalty(const SystemParams& sys, const planning::ProblemSpec& spec, const std::vector<VectorXd>& qs) {
-  double pen = 0;
-  VectorXd c;
-  const int nobs = static_cast<int>(spec.obstacles.size()) * sys.joints();
-  for (size_t i = 1; i < qs.size(); ++i) {
-    planning::pathConstraints(sys, spec, qs[i], c);
-    for (int r = 0; r < c.size(); ++r) {
-      const double weight = r < nobs ? 1.0 : 10.0;
-      if (c[r] < 0.02) pen += weight * (0.02 - c[r]) * (0.02 - c[r]);
-    }
-  }
-  return pen / qs.size();
-}
-
 /// The starting point: a joint-space path from the start (straight, or through one via point
 /// if the straight path enters a keep-out zone or a low-manipulability region), its final
 /// angles adjusted so that the end effector reaches an ee target, followed with a quintic
@@ -261,34 +155,11 @@ VectorXd initialGuess(const Scenario& s, const planning::Transcription& tr, cons
   const int n = sys.joints(), nv = sys.dofs(), K = tr.K();
   const double T = P.duration, h = tr.h();
   const VectorXd& q0 = s.initial.q;
-  const VectorXd th0 = q0.tail(n);
   constexpr int S = 200;
-  std::vector<VectorXd> pts{th0, P.target_is_ee ? th0 : P.target_joints};
-  if (P.target_is_ee) solveFinalJoints(sys, q0, pts, P.target_ee, 40, S);
-  double best = pathPenalty(sys, spec, followPath(sys, q0, JointPath(pts), S / 4));
-  if (best > 0) {
-    // Via points: the midpoint moved along a deterministic set of directions and distances.
-    std::vector<VectorXd> bestPts = pts;
-    const VectorXd mid = 0.5 * (pts.front() + pts.back());
-    std::mt19937 rng(7);
-    std::uniform_real_distribution<double> uni(-1.0, 1.0);
-    for (int c = 0; c < 60 && best > 0; ++c) {
-      VectorXd dir(n);
-      for (int i = 0; i < n; ++i) dir[i] = uni(rng);
-      const double scale = 0.3 + 1.7 * (c / 60.0);
-      std::vector<VectorXd> cand{pts.front(), mid + scale * dir, pts.back()};
-      if (P.target_is_ee) solveFinalJoints(sys, q0, cand, P.target_ee, 6, S / 4);
-      const double pen = pathPenalty(sys, spec, followPath(sys, q0, JointPath(cand), S / 4));
-      if (pen < best) {
-        best = pen;
-        bestPts = cand;
-      }
-    }
-    pts = bestPts;
-    if (P.target_is_ee) solveFinalJoints(sys, q0, pts, P.target_ee, 20, S);
-  }
-  const JointPath path(pts);
-  const std::vector<VectorXd> qs = followPath(sys, q0, path, S);
+  const std::vector<VectorXd> pts =
+      planning::jointWaypoints(sys, spec, q0, P.target_is_ee, P.target_ee, P.target_joints, S);
+  const planning::JointPath path(pts);
+  const std::vector<VectorXd> qs = planning::followPath(sys, q0, path, S);
   auto configAt = [&](double sigma) {
     const double x = std::clamp(sigma, 0.0, 1.0) * S;
     const int i = std::min(S - 1, static_cast<int>(x));
@@ -298,7 +169,7 @@ VectorXd initialGuess(const Scenario& s, const planning::Transcription& tr, cons
   for (int k = 0; k <= K; ++k) {
     const TimeLawSample law = evaluateTimeLaw(TimeLaw::Quintic, std::clamp(k * h / T, 0.0, 1.0));
     nq[k] = configAt(law.s);
-    nvel[k] = zeroMomentumVelocity(sys, nq[k], path.tangent(std::min(law.s, 1.0 - 1e-9)) * (law.ds / T));
+    nvel[k] = planning::zeroMomentumVelocity(sys, nq[k], path.tangent(std::min(law.s, 1.0 - 1e-9)) * (law.ds / T));
   }
   nq[0] = q0;
   nvel[0] = s.initial.v;
@@ -365,10 +236,26 @@ Vector2d endEffectorAcceleration(const SystemParams& sys, const VectorXd& q, con
 
 }  // namespace
 
+namespace planning {
+Vector2d endPoint(const SystemParams& sys, const VectorXd& q) { return endEffector(sys, q); }
+
+VectorXd zeroMomentumVelocity(const SystemParams& sys, const VectorXd& q, const VectorXd& dq) {
+  // The base rows of M q̇: linear momentum and angular momentum about the base.
+  const MatrixXd M = massMatrix(sys, q);
+  const int n = sys.joints();
+  VectorXd v(3 + n);
+  v.head<3>() = -M.topLeftCorner<3, 3>().ldlt().solve(M.topRightCorner(3, n) * dq);
+  v.tail(n) = dq;
+  return v;
+}
+
+VectorXd advance(const SystemParams&, const VectorXd& q, const VectorXd& v, double ds) { return q + ds * v; }
+}  // namespace planning
+
 double manipulability(const SystemParams& sys, const VectorXd& q) { return planning::manipulabilityMeasure(sys, q); }
 
 PlanResult planTrajectory(const Scenario& s, const PlannerOptions& options) {
-  requirePlanar(s);
+  if (s.spatial) return planSpatialTrajectory(s, options);
   checkRequest(s);
   const SystemParams& sys = s.system;
   const PlannerSpec& P = s.reference.planner;
@@ -447,6 +334,7 @@ PlanResult planTrajectory(const Scenario& s, const PlannerOptions& options) {
 }
 
 PlanMargins planMargins(const Scenario& s, const PlanResult& plan, int refine) {
+  if (s.spatial) return spatialPlanMargins(s, plan, refine);
   const SystemParams& sys = s.system;
   const PlannerSpec& P = s.reference.planner;
   const int n = sys.joints();
@@ -541,6 +429,7 @@ std::unique_ptr<Reference> plannedReference(const PlanResult& plan, const Scenar
 }
 
 std::string planCsv(const Scenario& s, const PlanResult& plan) {
+  if (s.spatial) return spatialPlanCsv(s, plan);
   const SystemParams& sys = s.system;
   const int n = sys.joints(), K = static_cast<int>(plan.torques.size());
   std::ostringstream os;
@@ -577,7 +466,9 @@ std::string planJson(const Scenario& s, const PlanResult& plan) {
   j["intervals"] = plan.intervals;
   j["substeps"] = plan.substeps;
   j["hessian"] = plan.hessian;
-  j["target"] = P.target_is_ee ? json{{"ee", {P.target_ee.x(), P.target_ee.y()}}}
+  const Vector3d& e3 = P.spatial_target_ee;
+  const json ee = s.spatial ? json{e3.x(), e3.y(), e3.z()} : json{P.target_ee.x(), P.target_ee.y()};
+  j["target"] = P.target_is_ee ? json{{"ee", ee}}
                                : json{{"joints", std::vector<double>(P.target_joints.data(), P.target_joints.data() + P.target_joints.size())}};
   json margins = {
       {"obstacle_clearance_m", num(m.obstacle_clearance_m)},
@@ -625,6 +516,7 @@ std::string planKey(const Scenario& s) {
   Scenario k;
   k.name = "";
   k.system = s.system;
+  k.spatial = s.spatial;
   k.initial = s.initial;
   k.reference = s.reference;
   k.reference.hold = 0;
@@ -642,26 +534,27 @@ void rememberPlan(const std::string& key, std::shared_ptr<const PlanResult> plan
   if (c.entries.size() > PlanCache::kSize) c.entries.pop_front();
 }
 
+/// The plan of s: the one remembered for its key, or a new one (then remembered).
+std::shared_ptr<const PlanResult> cachedPlan(const Scenario& s) {
+  const std::string key = planKey(s);
+  PlanCache& c = planCache();
+  {
+    std::lock_guard<std::mutex> lock(c.mutex);
+    for (const auto& e : c.entries)
+      if (e.first == key) return e.second;
+  }
+  auto plan = std::make_shared<const PlanResult>(planTrajectory(s));
+  rememberPlan(key, plan);
+  return plan;
+}
+
 }  // namespace
 
 void registerPlanner() {
   static std::once_flag once;
   std::call_once(once, [] {
-    registerReference("planned", [](const Scenario& s) -> std::unique_ptr<Reference> {
-      const std::string key = planKey(s);
-      PlanCache& c = planCache();
-      std::shared_ptr<const PlanResult> plan;
-      {
-        std::lock_guard<std::mutex> lock(c.mutex);
-        for (const auto& e : c.entries)
-          if (e.first == key) plan = e.second;
-      }
-      if (!plan) {
-        plan = std::make_shared<const PlanResult>(planTrajectory(s));
-        rememberPlan(key, plan);
-      }
-      return plannedReference(*plan, s);
-    });
+    registerReference("planned", [](const Scenario& s) { return plannedReference(*cachedPlan(s), s); });
+    registerSpatialReference("planned", [](const Scenario& s) { return spatialPlannedReference(*cachedPlan(s), s); });
   });
 }
 
@@ -718,6 +611,7 @@ std::string escapeCell(std::string text) {
 PlanComparison comparePlanWithLine(const Scenario& planned, const PlanResult& plan) {
   if (planned.reference.type != "planned")
     throw InputError("reference.type: expected \"planned\" to compare a plan, got \"" + planned.reference.type + "\"");
+  requirePlanar(planned);
   if (plan.states.size() < 2 || plan.torques.empty()) throw InputError("reference: the plan is empty");
   registerPlanner();
   const SystemParams& sys = planned.system;

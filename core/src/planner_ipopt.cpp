@@ -1,6 +1,6 @@
-// The planner's transcription as an Ipopt::TNLP (the one planner file that knows Ipopt).
-// Exact sparse first derivatives; the Hessian of the Lagrangian by Ipopt's limited-memory
-// quasi-Newton update.
+// The planner's programs as an Ipopt::TNLP (the one planner file that knows Ipopt).
+// Exact sparse first derivatives; the Hessian of the Lagrangian the program's own where it
+// has one (the spatial planner's), else Ipopt's limited-memory quasi-Newton update.
 #include "ipopt_status.hpp"
 #include "planner_transcription.hpp"
 
@@ -21,13 +21,13 @@ using Clock = std::chrono::steady_clock;
 
 class PlannerNlp : public Ipopt::TNLP {
  public:
-  PlannerNlp(Transcription& p, const VectorXd& z0, const SolveSettings& s) : p_(p), z0_(z0), settings_(s) {}
+  PlannerNlp(Nlp& p, const VectorXd& z0, const SolveSettings& s) : p_(p), z0_(z0), settings_(s) {}
 
   bool get_nlp_info(Index& n, Index& m, Index& nnz_jac, Index& nnz_h, IndexStyleEnum& style) override {
     n = p_.variables();
     m = p_.constraints();
     nnz_jac = p_.jacobianNonzeros();
-    nnz_h = 0;
+    nnz_h = p_.hessianNonzeros();
     style = C_STYLE;
     return true;
   }
@@ -60,8 +60,13 @@ class PlannerNlp : public Ipopt::TNLP {
     }
     return p_.jacobianValues(x, values);
   }
-  bool eval_h(Index, const Number*, bool, Number, Index, const Number*, bool, Index, Index*, Index*, Number*) override {
-    return false;  // limited-memory quasi-Newton: never called
+  bool eval_h(Index, const Number* x, bool, Number obj_factor, Index, const Number* lambda, bool, Index, Index* iRow,
+              Index* jCol, Number* values) override {
+    if (!values) {
+      p_.hessianStructure(iRow, jCol);
+      return true;
+    }
+    return p_.hessianValues(x, obj_factor, lambda, values);
   }
 
   bool intermediate_callback(Ipopt::AlgorithmMode, Index iter, Number obj, Number inf_pr, Number, Number, Number,
@@ -91,7 +96,7 @@ class PlannerNlp : public Ipopt::TNLP {
   double objective = 0;
 
  private:
-  Transcription& p_;
+  Nlp& p_;
   const VectorXd& z0_;
   const SolveSettings& settings_;
 };
@@ -99,7 +104,7 @@ class PlannerNlp : public Ipopt::TNLP {
 
 }  // namespace
 
-SolveOutcome solveIpopt(Transcription& problem, const VectorXd& z0, const SolveSettings& settings) {
+SolveOutcome solveIpopt(Nlp& problem, const VectorXd& z0, const SolveSettings& settings) {
   // Declared before the application, so it is released after the application is gone.
   std::lock_guard<std::mutex> lock(ipoptMutex());
   const auto t0 = Clock::now();
@@ -131,6 +136,8 @@ SolveOutcome solveIpopt(Transcription& problem, const VectorXd& z0, const SolveS
 
   SolveOutcome out;
   Ipopt::SmartPtr<PlannerNlp> nlp = new PlannerNlp(problem, z0, settings);
+  // A problem with its own Hessian gets Newton steps.
+  if (problem.hessianNonzeros() > 0) opt->SetStringValue("hessian_approximation", "exact");
   Ipopt::ApplicationReturnStatus st = app->Initialize();
   if (st == Ipopt::Solve_Succeeded) {
     nlp->start = Clock::now();

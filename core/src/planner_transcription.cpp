@@ -43,7 +43,7 @@ void pathConstraintsT(const SystemParams& sys, const ProblemSpec& spec, const Q&
     for (int i = 0; i < n; ++i) {
       const V2<S>& a = fr.joint[i];
       const V2<S>& b = i + 1 < n ? fr.joint[i + 1] : fr.ee;
-      out[r++] = detail::segmentDistance<S>(a, b, o.centre) - o.radius;
+      out[r++] = detail::segmentDistance<S, 2>(a, b, o.centre) - o.radius;
     }
   if (spec.min_manipulability > 0) out[r++] = manipulabilityT<S>(sys, fr) - spec.min_manipulability;
 }

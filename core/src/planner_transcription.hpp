@@ -46,19 +46,41 @@ void pathConstraints(const SystemParams& sys, const ProblemSpec& spec, const Vec
 /// (√(JᵀJ) = |J| for one joint).
 double manipulabilityMeasure(const SystemParams& sys, const VectorXd& q);
 
-class Transcription {
+/// A nonlinear program with bounds, exact first derivatives and a sparse constraint
+/// Jacobian, as the planner's Ipopt adapter sees it.
+class Nlp {
+ public:
+  virtual ~Nlp() = default;
+  virtual int variables() const = 0;
+  virtual int constraints() const = 0;
+  virtual int jacobianNonzeros() const = 0;
+  virtual void bounds(double* xl, double* xu, double* gl, double* gu) const = 0;
+  virtual double objective(const double* z) const = 0;
+  virtual void objectiveGradient(const double* z, double* g) const = 0;
+  /// false if a value is not finite.
+  virtual bool constraintValues(const double* z, double* g) = 0;
+  virtual void jacobianStructure(int* rows, int* cols) const = 0;
+  virtual bool jacobianValues(const double* z, double* values) = 0;
+  /// The Hessian of the Lagrangian σ f + Σ λ_r g_r, lower triangle: its number of
+  /// entries (0: none, the solver approximates it), their places and values.
+  virtual int hessianNonzeros() const { return 0; }
+  virtual void hessianStructure(int* rows, int* cols) const {}
+  virtual bool hessianValues(const double* z, double sigma, const double* lambda, double* values) { return false; }
+};
+
+class Transcription : public Nlp {
  public:
   Transcription(const SystemParams& sys, const ProblemSpec& spec, const VectorXd& x0);
-  ~Transcription();
+  ~Transcription() override;
 
   int nv() const { return nv_; }
   int nx() const { return nx_; }
   int nu() const { return nu_; }
   int K() const { return K_; }
   double h() const { return h_; }
-  int variables() const { return K_ * (nx_ + nu_) + nx_; }
-  int constraints() const { return rows_; }
-  int jacobianNonzeros() const { return nnz_; }
+  int variables() const override { return K_ * (nx_ + nu_) + nx_; }
+  int constraints() const override { return rows_; }
+  int jacobianNonzeros() const override { return nnz_; }
   int stateOffset(int k) const { return k * (nx_ + nu_); }
   int controlOffset(int k) const { return k * (nx_ + nu_) + nx_; }
 
@@ -69,13 +91,12 @@ class Transcription {
   int pathRow() const { return terminalRow() + terminalRows(); }
   int pathPerPoint() const { return P_; }
 
-  void bounds(double* xl, double* xu, double* gl, double* gu) const;
-  double objective(const double* z) const;
-  void objectiveGradient(const double* z, double* g) const;
-  /// false if a value is not finite.
-  bool constraintValues(const double* z, double* g);
-  void jacobianStructure(int* rows, int* cols) const;
-  bool jacobianValues(const double* z, double* values);
+  void bounds(double* xl, double* xu, double* gl, double* gu) const override;
+  double objective(const double* z) const override;
+  void objectiveGradient(const double* z, double* g) const override;
+  bool constraintValues(const double* z, double* g) override;
+  void jacobianStructure(int* rows, int* cols) const override;
+  bool jacobianValues(const double* z, double* values) override;
 
   /// Integrates interval k from s with torque u: the state after each of the M substeps
   /// (M states; the last is F(s, u)).
@@ -112,7 +133,7 @@ struct SolveOutcome {
   double solve_ms = 0;
 };
 
-/// Ipopt (interior point, MUMPS) on the transcription from the starting point z0.
-SolveOutcome solveIpopt(Transcription& problem, const VectorXd& z0, const SolveSettings& settings);
+/// Ipopt (interior point, MUMPS) on the program from the starting point z0.
+SolveOutcome solveIpopt(Nlp& problem, const VectorXd& z0, const SolveSettings& settings);
 
 }  // namespace spacearm::planning

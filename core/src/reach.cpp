@@ -107,7 +107,7 @@ std::optional<SingularityMargin> dynamicSingularityMargin(const SystemParams& sy
 }
 
 double pointSegmentDistance(const Vector2d& a, const Vector2d& b, const Vector2d& c) {
-  return detail::segmentDistance<double>(a, b, c);
+  return detail::segmentDistance<double, 2>(a, b, c);
 }
 
 }  // namespace spacearm

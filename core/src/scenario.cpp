@@ -178,36 +178,18 @@ void readReference(ObjectReader& r, Scenario& s) {
       ref.segment_durations.assign(d.data(), d.data() + d.size());
     }
   };
-  if (s.spatial) {
-    // The planar paths laid into a plane (reference.centre and the two axes), a polyline
-    // from the initial end effector through world points, or a joint motion.
-    if (ref.type != "square" && ref.type != "circle" && ref.type != "polyline" && ref.type != "joint")
-      ObjectReader::fail(r.key("type"), "\"" + ref.type + "\" is not available for spatial scenarios yet (" +
-                                            kSpatialNote + "): expected \"square\", \"circle\", \"polyline\" or \"joint\"");
-    if (ref.type == "polyline") readWaypoints(3, ref.spatial_waypoints);
-    return;
-  }
-  auto readStart = [&] {
-    if (r.has("start")) ref.start = r.vec2("start", Vector2d::Zero());
-  };
-  auto readObstacles = [](ObjectReader& owner, std::vector<Obstacle>& out) {
-    out.clear();
+  auto readObstacles = [&s](ObjectReader& owner, PlannerSpec& out) {
+    out.obstacles.clear();
+    out.spatial_obstacles.clear();
     owner.objects("obstacles", [&](ObjectReader& o) {
-      Obstacle ob;
-      ob.centre = o.vec2("center", Vector2d::Zero());
-      ob.radius = o.requiredNumber("radius", Range::Positive);
-      out.push_back(ob);
+      if (s.spatial)
+        out.spatial_obstacles.push_back({o.vec3("center", Vector3d::Zero()), o.requiredNumber("radius", Range::Positive)});
+      else
+        out.obstacles.push_back({o.vec2("center", Vector2d::Zero()), o.requiredNumber("radius", Range::Positive)});
     });
   };
-  // Keep-out zones: the planner's constraints with a planned reference, otherwise drawn in
-  // the scene and checked after the run (the metrics' obstacle clearance).
-  if (ref.type != "planned") readObstacles(r, ref.planner.obstacles);
-  if (ref.type == "square" || ref.type == "circle") {
-    readStart();
-  } else if (ref.type == "polyline") {
-    readStart();
-    readWaypoints(2, ref.waypoints);
-  } else if (ref.type == "planned") {
+  // The planner's settings: a target (an end-effector point or joint angles) and keep-out zones.
+  auto readPlanner = [&] {
     bool have_planner = false;
     r.object("planner", [&](ObjectReader& p) {
       have_planner = true;
@@ -220,10 +202,37 @@ void readReference(ObjectReader& r, Scenario& s) {
         ps.target_is_ee = t.has("ee");
         readDeclared(t, s);
       });
-      if (!have_target) ObjectReader::fail(p.key("target"), "missing (expected { \"ee\": [x, y] } or { \"joints\": [...] })");
-      readObstacles(p, ps.obstacles);
+      if (!have_target)
+        ObjectReader::fail(p.key("target"), std::string("missing (expected { \"ee\": ") + (s.spatial ? "[x, y, z]" : "[x, y]") +
+                                                " } or { \"joints\": [...] })");
+      readObstacles(p, ps);
     });
     if (!have_planner) ObjectReader::fail(r.key("planner"), "missing (expected the planner's settings)");
+  };
+  if (s.spatial) {
+    // The planar paths laid into a plane (reference.centre and the two axes), a polyline
+    // from the initial end effector through world points, a joint motion, or a plan.
+    if (ref.type != "square" && ref.type != "circle" && ref.type != "polyline" && ref.type != "joint" &&
+        ref.type != "planned")
+      ObjectReader::fail(r.key("type"), "\"" + ref.type + "\" is not available for spatial scenarios yet (" +
+                                            kSpatialNote + "): expected \"square\", \"circle\", \"polyline\", \"joint\" or \"planned\"");
+    if (ref.type == "polyline") readWaypoints(3, ref.spatial_waypoints);
+    if (ref.type == "planned") readPlanner();
+    return;
+  }
+  auto readStart = [&] {
+    if (r.has("start")) ref.start = r.vec2("start", Vector2d::Zero());
+  };
+  // Keep-out zones: the planner's constraints with a planned reference, otherwise drawn in
+  // the scene and checked after the run (the metrics' obstacle clearance).
+  if (ref.type != "planned") readObstacles(r, ref.planner);
+  if (ref.type == "square" || ref.type == "circle") {
+    readStart();
+  } else if (ref.type == "polyline") {
+    readStart();
+    readWaypoints(2, ref.waypoints);
+  } else if (ref.type == "planned") {
+    readPlanner();
   }
 }
 
@@ -570,6 +579,7 @@ std::string scenarioToJson(const Scenario& s) {
     const PlannerSpec& P = R.planner;
     json obstacles = json::array();
     for (const auto& o : P.obstacles) obstacles.push_back({{"center", vec2(o.centre)}, {"radius", o.radius}});
+    for (const auto& o : P.spatial_obstacles) obstacles.push_back({{"center", vec3(o.centre)}, {"radius", o.radius}});
     json planner = {{"target", json::object()}, {"obstacles", obstacles}};
     writeDeclared(planner["target"], "reference.planner.target", s);
     writeDeclared(planner, "reference.planner", s);

@@ -70,6 +70,7 @@ void SpatialSystem::validate() const {
     positive(L.mass, p + "mass");
     finite(L.com, p + "com");
     physicalInertia(L.inertia, p + "inertia");
+    if (!(L.armature >= 0) || !std::isfinite(L.armature)) fail(p + "armature: expected a non-negative drive inertia");
   }
   finite(ee, "ee");
   detail::checkTorqueLimits(torque_limit, joints());
@@ -187,18 +188,10 @@ MatrixXd manipulatorJacobian(const SpatialSystem& sys, const VectorXd& q) {
 }
 
 MatrixXd dynamicJacobian(const SpatialSystem& sys, const VectorXd& q) {
-  const int n = sys.joints();
-  const MatrixXd M = massMatrix(sys, q);
-  // The first six rows of M v are the system's momentum (linear, and angular about the
-  // satellite's centre of mass): zero for v_base = −M_bb⁻¹ M_bθ θ̇.
-  const MatrixXd base_per_joint = M.topLeftCorner(6, 6).llt().solve(M.topRightCorner(6, n));
-  const auto P = poses(sys, q);
-  const Vector3d pee = P.p[n] + P.R[n] * sys.ee;
-  MatrixXd Jb = MatrixXd::Zero(6, 6);
-  Jb.topLeftCorner<3, 3>().setIdentity();
-  Jb.block<3, 3>(0, 3) = -sd::skew<double>(pee - P.p[0]) * P.R[0];
-  Jb.block<3, 3>(3, 3) = P.R[0];
-  return manipulatorJacobianAt(sys, P, pee) - Jb * base_per_joint;
+  checkState(sys, q, nullptr);
+  sd::Workspace<double> ws(sys);
+  sd::Poses<double> poses;
+  return sd::generalizedJacobian(sys, ws, q, poses);
 }
 
 struct SpatialForwardDynamics::Impl {

@@ -33,25 +33,80 @@ std::unique_ptr<SpatialReference> SpatialReference::polyline(std::vector<Vector3
     unrolled.emplace_back(travelled, 0.0);
   }
   r->planar_ = std::make_shared<PolylineReference>(std::move(unrolled), std::move(segment_durations), law, hold);
-  // The plane that fits the points best, through the first: its two principal directions.
-  r->origin_ = points.front();
-  Eigen::Matrix<double, 3, Eigen::Dynamic> spread(3, points.size());
-  for (std::size_t i = 0; i < points.size(); ++i) spread.col(i) = points[i] - r->origin_;
-  const Eigen::JacobiSVD<Eigen::Matrix<double, 3, Eigen::Dynamic>> svd(spread, Eigen::ComputeFullU);
-  const Vector3d s = svd.singularValues();
-  Vector3d e1 = s[0] > 1e-12 ? Vector3d(svd.matrixU().col(0)) : Vector3d::UnitX();
-  Vector3d e2 = s[1] > 1e-12 * std::max(1.0, s[0]) ? Vector3d(svd.matrixU().col(1)) : e1.unitOrthogonal();
-  // Signs that read naturally: e₁ towards the second point, e₂ completing a frame whose
-  // normal points up (world z) where it can.
-  if (e1.dot(points[1] - points[0]) < 0) e1 = -e1;
-  if (e1.cross(e2).z() < 0) e2 = -e2;
-  r->axes_.col(0) = e1;
-  r->axes_.col(1) = e2;
+  r->fitPlane(points, points[1]);
   r->points_ = std::move(points);
   return r;
 }
 
+void SpatialReference::fitPlane(const std::vector<Vector3d>& points, const Vector3d& toward) {
+  // The plane that fits the points best, through the first: its two principal directions.
+  origin_ = points.front();
+  Eigen::Matrix<double, 3, Eigen::Dynamic> spread(3, points.size());
+  for (std::size_t i = 0; i < points.size(); ++i) spread.col(i) = points[i] - origin_;
+  const Eigen::JacobiSVD<Eigen::Matrix<double, 3, Eigen::Dynamic>> svd(spread, Eigen::ComputeFullU);
+  const Vector3d s = svd.singularValues();
+  Vector3d e1 = s[0] > 1e-12 ? Vector3d(svd.matrixU().col(0)) : Vector3d::UnitX();
+  Vector3d e2 = s[1] > 1e-12 * std::max(1.0, s[0]) ? Vector3d(svd.matrixU().col(1)) : e1.unitOrthogonal();
+  // Signs that read naturally: e₁ towards `toward`, e₂ completing a frame whose normal
+  // points up (world z) where it can.
+  if (e1.dot(toward - origin_) < 0) e1 = -e1;
+  if (e1.cross(e2).z() < 0) e2 = -e2;
+  axes_.col(0) = e1;
+  axes_.col(1) = e2;
+}
+
+std::unique_ptr<SpatialReference> SpatialReference::sampled(std::vector<SpatialReferencePoint> samples) {
+  if (samples.size() < 2) throw std::invalid_argument("a sampled reference needs at least two samples");
+  for (std::size_t i = 1; i < samples.size(); ++i)
+    if (!(samples[i].t > samples[i - 1].t)) throw std::invalid_argument("the samples' times do not increase");
+  std::unique_ptr<SpatialReference> r(new SpatialReference);
+  std::vector<Vector3d> points;
+  for (const SpatialReferencePoint& p : samples) points.push_back(p.p);
+  r->fitPlane(points, points.back());
+  // The planar twin in the plane's coordinates: the duration, the key times and the plane path.
+  std::vector<ReferencePoint> planar;
+  for (const SpatialReferencePoint& p : samples) {
+    ReferencePoint q;
+    q.t = p.t;
+    q.has_ee = p.has_ee;
+    q.p = r->planeCoordinates(p.p).head<2>();
+    planar.push_back(q);
+  }
+  r->planar_ = std::make_shared<SampledReference>(std::move(planar));
+  r->samples_ = std::move(samples);
+  return r;
+}
+
 SpatialReferencePoint SpatialReference::at(double t) const {
+  if (!samples_.empty()) {
+    if (t <= samples_.front().t) return samples_.front();
+    if (t >= samples_.back().t) {
+      SpatialReferencePoint p = samples_.back();
+      p.t = t;
+      p.v.setZero();
+      p.a.setZero();
+      if (p.has_joints) {
+        p.dq.setZero();
+        p.ddq.setZero();
+      }
+      return p;
+    }
+    const auto it = std::upper_bound(samples_.begin(), samples_.end(), t,
+                                     [](double x, const SpatialReferencePoint& p) { return x < p.t; });
+    const SpatialReferencePoint &a = *(it - 1), &b = *it;
+    const double w = (t - a.t) / (b.t - a.t);
+    SpatialReferencePoint p = a;
+    p.t = t;
+    p.p += w * (b.p - a.p);
+    p.v += w * (b.v - a.v);
+    p.a += w * (b.a - a.a);
+    if (p.has_joints) {
+      p.q += w * (b.q - a.q);
+      p.dq += w * (b.dq - a.dq);
+      p.ddq += w * (b.ddq - a.ddq);
+    }
+    return p;
+  }
   const ReferencePoint r = planar_->at(t);
   SpatialReferencePoint p;
   p.t = r.t;
@@ -83,6 +138,11 @@ SpatialReferencePoint SpatialReference::at(double t) const {
 
 std::vector<Vector3d> SpatialReference::path() const {
   if (!points_.empty()) return points_;
+  if (!samples_.empty()) {
+    std::vector<Vector3d> out;
+    for (const SpatialReferencePoint& p : samples_) out.push_back(p.p);
+    return out;
+  }
   std::vector<Vector3d> out;
   for (const Vector2d& p : planar_->path()) out.push_back(worldPoint(p));
   return out;

@@ -6,11 +6,30 @@
 #include <chrono>
 #include <cmath>
 #include <iomanip>
+#include <map>
+#include <mutex>
 #include <sstream>
 
 namespace spacearm {
 
 using Clock = std::chrono::steady_clock;
+
+namespace {
+struct SpatialReferenceRegistry {
+  std::mutex mutex;
+  std::map<std::string, SpatialReferenceFactory> factories;
+};
+SpatialReferenceRegistry& spatialReferenceRegistry() {
+  static SpatialReferenceRegistry registry;
+  return registry;
+}
+}  // namespace
+
+void registerSpatialReference(const std::string& type, SpatialReferenceFactory factory) {
+  SpatialReferenceRegistry& r = spatialReferenceRegistry();
+  std::lock_guard<std::mutex> lock(r.mutex);
+  r.factories[type] = std::move(factory);
+}
 
 std::unique_ptr<SpatialReference> makeSpatialReference(const Scenario& s) {
   if (!s.spatial) throw InputError("system.dimension: a spatial reference needs a spatial scenario");
@@ -44,8 +63,20 @@ std::unique_ptr<SpatialReference> makeSpatialReference(const Scenario& s) {
       planar = std::make_shared<JointReference>(s.initial.q.tail(sys.joints()), R.target_joints, R.duration, R.time_law,
                                                 R.hold);
     } else {
+      SpatialReferenceFactory factory;
+      {
+        SpatialReferenceRegistry& r = spatialReferenceRegistry();
+        std::lock_guard<std::mutex> lock(r.mutex);
+        const auto it = r.factories.find(R.type);
+        if (it != r.factories.end()) factory = it->second;
+      }
+      if (factory) return factory(s);
+      if (R.type == "planned")
+        throw InputError("reference.type: \"planned\" needs the optimal planner, which this program does not serve "
+                         "(link spacearm::planner and call registerPlanner())");
       throw InputError("reference.type: \"" + R.type +
-                       "\" is not available for spatial scenarios yet: expected \"square\", \"circle\", \"polyline\" or \"joint\"");
+                       "\" is not available for spatial scenarios yet: expected \"square\", \"circle\", \"polyline\", "
+                       "\"joint\" or \"planned\"");
     }
     return std::make_unique<SpatialReference>(planar, centre, e1, e2);
   } catch (const std::invalid_argument& e) {
@@ -213,15 +244,19 @@ Metrics SpatialSimulation::metrics() const {
   return m;
 }
 
+std::string spatialStateCsvColumns(int joints) {
+  std::string s = "t,x,y,z,qw,qx,qy,qz";
+  for (int i = 1; i <= joints; ++i) s += ",q" + std::to_string(i);
+  s += ",vx,vy,vz,wx,wy,wz";
+  for (int i = 1; i <= joints; ++i) s += ",dq" + std::to_string(i);
+  return s;
+}
+
 std::string spatialTimeseriesCsv(const SpatialSimulation& sim) {
   const int n = sim.scenario().spatial->joints();
   std::ostringstream os;
   os << std::setprecision(10);
-  os << "t,x,y,z,qw,qx,qy,qz";
-  for (int i = 1; i <= n; ++i) os << ",q" << i;
-  os << ",vx,vy,vz,wx,wy,wz";
-  for (int i = 1; i <= n; ++i) os << ",dq" << i;
-  os << ",x_ee,y_ee,z_ee,x_ref,y_ref,z_ref";
+  os << spatialStateCsvColumns(n) << ",x_ee,y_ee,z_ee,x_ref,y_ref,z_ref";
   for (int i = 1; i <= n; ++i) os << ",u" << i;
   os << ",error_m,px,py,pz,Lx,Ly,Lz,ctrl_ms,ctrl_prep_ms,ctrl_feedback_ms,iterations,cost,status";
   const std::vector<std::string> extras = sim.controller().extraNames();

@@ -57,6 +57,7 @@ const std::vector<std::string>& bases() {
       l.mass = 5 - i;
       l.com = Vector3d(0.1, 0.05, 0.2);
       l.inertia << 0.5, 0.6, 0.4, 0.02, -0.01, 0.015;
+      l.armature = 0.1 + 0.05 * i;
       sys.links.push_back(l);
     }
     sys.ee = Vector3d(0.05, 0.02, 0.1);
@@ -79,15 +80,24 @@ const std::vector<std::string>& bases() {
       l.mass *= 1.1;
       l.com += Vector3d(0.01, -0.01, 0.02);
       l.inertia *= 1.05;
+      l.armature *= 1.2;
     }
     plant.ee = Vector3d(0.06, 0.01, 0.12);
     spp.disturbances.torque_noise_std = Eigen::Vector3d(0.1, 0.2, 0.3);
     spp.disturbances.torque_rate_limit = Eigen::Vector3d(100.0, 120.0, 140.0);
     spp.disturbances.measurement_noise_std = VectorXd::Constant(18, 1e-4);
+    // A spatial plan to a point around a keep-out sphere.
+    Scenario spn = sp;
+    spn.name = "spatial plan";
+    spn.reference.type = "planned";
+    spn.reference.centre.reset();
+    spn.reference.planner.spatial_target_ee = Vector3d(0.5, 0.4, 1.2);
+    spn.reference.planner.spatial_obstacles = {{Vector3d(0.2, 0.3, 1.0), 0.1}};
     std::vector<std::string> out;
     for (const Scenario& s : v) out.push_back(scenarioToJson(s));
     out.push_back(scenarioToJson(sp));
     out.push_back(scenarioToJson(spp));
+    out.push_back(scenarioToJson(spn));
     return out;
   }();
   return b;

@@ -187,7 +187,7 @@ TEST(SpatialReference, PlaneCoordinatesInvertWorldPointsAndMeasureTheDistanceFro
   const auto r = makeSpatialReference(s);
   const Vector3d normal = r->axis(0).cross(r->axis(1));
   EXPECT_LT(std::abs(normal.norm() - 1), 1e-12);
-  for (const Vector2d in_plane : {Vector2d(0, 0), Vector2d(0.3, -0.2), Vector2d(-1.5, 2.5)})
+  for (const Vector2d& in_plane : {Vector2d(0, 0), Vector2d(0.3, -0.2), Vector2d(-1.5, 2.5)})
     for (const double off : {0.0, 0.25, -0.7}) {
       const Vector3d world = r->worldPoint(in_plane) + off * normal;
       const Vector3d c = r->planeCoordinates(world);

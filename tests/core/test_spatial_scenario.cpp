@@ -227,7 +227,11 @@ TEST(SpatialScenario, EveryBadInputClassNamesTheKey) {
       {"plant={\"links\": [{}, {\"joint_axis\": [0, 2, 0]}, {}, {}, {}, {}]}", "plant.links.1.joint_axis"},
       {"uncertainty={\"runs\": 2}", "uncertainty.parameters: expected at least one uncertain parameter"},
       {"disturbances.torque_noise_std=[1, 1]", "disturbances.torque_noise_std: expected 6 numbers, got 2"},
-      {"reference={\"type\": \"planned\"}", "reference.type: \"planned\" is not available for spatial scenarios"},
+      {"reference={\"type\": \"planned\"}", "reference.planner: missing (expected the planner's settings)"},
+      {"reference={\"type\": \"planned\", \"planner\": {\"target\": {\"ee\": [1, 2]}}}", "reference.planner.target.ee"},
+      {"reference={\"type\": \"planned\", \"planner\": {\"target\": {\"ee\": [1, 2, 3]}, \"obstacles\": [{\"center\": [1, 2], \"radius\": 0.1}]}}",
+       "reference.planner.obstacles.0.center: expected 3 numbers, got 2"},
+      {"reference={\"type\": \"planned\", \"feedforward\": true, \"planner\": {\"target\": {\"ee\": [1, 2, 3]}}}", "reference.feedforward: unknown key"},
       {"reference={\"type\": \"polyline\"}", "reference.waypoints: missing (expected an array of [x, y, z])"},
       // the plane of a square or circle
       {"reference.first_axis=[0, 0, 0]", "reference.first_axis: expected a non-zero vector"},

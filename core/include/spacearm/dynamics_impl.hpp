@@ -53,15 +53,22 @@ template <typename S> inline M3<S> spatialInertia(double m, double I, const V2<S
 /// then held constant: by Danskin's theorem the gradient of min_t |a + t(b − a) − c| is the
 /// partial gradient at t*, so this gives the exact (continuous) first derivative, also where
 /// t* reaches an end of the segment. The tiny constant keeps √ differentiable at d = 0.
-template <typename S>
-S segmentDistance(const V2<S>& a, const V2<S>& b, const Vector2d& c) {
-  const S dx = b.x() - a.x(), dy = b.y() - a.y();
-  const double ddx = ad::value(dx), ddy = ad::value(dy);
-  const double len2 = ddx * ddx + ddy * ddy;
-  double t = len2 > 0 ? ((c.x() - ad::value(a.x())) * ddx + (c.y() - ad::value(a.y())) * ddy) / len2 : 0.0;
-  t = std::clamp(t, 0.0, 1.0);
-  const S ex = a.x() + dx * t - c.x(), ey = a.y() + dy * t - c.y();
-  return sqrt(ex * ex + ey * ey + 1e-14);
+/// In the plane (D = 2) or in space (D = 3).
+template <typename S, int D>
+S segmentDistance(const Eigen::Matrix<S, D, 1>& a, const Eigen::Matrix<S, D, 1>& b, const Eigen::Matrix<double, D, 1>& c) {
+  const Eigen::Matrix<S, D, 1> d = b - a;
+  double len2 = 0, along = 0;
+  for (int k = 0; k < D; ++k) {
+    len2 += ad::value(d[k]) * ad::value(d[k]);
+    along += (c[k] - ad::value(a[k])) * ad::value(d[k]);
+  }
+  const double t = len2 > 0 ? std::clamp(along / len2, 0.0, 1.0) : 0.0;
+  S e2(0.0);
+  for (int k = 0; k < D; ++k) {
+    const S e = a[k] + d[k] * t - c[k];
+    e2 += e * e;
+  }
+  return sqrt(e2 + 1e-14);
 }
 
 /// Solves A x = b for symmetric positive definite 3x3 A by Cholesky.

@@ -28,6 +28,12 @@ struct Obstacle {
   double radius = 0.1;
 };
 
+/// A spatial system's keep-out zone: a sphere in the world frame.
+struct SphereObstacle {
+  Vector3d centre = Vector3d::Zero();
+  double radius = 0.1;
+};
+
 struct PlannerSpec {
   double duration = 6.0;
   int intervals = 60;
@@ -37,6 +43,10 @@ struct PlannerSpec {
   /// Keep-out zones: the planner's constraints; with other references drawn and checked
   /// after the run (JSON: reference.planner.obstacles, or reference.obstacles).
   std::vector<Obstacle> obstacles;
+  /// A spatial scenario's target and keep-out spheres (world frame; JSON: the same keys
+  /// with three coordinates).
+  Vector3d spatial_target_ee = Vector3d::Zero();
+  std::vector<SphereObstacle> spatial_obstacles;
   double min_manipulability = 0.0;
   int max_iterations = 500;
   double obstacle_margin = 0.0;  ///< extra clearance added to each radius [m]

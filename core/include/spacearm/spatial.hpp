@@ -40,6 +40,11 @@ struct SpatialLink {
   /// [Ixx, Iyy, Izz, Ixy, Ixz, Iyz]: the entries of the symmetric inertia tensor about the
   /// link's centre of mass in the link frame, so Ixy = −∫ x y dm [kg m²].
   Vector6d inertia = (Vector6d() << 0.1, 0.1, 0.1, 0, 0, 0).finished();
+  /// The joint's drive inertia felt about its axis alone [kg m²]: a geared motor's rotor
+  /// inertia times the gear ratio squared. It adds to M's diagonal entry of the joint (and
+  /// to the joint's articulated inertia), not to the momentum of the system, the usual model
+  /// of a high-ratio drive whose rotor's own inertia is negligible.
+  double armature = 0.0;
 };
 
 /// The satellite. It has no mount of its own: link 1's joint_origin places joint 1.

@@ -341,7 +341,7 @@ void forwardDynamics(const SpatialSystem& sys, Workspace<S>& ws, const Q& q, con
     const V3<S> as = a.template cast<S>();
     Ub.ang = IA.A * as;
     Ub.lin = IA.B.transpose() * as;
-    ws.Dinv[b] = 1.0 / Ub.ang.dot(as);
+    ws.Dinv[b] = 1.0 / (Ub.ang.dot(as) + sys.links[b - 1].armature);
     ws.u[b] = S(tau[b - 1]) - ws.pA[b].ang.dot(as);
     const V3<S> Ua = Ub.ang * ws.Dinv[b], Ul = Ub.lin * ws.Dinv[b];
     Inertia<S> Ia{IA.A - Ua * Ub.ang.transpose(), IA.B - Ua * Ub.lin.transpose(), IA.C - Ul * Ub.lin.transpose()};
@@ -393,7 +393,7 @@ void inverseDynamics(const SpatialSystem& sys, Workspace<S>& ws, const Q& q, con
     ws.pA[b] += crossForce<S>(ws.vel[b], ws.I[b] * ws.vel[b]);
   }
   for (int b = n; b >= 1; --b) {
-    out[5 + b] = dotConstant(sys.links[b - 1].joint_axis, ws.pA[b].ang);
+    out[5 + b] = dotConstant(sys.links[b - 1].joint_axis, ws.pA[b].ang) + sys.links[b - 1].armature * S(vdot[5 + b]);
     ws.pA[b - 1] += ws.X[b].forceToParent(ws.pA[b]);
   }
   const V3<S> f = ws.R0 * ws.pA[0].lin;
@@ -418,7 +418,7 @@ void massMatrixCrba(const SpatialSystem& sys, Workspace<S>& ws, const Q& q, Mat<
     const V3<S> a = sys.links[b - 1].joint_axis.template cast<S>();
     SV<S> F{ws.IA[b].A * a, ws.IA[b].B.transpose() * a};
     for (int k = b; k >= 1; --k) {
-      const S m = F.ang.dot(sys.links[k - 1].joint_axis.template cast<S>());
+      const S m = F.ang.dot(sys.links[k - 1].joint_axis.template cast<S>()) + (k == b ? sys.links[b - 1].armature : 0.0);
       M(5 + b, 5 + k) = m;
       M(5 + k, 5 + b) = m;
       F = ws.X[k].forceToParent(F);
@@ -445,6 +445,7 @@ S kineticEnergy(const SpatialSystem& sys, Workspace<S>& ws, const Q& q, const V&
   velocityPass(sys, ws, q, v);
   S T(0.0);
   for (int b = 0; b <= sys.joints(); ++b) T += 0.5 * ws.vel[b].dot(ws.I[b] * ws.vel[b]);
+  for (int b = 1; b <= sys.joints(); ++b) T += 0.5 * sys.links[b - 1].armature * v[5 + b] * v[5 + b];
   return T;
 }
 
@@ -481,6 +482,63 @@ void worldPoses(const SpatialSystem& sys, const Q& q, Poses<S>& out) {
     out.p[b] = out.p[b - 1] + out.R[b - 1] * L.joint_origin.template cast<S>();
     out.R[b] = out.R[b - 1] * axisRotation<S>(L.joint_axis, S(q[6 + b]));
   }
+}
+
+/// Solves A X = B for a symmetric positive definite A by Cholesky, written out so that it
+/// holds for any scalar.
+template <typename S>
+Mat<S> solveSpd(Mat<S> A, Mat<S> B) {
+  using std::sqrt;
+  const int m = static_cast<int>(A.rows());
+  for (int j = 0; j < m; ++j) {
+    S d = A(j, j);
+    for (int k = 0; k < j; ++k) d -= A(j, k) * A(j, k);
+    A(j, j) = sqrt(d);
+    for (int i = j + 1; i < m; ++i) {
+      S x = A(i, j);
+      for (int k = 0; k < j; ++k) x -= A(i, k) * A(j, k);
+      A(i, j) = x / A(j, j);
+    }
+  }
+  for (int c = 0; c < B.cols(); ++c) {
+    for (int i = 0; i < m; ++i) {
+      for (int k = 0; k < i; ++k) B(i, c) -= A(i, k) * B(k, c);
+      B(i, c) = B(i, c) / A(i, i);
+    }
+    for (int i = m - 1; i >= 0; --i) {
+      for (int k = i + 1; k < m; ++k) B(i, c) -= A(k, i) * B(k, c);
+      B(i, c) = B(i, c) / A(i, i);
+    }
+  }
+  return B;
+}
+
+/// The generalized Jacobian J* (Umetani and Yoshida; 6 x n, rows: the end effector's linear
+/// then angular velocity in the world frame) at zero momentum: the manipulator's Jacobian
+/// less the satellite's motion, v_base = −M_bb⁻¹ M_bθ θ̇ (the first six rows of M v, the
+/// momentum, vanish). Fills `poses` on the way.
+template <typename S, typename Q>
+Mat<S> generalizedJacobian(const SpatialSystem& sys, Workspace<S>& ws, const Q& q, Poses<S>& poses) {
+  const int n = sys.joints();
+  Mat<S> M;
+  massMatrixCrba(sys, ws, q, M);
+  const Mat<S> base_per_joint = solveSpd<S>(M.topLeftCorner(6, 6), M.topRightCorner(6, n));
+  worldPoses(sys, q, poses);
+  const V3<S> pee = poses.p[n] + poses.R[n] * sys.ee.template cast<S>();
+  const V3<S> arm = pee - poses.p[0];
+  Mat<S> J(6, n);
+  for (int j = 0; j < n; ++j) {
+    const V3<S> a = poses.R[j + 1] * sys.links[j].joint_axis.template cast<S>();
+    const V3<S> v_base(base_per_joint(0, j), base_per_joint(1, j), base_per_joint(2, j));
+    const V3<S> w_base = poses.R[0] * V3<S>(base_per_joint(3, j), base_per_joint(4, j), base_per_joint(5, j));
+    const V3<S> linear = cross(a, V3<S>(pee - poses.p[j + 1])) - v_base - cross(w_base, arm);
+    const V3<S> angular = a - w_base;
+    for (int k = 0; k < 3; ++k) {
+      J(k, j) = linear[k];
+      J(3 + k, j) = angular[k];
+    }
+  }
+  return J;
 }
 
 /// q̇ from v: [v_lin, ½ q ⊗ (0, w_b), θ̇]. \param[out] qdot size 7 + n.

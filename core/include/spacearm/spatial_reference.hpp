@@ -34,6 +34,11 @@ class SpatialReference {
   /// std::invalid_argument as PolylineReference does.
   static std::unique_ptr<SpatialReference> polyline(std::vector<Vector3d> points, std::vector<double> segment_durations,
                                                     TimeLaw law, double hold);
+  /// A trajectory through samples (e.g. a plan's, in time order, at least two), linear
+  /// between them and held at the last, at rest, after it. Its plane is the best fit of the
+  /// end-effector points, as for a polyline. Throws std::invalid_argument for fewer than two
+  /// samples or times that do not increase.
+  static std::unique_ptr<SpatialReference> sampled(std::vector<SpatialReferencePoint> samples);
   SpatialReferencePoint at(double t) const;
   double duration() const { return planar_->duration(); }
   std::vector<double> keyTimes() const { return planar_->keyTimes(); }
@@ -52,11 +57,15 @@ class SpatialReference {
 
  private:
   SpatialReference() = default;
+  /// origin_ and axes_: the plane through points[0] that fits the points best, its first
+  /// axis towards `toward`.
+  void fitPlane(const std::vector<Vector3d>& points, const Vector3d& toward);
   /// The planar path laid into the plane; for a polyline in space, its timing: the polyline
   /// unrolled along its length, x the distance travelled.
   std::shared_ptr<const Reference> planar_;
   std::vector<Vector3d> points_;  ///< a polyline's points in space; empty otherwise
   std::vector<double> lengths_;   ///< the distance travelled at each of them
+  std::vector<SpatialReferencePoint> samples_;  ///< a sampled trajectory's; empty otherwise
   Vector3d origin_;
   Eigen::Matrix<double, 3, 2> axes_;
 };

@@ -40,8 +40,14 @@ struct SpatialSample {
 };
 
 /// The reference of a spatial scenario: a square or circle in the plane of
-/// reference.centre and the two axes, or a joint motion. Throws InputError.
+/// reference.centre and the two axes, a polyline, a joint motion, or a type another
+/// library registered (the planner's "planned"). Throws InputError.
 std::unique_ptr<SpatialReference> makeSpatialReference(const Scenario& s);
+
+/// Serves spatial references of `type` to makeSpatialReference (replacing an earlier
+/// factory of that type). Thread safe.
+using SpatialReferenceFactory = std::function<std::unique_ptr<SpatialReference>(const Scenario&)>;
+void registerSpatialReference(const std::string& type, SpatialReferenceFactory factory);
 
 class SpatialSimulation {
  public:
@@ -93,6 +99,8 @@ class SpatialSimulation {
   std::mt19937 rng_;
 };
 
+/// t and the state's columns: t,x,y,z,qw,qx,qy,qz,q1..qn,vx,vy,vz,wx,wy,wz,dq1..dqn.
+std::string spatialStateCsvColumns(int joints);
 /// The columns of a spatial timeseries.csv: t, the state
 /// (x,y,z,qw,qx,qy,qz,q1..qn,vx,vy,vz,wx,wy,wz,dq1..dqn), the end effector and reference
 /// (x_ee,…,z_ref), u1..un, error_m, the momentum (px,py,pz,Lx,Ly,Lz), the controller's time,
