@@ -18,7 +18,7 @@ cmake --build "$fuzz_build" --target spacearm_core_tests spacearm_render_tests s
   -j "$(nproc)" >/dev/null
 cd "$fuzz_build"
 sanitized_tests=(ctest --output-on-failure -j 2 --timeout 900
-  -E 'RtiOnRandomLinearOcps|ShippedPanelScenarioPlans|KeepsManipulabilityAboveItsBound|ExactHessianTracksTheSquare|TorqueRateWeightLowersTheTorqueRate|TorqueRateLimitBoundsTheAppliedTorque|Tune.OneGainMatchesAFineScan|QuaternionStaysUnitOverA100sRun|TheSixDofArmTracksItsSquareByRealTimeIterations|SpatialRunCli.RunWritesTheSpatialTimeseries|TheOrientationWeightsHoldTheTool|TheApproachGoesAroundThePanel|ThePlanarArmInSpaceIsPlanned')
+  -E 'RtiOnRandomLinearOcps|ShippedPanelScenarioPlans|KeepsManipulabilityAboveItsBound|ExactHessianTracksTheSquare|TorqueRateWeightLowersTheTorqueRate|TorqueRateLimitBoundsTheAppliedTorque|Tune.OneGainMatchesAFineScan|QuaternionStaysUnitOverA100sRun|TheSixDofArmTracksItsSquareByRealTimeIterations|SpatialRunCli.RunWritesTheSpatialTimeseries|TheOrientationWeightsHoldTheTool|TheApproachGoesAroundThePanel|ThePlanarArmInSpaceIsPlanned|PlanWritesTheSpatialPlan')
 export LSAN_OPTIONS="suppressions=$root/tests/sanitizers/lsan.supp" QT_QPA_PLATFORM=offscreen
 log="$fuzz_build/sanitized-tests.log"
 if ! "${sanitized_tests[@]}" --output-log "$log"; then

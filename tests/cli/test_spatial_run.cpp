@@ -267,3 +267,35 @@ TEST(SpatialRunCli, ReportRunsBothAdmissibleSquaresAndRefusesTheFindings) {
 }
 #endif
 
+
+TEST(SpatialRunCli, PlanWritesTheSpatialPlanToItsTargetAtRest) {
+  const fs::path out = freshDir("spatial_plan");
+  const std::string scenario = source("resources/scenarios/spatial_plan_around_panel.json");
+  const Result r = cli("plan " + scenario + " --out " + out.string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  std::istringstream csv(slurp(out / "plan.csv"));
+  std::string header, line, last;
+  std::getline(csv, header);
+  EXPECT_EQ(header, "t,x,y,z,qw,qx,qy,qz,q1,q2,q3,q4,q5,q6,vx,vy,vz,wx,wy,wz,dq1,dq2,dq3,dq4,dq5,dq6,x_ee,y_ee,z_ee,"
+                    "u1,u2,u3,u4,u5,u6");
+  int rows = 0;
+  while (std::getline(csv, line)) {
+    ++rows;
+    last = line;
+  }
+  EXPECT_EQ(rows, 31);
+  std::vector<double> v;
+  std::stringstream ls(last);
+  for (std::string cell; std::getline(ls, cell, ',');) v.push_back(std::stod(cell));
+  ASSERT_EQ(v.size(), 35u);
+  EXPECT_NEAR(v[0], 6.0, 1e-12);
+  for (int i = 20; i < 26; ++i) EXPECT_NEAR(v[i], 0.0, 1e-9) << "joint rate " << i - 19;
+  EXPECT_NEAR(v[26], 0.6, 1e-6);
+  EXPECT_NEAR(v[27], 0.5, 1e-6);
+  EXPECT_NEAR(v[28], 2.0, 1e-6);
+  const nlohmann::json plan = nlohmann::json::parse(slurp(out / "plan.json"));
+  EXPECT_EQ(plan["target"]["ee"], nlohmann::json({0.6, 0.5, 2.0}));
+  EXPECT_TRUE(plan["converged"].get<bool>());
+  EXPECT_GT(plan["margins"]["obstacle_clearance_m"].get<double>(), 0.0);
+  EXPECT_FALSE(fs::exists(out / "comparison.md"));
+}

@@ -28,12 +28,6 @@ struct Obstacle {
   double radius = 0.1;
 };
 
-/// A spatial system's keep-out zone: a sphere in the world frame.
-struct SphereObstacle {
-  Vector3d centre = Vector3d::Zero();
-  double radius = 0.1;
-};
-
 struct PlannerSpec {
   double duration = 6.0;
   int intervals = 60;

@@ -47,6 +47,12 @@ struct SpatialLink {
   double armature = 0.0;
 };
 
+/// A keep-out zone of a spatial system: a sphere in the world frame.
+struct SphereObstacle {
+  Vector3d centre = Vector3d::Zero();
+  double radius = 0.1;  ///< [m]
+};
+
 /// The satellite. It has no mount of its own: link 1's joint_origin places joint 1.
 struct SpatialSatellite {
   double mass = 100.0;  ///< [kg]

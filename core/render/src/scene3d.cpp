@@ -90,6 +90,8 @@ std::vector<Vector3d> scenePoints(const SpatialSceneContent& c) {
   pts.insert(pts.end(), k.joints.begin(), k.joints.end());
   pts.insert(pts.end(), c.trace.begin(), c.trace.end());
   pts.insert(pts.end(), c.reference.begin(), c.reference.end());
+  for (const SphereObstacle& o : c.obstacles)
+    for (int k = 0; k < 6; ++k) pts.push_back(o.centre + (k % 2 ? 1.0 : -1.0) * o.radius * Vector3d::Unit(k / 2));
   return pts;
 }
 
@@ -199,6 +201,7 @@ Mesh3d spatialSceneMesh(const SpatialSceneContent& c) {
     mesh.cylinder(k.joints[b] - 1.6 * r * k.axes[b], k.joints[b] + 1.6 * r * k.axes[b], 1.45 * r, Palette::joint);
   }
   mesh.sphere(k.ee, 1.3 * r, Palette::end_effector);
+  for (const SphereObstacle& o : c.obstacles) mesh.sphere(o.centre, o.radius, Palette::obstacle, 32, 16);
   mesh.tube(c.reference, 0.3 * r, Palette::reference);
   mesh.tube(c.trace, 0.35 * r, Palette::trace);
   return mesh;
@@ -331,6 +334,7 @@ SpatialSceneContent spatialSceneAt(const SpatialSimulation& sim, double t) {
   SpatialSceneContent c;
   c.system = sc.spatialPlant();  // the real arm
   c.reference = sim.reference().path();
+  c.obstacles = sc.reference.planner.spatial_obstacles;
   const auto& samples = sim.samples();
   if (t < 0 || samples.empty()) {
     c.q = samples.empty() ? (t < 0 ? sc.initial.q : sim.state().q) : samples.front().x.q;

@@ -24,6 +24,7 @@ struct SpatialSceneContent {
   VectorXd q;                        ///< [x, y, z, qw, qx, qy, qz, θ…] (size 7 + n)
   std::vector<Vector3d> trace;       ///< the end effector's path so far
   std::vector<Vector3d> reference;   ///< the reference path
+  std::vector<SphereObstacle> obstacles;  ///< keep-out spheres
   /// The links' radius (m); the paths and joints scale with it. 0: a fortieth of the reach.
   double link_radius_m = 0;
   bool satellite = true;  ///< false: the arm and the paths only (a zoomed inset)
