@@ -118,6 +118,27 @@ TEST(Scene3d, TheReferenceAndTheTrailAreDrawn) {
   EXPECT_TRUE(hasHueOf(im, px, Palette::trace)) << px.transpose();
 }
 
+TEST(Scene3d, AKeepOutSphereIsDrawnWhereItIsAndAsLargeAsItIs) {
+  SpatialSceneContent c = initialScene();
+  c.satellite = false;
+  c.obstacles = {{Vector3d(1.5, 0.0, 1.0), 0.3}};
+  OrbitView v;
+  v.azimuth_deg = 0;
+  v.elevation_deg = 0;
+  v.target = Vector3d(1.5, 0, 1.0);
+  v.distance_m = 4;
+  OffscreenRenderer r(400, 300);
+  const Image im = r.render(c, v, Decorations{});
+  Eigen::Vector2d px;
+  ASSERT_TRUE(projectToPixel(v, 400, 300, c.obstacles[0].centre, px));
+  EXPECT_TRUE(hasHueOf(im, px, Palette::obstacle)) << px.transpose();
+  // Its silhouette's edge: inside at 0.9 of the radius, outside at 1.1 (across the view).
+  ASSERT_TRUE(projectToPixel(v, 400, 300, c.obstacles[0].centre + Vector3d(0, 0.27, 0), px));
+  EXPECT_TRUE(hasHueOf(im, px, Palette::obstacle)) << px.transpose();
+  ASSERT_TRUE(projectToPixel(v, 400, 300, c.obstacles[0].centre + Vector3d(0, 0.33, 0), px));
+  EXPECT_FALSE(hasHueOf(im, px, Palette::obstacle)) << px.transpose();
+}
+
 TEST(Scene3d, TheViewOptionIsParsedOrRefusedByName) {
   const OrbitView v = parseOrbitView("120,-30,7.5");
   EXPECT_EQ(v.azimuth_deg, 120);
