@@ -5,6 +5,7 @@
 #include <spacearm/planner.hpp>
 
 #include "planner_guess.hpp"
+#include "planner_solution.hpp"
 #include "planner_spatial.hpp"
 #include "planner_transcription.hpp"
 
@@ -138,12 +139,6 @@ planning::ProblemSpec problemSpec(const Scenario& s, int substeps) {
   return p;
 }
 
-int defaultSubsteps(const PlannerSpec& P, int requested) {
-  if (requested > 0) return requested;
-  const double h = P.duration / P.intervals;
-  return std::max(2, static_cast<int>(std::ceil(h / 0.04 - 1e-9)));
-}
-
 /// The starting point: a joint-space path from the start (straight, or through one via point
 /// if the straight path enters a keep-out zone or a low-manipulability region), its final
 /// angles adjusted so that the end effector reaches an ee target, followed with a quintic
@@ -189,35 +184,6 @@ VectorXd initialGuess(const Scenario& s, const planning::Transcription& tr, cons
   return z;
 }
 
-/// Largest violation of the transcription's constraints and variable bounds at z, by group.
-struct Violation {
-  double dynamics = 0, terminal = 0, obstacles = 0, manipulability = 0;
-  double worst() const { return std::max({dynamics, terminal, obstacles, manipulability}); }
-};
-
-Violation violations(planning::Transcription& tr, const planning::ProblemSpec& spec, const SystemParams& sys,
-                     const VectorXd& z) {
-  Violation v;
-  const int m = tr.constraints(), nvar = tr.variables();
-  VectorXd g(m), gl(m), gu(m), xl(nvar), xu(nvar);
-  tr.bounds(xl.data(), xu.data(), gl.data(), gu.data());
-  if (!tr.constraintValues(z.data(), g.data())) {
-    v.dynamics = INFINITY;
-    return v;
-  }
-  auto viol = [&](int r) { return std::max({0.0, gl[r] - g[r], g[r] - gu[r]}); };
-  for (int r = 0; r < tr.continuityRows(); ++r) v.dynamics = std::max(v.dynamics, viol(r));
-  for (int r = tr.terminalRow(); r < tr.pathRow(); ++r) v.terminal = std::max(v.terminal, viol(r));
-  for (int i = 0; i < nvar; ++i) v.terminal = std::max({v.terminal, xl[i] - z[i], z[i] - xu[i]});
-  const int P = tr.pathPerPoint(), nobs = static_cast<int>(spec.obstacles.size()) * sys.joints();
-  for (int r = tr.pathRow(); r < m; ++r) {
-    const int which = (r - tr.pathRow()) % std::max(1, P);
-    if (which < nobs) v.obstacles = std::max(v.obstacles, viol(r));
-    else v.manipulability = std::max(v.manipulability, viol(r));
-  }
-  return v;
-}
-
 /// ee acceleration d/dt v_ee(q, v) = ∂v_ee/∂q v + ∂v_ee/∂v q̈, by a one-direction dual number.
 Vector2d endEffectorAcceleration(const SystemParams& sys, const VectorXd& q, const VectorXd& v, const VectorXd& qdd) {
   using D1 = ad::Dual<1>;
@@ -259,76 +225,15 @@ PlanResult planTrajectory(const Scenario& s, const PlannerOptions& options) {
   checkRequest(s);
   const SystemParams& sys = s.system;
   const PlannerSpec& P = s.reference.planner;
-  const int n = sys.joints(), nv = sys.dofs(), K = P.intervals;
-  const int M = defaultSubsteps(P, options.substeps);
+  const int n = sys.joints(), nv = sys.dofs();
+  const int M = planning::defaultSubsteps(P, options.substeps);
   const planning::ProblemSpec spec = problemSpec(s, M);
   VectorXd x0(2 * nv);
   x0 << s.initial.q, s.initial.v;
   planning::Transcription tr(sys, spec, x0);
   const VectorXd z0 = initialGuess(s, tr, spec);
 
-  planning::SolveSettings settings;
-  settings.max_iterations = P.max_iterations;
-  settings.max_time_s = options.max_time_s;
-  settings.tolerance = options.tolerance;
-  settings.progress = options.progress;
-  const planning::SolveOutcome sol = planning::solveIpopt(tr, z0, settings);
-
-  const Violation viol = violations(tr, spec, sys, sol.z);
-  constexpr double kFeasible = 1e-6;
-  if (!sol.converged && !(viol.worst() <= kFeasible)) {
-    // Name the likeliest cause from the final point.
-    int saturated = 0;
-    for (int k = 0; k < K; ++k)
-      for (int i = 0; i < n; ++i)
-        if (std::abs(sol.z[tr.controlOffset(k) + i]) > 0.98 * sys.torque_limit[i]) ++saturated;
-    const double frac = static_cast<double>(saturated) / (K * n);
-    std::string cause;
-    if (sol.stopped_for_time) cause = "the solve ran out of its " + fmt(options.max_time_s, 0) + " s budget";
-    else if (viol.obstacles > kFeasible && viol.obstacles >= viol.manipulability)
-      cause = "the keep-out zones leave no free path (a link enters one by " + fmt(viol.obstacles) + " m)";
-    else if (viol.manipulability > kFeasible)
-      cause = "min_manipulability " + fmt(P.min_manipulability, 4) + " cannot be held along the way (short by " +
-              fmt(viol.manipulability, 4) + ")";
-    else if (frac > 0.25)
-      cause = "the torque limit (" + fmt(sys.torque_limit.maxCoeff(), 2) + " N m) is too low to reach the target in " +
-              fmt(P.duration, 2) + " s (" + fmt(100 * frac, 0) + " % of the torques at the limit)";
-    else
-      cause = "the dynamics and the target cannot be met together (residual " + fmt(viol.worst(), 6) + ")";
-    throw InputError(std::string(kKey) + ": no feasible plan: " + cause + "; Ipopt: " + sol.status + " after " +
-                     std::to_string(sol.iterations) + " iterations");
-  }
-
-  PlanResult r;
-  r.status = sol.status;
-  r.converged = sol.converged;
-  r.iterations = sol.iterations;
-  r.solve_ms = sol.solve_ms;
-  r.intervals = K;
-  r.substeps = M;
-  const double h = tr.h();
-  for (int k = 0; k <= K; ++k) {
-    r.times.push_back(k * h);
-    const VectorXd xk = sol.z.segment(tr.stateOffset(k), 2 * nv);
-    r.states.push_back(State{xk.head(nv), xk.tail(nv)});
-    if (k < K) r.torques.push_back(sol.z.segment(tr.controlOffset(k), n));
-  }
-  r.cost = tr.objective(sol.z.data());
-  r.effort = 2 * r.cost;
-  std::vector<VectorXd> sub;
-  for (int k = 0; k < K; ++k) {
-    r.dense_times.push_back(r.times[k]);
-    r.dense_states.push_back(r.states[k]);
-    VectorXd xk(2 * nv);
-    xk << r.states[k].q, r.states[k].v;
-    tr.integrateInterval(xk, r.torques[k], sub);
-    for (int j = 0; j + 1 < M; ++j) {
-      r.dense_times.push_back(r.times[k] + (j + 1) * h / M);
-      r.dense_states.push_back(State{sub[j].head(nv), sub[j].tail(nv)});
-    }
-  }
-  r.dense_times.push_back(r.times[K]);
-  r.dense_states.push_back(r.states[K]);
+  PlanResult r = planning::solvePlan(tr, z0, s, options, static_cast<int>(spec.obstacles.size()) * n, sys.torque_limit, nv, M);
   r.margins = planMargins(s, r);
   return r;
 }

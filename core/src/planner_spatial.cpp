@@ -4,6 +4,7 @@
 #include "planner_spatial.hpp"
 
 #include "planner_guess.hpp"
+#include "planner_solution.hpp"
 
 #include <spacearm/ad.hpp>
 #include <spacearm/dynamics_impl.hpp>
@@ -522,103 +523,21 @@ VectorXd initialGuess(const Scenario& s, const planning::SpatialTranscription& t
   return z;
 }
 
-/// The largest violation of the constraints and bounds at z: dynamics, terminal, path.
-struct Violation {
-  double dynamics = 0, terminal = 0, obstacles = 0, manipulability = 0;
-  double worst() const { return std::max({dynamics, terminal, obstacles, manipulability}); }
-};
-
-Violation violations(planning::SpatialTranscription& tr, const planning::SpatialProblemSpec& spec, const SpatialSystem& sys,
-                     const VectorXd& z) {
-  Violation v;
-  const int m = tr.constraints(), nvar = tr.variables();
-  VectorXd g(m), gl(m), gu(m), xl(nvar), xu(nvar);
-  tr.bounds(xl.data(), xu.data(), gl.data(), gu.data());
-  if (!tr.constraintValues(z.data(), g.data())) {
-    v.dynamics = INFINITY;
-    return v;
-  }
-  auto viol = [&](int r) { return std::max({0.0, gl[r] - g[r], g[r] - gu[r]}); };
-  for (int r = 0; r < tr.continuityRows(); ++r) v.dynamics = std::max(v.dynamics, viol(r));
-  for (int r = tr.terminalRow(); r < tr.pathRow(); ++r) v.terminal = std::max(v.terminal, viol(r));
-  for (int i = 0; i < nvar; ++i) v.terminal = std::max({v.terminal, xl[i] - z[i], z[i] - xu[i]});
-  const int P = std::max(1, tr.pathPerPoint()), nobs = static_cast<int>(spec.obstacles.size()) * sys.joints();
-  for (int r = tr.pathRow(); r < m; ++r) {
-    if ((r - tr.pathRow()) % P < nobs) v.obstacles = std::max(v.obstacles, viol(r));
-    else v.manipulability = std::max(v.manipulability, viol(r));
-  }
-  return v;
-}
-
 }  // namespace
 
 PlanResult planSpatialTrajectory(const Scenario& s, const PlannerOptions& options) {
   checkRequest(s);
   const SpatialSystem& sys = *s.spatial;
   const PlannerSpec& P = s.reference.planner;
-  const int n = sys.joints(), nq = sys.configurations(), nv = sys.dofs(), K = P.intervals;
-  const int M = options.substeps > 0 ? options.substeps
-                                     : std::max(2, static_cast<int>(std::ceil(P.duration / P.intervals / 0.04 - 1e-9)));
+  const int n = sys.joints(), nq = sys.configurations(), nv = sys.dofs();
+  const int M = planning::defaultSubsteps(P, options.substeps);
   const planning::SpatialProblemSpec spec = problemSpec(s, M);
   VectorXd x0(nq + nv);
   x0 << s.initial.q, s.initial.v;
   planning::SpatialTranscription tr(sys, spec, x0);
   const VectorXd z0 = initialGuess(s, tr, spec);
 
-  planning::SolveSettings settings;
-  settings.max_iterations = P.max_iterations;
-  settings.max_time_s = options.max_time_s;
-  settings.tolerance = options.tolerance;
-  settings.progress = options.progress;
-  const planning::SolveOutcome sol = planning::solveIpopt(tr, z0, settings);
-
-  const Violation viol = violations(tr, spec, sys, sol.z);
-  constexpr double kFeasible = 1e-6;
-  if (!sol.converged && !(viol.worst() <= kFeasible)) {
-    std::string cause;
-    if (sol.stopped_for_time) cause = "the solve ran out of its " + fmt(options.max_time_s, 0) + " s budget";
-    else if (viol.obstacles > kFeasible && viol.obstacles >= viol.manipulability)
-      cause = "the keep-out spheres leave no free path (a link enters one by " + fmt(viol.obstacles) + " m)";
-    else if (viol.manipulability > kFeasible)
-      cause = "min_manipulability " + fmt(P.min_manipulability, 4) + " cannot be held along the way (short by " +
-              fmt(viol.manipulability, 4) + ")";
-    else
-      cause = "the dynamics, the torque limits and the target cannot be met together in " + fmt(P.duration, 2) +
-              " s (residual " + fmt(viol.worst(), 6) + ")";
-    throw InputError(std::string(kKey) + ": no feasible plan: " + cause + "; Ipopt: " + sol.status + " after " +
-                     std::to_string(sol.iterations) + " iterations");
-  }
-
-  PlanResult r;
-  r.status = sol.status;
-  r.converged = sol.converged;
-  r.iterations = sol.iterations;
-  r.solve_ms = sol.solve_ms;
-  r.intervals = K;
-  r.substeps = M;
-  const double h = tr.h();
-  for (int k = 0; k <= K; ++k) {
-    r.times.push_back(k * h);
-    const VectorXd xk = sol.z.segment(tr.stateOffset(k), nq + nv);
-    r.states.push_back(State{xk.head(nq), xk.tail(nv)});
-    if (k < K) r.torques.push_back(sol.z.segment(tr.controlOffset(k), n));
-  }
-  r.cost = tr.objective(sol.z.data());
-  r.effort = 2 * r.cost;
-  std::vector<VectorXd> sub;
-  for (int k = 0; k < K; ++k) {
-    r.dense_times.push_back(r.times[k]);
-    r.dense_states.push_back(r.states[k]);
-    VectorXd xk(nq + nv);
-    xk << r.states[k].q, r.states[k].v;
-    tr.integrateInterval(xk, r.torques[k], sub);
-    for (int j = 0; j + 1 < M; ++j) {
-      r.dense_times.push_back(r.times[k] + (j + 1) * h / M);
-      r.dense_states.push_back(State{sub[j].head(nq), sub[j].tail(nv)});
-    }
-  }
-  r.dense_times.push_back(r.times[K]);
-  r.dense_states.push_back(r.states[K]);
+  PlanResult r = planning::solvePlan(tr, z0, s, options, static_cast<int>(spec.obstacles.size()) * n, sys.torque_limit, nq, M);
   r.margins = spatialPlanMargins(s, r, 8);
   return r;
 }
