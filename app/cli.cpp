@@ -893,10 +893,6 @@ int cmdPlan(int argc, char** argv) {
             << "manipulability   min " << m.manipulability_min << " (margin " << m.manipulability_margin << ")\n"
             << "terminal error   " << m.terminal_position_error_m << " m, velocity " << m.terminal_velocity << "\n"
             << "plan in " << out << "\n";
-  if (s.spatial) {
-    std::cout << "(comparison.md, the plan against a straight line, is written for planar scenarios)\n";
-    return 0;
-  }
   // The plan and the straight line to the same end point, tracked by the same controller.
   const PlanComparison comparison = comparePlanWithLine(s, plan);
   writePlanComparison(out, comparison);

@@ -39,7 +39,11 @@ std::string fmt(double x, int digits = 3) {
   os << std::fixed << std::setprecision(digits) << x;
   return os.str();
 }
-std::string fmt(const Vector2d& p, int digits = 3) { return "(" + fmt(p.x(), digits) + ", " + fmt(p.y(), digits) + ")"; }
+std::string fmt(const VectorXd& p, int digits = 3) {
+  std::string out = "(";
+  for (int i = 0; i < p.size(); ++i) out += (i ? ", " : "") + fmt(p[i], digits);
+  return out + ")";
+}
 
 const char* kKey = "reference.planner";
 
@@ -467,7 +471,8 @@ namespace {
 
 /// A closed-loop run of s, its figures against the plan's end point; failures become the
 /// row's note.
-PlanComparisonRow trackedRow(const Scenario& s, const Vector2d& end_point) {
+PlanComparisonRow trackedRow(const Scenario& s, const VectorXd& end_point) {
+  if (s.spatial) return spatialTrackedRow(s, end_point);
   PlanComparisonRow row;
   row.tracked = true;
   try {
@@ -516,22 +521,28 @@ std::string escapeCell(std::string text) {
 PlanComparison comparePlanWithLine(const Scenario& planned, const PlanResult& plan) {
   if (planned.reference.type != "planned")
     throw InputError("reference.type: expected \"planned\" to compare a plan, got \"" + planned.reference.type + "\"");
-  requirePlanar(planned);
   if (plan.states.size() < 2 || plan.torques.empty()) throw InputError("reference: the plan is empty");
   registerPlanner();
-  const SystemParams& sys = planned.system;
   const PlannerSpec& P = planned.reference.planner;
 
   PlanComparison c;
   c.scenario = planned.name;
   c.controller = controllerDisplayName(planned.controller);
-  c.line_start = endEffector(sys, plan.states.front().q);
-  c.line_end = endEffector(sys, plan.states.back().q);
+  auto endOf = [&](const State& x) -> VectorXd {
+    if (planned.spatial) return planning::endPoint(*planned.spatial, x.q);
+    return planning::endPoint(planned.system, x.q);
+  };
+  c.line_start = endOf(plan.states.front());
+  c.line_end = endOf(plan.states.back());
   c.duration_s = plan.times.back();
   c.hold_s = planned.reference.hold;
   c.obstacle_margin_m = P.obstacle_margin;
   for (const Obstacle& o : P.obstacles)
-    c.line_path_clearance_m = std::min(c.line_path_clearance_m, pointSegmentDistance(c.line_start, c.line_end, o.centre) - o.radius);
+    c.line_path_clearance_m =
+        std::min(c.line_path_clearance_m, pointSegmentDistance(c.line_start, c.line_end, o.centre) - o.radius);
+  for (const SphereObstacle& o : P.spatial_obstacles)
+    c.line_path_clearance_m = std::min(
+        c.line_path_clearance_m, detail::segmentDistance<double, 3>(Vector3d(c.line_start), Vector3d(c.line_end), o.centre) - o.radius);
 
   c.open_loop.label = "plan's own torques (open loop, the free path)";
   c.open_loop.note = "the planner's figures: its torques applied without feedback";
@@ -551,7 +562,8 @@ PlanComparison comparePlanWithLine(const Scenario& planned, const PlanResult& pl
   line.name = planned.name + "_straight_line";
   line.reference.type = "polyline";
   line.reference.start.reset();  // from the start's end effector
-  line.reference.waypoints = {c.line_end};
+  if (planned.spatial) line.reference.spatial_waypoints = {c.line_end};
+  else line.reference.waypoints = {c.line_end};
   line.reference.segment_durations = {c.duration_s};
   line.reference.time_law = TimeLaw::Quintic;
   line.reference.hold = planned.reference.hold;

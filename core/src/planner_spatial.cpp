@@ -664,4 +664,38 @@ std::string spatialPlanCsv(const Scenario& s, const PlanResult& plan) {
   return os.str();
 }
 
+PlanComparisonRow spatialTrackedRow(const Scenario& s, const VectorXd& end_point) {
+  PlanComparisonRow row;
+  row.tracked = true;
+  try {
+    SpatialSimulation sim(s);
+    sim.run();
+    const Metrics m = sim.metrics();
+    row.control_failures = m.failures;
+    if (!sim.fault().empty()) {
+      row.ok = false;
+      row.note = "the run stopped: " + sim.fault();
+      return row;
+    }
+    const SpatialSystem& plant = s.spatialPlant();
+    row.effort = m.effort;
+    row.max_abs_torque_Nm = m.max_abs_torque_Nm.size() ? m.max_abs_torque_Nm.maxCoeff() : 0.0;
+    row.rms_error_m = m.rms_error_m;
+    row.max_error_m = m.max_error_m;
+    row.terminal_error_m = (kinematics(plant, sim.state().q).ee - Vector3d(end_point)).norm();
+    for (const SpatialSample& x : sim.samples()) {
+      const auto seg = linkSegments(plant, x.x.q);
+      for (const SphereObstacle& o : s.reference.planner.spatial_obstacles)
+        for (const auto& link : seg) row.closest_approach_m = std::min(row.closest_approach_m, segmentDistance(link, o.centre) - o.radius);
+    }
+    row.control_period_s = sim.controlPeriod();
+    if (m.failures > 0)
+      row.note = "the controller failed at " + std::to_string(m.failures) + " of " + std::to_string(m.steps) + " control instants";
+  } catch (const std::exception& e) {
+    row.ok = false;
+    row.note = std::string("the run could not be made: ") + e.what();
+  }
+  return row;
+}
+
 }  // namespace spacearm

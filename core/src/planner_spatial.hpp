@@ -111,5 +111,9 @@ PlanResult planSpatialTrajectory(const Scenario& s, const PlannerOptions& option
 PlanMargins spatialPlanMargins(const Scenario& s, const PlanResult& plan, int refine);
 std::unique_ptr<SpatialReference> spatialPlannedReference(const PlanResult& plan, const Scenario& s);
 std::string spatialPlanCsv(const Scenario& s, const PlanResult& plan);
+/// comparePlanWithLine's row of a closed-loop run of spatial scenario s, its figures
+/// against `end_point`; the closest approach of the plant's links to the keep-out spheres
+/// at the control instants.
+PlanComparisonRow spatialTrackedRow(const Scenario& s, const VectorXd& end_point);
 
 }  // namespace spacearm

@@ -239,7 +239,7 @@ TEST(SpatialRunCli, ReportRunsBothAdmissibleSquaresAndRefusesTheFindings) {
   const fs::path out = freshDir("spatial_report");
   const Result r = cli("report " + scenario + " --out " + out.string() + " --set simulation.duration=1.5");
   ASSERT_EQ(r.status, 0) << r.output;
-  for (const fs::path file : {out / "report.html", out / "report.pdf", out / "compare.csv", out / "nmpc" / "timeseries.csv",
+  for (const fs::path& file : {out / "report.html", out / "report.pdf", out / "compare.csv", out / "nmpc" / "timeseries.csv",
                               out / "other_square" / "compare.csv", out / "other_square" / "nmpc" / "timeseries.csv"})
     EXPECT_TRUE(fs::exists(file)) << file;
   // This square's first side runs along e₁ = +y, the other's along e₂ = +z: on each, the
@@ -297,5 +297,10 @@ TEST(SpatialRunCli, PlanWritesTheSpatialPlanToItsTargetAtRest) {
   EXPECT_EQ(plan["target"]["ee"], nlohmann::json({0.6, 0.5, 2.0}));
   EXPECT_TRUE(plan["converged"].get<bool>());
   EXPECT_GT(plan["margins"]["obstacle_clearance_m"].get<double>(), 0.0);
-  EXPECT_FALSE(fs::exists(out / "comparison.md"));
+  // The straight line to the same point, tracked by the same NMPC, runs the links through the sphere.
+  const std::string comparison = slurp(out / "comparison.md");
+  EXPECT_NE(comparison.find("(0.000, 0.000, 2.636) m to the plan's end point (0.600, 0.500, 2.000) m"), std::string::npos)
+      << comparison;
+  EXPECT_NE(comparison.find("tracking it, the arm's links enter a keep-out zone"), std::string::npos) << comparison;
+  EXPECT_NE(comparison.find("less than the straight line"), std::string::npos) << comparison;
 }

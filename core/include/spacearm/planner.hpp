@@ -145,8 +145,8 @@ struct PlanComparison {
   /// The straight line's scenario as it ran: the planned scenario with a quintic polyline
   /// from the start to `line_end` in the planner's duration, the same hold and controller.
   Scenario line_scenario;
-  Vector2d line_start = Vector2d::Zero();  ///< the start's end-effector position [m]
-  Vector2d line_end = Vector2d::Zero();    ///< the plan's final end-effector position [m]
+  /// The start's and the plan's final end-effector position [m] (two or three coordinates).
+  VectorXd line_start, line_end;
   double duration_s = 0, hold_s = 0;
   /// The straight end-effector segment's own closest approach to the keep-out zones [m].
   double line_path_clearance_m = INFINITY;
