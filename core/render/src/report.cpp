@@ -459,15 +459,25 @@ void spatialSystemTables(Document& doc, const Scenario& sc, std::vector<std::pai
                            {"Total mass", sig(sys.totalMass()) + " kg"},
                            {"End effector (last link frame)", pointText(sys.ee) + " m"},
                            {"Torque limit", vectorText(sys.torque_limit, "%.1f") + " N m"}}));
+  // The drives' inertias, where a link has one (model or plant).
+  bool drives = false;
+  for (const SpatialSystem* s : {&sys, sc.spatial_plant ? &*sc.spatial_plant : nullptr})
+    if (s)
+      for (const SpatialLink& l : s->links) drives = drives || l.armature != 0;
   Table links;
   links.header = {{"Link", kInk, true},      {"Joint origin [m]", kInk, true}, {"Axis", kInk, true},
                   {"Mass [kg]", kInk, true}, {"CoM [m]", kInk, true},          {"Inertia [kg m²]", kInk, true}};
   links.widths = {0.45, 1.05, 0.8, 0.6, 1.05, 2.2};
+  if (drives) {
+    links.header.push_back({"Drive [kg m²]", kInk, true});
+    links.widths = {0.45, 1.0, 0.7, 0.55, 0.95, 2.0, 0.7};
+  }
   auto addLinks = [&](const SpatialSystem& s, const std::string& prefix) {
     for (int i = 0; i < s.joints(); ++i) {
       const SpatialLink& l = s.links[i];
       links.rows.push_back({{prefix + std::to_string(i + 1)}, {pointText(l.joint_origin)}, {pointText(l.joint_axis)},
                             {sig(l.mass)}, {pointText(l.com)}, {vectorText(l.inertia, "%.4g")}});
+      if (drives) links.rows.back().push_back({sig(l.armature)});
     }
   };
   addLinks(sys, "");
@@ -525,7 +535,8 @@ void parameterTables(Document& doc, const Scenario& sc, const std::vector<RunDat
   doc.table(kv(rows));
   auto settings = declaredRows(sc, {"Reference", "Planner"});
   if (r.type == "polyline") settings.push_back({"Waypoints", std::to_string(r.waypoints.size())});
-  if (r.type == "planned") settings.push_back({"Keep-out zones", std::to_string(r.planner.obstacles.size())});
+  if (r.type == "planned")
+    settings.push_back({"Keep-out zones", std::to_string(r.planner.obstacles.size() + r.planner.spatial_obstacles.size())});
   for (auto& row : declaredRows(sc, {"Simulation"})) settings.push_back(std::move(row));
   const SimulationSpec& S = sc.simulation;
   settings.push_back({"Actuation delay", S.delay == "none"         ? "none"
