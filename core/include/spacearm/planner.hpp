@@ -13,6 +13,10 @@
 /// state in between. Solved by Ipopt with exact first derivatives (forward AD through the
 /// templated dynamics) and a limited-memory quasi-Newton Hessian. The plan's state
 /// trajectory is the reference of the controllers, its torques their feed-forward u_ref (eq. 13).
+///
+/// A spatial scenario is planned the same way on the spatial model, around keep-out
+/// spheres, its path constraints at the nodes, by Newton steps on the Hessian of the
+/// Lagrangian from differences of the exact first derivatives (planner_spatial.hpp).
 #include <spacearm/model.hpp>
 #include <spacearm/reference.hpp>
 #include <spacearm/scenario.hpp>
@@ -75,12 +79,12 @@ struct PlanResult {
   int iterations = 0;
   double solve_ms = 0;       ///< Ipopt wall time [ms]
   int intervals = 0, substeps = 0;
-  std::string hessian = "limited-memory";
+  std::string hessian = "limited-memory";  ///< or "finite-difference" (a spatial plan's)
   PlanMargins margins;
 };
 
-/// Plans the scenario's "planned" reference (s.reference.planner) for s.system from
-/// s.initial. Throws InputError naming the cause when the request cannot be met: a target
+/// Plans the scenario's "planned" reference (s.reference.planner) for its planar or spatial
+/// system from s.initial. Throws InputError naming the cause when the request cannot be met: a target
 /// outside the free-floating reach (computeReach), a target configuration of the wrong size,
 /// an obstacle over the start configuration or over the target point, a manipulability
 /// bound above the start's (or the target joint configuration's), or Ipopt finding no
@@ -105,7 +109,7 @@ std::string planJson(const Scenario& s, const PlanResult& plan);
 /// Writes plan.csv and plan.json into dir (created if missing), atomically. Throws InputError.
 void writePlan(const std::string& dir, const Scenario& s, const PlanResult& plan);
 
-/// Serves "planned" references to makeReference (registerReference). Idempotent and thread
+/// Serves "planned" references to makeReference and makeSpatialReference. Idempotent and thread
 /// safe: call it from every entry point. The hook remembers its last few plans, so building
 /// several simulations of the same planned scenario (e.g. NMPC and MSAC) plans once.
 void registerPlanner();
