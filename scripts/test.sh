@@ -19,7 +19,9 @@ cmake --build "$fuzz_build" --target spacearm_core_tests spacearm_render_tests s
 cd "$fuzz_build"
 sanitized_tests=(ctest --output-on-failure -j 2 --timeout 900
   -E 'RtiOnRandomLinearOcps|ShippedPanelScenarioPlans|KeepsManipulabilityAboveItsBound|ExactHessianTracksTheSquare|TorqueRateWeightLowersTheTorqueRate|TorqueRateLimitBoundsTheAppliedTorque|Tune.OneGainMatchesAFineScan|QuaternionStaysUnitOverA100sRun|TheSixDofArmTracksItsSquareByRealTimeIterations|SpatialRunCli.RunWritesTheSpatialTimeseries|TheOrientationWeightsHoldTheTool|TheApproachGoesAroundThePanel|ThePlanarArmInSpaceIsPlanned|PlanWritesTheSpatialPlan')
-export LSAN_OPTIONS="suppressions=$root/tests/sanitizers/lsan.supp" QT_QPA_PLATFORM=offscreen
+# Mesa's llvmpipe rasterizes on the calling thread (LP_NUM_THREADS=0): with its worker
+# threads alive at exit, LeakSanitizer's tracer crashed in two of three runs of a report test.
+export LSAN_OPTIONS="suppressions=$root/tests/sanitizers/lsan.supp" QT_QPA_PLATFORM=offscreen LP_NUM_THREADS=0
 log="$fuzz_build/sanitized-tests.log"
 if ! "${sanitized_tests[@]}" --output-log "$log"; then
   # LeakSanitizer's stop-the-world tracer itself sometimes crashes at a process's exit

@@ -24,7 +24,6 @@ namespace {
 namespace sd = spatial_detail;
 constexpr int kChunk = 8;  ///< derivative directions per forward-AD pass (two for the 13 of six joints)
 using D = ad::Dual<kChunk>;
-constexpr double kInf = 2e19;  // beyond Ipopt's ±1e19: no bound
 
 /// √det(J Jᵀ) of the translational rows J (3 x n) of J* (√det(JᵀJ) for n < 3).
 template <typename S>
@@ -154,15 +153,14 @@ VectorXd advance(const SpatialSystem& sys, const VectorXd& q, const VectorXd& v,
 }
 
 SpatialTranscription::SpatialTranscription(const SpatialSystem& sys, const SpatialProblemSpec& spec, const VectorXd& x0)
-    : sys_(sys), spec_(spec), x0_(x0) {
+    : ShootingLayout(sys.configurations() + sys.dofs(), sys.joints(), spec.intervals, spec.duration / spec.intervals),
+      sys_(sys),
+      spec_(spec),
+      x0_(x0) {
   nq_ = sys.configurations();
   nv_ = sys.dofs();
-  nx_ = nq_ + nv_;
-  nu_ = sys.joints();
-  K_ = spec.intervals;
   M_ = std::max(1, spec.substeps);
   P_ = pathConstraintCount(sys, spec);
-  h_ = spec.duration / K_;
   if (x0.size() != nx_)
     throw std::invalid_argument("planner: initial state expected " + std::to_string(nx_) + ", got " + std::to_string(x0.size()));
   rows_ = K_ * nx_ + terminalRows() + K_ * P_;
@@ -174,39 +172,8 @@ SpatialTranscription::SpatialTranscription(const SpatialSystem& sys, const Spati
 SpatialTranscription::~SpatialTranscription() = default;
 
 void SpatialTranscription::bounds(double* xl, double* xu, double* gl, double* gu) const {
-  const int n = variables();
-  for (int i = 0; i < n; ++i) {
-    xl[i] = -kInf;
-    xu[i] = kInf;
-  }
-  for (int i = 0; i < nx_; ++i) xl[i] = xu[i] = x0_[i];  // s_0 = x̂
-  for (int k = 0; k < K_; ++k)
-    for (int i = 0; i < nu_; ++i) {
-      xl[controlOffset(k) + i] = -sys_.torque_limit[i];
-      xu[controlOffset(k) + i] = sys_.torque_limit[i];
-    }
-  const int sK = stateOffset(K_);
-  for (int i = 0; i < nu_; ++i) {
-    xl[sK + nq_ + 6 + i] = xu[sK + nq_ + 6 + i] = 0.0;  // θ̇_K = 0
-    if (!spec_.target_is_ee) xl[sK + 7 + i] = xu[sK + 7 + i] = spec_.target_joints[i];
-  }
-  for (int r = 0; r < pathRow(); ++r) gl[r] = gu[r] = 0.0;
-  for (int r = pathRow(); r < rows_; ++r) {
-    gl[r] = 0.0;
-    gu[r] = kInf;
-  }
-}
-
-double SpatialTranscription::objective(const double* z) const {
-  double f = 0;
-  for (int k = 0; k < K_; ++k) f += 0.5 * h_ * Eigen::Map<const VectorXd>(z + controlOffset(k), nu_).squaredNorm();
-  return f;
-}
-
-void SpatialTranscription::objectiveGradient(const double* z, double* g) const {
-  std::fill(g, g + variables(), 0.0);
-  for (int k = 0; k < K_; ++k)
-    for (int i = 0; i < nu_; ++i) g[controlOffset(k) + i] = h_ * z[controlOffset(k) + i];
+  shootingBounds(xl, xu, gl, gu, x0_, sys_.torque_limit, 7, nq_ + 6, spec_.target_is_ee ? nullptr : &spec_.target_joints,
+                 pathRow(), rows_);
 }
 
 void SpatialTranscription::integrateInterval(const VectorXd& s, const VectorXd& u, std::vector<VectorXd>& substates) const {

@@ -50,22 +50,15 @@ double spatialManipulability(const SpatialSystem& sys, const VectorXd& q);
 int pathConstraintCount(const SpatialSystem& sys, const SpatialProblemSpec& spec);
 void pathConstraints(const SpatialSystem& sys, const SpatialProblemSpec& spec, const VectorXd& q, VectorXd& out);
 
-class SpatialTranscription : public Nlp {
+class SpatialTranscription : public ShootingLayout {
  public:
   SpatialTranscription(const SpatialSystem& sys, const SpatialProblemSpec& spec, const VectorXd& x0);
   ~SpatialTranscription() override;
 
   int nq() const { return nq_; }
   int nv() const { return nv_; }
-  int nx() const { return nx_; }
-  int nu() const { return nu_; }
-  int K() const { return K_; }
-  double h() const { return h_; }
-  int variables() const override { return K_ * (nx_ + nu_) + nx_; }
   int constraints() const override { return rows_; }
   int jacobianNonzeros() const override { return nnz_; }
-  int stateOffset(int k) const { return k * (nx_ + nu_); }
-  int controlOffset(int k) const { return k * (nx_ + nu_) + nx_; }
   int continuityRows() const { return K_ * nx_; }
   int terminalRow() const { return K_ * nx_; }
   int terminalRows() const { return spec_.target_is_ee ? 3 : 0; }
@@ -73,8 +66,6 @@ class SpatialTranscription : public Nlp {
   int pathPerPoint() const { return P_; }
 
   void bounds(double* xl, double* xu, double* gl, double* gu) const override;
-  double objective(const double* z) const override;
-  void objectiveGradient(const double* z, double* g) const override;
   bool constraintValues(const double* z, double* g) override;
   void jacobianStructure(int* rows, int* cols) const override;
   bool jacobianValues(const double* z, double* values) override;
@@ -96,8 +87,7 @@ class SpatialTranscription : public Nlp {
   SpatialSystem sys_;
   SpatialProblemSpec spec_;
   VectorXd x0_;
-  int nq_, nv_, nx_, nu_, K_, M_, P_;
-  double h_;
+  int nq_, nv_, M_, P_;
   int rows_ = 0, nnz_ = 0;
   std::unique_ptr<SpatialShootingModel> interval_, substep_;
 };

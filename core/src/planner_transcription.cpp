@@ -109,14 +109,13 @@ struct Transcription::Impl {
 };
 
 Transcription::Transcription(const SystemParams& sys, const ProblemSpec& spec, const VectorXd& x0)
-    : sys_(sys), spec_(spec), x0_(x0) {
+    : ShootingLayout(2 * sys.dofs(), sys.joints(), spec.intervals, spec.duration / spec.intervals),
+      sys_(sys),
+      spec_(spec),
+      x0_(x0) {
   nv_ = sys.dofs();
-  nx_ = 2 * nv_;
-  nu_ = sys.joints();
-  K_ = spec.intervals;
   M_ = std::max(1, spec.substeps);
   P_ = pathConstraintCount(sys, spec);
-  h_ = spec.duration / K_;
   if (x0.size() != nx_) throw std::invalid_argument("planner: initial state expected " + std::to_string(nx_) + ", got " + std::to_string(x0.size()));
   rows_ = K_ * nx_ + terminalRows() + K_ * P_ + K_ * (M_ - 1) * P_;
   const int nin = nx_ + nu_;
@@ -138,34 +137,47 @@ Transcription::Transcription(const SystemParams& sys, const ProblemSpec& spec, c
 
 Transcription::~Transcription() = default;
 
-void Transcription::bounds(double* xl, double* xu, double* gl, double* gu) const {
+void ShootingLayout::shootingBounds(double* xl, double* xu, double* gl, double* gu, const VectorXd& x0,
+                                    const VectorXd& limit, int angle_offset, int rate_offset, const VectorXd* target_joints,
+                                    int equality_rows, int rows) const {
   const int n = variables();
-  for (int i = 0; i < n; ++i) { xl[i] = -kInf; xu[i] = kInf; }
-  for (int i = 0; i < nx_; ++i) xl[i] = xu[i] = x0_[i];  // s_0 = x̂
+  for (int i = 0; i < n; ++i) {
+    xl[i] = -kInf;
+    xu[i] = kInf;
+  }
+  for (int i = 0; i < nx_; ++i) xl[i] = xu[i] = x0[i];  // s_0 = x̂
   for (int k = 0; k < K_; ++k)
     for (int i = 0; i < nu_; ++i) {
-      xl[controlOffset(k) + i] = -sys_.torque_limit[i];
-      xu[controlOffset(k) + i] = sys_.torque_limit[i];
+      xl[controlOffset(k) + i] = -limit[i];
+      xu[controlOffset(k) + i] = limit[i];
     }
   const int sK = stateOffset(K_);
   for (int i = 0; i < nu_; ++i) {
-    xl[sK + nv_ + 3 + i] = xu[sK + nv_ + 3 + i] = 0.0;  // θ̇_K = 0
-    if (!spec_.target_is_ee) xl[sK + 3 + i] = xu[sK + 3 + i] = spec_.target_joints[i];
+    xl[sK + rate_offset + i] = xu[sK + rate_offset + i] = 0.0;  // θ̇_K = 0
+    if (target_joints) xl[sK + angle_offset + i] = xu[sK + angle_offset + i] = (*target_joints)[i];
   }
-  for (int r = 0; r < pathRow(); ++r) gl[r] = gu[r] = 0.0;
-  for (int r = pathRow(); r < rows_; ++r) { gl[r] = 0.0; gu[r] = kInf; }
+  for (int r = 0; r < equality_rows; ++r) gl[r] = gu[r] = 0.0;
+  for (int r = equality_rows; r < rows; ++r) {
+    gl[r] = 0.0;
+    gu[r] = kInf;
+  }
 }
 
-double Transcription::objective(const double* z) const {
+double ShootingLayout::objective(const double* z) const {
   double f = 0;
   for (int k = 0; k < K_; ++k) f += 0.5 * h_ * Eigen::Map<const VectorXd>(z + controlOffset(k), nu_).squaredNorm();
   return f;
 }
 
-void Transcription::objectiveGradient(const double* z, double* g) const {
+void ShootingLayout::objectiveGradient(const double* z, double* g) const {
   std::fill(g, g + variables(), 0.0);
   for (int k = 0; k < K_; ++k)
     for (int i = 0; i < nu_; ++i) g[controlOffset(k) + i] = h_ * z[controlOffset(k) + i];
+}
+
+void Transcription::bounds(double* xl, double* xu, double* gl, double* gu) const {
+  shootingBounds(xl, xu, gl, gu, x0_, sys_.torque_limit, 3, nv_ + 3, spec_.target_is_ee ? nullptr : &spec_.target_joints,
+                 pathRow(), rows_);
 }
 
 void Transcription::integrateInterval(const VectorXd& s, const VectorXd& u, std::vector<VectorXd>& substates) const {

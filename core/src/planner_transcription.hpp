@@ -68,21 +68,41 @@ class Nlp {
   virtual bool hessianValues(const double* z, double sigma, const double* lambda, double* values) { return false; }
 };
 
-class Transcription : public Nlp {
+/// The layout and the objective of both planners' transcriptions: the variables
+/// [s_0, u_0, s_1, u_1, …, s_K], s = [q; v], u_k held on interval k of h, and the objective
+/// Σ_k ½ h u_kᵀ u_k (eq. 16, exact for piecewise-constant u).
+class ShootingLayout : public Nlp {
  public:
-  Transcription(const SystemParams& sys, const ProblemSpec& spec, const VectorXd& x0);
-  ~Transcription() override;
-
-  int nv() const { return nv_; }
   int nx() const { return nx_; }
   int nu() const { return nu_; }
   int K() const { return K_; }
   double h() const { return h_; }
   int variables() const override { return K_ * (nx_ + nu_) + nx_; }
-  int constraints() const override { return rows_; }
-  int jacobianNonzeros() const override { return nnz_; }
   int stateOffset(int k) const { return k * (nx_ + nu_); }
   int controlOffset(int k) const { return k * (nx_ + nu_) + nx_; }
+  double objective(const double* z) const override;
+  void objectiveGradient(const double* z, double* g) const override;
+
+ protected:
+  ShootingLayout(int nx, int nu, int K, double h) : nx_(nx), nu_(nu), K_(K), h_(h) {}
+  /// The bounds both transcriptions have: s_0 = x0, −limit ≤ u_k ≤ limit, the joint rates of
+  /// s_K zero (from `rate_offset` in the state) and, unless `target_joints` is null, its
+  /// joint angles those (from `angle_offset`); of the constraint rows the first
+  /// `equality_rows` equal to zero and the rest of `rows` non-negative.
+  void shootingBounds(double* xl, double* xu, double* gl, double* gu, const VectorXd& x0, const VectorXd& limit,
+                      int angle_offset, int rate_offset, const VectorXd* target_joints, int equality_rows, int rows) const;
+  int nx_, nu_, K_;
+  double h_;
+};
+
+class Transcription : public ShootingLayout {
+ public:
+  Transcription(const SystemParams& sys, const ProblemSpec& spec, const VectorXd& x0);
+  ~Transcription() override;
+
+  int nv() const { return nv_; }
+  int constraints() const override { return rows_; }
+  int jacobianNonzeros() const override { return nnz_; }
 
   /// Row ranges of the constraint groups.
   int continuityRows() const { return K_ * nx_; }
@@ -92,8 +112,6 @@ class Transcription : public Nlp {
   int pathPerPoint() const { return P_; }
 
   void bounds(double* xl, double* xu, double* gl, double* gu) const override;
-  double objective(const double* z) const override;
-  void objectiveGradient(const double* z, double* g) const override;
   bool constraintValues(const double* z, double* g) override;
   void jacobianStructure(int* rows, int* cols) const override;
   bool jacobianValues(const double* z, double* values) override;
@@ -107,8 +125,7 @@ class Transcription : public Nlp {
   SystemParams sys_;
   ProblemSpec spec_;
   VectorXd x0_;
-  int nv_, nx_, nu_, K_, M_, P_;
-  double h_;
+  int nv_, M_, P_;
   int rows_ = 0, nnz_ = 0;
   std::unique_ptr<Impl> impl_;
 };
