@@ -13,6 +13,7 @@ add_library(spacearm_core
   src/files.cpp
   src/controller.cpp
   src/simulation.cpp
+  src/recorded_signals.cpp
   src/control_loop.cpp
   src/spatial_reference.cpp
   src/spatial_simulation.cpp

@@ -17,6 +17,7 @@ set(SPACEARM_UI_HEADERS
   include/spacearm/ui/plot_panel.hpp
   include/spacearm/ui/scene_view.hpp
   include/spacearm/ui/metrics_table.hpp
+  include/spacearm/ui/signal_panel.hpp
   include/spacearm/ui/events_panel.hpp
   include/spacearm/ui/study_panel.hpp
   include/spacearm/ui/main_window.hpp
@@ -34,6 +35,7 @@ add_library(spacearm_ui
   src/plot_panel.cpp
   src/scene_view.cpp
   src/metrics_table.cpp
+  src/signal_panel.cpp
   src/events_panel.cpp
   src/study_panel.cpp
   src/main_window.cpp

@@ -1,6 +1,7 @@
 #include <spacearm/files.hpp>
 #include <spacearm/reach.hpp>
 #include <spacearm/simulation.hpp>
+#include <spacearm/recorded_signals.hpp>
 
 #include <nlohmann/json.hpp>
 
@@ -331,28 +332,20 @@ void writeStateCsv(std::ostream& os, double t, const State& x) {
 }
 
 std::string timeseriesCsv(const SimulationResult& sim) {
-  const SystemParams& sys = sim.scenario().system;
-  const int n = sys.joints();
+  const std::vector<RecordedSignal> columns = recordedSignals(sim.scenario().system.joints(), sim.extraNames());
   std::ostringstream os;
   os << std::setprecision(10);
-  os << stateCsvColumns(n) << ",x_ee,y_ee,x_ref,y_ref";
-  for (int i = 1; i <= n; ++i) os << ",u" << i;
-  os << ",error_m,px,py,Lz,ctrl_ms,ctrl_prep_ms,ctrl_feedback_ms,iterations,cost,status";
-  const std::vector<std::string>& extras = sim.extraNames();
-  for (const auto& e : extras) os << "," << e;
+  for (size_t c = 0; c < columns.size(); ++c) os << (c ? "," : "") << columns[c].name;
   os << "\n";
   for (const Sample& s : sim.samples()) {
-    writeStateCsv(os, s.t, s.x);
-    os << "," << s.ee.x() << "," << s.ee.y();
-    if (s.has_ee_ref) os << "," << s.ee_ref.x() << "," << s.ee_ref.y();
-    else os << ",,";
-    for (int i = 0; i < n; ++i) os << "," << s.u[i];
-    if (s.has_ee_ref) os << "," << (s.ee - s.ee_ref).norm();
-    else os << ",";
-    os << "," << s.momentum.linear.x() << "," << s.momentum.linear.y() << "," << s.momentum.angular;
-    os << "," << s.ctrl_ms << "," << s.prep_ms << "," << s.feedback_ms << "," << s.iterations << "," << s.cost << ","
-       << toString(s.status);
-    for (size_t i = 0; i < extras.size(); ++i) os << "," << (i < s.extras.size() ? s.extras[i] : NAN);
+    for (size_t c = 0; c < columns.size(); ++c) {
+      if (c) os << ",";
+      if (columns[c].text) {
+        os << columns[c].text(s);
+      } else if (const double v = columns[c].value(s); !std::isnan(v)) {
+        os << v;  // left empty where the sample has none
+      }
+    }
     os << "\n";
   }
   return os.str();

@@ -10,6 +10,7 @@ set(SPACEARM_UI_TESTS
   tst_responsiveness
   tst_live_tuning
   tst_study
+  tst_run_management
 )
 foreach(name ${SPACEARM_UI_TESTS})
   add_executable(${name} ${name}.cpp ui_test_support.hpp)

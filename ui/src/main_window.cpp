@@ -28,6 +28,7 @@
 #include <spacearm/ui/main_window.hpp>
 #include <spacearm/ui/events_panel.hpp>
 #include <spacearm/ui/metrics_table.hpp>
+#include <spacearm/ui/signal_panel.hpp>
 #include <spacearm/ui/study_panel.hpp>
 #include <spacearm/ui/parameter_editor.hpp>
 #include <spacearm/ui/plot_panel.hpp>
@@ -130,7 +131,17 @@ MainWindow::MainWindow(QSettings* settings, QWidget* parent) : QMainWindow(paren
   designer_ = new TrajectoryDesigner(doc_, this);
   tabs_ = new QTabWidget(this);
   tabs_->setDocumentMode(true);
+  signals_ = new SignalPanel(settings_, this);
+  // One time cursor and one time span for the live plots and the signals.
+  connect(plots_, &PlotPanel::cursorMoved, signals_, &SignalPanel::setCursorTime);
+  connect(signals_, &SignalPanel::cursorMoved, this, [this](double t) {
+    plots_->setCursorTime(t);
+    showInstant(t);
+  });
+  connect(plots_, &PlotPanel::timeRangeChanged, signals_, &SignalPanel::setTimeRange);
+  connect(signals_, &SignalPanel::timeRangeChanged, plots_, &PlotPanel::setTimeRange);
   tabs_->addTab(live, theme::icon(QStringLiteral("run")), tr("Live"));
+  tabs_->addTab(signals_, theme::icon(QStringLiteral("fit")), tr("Signals"));
   tabs_->addTab(designer_, theme::icon(QStringLiteral("waypoint")), tr("Trajectory designer"));
   banner_ = new QLabel(this);
   banner_->setObjectName(QStringLiteral("problemBanner"));
@@ -140,11 +151,19 @@ MainWindow::MainWindow(QSettings* settings, QWidget* parent) : QMainWindow(paren
       QStringLiteral("QLabel { background: #3a1d20; color: #ffc9c9; border-bottom: 1px solid #7a2e33;"
                      " padding: 6px 10px; }"));
   banner_->hide();
+  stale_ = new QLabel(this);
+  stale_->setObjectName(QStringLiteral("staleNote"));
+  stale_->setWordWrap(true);
+  stale_->setStyleSheet(
+      QStringLiteral("QLabel { background: #3a3118; color: #ffe2a8; border-bottom: 1px solid #7a6530;"
+                     " padding: 4px 10px; }"));
+  stale_->hide();
   auto* central = new QWidget(this);
   auto* cv = new QVBoxLayout(central);
   cv->setContentsMargins(0, 0, 0, 0);
   cv->setSpacing(0);
   cv->addWidget(banner_);
+  cv->addWidget(stale_);
   cv->addWidget(tabs_, 1);
   setCentralWidget(central);
 
@@ -166,6 +185,7 @@ MainWindow::MainWindow(QSettings* settings, QWidget* parent) : QMainWindow(paren
     // A banner speaks of the scenario that ran; this is another one (an undo included).
     ++doc_revision_;
     banner_->hide();
+    updateStale();
     updateTitle();
     updateStatus();  // the solver method and budget shown follow the edit
     if (!isRunning()) showSceneAtRest();
@@ -174,7 +194,7 @@ MainWindow::MainWindow(QSettings* settings, QWidget* parent) : QMainWindow(paren
   connect(doc_, &ScenarioDocument::modifiedChanged, this, [this] { updateTitle(); });
   // A planned reference, once the designer has it, is shown in the live view before the run.
   connect(designer_, &TrajectoryDesigner::planReady, this, [this](bool ok) {
-    if (!ok || isRunning() || plots_->seriesCount() > 0 || !designer_->canvas()->reference()) return;
+    if (!ok || isRunning() || plots_->hasRun(0) || plots_->hasRun(1) || !designer_->canvas()->reference()) return;
     const auto path = designer_->canvas()->reference()->path();
     scene_->setScene(doc_->scenario(), path);
     plots_->setScenario(doc_->scenario(), path);
@@ -316,6 +336,7 @@ void MainWindow::buildDocks() {
   });
 
   metrics_ = new MetricsTable(this);
+  connectRunManagement();
   auto* runs = new QDockWidget(tr("Run metrics"), this);
   runs->setObjectName(QStringLiteral("metricsDock"));
   runs->setWidget(metrics_);
@@ -408,6 +429,9 @@ void MainWindow::buildMenus() {
   auto* show_designer = view->addAction(tr("Trajectory &designer"));
   show_designer->setShortcut(QKeySequence(tr("Ctrl+2")));
   connect(show_designer, &QAction::triggered, this, &MainWindow::showDesigner);
+  auto* show_signals = view->addAction(tr("&Signals"));
+  show_signals->setShortcut(QKeySequence(tr("Ctrl+3")));
+  connect(show_signals, &QAction::triggered, this, &MainWindow::showSignals);
   view->addSeparator();
   for (QDockWidget* d : findChildren<QDockWidget*>()) view->addAction(d->toggleViewAction());
   auto* fit = view->addAction(theme::icon(QStringLiteral("fit")), tr("&Fit path plot"));

@@ -13,6 +13,7 @@
 #include <spacearm/ui/metrics_table.hpp>
 #include <spacearm/ui/parameter_editor.hpp>
 #include <spacearm/ui/plot_panel.hpp>
+#include <spacearm/ui/signal_panel.hpp>
 #include <spacearm/ui/scenario_document.hpp>
 #include <spacearm/parameters.hpp>
 #include <spacearm/ui/scene_view.hpp>
@@ -88,6 +89,54 @@ void MainWindow::setPace(double pace) {
 
 void MainWindow::showDesigner() { tabs_->setCurrentWidget(designer_); }
 void MainWindow::showLive() { tabs_->setCurrentIndex(0); }
+void MainWindow::showSignals() { tabs_->setCurrentWidget(signals_); }
+
+void MainWindow::connectRunManagement() {
+  auto plotLane = [](int lane) { return lane < 0 ? PlotPanel::kBaselineLane : lane; };
+  connect(metrics_, &MetricsTable::laneRenamed, this, [this, plotLane](int lane, const QString& name) {
+    const QString label = lane < 0 ? tr("%1 (baseline)").arg(name) : name;
+    plots_->setLaneLabel(plotLane(lane), label);
+    signals_->setLaneLabel(plotLane(lane), label);
+    if (lane >= 0) scene_->setLaneLabels(plots_->laneLabel(0), plots_->laneLabel(1));
+  });
+  connect(metrics_, &MetricsTable::laneHidden, this, [this, plotLane](int lane, bool hidden) {
+    plots_->setLaneVisible(plotLane(lane), !hidden);
+    signals_->setLaneVisible(plotLane(lane), !hidden);
+    if (lane >= 0) scene_->setTraceVisible(lane, !hidden);
+  });
+  connect(metrics_, &MetricsTable::baselineChanged, this,
+          [this](std::shared_ptr<const SimulationResult> run, const QString& name) {
+            const int lane = PlotPanel::kBaselineLane;
+            if (!run) {
+              plots_->clearLane(lane);
+              signals_->clearLane(lane);
+              log(tr("Baseline unpinned"));
+              return;
+            }
+            const QString label = tr("%1 (baseline)").arg(name);
+            const int joints = run->scenario().system.joints();
+            plots_->beginRun(lane, label, joints);
+            plots_->appendSamples(lane, run->samples());
+            signals_->beginRun(lane, label, joints, run->extraNames());
+            signals_->appendSamples(lane, run->samples());
+            log(tr("Baseline: %1").arg(name));
+          });
+}
+
+void MainWindow::updateStale() {
+  // What the plots show against what is being edited: the whole scenario, so an undo back
+  // to what ran clears the note again.
+  const int lane = plots_->hasRun(0) && onScreen(0) ? 0 : -1;
+  const Scenario& now = doc_->scenario();
+  if (lane < 0 || isRunning() || scenarioToJson(lanes_[lane]->scenario()) == scenarioToJson(now)) {
+    stale_->hide();
+    return;
+  }
+  const std::string changes = changesSummary(parameterChanges(lanes_[lane]->scenario(), now), 4);
+  stale_->setText(tr("The results shown are of the scenario before your edits%1. Run (F5) to see the edited one.")
+                      .arg(changes.empty() ? QString() : tr(" (now: %1)").arg(QString::fromStdString(changes))));
+  stale_->show();
+}
 
 void MainWindow::run() { startLanes(false); }
 void MainWindow::compare() { startLanes(true); }
@@ -112,12 +161,14 @@ Scenario MainWindow::compareScenario(const Scenario& base) const {
 
 void MainWindow::prepareLane(int lane, const Scenario& s, const QString& label) {
   plots_->beginRun(lane, label, s.system.joints());
+  signals_->clearLane(lane);
   if (lane == 0) {
     not_ok_ = 0;
     last_iterations_ = 0;
     last_prep_ms_ = last_feedback_ms_ = 0;
   }
-  metrics_->beginRun(lane, label, theme::run(lane), s.simulation.control_period, changesToolTip(doc_->baseline(), s));
+  metrics_->beginRun(lane, label, theme::run(lane), s.simulation.control_period, changesToolTip(doc_->baseline(), s),
+                     &s);
   events_->beginRun(lane, label);
   last_t_[lane] = 0;
   run_revision_[lane] = doc_revision_;
@@ -129,8 +180,10 @@ void MainWindow::startLanes(bool compare) {
   live_timer_.stop();
   last_was_compare_ = compare;
   banner_->hide();
+  stale_->hide();
   const Scenario s = doc_->scenario();
   plots_->clearAll();
+  signals_->setDuration(s.simulation.duration);
   scene_->clearTraces();
   events_->clear();
   const auto path = quickReferencePath(s);
@@ -148,12 +201,13 @@ void MainWindow::startLanes(bool compare) {
     log(tr("Compare: %1 against %2").arg(label0, label1));
   } else {
     lanes_[1]->stop();
+    signals_->clearLane(1);
     scene_->setLaneLabels(label0, QString());
     prepareLane(0, s, label0);
     log(tr("Run: %1, %2 s").arg(label0).arg(s.simulation.duration));
   }
   pause_->setChecked(false);
-  showLive();
+  if (tabs_->currentWidget() != signals_) showLive();
   updateActions();
   updateStatus();
 }
@@ -174,9 +228,13 @@ void MainWindow::reset() {
   live_timer_.stop();
   for (RunSlot* l : lanes_) l->stop();
   plots_->clearAll();
+  signals_->clearLane(0);
+  signals_->clearLane(1);
+  metrics_->leavePlots();
   scene_->clearTraces();
   scene_->setLaneLabels(QString(), QString());
   banner_->hide();
+  stale_->hide();
   // The runs leave the screen: their last batches and their end change nothing shown.
   for (int i = 0; i < 2; ++i) cleared_run_[i] = lanes_[i]->currentId();
   showSceneAtRest();
@@ -192,7 +250,7 @@ void MainWindow::showSceneAtRest() {
   const Scenario& s = doc_->scenario();
   const auto path = quickReferencePath(s);
   scene_->setScene(s, path);
-  if (!lanes_[0]->isActive() && !lanes_[1]->isActive() && plots_->seriesCount() == 0) plots_->setScenario(s, path);
+  if (!lanes_[0]->isActive() && !lanes_[1]->isActive() && !plots_->hasRun(0) && !plots_->hasRun(1)) plots_->setScenario(s, path);
 }
 
 void MainWindow::onPrepared(int lane, const RunInfo& info) {
@@ -201,12 +259,15 @@ void MainWindow::onPrepared(int lane, const RunInfo& info) {
     plots_->setScenario(lanes_[0]->scenario(), info.reference_path);
     scene_->setScene(lanes_[0]->scenario(), info.reference_path);
   }
+  if (onScreen(lane))
+    signals_->beginRun(lane, lanes_[lane]->label(), lanes_[lane]->scenario().system.joints(), info.extra_names);
   for (const auto& w : info.warnings) log(tr("%1: %2").arg(lanes_[lane]->label(), QString::fromStdString(w)), true);
 }
 
 void MainWindow::onSamples(int lane, const SampleBatch& batch) {
   if (batch.samples.empty() || !onScreen(lane)) return;
   plots_->appendSamples(lane, batch.samples);
+  signals_->appendSamples(lane, batch.samples);
   metrics_->addSamples(lane, batch.samples);
   events_->addSamples(lane, batch.samples);
   std::vector<Vector2d> ee;
@@ -261,7 +322,8 @@ void MainWindow::onFinished(int lane, const RunResult& r) {
     metrics_->finishRun(lane, r.metrics,
                         r.outcome == RunOutcome::Cancelled ? tr("stopped")
                         : !r.metrics.fault.empty()         ? tr("fault")
-                                                           : QString());
+                                                           : QString(),
+                        r.simulation);
   else
     metrics_->dropRun(lane);
   last_results_[lane] = r;

@@ -2,12 +2,18 @@
 #include <QClipboard>
 #include <QDateTime>
 #include <QHBoxLayout>
+#include <QDialog>
+#include <QDialogButtonBox>
 #include <QHeaderView>
+#include <QInputDialog>
+#include <QLabel>
+#include <QMenu>
 #include <QTableWidget>
 #include <QToolButton>
 #include <QVBoxLayout>
 #include <algorithm>
 #include <cmath>
+#include <spacearm/parameters.hpp>
 #include <spacearm/ui/metrics_table.hpp>
 #include <spacearm/ui/theme.hpp>
 
@@ -17,6 +23,7 @@ namespace {
 
 struct Column {
   QString head, tip;
+  int better = -1;  ///< -1: lower is better, +1: higher is better, 0: neither
 };
 
 std::vector<Column> columns(int joints) {
@@ -37,17 +44,35 @@ std::vector<Column> columns(int joints) {
   c.push_back({QObject::tr("ctrl p95\n[ms]"), QObject::tr("Controller time per call, 95th percentile")});
   c.push_back({QObject::tr("ctrl max\n[ms]"), QObject::tr("Controller time per call, worst")});
   c.push_back({QObject::tr("wall\n[s]"), QObject::tr("Wall time of the run")});
-  c.push_back({QObject::tr("RTF"), QObject::tr("Real-time factor: simulated time per wall time")});
-  c.push_back({QObject::tr("steps"), QObject::tr("Control periods simulated")});
+  c.push_back({QObject::tr("RTF"), QObject::tr("Real-time factor: simulated time per wall time"), +1});
+  c.push_back({QObject::tr("steps"), QObject::tr("Control periods simulated"), 0});
   c.push_back({QObject::tr("fails"), QObject::tr("Control instants whose solver status was not Ok")});
   return c;
 }
 
-QString num(double v, int prec = 3) {
+/// Three significant digits in every column ("12.3", "0.0456", "2.50e-04"); from 1000 on,
+/// the whole number ("12346").
+QString num(double v) {
   if (!std::isfinite(v)) return QStringLiteral("\u2013");
   const double a = std::abs(v);
-  if (a != 0 && (a < 1e-3 || a >= 1e6)) return QString::number(v, 'e', 1);
-  return QString::number(v, 'f', prec);
+  if (a == 0) return QStringLiteral("0");
+  if (a < 1e-3 || a >= 1e5) return QString::number(v, 'e', 2);
+  const int decimals = std::max(0, 2 - int(std::floor(std::log10(a) + 1e-12)));
+  // Rounding may carry into a new digit (99.96 → "100.0"): one decimal fewer then.
+  QString text = QString::number(v, 'f', decimals);
+  if (decimals > 0 && std::abs(text.toDouble()) >= std::pow(10.0, 3 - decimals)) text = QString::number(v, 'f', decimals - 1);
+  return text;
+}
+
+/// The figures of a run in the columns' order (NaN where a figure has no value).
+std::vector<double> figures(const Metrics& m, int joints) {
+  std::vector<double> v{m.rms_error_m * 1000.0, m.max_error_m * 1000.0};
+  for (int j = 0; j < joints; ++j) v.push_back(j < m.max_abs_torque_Nm.size() ? m.max_abs_torque_Nm(j) : std::nan(""));
+  v.insert(v.end(), {m.effort, m.max_torque_rate, m.base_drift_position.norm() * 1000.0, m.base_drift_attitude * 1000.0,
+                     m.linear_momentum_drift, m.angular_momentum_drift, m.com_drift_m * 1000.0, m.ctrl_median_ms,
+                     m.ctrl_p95_ms, m.ctrl_max_ms, m.wall_time_s, m.real_time_factor, double(m.steps),
+                     double(m.failures)});
+  return v;
 }
 
 const double kNA = std::numeric_limits<double>::quiet_NaN();
@@ -66,6 +91,23 @@ MetricsTable::MetricsTable(QWidget* parent) : QWidget(parent) {
   table_->horizontalHeader()->setMinimumSectionSize(54);
   setHeaders();
   table_->horizontalHeader()->setSectionResizeMode(QHeaderView::Stretch);
+  table_->setContextMenuPolicy(Qt::CustomContextMenu);
+  connect(table_, &QWidget::customContextMenuRequested, this, [this](const QPoint& at) {
+    const int row = table_->rowAt(at.y());
+    if (row >= 0) showMenu(row, table_->viewport()->mapToGlobal(at));
+  });
+  QHeaderView* rows = table_->verticalHeader();
+  rows->setContextMenuPolicy(Qt::CustomContextMenu);
+  connect(rows, &QWidget::customContextMenuRequested, this, [this, rows](const QPoint& at) {
+    const int row = rows->logicalIndexAt(at);
+    if (row >= 0) showMenu(row, rows->mapToGlobal(at));
+  });
+  connect(rows, &QHeaderView::sectionDoubleClicked, this, [this](int row) {
+    bool ok = false;
+    const QString name =
+        QInputDialog::getText(this, tr("Rename run"), tr("Name:"), QLineEdit::Normal, runName(row), &ok).trimmed();
+    if (ok && !name.isEmpty()) renameRun(row, name);
+  });
 
   auto* copy = new QToolButton(this);
   copy->setText(tr("Copy CSV"));
@@ -90,25 +132,228 @@ MetricsTable::MetricsTable(QWidget* parent) : QWidget(parent) {
   h->addLayout(side);
 }
 
-int MetricsTable::insertRow(const QString& label, const QColor& colour, bool live, int at) {
+int MetricsTable::insertRow(Record record, int at) {
   table_->insertRow(at);
   for (auto& l : live_)
     if (l.active && l.row >= at) ++l.row;
-  auto* head = new QTableWidgetItem(label);
-  head->setForeground(colour);
-  QFont f = head->font();
-  f.setBold(true);
-  f.setItalic(live);
-  head->setFont(f);
+  const int id = next_id_++;
+  records_[id] = std::move(record);
+  auto* head = new QTableWidgetItem;
+  head->setData(Qt::UserRole, id);
   table_->setVerticalHeaderItem(at, head);
+  updateHeader(at);
   while (table_->rowCount() > kMaxRuns) {
-    const int last = table_->rowCount() - 1;
-    bool is_live = false;
-    for (auto& l : live_) is_live |= l.active && l.row == last;
-    if (is_live) break;
+    // The oldest row goes, unless it is live or the baseline: then the next oldest.
+    int last = table_->rowCount() - 1;
+    while (last >= 0 && (recordAt(last)->live || idOf(last) == baseline_id_)) --last;
+    if (last < 0) break;
+    records_.erase(idOf(last));
     table_->removeRow(last);
   }
-  return at;
+  return rowOf(id);
+}
+
+int MetricsTable::idOf(int row) const {
+  const QTableWidgetItem* head = table_->verticalHeaderItem(row);
+  return head ? head->data(Qt::UserRole).toInt() : 0;
+}
+
+int MetricsTable::rowOf(int id) const {
+  for (int r = 0; r < table_->rowCount(); ++r)
+    if (idOf(r) == id) return r;
+  return -1;
+}
+
+MetricsTable::Record* MetricsTable::recordAt(int row) {
+  auto it = records_.find(idOf(row));
+  return it == records_.end() ? nullptr : &it->second;
+}
+
+const MetricsTable::Record* MetricsTable::recordAt(int row) const {
+  auto it = records_.find(idOf(row));
+  return it == records_.end() ? nullptr : &it->second;
+}
+
+void MetricsTable::updateHeader(int row) {
+  const Record* r = recordAt(row);
+  QTableWidgetItem* head = table_->verticalHeaderItem(row);
+  if (!r || !head) return;
+  QString text = r->name;
+  if (!r->note.isEmpty()) text += tr(" (%1)").arg(r->note);
+  if (idOf(row) == baseline_id_) text += tr(" \u00b7 baseline");
+  if (r->hidden) text += tr(" \u00b7 hidden");
+  if (r->live) text += QStringLiteral(" \u25b6");
+  head->setText(text);
+  head->setForeground(r->hidden ? theme::dimText() : r->colour);
+  QFont f = head->font();
+  f.setBold(true);
+  f.setItalic(r->live);
+  f.setUnderline(idOf(row) == baseline_id_);
+  head->setFont(f);
+  head->setToolTip(r->tooltip);
+}
+
+QString MetricsTable::runName(int row) const {
+  const Record* r = recordAt(row);
+  return r ? r->name : QString();
+}
+
+void MetricsTable::renameRun(int row, const QString& name) {
+  Record* r = recordAt(row);
+  if (!r || name.isEmpty() || name == r->name) return;
+  r->name = name;
+  updateHeader(row);
+  if (r->lane >= 0) Q_EMIT laneRenamed(r->lane, name);
+  if (idOf(row) == baseline_id_) Q_EMIT laneRenamed(-1, name);
+}
+
+bool MetricsTable::setRunHidden(int row, bool hidden) {
+  Record* r = recordAt(row);
+  const bool baseline = idOf(row) == baseline_id_;
+  if (!r || (r->lane < 0 && !baseline)) return false;
+  r->hidden = hidden;
+  updateHeader(row);
+  if (r->lane >= 0) Q_EMIT laneHidden(r->lane, hidden);
+  if (baseline) Q_EMIT laneHidden(-1, hidden);
+  return true;
+}
+
+bool MetricsTable::runHidden(int row) const {
+  const Record* r = recordAt(row);
+  return r && r->hidden;
+}
+
+bool MetricsTable::pinBaseline(int row) {
+  Record* r = recordAt(row);
+  if (!r || !r->finished || !r->result) return false;
+  const int old = rowOf(baseline_id_);
+  baseline_id_ = idOf(row);
+  if (old >= 0) updateHeader(old);
+  updateHeader(row);
+  updateComparisons();
+  Q_EMIT baselineChanged(r->result, r->name);
+  return true;
+}
+
+void MetricsTable::unpinBaseline() {
+  const int old = rowOf(baseline_id_);
+  baseline_id_ = 0;
+  if (old >= 0) {
+    if (Record* r = recordAt(old); r && r->lane < 0) r->hidden = false;
+    updateHeader(old);
+  }
+  updateComparisons();
+  Q_EMIT baselineChanged(nullptr, QString());
+}
+
+int MetricsTable::baselineRow() const { return baseline_id_ ? rowOf(baseline_id_) : -1; }
+
+void MetricsTable::leavePlots() {
+  for (auto& [id, r] : records_) {
+    if (r.lane < 0) continue;
+    r.lane = -1;
+    if (id != baseline_id_) r.hidden = false;
+  }
+  for (int row = 0; row < table_->rowCount(); ++row) updateHeader(row);
+}
+
+std::vector<MetricsTable::Difference> MetricsTable::differencesFromBaseline(int row) const {
+  std::vector<Difference> out;
+  const Record* r = recordAt(row);
+  const Record* b = baseline_id_ ? recordAt(rowOf(baseline_id_)) : nullptr;
+  if (!r || !b || r == b) return out;
+  if (r->has_scenario && b->has_scenario) {
+    for (const ParameterChange& c : parameterChanges(b->scenario, r->scenario)) {
+      const QString unit = c.unit.empty() ? QString() : QStringLiteral(" ") + QString::fromStdString(c.unit);
+      out.push_back({QString::fromStdString(c.label), QString::fromStdString(c.from) + unit,
+                     QString::fromStdString(c.to) + unit});
+    }
+  }
+  if (!r->finished) return out;
+  const auto cols = columns(joints_);
+  const std::vector<double> fb = figures(b->m, joints_), fr = figures(r->m, joints_);
+  for (size_t c = 0; c < cols.size() && c < fb.size(); ++c) {
+    QString run = num(fr[c]);
+    if (std::isfinite(fb[c]) && std::isfinite(fr[c]) && fb[c] != 0)
+      run += QStringLiteral(" (%1%2 %)").arg(fr[c] >= fb[c] ? QStringLiteral("+") : QString()).arg(num(100.0 * (fr[c] - fb[c]) / std::abs(fb[c])));
+    out.push_back({QString(cols[c].head).replace(QLatin1Char('\n'), QLatin1Char(' ')), num(fb[c]), run});
+  }
+  return out;
+}
+
+void MetricsTable::showDifferences(int row) {
+  const Record* b = recordAt(rowOf(baseline_id_));
+  if (!b) return;
+  const std::vector<Difference> diffs = differencesFromBaseline(row);
+  QDialog dialog(this);
+  dialog.setWindowTitle(tr("%1 against the baseline").arg(runName(row)));
+  auto* table = new QTableWidget(int(diffs.size()), 3, &dialog);
+  table->setObjectName(QStringLiteral("differencesTable"));
+  table->setHorizontalHeaderLabels({tr("Parameter or metric"), tr("Baseline: %1").arg(b->name), runName(row)});
+  table->setEditTriggers(QAbstractItemView::NoEditTriggers);
+  table->verticalHeader()->hide();
+  for (int i = 0; i < int(diffs.size()); ++i) {
+    table->setItem(i, 0, new QTableWidgetItem(diffs[i].what));
+    table->setItem(i, 1, new QTableWidgetItem(diffs[i].baseline));
+    table->setItem(i, 2, new QTableWidgetItem(diffs[i].run));
+  }
+  table->horizontalHeader()->setSectionResizeMode(QHeaderView::ResizeToContents);
+  auto* buttons = new QDialogButtonBox(QDialogButtonBox::Close, &dialog);
+  connect(buttons, &QDialogButtonBox::rejected, &dialog, &QDialog::reject);
+  auto* v = new QVBoxLayout(&dialog);
+  v->addWidget(table);
+  v->addWidget(buttons);
+  dialog.resize(620, 520);
+  dialog.exec();
+}
+
+void MetricsTable::showMenu(int row, const QPoint& global) {
+  const Record* r = recordAt(row);
+  if (!r) return;
+  const bool baseline = idOf(row) == baseline_id_;
+  QMenu menu(this);
+  menu.addAction(tr("Rename\u2026"), this, [this, row] {
+    bool ok = false;
+    const QString name =
+        QInputDialog::getText(this, tr("Rename run"), tr("Name:"), QLineEdit::Normal, runName(row), &ok).trimmed();
+    if (ok && !name.isEmpty()) renameRun(row, name);
+  });
+  QAction* hide = menu.addAction(r->hidden ? tr("Show on the plots") : tr("Hide on the plots"), this,
+                                 [this, row, h = r->hidden] { setRunHidden(row, !h); });
+  hide->setEnabled(r->lane >= 0 || baseline);
+  if (baseline) {
+    menu.addAction(tr("Unpin the baseline"), this, &MetricsTable::unpinBaseline);
+  } else {
+    QAction* pin = menu.addAction(tr("Pin as the baseline"), this, [this, row] { pinBaseline(row); });
+    pin->setEnabled(r->finished && r->result);
+    QAction* diff = menu.addAction(tr("Differences from the baseline\u2026"), this, [this, row] { showDifferences(row); });
+    diff->setEnabled(baseline_id_ != 0);
+  }
+  menu.exec(global);
+}
+
+void MetricsTable::updateComparisons() {
+  const Record* b = baseline_id_ ? recordAt(rowOf(baseline_id_)) : nullptr;
+  const auto cols = columns(joints_);
+  const std::vector<double> fb = b ? figures(b->m, joints_) : std::vector<double>{};
+  for (int row = 0; row < table_->rowCount(); ++row) {
+    const Record* r = recordAt(row);
+    if (!r || r->live) continue;
+    const std::vector<double> fr = figures(r->m, joints_);
+    for (int c = 0; c < table_->columnCount() && c < int(fr.size()); ++c) {
+      QTableWidgetItem* item = table_->item(row, c);
+      if (!item) continue;
+      item->setForeground(theme::text());
+      item->setToolTip(QString());
+      if (!b || r == b || c >= int(fb.size()) || !std::isfinite(fb[c]) || !std::isfinite(fr[c])) continue;
+      const double rel = fb[c] != 0 ? (fr[c] - fb[c]) / std::abs(fb[c]) : (fr[c] == 0 ? 0.0 : 1.0);
+      item->setToolTip(tr("Baseline %1, here %2 (%3%4 %)")
+                           .arg(num(fb[c]), num(fr[c]), rel >= 0 ? QStringLiteral("+") : QString(), num(100 * rel)));
+      // Differences under 1 % are left uncoloured: they are run-to-run noise in the timings.
+      if (cols[c].better == 0 || std::abs(rel) < 0.01) continue;
+      item->setForeground(rel * cols[c].better > 0 ? theme::better() : theme::worse());
+    }
+  }
 }
 
 void MetricsTable::setHeaders() {
@@ -127,12 +372,10 @@ void MetricsTable::fill(int row, const Metrics& m, bool live) {
     joints_ = joints;
     setHeaders();
   }
-  QStringList v{num(m.rms_error_m * 1000.0, 2), num(m.max_error_m * 1000.0, 2)};
-  for (int j = 0; j < joints_; ++j) v << (j < m.max_abs_torque_Nm.size() ? num(m.max_abs_torque_Nm(j), 2) : QString());
-  v << num(m.effort, 2) << num(m.max_torque_rate, 1) << num(m.base_drift_position.norm() * 1000.0, 1)
-    << num(m.base_drift_attitude * 1000.0, 1) << num(m.linear_momentum_drift) << num(m.angular_momentum_drift)
-    << num(m.com_drift_m * 1000.0, 3) << num(m.ctrl_median_ms) << num(m.ctrl_p95_ms) << num(m.ctrl_max_ms)
-    << num(m.wall_time_s, 2) << num(m.real_time_factor, 1) << QString::number(m.steps) << QString::number(m.failures);
+  const std::vector<double> f = figures(m, joints_);
+  QStringList v;
+  for (size_t c = 0; c < f.size(); ++c) v << (c + 2 >= f.size() ? QString::number(qint64(f[c])) : num(f[c]));
+  for (int j = int(m.max_abs_torque_Nm.size()); j < joints_; ++j) v[2 + j] = QString();
   if (live) {
     // What cannot be known before the end.
     for (int c = 2 + joints_ + 2; c < 2 + joints_ + 7; ++c) v[c] = QStringLiteral("\u2026");
@@ -147,21 +390,34 @@ void MetricsTable::fill(int row, const Metrics& m, bool live) {
 }
 
 void MetricsTable::beginRun(int lane, const QString& label, const QColor& colour, double control_period,
-                            const QString& tooltip) {
+                            const QString& tooltip, const Scenario* scenario) {
   dropRun(lane);
+  // The lane's previous run leaves the plots.
+  for (auto& [id, r] : records_)
+    if (r.lane == lane) {
+      r.lane = -1;
+      if (id != baseline_id_) r.hidden = false;
+      updateHeader(rowOf(id));
+    }
   Live& l = live_[lane];
   l = Live{};
   l.active = true;
-  l.label = label;
-  l.tooltip = tooltip;
-  l.colour = colour;
   l.dt = control_period;
   l.m.steps = 0;
+  Record record;
+  record.name = label;
+  record.tooltip = tooltip;
+  record.colour = colour;
+  record.live = true;
+  record.lane = lane;
+  if (scenario) {
+    record.scenario = *scenario;
+    record.has_scenario = true;
+  }
   // A compared pair reads in lane order: the run, then the one it is compared with.
   const Live& other = live_[1 - lane];
   const int at = (lane == 1 && other.active) ? other.row + 1 : 0;
-  l.row = insertRow(tr("%1 \u25b6").arg(label), colour, true, at);
-  if (auto* head = table_->verticalHeaderItem(l.row)) head->setToolTip(tooltip);
+  l.row = insertRow(std::move(record), at);
   fill(l.row, l.m, true);
 }
 
@@ -198,26 +454,26 @@ void MetricsTable::addSamples(int lane, const std::vector<Sample>& samples) {
   fill(l.row, l.m, true);
 }
 
-void MetricsTable::finishRun(int lane, const Metrics& m, const QString& note) {
+void MetricsTable::finishRun(int lane, const Metrics& m, const QString& note,
+                             std::shared_ptr<const SimulationResult> result) {
   Live& l = live_[lane];
-  if (!l.active) {
-    addRun(l.label, m, l.colour, note);
-    return;
-  }
-  auto* head = new QTableWidgetItem(note.isEmpty() ? l.label : tr("%1 (%2)").arg(l.label, note));
-  head->setForeground(l.colour);
-  QFont f = head->font();
-  f.setBold(true);
-  head->setFont(f);
-  head->setToolTip(l.tooltip);
-  table_->setVerticalHeaderItem(l.row, head);
+  if (!l.active) return;
+  Record* r = recordAt(l.row);
+  r->live = false;
+  r->finished = true;
+  r->note = note;
+  r->m = m;
+  r->result = std::move(result);
+  updateHeader(l.row);
   fill(l.row, m, false);
   l.active = false;
+  updateComparisons();
 }
 
 void MetricsTable::dropRun(int lane) {
   Live& l = live_[lane];
   if (!l.active) return;
+  records_.erase(idOf(l.row));
   table_->removeRow(l.row);
   for (auto& o : live_)
     if (o.active && o.row > l.row) --o.row;
@@ -225,13 +481,25 @@ void MetricsTable::dropRun(int lane) {
 }
 
 void MetricsTable::addRun(const QString& label, const Metrics& m, const QColor& colour, const QString& note) {
-  const int row = insertRow(note.isEmpty() ? label : tr("%1 (%2)").arg(label, note), colour, false, 0);
+  Record record;
+  record.name = label;
+  record.note = note;
+  record.colour = colour;
+  record.finished = true;
+  record.m = m;
+  const int row = insertRow(std::move(record), 0);
   fill(row, m, false);
+  updateComparisons();
 }
 
 void MetricsTable::clear() {
   table_->setRowCount(0);
   for (auto& l : live_) l.active = false;
+  records_.clear();
+  if (baseline_id_) {
+    baseline_id_ = 0;
+    Q_EMIT baselineChanged(nullptr, QString());
+  }
 }
 
 int MetricsTable::runCount() const {

@@ -78,6 +78,7 @@ PlotPanel::PlotPanel(QWidget* parent) : QWidget(parent) {
           b->xAxis->setRange(r);
           b->replot(QCustomPlot::rpQueuedReplot);
         }
+      Q_EMIT timeRangeChanged(r.lower, r.upper);
     });
   // Double-click frames the path again after zooming or dragging.
   connect(xy_, &QCustomPlot::mouseDoubleClick, this, [this] { fitPath(); });
@@ -169,20 +170,73 @@ void PlotPanel::clearLane(int lane) {
 }
 
 void PlotPanel::clearAll() {
-  for (int i = 0; i < kLanes; ++i) clearLane(i);
+  for (int i = 0; i < kLanes; ++i)
+    if (i != kBaselineLane) clearLane(i);
   setCursorTime(-1);
+}
+
+std::vector<QCPAbstractPlottable*> PlotPanel::Lane::named() const {
+  std::vector<QCPAbstractPlottable*> all{path, predicted, error, timing, prep, feedback};
+  all.insert(all.end(), torques.begin(), torques.end());
+  all.erase(std::remove(all.begin(), all.end(), nullptr), all.end());
+  return all;
+}
+
+void PlotPanel::setLaneLabel(int lane, const QString& label) {
+  Lane& l = lanes_.at(lane);
+  if (!l.path || l.label == label) return;
+  // Each series' name begins with the lane's ("<label> u1", "<label> preparation").
+  for (QCPAbstractPlottable* p : l.named())
+    if (p->name().startsWith(l.label)) p->setName(label + p->name().mid(l.label.size()));
+  l.label = label;
+  for (QCustomPlot* p : {xy_, torque_, error_, timing_}) fitLegend(p);
+  updateCursor();
+  replotAll();
+}
+
+void PlotPanel::setLaneVisible(int lane, bool visible) {
+  Lane& l = lanes_.at(lane);
+  l.visible = visible;
+  if (!l.path) return;
+  std::vector<QCPAbstractPlottable*> all = l.named();
+  for (QCPAbstractPlottable* p : {static_cast<QCPAbstractPlottable*>(l.marker), static_cast<QCPAbstractPlottable*>(l.ref_marker)})
+    if (p) all.push_back(p);
+  for (QCPAbstractPlottable* p : all) {
+    p->setVisible(visible);
+    const bool listed = p != l.marker && p != l.ref_marker && (p != l.predicted || !l.predicted->data()->isEmpty());
+    if (visible && listed) p->addToLegend();
+    else p->removeFromLegend();
+  }
+  if (cursor_marks_[lane]) cursor_marks_[lane]->setVisible(visible && cursor_t_ >= 0);
+  updateLegends();
+  updateValueRanges();
+  updateCursor();
+  replotAll();
+}
+
+bool PlotPanel::laneVisible(int lane) const { return lanes_.at(lane).visible; }
+
+void PlotPanel::setTimeRange(double lo, double hi) {
+  for (QCustomPlot* p : timePlots())
+    if (p->xAxis->range() != QCPRange(lo, hi)) {
+      p->xAxis->setRange(lo, hi);
+      p->replot(QCustomPlot::rpQueuedReplot);
+    }
 }
 
 void PlotPanel::beginRun(int lane, const QString& label, int joints) {
   clearLane(lane);
   Lane& l = lanes_.at(lane);
   l.label = label;
-  const QColor c = theme::run(lane);
+  const bool baseline = lane == kBaselineLane;
+  const QColor c = baseline ? theme::baseline() : theme::run(lane);
   // The compared run goes underneath, wider: where the two paths coincide both stay visible.
-  const double width = lane == 0 ? 1.7 : 3.4;
+  // The baseline is thin and dotted, under both.
+  const double width = lane == 0 ? 1.7 : baseline ? 1.6 : 3.4;
+  const Qt::PenStyle style = baseline ? Qt::DotLine : Qt::SolidLine;
   l.path = new QCPCurve(xy_->xAxis, xy_->yAxis);
   l.path->setName(label);
-  l.path->setPen(QPen(c, width));
+  l.path->setPen(QPen(c, width, style));
   l.predicted = new QCPCurve(xy_->xAxis, xy_->yAxis);
   l.predicted->setName(tr("%1 predicted (horizon)").arg(label));
   l.predicted->setPen(QPen(lane == 0 ? theme::predicted() : theme::predicted().darker(135), 1.6));
@@ -200,7 +254,7 @@ void PlotPanel::beginRun(int lane, const QString& label, int joints) {
 
   l.error = error_->addGraph();
   l.error->setName(label);
-  l.error->setPen(QPen(c, lane == 0 ? 1.5 : 2.6));
+  l.error->setPen(QPen(c, lane == 0 ? 1.5 : baseline ? 1.5 : 2.6, style));
   l.timing = timing_->addGraph();
   l.timing->setName(label);
   l.timing->setPen(QPen(c, 1.2));
@@ -210,7 +264,7 @@ void PlotPanel::beginRun(int lane, const QString& label, int joints) {
     QCPGraph* g = torque_->addGraph();
     g->setName(tr("%1 u%2").arg(label).arg(j + 1));
     QColor cj = j == 0 ? c : (j == 1 ? c.lighter(125) : c.darker(120));
-    g->setPen(QPen(cj, lane == 0 ? 1.5 : 2.4, kJointStyles[j % 4]));
+    g->setPen(QPen(cj, lane == 0 ? 1.5 : baseline ? 1.3 : 2.4, baseline ? Qt::DotLine : kJointStyles[j % 4]));
     l.torques.push_back(g);
   }
   if (lane > 0) {
@@ -273,11 +327,13 @@ void PlotPanel::appendSamples(int lane, const std::vector<Sample>& samples) {
     l.torques[j]->addData(t, u, true);
   }
   const Sample& last = samples.back();
-  l.marker->setData(QVector<double>{last.ee.x()}, QVector<double>{last.ee.y()});
+  // The baseline is a finished run: no current point, no horizon.
+  const bool live = lane != kBaselineLane;
+  if (live) l.marker->setData(QVector<double>{last.ee.x()}, QVector<double>{last.ee.y()});
   if (last.has_ee_ref && lane == 0)
     l.ref_marker->setData(QVector<double>{last.ee_ref.x()}, QVector<double>{last.ee_ref.y()});
   l.predicted->data()->clear();
-  if (!last.predicted_ee.empty()) {
+  if (live && !last.predicted_ee.empty()) {
     for (size_t k = 0; k < last.predicted_ee.size(); ++k)
       l.predicted->addData(double(k), last.predicted_ee[k].x(), last.predicted_ee[k].y());
     if (!xy_->legend->hasItemWithPlottable(l.predicted)) l.predicted->addToLegend();
@@ -610,6 +666,8 @@ int PlotPanel::phasePointCount(int lane) const {
   const Lane& l = lanes_.at(lane);
   return l.prep ? l.prep->dataCount() : 0;
 }
+
+bool PlotPanel::hasRun(int lane) const { return lanes_.at(lane).path != nullptr; }
 
 int PlotPanel::seriesCount() const {
   return int(std::count_if(lanes_.begin(), lanes_.end(), [](const Lane& l) { return l.path != nullptr; }));

@@ -244,6 +244,7 @@ void SceneView::appendTrace(int lane, const std::vector<Vector2d>& points) {
 void SceneView::clearTraces() {
   trace_[0].clear();
   trace_[1].clear();
+  trace_visible_[0] = trace_visible_[1] = true;
   predicted_.clear();
   scheduleRender();
 }
@@ -252,6 +253,17 @@ void SceneView::setLaneLabels(const QString& lane0, const QString& lane1) {
   labels_[0] = lane0;
   labels_[1] = lane1;
   update();
+}
+
+void SceneView::setTraceVisible(int lane, bool visible) {
+  trace_visible_[std::clamp(lane, 0, 1)] = visible;
+  scheduleRender();
+  update();
+}
+
+const std::vector<Vector2d>& SceneView::shownTrace(int lane) const {
+  static const std::vector<Vector2d> none;
+  return trace_visible_[lane] ? trace_[lane] : none;
 }
 
 void SceneView::scheduleRender() {
@@ -271,8 +283,8 @@ render::SceneContent SceneView::content() const {
   render::SceneContent c;
   c.system = system_;
   c.q = q_;
-  c.trace = trace_[0];
-  c.trace_overlay = trace_[1];
+  c.trace = shownTrace(0);
+  c.trace_overlay = shownTrace(1);
   c.reference = reference_;
   c.predicted = predicted_;
   c.obstacles = obstacles_;
@@ -340,7 +352,7 @@ void SceneView::paintEvent(QPaintEvent*) {
   p.drawText(QRect(10, 8, 300, 18), Qt::AlignLeft | Qt::AlignVCenter, tr("t = %1 s").arg(t_, 0, 'f', 2));
   int y = 30;
   for (int lane = 0; lane < 2; ++lane) {
-    if (labels_[lane].isEmpty()) continue;
+    if (labels_[lane].isEmpty() || !trace_visible_[lane]) continue;
     p.setPen(QPen(lane == 0 ? pal(render::Palette::trace) : pal(render::Palette::trace_overlay), 3));
     p.drawLine(12, y + 7, 30, y + 7);
     p.setPen(theme::text());
@@ -457,8 +469,8 @@ void SceneView::paintInset(QPainter& p) {
   }
   p.setBrush(Qt::NoBrush);
   polyline(reference_, QPen(pal(render::Palette::reference), 1.4, Qt::DashLine));
-  polyline(trace_[1], QPen(pal(render::Palette::trace_overlay), 3.4));  // underneath, wider: both show where they coincide
-  polyline(trace_[0], QPen(pal(render::Palette::trace), 1.6));
+  polyline(shownTrace(1), QPen(pal(render::Palette::trace_overlay), 3.4));  // underneath, wider: both show where they coincide
+  polyline(shownTrace(0), QPen(pal(render::Palette::trace), 1.6));
   polyline(predicted_, QPen(pal(render::Palette::predicted), 2.0));
   if (q_.size() == system_.dofs()) {
     try {

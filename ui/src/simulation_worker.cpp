@@ -26,6 +26,7 @@ void SimulationWorker::run(int id, const Scenario& scenario, std::shared_ptr<Run
     info.reference_path = sim->reference().path();
     info.warnings = sim->warnings();
     info.controller = sim->controller().name();
+    info.extra_names = sim->controller().extraNames();
     Q_EMIT prepared(id, info);
   } catch (const std::exception& e) {
     result.outcome = RunOutcome::Failed;

@@ -18,6 +18,9 @@ QColor dimText() { return QColor(0x8a, 0x94, 0xa6); }
 QColor grid() { return QColor(0x2a, 0x31, 0x3d); }
 QColor accent() { return QColor(0x3d, 0x8b, 0xfd); }
 QColor run(int lane) { return fromRgba(render::Palette::run(lane)); }
+QColor baseline() { return QColor(0xb8, 0xbe, 0xc8); }
+QColor better() { return QColor(0x7c, 0xe0, 0x8a); }
+QColor worse() { return QColor(0xff, 0x8a, 0x80); }
 QColor reference() { return QColor(0x7c, 0xfc, 0x8a); }
 QColor predicted() { return QColor(0xff, 0xf0, 0x6a); }
 QColor limit() { return QColor(0xff, 0x5c, 0x5c); }
@@ -64,13 +67,10 @@ void apply(QApplication& app) {
       "QStatusBar QLabel { padding: 0 6px; }"));
 }
 
-void stylePlot(QCustomPlot* plot) {
-  plot->setBackground(QBrush(base()));
-  plot->setAntialiasedElements(QCP::aeAll);
-  plot->setNotAntialiasedElements(QCP::aeAxes | QCP::aeGrid);
-  QFont tick = plot->font();
+void styleAxisRect(QCPAxisRect* rect) {
+  QFont tick = rect->parentPlot()->font();
   tick.setPointSizeF(8.5);
-  for (QCPAxis* axis : plot->axisRect()->axes()) {
+  for (QCPAxis* axis : rect->axes()) {
     axis->setBasePen(QPen(dimText(), 1));
     axis->setTickPen(QPen(dimText(), 1));
     axis->setSubTickPen(QPen(dimText(), 1));
@@ -81,7 +81,14 @@ void stylePlot(QCustomPlot* plot) {
     axis->grid()->setSubGridPen(QPen(grid().darker(130), 1, Qt::DotLine));
     axis->grid()->setZeroLinePen(QPen(grid().lighter(140), 1));
   }
-  plot->axisRect()->setBackground(QBrush(base()));
+  rect->setBackground(QBrush(base()));
+}
+
+void stylePlot(QCustomPlot* plot) {
+  plot->setBackground(QBrush(base()));
+  plot->setAntialiasedElements(QCP::aeAll);
+  plot->setNotAntialiasedElements(QCP::aeAxes | QCP::aeGrid);
+  styleAxisRect(plot->axisRect());
   plot->legend->setBrush(QBrush(QColor(0x1b, 0x20, 0x29, 220)));
   plot->legend->setBorderPen(QPen(grid()));
   plot->legend->setTextColor(text());

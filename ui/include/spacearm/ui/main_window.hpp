@@ -30,6 +30,7 @@ class MetricsTable;
 class StudyPanel;
 class ParameterEditor;
 class PlotPanel;
+class SignalPanel;
 class ScenarioDocument;
 class SceneView;
 class TrajectoryDesigner;
@@ -66,6 +67,9 @@ class MainWindow : public QMainWindow {
 
   ScenarioDocument* document() const { return doc_; }
   PlotPanel* plots() const { return plots_; }
+  SignalPanel* signalPanel() const { return signals_; }
+  /// The note that what the plots show ran before the latest edit (hidden when current).
+  QLabel* staleNote() const { return stale_; }
   SceneView* scene() const { return scene_; }
   /// The latest finished run of a lane (empty before one).
   const RunResult& lastResult(int lane) const { return last_results_[lane]; }
@@ -99,6 +103,7 @@ class MainWindow : public QMainWindow {
   /// Help → User guide (F1): the workflow, the shortcuts and the metrics (docs/user-guide.md).
   void showUserGuide();
   void showLive();
+  void showSignals();
 
   /// What to answer to the unsaved-changes question (tests and scripted use); by default
   /// a message box asks.
@@ -157,6 +162,11 @@ class MainWindow : public QMainWindow {
   void log(const QString& text, bool error = false);
   void showBanner(const QString& text);
   void showSceneAtRest();
+  /// Shows or hides the stale note: whether the runs on screen ran another scenario than
+  /// the one being edited, and what differs.
+  void updateStale();
+  /// The metrics table's run management reaching the plots, the signals and the scene.
+  void connectRunManagement();
   /// Whether the lane's current (or last) run is on screen: false once Reset cleared it.
   bool onScreen(int lane) const;
   Scenario compareScenario(const Scenario& base) const;
@@ -166,6 +176,8 @@ class MainWindow : public QMainWindow {
   ScenarioDocument* doc_ = nullptr;
   RunSlot* lanes_[2] = {nullptr, nullptr};
   PlotPanel* plots_ = nullptr;
+  SignalPanel* signals_ = nullptr;
+  QLabel* stale_ = nullptr;
   SceneView* scene_ = nullptr;
   QDialog* guide_ = nullptr;
   ParameterEditor* editor_ = nullptr;

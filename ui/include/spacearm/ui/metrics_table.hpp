@@ -1,11 +1,19 @@
 #pragma once
 /// The metrics of the runs side by side: one row per run (newest first, a compared pair
-/// together), one column per figure of metrics.json. A run in progress has a live row, worked
-/// out from the samples received so far, which the core's own metrics replace when the run
-/// ends.
+/// together), one column per figure of metrics.json, each to three significant digits. A
+/// run in progress has a live row, worked out from the samples received so far, which the
+/// core's own metrics replace when the run ends.
+///
+/// The table is also where runs are managed (a row's context menu, or double-click its
+/// name): rename a run, hide or show it on the plots, pin it as the baseline (it then stays
+/// on the plots across runs, and every other row is coloured by whether it is better or
+/// worse than it), and list what a run changed from the baseline, parameter by parameter
+/// and metric by metric.
 #include <QColor>
 #include <QString>
 #include <QWidget>
+#include <map>
+#include <memory>
 #include <spacearm/simulation.hpp>
 #include <vector>
 
@@ -23,11 +31,13 @@ class MetricsTable : public QWidget {
   /// Starts the live row of a run in `lane` (replacing that lane's previous live row).
   /// `tooltip` says on its name what the run changed (parameter by parameter).
   void beginRun(int lane, const QString& label, const QColor& colour, double control_period,
-                const QString& tooltip = {});
+                const QString& tooltip = {}, const Scenario* scenario = nullptr);
   /// Folds samples into the lane's live row (refreshed at most every 250 ms).
   void addSamples(int lane, const std::vector<Sample>& samples);
   /// Replaces the lane's live row by the finished (or stopped) run's metrics.
-  void finishRun(int lane, const Metrics& m, const QString& note = {});
+  /// `result` (optional) is what a pinned baseline draws on the plots.
+  void finishRun(int lane, const Metrics& m, const QString& note = {},
+                 std::shared_ptr<const SimulationResult> result = nullptr);
   /// Drops the lane's live row (the run failed before it produced anything).
   void dropRun(int lane);
   /// Adds a finished run directly.
@@ -39,12 +49,39 @@ class MetricsTable : public QWidget {
   /// The table as CSV text (one row per run).
   QString toCsv() const;
 
+  /// The runs on the plots leave them (Reset): their rows stay, but cannot be hidden.
+  void leavePlots();
+  /// The name of the run in `row` (without the notes the row header adds).
+  QString runName(int row) const;
+  void renameRun(int row, const QString& name);
+  /// Hides or shows the run of `row` on the plots (a run on the plots or the baseline).
+  bool setRunHidden(int row, bool hidden);
+  bool runHidden(int row) const;
+  /// Pins the finished run of `row` as the baseline (false if it has no result to draw).
+  bool pinBaseline(int row);
+  void unpinBaseline();
+  /// The baseline's row, or -1.
+  int baselineRow() const;
+  /// What the run of `row` changed from the baseline: one entry per parameter that differs,
+  /// then one per metric, each {what, baseline, this run}. Empty without a baseline.
+  struct Difference {
+    QString what, baseline, run;
+  };
+  std::vector<Difference> differencesFromBaseline(int row) const;
+  /// Shows differencesFromBaseline(row) in a dialog.
+  void showDifferences(int row);
+
+ Q_SIGNALS:
+  /// A run on the plots was renamed: lane 0 or 1, or -1 for the baseline.
+  void laneRenamed(int lane, const QString& name);
+  void laneHidden(int lane, bool hidden);
+  /// The baseline changed: its result and name, or null when unpinned.
+  void baselineChanged(std::shared_ptr<const SimulationResult> result, const QString& name);
+
  private:
   struct Live {
     bool active = false;
     int row = -1;
-    QString label, tooltip;
-    QColor colour;
     double dt = 0.05;
     Metrics m;
     double sum_e2 = 0;
@@ -53,7 +90,27 @@ class MetricsTable : public QWidget {
     double last_t = -1;
     qint64 shown_ms = 0;
   };
-  int insertRow(const QString& label, const QColor& colour, bool live, int at);
+  /// A run with a row: what it is called, what it ran and what came of it.
+  struct Record {
+    QString name, note, tooltip;
+    QColor colour;
+    bool live = false, finished = false, hidden = false;
+    int lane = -1;  ///< the lane it is on the plots in, or -1
+    Metrics m;
+    Scenario scenario;
+    bool has_scenario = false;
+    std::shared_ptr<const SimulationResult> result;
+  };
+  int insertRow(Record record, int at);
+  int idOf(int row) const;
+  int rowOf(int id) const;
+  Record* recordAt(int row);
+  const Record* recordAt(int row) const;
+  /// The row header from its record: name, note, "baseline", "hidden", live mark.
+  void updateHeader(int row);
+  /// Colours and tool tips of every finished row against the baseline.
+  void updateComparisons();
+  void showMenu(int row, const QPoint& global);
   void fill(int row, const Metrics& m, bool live);
   /// The column headers for the current joint count.
   void setHeaders();
@@ -62,6 +119,9 @@ class MetricsTable : public QWidget {
   QTableWidget* table_ = nullptr;
   Live live_[2];
   int joints_ = 2;
+  std::map<int, Record> records_;
+  int next_id_ = 1;
+  int baseline_id_ = 0;
 };
 
 }  // namespace spacearm::ui

@@ -3,8 +3,9 @@
 /// aspect) with the NMPC's predicted path over the horizon, joint torques against time
 /// with the limit lines, end-effector error against time, and controller time per call
 /// (with its preparation and feedback phases when the controller reports them).
-/// Two lanes: the run (lane 0) and the run it is compared with (lane 1), each in its
-/// own colour and named in the legends. Data arrive in batches; every batch ends with one
+/// Three lanes: the run (lane 0), the run it is compared with (lane 1), each in its own
+/// colour, and a pinned baseline (lane 2, grey and dotted) that stays across runs; each
+/// named in the legends, and each can be hidden. Data arrive in batches; every batch ends with one
 /// queued replot, so bursts merge into one repaint.
 #include <QString>
 #include <QWidget>
@@ -14,6 +15,7 @@
 #include <vector>
 
 class QCustomPlot;
+class QCPAbstractPlottable;
 class QCPCurve;
 class QCPGraph;
 class QCPItemStraightLine;
@@ -24,7 +26,8 @@ namespace spacearm::ui {
 class PlotPanel : public QWidget {
   Q_OBJECT
  public:
-  static constexpr int kLanes = 2;
+  static constexpr int kLanes = 3;
+  static constexpr int kBaselineLane = 2;
 
   explicit PlotPanel(QWidget* parent = nullptr);
 
@@ -32,7 +35,15 @@ class PlotPanel : public QWidget {
   void setScenario(const Scenario& s, const std::vector<Vector2d>& reference_path);
   /// Removes a lane's series (and its legend entries).
   void clearLane(int lane);
+  /// Clears the run and the compared run; the pinned baseline stays.
   void clearAll();
+  /// Renames a lane's series in every legend.
+  void setLaneLabel(int lane, const QString& label);
+  /// Shows or hides every series of a lane (and its legend entries).
+  void setLaneVisible(int lane, bool visible);
+  bool laneVisible(int lane) const;
+  /// The time axes' span (all three time plots).
+  void setTimeRange(double lo, double hi);
   /// Creates the series of a run in `lane`, named `label`.
   void beginRun(int lane, const QString& label, int joints);
   void appendSamples(int lane, const std::vector<Sample>& samples);
@@ -44,6 +55,8 @@ class PlotPanel : public QWidget {
   /// Calls of a lane that reported their preparation and feedback times (real-time
   /// iteration); 0 when the controller reports none (no phase curves are drawn).
   int phasePointCount(int lane) const;
+  /// Whether a lane holds a run.
+  bool hasRun(int lane) const;
   /// Number of lanes that currently hold a run.
   int seriesCount() const;
   QString laneLabel(int lane) const;
@@ -67,6 +80,8 @@ class PlotPanel : public QWidget {
  Q_SIGNALS:
   /// The user put the time cursor at t: a click on a time plot, or a drag of its line.
   void cursorMoved(double t);
+  /// The user zoomed or panned the time axes.
+  void timeRangeChanged(double lo, double hi);
 
  protected:
   bool eventFilter(QObject* watched, QEvent* event) override;
@@ -76,6 +91,7 @@ class PlotPanel : public QWidget {
   bool replot_scheduled_ = false;
   struct Lane {
     QString label;
+    bool visible = true;
     QCPCurve* path = nullptr;
     QCPCurve* predicted = nullptr;
     QCPGraph* marker = nullptr;
@@ -85,6 +101,8 @@ class PlotPanel : public QWidget {
     QCPGraph* prep = nullptr;      ///< preparation phase per call, once a call reports one
     QCPGraph* feedback = nullptr;  ///< feedback phase per call
     std::vector<QCPGraph*> torques;
+    /// Every series of the lane that has a legend entry of its own.
+    std::vector<QCPAbstractPlottable*> named() const;
     double max_error_mm = 0, max_ms = 0, min_ms = 1e9;
     double max_u = 0;
     int received = 0;  ///< samples received (the path keeps fewer points)

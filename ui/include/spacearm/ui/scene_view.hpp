@@ -48,6 +48,8 @@ class SceneView : public QWidget {
   void appendTrace(int lane, const std::vector<Vector2d>& points);
   void clearTraces();
   void setLaneLabels(const QString& lane0, const QString& lane1);
+  /// Shows or hides a lane's trace (and its label).
+  void setTraceVisible(int lane, bool visible);
 
   /// True when frames come from the shared OSMesa renderer.
   bool usesRenderer() const;
@@ -82,6 +84,9 @@ class SceneView : public QWidget {
   std::vector<Obstacle> obstacles_;
   std::optional<Reach> reach_;
   QString labels_[2];
+  bool trace_visible_[2] = {true, true};
+  /// A lane's trace as drawn: empty while hidden.
+  const std::vector<Vector2d>& shownTrace(int lane) const;
   Vector2d view_centre_ = Vector2d(0.6, 0.2);
   double view_width_ = 3.0;
   double fit_w_ = 3.0, fit_h_ = 2.0;  ///< what must stay in view [m]

@@ -7,6 +7,7 @@
 
 class QApplication;
 class QCustomPlot;
+class QCPAxisRect;
 
 namespace spacearm::ui::theme {
 
@@ -22,6 +23,11 @@ QColor accent();
 /// Colour of the run in a lane (render::Palette::run: the reports use the same): 0 = the
 /// primary run (blue), 1 = the compared run (pink).
 QColor run(int lane);
+/// The pinned baseline run: a neutral grey, so it reads as "before".
+QColor baseline();
+/// A metric better or worse than the baseline's.
+QColor better();
+QColor worse();
 QColor reference();
 QColor predicted();
 QColor limit();
@@ -32,6 +38,8 @@ QColor fromRgba(unsigned rgba);
 
 /// Axes, grid, legend and background of a plot in the theme.
 void stylePlot(QCustomPlot* plot);
+/// The axes, grid and background of one axis rect (a plot's strips beyond its first).
+void styleAxisRect(QCPAxisRect* rect);
 
 /// Toolbar and designer icons by name: open, save, save-as, export, report, run, pause,
 /// stop, reset, compare, live, undo, redo, select, waypoint, obstacle, delete, fit, square,

@@ -29,6 +29,7 @@ struct RunInfo {
   std::vector<Vector2d> reference_path;
   std::vector<std::string> warnings;
   std::string controller;
+  std::vector<std::string> extra_names;  ///< what the controller records of its own (Sample::extras)
 };
 
 /// A batch of consecutive samples (at most one batch per ~40 ms).

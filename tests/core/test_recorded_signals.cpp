@@ -1,0 +1,77 @@
+// The signals a run records: the columns of timeseries.csv, in its order, and their values.
+#include <gtest/gtest.h>
+
+#include <spacearm/recorded_signals.hpp>
+#include <spacearm/scenario.hpp>
+#include <spacearm/simulation.hpp>
+
+#include <sstream>
+
+namespace spacearm {
+namespace {
+
+std::vector<std::string> splitCsv(const std::string& line) {
+  std::vector<std::string> out;
+  std::stringstream ss(line);
+  std::string cell;
+  while (std::getline(ss, cell, ',')) out.push_back(cell);
+  if (!line.empty() && line.back() == ',') out.push_back("");
+  return out;
+}
+
+TEST(RecordedSignals, AreTheTimeseriesColumnsInTheirOrderWithTheSamplesValues) {
+  Scenario s = paperScenario();
+  s.controller.type = "msac";
+  s.simulation.duration = 0.5;
+  Simulation sim(s);
+  sim.run();
+  const SimulationResult result = sim.result();
+  const std::vector<RecordedSignal> signals = recordedSignals(2, result.extraNames());
+  // The column list of timeseries.csv as the README documents it for the paper's two links.
+  std::istringstream csv(timeseriesCsv(result));
+  std::string header, row;
+  std::getline(csv, header);
+  EXPECT_EQ(header,
+            "t,x_s,y_s,th_s,q1,q2,vx_s,vy_s,w_s,dq1,dq2,x_ee,y_ee,x_ref,y_ref,u1,u2,error_m,px,py,Lz,ctrl_ms,"
+            "ctrl_prep_ms,ctrl_feedback_ms,iterations,cost,status,kp_norm,kd_norm");
+  ASSERT_EQ(splitCsv(header).size(), signals.size());
+  const Sample& k = result.samples().at(5);
+  for (int i = 0; i <= 5; ++i) std::getline(csv, row);
+  const std::vector<std::string> cells = splitCsv(row);
+  ASSERT_EQ(cells.size(), signals.size());
+  auto at = [&](const std::string& name) {
+    for (size_t c = 0; c < signals.size(); ++c)
+      if (signals[c].name == name) return std::make_pair(signals[c].value(k), cells[c]);
+    ADD_FAILURE() << name << " is not a signal";
+    return std::make_pair(0.0, std::string());
+  };
+  // Each against the sample's own field, read independently of the list.
+  EXPECT_DOUBLE_EQ(at("t").first, k.t);
+  EXPECT_DOUBLE_EQ(at("th_s").first, k.x.q(2));
+  EXPECT_DOUBLE_EQ(at("dq2").first, k.x.v(4));
+  EXPECT_DOUBLE_EQ(at("u2").first, k.u(1));
+  EXPECT_DOUBLE_EQ(at("error_m").first, (k.ee - k.ee_ref).norm());
+  EXPECT_DOUBLE_EQ(at("Lz").first, k.momentum.angular);
+  EXPECT_DOUBLE_EQ(at("kd_norm").first, k.extras.at(1));
+  EXPECT_EQ(at("status").second, "ok");
+  // The file holds the same numbers to its ten digits.
+  EXPECT_NEAR(std::stod(at("u1").second), k.u(0), 1e-9 * std::max(1.0, std::abs(k.u(0))));
+  EXPECT_NEAR(std::stod(at("x_ee").second), k.ee.x(), 1e-9);
+}
+
+TEST(RecordedSignals, InstantsWithoutAReferenceLeaveItsColumnsEmpty) {
+  Sample k;
+  k.x.q = VectorXd::Zero(4);
+  k.x.v = VectorXd::Zero(4);
+  k.u = VectorXd::Zero(1);
+  k.has_ee_ref = false;
+  for (const RecordedSignal& r : recordedSignals(1)) {
+    const bool reference = r.name == "x_ref" || r.name == "y_ref" || r.name == "error_m";
+    EXPECT_EQ(std::isnan(r.value(k)), reference) << r.name;
+    EXPECT_FALSE(r.label.empty()) << r.name;
+    EXPECT_FALSE(r.group.empty()) << r.name;
+  }
+}
+
+}  // namespace
+}  // namespace spacearm
