@@ -9,6 +9,8 @@
 #include <memory>
 #include <spacearm/ui/designer_canvas.hpp>
 #include <spacearm/ui/main_window.hpp>
+#include <spacearm/ui/metrics_table.hpp>
+#include <spacearm/ui/signal_panel.hpp>
 #include <spacearm/ui/plot_panel.hpp>
 #include <spacearm/ui/parameter_editor.hpp>
 #include <spacearm/ui/run_slot.hpp>
@@ -78,7 +80,16 @@ int main(int argc, char** argv) {
                                QStringLiteral("GRID"));
   QCommandLineOption cursor_opt(QStringLiteral("cursor-at"), QStringLiteral("Put the time cursor here after the runs [s]."),
                                 QStringLiteral("SECONDS"));
+  QCommandLineOption signals_opt(QStringLiteral("signals"),
+                                 QStringLiteral("Open on the Signals tab with these columns picked (comma-separated)."),
+                                 QStringLiteral("COLUMNS"));
+  QCommandLineOption baseline_opt(
+      QStringLiteral("baseline-then"),
+      QStringLiteral("Run, pin that run as the baseline, apply these KEY=VALUE edits (';'-separated), run again."),
+      QStringLiteral("EDITS"));
+  baseline_opt.setFlags(QCommandLineOption::HiddenFromHelp);
   cursor_opt.setFlags(QCommandLineOption::HiddenFromHelp);
+  signals_opt.setFlags(QCommandLineOption::HiddenFromHelp);
   study_opt.setFlags(QCommandLineOption::HiddenFromHelp);
   zoom_opt.setFlags(QCommandLineOption::HiddenFromHelp);
   show_param_opt.setFlags(QCommandLineOption::HiddenFromHelp);
@@ -86,7 +97,7 @@ int main(int argc, char** argv) {
   ready_opt.setFlags(QCommandLineOption::HiddenFromHelp);
   size_opt.setFlags(QCommandLineOption::HiddenFromHelp);
   cli.addOptions({run_opt, compare_opt, against_opt, set_opt, designer_opt, speed_opt, settings_opt, pause_at_opt,
-                  ready_opt, size_opt, zoom_opt, show_param_opt, study_opt, cursor_opt});
+                  ready_opt, size_opt, zoom_opt, show_param_opt, study_opt, cursor_opt, signals_opt, baseline_opt});
   cli.process(app);
 
   std::unique_ptr<QSettings> settings;
@@ -114,6 +125,10 @@ int main(int argc, char** argv) {
     if (wh.size() == 2) window.resize(wh[0].toInt(), wh[1].toInt());
   }
   window.show();
+  if (cli.isSet(signals_opt)) {
+    window.signalPanel()->setPickedSignals(cli.value(signals_opt).split(QLatin1Char(',')));
+    window.showSignals();
+  }
   if (cli.isSet(show_param_opt)) {
     // Once the docks have their size, so the field lands where it can be seen.
     const QString key = cli.value(show_param_opt);
@@ -169,9 +184,32 @@ int main(int argc, char** argv) {
         Q_EMIT window.plots()->cursorMoved(t);
       });
     }
-    if (!cli.isSet(pause_at_opt))
+    if (cli.isSet(baseline_opt)) {
+      // The first run becomes the baseline; the edited scenario runs against it.
+      std::vector<std::string> edits;
+      for (const QString& e : cli.value(baseline_opt).split(QLatin1Char(';'), Qt::SkipEmptyParts))
+        edits.push_back(e.toStdString());
+      auto pinned = std::make_shared<bool>(false);
+      QObject::connect(&window, &spacearm::ui::MainWindow::runsFinished, &window, [&window, edits, pinned, ready] {
+        if (*pinned) {
+          signalReady(ready, 1200);
+          return;
+        }
+        *pinned = true;
+        window.metrics()->pinBaseline(0);
+        const spacearm::Scenario& now = window.document()->scenario();
+        try {
+          window.document()->apply(spacearm::parseScenario(spacearm::scenarioToJson(now), now.base_dir, edits),
+                                   QStringLiteral("--baseline-then"));
+        } catch (const std::exception& e) {
+          std::fprintf(stderr, "spacearm: --baseline-then: %s\n", e.what());
+        }
+        QTimer::singleShot(300, &window, [&window] { window.run(); });
+      });
+    } else if (!cli.isSet(pause_at_opt)) {
       QObject::connect(&window, &spacearm::ui::MainWindow::runsFinished, &window,
                        [ready] { signalReady(ready, 1200); });
+    }
     const bool compare = cli.isSet(compare_opt);
     QTimer::singleShot(300, &window, [&window, compare] { compare ? window.compare() : window.run(); });
   } else if (!cli.isSet(designer_opt)) {

@@ -19,10 +19,11 @@ command -v import >/dev/null || { echo "screenshots: ImageMagick's import is not
 mkdir -p "$out"
 work="$(mktemp -d)"
 size="1600x1000"
+screen="2560x1440"  # the largest window taken
 
 # A display of our own: Xvfb picks a free number and writes it to fd 3.
 exec 3> "$work/display"
-Xvfb -displayfd 3 -screen 0 "${size}x24" -nolisten tcp >"$work/xvfb.log" 2>&1 &
+Xvfb -displayfd 3 -screen 0 "${screen}x24" -nolisten tcp >"$work/xvfb.log" 2>&1 &
 xvfb_pid=$!
 app_pid=""
 cleanup() {
@@ -82,6 +83,20 @@ shot compare 600 "$paper" --compare --against msac:dynamic_inverse --cursor-at 7
 # 3. A study in the studio: the tracking error over the NMPC's horizon and intervals.
 shot study 300 "$paper" --set simulation.control_period=0.01 \
   --study-grid "controller.horizon=0.5,0.75,1,1.5,2;controller.intervals=10,20,30,40"
+
+# 2b. The same at 1280 × 800 and on a 2560 × 1440 screen.
+shot_size=1280x800 shot compare-1280x800 600 "$paper" --compare --against msac:dynamic_inverse --cursor-at 7.05
+shot_size=2560x1440 shot compare-2560x1440 600 "$paper" --compare --against msac:dynamic_inverse --cursor-at 7.05
+
+# 2c. The Signals tab on the same comparison: joint angles, torques and MSAC's adaptive
+#     gain, one strip per unit, the time cursor on the second corner.
+shot signals 600 "$paper" --compare --against msac:dynamic_inverse --cursor-at 7.05 --signals q1,q2,u1,u2,kp_norm
+shot_size=1280x800 shot signals-1280x800 600 "$paper" --compare --against msac:dynamic_inverse --cursor-at 7.05 \
+  --signals q1,q2,u1,u2,kp_norm
+
+# 2d. Tuning against a pinned baseline: the NMPC as shipped is the baseline (grey, dotted),
+#     then its horizon doubled; the metrics table colours what got better or worse.
+shot baseline 600 "$paper" --run --baseline-then "controller.horizon=2" --cursor-at 7.05
 
 # 4. The designer: the optimal planner's path around three keep-out zones (a solar panel
 #    of the target), over the reachable workspace, with its time law.

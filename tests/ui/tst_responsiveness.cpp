@@ -1,8 +1,9 @@
 // The window never freezes: the worst event-loop stall (a 5 ms timer probe) during an NMPC
-// run of the paper scenario, and during MSAC runs, stays under a loose bound. The figure is
-// printed for the record.
+// run of the paper scenario, and during MSAC runs, on the live view and on the Signals tab,
+// stays under a loose bound. The figure is printed for the record.
 #include <QElapsedTimer>
 #include <spacearm/ui/plot_panel.hpp>
+#include <spacearm/ui/signal_panel.hpp>
 
 #include "ui_test_support.hpp"
 
@@ -51,6 +52,26 @@ class TestResponsiveness : public QObject {
       worst = std::max(worst, stall);
     }
     std::printf("NMPC against MSAC, 5 compare runs: worst event-loop stall %.1f ms\n", worst);
+    QVERIFY2(worst < kLooseBoundMs, qPrintable(QString::number(worst)));
+  }
+
+  void compareOnTheSignalsTabStaysResponsive() {
+    // The same compare with the Signals tab in front and five signals picked from both runs.
+    if (!test::hasController("nmpc")) QSKIP("the NMPC controller is not available in this build");
+    test::Fixture f(true);
+    QVERIFY(f.w().openFile(test::paperPath()));
+    f.w().setCompareWith(QStringLiteral("msac:dynamic_inverse"));
+    f.w().signalPanel()->setPickedSignals({QStringLiteral("q1"), QStringLiteral("q2"), QStringLiteral("u1"),
+                                           QStringLiteral("u2"), QStringLiteral("kp_norm")});
+    f.w().showSignals();
+    double worst = 0;
+    for (int run = 0; run < 5; ++run) {
+      const double stall = measure(f, true, 240000);
+      QVERIFY2(stall >= 0, "the compare run finished");
+      worst = std::max(worst, stall);
+    }
+    QCOMPARE(f.w().signalPanel()->graphCount(1), 5);
+    std::printf("NMPC against MSAC on the Signals tab, 5 compare runs: worst event-loop stall %.1f ms\n", worst);
     QVERIFY2(worst < kLooseBoundMs, qPrintable(QString::number(worst)));
   }
 

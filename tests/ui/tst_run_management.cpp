@@ -154,8 +154,10 @@ class TestRunManagement : public QObject {
       if (g->name().startsWith(plots->laneLabel(0))) QVERIFY(!g->visible());
     }
     QVERIFY(table->table()->verticalHeaderItem(0)->text().contains(QStringLiteral("hidden")));
+    QVERIFY(f.w().scene()->trace(0).empty());
     QVERIFY(table->setRunHidden(0, false));
     QVERIFY(plots->laneVisible(0));
+    QVERIFY(!f.w().scene()->trace(0).empty());
     // The baseline can be hidden too, and unpinned.
     QVERIFY(table->setRunHidden(1, true));
     QVERIFY(!plots->laneVisible(PlotPanel::kBaselineLane));
@@ -190,6 +192,20 @@ class TestRunManagement : public QObject {
     QVERIFY(stale->isVisible());
     f.w().reset();
     QVERIFY(stale->isHidden());
+  }
+
+  void theSceneKeepsItsTraceThinnedAndItsNewestPoint() {
+    SceneView scene;
+    std::vector<Vector2d> along;  // 15 mm in steps of 0.15 mm, in three batches
+    for (int i = 0; i <= 100; ++i) along.emplace_back(1.0 + 1.5e-4 * i, 0.2);
+    scene.appendTrace(0, {along.begin(), along.begin() + 33});
+    scene.appendTrace(0, {along.begin() + 33, along.begin() + 70});
+    scene.appendTrace(0, {along.begin() + 70, along.end()});
+    const std::vector<Vector2d>& trace = scene.trace(0);
+    QCOMPARE(trace.front(), along.front());
+    QCOMPARE(trace.back(), along.back());
+    for (size_t i = 1; i + 1 < trace.size(); ++i) QVERIFY((trace[i] - trace[i - 1]).norm() >= 4e-4 - 1e-12);
+    QCOMPARE(int(trace.size()), 35);  // every third point kept (0.45 mm apart), and the newest
   }
 
   void everyFigureHasThreeSignificantDigits() {

@@ -642,14 +642,22 @@ void MainWindow::updateStatus() {
     c += tr(" \u00b7 %1").arg(last_status_);
     if (not_ok_ > 0) c += tr(" (%1 not ok: see Events)").arg(not_ok_);
     ctrl_label_->setText(c);
-    ctrl_label_->setStyleSheet(not_ok_ > 0 ? QStringLiteral("color: #ffb84d;") : QString());
+    // A style sheet set again re-polishes the label, unchanged or not: only on a change.
+    const QString style = not_ok_ > 0 ? QStringLiteral("color: #ffb84d;") : QString();
+    if (ctrl_label_->styleSheet() != style) ctrl_label_->setStyleSheet(style);
   } else {
     ctrl_label_->clear();
   }
   double progress = shown ? a->progress() : 0.0;
   if (onScreen(1) && (b->isActive() || (last_was_compare_ && b->doneSteps() > 0)))
     progress = std::min(progress, b->progress());
-  progress_->setValue(int(progress * 1000));
+  // QProgressBar repaints at once when its text changes; with updates held off, the change
+  // is painted with the rest of the window instead of stalling this call.
+  if (progress_->value() != int(progress * 1000)) {
+    progress_->setUpdatesEnabled(false);
+    progress_->setValue(int(progress * 1000));
+    progress_->setUpdatesEnabled(true);
+  }
   if (isRunning()) stall_label_->setText(tr("UI stall max %1 ms").arg(probe_->worstStallMs(), 0, 'f', 1));
 }
 

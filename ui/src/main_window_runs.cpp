@@ -161,7 +161,6 @@ Scenario MainWindow::compareScenario(const Scenario& base) const {
 
 void MainWindow::prepareLane(int lane, const Scenario& s, const QString& label) {
   plots_->beginRun(lane, label, s.system.joints());
-  signals_->clearLane(lane);
   if (lane == 0) {
     not_ok_ = 0;
     last_iterations_ = 0;
@@ -183,6 +182,9 @@ void MainWindow::startLanes(bool compare) {
   stale_->hide();
   const Scenario s = doc_->scenario();
   plots_->clearAll();
+  signals_->clearRuns();
+  plots_->setStreaming(true);
+  signals_->setStreaming(true);
   signals_->setDuration(s.simulation.duration);
   scene_->clearTraces();
   events_->clear();
@@ -201,7 +203,6 @@ void MainWindow::startLanes(bool compare) {
     log(tr("Compare: %1 against %2").arg(label0, label1));
   } else {
     lanes_[1]->stop();
-    signals_->clearLane(1);
     scene_->setLaneLabels(label0, QString());
     prepareLane(0, s, label0);
     log(tr("Run: %1, %2 s").arg(label0).arg(s.simulation.duration));
@@ -228,8 +229,7 @@ void MainWindow::reset() {
   live_timer_.stop();
   for (RunSlot* l : lanes_) l->stop();
   plots_->clearAll();
-  signals_->clearLane(0);
-  signals_->clearLane(1);
+  signals_->clearRuns();
   metrics_->leavePlots();
   scene_->clearTraces();
   scene_->setLaneLabels(QString(), QString());
@@ -328,6 +328,8 @@ void MainWindow::onFinished(int lane, const RunResult& r) {
     metrics_->dropRun(lane);
   last_results_[lane] = r;
   if (!isRunning()) {
+    plots_->setStreaming(false);
+    signals_->setStreaming(false);
     probe_->stop();
     if (onScreen(lane)) stall_label_->setText(tr("UI stall max %1 ms").arg(probe_->worstStallMs(), 0, 'f', 1));
     log(tr("Worst event-loop stall during the run: %1 ms").arg(probe_->worstStallMs(), 0, 'f', 1));

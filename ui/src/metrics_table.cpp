@@ -40,11 +40,13 @@ std::vector<Column> columns(int joints) {
   c.push_back(
       {QObject::tr("\u0394L\n[N\u00b7m\u00b7s]"), QObject::tr("Angular momentum drift (zero in exact arithmetic)")});
   c.push_back({QObject::tr("CoM drift\n[mm]"), QObject::tr("Drift of the system's centre of mass")});
-  c.push_back({QObject::tr("ctrl med\n[ms]"), QObject::tr("Controller time per call, median")});
-  c.push_back({QObject::tr("ctrl p95\n[ms]"), QObject::tr("Controller time per call, 95th percentile")});
-  c.push_back({QObject::tr("ctrl max\n[ms]"), QObject::tr("Controller time per call, worst")});
-  c.push_back({QObject::tr("wall\n[s]"), QObject::tr("Wall time of the run")});
-  c.push_back({QObject::tr("RTF"), QObject::tr("Real-time factor: simulated time per wall time"), +1});
+  // The times are left uncoloured against a baseline: they move with the machine's load
+  // by more than any fixed threshold (their tool tips still give both values).
+  c.push_back({QObject::tr("ctrl med\n[ms]"), QObject::tr("Controller time per call, median"), 0});
+  c.push_back({QObject::tr("ctrl p95\n[ms]"), QObject::tr("Controller time per call, 95th percentile"), 0});
+  c.push_back({QObject::tr("ctrl max\n[ms]"), QObject::tr("Controller time per call, worst"), 0});
+  c.push_back({QObject::tr("wall\n[s]"), QObject::tr("Wall time of the run"), 0});
+  c.push_back({QObject::tr("RTF"), QObject::tr("Real-time factor: simulated time per wall time"), 0});
   c.push_back({QObject::tr("steps"), QObject::tr("Control periods simulated"), 0});
   c.push_back({QObject::tr("fails"), QObject::tr("Control instants whose solver status was not Ok")});
   return c;
@@ -349,7 +351,7 @@ void MetricsTable::updateComparisons() {
       const double rel = fb[c] != 0 ? (fr[c] - fb[c]) / std::abs(fb[c]) : (fr[c] == 0 ? 0.0 : 1.0);
       item->setToolTip(tr("Baseline %1, here %2 (%3%4 %)")
                            .arg(num(fb[c]), num(fr[c]), rel >= 0 ? QStringLiteral("+") : QString(), num(100 * rel)));
-      // Differences under 1 % are left uncoloured: they are run-to-run noise in the timings.
+      // Differences under 1 % are left uncoloured: too small to mean a better tuning.
       if (cols[c].better == 0 || std::abs(rel) < 0.01) continue;
       item->setForeground(rel * cols[c].better > 0 ? theme::better() : theme::worse());
     }

@@ -214,6 +214,18 @@ void PlotPanel::setLaneVisible(int lane, bool visible) {
   replotAll();
 }
 
+void PlotPanel::setStreaming(bool on) {
+  // While samples stream in, the series are drawn without antialiasing and with Qt's fast
+  // polylines: a replot then takes a fraction of the time, and the window stays responsive.
+  // The last replot of a run draws them smooth again.
+  for (QCustomPlot* p : {xy_, torque_, error_, timing_}) {
+    p->setPlottingHint(QCP::phFastPolylines, on);
+    p->setNotAntialiasedElements(on ? QCP::aeAxes | QCP::aeGrid | QCP::aePlottables | QCP::aeScatters
+                                    : QCP::aeAxes | QCP::aeGrid);
+  }
+  if (!on) replotAll();
+}
+
 bool PlotPanel::laneVisible(int lane) const { return lanes_.at(lane).visible; }
 
 void PlotPanel::setTimeRange(double lo, double hi) {
@@ -260,6 +272,7 @@ void PlotPanel::beginRun(int lane, const QString& label, int joints) {
   l.timing->setPen(QPen(c, 1.2));
   l.timing->setLineStyle(QCPGraph::lsNone);
   l.timing->setScatterStyle(QCPScatterStyle(QCPScatterStyle::ssDisc, c, 3));
+  l.timing->setScatterSkip(2);  // thousands of calls overlap: a disc every few pixels reads the same
   for (int j = 0; j < joints; ++j) {
     QCPGraph* g = torque_->addGraph();
     g->setName(tr("%1 u%2").arg(label).arg(j + 1));
@@ -313,7 +326,8 @@ void PlotPanel::appendSamples(int lane, const std::vector<Sample>& samples) {
       l.min_ms = std::min({l.min_ms, prep_ms.back(), feedback_ms.back()});
     }
   }
-  if (!phase_t.isEmpty()) {
+  // The baseline keeps its total time per call only: its phases would bury the live run's.
+  if (!phase_t.isEmpty() && lane != kBaselineLane) {
     addPhaseGraphs(lane);
     l.prep->addData(phase_t, prep_ms, true);
     l.feedback->addData(phase_t, feedback_ms, true);
@@ -366,11 +380,13 @@ void PlotPanel::addPhaseGraphs(int lane) {
   l.prep->setPen(QPen(prep, 1.0));
   l.prep->setLineStyle(QCPGraph::lsNone);
   l.prep->setScatterStyle(QCPScatterStyle(QCPScatterStyle::ssTriangle, prep, size));
+  l.prep->setScatterSkip(2);
   l.feedback = timing_->addGraph();
   l.feedback->setName(tr("%1 feedback").arg(l.label));
   l.feedback->setPen(QPen(feedback, 1.0));
   l.feedback->setLineStyle(QCPGraph::lsNone);
   l.feedback->setScatterStyle(QCPScatterStyle(QCPScatterStyle::ssCross, feedback, size));
+  l.feedback->setScatterSkip(2);
   l.timing->setName(tr("%1 total").arg(l.label));
   if (lane > 0) {
     l.prep->setLayer(QStringLiteral("under"));
@@ -547,6 +563,11 @@ bool PlotPanel::cursorMouseEvent(QCustomPlot* plot, QEvent* event) {
   }
 }
 
+void PlotPanel::showEvent(QShowEvent* event) {
+  QWidget::showEvent(event);
+  if (replot_pending_) replotAll();
+}
+
 bool PlotPanel::eventFilter(QObject* watched, QEvent* event) {
   if (auto* plot = qobject_cast<QCustomPlot*>(watched); plot && plot != xy_ &&
       (event->type() == QEvent::MouseButtonPress || event->type() == QEvent::MouseMove ||
@@ -638,8 +659,10 @@ void PlotPanel::updateLegends() {
 
 void PlotPanel::replotAll() {
   // One plot per pass of the event loop: the four together take tens of milliseconds with
-  // two long runs on screen, and the window must not stall that long.
+  // two long runs on screen, and the window must not stall that long. Hidden (another tab
+  // in front), they wait for the next show.
   replot_pending_ = 0xF;
+  if (!isVisible()) return;
   if (!replot_scheduled_) {
     replot_scheduled_ = true;
     QTimer::singleShot(0, this, &PlotPanel::replotNext);

@@ -10,11 +10,33 @@
 
 namespace spacearm::ui {
 
+namespace {
+#ifdef __linux__
+/// The calling thread's nice value when it first lowered itself.
+int& baseNice() {
+  thread_local int base = ::getpriority(PRIO_PROCESS, static_cast<id_t>(::syscall(SYS_gettid)));
+  return base;
+}
+void setCurrentThreadNice(int nice) {
+  ::setpriority(PRIO_PROCESS, static_cast<id_t>(::syscall(SYS_gettid)), std::min(nice, 19));
+}
+#endif
+}  // namespace
+
 void lowerCurrentThreadPriority() {
 #ifdef __linux__
-  const auto tid = static_cast<id_t>(::syscall(SYS_gettid));
-  const int now = ::getpriority(PRIO_PROCESS, tid);
-  ::setpriority(PRIO_PROCESS, tid, std::min(now + 5, 19));
+  setCurrentThreadNice(baseNice() + 5);
+#endif
+}
+
+void setSimulationThreadPriority(bool as_fast_as_possible) {
+#ifdef __linux__
+  // Flat out, a run would take every cycle the GUI thread leaves it, and a replot would then
+  // wait for a time slice: the lowest priority. At a pace it mostly sleeps, and it keeps its
+  // share on a machine busy with other work: a milder step down.
+  setCurrentThreadNice(baseNice() + (as_fast_as_possible ? 19 : 5));
+#else
+  (void)as_fast_as_possible;
 #endif
 }
 

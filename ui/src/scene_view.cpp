@@ -236,14 +236,26 @@ void SceneView::setPredicted(std::vector<Vector2d> predicted) {
 }
 
 void SceneView::appendTrace(int lane, const std::vector<Vector2d>& points) {
-  auto& tr = trace_[std::clamp(lane, 0, 1)];
-  tr.insert(tr.end(), points.begin(), points.end());
+  // A point is kept once the end effector moved a fraction of a millimetre from the last
+  // one kept, a pixel's fraction even in the close-up; the newest point is always there,
+  // as a provisional last point that the next one replaces. Fast controllers send
+  // thousands of samples, and the trace is drawn at every frame.
+  constexpr double kTraceResolution = 4e-4;  // [m]
+  lane = std::clamp(lane, 0, 1);
+  auto& tr = trace_[lane];
+  bool& provisional = trace_provisional_[lane];
+  for (const Vector2d& p : points) {
+    if (provisional) tr.pop_back();
+    provisional = !tr.empty() && (p - tr.back()).norm() < kTraceResolution;
+    tr.push_back(p);
+  }
   scheduleRender();
 }
 
 void SceneView::clearTraces() {
   trace_[0].clear();
   trace_[1].clear();
+  trace_provisional_[0] = trace_provisional_[1] = false;
   trace_visible_[0] = trace_visible_[1] = true;
   predicted_.clear();
   scheduleRender();

@@ -8,6 +8,7 @@
 #include <QMouseEvent>
 #include <QSettings>
 #include <QSplitter>
+#include <QTimer>
 #include <QToolButton>
 #include <QTreeWidget>
 #include <QVBoxLayout>
@@ -129,6 +130,10 @@ SignalPanel::SignalPanel(QSettings* settings, QWidget* parent) : QWidget(parent)
   h->setContentsMargins(0, 0, 0, 0);
   h->addWidget(split);
 
+  replot_timer_.setSingleShot(true);
+  replot_timer_.setInterval(60);
+  connect(&replot_timer_, &QTimer::timeout, this, &SignalPanel::replotNow);
+
   layouts_->addItem(tr("(layouts)"));
   if (settings_) {
     for (const QString& name : settings_->value(kLayoutsKey).toMap().keys()) layouts_->addItem(name);
@@ -227,24 +232,32 @@ void SignalPanel::rebuildPicker() {
 }
 
 void SignalPanel::beginRun(int lane, const QString& label, int joints, const std::vector<std::string>& extra_names) {
+  const QStringList before = availableSignals();
   Lane& l = lanes_.at(lane);
-  const bool same = l.active && l.columns.size() == recordedSignals(joints, extra_names).size();
   l = Lane{};
   l.active = true;
   l.label = label;
   l.columns = recordedSignals(joints, extra_names);
   l.values.assign(l.columns.size(), {});
-  if (!same) rebuildPicker();
+  if (availableSignals() != before) rebuildPicker();
   rebuildPlot();
 }
 
 void SignalPanel::clearLane(int lane) {
-  const bool had = lanes_.at(lane).active;
+  if (!lanes_.at(lane).active) return;
+  const QStringList before = availableSignals();
   lanes_.at(lane) = Lane{};
-  if (had) {
-    rebuildPicker();
-    rebuildPlot();
-  }
+  if (availableSignals() != before) rebuildPicker();
+  rebuildPlot();
+}
+
+void SignalPanel::clearRuns() {
+  if (!lanes_[0].active && !lanes_[1].active) return;
+  const QStringList before = availableSignals();
+  lanes_[0] = Lane{};
+  lanes_[1] = Lane{};
+  if (availableSignals() != before) rebuildPicker();
+  rebuildPlot();
 }
 
 void SignalPanel::setLaneLabel(int lane, const QString& label) {
@@ -261,6 +274,14 @@ void SignalPanel::setLaneVisible(int lane, bool visible) {
       else g.graph->removeFromLegend();
     }
   requestReplot();
+}
+
+void SignalPanel::setStreaming(bool on) {
+  // As the live plots: plain and fast while samples stream in, smooth once the runs end.
+  plot_->setPlottingHint(QCP::phFastPolylines, on);
+  plot_->setNotAntialiasedElements(on ? QCP::aeAxes | QCP::aeGrid | QCP::aePlottables | QCP::aeScatters
+                                      : QCP::aeAxes | QCP::aeGrid);
+  if (!on) requestReplot();
 }
 
 void SignalPanel::setDuration(double seconds) {
@@ -382,6 +403,11 @@ void SignalPanel::requestReplot() {
     replot_pending_ = true;
     return;
   }
+  // Samples arrive in batches from two runs: one replot for those of the next 60 ms.
+  if (!replot_timer_.isActive()) replot_timer_.start();
+}
+
+void SignalPanel::replotNow() {
   replot_pending_ = false;
   for (QCPAxisRect* rect : strips_) {
     bool first = true;
@@ -406,7 +432,7 @@ void SignalPanel::requestReplot() {
 
 void SignalPanel::showEvent(QShowEvent* event) {
   QWidget::showEvent(event);
-  if (replot_pending_) requestReplot();
+  if (replot_pending_) replotNow();
 }
 
 void SignalPanel::setTimeRange(double lo, double hi) {
@@ -422,7 +448,8 @@ void SignalPanel::setTimeRange(double lo, double hi) {
 void SignalPanel::setCursorTime(double t) {
   cursor_t_ = t;
   updateCursor();
-  requestReplot();
+  if (isVisible()) replotNow();
+  else replot_pending_ = true;
 }
 
 void SignalPanel::updateCursor() {

@@ -42,6 +42,8 @@ class PlotPanel : public QWidget {
   /// Shows or hides every series of a lane (and its legend entries).
   void setLaneVisible(int lane, bool visible);
   bool laneVisible(int lane) const;
+  /// Whether samples are streaming in (a run is on): the plots then draw faster and plainer.
+  void setStreaming(bool on);
   /// The time axes' span (all three time plots).
   void setTimeRange(double lo, double hi);
   /// Creates the series of a run in `lane`, named `label`.
@@ -85,6 +87,7 @@ class PlotPanel : public QWidget {
 
  protected:
   bool eventFilter(QObject* watched, QEvent* event) override;
+  void showEvent(QShowEvent* event) override;
 
  private:
   unsigned replot_pending_ = 0;  ///< plots (bits 0-3: path, torques, error, timing) to replot

@@ -50,6 +50,9 @@ class SceneView : public QWidget {
   void setLaneLabels(const QString& lane0, const QString& lane1);
   /// Shows or hides a lane's trace (and its label).
   void setTraceVisible(int lane, bool visible);
+  /// A lane's trace as drawn (empty while hidden): the end effector's path, thinned to
+  /// points a fraction of a millimetre apart, and its newest point.
+  const std::vector<Vector2d>& trace(int lane) const { return shownTrace(lane); }
 
   /// True when frames come from the shared OSMesa renderer.
   bool usesRenderer() const;
@@ -85,6 +88,7 @@ class SceneView : public QWidget {
   std::optional<Reach> reach_;
   QString labels_[2];
   bool trace_visible_[2] = {true, true};
+  bool trace_provisional_[2] = {false, false};  ///< whether a trace's last point is only the newest
   /// A lane's trace as drawn: empty while hidden.
   const std::vector<Vector2d>& shownTrace(int lane) const;
   Vector2d view_centre_ = Vector2d(0.6, 0.2);

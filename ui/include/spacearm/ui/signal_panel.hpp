@@ -8,6 +8,7 @@
 #include <QPoint>
 #include <QString>
 #include <QStringList>
+#include <QTimer>
 #include <QWidget>
 #include <array>
 #include <spacearm/recorded_signals.hpp>
@@ -36,9 +37,13 @@ class SignalPanel : public QWidget {
   void beginRun(int lane, const QString& label, int joints, const std::vector<std::string>& extra_names);
   void appendSamples(int lane, const std::vector<Sample>& samples);
   void clearLane(int lane);
+  /// Clears the run and the compared run (lanes 0 and 1); the baseline stays.
+  void clearRuns();
   void setLaneLabel(int lane, const QString& label);
   void setLaneVisible(int lane, bool visible);
   void setDuration(double seconds);
+  /// Whether samples are streaming in: the plot then draws faster and plainer.
+  void setStreaming(bool on);
 
   /// The columns offered (by CSV name), in the picker's order.
   QStringList availableSignals() const;
@@ -79,7 +84,10 @@ class SignalPanel : public QWidget {
   void rebuildPicker();
   /// The strips and graphs for the picked signals, from the stored samples.
   void rebuildPlot();
+  /// Replots soon (batches coalesce) while shown; marks the plot to draw when shown next.
   void requestReplot();
+  /// Fits each strip's value axis to what its graphs show now, and replots.
+  void replotNow();
   void persistCurrent();
   void updateCursor();
   /// The recorded signal of this name in whichever lane has it (label, unit), or null.
@@ -97,6 +105,7 @@ class SignalPanel : public QWidget {
   double lo_ = 0, hi_ = 22.0;
   double cursor_t_ = -1;
   bool replot_pending_ = false;
+  QTimer replot_timer_;
   bool building_ = false;
   std::vector<QCPAxisRect*> strips_;
   std::vector<QCPItemStraightLine*> cursor_lines_;
