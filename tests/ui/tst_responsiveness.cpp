@@ -3,6 +3,7 @@
 // stays under a loose bound. The figure is printed for the record.
 #include <QElapsedTimer>
 #include <spacearm/ui/plot_panel.hpp>
+#include <spacearm/ui/scene_view.hpp>
 #include <spacearm/ui/signal_panel.hpp>
 
 #include "ui_test_support.hpp"
@@ -12,6 +13,12 @@ using namespace spacearm::ui;
 
 namespace {
 constexpr double kLooseBoundMs = 500.0;
+
+/// Lets a freshly shown window finish its first frames: the figure is about runs, not start-up.
+void settle(test::Fixture& f) {
+  QTRY_VERIFY_WITH_TIMEOUT(!f.w().scene()->frame().isNull(), 10000);
+  QTest::qWait(500);
+}
 
 double measure(test::Fixture& f, bool compare, int timeout_ms) {
   QSignalSpy finished(&f.w(), &MainWindow::runsFinished);
@@ -45,6 +52,7 @@ class TestResponsiveness : public QObject {
     test::Fixture f(true);
     QVERIFY(f.w().openFile(test::paperPath()));
     f.w().setCompareWith(QStringLiteral("msac:dynamic_inverse"));
+    settle(f);
     double worst = 0;
     for (int run = 0; run < 5; ++run) {
       const double stall = measure(f, true, 240000);
@@ -64,6 +72,7 @@ class TestResponsiveness : public QObject {
     f.w().signalPanel()->setPickedSignals({QStringLiteral("q1"), QStringLiteral("q2"), QStringLiteral("u1"),
                                            QStringLiteral("u2"), QStringLiteral("kp_norm")});
     f.w().showSignals();
+    settle(f);
     double worst = 0;
     for (int run = 0; run < 5; ++run) {
       const double stall = measure(f, true, 240000);

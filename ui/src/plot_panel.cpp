@@ -91,6 +91,13 @@ PlotPanel::PlotPanel(QWidget* parent) : QWidget(parent) {
   grid->addWidget(error_, 1, 0);
   grid->addWidget(timing_, 1, 1);
   setMinimumSize(480, 360);
+  stream_timer_.setSingleShot(true);
+  stream_timer_.setInterval(80);
+  connect(&stream_timer_, &QTimer::timeout, this, [this] {
+    if (replot_scheduled_) return;
+    replot_scheduled_ = true;
+    replotNext();
+  });
 }
 
 QCustomPlot* PlotPanel::makePlot(const QString& title, const QString& xlabel, const QString& ylabel) {
@@ -218,6 +225,8 @@ void PlotPanel::setStreaming(bool on) {
   // While samples stream in, the series are drawn without antialiasing and with Qt's fast
   // polylines: a replot then takes a fraction of the time, and the window stays responsive.
   // The last replot of a run draws them smooth again.
+  streaming_ = on;
+  if (!on) stream_timer_.stop();
   for (QCustomPlot* p : {xy_, torque_, error_, timing_}) {
     p->setPlottingHint(QCP::phFastPolylines, on);
     p->setNotAntialiasedElements(on ? QCP::aeAxes | QCP::aeGrid | QCP::aePlottables | QCP::aeScatters
@@ -663,6 +672,12 @@ void PlotPanel::replotAll() {
   // in front), they wait for the next show.
   replot_pending_ = 0xF;
   if (!isVisible()) return;
+  // While samples stream in, batches of both runs arrive every few tens of milliseconds:
+  // the plots follow at about ten frames a second, leaving the event loop time between.
+  if (streaming_) {
+    if (!stream_timer_.isActive() && !replot_scheduled_) stream_timer_.start();
+    return;
+  }
   if (!replot_scheduled_) {
     replot_scheduled_ = true;
     QTimer::singleShot(0, this, &PlotPanel::replotNext);

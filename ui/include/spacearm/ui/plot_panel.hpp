@@ -8,6 +8,7 @@
 /// named in the legends, and each can be hidden. Data arrive in batches; every batch ends with one
 /// queued replot, so bursts merge into one repaint.
 #include <QString>
+#include <QTimer>
 #include <QWidget>
 #include <functional>
 #include <array>
@@ -92,6 +93,8 @@ class PlotPanel : public QWidget {
  private:
   unsigned replot_pending_ = 0;  ///< plots (bits 0-3: path, torques, error, timing) to replot
   bool replot_scheduled_ = false;
+  bool streaming_ = false;
+  QTimer stream_timer_;  ///< paces the replots while samples stream in
   struct Lane {
     QString label;
     bool visible = true;
