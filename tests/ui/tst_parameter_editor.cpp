@@ -102,6 +102,31 @@ class TestParameterEditor : public QObject {
     QVERIFY((s.reference.planner.target_ee - s.initial.q.head<2>()).norm() > s.system.satellite.mount.norm());
   }
 
+  void thePeriodInForceAndTheShootingIntervalAreShownBesideTheFields() {
+    test::Fixture f;
+    QVERIFY(f.w().openFile(test::paperPath()));
+    ParameterEditor* e = f.w().editor();
+    // The paper's NMPC: T = 1 s over N = 20, re-planning every 0.05 s.
+    QCOMPARE(e->derivedNote(QStringLiteral("controller.horizon")), QStringLiteral("Shooting interval T/N = 0.05 s"));
+    QVERIFY2(e->derivedNote(QStringLiteral("simulation.control_period")).contains(QStringLiteral("re-plans every 0.05 s")),
+             qPrintable(e->derivedNote(QStringLiteral("simulation.control_period"))));
+    // T = 2 s: the note follows the edit.
+    QVERIFY(e->commit(QStringLiteral("controller.horizon"), QStringLiteral("2")));
+    QCOMPARE(e->derivedNote(QStringLiteral("controller.intervals")), QStringLiteral("Shooting interval T/N = 0.1 s"));
+    // MSAC with a period of its own: the control period field says it is not the one used.
+    Scenario msac = f.doc().scenario();
+    msac.controller.type = "msac";
+    msac.controller.msac.gains.period = 0.002;
+    QVERIFY(f.doc().apply(msac, QStringLiteral("msac")));
+    const QString note = e->derivedNote(QStringLiteral("simulation.control_period"));
+    QVERIFY2(note.contains(QStringLiteral("every 0.002 s")) && note.contains(QStringLiteral("not used")), qPrintable(note));
+    QVERIFY(e->derivedNote(QStringLiteral("controller.horizon")).isEmpty());
+    // Its own period equal to the control period: nothing to say.
+    msac.controller.msac.gains.period = msac.simulation.control_period;
+    QVERIFY(f.doc().apply(msac, QStringLiteral("same period")));
+    QVERIFY(e->derivedNote(QStringLiteral("simulation.control_period")).isEmpty());
+  }
+
   void loadsThePaperScenario() {
     test::Fixture f;
     QString error;

@@ -18,6 +18,7 @@
 #include <spacearm/ui/parameter_editor.hpp>
 #include <spacearm/ui/scenario_document.hpp>
 #include <spacearm/ui/theme.hpp>
+#include <spacearm/ui/types.hpp>
 
 namespace spacearm::ui {
 
@@ -310,6 +311,7 @@ void ParameterEditor::rebuild() {
   tree_->clear();
   fields_.clear();
   items_.clear();
+  notes_.clear();
   groups_.clear();
   const Scenario& s = doc_->scenario();
   specs_ = specs(s, sections_);
@@ -389,6 +391,66 @@ void ParameterEditor::rebuild() {
 
 void ParameterEditor::refresh() {
   for (const ParamSpec& p : specs_) showValue(p);
+  updateDerivedNotes();
+}
+
+QHash<QString, QString> ParameterEditor::derivedNotes(const Scenario& s) {
+  // What the scenario's values imply but no field says: the period the controller really
+  // runs at, and the NMPC's shooting interval.
+  QHash<QString, QString> notes;
+  double own = 0;
+  try {
+    own = makeController(s)->period();
+  } catch (const std::exception&) {
+    return notes;  // a scenario the core refuses: the fields say why
+  }
+  const QString name = controllerLabel(s);
+  const double period = s.simulation.control_period;
+  if (own > 0 && std::abs(own - period) > 1e-12)
+    notes.insert(QStringLiteral("simulation.control_period"),
+                 tr("%1 runs every %2 s, its own period: this one is not used").arg(name, fmt(own)));
+  else if (s.controller.type == "nmpc")
+    notes.insert(QStringLiteral("simulation.control_period"), tr("%1 re-plans every %2 s").arg(name, fmt(period)));
+  if (s.controller.type == "nmpc" && s.controller.nmpc.intervals > 0) {
+    const QString interval = tr("Shooting interval T/N = %1 s").arg(fmt(s.controller.nmpc.horizon / s.controller.nmpc.intervals));
+    notes.insert(QStringLiteral("controller.horizon"), interval);
+    notes.insert(QStringLiteral("controller.intervals"), interval);
+  }
+  return notes;
+}
+
+void ParameterEditor::updateDerivedNotes() {
+  const QHash<QString, QString> notes = derivedNotes(doc_->scenario());
+  for (auto it = notes_.begin(); it != notes_.end();) {
+    if (!notes.contains(it.key()) || !items_.contains(it.key())) {
+      delete it.value();
+      it = notes_.erase(it);
+    } else {
+      ++it;
+    }
+  }
+  for (auto it = notes.begin(); it != notes.end(); ++it) {
+    QTreeWidgetItem* field = items_.value(it.key());
+    if (!field) continue;
+    QTreeWidgetItem*& note = notes_[it.key()];
+    if (!note) {
+      note = new QTreeWidgetItem(field);
+      note->setFirstColumnSpanned(true);
+      note->setFlags(Qt::ItemIsEnabled);
+      QFont f = note->font(0);
+      f.setItalic(true);
+      note->setFont(0, f);
+      note->setForeground(0, theme::dimText());
+      field->setExpanded(true);
+    }
+    note->setText(0, it.value());
+    note->setToolTip(0, it.value());
+  }
+}
+
+QString ParameterEditor::derivedNote(const QString& key) const {
+  const QTreeWidgetItem* note = notes_.value(key);
+  return note ? note->text(0) : QString();
 }
 
 void ParameterEditor::showValue(const ParamSpec& p) {

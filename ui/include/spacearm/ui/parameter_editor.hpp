@@ -55,6 +55,11 @@ class ParameterEditor : public QWidget {
   bool commit(const QString& key, const QString& text);
   /// The message shown for the last refused value (empty after an accepted one).
   QString message() const { return message_; }
+  /// What a field's value implies, shown in a line under it (empty if nothing): under the
+  /// control period, the period the controller really runs at (an MSAC or PD period of
+  /// its own overrides it); under the NMPC's horizon and intervals, T/N.
+  QString derivedNote(const QString& key) const;
+  static QHash<QString, QString> derivedNotes(const Scenario& s);
   /// The key paths of every field, in the order shown (the scenario file's keys, plus
   /// "simulation.delay_seconds": the seconds of a fixed simulation.delay).
   QStringList keys() const;
@@ -76,6 +81,7 @@ class ParameterEditor : public QWidget {
   static void proposePlannerTarget(Scenario& s);
   void rebuild();
   void refresh();
+  void updateDerivedNotes();
   /// Shows the scenario's value in the parameter's field (and clears its mark).
   void showValue(const ParamSpec& p);
   void showValue(const QString& key);
@@ -91,6 +97,7 @@ class ParameterEditor : public QWidget {
   std::vector<ParamSpec> specs_;
   QHash<QString, QWidget*> fields_;
   QHash<QString, QTreeWidgetItem*> items_;
+  QHash<QString, QTreeWidgetItem*> notes_;  ///< derived notes, under their field
   QHash<QString, QTreeWidgetItem*> groups_;
   QString structure_;
   QString message_;
