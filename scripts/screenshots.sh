@@ -5,8 +5,12 @@
 #
 # BUILD_DIR holds a built app/spacearm (this script builds nothing); OUT_DIR defaults to
 # the repository's screenshots/. Writes main-window.png (the paper's square mid-run with
-# NMPC; main-window-1280x800.png the same in a 1280 × 800 window), compare.png (NMPC against MSAC, overlaid, the time cursor at t = 7.05 s), study.png (a grid study's heat map) and
-# designer.png (the trajectory designer with the planner's path around obstacles). Needs Xvfb and ImageMagick's `import`.
+# NMPC; main-window-1280x800.png the same in a 1280 × 800 window), compare.png (NMPC against
+# MSAC, overlaid, the time cursor at t = 7.05 s; compare-1280x800.png and compare-2560x1440.png
+# the same at those sizes), signals.png and signals-1280x800.png (the Signals tab on that
+# comparison), baseline.png (a run against a pinned baseline), study.png (a grid study's heat
+# map) and designer.png (the trajectory designer with the planner's path around obstacles).
+# Needs Xvfb and ImageMagick's `import`.
 set -euo pipefail
 
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"

@@ -5,6 +5,7 @@
 
 #include <qcustomplot.h>
 
+#include <QHeaderView>
 #include <QLabel>
 #include <QTableWidget>
 #include <QTreeWidget>
@@ -206,6 +207,33 @@ class TestRunManagement : public QObject {
     QCOMPARE(trace.back(), along.back());
     for (size_t i = 1; i + 1 < trace.size(); ++i) QVERIFY((trace[i] - trace[i - 1]).norm() >= 4e-4 - 1e-12);
     QCOMPARE(int(trace.size()), 35);  // every third point kept (0.45 mm apart), and the newest
+  }
+
+  void noFigureIsCutShortInANarrowTable() {
+    MetricsTable table;
+    Metrics m;
+    m.rms_error_m = 0.0436;
+    m.max_abs_torque_Nm = Eigen::Vector2d(22.4, 9.13);
+    m.linear_momentum_drift = 4.06e-10;
+    m.angular_momentum_drift = 3.64e-13;
+    m.com_drift_m = 4.12e-12;
+    m.effort = 11242.5;
+    table.addRun(QStringLiteral("MSAC J_Dyn\u207b\u00b9"), m, Qt::white);
+    table.addRun(QStringLiteral("NMPC RTI"), m, Qt::white);
+    QTableWidget* t = table.table();
+    const QFontMetrics fm(t->font());
+    for (const int width : {900, 2600}) {
+      table.resize(width, 300);
+      table.show();
+      QVERIFY(QTest::qWaitForWindowExposed(&table));
+      QCoreApplication::processEvents();
+      for (int c = 0; c < t->columnCount(); ++c)
+        for (int r = 0; r < t->rowCount(); ++r)
+          QVERIFY2(fm.horizontalAdvance(t->item(r, c)->text()) < t->columnWidth(c),
+                   qPrintable(QStringLiteral("width %1: \"%2\" in %3 px").arg(width).arg(t->item(r, c)->text()).arg(t->columnWidth(c))));
+    }
+    // Wide enough, the columns share the whole width.
+    QCOMPARE(t->horizontalHeader()->sectionResizeMode(0), QHeaderView::Stretch);
   }
 
   void everyFigureHasThreeSignificantDigits() {

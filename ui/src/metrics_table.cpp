@@ -36,10 +36,11 @@ std::vector<Column> columns(int joints) {
   c.push_back({QObject::tr("max du/dt\n[N\u00b7m/s]"), QObject::tr("Largest torque rate")});
   c.push_back({QObject::tr("base drift\n[mm]"), QObject::tr("Satellite position drift at the end")});
   c.push_back({QObject::tr("att. drift\n[mrad]"), QObject::tr("Satellite attitude change at the end")});
-  c.push_back({QObject::tr("\u0394p\n[N\u00b7s]"), QObject::tr("Linear momentum drift (zero in exact arithmetic)")});
-  c.push_back(
-      {QObject::tr("\u0394L\n[N\u00b7m\u00b7s]"), QObject::tr("Angular momentum drift (zero in exact arithmetic)")});
-  c.push_back({QObject::tr("CoM drift\n[mm]"), QObject::tr("Drift of the system's centre of mass")});
+  // The drifts of conserved quantities measure the integrator, not the tuning: uncoloured.
+  c.push_back({QObject::tr("\u0394p\n[N\u00b7s]"), QObject::tr("Linear momentum drift (zero in exact arithmetic)"), 0});
+  c.push_back({QObject::tr("\u0394L\n[N\u00b7m\u00b7s]"),
+               QObject::tr("Angular momentum drift (zero in exact arithmetic)"), 0});
+  c.push_back({QObject::tr("CoM drift\n[mm]"), QObject::tr("Drift of the system's centre of mass"), 0});
   // The times are left uncoloured against a baseline: they move with the machine's load
   // by more than any fixed threshold (their tool tips still give both values).
   c.push_back({QObject::tr("ctrl med\n[ms]"), QObject::tr("Controller time per call, median"), 0});
@@ -334,6 +335,26 @@ void MetricsTable::showMenu(int row, const QPoint& global) {
   menu.exec(global);
 }
 
+void MetricsTable::fitColumns() {
+  // The columns share the width while every figure fits; when they would be cut short
+  // ("3.6…"), each takes what it needs and the table scrolls sideways instead.
+  QHeaderView* h = table_->horizontalHeader();
+  const QFontMetrics fm(table_->font());
+  int need = 0;
+  for (int c = 0; c < table_->columnCount(); ++c) {
+    int widest = h->sectionSizeHint(c);
+    for (int r = 0; r < table_->rowCount(); ++r)
+      if (const QTableWidgetItem* item = table_->item(r, c)) widest = std::max(widest, fm.horizontalAdvance(item->text()) + 12);
+    need += widest;
+  }
+  h->setSectionResizeMode(need <= table_->viewport()->width() ? QHeaderView::Stretch : QHeaderView::ResizeToContents);
+}
+
+void MetricsTable::resizeEvent(QResizeEvent* event) {
+  QWidget::resizeEvent(event);
+  fitColumns();
+}
+
 void MetricsTable::updateComparisons() {
   const Record* b = baseline_id_ ? recordAt(rowOf(baseline_id_)) : nullptr;
   const auto cols = columns(joints_);
@@ -356,6 +377,7 @@ void MetricsTable::updateComparisons() {
       item->setForeground(rel * cols[c].better > 0 ? theme::better() : theme::worse());
     }
   }
+  fitColumns();
 }
 
 void MetricsTable::setHeaders() {

@@ -111,6 +111,10 @@ class MetricsTable : public QWidget {
   /// Colours and tool tips of every finished row against the baseline.
   void updateComparisons();
   void showMenu(int row, const QPoint& global);
+  /// Stretches the columns over the width while the figures fit, else sizes them to their
+  /// contents (the table then scrolls sideways).
+  void fitColumns();
+  void resizeEvent(QResizeEvent* event) override;
   void fill(int row, const Metrics& m, bool live);
   /// The column headers for the current joint count.
   void setHeaders();
