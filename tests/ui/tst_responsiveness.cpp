@@ -31,6 +31,16 @@ double measure(test::Fixture& f, bool compare, int timeout_ms) {
         f.w().lane(0)->totalSteps(), clock.elapsed() / 1000.0, stall);
   return stall;
 }
+/// The worst stall over five compare runs, one after the other; -1 if one did not finish.
+double worstOfFiveCompares(test::Fixture& f) {
+  double worst = 0;
+  for (int run = 0; run < 5; ++run) {
+    const double stall = measure(f, true, 240000);
+    if (stall < 0) return -1;
+    worst = std::max(worst, stall);
+  }
+  return worst;
+}
 }  // namespace
 
 class TestResponsiveness : public QObject {
@@ -53,12 +63,8 @@ class TestResponsiveness : public QObject {
     QVERIFY(f.w().openFile(test::paperPath()));
     f.w().setCompareWith(QStringLiteral("msac:dynamic_inverse"));
     settle(f);
-    double worst = 0;
-    for (int run = 0; run < 5; ++run) {
-      const double stall = measure(f, true, 240000);
-      QVERIFY2(stall >= 0, "the compare run finished");
-      worst = std::max(worst, stall);
-    }
+    const double worst = worstOfFiveCompares(f);
+    QVERIFY2(worst >= 0, "every compare run finished");
     std::printf("NMPC against MSAC, 5 compare runs: worst event-loop stall %.1f ms\n", worst);
     QVERIFY2(worst < kLooseBoundMs, qPrintable(QString::number(worst)));
   }
@@ -73,12 +79,8 @@ class TestResponsiveness : public QObject {
                                            QStringLiteral("u2"), QStringLiteral("kp_norm")});
     f.w().showSignals();
     settle(f);
-    double worst = 0;
-    for (int run = 0; run < 5; ++run) {
-      const double stall = measure(f, true, 240000);
-      QVERIFY2(stall >= 0, "the compare run finished");
-      worst = std::max(worst, stall);
-    }
+    const double worst = worstOfFiveCompares(f);
+    QVERIFY2(worst >= 0, "every compare run finished");
     QCOMPARE(f.w().signalPanel()->graphCount(1), 5);
     std::printf("NMPC against MSAC on the Signals tab, 5 compare runs: worst event-loop stall %.1f ms\n", worst);
     QVERIFY2(worst < kLooseBoundMs, qPrintable(QString::number(worst)));
