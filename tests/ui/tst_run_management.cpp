@@ -188,8 +188,16 @@ class TestRunManagement : public QObject {
     QVERIFY(stale->isVisible());
     runAndWait(f);
     QVERIFY(stale->isHidden());
+    // An edit made while a run is on marks its results once it ends.
+    QSignalSpy finished(&f.w(), &MainWindow::runsFinished);
+    f.w().run();
+    QVERIFY(f.doc().apply(opened, QStringLiteral("during the run")));
+    QVERIFY(stale->isHidden());
+    QTRY_COMPARE_WITH_TIMEOUT(finished.count(), 1, 60000);
+    QVERIFY(stale->isVisible());
+    runAndWait(f);
     // Reset takes the runs off the screen: nothing is stale then.
-    QVERIFY(f.doc().apply(opened, QStringLiteral("back")));
+    QVERIFY(f.doc().apply(edited, QStringLiteral("again")));
     QVERIFY(stale->isVisible());
     f.w().reset();
     QVERIFY(stale->isHidden());

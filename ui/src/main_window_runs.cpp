@@ -330,6 +330,7 @@ void MainWindow::onFinished(int lane, const RunResult& r) {
   if (!isRunning()) {
     plots_->setStreaming(false);
     signals_->setStreaming(false);
+    updateStale();  // edits made while it ran
     probe_->stop();
     if (onScreen(lane)) stall_label_->setText(tr("UI stall max %1 ms").arg(probe_->worstStallMs(), 0, 'f', 1));
     log(tr("Worst event-loop stall during the run: %1 ms").arg(probe_->worstStallMs(), 0, 'f', 1));

@@ -285,7 +285,6 @@ void SignalPanel::setStreaming(bool on) {
 }
 
 void SignalPanel::setDuration(double seconds) {
-  duration_ = seconds;
   setTimeRange(0, seconds);
 }
 
@@ -328,8 +327,9 @@ void SignalPanel::rebuildPlot() {
     auto* rect = new QCPAxisRect(plot_);
     theme::styleAxisRect(rect);
     rect->setMarginGroup(QCP::msLeft | QCP::msRight, group);
-    rect->setRangeDrag(Qt::Horizontal | Qt::Vertical);
-    rect->setRangeZoom(Qt::Horizontal | Qt::Vertical);
+    // Time only: each strip's value axis always fits what is in view.
+    rect->setRangeDrag(Qt::Horizontal);
+    rect->setRangeZoom(Qt::Horizontal);
     QFont lf = plot_->font();
     lf.setPointSizeF(8.5);
     QCPAxis* x = rect->axis(QCPAxis::atBottom);

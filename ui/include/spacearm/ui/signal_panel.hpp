@@ -101,7 +101,6 @@ class SignalPanel : public QWidget {
   QCustomPlot* plot_ = nullptr;
   std::array<Lane, kLanes> lanes_;
   QStringList picked_;
-  double duration_ = 22.0;
   double lo_ = 0, hi_ = 22.0;
   double cursor_t_ = -1;
   bool replot_pending_ = false;
