@@ -203,6 +203,36 @@ class TestRunManagement : public QObject {
     QVERIFY(stale->isHidden());
   }
 
+  void noLegendEntryIsCutAt1280x800() {
+    if (!test::hasController("nmpc")) QSKIP("the NMPC controller is not available in this build");
+    test::Fixture f(true);
+    f.w().resize(1280, 800);
+    Scenario s = test::shortScenario("nmpc", 1.0);
+    f.doc().reset(s);
+    f.w().setCompareWith(QStringLiteral("msac:dynamic_inverse"));
+    QSignalSpy finished(&f.w(), &MainWindow::runsFinished);
+    f.w().compare();
+    QTRY_COMPARE_WITH_TIMEOUT(finished.count(), 1, 60000);
+    // The path plot's legend gains "… predicted (horizon)" with the first NMPC samples.
+    for (QCustomPlot* plot : {f.w().plots()->pathPlot(), f.w().plots()->torquePlot()}) {
+      plot->replot();
+      QCPLegend* legend = plot->legend;
+      QVERIFY(legend->itemCount() >= 3);
+      for (int i = 0; i < legend->itemCount(); ++i) {
+        const QCPAbstractLegendItem* item = legend->item(i);
+        QVERIFY2(item->outerRect().width() >= item->minimumOuterSizeHint().width() &&
+                     item->outerRect().right() <= plot->width(),
+                 qPrintable(QStringLiteral("%1: item %2 is %3 px wide, needs %4, ends at %5 of %6")
+                                .arg(plot->objectName())
+                                .arg(i)
+                                .arg(item->outerRect().width())
+                                .arg(item->minimumOuterSizeHint().width())
+                                .arg(item->outerRect().right())
+                                .arg(plot->width())));
+      }
+    }
+  }
+
   void theSceneKeepsItsTraceThinnedAndItsNewestPoint() {
     SceneView scene;
     std::vector<Vector2d> along;  // 15 mm in steps of 0.15 mm, in three batches

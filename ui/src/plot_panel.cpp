@@ -359,7 +359,10 @@ void PlotPanel::appendSamples(int lane, const std::vector<Sample>& samples) {
   if (live && !last.predicted_ee.empty()) {
     for (size_t k = 0; k < last.predicted_ee.size(); ++k)
       l.predicted->addData(double(k), last.predicted_ee[k].x(), last.predicted_ee[k].y());
-    if (!xy_->legend->hasItemWithPlottable(l.predicted)) l.predicted->addToLegend();
+    if (!xy_->legend->hasItemWithPlottable(l.predicted)) {
+      l.predicted->addToLegend();
+      fitLegend(xy_);  // a new, long entry: the columns that fit may change
+    }
   }
   // Keep the current point in view if the run wanders off the reference.
   const double m = 0.05;
