@@ -10,33 +10,14 @@
 
 namespace spacearm::ui {
 
-namespace {
+void lowerCurrentThreadPriority(int steps) {
 #ifdef __linux__
-/// The calling thread's nice value when it first lowered itself.
-int& baseNice() {
-  thread_local int base = ::getpriority(PRIO_PROCESS, static_cast<id_t>(::syscall(SYS_gettid)));
-  return base;
-}
-void setCurrentThreadNice(int nice) {
-  ::setpriority(PRIO_PROCESS, static_cast<id_t>(::syscall(SYS_gettid)), std::min(nice, 19));
-}
-#endif
-}  // namespace
-
-void lowerCurrentThreadPriority() {
-#ifdef __linux__
-  setCurrentThreadNice(baseNice() + 5);
-#endif
-}
-
-void setSimulationThreadPriority(bool as_fast_as_possible) {
-#ifdef __linux__
-  // Flat out, a run would take every cycle the GUI thread leaves it, and a replot would then
-  // wait for a time slice: the lowest priority. At a pace it mostly sleeps, and it keeps its
-  // share on a machine busy with other work: a milder step down.
-  setCurrentThreadNice(baseNice() + (as_fast_as_possible ? 19 : 5));
+  // Raising a thread's nice value needs no privilege; lowering it again would, so the
+  // step is taken once, when the thread starts.
+  const auto tid = static_cast<id_t>(::syscall(SYS_gettid));
+  ::setpriority(PRIO_PROCESS, tid, std::min(::getpriority(PRIO_PROCESS, tid) + steps, 19));
 #else
-  (void)as_fast_as_possible;
+  (void)steps;
 #endif
 }
 
@@ -52,10 +33,11 @@ RunSlot::RunSlot(const QString& name, QObject* parent) : QObject(parent) {
   connect(worker_, &SimulationWorker::pausedChanged, this, &RunSlot::onPaused, Qt::QueuedConnection);
   connect(worker_, &SimulationWorker::finished, this, &RunSlot::onFinished, Qt::QueuedConnection);
   thread_.start();
-  // The simulation yields to the GUI when they compete for a core (Linux: a per-thread
-  // nice value; raising it needs no privilege).
+  // The simulation yields to the GUI whenever they compete for a core: flat out, a run
+  // takes every cycle it is given, and at any higher priority a replot waits for a time
+  // slice. At a pace a run needs a few per cent of a core, which even this priority gets.
   QMetaObject::invokeMethod(
-      worker_, [] { lowerCurrentThreadPriority(); }, Qt::QueuedConnection);
+      worker_, [] { lowerCurrentThreadPriority(19); }, Qt::QueuedConnection);
 }
 
 RunSlot::~RunSlot() {

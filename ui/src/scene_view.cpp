@@ -149,7 +149,7 @@ SceneView::SceneView(QWidget* parent) : QWidget(parent) {
   render_worker_ = worker;
   render_thread_->start();
   QMetaObject::invokeMethod(
-      worker, [] { lowerCurrentThreadPriority(); }, Qt::QueuedConnection);
+      worker, [] { lowerCurrentThreadPriority(5); }, Qt::QueuedConnection);
 }
 
 SceneView::~SceneView() {

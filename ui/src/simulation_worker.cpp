@@ -1,7 +1,6 @@
 #include <QElapsedTimer>
 #include <QThread>
 #include <exception>
-#include <spacearm/ui/run_slot.hpp>
 #include <spacearm/ui/simulation_worker.hpp>
 
 namespace spacearm::ui {
@@ -54,7 +53,6 @@ void SimulationWorker::run(int id, const Scenario& scenario, std::shared_ptr<Run
   QElapsedTimer pace_clock;
   pace_clock.start();
   double anchor_sim = 0, anchor_pace = control->pace.load();
-  setSimulationThreadPriority(anchor_pace <= 0);
 
   try {
     while (!sim->finished() && !control->cancel.load()) {
@@ -81,7 +79,6 @@ void SimulationWorker::run(int id, const Scenario& scenario, std::shared_ptr<Run
 
       const double pace = control->pace.load();
       if (pace != anchor_pace) {
-        if ((pace <= 0) != (anchor_pace <= 0)) setSimulationThreadPriority(pace <= 0);
         anchor_pace = pace;
         anchor_sim = sim->time();
         pace_clock.restart();

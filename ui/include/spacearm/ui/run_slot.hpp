@@ -11,12 +11,9 @@ namespace spacearm::ui {
 
 class SimulationWorker;
 
-/// Lets the calling thread give way to the GUI thread on a busy machine (Linux: nice +5;
-/// raising it needs no privilege).
-void lowerCurrentThreadPriority();
-/// The priority of a simulation thread for its pace: the lowest (nice +19) when it runs as
-/// fast as possible, nice +5 at a pace.
-void setSimulationThreadPriority(bool as_fast_as_possible);
+/// Lets the calling thread give way to the GUI thread on a busy machine: its nice value
+/// raised by `steps` (Linux; at most 19). Once per thread: it cannot be undone unprivileged.
+void lowerCurrentThreadPriority(int steps);
 
 class RunSlot : public QObject {
   Q_OBJECT
