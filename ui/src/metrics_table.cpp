@@ -6,13 +6,13 @@
 #include <QDialogButtonBox>
 #include <QHeaderView>
 #include <QInputDialog>
-#include <QLabel>
 #include <QMenu>
 #include <QTableWidget>
 #include <QToolButton>
 #include <QVBoxLayout>
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <spacearm/parameters.hpp>
 #include <spacearm/ui/metrics_table.hpp>
 #include <spacearm/ui/theme.hpp>
@@ -67,10 +67,12 @@ QString num(double v) {
   return text;
 }
 
+const double kNA = std::numeric_limits<double>::quiet_NaN();
+
 /// The figures of a run in the columns' order (NaN where a figure has no value).
 std::vector<double> figures(const Metrics& m, int joints) {
   std::vector<double> v{m.rms_error_m * 1000.0, m.max_error_m * 1000.0};
-  for (int j = 0; j < joints; ++j) v.push_back(j < m.max_abs_torque_Nm.size() ? m.max_abs_torque_Nm(j) : std::nan(""));
+  for (int j = 0; j < joints; ++j) v.push_back(j < m.max_abs_torque_Nm.size() ? m.max_abs_torque_Nm(j) : kNA);
   v.insert(v.end(), {m.effort, m.max_torque_rate, m.base_drift_position.norm() * 1000.0, m.base_drift_attitude * 1000.0,
                      m.linear_momentum_drift, m.angular_momentum_drift, m.com_drift_m * 1000.0, m.ctrl_median_ms,
                      m.ctrl_p95_ms, m.ctrl_max_ms, m.wall_time_s, m.real_time_factor, double(m.steps),
@@ -78,7 +80,6 @@ std::vector<double> figures(const Metrics& m, int joints) {
   return v;
 }
 
-const double kNA = std::numeric_limits<double>::quiet_NaN();
 
 }  // namespace
 
@@ -105,12 +106,7 @@ MetricsTable::MetricsTable(QWidget* parent) : QWidget(parent) {
     const int row = rows->logicalIndexAt(at);
     if (row >= 0) showMenu(row, rows->mapToGlobal(at));
   });
-  connect(rows, &QHeaderView::sectionDoubleClicked, this, [this](int row) {
-    bool ok = false;
-    const QString name =
-        QInputDialog::getText(this, tr("Rename run"), tr("Name:"), QLineEdit::Normal, runName(row), &ok).trimmed();
-    if (ok && !name.isEmpty()) renameRun(row, name);
-  });
+  connect(rows, &QHeaderView::sectionDoubleClicked, this, &MetricsTable::askToRename);
 
   auto* copy = new QToolButton(this);
   copy->setText(tr("Copy CSV"));
@@ -199,6 +195,13 @@ void MetricsTable::updateHeader(int row) {
 QString MetricsTable::runName(int row) const {
   const Record* r = recordAt(row);
   return r ? r->name : QString();
+}
+
+void MetricsTable::askToRename(int row) {
+  bool ok = false;
+  const QString name =
+      QInputDialog::getText(this, tr("Rename run"), tr("Name:"), QLineEdit::Normal, runName(row), &ok).trimmed();
+  if (ok && !name.isEmpty()) renameRun(row, name);
 }
 
 void MetricsTable::renameRun(int row, const QString& name) {
@@ -315,12 +318,7 @@ void MetricsTable::showMenu(int row, const QPoint& global) {
   if (!r) return;
   const bool baseline = idOf(row) == baseline_id_;
   QMenu menu(this);
-  menu.addAction(tr("Rename\u2026"), this, [this, row] {
-    bool ok = false;
-    const QString name =
-        QInputDialog::getText(this, tr("Rename run"), tr("Name:"), QLineEdit::Normal, runName(row), &ok).trimmed();
-    if (ok && !name.isEmpty()) renameRun(row, name);
-  });
+  menu.addAction(tr("Rename\u2026"), this, [this, row] { askToRename(row); });
   QAction* hide = menu.addAction(r->hidden ? tr("Show on the plots") : tr("Hide on the plots"), this,
                                  [this, row, h = r->hidden] { setRunHidden(row, !h); });
   hide->setEnabled(r->lane >= 0 || baseline);

@@ -54,6 +54,8 @@ class MetricsTable : public QWidget {
   /// The name of the run in `row` (without the notes the row header adds).
   QString runName(int row) const;
   void renameRun(int row, const QString& name);
+  /// Asks for a new name (a dialog), then renames.
+  void askToRename(int row);
   /// Hides or shows the run of `row` on the plots (a run on the plots or the baseline).
   bool setRunHidden(int row, bool hidden);
   bool runHidden(int row) const;
