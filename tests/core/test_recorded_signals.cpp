@@ -60,10 +60,13 @@ TEST(RecordedSignals, AreTheTimeseriesColumnsInTheirOrderWithTheSamplesValues) {
 }
 
 TEST(RecordedSignals, InstantsWithoutAReferenceLeaveItsColumnsEmpty) {
-  Sample k;
+  Sample k;  // every field a value, so that only the missing reference is missing
   k.x.q = VectorXd::Zero(4);
   k.x.v = VectorXd::Zero(4);
   k.u = VectorXd::Zero(1);
+  k.momentum.linear = Vector2d::Zero();
+  k.momentum.angular = 0;
+  k.extras.clear();
   k.has_ee_ref = false;
   for (const RecordedSignal& r : recordedSignals(1)) {
     const bool reference = r.name == "x_ref" || r.name == "y_ref" || r.name == "error_m";
