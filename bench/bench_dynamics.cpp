@@ -95,6 +95,18 @@ static void BM_OpenLoopRunPaper22s(benchmark::State& st) {
 }
 BENCHMARK(BM_OpenLoopRunPaper22s)->Unit(benchmark::kMillisecond);
 
+// timeseries.csv of a 22 s MSAC run: 11000 rows with the adaptive gains.
+static void BM_TimeseriesCsvMsac22s(benchmark::State& st) {
+  Scenario s = paperScenario();
+  s.controller.type = "msac";
+  Simulation sim(s);
+  sim.run();
+  const SimulationResult run = sim.result();
+  for (auto _ : st) benchmark::DoNotOptimize(timeseriesCsv(run).size());
+  st.SetLabel(std::to_string(run.samples().size()) + " rows");
+}
+BENCHMARK(BM_TimeseriesCsvMsac22s)->Unit(benchmark::kMillisecond);
+
 namespace {
 /// A 6-DoF arm of about 2 m reach, axes z-y-y-z-y-z, on a 300 kg satellite.
 SpatialSystem spatialArm6() {

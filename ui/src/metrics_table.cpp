@@ -254,13 +254,13 @@ void MetricsTable::unpinBaseline() {
 
 int MetricsTable::baselineRow() const { return baseline_id_ ? rowOf(baseline_id_) : -1; }
 
-void MetricsTable::leavePlots() {
+void MetricsTable::leavePlots(int lane) {
   for (auto& [id, r] : records_) {
-    if (r.lane < 0) continue;
+    if (r.lane < 0 || (lane >= 0 && r.lane != lane)) continue;
     r.lane = -1;
     if (id != baseline_id_) r.hidden = false;
+    updateHeader(rowOf(id));
   }
-  for (int row = 0; row < table_->rowCount(); ++row) updateHeader(row);
 }
 
 std::vector<MetricsTable::Difference> MetricsTable::differencesFromBaseline(int row) const {
@@ -414,13 +414,7 @@ void MetricsTable::fill(int row, const Metrics& m, bool live) {
 void MetricsTable::beginRun(int lane, const QString& label, const QColor& colour, double control_period,
                             const QString& tooltip, const Scenario* scenario) {
   dropRun(lane);
-  // The lane's previous run leaves the plots.
-  for (auto& [id, r] : records_)
-    if (r.lane == lane) {
-      r.lane = -1;
-      if (id != baseline_id_) r.hidden = false;
-      updateHeader(rowOf(id));
-    }
+  leavePlots(lane);  // the lane's previous run
   Live& l = live_[lane];
   l = Live{};
   l.active = true;

@@ -227,11 +227,7 @@ void PlotPanel::setStreaming(bool on) {
   // The last replot of a run draws them smooth again.
   streaming_ = on;
   if (!on) stream_timer_.stop();
-  for (QCustomPlot* p : {xy_, torque_, error_, timing_}) {
-    p->setPlottingHint(QCP::phFastPolylines, on);
-    p->setNotAntialiasedElements(on ? QCP::aeAxes | QCP::aeGrid | QCP::aePlottables | QCP::aeScatters
-                                    : QCP::aeAxes | QCP::aeGrid);
-  }
+  for (QCustomPlot* p : {xy_, torque_, error_, timing_}) theme::setStreamingLook(p, on);
   if (!on) replotAll();
 }
 

@@ -278,9 +278,7 @@ void SignalPanel::setLaneVisible(int lane, bool visible) {
 
 void SignalPanel::setStreaming(bool on) {
   // As the live plots: plain and fast while samples stream in, smooth once the runs end.
-  plot_->setPlottingHint(QCP::phFastPolylines, on);
-  plot_->setNotAntialiasedElements(on ? QCP::aeAxes | QCP::aeGrid | QCP::aePlottables | QCP::aeScatters
-                                      : QCP::aeAxes | QCP::aeGrid);
+  theme::setStreamingLook(plot_, on);
   if (!on) requestReplot();
 }
 

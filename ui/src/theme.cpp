@@ -84,10 +84,16 @@ void styleAxisRect(QCPAxisRect* rect) {
   rect->setBackground(QBrush(base()));
 }
 
+void setStreamingLook(QCustomPlot* plot, bool streaming) {
+  plot->setPlottingHint(QCP::phFastPolylines, streaming);
+  plot->setNotAntialiasedElements(streaming ? QCP::aeAxes | QCP::aeGrid | QCP::aePlottables | QCP::aeScatters
+                                            : QCP::aeAxes | QCP::aeGrid);
+}
+
 void stylePlot(QCustomPlot* plot) {
   plot->setBackground(QBrush(base()));
   plot->setAntialiasedElements(QCP::aeAll);
-  plot->setNotAntialiasedElements(QCP::aeAxes | QCP::aeGrid);
+  setStreamingLook(plot, false);
   styleAxisRect(plot->axisRect());
   plot->legend->setBrush(QBrush(QColor(0x1b, 0x20, 0x29, 220)));
   plot->legend->setBorderPen(QPen(grid()));

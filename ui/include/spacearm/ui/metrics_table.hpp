@@ -49,8 +49,9 @@ class MetricsTable : public QWidget {
   /// The table as CSV text (one row per run).
   QString toCsv() const;
 
-  /// The runs on the plots leave them (Reset): their rows stay, but cannot be hidden.
-  void leavePlots();
+  /// The runs on the plots (of `lane`, or all when -1) leave them, as on Reset: their rows
+  /// stay, but cannot be hidden.
+  void leavePlots(int lane = -1);
   /// The name of the run in `row` (without the notes the row header adds).
   QString runName(int row) const;
   void renameRun(int row, const QString& name);

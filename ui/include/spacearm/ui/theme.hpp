@@ -38,6 +38,9 @@ QColor fromRgba(unsigned rgba);
 
 /// Axes, grid, legend and background of a plot in the theme.
 void stylePlot(QCustomPlot* plot);
+/// While samples stream in, series drawn without antialiasing and with fast polylines (a
+/// replot takes a fraction of the time); smooth otherwise.
+void setStreamingLook(QCustomPlot* plot, bool streaming);
 /// The axes, grid and background of one axis rect (a plot's strips beyond its first).
 void styleAxisRect(QCPAxisRect* rect);
 
