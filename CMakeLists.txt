@@ -28,8 +28,10 @@ pkg_check_modules(IPOPT REQUIRED IMPORTED_TARGET ipopt)
 # No version file ships with the package: find it without a version.
 find_package(urdfdom REQUIRED)
 
+# The sanitizers' reports need line tables only (-gline-tables-only, which overrides the
+# build type's -g): full debug information made a quarter of these builds' compile time.
 if(SPACEARM_SANITIZE_THREAD)
-  add_compile_options(-fsanitize=thread -g -O1)
+  add_compile_options(-fsanitize=thread -gline-tables-only -O1)
   add_link_options(-fsanitize=thread)
 endif()
 
@@ -37,7 +39,7 @@ if(SPACEARM_BUILD_FUZZ)
   if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
     message(FATAL_ERROR "SPACEARM_BUILD_FUZZ needs clang (-DCMAKE_CXX_COMPILER=clang++)")
   endif()
-  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined -g -O1)
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined -gline-tables-only -O1)
   add_link_options(-fsanitize=address,undefined)
   add_subdirectory(core)
   add_subdirectory(tests/fuzz)

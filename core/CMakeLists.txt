@@ -39,6 +39,10 @@ target_include_directories(spacearm_core PUBLIC $<BUILD_INTERFACE:${CMAKE_CURREN
                                                 $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_link_libraries(spacearm_core PUBLIC Eigen3::Eigen Threads::Threads PRIVATE nlohmann_json::nlohmann_json PkgConfig::IPOPT urdfdom::urdfdom_model)
 set_target_properties(spacearm_core PROPERTIES POSITION_INDEPENDENT_CODE ON EXPORT_NAME core)
+# Eigen and the standard library parsed once per library, not once per source.
+set(SPACEARM_CORE_PRECOMPILED <Eigen/Core> <Eigen/Cholesky> <Eigen/Geometry> <algorithm> <cmath> <functional>
+  <map> <memory> <sstream> <string> <vector>)
+target_precompile_headers(spacearm_core PRIVATE ${SPACEARM_CORE_PRECOMPILED})
 
 # The optimal planner: its own library, which serves "planned" references once
 # registerPlanner() is called.
@@ -51,6 +55,7 @@ add_library(spacearm_planner
 add_library(spacearm::planner ALIAS spacearm_planner)
 target_link_libraries(spacearm_planner PUBLIC spacearm_core PRIVATE nlohmann_json::nlohmann_json PkgConfig::IPOPT)
 set_target_properties(spacearm_planner PROPERTIES POSITION_INDEPENDENT_CODE ON EXPORT_NAME planner)
+target_precompile_headers(spacearm_planner PRIVATE ${SPACEARM_CORE_PRECOMPILED})
 
 # The core as a CMake package: find_package(spacearm) gives spacearm::core and spacearm::planner.
 include(GNUInstallDirs)

@@ -9,6 +9,9 @@ target_compile_definitions(spacearm_core_tests PRIVATE SPACEARM_SOURCE_DIR="${PR
 # White-box tests of the planner library reach its internal headers.
 target_include_directories(spacearm_core_tests PRIVATE ${PROJECT_SOURCE_DIR}/core/src)
 gtest_discover_tests(spacearm_core_tests DISCOVERY_TIMEOUT 60)
+set(SPACEARM_TEST_PRECOMPILED <gtest/gtest.h> <nlohmann/json.hpp> <Eigen/Dense> <Eigen/Geometry> <algorithm> <cmath>
+  <filesystem> <fstream> <map> <random> <sstream> <string> <vector>)
+target_precompile_headers(spacearm_core_tests PRIVATE ${SPACEARM_TEST_PRECOMPILED})
 
 file(GLOB SPACEARM_CLI_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cli/*.cpp)
 add_executable(spacearm_cli_tests ${SPACEARM_CLI_TESTS})
@@ -20,6 +23,8 @@ if(TARGET spacearm::render)
   target_compile_definitions(spacearm_cli_tests PRIVATE SPACEARM_HAVE_RENDER=1)
 endif()
 gtest_discover_tests(spacearm_cli_tests DISCOVERY_TIMEOUT 60)
+target_precompile_headers(spacearm_cli_tests PRIVATE <gtest/gtest.h> <nlohmann/json.hpp> <cmath> <filesystem> <fstream>
+  <map> <sstream> <string> <vector>)
 
 if(TARGET spacearm::render AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/render/CMakeLists.txt)
   add_subdirectory(render)

@@ -53,5 +53,8 @@ target_link_libraries(spacearm_ui PUBLIC
 target_compile_definitions(spacearm_ui PRIVATE
   SPACEARM_VERSION="${PROJECT_VERSION}"
   SPACEARM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+# Qt's widgets and QCustomPlot make most of each source's compile time: parsed once.
+target_precompile_headers(spacearm_ui PRIVATE <QtWidgets> <qcustomplot.h> <Eigen/Core> <functional> <map> <memory>
+  <string> <vector>)
 # Every view draws the scene through the renderer's drawing, and Export writes its reports.
 target_link_libraries(spacearm_ui PUBLIC spacearm::render)

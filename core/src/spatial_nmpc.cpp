@@ -198,7 +198,7 @@ void SpatialShootingModel::Impl::stage(const VectorXd& q, const VectorXd& v, con
     S.rhs.middleCols(second, nv - 3) = -S.Dv.rightCols(nv - 3);
     S.rhs.rightCols(cols - nx).setZero();
   } else {
-    for (const auto [c0, count] : {std::pair{first, first_count}, std::pair{second, second_count}}) {
+    for (const auto& [c0, count] : {std::pair{first, first_count}, std::pair{second, second_count}}) {
       S.rhs.middleCols(c0, count).noalias() = -S.Dq.rightCols(nq - 3).lazyProduct(X.block(3, c0, nq - 3, count));
       S.rhs.middleCols(c0, count).noalias() -= S.Dv.rightCols(nv - 3).lazyProduct(X.block(nq + 3, c0, nv - 3, count));
     }

@@ -16,6 +16,12 @@ foreach(name ${SPACEARM_UI_TESTS})
   add_executable(${name} ${name}.cpp ui_test_support.hpp)
   target_link_libraries(${name} PRIVATE spacearm::ui Qt6::Test)
   target_compile_definitions(${name} PRIVATE SPACEARM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  # One precompiled header for all of them (same flags): QtTest, the widgets, QCustomPlot.
+  if(name STREQUAL tst_parameter_editor)
+    target_precompile_headers(${name} PRIVATE <QtTest> <QtWidgets> <qcustomplot.h> <Eigen/Core> <memory> <string> <vector>)
+  else()
+    target_precompile_headers(${name} REUSE_FROM tst_parameter_editor)
+  endif()
   add_test(NAME ui.${name} COMMAND ${name})
   set_tests_properties(ui.${name} PROPERTIES
     ENVIRONMENT "QT_QPA_PLATFORM=offscreen;SPACEARM_NO_OPEN=1"
