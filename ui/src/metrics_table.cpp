@@ -335,17 +335,26 @@ void MetricsTable::showMenu(int row, const QPoint& global) {
 
 void MetricsTable::fitColumns() {
   // The columns share the width while every figure fits; when they would be cut short
-  // ("3.6…"), each takes what it needs and the table scrolls sideways instead.
+  // ("3.6…"), each takes what it needs and the table scrolls sideways instead. The widths
+  // are set here, not left to the header's ResizeToContents: that measures every row of a
+  // column again on each cell's change, and a live row changes twenty cells at a time.
   QHeaderView* h = table_->horizontalHeader();
   const QFontMetrics fm(table_->font());
+  std::vector<int> widest(table_->columnCount());
   int need = 0;
   for (int c = 0; c < table_->columnCount(); ++c) {
-    int widest = h->sectionSizeHint(c);
+    widest[c] = h->sectionSizeHint(c);
     for (int r = 0; r < table_->rowCount(); ++r)
-      if (const QTableWidgetItem* item = table_->item(r, c)) widest = std::max(widest, fm.horizontalAdvance(item->text()) + 12);
-    need += widest;
+      if (const QTableWidgetItem* item = table_->item(r, c))
+        widest[c] = std::max(widest[c], fm.horizontalAdvance(item->text()) + 12);
+    need += widest[c];
   }
-  h->setSectionResizeMode(need <= table_->viewport()->width() ? QHeaderView::Stretch : QHeaderView::ResizeToContents);
+  const bool fits = need <= table_->viewport()->width();
+  for (int c = 0; c < table_->columnCount(); ++c) {
+    const auto mode = fits ? QHeaderView::Stretch : QHeaderView::Interactive;
+    if (h->sectionResizeMode(c) != mode) h->setSectionResizeMode(c, mode);
+    if (!fits && h->sectionSize(c) != widest[c]) h->resizeSection(c, widest[c]);
+  }
 }
 
 void MetricsTable::resizeEvent(QResizeEvent* event) {
@@ -409,6 +418,7 @@ void MetricsTable::fill(int row, const Metrics& m, bool live) {
     if (live) item->setForeground(theme::dimText().lighter(125));
     table_->setItem(row, c, item);
   }
+  fitColumns();
 }
 
 void MetricsTable::beginRun(int lane, const QString& label, const QColor& colour, double control_period,

@@ -73,11 +73,7 @@ PlotPanel::PlotPanel(QWidget* parent) : QWidget(parent) {
   // Zooming or panning one time axis moves the others with it.
   for (QCustomPlot* a : timePlots())
     connect(a->xAxis, qOverload<const QCPRange&>(&QCPAxis::rangeChanged), this, [this, a](const QCPRange& r) {
-      for (QCustomPlot* b : timePlots())
-        if (b != a && b->xAxis->range() != r) {
-          b->xAxis->setRange(r);
-          b->replot(QCustomPlot::rpQueuedReplot);
-        }
+      setTimeRange(r.lower, r.upper);
       Q_EMIT timeRangeChanged(r.lower, r.upper);
     });
   // Double-click frames the path again after zooming or dragging.
@@ -93,6 +89,10 @@ PlotPanel::PlotPanel(QWidget* parent) : QWidget(parent) {
   setMinimumSize(480, 360);
   stream_timer_.setSingleShot(true);
   stream_timer_.setInterval(80);
+  next_replot_timer_.setSingleShot(true);
+  next_replot_timer_.setTimerType(Qt::PreciseTimer);
+  next_replot_timer_.setInterval(1);
+  connect(&next_replot_timer_, &QTimer::timeout, this, &PlotPanel::replotNext);
   connect(&stream_timer_, &QTimer::timeout, this, [this] {
     if (replot_scheduled_) return;
     replot_scheduled_ = true;
@@ -234,11 +234,15 @@ void PlotPanel::setStreaming(bool on) {
 bool PlotPanel::laneVisible(int lane) const { return lanes_.at(lane).visible; }
 
 void PlotPanel::setTimeRange(double lo, double hi) {
-  for (QCustomPlot* p : timePlots())
-    if (p->xAxis->range() != QCPRange(lo, hi)) {
-      p->xAxis->setRange(lo, hi);
-      p->replot(QCustomPlot::rpQueuedReplot);
+  // Paced as every other replot: a new span often comes as a run starts streaming.
+  QCustomPlot* const plots[4] = {xy_, torque_, error_, timing_};
+  unsigned changed = 0;
+  for (int i = 1; i < 4; ++i)
+    if (plots[i]->xAxis->range() != QCPRange(lo, hi)) {
+      changed |= 1u << i;
+      plots[i]->xAxis->setRange(lo, hi);  // moves the others with it (above)
     }
+  if (changed) replotAll(changed);
 }
 
 void PlotPanel::beginRun(int lane, const QString& label, int joints) {
@@ -665,11 +669,11 @@ void PlotPanel::updateLegends() {
   for (QCustomPlot* p : {xy_, torque_, error_, timing_}) fitLegend(p);
 }
 
-void PlotPanel::replotAll() {
+void PlotPanel::replotAll(unsigned which) {
   // One plot per pass of the event loop: the four together take tens of milliseconds with
   // two long runs on screen, and the window must not stall that long. Hidden (another tab
   // in front), they wait for the next show.
-  replot_pending_ = 0xF;
+  replot_pending_ |= which;
   if (!isVisible()) return;
   // While samples stream in, batches of both runs arrive every few tens of milliseconds:
   // the plots follow at about ten frames a second, leaving the event loop time between.
@@ -679,7 +683,7 @@ void PlotPanel::replotAll() {
   }
   if (!replot_scheduled_) {
     replot_scheduled_ = true;
-    QTimer::singleShot(0, this, &PlotPanel::replotNext);
+    next_replot_timer_.start();
   }
 }
 
@@ -692,7 +696,7 @@ void PlotPanel::replotNext() {
     break;
   }
   if (replot_pending_)
-    QTimer::singleShot(0, this, &PlotPanel::replotNext);
+    next_replot_timer_.start();
   else
     replot_scheduled_ = false;
 }

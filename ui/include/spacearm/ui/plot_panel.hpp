@@ -95,6 +95,9 @@ class PlotPanel : public QWidget {
   bool replot_scheduled_ = false;
   bool streaming_ = false;
   QTimer stream_timer_;  ///< paces the replots while samples stream in
+  /// Starts the next plot's replot one pass of the event loop later, after the timers due
+  /// (a posted call would run in the same pass, the four replots back to back).
+  QTimer next_replot_timer_;
   struct Lane {
     QString label;
     bool visible = true;
@@ -124,7 +127,8 @@ class PlotPanel : public QWidget {
   /// Runs `render` with the path plot framed for an export of width × height pixels.
   void withEqualAspectAt(int width, int height, const std::function<void()>& render);
   void applyEqualAspect();
-  void replotAll();
+  /// Replots the plots of `which` (bits 0-3: path, torques, error, timing), one per pass.
+  void replotAll(unsigned which = 0xF);
   void replotNext();
   void updateLegends();
   void fitLegend(QCustomPlot* plot);
