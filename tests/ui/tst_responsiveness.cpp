@@ -1,7 +1,9 @@
 // The window never freezes: the worst event-loop stall (a 5 ms timer probe) during an NMPC
 // run of the paper scenario, and during MSAC runs, on the live view and on the Signals tab,
-// stays under a loose bound. The figure is printed for the record.
+// stays under a loose bound. The figure is printed for the record. And the mechanism that
+// keeps it low: the plots replot one event-loop pass apart.
 #include <QElapsedTimer>
+#include <qcustomplot.h>
 #include <spacearm/ui/plot_panel.hpp>
 #include <spacearm/ui/scene_view.hpp>
 #include <spacearm/ui/signal_panel.hpp>
@@ -84,6 +86,24 @@ class TestResponsiveness : public QObject {
     QCOMPARE(f.w().signalPanel()->graphCount(1), 5);
     std::printf("NMPC against MSAC on the Signals tab, 5 compare runs: worst event-loop stall %.1f ms\n", worst);
     QVERIFY2(worst < kLooseBoundMs, qPrintable(QString::number(worst)));
+  }
+
+  void theFourPlotsReplotOnePassOfTheEventLoopApart() {
+    // Each replot takes milliseconds with long runs on screen: the four back to back in one
+    // pass of the event loop would hold every timer and input event until all are done.
+    PlotPanel panel;
+    panel.resize(1000, 700);
+    panel.show();
+    QVERIFY(QTest::qWaitForWindowExposed(&panel));
+    QTest::qWait(100);
+    int replots = 0;
+    for (QCustomPlot* p : panel.findChildren<QCustomPlot*>())
+      connect(p, &QCustomPlot::afterReplot, &panel, [&replots] { ++replots; });
+    panel.setTimeRange(0, 5);  // a new span for the three time plots
+    panel.setStreaming(false);  // and the smooth last replot of all four
+    for (int pass = 0; pass < 3; ++pass) QCoreApplication::sendPostedEvents();
+    QVERIFY2(replots <= 1, qPrintable(QString::number(replots)));
+    QTRY_COMPARE(replots, 4);
   }
 
   void nmpcPaperRunStaysResponsive() {

@@ -139,6 +139,10 @@ SceneView::SceneView(QWidget* parent) : QWidget(parent) {
   render_timer_.setSingleShot(true);
   render_timer_.setInterval(30);  // at most ~33 frames per second, whatever the batch rate
   connect(&render_timer_, &QTimer::timeout, this, &SceneView::renderNow);
+  // Mesa's llvmpipe rasterizes on the render thread itself, before its first context: its
+  // own helper threads (one per core) competed with the window's thread for the cores while
+  // runs stream in, and held it off for up to 20 ms; a scene frame takes as long without them.
+  if (!qEnvironmentVariableIsSet("LP_NUM_THREADS")) qputenv("LP_NUM_THREADS", "0");
   render_thread_ = new QThread(this);
   render_thread_->setObjectName(QStringLiteral("spacearm-render"));
   auto* worker = new SceneRenderWorker;
