@@ -9,6 +9,8 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <type_traits>
+#include <utility>
 
 namespace spacearm {
 
@@ -75,6 +77,122 @@ void endEffectorOf(const SpatialSystem& sys, const sd::Vec<S>& q, const sd::Vec<
   velocity = origin_velocity + w.cross(position - poses.p[n]);
 }
 
+/// Calls f(std::integral_constant<int, M>) when m is one of the sizes Ms, else
+/// f(std::integral_constant<int, 0>): kernels on the mass matrix's size (6 + n) are
+/// compiled for the usual arms, so that their columns stay in registers.
+template <class F, int... Ms>
+void withSize(int m, std::integer_sequence<int, Ms...>, F&& f) {
+  if (!((m == Ms && (f(std::integral_constant<int, Ms>{}), true)) || ...)) f(std::integral_constant<int, 0>{});
+}
+using MassMatrixSizes = std::integer_sequence<int, 7, 8, 9, 10, 11, 12, 13, 14, 15, 16, 17, 18>;
+
+/// C −= A B for column-major blocks of m rows (M = m, or 0 when m is not known at compile
+/// time), one column of C at a time as a sum of A's columns.
+template <int M>
+void subtractProduct(int m, double* C, Eigen::Index ldc, const double* A, Eigen::Index lda, const double* B,
+                     Eigen::Index ldb, Eigen::Index depth, Eigen::Index cols) {
+  for (Eigen::Index j = 0; j < cols; ++j) {
+    double* c = C + j * ldc;
+    const double* b = B + j * ldb;
+    if constexpr (M > 0) {
+      using Column = Eigen::Matrix<double, M, 1>;
+      Column acc = Eigen::Map<const Column>(c);
+      for (Eigen::Index k = 0; k < depth; ++k) acc -= b[k] * Eigen::Map<const Column>(A + k * lda);
+      Eigen::Map<Column> out(c);
+      out = acc;
+    } else {
+      for (Eigen::Index k = 0; k < depth; ++k) {
+        const double* a = A + k * lda;
+        for (int r = 0; r < m; ++r) c[r] -= b[k] * a[r];
+      }
+    }
+  }
+}
+
+/// C −= A B for small column-major blocks: at these sizes Eigen's general product spends
+/// more in packing than in arithmetic, and its coefficient-wise one does not vectorize.
+template <class DC, class DA, class DB>
+void subtractProduct(Eigen::MatrixBase<DC>&& C, const Eigen::MatrixBase<DA>& A, const Eigen::MatrixBase<DB>& B) {
+  const int m = static_cast<int>(A.rows());
+  withSize(m, MassMatrixSizes{}, [&](auto size) {
+    subtractProduct<decltype(size)::value>(m, C.derived().data(), C.derived().outerStride(), A.derived().data(),
+                                           A.derived().outerStride(), B.derived().data(), B.derived().outerStride(),
+                                           A.cols(), B.cols());
+  });
+}
+
+/// Cholesky factor of a small symmetric positive definite matrix (the mass matrix), with
+/// its solves as plain loops, for the same reason.
+class SmallCholesky {
+ public:
+  void compute(const MatrixXd& A) {
+    const int m = static_cast<int>(A.rows());
+    L_ = A;
+    inv_diag_.resize(m);
+    for (int j = 0; j < m; ++j) {
+      double d = L_(j, j);
+      for (int k = 0; k < j; ++k) d -= L_(j, k) * L_(j, k);
+      inv_diag_[j] = 1.0 / std::sqrt(d);
+      for (int i = j + 1; i < m; ++i) {
+        double t = L_(i, j);
+        for (int k = 0; k < j; ++k) t -= L_(i, k) * L_(j, k);
+        L_(i, j) = t * inv_diag_[j];
+      }
+    }
+  }
+  /// B ← A⁻¹ B.
+  template <class Derived>
+  void solveInPlace(Eigen::MatrixBase<Derived>&& B) const {
+    const int m = static_cast<int>(L_.rows());
+    withSize(m, MassMatrixSizes{}, [&](auto size) {
+      solve<decltype(size)::value>(m, B.derived().data(), B.derived().outerStride(), B.cols());
+    });
+  }
+  template <class Derived>
+  void solveInPlace(Eigen::MatrixBase<Derived>& B) const {
+    solveInPlace(std::move(B));
+  }
+
+ private:
+  /// L y = b by L's columns, then Lᵀ x = y by L's columns as rows of Lᵀ, each column of B
+  /// held in registers when M = m is known at compile time (M = 0: not known).
+  template <int M>
+  void solve(int m, double* B, Eigen::Index ldb, Eigen::Index cols) const {
+    if constexpr (M > 0) {
+      for (Eigen::Index c = 0; c < cols; ++c) {
+        double x[M];
+        for (int i = 0; i < M; ++i) x[i] = B[c * ldb + i];
+        substitute<M>(M, x);
+        for (int i = 0; i < M; ++i) B[c * ldb + i] = x[i];
+      }
+    } else {
+      for (Eigen::Index c = 0; c < cols; ++c) substitute<0>(m, B + c * ldb);
+    }
+  }
+  template <int M>
+  void substitute(int m, double* x) const {
+    const int rows = M > 0 ? M : m;
+    const double* L = L_.data();
+    const double* inv = inv_diag_.data();
+#pragma GCC unroll 18
+    for (int i = 0; i < rows; ++i) {
+      x[i] *= inv[i];
+#pragma GCC unroll 18
+      for (int k = i + 1; k < rows; ++k) x[k] -= L[i * rows + k] * x[i];
+    }
+#pragma GCC unroll 18
+    for (int i = rows - 1; i >= 0; --i) {
+      double t = x[i];
+#pragma GCC unroll 18
+      for (int k = i + 1; k < rows; ++k) t -= L[i * rows + k] * x[k];
+      x[i] = t * inv[i];
+    }
+  }
+
+  MatrixXd L_;  ///< lower factor; its upper part is unused
+  VectorXd inv_diag_;
+};
+
 /// The sensitivities of RK4 steps, propagated stage by stage. At each stage
 /// ∂v̇ = M⁻¹ (E ∂τ − ∂ID/∂q ∂q − ∂ID/∂v ∂v), with ID(q, v, v̇) the recursive Newton–Euler
 /// inverse dynamics at the stage's own acceleration, M from the composite-rigid-body
@@ -88,7 +206,7 @@ struct Sensitivities {
   VectorXd zero, bias;
   Eigen::Matrix4d quat_rate;
   Eigen::Matrix<double, 4, 3> quat_omega;
-  Eigen::LLT<MatrixXd> llt;
+  SmallCholesky llt;
   VectorXd q0, v0, qs, vs, k_q[4], k_v[4];
   sd::Vec<Dual> q, v, acc, force;
 };
@@ -106,6 +224,7 @@ struct SpatialShootingModel::Impl {
   Stages<double> stages;
   sd::Poses<Dual> poses_dual;
   sd::Vec<Dual> q, v;
+  std::vector<int> directions;  ///< the states output() differentiates by AD
   Sensitivities sens;
 
   void inverseDynamicsJacobian(const VectorXd& q, const VectorXd& v, const VectorXd& a);
@@ -199,8 +318,9 @@ void SpatialShootingModel::Impl::stage(const VectorXd& q, const VectorXd& v, con
     S.rhs.rightCols(cols - nx).setZero();
   } else {
     for (const auto& [c0, count] : {std::pair{first, first_count}, std::pair{second, second_count}}) {
-      S.rhs.middleCols(c0, count).noalias() = -S.Dq.rightCols(nq - 3).lazyProduct(X.block(3, c0, nq - 3, count));
-      S.rhs.middleCols(c0, count).noalias() -= S.Dv.rightCols(nv - 3).lazyProduct(X.block(nq + 3, c0, nv - 3, count));
+      S.rhs.middleCols(c0, count).setZero();
+      subtractProduct(S.rhs.middleCols(c0, count), S.Dq.rightCols(nq - 3), X.block(3, c0, nq - 3, count));
+      subtractProduct(S.rhs.middleCols(c0, count), S.Dv.rightCols(nv - 3), X.block(nq + 3, c0, nv - 3, count));
     }
   }
   S.rhs.bottomRightCorner(n, n).diagonal().array() += 1.0;  // E ∂u/∂u
@@ -215,8 +335,8 @@ void SpatialShootingModel::Impl::stage(const VectorXd& q, const VectorXd& v, con
   const double wx = v[3], wy = v[4], wz = v[5], qw = q[3], qx = q[4], qy = q[5], qz = q[6];
   S.quat_rate << 0, -wx, -wy, -wz, wx, 0, wz, -wy, wy, -wz, 0, wx, wz, wy, -wx, 0;
   S.quat_omega << -qx, -qy, -qz, qw, -qz, qy, qz, qw, -qx, -qy, qx, qw;
-  K.middleRows(3, 4).noalias() = 0.5 * S.quat_rate * X.middleRows(3, 4);
-  K.middleRows(3, 4).noalias() += 0.5 * S.quat_omega * X.middleRows(nq + 3, 3);
+  K.middleRows(3, 4).noalias() = (0.5 * S.quat_rate).lazyProduct(X.middleRows(3, 4));
+  K.middleRows(3, 4).noalias() += (0.5 * S.quat_omega).lazyProduct(X.middleRows(nq + 3, 3));
 }
 
 /// One RK4 step of h, as integrate()'s, carrying the sensitivity sens.X0 along;
@@ -241,7 +361,7 @@ void SpatialShootingModel::Impl::stepWithSensitivities(VectorXd& q, VectorXd& v,
   q.segment<4>(3) /= norm;
   const Eigen::Vector4d unit = q.segment<4>(3);
   const Eigen::Matrix4d project = (Eigen::Matrix4d::Identity() - unit * unit.transpose()) / norm;
-  S.X0.middleRows(3, 4) = (project * S.X0.middleRows(3, 4)).eval();
+  S.X0.middleRows(3, 4) = project.lazyProduct(S.X0.middleRows(3, 4)).eval();
 }
 
 SpatialShootingModel::SpatialShootingModel(const SpatialSystem& sys, double interval, int substeps, bool orientations)
@@ -253,6 +373,7 @@ SpatialShootingModel::SpatialShootingModel(const SpatialSystem& sys, double inte
                      Matrix3d::Identity(),
                      sd::Workspace<double>(sys),
                      sd::Workspace<Dual>(sys),
+                     {},
                      {},
                      {},
                      {},
@@ -300,21 +421,32 @@ void SpatialShootingModel::output(const VectorXd& x, VectorXd& y, MatrixXd& Jy) 
     Jy(6 + i, nq + 6 + i) = 1.0;
     Jy(6 + n + i, 7 + i) = 1.0;
   }
-  // The end effector's position and velocity, by forward AD in chunks of the states.
+  // The end effector's position and velocity, by forward AD in chunks of the states. The
+  // satellite's position and linear velocity carry the end effector's position and
+  // velocity along one to one and nothing else: those columns are known, and the AD runs
+  // over the other 7 + 2n states.
+  for (int k = 0; k < 3; ++k) {
+    Jy(k, k) = 1.0;
+    Jy(3 + k, nq + k) = 1.0;
+  }
+  m.directions.clear();
+  for (int i = 3; i < nq; ++i) m.directions.push_back(i);
+  for (int i = nq + 3; i < nx; ++i) m.directions.push_back(i);
+  const int directions = static_cast<int>(m.directions.size());
   m.q.resize(nq);
   m.v.resize(nv);
   sd::V3<Dual> position, velocity;
-  for (int base = 0; base < nx; base += kChunk) {
-    for (int i = 0; i < nx; ++i) {
-      Dual d(x[i]);
-      if (i >= base && i < base + kChunk) d.der[i - base] = 1.0;
-      (i < nq ? m.q[i] : m.v[i - nq]) = d;
+  for (int base = 0; base < directions; base += kChunk) {
+    for (int i = 0; i < nx; ++i) (i < nq ? m.q[i] : m.v[i - nq]) = Dual(x[i]);
+    const int cols = std::min(kChunk, directions - base);
+    for (int c = 0; c < cols; ++c) {
+      const int i = m.directions[base + c];
+      (i < nq ? m.q[i] : m.v[i - nq]).der[c] = 1.0;
     }
     endEffectorOf(m.sys, m.q, m.v, m.poses_dual, position, velocity);
-    const int cols = std::min(kChunk, nx - base);
     auto put = [&](int row, const Dual& value) {
       y[row] = value.val;
-      for (int c = 0; c < cols; ++c) Jy(row, base + c) = value.der[c];
+      for (int c = 0; c < cols; ++c) Jy(row, m.directions[base + c]) = value.der[c];
     };
     for (int r = 0; r < 3; ++r) {
       put(r, position[r]);

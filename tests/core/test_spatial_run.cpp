@@ -12,6 +12,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 
 #include <cmath>
@@ -338,18 +339,23 @@ TEST(SpatialRun, BadRunsAreRefusedByName) {
 }
 
 
-TEST(SpatialNmpc, TheShootingModelsDerivativesAreItsFiniteDifferences) {
-  const SpatialSystem sys = sixDofScenario().spatial.value();
+namespace {
+
+/// The shooting model's step and output and their derivatives against the model's own
+/// integrator and finite differences, for an arm `sys` at a random state. The step with
+/// sensitivities takes its accelerations from M⁻¹ (composite-rigid-body M) and the plain
+/// step from the articulated-body algorithm: the two agree to `step_tolerance`, relative.
+void expectShootingDerivativesAreFiniteDifferences(const SpatialSystem& sys, unsigned seed, double step_tolerance) {
   SpatialShootingModel model(sys, 0.05, 2);
   const int nq = sys.configurations(), nx = model.nx(), nu = model.nu();
-  VectorXd x = randomVector(nx, 41, 0.5), u = randomVector(nu, 42, 2.0);
+  VectorXd x = randomVector(nx, seed, 0.5), u = randomVector(nu, seed + 1, 2.0);
   x.segment<4>(3).normalize();
   VectorXd next, y;
   MatrixXd Fx, Fu, Jy;
   model.step(x, u, next, &Fx, &Fu);
   VectorXd plain;
   model.step(x, u, plain, nullptr, nullptr);
-  EXPECT_LT((next - plain).norm(), 1e-14 * (1 + plain.norm()));
+  EXPECT_LT((next - plain).norm(), step_tolerance * (1 + plain.norm()));
   // One interval is two RK4 steps of the model's own integrator.
   VectorXd q = x.head(nq), v = x.tail(nx - nq);
   SpatialForwardDynamics fd(sys);
@@ -376,6 +382,46 @@ TEST(SpatialNmpc, TheShootingModelsDerivativesAreItsFiniteDifferences) {
     return yy;
   };
   EXPECT_LT((Jy - numericJacobian(outputOf, x)).norm(), 1e-7 * (1 + Jy.norm()));
+}
+
+/// A chain of n links with axes turned off the coordinate axes (so every joint takes the
+/// general-axis path), each link a rod of 0.3 m.
+SpatialSystem skewedChain(int n) {
+  SpatialSystem s;
+  s.satellite.mass = 200;
+  s.satellite.inertia << 30, 25, 20, 0.5, -0.3, 0.2;
+  for (int i = 0; i < n; ++i) {
+    SpatialLink l;
+    l.joint_origin = i == 0 ? Vector3d(0.4, 0.1, 0.6) : Vector3d(0, 0.02, 0.3);
+    l.joint_axis = Vector3d(0.3 * std::sin(i), 1.0, 0.4 * std::cos(i)).normalized();
+    l.mass = 2.0 + 0.1 * i;
+    l.com = Vector3d(0.01, 0, 0.15);
+    l.inertia << 0.02, 0.021, 0.003, 0.0004, 0, 0.0001;
+    s.links.push_back(l);
+  }
+  s.ee = Vector3d(0, 0, 0.1);
+  s.torque_limit = VectorXd::Constant(n, 20);
+  return s;
+}
+
+}  // namespace
+
+TEST(SpatialNmpc, TheShootingModelsDerivativesAreItsFiniteDifferences) {
+  // The 6-DoF arm (axes along the coordinate axes; the mass matrix's size, 12, among the
+  // sizes the kernels are compiled for), an arm of general axes, and one of 13 joints,
+  // whose size (19) they are not compiled for.
+  expectShootingDerivativesAreFiniteDifferences(sixDofScenario().spatial.value(), 41, 1e-14);
+  for (const auto& [joints, seed] : {std::pair{3, 43u}, std::pair{13, 45u}}) {
+    SCOPED_TRACE(std::to_string(joints) + " joints");
+    const SpatialSystem chain = skewedChain(joints);
+    // The two accelerations differ by rounding amplified by M's condition number (1e4
+    // and 1e5 for these light chains on a heavy satellite).
+    VectorXd q = randomVector(chain.configurations(), seed, 0.5);
+    q.segment<4>(3).normalize();
+    const Eigen::SelfAdjointEigenSolver<MatrixXd> es(massMatrix(chain, q));
+    const double condition = es.eigenvalues().maxCoeff() / es.eigenvalues().minCoeff();
+    expectShootingDerivativesAreFiniteDifferences(chain, seed, 10 * 2.2e-16 * condition);
+  }
 }
 
 TEST(SpatialNmpc, TheOrientationOutputsAreSinThetaTimesTheAxisAndTheirJacobiansTheirFiniteDifferences) {

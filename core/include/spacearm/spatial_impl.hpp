@@ -12,6 +12,7 @@
 
 #include <Eigen/Core>
 #include <cmath>
+#include <type_traits>
 #include <vector>
 
 namespace spacearm::spatial_detail {
@@ -92,6 +93,26 @@ struct Inertia {
   }
 };
 
+/// A rigid body's inertia about its frame's origin, kept as its mass m, centre of mass c and
+/// tensor Ic about the centre of mass: its product with a motion vector (ω; v) is
+/// (Ic ω + c × p; p), p = m (v − c × ω), two thirds of the general product's work.
+struct RigidInertia {
+  double m = 0;
+  Vector3d c = Vector3d::Zero();
+  Matrix3d Ic = Matrix3d::Zero();
+  template <typename T>
+  SV<T> operator*(const SV<T>& x) const {
+    const V3<T> cw = cross(c, x.ang);
+    const V3<T> p((x.lin[0] - cw[0]) * m, (x.lin[1] - cw[1]) * m, (x.lin[2] - cw[2]) * m);
+    const V3<T> cp = cross(c, p);
+    SV<T> out;
+    for (int i = 0; i < 3; ++i)
+      out.ang[i] = Ic(i, 0) * x.ang[0] + Ic(i, 1) * x.ang[1] + Ic(i, 2) * x.ang[2] + cp[i];
+    out.lin = p;
+    return out;
+  }
+};
+
 /// Rotation by angle t about the unit axis a (Rodrigues).
 template <typename S> inline M3<S> axisRotation(const Vector3d& a, const S& t) {
   const S c = cos(t), s = sin(t), k = 1.0 - c;
@@ -131,8 +152,22 @@ template <int K, typename S> inline void planeRotate(M3<S>& M, const S& c, const
   }
 }
 
+/// R M Rᵀ for a symmetric M and the turn by (c, s) about e_K: only the plane's 2x2 block
+/// and the two entries coupling it to e_K change; the result is symmetric again.
+template <int K, typename S> SPACEARM_AD_INLINE void planeRotateSymmetric(M3<S>& M, const S& c, const S& s) {
+  constexpr int I = (K + 1) % 3, J = (K + 2) % 3;
+  const S a = M(I, I), b = M(I, J), d = M(J, J), mi = M(I, K), mj = M(J, K);
+  const S cc = c * c, ss = s * s, cs = c * s;
+  const S twice_csb = 2.0 * (cs * b);
+  M(I, I) = cc * a - twice_csb + ss * d;
+  M(J, J) = ss * a + twice_csb + cc * d;
+  M(I, J) = M(J, I) = cs * (a - d) + (cc - ss) * b;
+  M(I, K) = M(K, I) = c * mi - s * mj;
+  M(J, K) = M(K, J) = s * mi + c * mj;
+}
+
 /// M [r]× (row l: M's row l × r).
-template <typename S> inline M3<S> timesSkew(const M3<S>& M, const V3<S>& r) {
+template <typename S, typename T> SPACEARM_AD_INLINE M3<S> timesSkew(const M3<S>& M, const Eigen::Matrix<T, 3, 1>& r) {
   M3<S> P;
   for (int l = 0; l < 3; ++l) {
     P(l, 0) = M(l, 1) * r[2] - M(l, 2) * r[1];
@@ -142,7 +177,7 @@ template <typename S> inline M3<S> timesSkew(const M3<S>& M, const V3<S>& r) {
   return P;
 }
 /// [r]× M (column m: r × M's column m).
-template <typename S> inline M3<S> skewTimes(const V3<S>& r, const M3<S>& M) {
+template <typename S, typename T> SPACEARM_AD_INLINE M3<S> skewTimes(const Eigen::Matrix<T, 3, 1>& r, const M3<S>& M) {
   M3<S> P;
   for (int m = 0; m < 3; ++m) {
     P(0, m) = r[1] * M(2, m) - r[2] * M(1, m);
@@ -152,11 +187,23 @@ template <typename S> inline M3<S> skewTimes(const V3<S>& r, const M3<S>& M) {
   return P;
 }
 
+/// Calls f(std::integral_constant<int, K>) for a joint about ±e_K (K = kind: 0, 1, 2) or
+/// a general axis (K = −1), so that each body's step is compiled for its kind of axis.
+template <class F> SPACEARM_AD_INLINE decltype(auto) withAxisKind(int kind, F&& f) {
+  switch (kind) {
+    case 0: return f(std::integral_constant<int, 0>{});
+    case 1: return f(std::integral_constant<int, 1>{});
+    case 2: return f(std::integral_constant<int, 2>{});
+    default: return f(std::integral_constant<int, -1>{});
+  }
+}
+
 /// Plücker transform from a parent's frame to a child's, for a revolute joint: the child's
 /// axes are the parent's turned by the joint rotation (R, child to parent coordinates),
 /// its origin is at r in the parent's coordinates. A joint about a coordinate axis ±e_k,
 /// the common case, is applied as a plane rotation by (c, s); any other axis through the
-/// full matrix R.
+/// full matrix R. The members templated on K are for a known kind of axis (K = k);
+/// the others dispatch on k.
 template <typename S>
 struct Xform {
   int k = -1;  ///< 0, 1, 2: about ±e_k; −1: a general axis
@@ -175,49 +222,74 @@ struct Xform {
     r = origin;
   }
   /// R x (child to parent coordinates).
-  V3<S> rotate(V3<S> x) const {
-    switch (k) {
-      case 0: planeRotate<0>(x, c, s); return x;
-      case 1: planeRotate<1>(x, c, s); return x;
-      case 2: planeRotate<2>(x, c, s); return x;
-      default: return R * x;
+  template <int K> SPACEARM_AD_INLINE V3<S> rotate(V3<S> x) const {
+    if constexpr (K >= 0) {
+      planeRotate<K>(x, c, s);
+      return x;
+    } else {
+      return R * x;
     }
   }
   /// Rᵀ x (parent to child coordinates).
-  V3<S> rotateBack(V3<S> x) const {
-    switch (k) {
-      case 0: planeRotateBack<0>(x, c, s); return x;
-      case 1: planeRotateBack<1>(x, c, s); return x;
-      case 2: planeRotateBack<2>(x, c, s); return x;
-      default: return R.transpose() * x;
+  template <int K> SPACEARM_AD_INLINE V3<S> rotateBack(V3<S> x) const {
+    if constexpr (K >= 0) {
+      planeRotateBack<K>(x, c, s);
+      return x;
+    } else {
+      return R.transpose() * x;
     }
   }
   /// R M Rᵀ.
-  M3<S> rotate(M3<S> M) const {
-    switch (k) {
-      case 0: planeRotate<0>(M, c, s); return M;
-      case 1: planeRotate<1>(M, c, s); return M;
-      case 2: planeRotate<2>(M, c, s); return M;
-      default: return R * M * R.transpose();
+  template <int K> SPACEARM_AD_INLINE M3<S> rotate(M3<S> M) const {
+    if constexpr (K >= 0) {
+      planeRotate<K>(M, c, s);
+      return M;
+    } else {
+      return R * M * R.transpose();
     }
   }
   /// Parent motion vector to child coordinates.
-  SV<S> motion(const SV<S>& m) const { return SV<S>{rotateBack(m.ang), rotateBack(m.lin - cross(r, m.ang))}; }
+  template <int K> SPACEARM_AD_INLINE SV<S> motion(const SV<S>& m) const {
+    return SV<S>{rotateBack<K>(m.ang), rotateBack<K>(m.lin - cross(r, m.ang))};
+  }
+  SV<S> motion(const SV<S>& m) const {
+    return withAxisKind(k, [&](auto K) { return motion<decltype(K)::value>(m); });
+  }
   /// Child force vector to parent coordinates (Xᵀ f).
+  template <int K> SPACEARM_AD_INLINE SV<S> forceToParent(const SV<S>& f) const {
+    const V3<S> fl = rotate<K>(f.lin);
+    return SV<S>{rotate<K>(f.ang) + cross(r, fl), fl};
+  }
   SV<S> forceToParent(const SV<S>& f) const {
-    const V3<S> fl = rotate(f.lin);
-    return SV<S>{rotate(f.ang) + cross(r, fl), fl};
+    return withAxisKind(k, [&](auto K) { return forceToParent<decltype(K)::value>(f); });
   }
   /// Adds the child inertia I in parent coordinates (Xᵀ I X) to P: rotate the blocks,
   /// then shift them by r. With rx = [r]×: A' = A − B rx + rx Bᵀ − rx C rx,
   /// B' = B + rx C, C' = C, where rx Bᵀ = −(B rx)ᵀ since rxᵀ = −rx.
-  void addToParent(const Inertia<S>& I, Inertia<S>& P) const {
-    const M3<S> A = rotate(I.A), B = rotate(I.B), C = rotate(I.C);
-    const V3<S> rs = r.template cast<S>();
-    const M3<S> rxC = skewTimes<S>(rs, C), Brx = timesSkew<S>(B, rs), rxCrx = timesSkew<S>(rxC, rs);
-    P.A += A - Brx - Brx.transpose() - rxCrx;
+  template <int K> SPACEARM_AD_INLINE void addToParent(const Inertia<S>& I, Inertia<S>& P) const {
+    M3<S> A = I.A, C = I.C;
+    M3<S> B = rotate<K>(I.B);
+    if constexpr (K >= 0) {
+      planeRotateSymmetric<K>(A, c, s);
+      planeRotateSymmetric<K>(C, c, s);
+    } else {
+      A = R * A * R.transpose();
+      C = R * C * R.transpose();
+    }
+    const M3<S> rxC = skewTimes(r, C), Brx = timesSkew(B, r), rxCrx = timesSkew(rxC, r);
+    // A' is symmetric: its upper triangle, mirrored.
+    for (int i = 0; i < 3; ++i) {
+      for (int j = i; j < 3; ++j) {
+        const S a = A(i, j) - Brx(i, j) - Brx(j, i) - rxCrx(i, j);
+        P.A(i, j) += a;
+        if (j != i) P.A(j, i) += a;
+      }
+    }
     P.B += B + rxC;
     P.C += C;
+  }
+  void addToParent(const Inertia<S>& I, Inertia<S>& P) const {
+    withAxisKind(k, [&](auto K) { addToParent<decltype(K)::value>(I, P); });
   }
 };
 
@@ -236,6 +308,7 @@ template <typename S> inline M3<S> quaternionRotation(const S& w, const S& x, co
 template <typename S>
 struct Workspace {
   std::vector<Inertia<double>> I;  ///< rigid inertias in the bodies' own frames (constant)
+  std::vector<RigidInertia> rigid;  ///< the same, for products with motion vectors
   std::vector<Xform<S>> X;    ///< X[b]: parent of b → b (X[0] unused)
   std::vector<SV<S>> vel, c, pA, acc, U;
   std::vector<Inertia<S>> IA;
@@ -253,6 +326,12 @@ struct Workspace {
       const SpatialLink& L = sys.links[b - 1];
       I[b] = Inertia<double>::rigid(L.mass, inertiaTensor(L.inertia), L.com);
     }
+    rigid.resize(n + 1);
+    rigid[0] = RigidInertia{sys.satellite.mass, Vector3d::Zero(), inertiaTensor(sys.satellite.inertia)};
+    for (int b = 1; b <= n; ++b) {
+      const SpatialLink& L = sys.links[b - 1];
+      rigid[b] = RigidInertia{L.mass, L.com, inertiaTensor(L.inertia)};
+    }
     X.resize(n + 1);
     axis_kind.assign(n + 1, -1);
     for (int b = 1; b <= n; ++b) {
@@ -267,6 +346,43 @@ struct Workspace {
   }
 };
 
+/// w × (t e_K): the cross product with a multiple of a coordinate axis.
+template <int K, typename S> SPACEARM_AD_INLINE V3<S> crossAxis(const V3<S>& w, const S& t) {
+  constexpr int I = (K + 1) % 3, J = (K + 2) % 3;
+  V3<S> out;
+  out[I] = w[J] * t;
+  out[J] = -(w[I] * t);
+  out[K] = S(0.0);
+  return out;
+}
+
+/// aᵀ x for the joint axis a of kind K (±e_K, or general for K = −1).
+template <int K, typename S> SPACEARM_AD_INLINE S alongAxis(const Vector3d& a, const V3<S>& x) {
+  if constexpr (K >= 0) {
+    return a[K] > 0 ? x[K] : S(-x[K]);
+  } else {
+    return dotConstant(a, x);
+  }
+}
+
+/// Body b's transform, velocity and velocity-product acceleration, for its kind of axis K.
+template <int K, typename S, typename Q, typename V>
+SPACEARM_AD_INLINE void velocityStep(const SpatialLink& L, Workspace<S>& ws, int b, const Q& q, const V& v) {
+  Xform<S>& X = ws.X[b];
+  X.set(L.joint_axis, K, S(q[6 + b]), L.joint_origin);
+  SV<S> vel = X.template motion<K>(ws.vel[b - 1]);
+  if constexpr (K >= 0) {
+    const S rate = L.joint_axis[K] > 0 ? S(v[5 + b]) : S(-v[5 + b]);
+    vel.ang[K] += rate;
+    ws.c[b] = SV<S>{crossAxis<K>(vel.ang, rate), crossAxis<K>(vel.lin, rate)};
+  } else {
+    const V3<S> sq = scaled(L.joint_axis, S(v[5 + b]));
+    vel.ang += sq;
+    ws.c[b] = SV<S>{cross(vel.ang, sq), cross(vel.lin, sq)};
+  }
+  ws.vel[b] = vel;
+}
+
 /// Fills the transforms, the satellite's rotation and the bodies' velocities and
 /// velocity-product accelerations c_b = v_b ×ₘ s_b θ̇_b.
 template <typename S, typename Q, typename V>
@@ -276,49 +392,106 @@ void velocityPass(const SpatialSystem& sys, Workspace<S>& ws, const Q& q, const 
   ws.vb = ws.R0.transpose() * V3<S>(v[0], v[1], v[2]);
   ws.vel[0] = SV<S>{V3<S>(v[3], v[4], v[5]), ws.vb};
   ws.c[0] = SV<S>::zero();
-  for (int b = 1; b <= n; ++b) {
-    const SpatialLink& L = sys.links[b - 1];
-    Xform<S>& X = ws.X[b];
-    X.set(L.joint_axis, ws.axis_kind[b], S(q[6 + b]), L.joint_origin);
-    const V3<S> sq = scaled(L.joint_axis, S(v[5 + b]));
-    SV<S> vel = X.motion(ws.vel[b - 1]);
-    vel.ang += sq;
-    ws.vel[b] = vel;
-    ws.c[b] = SV<S>{cross(vel.ang, sq), cross(vel.lin, sq)};
-  }
+  for (int b = 1; b <= n; ++b)
+    withAxisKind(ws.axis_kind[b], [&](auto K) { velocityStep<decltype(K)::value>(sys.links[b - 1], ws, b, q, v); });
 }
 
-/// Solves A x = b for the symmetric positive definite 6x6 inertia A by Cholesky.
+/// Solves A x = b for the symmetric positive definite 6x6 inertia A by L D Lᵀ (no square
+/// roots on the way).
 template <typename S> inline SV<S> solveInertia(const Inertia<S>& I, const SV<S>& rhs) {
-  M6<S> A;
-  A.template topLeftCorner<3, 3>() = I.A;
-  A.template topRightCorner<3, 3>() = I.B;
-  A.template bottomLeftCorner<3, 3>() = I.B.transpose();
-  A.template bottomRightCorner<3, 3>() = I.C;
-  S y[6], L[6][6], inv[6];
+  auto entry = [&](int i, int j) -> const S& {  // i ≥ j: the lower triangle of [[A, B], [Bᵀ, C]]
+    if (j >= 3) return I.C(i - 3, j - 3);
+    return i < 3 ? I.A(i, j) : I.B(j, i - 3);
+  };
+  S L[6][6], D[6], inv_d[6], Ld[6];
   for (int j = 0; j < 6; ++j) {
-    S d = A(j, j);
-    for (int k = 0; k < j; ++k) d -= L[j][k] * L[j][k];
-    L[j][j] = sqrt(d);
-    inv[j] = 1.0 / L[j][j];
+    S d = entry(j, j);
+    for (int k = 0; k < j; ++k) {
+      Ld[k] = L[j][k] * D[k];
+      d -= L[j][k] * Ld[k];
+    }
+    D[j] = d;
+    inv_d[j] = 1.0 / d;
     for (int i = j + 1; i < 6; ++i) {
-      S t = A(i, j);
-      for (int k = 0; k < j; ++k) t -= L[i][k] * L[j][k];
-      L[i][j] = t * inv[j];
+      S t = entry(i, j);
+      for (int k = 0; k < j; ++k) t -= L[i][k] * Ld[k];
+      L[i][j] = t * inv_d[j];
     }
   }
-  const S b[6] = {rhs.ang[0], rhs.ang[1], rhs.ang[2], rhs.lin[0], rhs.lin[1], rhs.lin[2]};
-  for (int i = 0; i < 6; ++i) {
-    S t = b[i];
-    for (int k = 0; k < i; ++k) t -= L[i][k] * y[k];
-    y[i] = t * inv[i];
-  }
-  for (int i = 5; i >= 0; --i) {
-    S t = y[i];
-    for (int k = i + 1; k < 6; ++k) t -= L[k][i] * y[k];
-    y[i] = t * inv[i];
-  }
+  S y[6] = {rhs.ang[0], rhs.ang[1], rhs.ang[2], rhs.lin[0], rhs.lin[1], rhs.lin[2]};
+  for (int i = 1; i < 6; ++i)
+    for (int k = 0; k < i; ++k) y[i] -= L[i][k] * y[k];
+  for (int i = 0; i < 6; ++i) y[i] *= inv_d[i];
+  for (int i = 4; i >= 0; --i)
+    for (int k = i + 1; k < 6; ++k) y[i] -= L[k][i] * y[k];
   return SV<S>{V3<S>(y[0], y[1], y[2]), V3<S>(y[3], y[4], y[5])};
+}
+
+/// The articulated-body algorithm's step from body b to its parent, for b's kind of axis
+/// K: b's articulated inertia and bias force less what its joint takes, added to the
+/// parent's.
+template <int K, typename S, typename U>
+SPACEARM_AD_INLINE void articulateStep(const SpatialLink& L, Workspace<S>& ws, int b, const U& tau) {
+  const Inertia<S>& IA = ws.IA[b];
+  // U = IA s, s = (a; 0); D = sᵀ U + the drive's inertia; u = τ − sᵀ p^A.
+  SV<S>& Ub = ws.U[b];
+  S D, pA_axis;
+  if constexpr (K >= 0) {
+    const double sign = L.joint_axis[K];
+    for (int i = 0; i < 3; ++i) {
+      Ub.ang[i] = IA.A(i, K) * sign;
+      Ub.lin[i] = IA.B(K, i) * sign;
+    }
+    D = IA.A(K, K);
+  } else {
+    const Vector3d& a = L.joint_axis;
+    for (int i = 0; i < 3; ++i) {
+      Ub.ang[i] = IA.A(i, 0) * a[0] + IA.A(i, 1) * a[1] + IA.A(i, 2) * a[2];
+      Ub.lin[i] = IA.B(0, i) * a[0] + IA.B(1, i) * a[1] + IA.B(2, i) * a[2];
+    }
+    D = dotConstant(a, Ub.ang);
+  }
+  pA_axis = alongAxis<K>(L.joint_axis, ws.pA[b].ang);
+  const S Dinv = 1.0 / (D + L.armature);
+  ws.Dinv[b] = Dinv;
+  const S u = S(tau[b - 1]) - pA_axis;
+  ws.u[b] = u;
+  const V3<S> Ua = Ub.ang * Dinv, Ul = Ub.lin * Dinv;
+  // Ia = IA − U Uᵀ / D, whose A and C blocks stay symmetric.
+  Inertia<S> Ia;
+  for (int i = 0; i < 3; ++i) {
+    for (int j = 0; j < 3; ++j) Ia.B(i, j) = IA.B(i, j) - Ua[i] * Ub.lin[j];
+    for (int j = i; j < 3; ++j) {
+      Ia.A(i, j) = IA.A(i, j) - Ua[i] * Ub.ang[j];
+      Ia.C(i, j) = IA.C(i, j) - Ul[i] * Ub.lin[j];
+      if (j != i) {
+        Ia.A(j, i) = Ia.A(i, j);
+        Ia.C(j, i) = Ia.C(i, j);
+      }
+    }
+  }
+  SV<S> pa = ws.pA[b];
+  pa += Ia * ws.c[b];
+  pa.ang += Ua * u;
+  pa.lin += Ul * u;
+  const Xform<S>& X = ws.X[b];
+  X.template addToParent<K>(Ia, ws.IA[b - 1]);
+  ws.pA[b - 1] += X.template forceToParent<K>(pa);
+}
+
+/// Body b's acceleration and its joint's, from its parent's, for b's kind of axis K.
+template <int K, typename S>
+SPACEARM_AD_INLINE S accelerationStep(const SpatialLink& L, Workspace<S>& ws, int b) {
+  SV<S> ab = ws.X[b].template motion<K>(ws.acc[b - 1]);
+  ab += ws.c[b];
+  const S qdd = (ws.u[b] - ws.U[b].dot(ab)) * ws.Dinv[b];
+  if constexpr (K >= 0) {
+    ab.ang[K] += L.joint_axis[K] > 0 ? qdd : S(-qdd);
+  } else {
+    ab.ang += scaled(L.joint_axis, qdd);
+  }
+  ws.acc[b] = ab;
+  return qdd;
 }
 
 /// Articulated-body algorithm, floating base. The external force and torque act on the
@@ -330,41 +503,17 @@ void forwardDynamics(const SpatialSystem& sys, Workspace<S>& ws, const Q& q, con
   velocityPass(sys, ws, q, v);
   for (int b = 0; b <= n; ++b) {
     ws.IA[b] = ws.I[b].template cast<S>();
-    ws.pA[b] = crossForce<S>(ws.vel[b], ws.I[b] * ws.vel[b]);
+    ws.pA[b] = crossForce<S>(ws.vel[b], ws.rigid[b] * ws.vel[b]);
   }
   ws.pA[0] -= SV<S>{ws.R0.transpose() * ext_torque, ws.R0.transpose() * ext_force};
-  for (int b = n; b >= 1; --b) {
-    const Vector3d& a = sys.links[b - 1].joint_axis;
-    const Inertia<S>& IA = ws.IA[b];
-    // U = IA s, s = (a; 0).
-    SV<S>& Ub = ws.U[b];
-    const V3<S> as = a.template cast<S>();
-    Ub.ang = IA.A * as;
-    Ub.lin = IA.B.transpose() * as;
-    ws.Dinv[b] = 1.0 / (Ub.ang.dot(as) + sys.links[b - 1].armature);
-    ws.u[b] = S(tau[b - 1]) - ws.pA[b].ang.dot(as);
-    const V3<S> Ua = Ub.ang * ws.Dinv[b], Ul = Ub.lin * ws.Dinv[b];
-    Inertia<S> Ia{IA.A - Ua * Ub.ang.transpose(), IA.B - Ua * Ub.lin.transpose(), IA.C - Ul * Ub.lin.transpose()};
-    SV<S> pa = ws.pA[b];
-    pa += Ia * ws.c[b];
-    pa.ang += Ua * ws.u[b];
-    pa.lin += Ul * ws.u[b];
-    ws.X[b].addToParent(Ia, ws.IA[b - 1]);
-    ws.pA[b - 1] += ws.X[b].forceToParent(pa);
-  }
+  for (int b = n; b >= 1; --b)
+    withAxisKind(ws.axis_kind[b], [&](auto K) { articulateStep<decltype(K)::value>(sys.links[b - 1], ws, b, tau); });
   SV<S> a0 = solveInertia<S>(ws.IA[0], ws.pA[0]);
   a0.ang = -a0.ang;
   a0.lin = -a0.lin;
   ws.acc[0] = a0;
-  for (int b = 1; b <= n; ++b) {
-    const Vector3d& a = sys.links[b - 1].joint_axis;
-    SV<S> ab = ws.X[b].motion(ws.acc[b - 1]);
-    ab += ws.c[b];
-    const S qdd = (ws.u[b] - ws.U[b].dot(ab)) * ws.Dinv[b];
-    vdot[5 + b] = qdd;
-    ab.ang += a.template cast<S>() * qdd;
-    ws.acc[b] = ab;
-  }
+  for (int b = 1; b <= n; ++b)
+    vdot[5 + b] = withAxisKind(ws.axis_kind[b], [&](auto K) { return accelerationStep<decltype(K)::value>(sys.links[b - 1], ws, b); });
   // The satellite's spatial acceleration in its frame is (ẇ_b; Rᵀ p̈ − w_b × v_b).
   const V3<S> w(v[3], v[4], v[5]);
   const V3<S> pdd = ws.R0 * (a0.lin + cross(w, ws.vb));
@@ -383,18 +532,30 @@ void inverseDynamics(const SpatialSystem& sys, Workspace<S>& ws, const Q& q, con
   ws.acc[0] = SV<S>{V3<S>(vdot[3], vdot[4], vdot[5]),
                     ws.R0.transpose() * V3<S>(vdot[0], vdot[1], vdot[2]) - cross(w, ws.vb)};
   for (int b = 1; b <= n; ++b) {
-    SV<S> ab = ws.X[b].motion(ws.acc[b - 1]);
-    ab += ws.c[b];
-    ab.ang += scaled(sys.links[b - 1].joint_axis, S(vdot[5 + b]));
-    ws.acc[b] = ab;
+    withAxisKind(ws.axis_kind[b], [&](auto K) {
+      constexpr int k = decltype(K)::value;
+      SV<S> ab = ws.X[b].template motion<k>(ws.acc[b - 1]);
+      ab += ws.c[b];
+      const Vector3d& a = sys.links[b - 1].joint_axis;
+      if constexpr (k >= 0) {
+        ab.ang[k] += a[k] > 0 ? S(vdot[5 + b]) : S(-vdot[5 + b]);
+      } else {
+        ab.ang += scaled(a, S(vdot[5 + b]));
+      }
+      ws.acc[b] = ab;
+    });
   }
   for (int b = 0; b <= n; ++b) {
-    ws.pA[b] = ws.I[b] * ws.acc[b];
-    ws.pA[b] += crossForce<S>(ws.vel[b], ws.I[b] * ws.vel[b]);
+    ws.pA[b] = ws.rigid[b] * ws.acc[b];
+    ws.pA[b] += crossForce<S>(ws.vel[b], ws.rigid[b] * ws.vel[b]);
   }
   for (int b = n; b >= 1; --b) {
-    out[5 + b] = dotConstant(sys.links[b - 1].joint_axis, ws.pA[b].ang) + sys.links[b - 1].armature * S(vdot[5 + b]);
-    ws.pA[b - 1] += ws.X[b].forceToParent(ws.pA[b]);
+    withAxisKind(ws.axis_kind[b], [&](auto K) {
+      constexpr int k = decltype(K)::value;
+      const SpatialLink& L = sys.links[b - 1];
+      out[5 + b] = alongAxis<k>(L.joint_axis, ws.pA[b].ang) + L.armature * S(vdot[5 + b]);
+      ws.pA[b - 1] += ws.X[b].template forceToParent<k>(ws.pA[b]);
+    });
   }
   const V3<S> f = ws.R0 * ws.pA[0].lin;
   for (int k = 0; k < 3; ++k) {
@@ -411,7 +572,8 @@ void massMatrixCrba(const SpatialSystem& sys, Workspace<S>& ws, const Q& q, Mat<
   velocityPass(sys, ws, q, zero);
   M.resize(nv, nv);
   for (int b = 0; b <= n; ++b) ws.IA[b] = ws.I[b].template cast<S>();
-  for (int b = n; b >= 1; --b) ws.X[b].addToParent(ws.IA[b], ws.IA[b - 1]);
+  for (int b = n; b >= 1; --b)
+    withAxisKind(ws.axis_kind[b], [&](auto K) { ws.X[b].template addToParent<decltype(K)::value>(ws.IA[b], ws.IA[b - 1]); });
   const M3<S>& R = ws.R0;
   for (int b = 1; b <= n; ++b) {
     // The force that a unit rate of joint b needs, carried to the bodies towards the base.
@@ -444,7 +606,7 @@ template <typename S, typename Q, typename V>
 S kineticEnergy(const SpatialSystem& sys, Workspace<S>& ws, const Q& q, const V& v) {
   velocityPass(sys, ws, q, v);
   S T(0.0);
-  for (int b = 0; b <= sys.joints(); ++b) T += 0.5 * ws.vel[b].dot(ws.I[b] * ws.vel[b]);
+  for (int b = 0; b <= sys.joints(); ++b) T += 0.5 * ws.vel[b].dot(ws.rigid[b] * ws.vel[b]);
   for (int b = 1; b <= sys.joints(); ++b) T += 0.5 * sys.links[b - 1].armature * v[5 + b] * v[5 + b];
   return T;
 }
@@ -454,10 +616,10 @@ template <typename S, typename Q, typename V>
 SV<S> momentumAboutOrigin(const SpatialSystem& sys, Workspace<S>& ws, const Q& q, const V& v) {
   velocityPass(sys, ws, q, v);
   const int n = sys.joints();
-  SV<S> h = ws.I[n] * ws.vel[n];
+  SV<S> h = ws.rigid[n] * ws.vel[n];
   for (int b = n; b >= 1; --b) {
     h = ws.X[b].forceToParent(h);
-    h += ws.I[b - 1] * ws.vel[b - 1];
+    h += ws.rigid[b - 1] * ws.vel[b - 1];
   }
   const V3<S> p0(q[0], q[1], q[2]);
   const V3<S> L = ws.R0 * h.lin;
