@@ -1,5 +1,4 @@
 #include <spacearm/ad.hpp>
-#include <Eigen/Cholesky>
 #include <Eigen/Geometry>
 #include <spacearm/nmpc.hpp>
 #include <spacearm/scenario.hpp>
@@ -206,7 +205,7 @@ struct Sensitivities {
   VectorXd zero, bias;
   Eigen::Matrix4d quat_rate;
   Eigen::Matrix<double, 4, 3> quat_omega;
-  SmallCholesky llt;
+  SmallCholesky cholesky;  ///< of M
   VectorXd q0, v0, qs, vs, k_q[4], k_v[4];
   sd::Vec<Dual> q, v, acc, force;
 };
@@ -295,13 +294,13 @@ void SpatialShootingModel::Impl::stage(const VectorXd& q, const VectorXd& v, con
   // v̇ = M⁻¹ (E τ − h): h the bias forces, the inverse dynamics at zero acceleration; the
   // Cholesky factor of M serves the sensitivities too.
   sd::massMatrixCrba(sys, ws, q, S.M);
-  S.llt.compute(S.M);
+  S.cholesky.compute(S.M);
   S.zero.setZero(nv);
   S.bias.resize(nv);
   sd::inverseDynamics(sys, ws, q, v, S.zero, S.bias);
   S.k_v[j] = -S.bias;
   S.k_v[j].tail(n) += u;
-  S.llt.solveInPlace(S.k_v[j]);
+  S.cholesky.solveInPlace(S.k_v[j]);
   inverseDynamicsJacobian(q, v, S.k_v[j]);
   // ∂v̇ = M⁻¹ (E ∂u − ∂ID/∂q ∂q − ∂ID/∂v ∂v). The position and linear velocity columns of
   // the derivatives are zero, and so are the rows of ∂q, ∂v below them in the columns of
@@ -324,8 +323,8 @@ void SpatialShootingModel::Impl::stage(const VectorXd& q, const VectorXd& v, con
     }
   }
   S.rhs.bottomRightCorner(n, n).diagonal().array() += 1.0;  // E ∂u/∂u
-  S.llt.solveInPlace(S.rhs.middleCols(first, first_count));
-  S.llt.solveInPlace(S.rhs.middleCols(second, second_count));
+  S.cholesky.solveInPlace(S.rhs.middleCols(first, first_count));
+  S.cholesky.solveInPlace(S.rhs.middleCols(second, second_count));
   MatrixXd& K = S.K[j];
   K.resize(nx, cols);
   K.bottomRows(nv) = S.rhs;

@@ -25,7 +25,6 @@ template <typename S> using Vec = Eigen::Matrix<S, Eigen::Dynamic, 1>;
 template <typename S> using Mat = Eigen::Matrix<S, Eigen::Dynamic, Eigen::Dynamic>;
 template <typename S> using V3 = Eigen::Matrix<S, 3, 1>;
 template <typename S> using M3 = Eigen::Matrix<S, 3, 3>;
-template <typename S> using M6 = Eigen::Matrix<S, 6, 6>;
 
 /// A spatial motion (ang = ω, lin = v) or force (ang = n, lin = f) vector.
 template <typename S>
@@ -435,7 +434,7 @@ SPACEARM_AD_INLINE void articulateStep(const SpatialLink& L, Workspace<S>& ws, i
   const Inertia<S>& IA = ws.IA[b];
   // U = IA s, s = (a; 0); D = sᵀ U + the drive's inertia; u = τ − sᵀ p^A.
   SV<S>& Ub = ws.U[b];
-  S D, pA_axis;
+  S D;
   if constexpr (K >= 0) {
     const double sign = L.joint_axis[K];
     for (int i = 0; i < 3; ++i) {
@@ -451,10 +450,9 @@ SPACEARM_AD_INLINE void articulateStep(const SpatialLink& L, Workspace<S>& ws, i
     }
     D = dotConstant(a, Ub.ang);
   }
-  pA_axis = alongAxis<K>(L.joint_axis, ws.pA[b].ang);
   const S Dinv = 1.0 / (D + L.armature);
   ws.Dinv[b] = Dinv;
-  const S u = S(tau[b - 1]) - pA_axis;
+  const S u = S(tau[b - 1]) - alongAxis<K>(L.joint_axis, ws.pA[b].ang);
   ws.u[b] = u;
   const V3<S> Ua = Ub.ang * Dinv, Ul = Ub.lin * Dinv;
   // Ia = IA − U Uᵀ / D, whose A and C blocks stay symmetric.
