@@ -223,7 +223,6 @@ struct SpatialShootingModel::Impl {
   Stages<double> stages;
   sd::Poses<Dual> poses_dual;
   sd::Vec<Dual> q, v;
-  std::vector<int> directions;  ///< the states output() differentiates by AD
   Sensitivities sens;
 
   void inverseDynamicsJacobian(const VectorXd& q, const VectorXd& v, const VectorXd& a);
@@ -376,7 +375,6 @@ SpatialShootingModel::SpatialShootingModel(const SpatialSystem& sys, double inte
                      {},
                      {},
                      {},
-                     {},
                      {}}) {}
 void SpatialShootingModel::setOrientationTargets(const Matrix3d& end_effector, const Matrix3d& satellite) {
   impl_->ee_target = end_effector;
@@ -420,32 +418,27 @@ void SpatialShootingModel::output(const VectorXd& x, VectorXd& y, MatrixXd& Jy) 
     Jy(6 + i, nq + 6 + i) = 1.0;
     Jy(6 + n + i, 7 + i) = 1.0;
   }
-  // The end effector's position and velocity, by forward AD in chunks of the states. The
-  // satellite's position and linear velocity carry the end effector's position and
-  // velocity along one to one and nothing else: those columns are known, and the AD runs
-  // over the other 7 + 2n states.
+  // The end effector's position and velocity and the orientations, by forward AD in chunks
+  // of the attitude and joint angles. The satellite's position and linear velocity carry
+  // the end effector's position and velocity along one to one and nothing else; and the
+  // velocity is linear in the angular rates, whose columns are the lever arms below.
   for (int k = 0; k < 3; ++k) {
     Jy(k, k) = 1.0;
     Jy(3 + k, nq + k) = 1.0;
   }
-  m.directions.clear();
-  for (int i = 3; i < nq; ++i) m.directions.push_back(i);
-  for (int i = nq + 3; i < nx; ++i) m.directions.push_back(i);
-  const int directions = static_cast<int>(m.directions.size());
+  const int directions = nq - 3;  // states 3 … nq − 1
   m.q.resize(nq);
   m.v.resize(nv);
+  for (int i = 0; i < nv; ++i) m.v[i] = Dual(x[nq + i]);
   sd::V3<Dual> position, velocity;
   for (int base = 0; base < directions; base += kChunk) {
-    for (int i = 0; i < nx; ++i) (i < nq ? m.q[i] : m.v[i - nq]) = Dual(x[i]);
+    for (int i = 0; i < nq; ++i) m.q[i] = Dual(x[i]);
     const int cols = std::min(kChunk, directions - base);
-    for (int c = 0; c < cols; ++c) {
-      const int i = m.directions[base + c];
-      (i < nq ? m.q[i] : m.v[i - nq]).der[c] = 1.0;
-    }
+    for (int c = 0; c < cols; ++c) m.q[3 + base + c].der[c] = 1.0;
     endEffectorOf(m.sys, m.q, m.v, m.poses_dual, position, velocity);
     auto put = [&](int row, const Dual& value) {
       y[row] = value.val;
-      for (int c = 0; c < cols; ++c) Jy(row, m.directions[base + c]) = value.der[c];
+      for (int c = 0; c < cols; ++c) Jy(row, 3 + base + c) = value.der[c];
     };
     for (int r = 0; r < 3; ++r) {
       put(r, position[r]);
@@ -462,6 +455,21 @@ void SpatialShootingModel::output(const VectorXd& x, VectorXd& y, MatrixXd& Jy) 
         put(row + 2, 0.5 * (E(1, 0) - E(0, 1)));
       }
     }
+  }
+  // ∂v_ee/∂ω = [R e_k ×] (r_ee − r_0) for the satellite's body rates, a_j × (r_ee − r_j) for
+  // joint j's rate, a_j its axis and r_j its origin in the world frame.
+  const sd::Poses<Dual>& poses = m.poses_dual;
+  const Vector3d ee(position[0].val, position[1].val, position[2].val);
+  auto value = [](const sd::V3<Dual>& d) { return Vector3d(d[0].val, d[1].val, d[2].val); };
+  Matrix3d R0;
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) R0(r, c) = poses.R[0](r, c).val;
+  for (int k = 0; k < 3; ++k) Jy.block<3, 1>(3, nq + 3 + k) = R0.col(k).cross(ee - value(poses.p[0]));
+  for (int j = 1; j <= n; ++j) {
+    Matrix3d Rj;
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) Rj(r, c) = poses.R[j](r, c).val;
+    Jy.block<3, 1>(3, nq + 5 + j) = (Rj * m.sys.links[j - 1].joint_axis).cross(ee - value(poses.p[j]));
   }
 }
 
