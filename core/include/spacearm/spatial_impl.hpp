@@ -31,8 +31,8 @@ template <typename S>
 struct SV {
   V3<S> ang, lin;
   static SV zero() { return SV{V3<S>::Zero(), V3<S>::Zero()}; }
-  SV& operator+=(const SV& o) { ang += o.ang; lin += o.lin; return *this; }
-  SV& operator-=(const SV& o) { ang -= o.ang; lin -= o.lin; return *this; }
+  SPACEARM_AD_INLINE SV& operator+=(const SV& o) { ang += o.ang; lin += o.lin; return *this; }
+  SPACEARM_AD_INLINE SV& operator-=(const SV& o) { ang -= o.ang; lin -= o.lin; return *this; }
   S dot(const SV& o) const { return ang.dot(o.ang) + lin.dot(o.lin); }
 };
 
@@ -51,7 +51,7 @@ template <typename S> SPACEARM_AD_INLINE S dotConstant(const Vector3d& a, const 
 }
 
 /// Force cross product a ×* f.
-template <typename S> inline SV<S> crossForce(const SV<S>& a, const SV<S>& f) {
+template <typename S> SPACEARM_AD_INLINE SV<S> crossForce(const SV<S>& a, const SV<S>& f) {
   return SV<S>{cross(a.ang, f.ang) + cross(a.lin, f.lin), cross(a.ang, f.lin)};
 }
 
@@ -69,7 +69,7 @@ struct Inertia {
   /// Of a motion vector of any scalar T that S's products with it give (a constant
   /// rigid inertia times a dual velocity costs half a dual product).
   template <typename T>
-  SV<T> operator*(const SV<T>& m) const {
+  SPACEARM_AD_INLINE SV<T> operator*(const SV<T>& m) const {
     // Written out: Eigen's mixed-scalar products reduce through out-of-line sums.
     SV<T> out;
     for (int i = 0; i < 3; ++i) {
@@ -100,7 +100,7 @@ struct RigidInertia {
   Vector3d c = Vector3d::Zero();
   Matrix3d Ic = Matrix3d::Zero();
   template <typename T>
-  SV<T> operator*(const SV<T>& x) const {
+  SPACEARM_AD_INLINE SV<T> operator*(const SV<T>& x) const {
     const V3<T> cw = cross(c, x.ang);
     const V3<T> p((x.lin[0] - cw[0]) * m, (x.lin[1] - cw[1]) * m, (x.lin[2] - cw[2]) * m);
     const V3<T> cp = cross(c, p);
