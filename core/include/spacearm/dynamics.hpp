@@ -48,7 +48,7 @@ double kineticEnergy(const SystemParams& sys, const VectorXd& q, const VectorXd&
 
 /// Linear momentum (px, py) and angular momentum Lz about the inertial origin.
 struct Momentum {
-  Vector2d linear;
+  Vector2d linear = Vector2d::Zero();
   double angular = 0;
 };
 Momentum momentum(const SystemParams& sys, const VectorXd& q, const VectorXd& v);
