@@ -11,14 +11,15 @@ echo "build and tests done after $SECONDS s" >&2
 "$root/scripts/fuzz.sh" --ci
 echo "fuzzing done after $SECONDS s" >&2
 # The core's, the renderer's and the command line's tests again in that sanitized build; the
-# slowest (eighteen minutes there) run in the ordinary build only. LeakSanitizer leaves out
+# slowest (about twenty-two minutes of processor time there), each a long run of code that a
+# shorter test also covers sanitized, run in the ordinary build only. LeakSanitizer leaves out
 # what fontconfig and OSMesa keep for themselves (tests/sanitizers/lsan.supp).
 fuzz_build="${SPACEARM_FUZZ_BUILD_DIR:-$root/build-fuzz}"
 cmake --build "$fuzz_build" --target spacearm_core_tests spacearm_render_tests spacearm_cli_tests spacearm-cli \
   -j "$(nproc)" >/dev/null
 cd "$fuzz_build"
 sanitized_tests=(ctest --output-on-failure -j 2 --timeout 900
-  -E 'RtiOnRandomLinearOcps|ShippedPanelScenarioPlans|KeepsManipulabilityAboveItsBound|ExactHessianTracksTheSquare|TorqueRateWeightLowersTheTorqueRate|TorqueRateLimitBoundsTheAppliedTorque|Tune.OneGainMatchesAFineScan|QuaternionStaysUnitOverA100sRun|TheSixDofArmTracksItsSquareByRealTimeIterations|SpatialRunCli.RunWritesTheSpatialTimeseries|TheOrientationWeightsHoldTheTool|TheApproachGoesAroundThePanel|ThePlanarArmInSpaceIsPlanned|PlanWritesTheSpatialPlan')
+  -E 'RtiOnRandomLinearOcps|ShippedPanelScenarioPlans|KeepsManipulabilityAboveItsBound|ExactHessianTracksTheSquare|TorqueRateWeightLowersTheTorqueRate|TorqueRateLimitBoundsTheAppliedTorque|Tune.OneGainMatchesAFineScan|QuaternionStaysUnitOverA100sRun|TheSixDofArmTracksItsSquareByRealTimeIterations|SpatialRunCli.RunWritesTheSpatialTimeseries|TheOrientationWeightsHoldTheTool|TheApproachGoesAroundThePanel|ThePlanarArmInSpaceIsPlanned|PlanWritesTheSpatialPlan|AdaptiveGainsStayBoundedOver200Seconds|PaperFindings.NmpcTracksTheSquareBetterWithGentleTorques|NormalAndLognormalDrawsHaveTheirMoments|Findings.EachConditionRunsAsItSays|TuneSearchesASpatialControllersGains')
 # Mesa's llvmpipe rasterizes on the calling thread (LP_NUM_THREADS=0): with its worker
 # threads alive at exit, LeakSanitizer's tracer crashed in two of three runs of a report test.
 export LSAN_OPTIONS="suppressions=$root/tests/sanitizers/lsan.supp" QT_QPA_PLATFORM=offscreen LP_NUM_THREADS=0

@@ -7,6 +7,7 @@
 #include "planner_guess.hpp"
 #include "planner_solution.hpp"
 #include "planner_spatial.hpp"
+#include "planner_text.hpp"
 #include "planner_transcription.hpp"
 
 #include <spacearm/dynamics_impl.hpp>
@@ -34,18 +35,8 @@ namespace {
 
 namespace fs = std::filesystem;
 
-std::string fmt(double x, int digits = 3) {
-  std::ostringstream os;
-  os << std::fixed << std::setprecision(digits) << x;
-  return os.str();
-}
-std::string fmt(const VectorXd& p, int digits = 3) {
-  std::string out = "(";
-  for (int i = 0; i < p.size(); ++i) out += (i ? ", " : "") + fmt(p[i], digits);
-  return out + ")";
-}
-
-const char* kKey = "reference.planner";
+using planning::fixed;
+using planning::kPlannerKey;
 
 /// The link segments [a_i, b_i] of configuration q.
 std::vector<std::pair<Vector2d, Vector2d>> linkSegments(const SystemParams& sys, const VectorXd& q) {
@@ -70,9 +61,9 @@ void checkRequest(const Scenario& s) {
                      std::to_string(s.initial.q.size()) + " and " + std::to_string(s.initial.v.size()));
   if (sys.torque_limit.size() != n)
     throw InputError("system.torque_limit: expected " + std::to_string(n) + " values, got " + std::to_string(sys.torque_limit.size()));
-  if (!(P.duration > 0) || !std::isfinite(P.duration)) throw InputError(std::string(kKey) + ".duration: expected a positive number of seconds");
-  if (P.intervals < 1) throw InputError(std::string(kKey) + ".intervals: expected at least 1");
-  if (P.obstacle_margin < 0) throw InputError(std::string(kKey) + ".obstacle_margin: expected a non-negative clearance");
+  if (!(P.duration > 0) || !std::isfinite(P.duration)) throw InputError(std::string(kPlannerKey) + ".duration: expected a positive number of seconds");
+  if (P.intervals < 1) throw InputError(std::string(kPlannerKey) + ".intervals: expected at least 1");
+  if (P.obstacle_margin < 0) throw InputError(std::string(kPlannerKey) + ".obstacle_margin: expected a non-negative clearance");
   const VectorXd& q0 = s.initial.q;
   if (P.target_is_ee) {
     // The arm is mounted on the satellite's surface: nearer its centre than the mount is
@@ -80,50 +71,50 @@ void checkRequest(const Scenario& s) {
     const Vector2d base = q0.head<2>();
     const double body = sys.satellite.mount.norm();
     if ((P.target_ee - base).norm() < body)
-      throw InputError(std::string(kKey) + ".target.ee: " + fmt(P.target_ee) + " m lies inside the satellite: it is " +
-                       fmt((P.target_ee - base).norm()) + " m from the satellite's centre " + fmt(base) +
-                       ", nearer than the arm's mount (" + fmt(body) + " m)");
+      throw InputError(std::string(kPlannerKey) + ".target.ee: " + fixed(P.target_ee) + " m lies inside the satellite: it is " +
+                       fixed((P.target_ee - base).norm()) + " m from the satellite's centre " + fixed(base) +
+                       ", nearer than the arm's mount (" + fixed(body) + " m)");
     const Momentum p0 = momentum(sys, q0, s.initial.v);
     if (p0.linear.norm() < 1e-9 && std::abs(p0.angular) < 1e-9) {
       const Reach reach = computeReach(sys, q0);
       const double d = (P.target_ee - reach.centre).norm();
       if (!reach.contains(P.target_ee))
-        throw InputError(std::string(kKey) + ".target.ee: " + fmt(P.target_ee) + " m is out of reach: it is " + fmt(d) +
-                         " m from the system's centre of mass " + fmt(reach.centre) +
-                         ", and the free-floating arm reaches only " + fmt(reach.r_min) + " to " + fmt(reach.r_max) + " m from it");
+        throw InputError(std::string(kPlannerKey) + ".target.ee: " + fixed(P.target_ee) + " m is out of reach: it is " + fixed(d) +
+                         " m from the system's centre of mass " + fixed(reach.centre) +
+                         ", and the free-floating arm reaches only " + fixed(reach.r_min) + " to " + fixed(reach.r_max) + " m from it");
     }
   } else if (P.target_joints.size() != n) {
-    throw InputError(std::string(kKey) + ".target.joints: expected " + std::to_string(n) + " joint angles, got " +
+    throw InputError(std::string(kPlannerKey) + ".target.joints: expected " + std::to_string(n) + " joint angles, got " +
                      std::to_string(P.target_joints.size()));
   }
   const auto seg = linkSegments(sys, q0);
   for (size_t o = 0; o < P.obstacles.size(); ++o) {
     const Obstacle& ob = P.obstacles[o];
     const double R = ob.radius + P.obstacle_margin;
-    const std::string key = std::string(kKey) + ".obstacles." + std::to_string(o);
+    const std::string key = std::string(kPlannerKey) + ".obstacles." + std::to_string(o);
     for (int i = 0; i < n; ++i) {
       const double d = pointSegmentDistance(seg[i].first, seg[i].second, ob.centre);
       if (d < R)
-        throw InputError(key + ": the keep-out zone at " + fmt(ob.centre) + " (radius " + fmt(ob.radius) + " m + margin " +
-                         fmt(P.obstacle_margin) + " m) covers link " + std::to_string(i + 1) +
-                         " in the start configuration (" + fmt(d) + " m from its centre)");
+        throw InputError(key + ": the keep-out zone at " + fixed(ob.centre) + " (radius " + fixed(ob.radius) + " m + margin " +
+                         fixed(P.obstacle_margin) + " m) covers link " + std::to_string(i + 1) +
+                         " in the start configuration (" + fixed(d) + " m from its centre)");
     }
     if (P.target_is_ee && (P.target_ee - ob.centre).norm() < R)
-      throw InputError(key + ": the target " + fmt(P.target_ee) + " m lies inside the keep-out zone at " + fmt(ob.centre) +
-                       " (radius " + fmt(ob.radius) + " m + margin " + fmt(P.obstacle_margin) + " m)");
+      throw InputError(key + ": the target " + fixed(P.target_ee) + " m lies inside the keep-out zone at " + fixed(ob.centre) +
+                       " (radius " + fixed(ob.radius) + " m + margin " + fixed(P.obstacle_margin) + " m)");
   }
   if (P.min_manipulability > 0) {
     const double w0 = manipulability(sys, q0);
     if (w0 < P.min_manipulability)
-      throw InputError(std::string(kKey) + ".min_manipulability: " + fmt(P.min_manipulability, 4) +
-                       " cannot be met: the start configuration's manipulability is only " + fmt(w0, 4));
+      throw InputError(std::string(kPlannerKey) + ".min_manipulability: " + fixed(P.min_manipulability, 4) +
+                       " cannot be met: the start configuration's manipulability is only " + fixed(w0, 4));
     if (!P.target_is_ee) {
       VectorXd qT = q0;
       qT.tail(n) = P.target_joints;
       const double wT = manipulability(sys, qT);
       if (wT < P.min_manipulability)
-        throw InputError(std::string(kKey) + ".min_manipulability: " + fmt(P.min_manipulability, 4) +
-                         " cannot be met: the target configuration's manipulability is only " + fmt(wT, 4));
+        throw InputError(std::string(kPlannerKey) + ".min_manipulability: " + fixed(P.min_manipulability, 4) +
+                         " cannot be met: the target configuration's manipulability is only " + fixed(wT, 4));
     }
   }
 }
@@ -579,7 +570,7 @@ PlanComparison comparePlanWithLine(const Scenario& planned, const PlanResult& pl
 std::string planComparisonMarkdown(const PlanComparison& c) {
   std::ostringstream os;
   os << "# " << (c.scenario.empty() ? std::string("plan") : c.scenario) << ": the plan against a straight line\n\n"
-     << "From the start's end-effector position " << fmt(c.line_start) << " m to the plan's end point " << fmt(c.line_end)
+     << "From the start's end-effector position " << fixed(c.line_start) << " m to the plan's end point " << fixed(c.line_end)
      << " m in " << cell(c.duration_s) << " s, held " << cell(c.hold_s)
      << " s. Both tracked rows run the same controller (" << c.controller
      << ") for the same time; only the path differs.\n\n"
@@ -601,7 +592,7 @@ std::string planComparisonMarkdown(const PlanComparison& c) {
   if (c.comparable() && std::isfinite(c.effort_change)) {
     const bool plan_cheaper = c.tracked_plan.effort < c.tracked_line.effort;
     os << "Tracked by " << c.controller << ", the plan costs " << cell(c.tracked_plan.effort) << " N² m² s of effort and the "
-       << "straight line " << cell(c.tracked_line.effort) << ": the plan costs " << fmt(std::abs(100 * c.effort_change), 1)
+       << "straight line " << cell(c.tracked_line.effort) << ": the plan costs " << fixed(std::abs(100 * c.effort_change), 1)
        << " % " << (plan_cheaper ? "less" : "more") << " than the straight line.";
   } else {
     os << "No like-for-like comparison: " << (c.tracked_plan.ok ? "" : "the tracked plan's run failed")

@@ -5,6 +5,7 @@
 
 #include "planner_guess.hpp"
 #include "planner_solution.hpp"
+#include "planner_text.hpp"
 
 #include <spacearm/ad.hpp>
 #include <spacearm/dynamics_impl.hpp>
@@ -23,7 +24,7 @@ namespace {
 
 namespace sd = spatial_detail;
 constexpr int kChunk = 8;  ///< derivative directions per forward-AD pass (two for the 13 of six joints)
-using D = ad::Dual<kChunk>;
+using ChunkDual = ad::Dual<kChunk>;
 
 /// √det(J Jᵀ) of the translational rows J (3 x n) of J* (√det(JᵀJ) for n < 3).
 template <typename S>
@@ -85,12 +86,12 @@ void pathConstraintsT(const SpatialSystem& sys, const SpatialProblemSpec& spec, 
 /// J = ∂f/∂q (rows x nq) of f(q, out) at q by forward AD, kChunk directions per pass.
 template <class F>
 void jacobianInQ(int nq, const double* q, int rows, F&& f, MatrixXd& J) {
-  sd::Vec<D> qd(nq), out(rows);
+  sd::Vec<ChunkDual> qd(nq), out(rows);
   J.resize(rows, nq);
   for (int base = 0; base < nq; base += kChunk) {
     const int cols = std::min(kChunk, nq - base);
     for (int i = 0; i < nq; ++i) {
-      qd[i] = D(q[i]);
+      qd[i] = ChunkDual(q[i]);
       if (i >= base && i < base + cols) qd[i].der[i - base] = 1.0;
     }
     f(qd, out);
@@ -254,12 +255,12 @@ bool SpatialTranscription::hessianValues(const double* z, double sigma, const do
   const int nin = nx_ + nu_;
   VectorXd next;
   MatrixXd Fx, Fu, J;
-  Kinematics<D> kin(sys_);
+  Kinematics<ChunkDual> kin(sys_);
   // Σ μ_r ∇c_r(q) of node k's path constraints (k ≥ 1), their multipliers μ.
   auto pathGradient = [&](const VectorXd& q, int k) -> VectorXd {
     if (k < 1 || P_ == 0) return VectorXd::Zero(nq_);
     jacobianInQ(
-        nq_, q.data(), P_, [&](const sd::Vec<D>& qd, sd::Vec<D>& out) { pathConstraintsT<D>(sys_, spec_, qd, kin, out); }, J);
+        nq_, q.data(), P_, [&](const sd::Vec<ChunkDual>& qd, sd::Vec<ChunkDual>& out) { pathConstraintsT<ChunkDual>(sys_, spec_, qd, kin, out); }, J);
     return J.transpose() * Eigen::Map<const VectorXd>(lambda + pathRow() + (k - 1) * P_, P_);
   };
   int e = 0;
@@ -286,7 +287,7 @@ bool SpatialTranscription::hessianValues(const double* z, double sigma, const do
     if (spec_.target_is_ee) {
       jacobianInQ(
           nq_, q.data(), 3,
-          [&](const sd::Vec<D>& qd, sd::Vec<D>& out) {
+          [&](const sd::Vec<ChunkDual>& qd, sd::Vec<ChunkDual>& out) {
             sd::worldPoses(sys_, qd, kin.poses);
             out = kin.endEffector(sys_);
           },
@@ -313,11 +314,11 @@ bool SpatialTranscription::jacobianValues(const double* z, double* values) {
       values[e++] = 1.0;
     }
   }
-  Kinematics<D> kin(sys_);
+  Kinematics<ChunkDual> kin(sys_);
   if (spec_.target_is_ee) {
     jacobianInQ(
         nq_, z + stateOffset(K_), 3,
-        [&](const sd::Vec<D>& q, sd::Vec<D>& out) {
+        [&](const sd::Vec<ChunkDual>& q, sd::Vec<ChunkDual>& out) {
           sd::worldPoses(sys_, q, kin.poses);
           out = kin.endEffector(sys_);
         },
@@ -327,7 +328,7 @@ bool SpatialTranscription::jacobianValues(const double* z, double* values) {
   }
   for (int k = 1; k <= K_ && P_ > 0; ++k) {
     jacobianInQ(
-        nq_, z + stateOffset(k), P_, [&](const sd::Vec<D>& q, sd::Vec<D>& out) { pathConstraintsT<D>(sys_, spec_, q, kin, out); },
+        nq_, z + stateOffset(k), P_, [&](const sd::Vec<ChunkDual>& q, sd::Vec<ChunkDual>& out) { pathConstraintsT<ChunkDual>(sys_, spec_, q, kin, out); },
         J);
     for (int r = 0; r < P_; ++r)
       for (int j = 0; j < nq_; ++j) values[e++] = J(r, j);
@@ -343,16 +344,8 @@ namespace spacearm {
 
 namespace {
 
-const char* kKey = "reference.planner";
-
-std::string fmt(double x, int digits = 3) {
-  std::ostringstream os;
-  os << std::fixed << std::setprecision(digits) << x;
-  return os.str();
-}
-std::string fmt(const Vector3d& p, int digits = 3) {
-  return "(" + fmt(p.x(), digits) + ", " + fmt(p.y(), digits) + ", " + fmt(p.z(), digits) + ")";
-}
+using planning::fixed;
+using planning::kPlannerKey;
 
 /// The link segments of configuration q: joint i to joint i + 1, the last to the end effector.
 std::vector<std::pair<Vector3d, Vector3d>> linkSegments(const SpatialSystem& sys, const VectorXd& q) {
@@ -367,7 +360,7 @@ double segmentDistance(const std::pair<Vector3d, Vector3d>& s, const Vector3d& c
 }
 
 /// Refuses requests that cannot be met, naming the cause (InputError).
-void checkRequest(const Scenario& s) {
+void checkSpatialRequest(const Scenario& s) {
   const SpatialSystem& sys = *s.spatial;
   const PlannerSpec& P = s.reference.planner;
   const int n = sys.joints();
@@ -380,9 +373,9 @@ void checkRequest(const Scenario& s) {
     throw InputError("initial_state: expected " + std::to_string(sys.configurations()) + " positions and " +
                      std::to_string(sys.dofs()) + " velocities, got " + std::to_string(s.initial.q.size()) + " and " +
                      std::to_string(s.initial.v.size()));
-  if (!(P.duration > 0) || !std::isfinite(P.duration)) throw InputError(std::string(kKey) + ".duration: expected a positive number of seconds");
-  if (P.intervals < 1) throw InputError(std::string(kKey) + ".intervals: expected at least 1");
-  if (P.obstacle_margin < 0) throw InputError(std::string(kKey) + ".obstacle_margin: expected a non-negative clearance");
+  if (!(P.duration > 0) || !std::isfinite(P.duration)) throw InputError(std::string(kPlannerKey) + ".duration: expected a positive number of seconds");
+  if (P.intervals < 1) throw InputError(std::string(kPlannerKey) + ".intervals: expected at least 1");
+  if (P.obstacle_margin < 0) throw InputError(std::string(kPlannerKey) + ".obstacle_margin: expected a non-negative clearance");
   const VectorXd& q0 = s.initial.q;
   if (P.target_is_ee) {
     // The arm is mounted on the satellite's surface: nearer its centre than the mount is
@@ -391,46 +384,46 @@ void checkRequest(const Scenario& s) {
     const double body = sys.links.front().joint_origin.norm();
     const double d = (P.spatial_target_ee - base).norm();
     if (d < body)
-      throw InputError(std::string(kKey) + ".target.ee: " + fmt(P.spatial_target_ee) + " m lies inside the satellite: it is " +
-                       fmt(d) + " m from the satellite's centre " + fmt(base) + ", nearer than the arm's mount (" + fmt(body) + " m)");
+      throw InputError(std::string(kPlannerKey) + ".target.ee: " + fixed(P.spatial_target_ee) + " m lies inside the satellite: it is " +
+                       fixed(d) + " m from the satellite's centre " + fixed(base) + ", nearer than the arm's mount (" + fixed(body) + " m)");
     // A free-floating arm's end effector stays within the sum of its links' lengths of the
     // system's centre of mass (the virtual manipulator's links are shorter than the real ones).
     double span = sys.links.front().joint_origin.norm() + sys.ee.norm();
     for (int i = 1; i < n; ++i) span += sys.links[i].joint_origin.norm();
     const Vector3d com = centreOfMass(sys, q0);
     if ((P.spatial_target_ee - com).norm() > span)
-      throw InputError(std::string(kKey) + ".target.ee: " + fmt(P.spatial_target_ee) + " m is out of reach: it is " +
-                       fmt((P.spatial_target_ee - com).norm()) + " m from the system's centre of mass " + fmt(com) +
-                       ", and the arm spans at most " + fmt(span) + " m");
+      throw InputError(std::string(kPlannerKey) + ".target.ee: " + fixed(P.spatial_target_ee) + " m is out of reach: it is " +
+                       fixed((P.spatial_target_ee - com).norm()) + " m from the system's centre of mass " + fixed(com) +
+                       ", and the arm spans at most " + fixed(span) + " m");
   } else if (P.target_joints.size() != n) {
-    throw InputError(std::string(kKey) + ".target.joints: expected " + std::to_string(n) + " joint angles, got " +
+    throw InputError(std::string(kPlannerKey) + ".target.joints: expected " + std::to_string(n) + " joint angles, got " +
                      std::to_string(P.target_joints.size()));
   }
   const auto seg = linkSegments(sys, q0);
   for (size_t o = 0; o < P.spatial_obstacles.size(); ++o) {
     const SphereObstacle& ob = P.spatial_obstacles[o];
     const double R = ob.radius + P.obstacle_margin;
-    const std::string key = std::string(kKey) + ".obstacles." + std::to_string(o);
+    const std::string key = std::string(kPlannerKey) + ".obstacles." + std::to_string(o);
     for (int i = 0; i < n; ++i) {
       const double d = segmentDistance(seg[i], ob.centre);
       if (d < R)
-        throw InputError(key + ": the keep-out sphere at " + fmt(ob.centre) + " (radius " + fmt(ob.radius) + " m + margin " +
-                         fmt(P.obstacle_margin) + " m) covers link " + std::to_string(i + 1) +
-                         " in the start configuration (" + fmt(d) + " m from its centre)");
+        throw InputError(key + ": the keep-out sphere at " + fixed(ob.centre) + " (radius " + fixed(ob.radius) + " m + margin " +
+                         fixed(P.obstacle_margin) + " m) covers link " + std::to_string(i + 1) +
+                         " in the start configuration (" + fixed(d) + " m from its centre)");
     }
     if (P.target_is_ee && (P.spatial_target_ee - ob.centre).norm() < R)
-      throw InputError(key + ": the target " + fmt(P.spatial_target_ee) + " m lies inside the keep-out sphere at " +
-                       fmt(ob.centre) + " (radius " + fmt(ob.radius) + " m + margin " + fmt(P.obstacle_margin) + " m)");
+      throw InputError(key + ": the target " + fixed(P.spatial_target_ee) + " m lies inside the keep-out sphere at " +
+                       fixed(ob.centre) + " (radius " + fixed(ob.radius) + " m + margin " + fixed(P.obstacle_margin) + " m)");
   }
   if (P.min_manipulability > 0) {
     const double w0 = planning::spatialManipulability(sys, q0);
     if (w0 < P.min_manipulability)
-      throw InputError(std::string(kKey) + ".min_manipulability: " + fmt(P.min_manipulability, 4) +
-                       " cannot be met: the start configuration's manipulability is only " + fmt(w0, 4));
+      throw InputError(std::string(kPlannerKey) + ".min_manipulability: " + fixed(P.min_manipulability, 4) +
+                       " cannot be met: the start configuration's manipulability is only " + fixed(w0, 4));
   }
 }
 
-planning::SpatialProblemSpec problemSpec(const Scenario& s, int substeps) {
+planning::SpatialProblemSpec spatialProblemSpec(const Scenario& s, int substeps) {
   const PlannerSpec& P = s.reference.planner;
   planning::SpatialProblemSpec p;
   p.duration = P.duration;
@@ -493,12 +486,12 @@ VectorXd initialGuess(const Scenario& s, const planning::SpatialTranscription& t
 }  // namespace
 
 PlanResult planSpatialTrajectory(const Scenario& s, const PlannerOptions& options) {
-  checkRequest(s);
+  checkSpatialRequest(s);
   const SpatialSystem& sys = *s.spatial;
   const PlannerSpec& P = s.reference.planner;
   const int n = sys.joints(), nq = sys.configurations(), nv = sys.dofs();
   const int M = planning::defaultSubsteps(P, options.substeps);
-  const planning::SpatialProblemSpec spec = problemSpec(s, M);
+  const planning::SpatialProblemSpec spec = spatialProblemSpec(s, M);
   VectorXd x0(nq + nv);
   x0 << s.initial.q, s.initial.v;
   planning::SpatialTranscription tr(sys, spec, x0);

@@ -459,18 +459,12 @@ void SpatialShootingModel::output(const VectorXd& x, VectorXd& y, MatrixXd& Jy) 
   // ∂v_ee/∂ω = [R e_k ×] (r_ee − r_0) for the satellite's body rates, a_j × (r_ee − r_j) for
   // joint j's rate, a_j its axis and r_j its origin in the world frame.
   const sd::Poses<Dual>& poses = m.poses_dual;
-  const Vector3d ee(position[0].val, position[1].val, position[2].val);
-  auto value = [](const sd::V3<Dual>& d) { return Vector3d(d[0].val, d[1].val, d[2].val); };
-  Matrix3d R0;
-  for (int r = 0; r < 3; ++r)
-    for (int c = 0; c < 3; ++c) R0(r, c) = poses.R[0](r, c).val;
+  auto value = [](const auto& d) { return d.unaryExpr([](const Dual& x) { return x.val; }).eval(); };
+  const Vector3d ee = value(position);
+  const Matrix3d R0 = value(poses.R[0]);
   for (int k = 0; k < 3; ++k) Jy.block<3, 1>(3, nq + 3 + k) = R0.col(k).cross(ee - value(poses.p[0]));
-  for (int j = 1; j <= n; ++j) {
-    Matrix3d Rj;
-    for (int r = 0; r < 3; ++r)
-      for (int c = 0; c < 3; ++c) Rj(r, c) = poses.R[j](r, c).val;
-    Jy.block<3, 1>(3, nq + 5 + j) = (Rj * m.sys.links[j - 1].joint_axis).cross(ee - value(poses.p[j]));
-  }
+  for (int j = 1; j <= n; ++j)
+    Jy.block<3, 1>(3, nq + 5 + j) = (value(poses.R[j]) * m.sys.links[j - 1].joint_axis).cross(ee - value(poses.p[j]));
 }
 
 SpatialNmpcController::SpatialNmpcController(const SpatialSystem& model, const NmpcSettings& settings)

@@ -8,6 +8,8 @@
 
 #include <gtest/gtest.h>
 
+#include "../core/test_support.hpp"
+
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -15,10 +17,9 @@
 namespace fs = std::filesystem;
 using namespace spacearm;
 using namespace spacearm::render;
+using spacearm::test::paperSystem;
 
 namespace {
-
-SystemParams paperSystem() { return paperScenario().system; }
 
 std::vector<Vector2d> square(const Vector2d& s, double side) {
   return {s, s + Vector2d(-side, 0), s + Vector2d(-side, -side), s + Vector2d(0, -side), s};
@@ -101,7 +102,7 @@ void PrintTo(const GoldenCase& g, std::ostream* os) { *os << g.name; }
 
 fs::path goldenDir() { return fs::path(SPACEARM_SOURCE_DIR) / "tests" / "render" / "golden"; }
 
-fs::path outputDir() {
+fs::path goldenOutputDir() {
   fs::path p = fs::path(SPACEARM_RENDER_TEST_OUTPUT) / "golden";
   fs::create_directories(p);
   return p;
@@ -143,7 +144,7 @@ TEST_P(Golden, MatchesGoldenImage) {
   }
   const double fraction = static_cast<double>(differing) / n;
   if (fraction > 0.005) {
-    const fs::path out = outputDir();
+    const fs::path out = goldenOutputDir();
     writePng(actual, (out / (g.name + "_actual.png")).string());
     writePng(diff, (out / (g.name + "_diff.png")).string());
     ADD_FAILURE() << g.name << ": " << fraction * 100 << "% of the pixels differ (tolerance 0.5%); actual and diff in "

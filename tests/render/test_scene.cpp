@@ -9,6 +9,8 @@
 
 #include <gtest/gtest.h>
 
+#include "../core/test_support.hpp"
+
 #include <cmath>
 #include <tuple>
 #include <cstdlib>
@@ -17,10 +19,9 @@
 namespace fs = std::filesystem;
 using namespace spacearm;
 using namespace spacearm::render;
+using spacearm::test::paperSystem;
 
 namespace {
-
-SystemParams paperSystem() { return paperScenario().system; }
 
 SystemParams threeLinkSystem() {
   SystemParams sys;
@@ -237,7 +238,7 @@ TEST(Plot, EveryAxisGetsAtLeastThreeRoundTicksInsideItsRange) {
   // ±3.2 N m with about three ticks: a step of 5 would leave 0 alone.
   for (const auto& [lo, hi, target] : std::vector<std::tuple<double, double, int>>{
            {-3.2, 3.2, 3}, {-3.2, 3.2, 6}, {0.0, 22.0, 7}, {-2.5, 2.5, 2}, {1.18, 1.19, 3}, {-1e-4, 3e-4, 3}}) {
-    const std::vector<double> t = detail::niceTicks(lo, hi, target);
+    const std::vector<double> t = render::detail::niceTicks(lo, hi, target);
     ASSERT_GE(t.size(), 3u) << lo << " " << hi;
     const double step = t[1] - t[0];
     const double mantissa = step / std::pow(10.0, std::floor(std::log10(step) + 1e-9));

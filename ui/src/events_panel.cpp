@@ -8,7 +8,7 @@ namespace spacearm::ui {
 
 namespace {
 
-enum Column { kRun, kFrom, kTo, kInstants, kStatus, kDetail };
+enum EventColumn { kRun, kFrom, kTo, kInstants, kStatus, kDetail };
 
 QString seconds(double t) { return QString::number(t, 'f', 3); }
 
