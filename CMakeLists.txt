@@ -20,7 +20,7 @@ endif()
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 # Sources compiled a few to a translation unit: the Eigen, automatic-differentiation and test
 # templates they share are then instantiated once per batch instead of once per file, which
-# takes about a third off the compile time. Off for a file-by-file build (e.g. for tooling).
+# takes about a quarter off the compile time. Off for a file-by-file build (e.g. for tooling).
 option(SPACEARM_UNITY_BUILD "Compile the sources in batches (unity build)" ON)
 set(CMAKE_UNITY_BUILD ${SPACEARM_UNITY_BUILD})
 set(CMAKE_UNITY_BUILD_BATCH_SIZE 4)
