@@ -24,6 +24,11 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 option(SPACEARM_UNITY_BUILD "Compile the sources in batches (unity build)" ON)
 set(CMAKE_UNITY_BUILD ${SPACEARM_UNITY_BUILD})
 set(CMAKE_UNITY_BUILD_BATCH_SIZE 4)
+if(SPACEARM_UNITY_BUILD AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  # In a batch each source is an included file, so GCC takes a class that holds a type of
+  # the source's anonymous namespace for a header's and warns of it: a false alarm there.
+  add_compile_options(-Wno-subobject-linkage)
+endif()
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)

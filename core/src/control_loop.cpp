@@ -91,15 +91,6 @@ const VectorXd& Actuators::at(long plant_step, double h, const VectorXd& slew) {
   return actuator_;
 }
 
-double percentile(std::vector<double> v, double p) {
-  if (v.empty()) return 0;
-  std::sort(v.begin(), v.end());
-  const double pos = p * (v.size() - 1);
-  const size_t i = static_cast<size_t>(pos);
-  const double f = pos - i;
-  return i + 1 < v.size() ? v[i] * (1 - f) + v[i + 1] * f : v[i];
-}
-
 void writeRunFiles(const std::string& dir, const std::string& timeseries, const std::string& metrics,
                    const std::string& scenario) {
   namespace fs = std::filesystem;

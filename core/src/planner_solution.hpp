@@ -4,6 +4,7 @@
 /// likeliest cause when the solve ends infeasible, and the plan read out of the solution.
 /// The transcriptions share their layout ([s_0, u_0, …, s_K], continuity rows first, then
 /// the terminal rows, then the path rows per node, keep-out rows first).
+#include "planner_text.hpp"
 #include "planner_transcription.hpp"
 
 #include <spacearm/planner.hpp>
@@ -11,8 +12,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <iomanip>
-#include <sstream>
 #include <string>
 
 namespace spacearm::planning {
@@ -53,12 +52,6 @@ inline int defaultSubsteps(const PlannerSpec& P, int requested) {
   return std::max(2, static_cast<int>(std::ceil(h / 0.04 - 1e-9)));
 }
 
-inline std::string fixedDigits(double x, int digits) {
-  std::ostringstream os;
-  os << std::fixed << std::setprecision(digits) << x;
-  return os.str();
-}
-
 /// Solves tr from z0 with the scenario's planner settings and reads the plan out of the
 /// solution: the nodes, the torques, the states at every substep. The margins are left to
 /// the caller. Throws InputError naming the likeliest cause when the solve ends neither
@@ -84,20 +77,19 @@ PlanResult solvePlan(Tr& tr, const VectorXd& z0, const Scenario& s, const Planne
       for (int i = 0; i < n; ++i)
         if (std::abs(sol.z[tr.controlOffset(k) + i]) > 0.98 * torque_limit[i]) ++saturated;
     const double frac = static_cast<double>(saturated) / (K * n);
-    auto fmt = fixedDigits;
     std::string cause;
-    if (sol.stopped_for_time) cause = "the solve ran out of its " + fmt(options.max_time_s, 0) + " s budget";
+    if (sol.stopped_for_time) cause = "the solve ran out of its " + fixed(options.max_time_s, 0) + " s budget";
     else if (viol.obstacles > kFeasible && viol.obstacles >= viol.manipulability)
-      cause = "the keep-out zones leave no free path (a link enters one by " + fmt(viol.obstacles, 3) + " m)";
+      cause = "the keep-out zones leave no free path (a link enters one by " + fixed(viol.obstacles, 3) + " m)";
     else if (viol.manipulability > kFeasible)
-      cause = "min_manipulability " + fmt(P.min_manipulability, 4) + " cannot be held along the way (short by " +
-              fmt(viol.manipulability, 4) + ")";
+      cause = "min_manipulability " + fixed(P.min_manipulability, 4) + " cannot be held along the way (short by " +
+              fixed(viol.manipulability, 4) + ")";
     else if (frac > 0.25)
-      cause = "the torque limit (" + fmt(torque_limit.maxCoeff(), 2) + " N m) is too low to reach the target in " +
-              fmt(P.duration, 2) + " s (" + fmt(100 * frac, 0) + " % of the torques at the limit)";
+      cause = "the torque limit (" + fixed(torque_limit.maxCoeff(), 2) + " N m) is too low to reach the target in " +
+              fixed(P.duration, 2) + " s (" + fixed(100 * frac, 0) + " % of the torques at the limit)";
     else
-      cause = "the dynamics and the target cannot be met together (residual " + fmt(viol.worst(), 6) + ")";
-    throw InputError("reference.planner: no feasible plan: " + cause + "; Ipopt: " + sol.status + " after " +
+      cause = "the dynamics and the target cannot be met together (residual " + fixed(viol.worst(), 6) + ")";
+    throw InputError(std::string(kPlannerKey) + ": no feasible plan: " + cause + "; Ipopt: " + sol.status + " after " +
                      std::to_string(sol.iterations) + " iterations");
   }
 

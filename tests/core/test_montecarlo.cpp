@@ -55,6 +55,19 @@ TEST(MonteCarlo, TheShippedStudyDrawsEveryPlantMassAndInertiaWithinTenPercent) {
   EXPECT_EQ(monteCarlo(monteCarloDraw(s, 1, 7).overrides).disturbances.seed, s.disturbances.seed + 7);
 }
 
+TEST(Percentile, InterpolatesBetweenTheSortedValuesAndIsNaNWithNone) {
+  // The sorted values 1 … 5 sit at q = 0, 0.25, 0.5, 0.75, 1; in between, linearly.
+  const std::vector<double> v{5, 1, 4, 2, 3};
+  EXPECT_DOUBLE_EQ(percentile(v, 0.0), 1.0);
+  EXPECT_DOUBLE_EQ(percentile(v, 0.25), 2.0);
+  EXPECT_DOUBLE_EQ(percentile(v, 0.5), 3.0);
+  EXPECT_DOUBLE_EQ(percentile(v, 0.1), 1.4);
+  EXPECT_DOUBLE_EQ(percentile(v, 0.95), 4.8);
+  EXPECT_DOUBLE_EQ(percentile(v, 1.0), 5.0);
+  EXPECT_DOUBLE_EQ(percentile({7.0}, 0.95), 7.0);
+  EXPECT_TRUE(std::isnan(percentile({}, 0.5)));
+}
+
 TEST(MonteCarlo, ARunsDrawDependsOnTheSeedAndItsIndexOnly) {
   const Scenario s = monteCarlo();
   const MonteCarloDraw a = monteCarloDraw(s, 3, 41), b = monteCarloDraw(s, 3, 41);

@@ -39,20 +39,20 @@ std::vector<Vector2d> quickReferencePath(const Scenario& s) {
 namespace {
 
 /// A run's name: its controller and what it changed from the opened scenario
-/// ("NMPC RTI · horizon 2 s, intervals 40").
-QString runName(const Scenario& baseline, const Scenario& s) {
-  const std::string changes = changesSummary(parameterChanges(baseline, s));
-  return changes.empty() ? controllerLabel(s) : controllerLabel(s) + QStringLiteral(" \u00b7 ") + QString::fromStdString(changes);
-}
-
-/// Every change from the opened scenario, one per line: "Horizon T: 1 → 2 s".
-QString changesToolTip(const Scenario& baseline, const Scenario& s) {
+/// ("NMPC RTI · horizon 2 s, intervals 40"); its tool tip: every change, one per line
+/// ("Horizon T: 1 → 2 s").
+RunTitle runTitle(const Scenario& baseline, const Scenario& s) {
+  const std::vector<ParameterChange> changes = parameterChanges(baseline, s);
+  const std::string summary = changesSummary(changes);
+  RunTitle title;
+  title.name = summary.empty() ? controllerLabel(s) : controllerLabel(s) + QStringLiteral(" \u00b7 ") + QString::fromStdString(summary);
   QStringList lines;
-  for (const ParameterChange& c : parameterChanges(baseline, s))
+  for (const ParameterChange& c : changes)
     lines << QStringLiteral("%1: %2 \u2192 %3%4")
                  .arg(QString::fromStdString(c.label), QString::fromStdString(c.from), QString::fromStdString(c.to),
                       c.unit.empty() ? QString() : QStringLiteral(" ") + QString::fromStdString(c.unit));
-  return lines.isEmpty() ? QObject::tr("As opened") : QObject::tr("Changed from the opened scenario:\n") + lines.join(QLatin1Char('\n'));
+  title.tooltip = lines.isEmpty() ? QObject::tr("As opened") : QObject::tr("Changed from the opened scenario:\n") + lines.join(QLatin1Char('\n'));
+  return title;
 }
 
 }  // namespace
@@ -159,15 +159,15 @@ Scenario MainWindow::compareScenario(const Scenario& base) const {
   return other;
 }
 
-void MainWindow::prepareLane(int lane, const Scenario& s, const QString& label) {
+void MainWindow::prepareLane(int lane, const Scenario& s, const RunTitle& title) {
+  const QString& label = title.name;
   plots_->beginRun(lane, label, s.system.joints());
   if (lane == 0) {
     not_ok_ = 0;
     last_iterations_ = 0;
     last_prep_ms_ = last_feedback_ms_ = 0;
   }
-  metrics_->beginRun(lane, label, theme::run(lane), s.simulation.control_period, changesToolTip(doc_->baseline(), s),
-                     &s);
+  metrics_->beginRun(lane, label, theme::run(lane), s.simulation.control_period, title.tooltip, &s);
   events_->beginRun(lane, label);
   last_t_[lane] = 0;
   run_revision_[lane] = doc_revision_;
@@ -192,20 +192,20 @@ void MainWindow::startLanes(bool compare) {
   plots_->setScenario(s, path);
   scene_->setScene(s, path);
   probe_->restart();
-  QString label0 = runName(doc_->baseline(), s);
+  const RunTitle title0 = runTitle(doc_->baseline(), s);
   if (compare) {
     const Scenario other = compareScenario(s);
-    QString label1 = runName(doc_->baseline(), other);
-    if (label1 == label0) label1 += tr(" (2)");
-    scene_->setLaneLabels(label0, label1);
-    prepareLane(0, s, label0);
-    prepareLane(1, other, label1);
-    log(tr("Compare: %1 against %2").arg(label0, label1));
+    RunTitle title1 = runTitle(doc_->baseline(), other);
+    if (title1.name == title0.name) title1.name += tr(" (2)");
+    scene_->setLaneLabels(title0.name, title1.name);
+    prepareLane(0, s, title0);
+    prepareLane(1, other, title1);
+    log(tr("Compare: %1 against %2").arg(title0.name, title1.name));
   } else {
     lanes_[1]->stop();
-    scene_->setLaneLabels(label0, QString());
-    prepareLane(0, s, label0);
-    log(tr("Run: %1, %2 s").arg(label0).arg(s.simulation.duration));
+    scene_->setLaneLabels(title0.name, QString());
+    prepareLane(0, s, title0);
+    log(tr("Run: %1, %2 s").arg(title0.name).arg(s.simulation.duration));
   }
   pause_->setChecked(false);
   if (tabs_->currentWidget() != signals_) showLive();

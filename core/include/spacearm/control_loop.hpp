@@ -77,8 +77,6 @@ void addError(SampleT& smp, double e, double ts, const std::vector<double>& corn
   }
 }
 
-double percentile(std::vector<double> v, double p);
-
 /// Why the plant's state stopped being finite after a step from x under torque u (System:
 /// SystemParams or SpatialSystem, whose massMatrix it reads).
 template <class System>

@@ -46,4 +46,7 @@ struct Metrics {
   static Metrics fromJson(const std::string& text);
 };
 
+/// The q-quantile (0 ≤ q ≤ 1) of v, interpolated between neighbouring values; NaN if empty.
+double percentile(std::vector<double> v, double q);
+
 }  // namespace spacearm

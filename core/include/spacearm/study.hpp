@@ -1,6 +1,7 @@
 #pragma once
 /// Studies over one scenario: the same plant and reference under several controllers
 /// (compare), and a grid of parameter values (sweep), tabulated.
+#include <spacearm/metrics.hpp>
 #include <spacearm/scenario.hpp>
 #include <spacearm/simulation.hpp>
 
@@ -111,9 +112,6 @@ std::vector<StudyGroup> studyGroups(const std::vector<StudyRow>& rows);
 /// The same from a table metricsTableCsv wrote (with status columns); throws InputError if
 /// it is not one.
 std::vector<StudyGroup> studyGroupsFromCsv(const std::string& csv);
-
-/// The q-quantile (0 ≤ q ≤ 1) of v, interpolated between neighbouring values; NaN if empty.
-double percentile(std::vector<double> v, double q);
 
 /// p5, p50, p95 and max of every metric of the table, per label, as JSON text.
 std::string metricsPercentilesJson(const std::vector<StudyRow>& rows);

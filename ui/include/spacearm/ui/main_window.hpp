@@ -32,6 +32,13 @@ class ParameterEditor;
 class PlotPanel;
 class SignalPanel;
 class ScenarioDocument;
+
+/// A run's name in the overlay and the metrics table, and the tool tip that lists what it
+/// changed from the opened scenario.
+struct RunTitle {
+  QString name;
+  QString tooltip;
+};
 class SceneView;
 class TrajectoryDesigner;
 
@@ -148,7 +155,7 @@ class MainWindow : public QMainWindow {
   void restoreSettings();
   void saveSettings();
   void startLanes(bool compare);
-  void prepareLane(int lane, const Scenario& s, const QString& label);
+  void prepareLane(int lane, const Scenario& s, const RunTitle& title);
   void onPrepared(int lane, const RunInfo& info);
   void onSamples(int lane, const SampleBatch& batch);
   void onFinished(int lane, const RunResult& result);
