@@ -83,10 +83,21 @@ class TestRunManagement : public QObject {
     f.w().plots()->setCursorTime(samples[k].t);
     Q_EMIT f.w().plots()->cursorMoved(samples[k].t);
     QVERIFY2(sp->cursorReadout().contains(QString::number(samples[k].extras.at(0), 'g', 4)), qPrintable(sp->cursorReadout()));
-    // One time span: zooming the torque plot zooms the signals' strips too.
+    // One time span: zooming the torque plot zooms the signals' strips too, announced once
+    // by the plot that was zoomed and not echoed back by the ones that followed.
+    QSignalSpy plots_span(f.w().plots(), &PlotPanel::timeRangeChanged);
+    QSignalSpy signals_span(sp, &SignalPanel::timeRangeChanged);
     f.w().plots()->torquePlot()->xAxis->setRange(0.5, 1.25);
     QCOMPARE(sp->plot()->axisRect(0)->axis(QCPAxis::atBottom)->range().lower, 0.5);
     QCOMPARE(sp->plot()->axisRect(0)->axis(QCPAxis::atBottom)->range().upper, 1.25);
+    QCOMPARE(f.w().plots()->errorPlot()->xAxis->range().upper, 1.25);
+    QCOMPARE(plots_span.count(), 1);
+    QCOMPARE(signals_span.count(), 0);
+    // And the other way: a signal strip zoomed moves the live plots, once.
+    sp->plot()->axisRect(0)->axis(QCPAxis::atBottom)->setRange(0.25, 1.0);
+    QCOMPARE(f.w().plots()->timingPlot()->xAxis->range().lower, 0.25);
+    QCOMPARE(signals_span.count(), 1);
+    QCOMPARE(plots_span.count(), 1);
   }
 
   void signalLayoutsAreKeptInTheUsersSettings() {

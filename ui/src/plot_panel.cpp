@@ -72,7 +72,8 @@ PlotPanel::PlotPanel(QWidget* parent) : QWidget(parent) {
   makeCursor();
   // Zooming or panning one time axis moves the others with it.
   for (QCustomPlot* a : timePlots())
-    connect(a->xAxis, qOverload<const QCPRange&>(&QCPAxis::rangeChanged), this, [this, a](const QCPRange& r) {
+    connect(a->xAxis, qOverload<const QCPRange&>(&QCPAxis::rangeChanged), this, [this](const QCPRange& r) {
+      if (moving_time_axes_) return;
       setTimeRange(r.lower, r.upper);
       Q_EMIT timeRangeChanged(r.lower, r.upper);
     });
@@ -237,11 +238,13 @@ void PlotPanel::setTimeRange(double lo, double hi) {
   // Paced as every other replot: a new span often comes as a run starts streaming.
   QCustomPlot* const plots[4] = {xy_, torque_, error_, timing_};
   unsigned changed = 0;
+  moving_time_axes_ = true;
   for (int i = 1; i < 4; ++i)
     if (plots[i]->xAxis->range() != QCPRange(lo, hi)) {
       changed |= 1u << i;
-      plots[i]->xAxis->setRange(lo, hi);  // moves the others with it (above)
+      plots[i]->xAxis->setRange(lo, hi);
     }
+  moving_time_axes_ = false;
   if (changed) replotAll(changed);
 }
 

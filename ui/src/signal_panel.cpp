@@ -344,8 +344,10 @@ void SignalPanel::rebuildPlot() {
       if (building_) return;
       lo_ = r.lower;
       hi_ = r.upper;
+      building_ = true;  // the other strips follow without announcing it again
       for (QCPAxisRect* o : strips_)
         if (o->axis(QCPAxis::atBottom) != x && o->axis(QCPAxis::atBottom)->range() != r) o->axis(QCPAxis::atBottom)->setRange(r);
+      building_ = false;
       Q_EMIT timeRangeChanged(r.lower, r.upper);
       requestReplot();
     });

@@ -98,6 +98,9 @@ class PlotPanel : public QWidget {
   /// Starts the next plot's replot one pass of the event loop later, after the timers due
   /// (a posted call would run in the same pass, the four replots back to back).
   QTimer next_replot_timer_;
+  /// Set while setTimeRange moves the time axes: their own range changes then are its
+  /// echo, not a new span to pass on.
+  bool moving_time_axes_ = false;
   struct Lane {
     QString label;
     bool visible = true;
