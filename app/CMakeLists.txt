@@ -1,4 +1,4 @@
-add_executable(spacearm-cli cli_main.cpp cli.cpp)
+add_executable(spacearm-cli cli_main.cpp cli.cpp cli_runs.cpp cli_studies.cpp cli_model.cpp)
 target_link_libraries(spacearm-cli PRIVATE spacearm::core spacearm::planner)
 if(TARGET spacearm::render)
   target_link_libraries(spacearm-cli PRIVATE spacearm::render)
