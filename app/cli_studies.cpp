@@ -175,6 +175,7 @@ namespace {
 const std::vector<std::string> kMonteCarloSummary = {"rms_error_mm", "corner_rms_error_mm", "max_abs_u1_Nm",
                                                      "max_torque_rate"};
 
+#ifdef SPACEARM_HAVE_RENDER
 /// What a Monte Carlo table drew, for its report: the runs per controller and the drawn
 /// key paths (the columns between "run" and "status").
 std::string monteCarloDescription(const std::string& csv, const std::vector<StudyGroup>& groups) {
@@ -196,6 +197,7 @@ std::string monteCarloDescription(const std::string& csv, const std::vector<Stud
   }
   return text + ".";
 }
+#endif
 
 /// report.html and report.pdf of a Monte Carlo table, where the render library is built.
 void writeMonteCarloReport(const std::string& out, const std::string& name, const std::string& csv) {
