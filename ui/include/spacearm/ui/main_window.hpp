@@ -32,6 +32,8 @@ class ParameterEditor;
 class PlotPanel;
 class SignalPanel;
 class ScenarioDocument;
+class SceneView;
+class TrajectoryDesigner;
 
 /// A run's name in the overlay and the metrics table, and the tool tip that lists what it
 /// changed from the opened scenario.
@@ -39,8 +41,6 @@ struct RunTitle {
   QString name;
   QString tooltip;
 };
-class SceneView;
-class TrajectoryDesigner;
 
 /// Measures how long the event loop goes without running a timer: during a run, a 5 ms
 /// timer notes the longest gap between its ticks beyond the interval. A frozen window
