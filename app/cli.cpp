@@ -6,14 +6,10 @@
 #include <spacearm/planner.hpp>
 
 #include <cstdlib>
-#include <filesystem>
 #include <iostream>
 #include <thread>
-#include <unistd.h>
 
 namespace spacearm::cli {
-
-namespace fs = std::filesystem;
 
 namespace {
 
@@ -82,13 +78,6 @@ numerical fault (its results up to then are written), 1 internal failure
 )";
 
 }  // namespace
-
-void checkOutputDir(const std::string& dir) {
-  fs::path p = fs::absolute(dir);
-  while (!p.empty() && !fs::exists(p)) p = p.parent_path();
-  if (p.empty() || !fs::is_directory(p) || ::access(p.c_str(), W_OK) != 0)
-    throw InputError(dir + ": cannot write the results there (" + (p.empty() ? std::string("no such place") : p.string() + " is not a writable folder") + ")");
-}
 
 int jobsOption(const Args& a) {
   if (!a.options.count("jobs")) return static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));

@@ -60,9 +60,6 @@ struct Args {
   }
 };
 
-/// Refuses, before a long run, an output folder that could not be created or written
-/// (checked on its nearest existing ancestor; nothing is created here).
-void checkOutputDir(const std::string& dir);
 /// --jobs, or every core.
 int jobsOption(const Args& a);
 /// A whole-number option from `least` to 10000 into `into`, if given.

@@ -25,7 +25,7 @@ int cmdPlan(int argc, char** argv) {
   const Scenario s = loadScenario(a.scenarioPath(), a.sets);
   if (s.reference.type != "planned")
     throw InputError("reference.type: expected \"planned\" (with a reference.planner section), got \"" + s.reference.type + "\"");
-  checkOutputDir(out);
+  checkCreatableDir(out);
   const PlanResult plan = planTrajectory(s);
   writePlan(out, s, plan);
   const PlanMargins& m = plan.margins;

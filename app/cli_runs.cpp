@@ -70,7 +70,7 @@ void runSimulation(Simulation& sim, const std::string& label) {
 /// A spatial scenario's run: the same output files and summary as a planar one.
 int runSpatial(const Scenario& s, const std::string& out) {
   SpatialSimulation sim(s);
-  checkOutputDir(out);
+  checkCreatableDir(out);
   for (const auto& w : sim.warnings()) std::cerr << "warning: " << w << "\n";
   Progress progress(s.name);
   int done = 0;
@@ -94,7 +94,7 @@ int cmdRun(int argc, char** argv) {
   Scenario s = loadScenario(a.scenarioPath(), a.sets);
   if (s.spatial) return runSpatial(s, out);
   Simulation sim(s);
-  checkOutputDir(out);
+  checkCreatableDir(out);
   runSimulation(sim, s.name);
   const SimulationResult run = sim.result();
   writeResults(out, run);
@@ -203,7 +203,7 @@ int cmdCompare(int argc, char** argv) {
   const Args a = Args::parse(argc, argv, {"out", "set", "controllers"}, {});
   const std::string out = a.need("out");
   const Scenario base = loadScenario(a.scenarioPath(), a.sets);
-  checkOutputDir(out);
+  checkCreatableDir(out);
   if (base.spatial) return compareSpatial(base, controllerChoices(a, paperControllers()), out);
   const Comparison c = runComparison(base, controllerChoices(a, paperControllers()));
   const std::string md = writeComparison(out, base, c);
@@ -264,8 +264,7 @@ int cmdReport(int argc, char** argv) {
   own.label = own.type = base.controller.type;
   own.jacobian = base.controller.msac.jacobian;
   if (own.type == "msac") own.label += ":" + own.jacobian;
-  checkOutputDir(out);
-  render::checkReportDir(out);
+  checkCreatableDir(out);
   const std::vector<ControllerChoice> choices = controllerChoices(a, {own});
   FindingsSpec findings_spec;
   findings_spec.jobs = jobsOption(a);

@@ -133,7 +133,7 @@ int cmdSweep(int argc, char** argv) {
     index.push_back(i);
   }
   const int jobs = jobsOption(a);
-  checkOutputDir(out);
+  checkCreatableDir(out);
   std::vector<StudyRow> rows(make.size());
   auto folder = [&](size_t i) { return (fs::path(out) / ("point_" + std::to_string(index[i]))).string(); };
   std::atomic<int> resumed{0};
@@ -252,7 +252,7 @@ int cmdTune(int argc, char** argv) {
     }
     specs.push_back(t);
   }
-  checkOutputDir(out);
+  checkCreatableDir(out);
   std::ostringstream md;
   md << "# Tuning " << base.name << "\n\nObjective: " << spec.objective << " (rms, m)";
   if (std::isfinite(spec.max_peak_torque)) md << ", subject to peak torque <= " << spec.max_peak_torque << " N m";
@@ -311,7 +311,7 @@ int cmdFindings(int argc, char** argv) {
   countOption(a, "evaluations", spec.evaluations, 4);
   spec.jobs = jobsOption(a);
   checkFindingsInput(base, spec);
-  checkOutputDir(out);
+  checkCreatableDir(out);
   const FindingsResult r = checkFindings(base, spec, [](const std::string& what) { std::cerr << what << "\n"; });
   for (const FindingsRun& run : r.runs) {
     const fs::path dir = fs::path(out) / run.condition / run.controller.folder();
@@ -379,7 +379,7 @@ int cmdMonteCarlo(int argc, char** argv) {
       values.push_back(v);
     }
   }
-  checkOutputDir(out);
+  checkCreatableDir(out);
   runAll(make, rows, jobs, "montecarlo", path, [](size_t, const SimulationResult&) {});
   std::vector<std::string> keys{"run"};
   keys.insert(keys.end(), draws.front().keys.begin(), draws.front().keys.end());
@@ -438,7 +438,7 @@ int cmdMerge(int argc, char** argv) {
   // Every shard checked: now write.
   std::string csv = header + "\n";
   for (const auto& [key, line] : rows) csv += line + "\n";
-  checkOutputDir(out);
+  checkCreatableDir(out);
   fs::create_directories(out);
   for (const auto& d : point_dirs)
     fs::copy(d, fs::path(out) / d.filename(), fs::copy_options::recursive | fs::copy_options::overwrite_existing);

@@ -71,4 +71,18 @@ void writeFileAtomic(const std::string& path, const std::string& contents) {
   f.commit();
 }
 
+void checkCreatableDir(const std::string& dir) {
+  if (dir.empty()) throw InputError("output folder is empty");
+  fs::path p = fs::absolute(dir);
+  std::error_code ec;
+  while (!fs::exists(p, ec)) {
+    if (p == p.parent_path()) break;
+    p = p.parent_path();
+  }
+  if (!fs::is_directory(p))
+    throw InputError("cannot create output folder '" + dir + "': '" + p.string() + "' is not a folder");
+  if (::access(p.c_str(), W_OK | X_OK) != 0)
+    throw InputError("cannot create output folder '" + dir + "': '" + p.string() + "' is not writable");
+}
+
 }  // namespace spacearm

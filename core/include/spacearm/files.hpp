@@ -30,4 +30,9 @@ class PendingFile {
 /// Writes a file atomically (a PendingFile committed at once). Throws InputError.
 void writeFileAtomic(const std::string& path, const std::string& contents);
 
+/// Throws InputError unless `dir` is a writable folder or could be created as one (its
+/// nearest existing ancestor is a writable folder), so that a long run is refused before
+/// it starts rather than after. Creates nothing.
+void checkCreatableDir(const std::string& dir);
+
 }  // namespace spacearm

@@ -39,20 +39,6 @@ std::vector<std::string> prepareOutputDir(const std::string& dir) {
   return created;
 }
 
-void checkCreatableDir(const std::string& dir) {
-  if (dir.empty()) throw InputError("output folder is empty");
-  fs::path p = fs::absolute(dir);
-  std::error_code ec;
-  while (!fs::exists(p, ec)) {
-    if (p == p.parent_path()) break;
-    p = p.parent_path();
-  }
-  if (!fs::is_directory(p))
-    throw InputError("cannot create output folder '" + dir + "': '" + p.string() + "' is not a folder");
-  if (::access(p.c_str(), W_OK | X_OK) != 0)
-    throw InputError("cannot create output folder '" + dir + "': '" + p.string() + "' is not writable");
-}
-
 void checkWritableFile(const std::string& path) {
   if (path.empty()) throw InputError("output path is empty");
   fs::path p(path);

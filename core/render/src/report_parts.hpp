@@ -51,7 +51,8 @@ std::string pointText(const Vector3d& p);
 
 // The tables (report_tables.cpp).
 Table metricsTable(const std::vector<RunData>& runs);
-/// What the runs say, one line each: the best tracking, torques at their limits, faults.
+/// What the runs say, a line each: the best tracking, each run's torques against their limits,
+/// the computation per call, and the runs that failed or stopped.
 std::vector<Line> summary(const std::vector<RunData>& runs);
 void parameterTables(Document& doc, const Scenario& sc, const std::vector<RunData>& runs);
 
