@@ -1,14 +1,25 @@
 // The window never freezes: the worst event-loop stall (a 5 ms timer probe) during an NMPC
 // run of the paper scenario, and during MSAC runs, on the live view and on the Signals tab,
-// stays under a loose bound. The figure is printed for the record. And the mechanism that
-// keeps it low: the plots replot one event-loop pass apart.
+// stays under a loose bound. The figure is printed for the record. And the mechanisms that
+// keep it low: the plots replot one event-loop pass apart, and the simulations never take
+// a core from the window's thread.
 #include <QElapsedTimer>
 #include <qcustomplot.h>
 #include <spacearm/ui/plot_panel.hpp>
+#include <spacearm/ui/run_slot.hpp>
 #include <spacearm/ui/scene_view.hpp>
 #include <spacearm/ui/signal_panel.hpp>
 
+#include <thread>
+
 #include "ui_test_support.hpp"
+
+#ifdef __linux__
+#include <sched.h>
+#include <sys/resource.h>
+#include <sys/syscall.h>
+#include <unistd.h>
+#endif
 
 using namespace spacearm;
 using namespace spacearm::ui;
@@ -104,6 +115,39 @@ class TestResponsiveness : public QObject {
     for (int pass = 0; pass < 3; ++pass) QCoreApplication::sendPostedEvents();
     QVERIFY2(replots <= 1, qPrintable(QString::number(replots)));
     QTRY_COMPARE(replots, 4);
+  }
+
+  void movingTheTimeCursorReplotsThePlotsOnePassApart() {
+    // Clearing the cursor is the first thing a run does: its four replots come one pass of
+    // the event loop apart, as every other replot's.
+    PlotPanel panel;
+    panel.resize(1000, 700);
+    panel.show();
+    QVERIFY(QTest::qWaitForWindowExposed(&panel));
+    QTest::qWait(100);
+    int replots = 0;
+    for (QCustomPlot* p : panel.findChildren<QCustomPlot*>())
+      connect(p, &QCustomPlot::afterReplot, &panel, [&replots] { ++replots; });
+    panel.setCursorTime(1.0);
+    for (int pass = 0; pass < 3; ++pass) QCoreApplication::sendPostedEvents();
+    QVERIFY2(replots <= 1, qPrintable(QString::number(replots)));
+    QTRY_COMPARE(replots, 4);
+  }
+
+  void theSimulationThreadsNeverPreemptTheWindow() {
+#ifdef __linux__
+    // SCHED_IDLE: a woken simulation thread does not take the core from the window's
+    // thread (at nice 19 it may, for a whole tick); where refused, nice 19.
+    int policy = -1, nice = 0;
+    std::thread([&] {
+      makeCurrentThreadIdle();
+      policy = ::sched_getscheduler(0);
+      nice = ::getpriority(PRIO_PROCESS, static_cast<id_t>(::syscall(SYS_gettid)));
+    }).join();
+    QVERIFY2(policy == SCHED_IDLE || nice == 19, qPrintable(QStringLiteral("policy %1, nice %2").arg(policy).arg(nice)));
+#else
+    QSKIP("thread scheduling policies are set on Linux only");
+#endif
   }
 
   void nmpcPaperRunStaysResponsive() {

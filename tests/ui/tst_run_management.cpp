@@ -283,6 +283,41 @@ class TestRunManagement : public QObject {
     }
     // Wide enough, the columns share the whole width.
     QCOMPARE(t->horizontalHeader()->sectionResizeMode(0), QHeaderView::Stretch);
+    // In a larger font every text is measured again: narrow, nothing is cut either.
+    QFont larger = table.font();
+    larger.setPointSizeF(larger.pointSizeF() * 1.6);
+    table.setFont(larger);
+    table.resize(900, 300);
+    QCoreApplication::processEvents();
+    const QFontMetrics fm_larger(t->font());
+    for (int c = 0; c < t->columnCount(); ++c)
+      for (int r = 0; r < t->rowCount(); ++r)
+        QVERIFY2(fm_larger.horizontalAdvance(t->item(r, c)->text()) < t->columnWidth(c),
+                 qPrintable(QStringLiteral("\"%1\" in %2 px").arg(t->item(r, c)->text()).arg(t->columnWidth(c))));
+  }
+
+  void aRunPushedOutOfTheTableIsFreedAfterTheRunsNotAsTheNextStarts() {
+    // Freeing a long run's samples takes milliseconds: not in the pass that starts a run.
+    MetricsTable table;
+    Metrics m;
+    m.steps = 440;
+    std::weak_ptr<const SimulationResult> oldest;
+    for (int i = 0; i < MetricsTable::kMaxRuns; ++i) {
+      auto result = std::make_shared<const SimulationResult>();
+      if (i == 0) oldest = result;
+      table.beginRun(0, QStringLiteral("run %1").arg(i), Qt::white, 0.05);
+      table.finishRun(0, m, QString(), std::move(result));
+    }
+    QCoreApplication::processEvents();
+    QCOMPARE(table.table()->rowCount(), MetricsTable::kMaxRuns);
+    QVERIFY(!oldest.expired());
+    table.beginRun(0, QStringLiteral("the next"), Qt::white, 0.05);
+    QCOMPARE(table.table()->rowCount(), MetricsTable::kMaxRuns);  // the oldest row went
+    QCoreApplication::processEvents();
+    QVERIFY2(!oldest.expired(), "kept while a run is live");
+    table.finishRun(0, m);
+    QVERIFY2(!oldest.expired(), "not in the pass that shows the run's end either");
+    QTRY_VERIFY(oldest.expired());
   }
 
   void everyFigureHasThreeSignificantDigits() {

@@ -8,6 +8,7 @@
 #include <QInputDialog>
 #include <QMenu>
 #include <QTableWidget>
+#include <QTimer>
 #include <QToolButton>
 #include <QVBoxLayout>
 #include <algorithm>
@@ -146,10 +147,26 @@ int MetricsTable::insertRow(Record record, int at) {
     int last = table_->rowCount() - 1;
     while (last >= 0 && (recordAt(last)->live || idOf(last) == baseline_id_)) --last;
     if (last < 0) break;
-    records_.erase(idOf(last));
-    table_->removeRow(last);
+    removeRecordRow(last);
   }
   return rowOf(id);
+}
+
+void MetricsTable::removeRecordRow(int row) {
+  auto it = records_.find(idOf(row));
+  if (it != records_.end()) {
+    if (live_[0].active || live_[1].active) removed_.push_back(std::move(it->second));
+    records_.erase(it);
+  }
+  table_->removeRow(row);
+}
+
+void MetricsTable::releaseRemovedWhenIdle() {
+  if (removed_.empty() || live_[0].active || live_[1].active) return;
+  // A pass of its own, after the one that shows the runs' end.
+  QTimer::singleShot(0, this, [this] {
+    if (!live_[0].active && !live_[1].active) removed_.clear();
+  });
 }
 
 int MetricsTable::idOf(int row) const {
@@ -338,23 +355,37 @@ void MetricsTable::fitColumns() {
   // ("3.6…"), each takes what it needs and the table scrolls sideways instead. The widths
   // are set here, not left to the header's ResizeToContents: that measures every row of a
   // column again on each cell's change, and a live row changes twenty cells at a time.
+  // Each text is measured once, when its cell is filled: this runs at every live update.
   QHeaderView* h = table_->horizontalHeader();
-  const QFontMetrics fm(table_->font());
-  std::vector<int> widest(table_->columnCount());
-  int need = 0;
-  for (int c = 0; c < table_->columnCount(); ++c) {
-    widest[c] = h->sectionSizeHint(c);
-    for (int r = 0; r < table_->rowCount(); ++r)
-      if (const QTableWidgetItem* item = table_->item(r, c))
-        widest[c] = std::max(widest[c], fm.horizontalAdvance(item->text()) + 12);
-    need += widest[c];
+  const int columns = table_->columnCount();
+  if (int(header_widths_.size()) != columns) {
+    header_widths_.resize(columns);
+    for (int c = 0; c < columns; ++c) header_widths_[c] = h->sectionSizeHint(c);
   }
+  std::vector<int> widest = header_widths_;
+  for (const auto& [id, r] : records_)
+    for (int c = 0; c < columns && c < int(r.widths.size()); ++c) widest[c] = std::max(widest[c], r.widths[c]);
+  int need = 0;
+  for (int w : widest) need += w;
   const bool fits = need <= table_->viewport()->width();
-  for (int c = 0; c < table_->columnCount(); ++c) {
+  for (int c = 0; c < columns; ++c) {
     const auto mode = fits ? QHeaderView::Stretch : QHeaderView::Interactive;
     if (h->sectionResizeMode(c) != mode) h->setSectionResizeMode(c, mode);
     if (!fits && h->sectionSize(c) != widest[c]) h->resizeSection(c, widest[c]);
   }
+}
+
+void MetricsTable::changeEvent(QEvent* event) {
+  QWidget::changeEvent(event);
+  if (event->type() != QEvent::FontChange) return;
+  // Every width measured in the old font, again in the new one.
+  header_widths_.clear();
+  const QFontMetrics fm(table_->font());
+  for (int row = 0; row < table_->rowCount(); ++row)
+    if (Record* r = recordAt(row))
+      for (int c = 0; c < int(r->widths.size()); ++c)
+        if (const QTableWidgetItem* item = table_->item(row, c)) r->widths[c] = fm.horizontalAdvance(item->text()) + 12;
+  fitColumns();
 }
 
 void MetricsTable::resizeEvent(QResizeEvent* event) {
@@ -389,6 +420,7 @@ void MetricsTable::updateComparisons() {
 
 void MetricsTable::setHeaders() {
   const auto cols = columns(joints_);
+  header_widths_.clear();
   table_->setColumnCount(int(cols.size()));
   for (int c = 0; c < int(cols.size()); ++c) {
     auto* h = new QTableWidgetItem(cols[c].head);
@@ -412,7 +444,11 @@ void MetricsTable::fill(int row, const Metrics& m, bool live) {
     for (int c = 2 + joints_ + 2; c < 2 + joints_ + 7; ++c) v[c] = QStringLiteral("\u2026");
     v[v.size() - 4] = v[v.size() - 3] = QStringLiteral("\u2026");
   }
+  Record* record = recordAt(row);
+  const QFontMetrics fm(table_->font());
+  if (record) record->widths.assign(v.size(), 0);
   for (int c = 0; c < v.size() && c < table_->columnCount(); ++c) {
+    if (record) record->widths[c] = fm.horizontalAdvance(v[c]) + 12;
     auto* item = new QTableWidgetItem(v[c]);
     item->setTextAlignment(Qt::AlignRight | Qt::AlignVCenter);
     if (live) item->setForeground(theme::dimText().lighter(125));
@@ -494,16 +530,17 @@ void MetricsTable::finishRun(int lane, const Metrics& m, const QString& note,
   fill(l.row, m, false);
   l.active = false;
   updateComparisons();
+  releaseRemovedWhenIdle();
 }
 
 void MetricsTable::dropRun(int lane) {
   Live& l = live_[lane];
   if (!l.active) return;
-  records_.erase(idOf(l.row));
-  table_->removeRow(l.row);
+  removeRecordRow(l.row);
   for (auto& o : live_)
     if (o.active && o.row > l.row) --o.row;
   l.active = false;
+  releaseRemovedWhenIdle();
 }
 
 void MetricsTable::addRun(const QString& label, const Metrics& m, const QColor& colour, const QString& note) {
@@ -522,6 +559,7 @@ void MetricsTable::clear() {
   table_->setRowCount(0);
   for (auto& l : live_) l.active = false;
   records_.clear();
+  removed_.clear();
   if (baseline_id_) {
     baseline_id_ = 0;
     Q_EMIT baselineChanged(nullptr, QString());

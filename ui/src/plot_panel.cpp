@@ -438,7 +438,7 @@ void PlotPanel::fitPath() {
   xy_w_ = (x1 - x0) + 2 * margin;
   xy_h_ = (y1 - y0) + 2 * margin;
   applyEqualAspect();
-  xy_->replot(QCustomPlot::rpQueuedReplot);
+  replotAll(1u);  // the path plot
 }
 
 void PlotPanel::applyEqualAspect() {
@@ -523,7 +523,6 @@ void PlotPanel::updateCursor() {
     cursor_lines_[i]->setVisible(on);
     cursor_texts_[i]->setText(lines.join(QLatin1Char('\n')));
     cursor_texts_[i]->setVisible(on);
-    plots[i]->replot(QCustomPlot::rpQueuedReplot);
   }
   for (int lane = 0; lane < kLanes; ++lane) {
     QCPGraph*& mark = cursor_marks_[lane];
@@ -542,7 +541,7 @@ void PlotPanel::updateCursor() {
     mark->setData(QVector<double>{it->key}, QVector<double>{it->value});
     mark->setVisible(true);
   }
-  xy_->replot(QCustomPlot::rpQueuedReplot);
+  replotAll();
 }
 
 bool PlotPanel::cursorMouseEvent(QCustomPlot* plot, QEvent* event) {

@@ -3,6 +3,7 @@
 #include <spacearm/ui/simulation_worker.hpp>
 
 #ifdef __linux__
+#include <sched.h>
 #include <sys/resource.h>
 #include <sys/syscall.h>
 #include <unistd.h>
@@ -21,6 +22,18 @@ void lowerCurrentThreadPriority(int steps) {
 #endif
 }
 
+void makeCurrentThreadIdle() {
+#ifdef __linux__
+  // SCHED_IDLE, not only the lowest nice value: a woken task of nice 19 may still preempt
+  // the GUI thread and keep the core for a whole tick (milliseconds); an idle-policy task
+  // never preempts it and yields to it at once.
+  sched_param none{};
+  none.sched_priority = 0;
+  if (::sched_setscheduler(0, SCHED_IDLE, &none) == 0) return;
+#endif
+  lowerCurrentThreadPriority(19);
+}
+
 RunSlot::RunSlot(const QString& name, QObject* parent) : QObject(parent) {
   registerMetaTypes();
   thread_.setObjectName(QStringLiteral("spacearm-sim-") + name);
@@ -36,8 +49,7 @@ RunSlot::RunSlot(const QString& name, QObject* parent) : QObject(parent) {
   // The simulation yields to the GUI whenever they compete for a core: flat out, a run
   // takes every cycle it is given, and at any higher priority a replot waits for a time
   // slice. At a pace a run needs a few per cent of a core, which even this priority gets.
-  QMetaObject::invokeMethod(
-      worker_, [] { lowerCurrentThreadPriority(19); }, Qt::QueuedConnection);
+  QMetaObject::invokeMethod(worker_, [] { makeCurrentThreadIdle(); }, Qt::QueuedConnection);
 }
 
 RunSlot::~RunSlot() {

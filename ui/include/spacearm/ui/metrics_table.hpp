@@ -103,8 +103,15 @@ class MetricsTable : public QWidget {
     Scenario scenario;
     bool has_scenario = false;
     std::shared_ptr<const SimulationResult> result;
+    std::vector<int> widths;  ///< what each cell's text needs [px], measured when it is filled
   };
   int insertRow(Record record, int at);
+  /// Removes a row and its record. A finished run's record holds its recorded samples,
+  /// which take milliseconds to free: while a run is live they wait for the runs' end, not
+  /// to stall the pass of the event loop that starts the next run.
+  void removeRecordRow(int row);
+  /// Frees the removed records once no run is live.
+  void releaseRemovedWhenIdle();
   int idOf(int row) const;
   int rowOf(int id) const;
   Record* recordAt(int row);
@@ -122,11 +129,14 @@ class MetricsTable : public QWidget {
   /// The column headers for the current joint count.
   void setHeaders();
   void updateLiveRows();
+  void changeEvent(QEvent* event) override;
 
   QTableWidget* table_ = nullptr;
   Live live_[2];
   int joints_ = 2;
+  std::vector<int> header_widths_;  ///< each column header's size hint [px]
   std::map<int, Record> records_;
+  std::vector<Record> removed_;  ///< removed while a run was live, not yet freed
   int next_id_ = 1;
   int baseline_id_ = 0;
 };
