@@ -153,37 +153,58 @@ class SmallCholesky {
   }
 
  private:
-  /// L y = b by L's columns, then Lᵀ x = y by L's columns as rows of Lᵀ, each column of B
+  /// L y = b by L's columns, then Lᵀ x = y by L's columns as rows of Lᵀ, with B's columns
   /// held in registers when M = m is known at compile time (M = 0: not known).
   template <int M>
   void solve(int m, double* B, Eigen::Index ldb, Eigen::Index cols) const {
     if constexpr (M > 0) {
-      for (Eigen::Index c = 0; c < cols; ++c) {
-        double x[M];
-        for (int i = 0; i < M; ++i) x[i] = B[c * ldb + i];
-        substitute<M>(M, x);
-        for (int i = 0; i < M; ++i) B[c * ldb + i] = x[i];
-      }
+      Eigen::Index c = 0;
+      for (; c + 4 <= cols; c += 4) substitute<M, 4>(B + c * ldb, ldb);
+      for (; c + 2 <= cols; c += 2) substitute<M, 2>(B + c * ldb, ldb);
+      for (; c < cols; ++c) substitute<M, 1>(B + c * ldb, ldb);
     } else {
-      for (Eigen::Index c = 0; c < cols; ++c) substitute<0>(m, B + c * ldb);
+      for (Eigen::Index c = 0; c < cols; ++c) substitute(m, B + c * ldb);
     }
   }
-  template <int M>
-  void substitute(int m, double* x) const {
-    const int rows = M > 0 ? M : m;
+  /// W columns at a time, one vector lane each: the substitutions are chains of dependent
+  /// operations, W of them side by side fill the pipeline. Each column sees the operations
+  /// of the one-column loop below, in the same order.
+  template <int M, int W>
+  void substitute(double* B, Eigen::Index ldb) const {
     const double* L = L_.data();
     const double* inv = inv_diag_.data();
+    double x[M][W];
+    for (int i = 0; i < M; ++i)
+      for (int w = 0; w < W; ++w) x[i][w] = B[w * ldb + i];
 #pragma GCC unroll 18
-    for (int i = 0; i < rows; ++i) {
-      x[i] *= inv[i];
+    for (int i = 0; i < M; ++i) {
+      for (int w = 0; w < W; ++w) x[i][w] *= inv[i];
 #pragma GCC unroll 18
-      for (int k = i + 1; k < rows; ++k) x[k] -= L[i * rows + k] * x[i];
+      for (int k = i + 1; k < M; ++k)
+        for (int w = 0; w < W; ++w) x[k][w] -= L[i * M + k] * x[i][w];
     }
 #pragma GCC unroll 18
-    for (int i = rows - 1; i >= 0; --i) {
-      double t = x[i];
+    for (int i = M - 1; i >= 0; --i) {
+      double t[W];
+      for (int w = 0; w < W; ++w) t[w] = x[i][w];
 #pragma GCC unroll 18
-      for (int k = i + 1; k < rows; ++k) t -= L[i * rows + k] * x[k];
+      for (int k = i + 1; k < M; ++k)
+        for (int w = 0; w < W; ++w) t[w] -= L[i * M + k] * x[k][w];
+      for (int w = 0; w < W; ++w) x[i][w] = t[w] * inv[i];
+    }
+    for (int i = 0; i < M; ++i)
+      for (int w = 0; w < W; ++w) B[w * ldb + i] = x[i][w];
+  }
+  void substitute(int m, double* x) const {
+    const double* L = L_.data();
+    const double* inv = inv_diag_.data();
+    for (int i = 0; i < m; ++i) {
+      x[i] *= inv[i];
+      for (int k = i + 1; k < m; ++k) x[k] -= L[i * m + k] * x[i];
+    }
+    for (int i = m - 1; i >= 0; --i) {
+      double t = x[i];
+      for (int k = i + 1; k < m; ++k) t -= L[i * m + k] * x[k];
       x[i] = t * inv[i];
     }
   }
