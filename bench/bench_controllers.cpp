@@ -177,6 +177,15 @@ static void BM_SpatialNmpcRti(benchmark::State& st) {
 }
 BENCHMARK(BM_SpatialNmpcRti)->UseManualTime()->Unit(benchmark::kMicrosecond)->Iterations(1);
 
+/// The same with the intervals linearised on two threads (the plan is the same).
+static void BM_SpatialNmpcRtiTwoThreads(benchmark::State& st) {
+  Scenario s = spatialSquareFile();
+  s.simulation.duration = 4.0;
+  s.controller.nmpc.solver.threads = 2;
+  reportControllerCalls<SpatialSimulation>(st, s);
+}
+BENCHMARK(BM_SpatialNmpcRtiTwoThreads)->UseManualTime()->Unit(benchmark::kMicrosecond)->Iterations(1);
+
 /// One 50 ms shooting interval of the 6-DoF model with ∂F/∂x and ∂F/∂u (one RK4 step).
 static void BM_SpatialIntervalSensitivities(benchmark::State& st) {
   const Scenario s = spatialSquareFile();

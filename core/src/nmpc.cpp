@@ -253,6 +253,9 @@ NmpcController::NmpcController(const SystemParams& model, const NmpcSettings& se
   const bool reduced = S.prediction == "reduced";
   if (S.method != "ipopt" && S.method != "rti" && S.method != "sqp")
     throw InputError("controller.solver.method: expected one of \"ipopt\", \"rti\", \"sqp\", got \"" + S.method + "\"");
+  if (S.threads != 1)
+    throw InputError("controller.solver.threads: the planar NMPC linearises on one thread (its intervals take "
+                     "microseconds), got " + std::to_string(S.threads));
   if (S.hessian == "exact" && (reduced || S.method != "ipopt"))
     throw InputError("controller.solver.hessian: \"exact\" needs method \"ipopt\" and prediction \"full\" "
                      "(second derivatives of the full model); use \"gauss_newton\"");

@@ -84,6 +84,12 @@ void declareNmpcKeys(ParameterDeclarer& d) {
   documented(d.integer("controller.solver.substeps", gn, "RK4 substeps per interval",
                      [](Scenario& s) -> int& { return s.controller.nmpc.solver.substeps; }),
            "RK4 steps of the prediction model per shooting interval");
+  Parameter& threads = documented(d.integer("controller.solver.threads", gn, "Solver threads",
+                                            [](Scenario& s) -> int& { return s.controller.nmpc.solver.threads; }),
+                                  "Threads that linearise a spatial system's shooting intervals in RTI and SQP, each "
+                                  "thread a contiguous run of them; the plan is the same to the bit with any number");
+  threads.max = 16;
+  threads.applies = [](const Scenario& s) { return s.spatial.has_value(); };
   documented(positive(d.number("controller.solver.tolerance", gn, "Solver tolerance", "",
                              [](Scenario& s) -> double& { return s.controller.nmpc.solver.tolerance; })),
            "Convergence tolerance of Ipopt and SQP");

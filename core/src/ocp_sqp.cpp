@@ -11,10 +11,79 @@
 
 #include <chrono>
 #include <cmath>
+#include <condition_variable>
+#include <exception>
+#include <functional>
+#include <mutex>
+#include <thread>
+#include <utility>
 
 namespace spacearm {
 
 using Clock = std::chrono::steady_clock;
+
+namespace {
+
+/// A thread kept for the solver's life that runs one job at a time: a preparation hands
+/// it a run of intervals each call, without the cost of starting a thread per call.
+class JobThread {
+ public:
+  JobThread() : thread_([this] { loop(); }) {}
+  ~JobThread() {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      quit_ = true;
+    }
+    wake_.notify_one();
+    thread_.join();
+  }
+  JobThread(const JobThread&) = delete;
+  JobThread& operator=(const JobThread&) = delete;
+  void start(std::function<void()> job) {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      job_ = std::move(job);
+      busy_ = true;
+    }
+    wake_.notify_one();
+  }
+  void wait() {
+    std::unique_lock<std::mutex> lock(mutex_);
+    done_.wait(lock, [this] { return !busy_; });
+  }
+  /// What the last job threw, thrown again on the caller's thread (after wait()).
+  void rethrowIfFailed() {
+    if (std::exception_ptr e = std::exchange(error_, nullptr)) std::rethrow_exception(e);
+  }
+
+ private:
+  void loop() {
+    std::unique_lock<std::mutex> lock(mutex_);
+    for (;;) {
+      wake_.wait(lock, [this] { return quit_ || (busy_ && job_); });
+      if (quit_) return;
+      std::function<void()> job = std::move(job_);
+      job_ = nullptr;
+      lock.unlock();
+      try {
+        job();
+      } catch (...) {
+        error_ = std::current_exception();
+      }
+      lock.lock();
+      busy_ = false;
+      done_.notify_one();
+    }
+  }
+  std::mutex mutex_;
+  std::condition_variable wake_, done_;
+  std::function<void()> job_;
+  std::exception_ptr error_;
+  bool busy_ = false, quit_ = false;
+  std::thread thread_;  ///< last: it starts once the rest is constructed
+};
+
+}  // namespace
 
 struct RtiSolver::Impl {
   int N = 0, nx = 0, nu = 0, ny = 0;
@@ -43,6 +112,8 @@ struct RtiSolver::Impl {
   VectorXd g, lo, hi, dlo, dhi, dus, ds, dz, next, dx0, e;
   OcpResult result;
   std::vector<int> weighted;
+  std::vector<std::unique_ptr<JobThread>> helpers;  ///< one per model in OcpProblem::more_models
+  std::vector<VectorXd> nexts;                      ///< F(s̄_k, ū_k) (N)
   bool prepared = false;
   double last_step = 0;
   /// Levenberg-Marquardt term on every torque step, used only when the QP is not strictly
@@ -262,15 +333,38 @@ OcpStatus RtiSolver::prepare(const OcpProblem& p, const OcpIterate& guess) {
     if (!guess.s[k].allFinite() || (k < N && !guess.u[k].allFinite())) return OcpStatus::NonFinite;
 
   // Sensitivities of every interval, the gaps (multiple shooting) and the outputs of the
-  // weighted nodes (sharing the step's work where the model can).
+  // weighted nodes (sharing the step's work where the model can); with more models, a
+  // contiguous run of intervals per thread, each writing only its own intervals' entries.
   auto weightedNode = [&](int k) { return p.wy[k].maxCoeff() > 0; };
-  for (int k = 0; k < N; ++k) {
-    if (k > 0 && weightedNode(k)) {
-      model.stepWithOutput(guess.s[k], guess.u[k], m.next, m.A[k], m.B[k], m.ys[k], m.Jys[k]);
-    } else {
-      model.step(guess.s[k], guess.u[k], m.next, &m.A[k], &m.B[k]);
+  auto linearise = [&](ShootingModel& on, int begin, int end) {
+    for (int k = begin; k < end; ++k) {
+      if (k > 0 && weightedNode(k)) {
+        on.stepWithOutput(guess.s[k], guess.u[k], m.nexts[k], m.A[k], m.B[k], m.ys[k], m.Jys[k]);
+      } else {
+        on.step(guess.s[k], guess.u[k], m.nexts[k], &m.A[k], &m.B[k]);
+      }
     }
-    m.c[k] = m.next - guess.s[k + 1];
+  };
+  m.nexts.resize(N);
+  const int threads = std::min<int>(N, 1 + static_cast<int>(p.more_models.size()));
+  while (static_cast<int>(m.helpers.size()) < threads - 1) m.helpers.push_back(std::make_unique<JobThread>());
+  auto first = [&](int t) { return t * N / threads; };
+  for (int t = 1; t < threads; ++t)
+    m.helpers[t - 1]->start([&, t] { linearise(*p.more_models[t - 1], first(t), first(t + 1)); });
+  {
+    // The helpers use what lives here: waited for even if this thread's share throws.
+    struct Join {
+      Impl& m;
+      int helpers;
+      ~Join() {
+        for (int t = 0; t < helpers; ++t) m.helpers[t]->wait();
+      }
+    } join{m, threads - 1};
+    linearise(model, 0, first(1));
+  }
+  for (int t = 1; t < threads; ++t) m.helpers[t - 1]->rethrowIfFailed();
+  for (int k = 0; k < N; ++k) {
+    m.c[k] = m.nexts[k] - guess.s[k + 1];
     if (!m.c[k].allFinite() || !m.A[k].allFinite() || !m.B[k].allFinite()) return OcpStatus::Failed;
   }
   if (weightedNode(N)) model.output(guess.s[N], m.ys[N], m.Jys[N]);

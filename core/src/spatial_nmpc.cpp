@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <string>
 #include <type_traits>
 #include <utility>
 
@@ -493,7 +494,12 @@ SpatialNmpcController::SpatialNmpcController(const SpatialSystem& model, const N
   const NmpcSolverSpec& S = settings_.solver;
   const double interval = settings_.horizon / settings_.intervals;
   const NmpcWeights& W = settings_.weights;
-  model_ = std::make_unique<SpatialShootingModel>(sys_, interval, S.substeps, W.ee_orientation > 0 || W.base_attitude > 0);
+  const bool orientations = W.ee_orientation > 0 || W.base_attitude > 0;
+  model_ = std::make_unique<SpatialShootingModel>(sys_, interval, S.substeps, orientations);
+  if (S.threads < 1 || S.threads > 16)
+    throw InputError("controller.solver.threads: expected 1 to 16, got " + std::to_string(S.threads));
+  for (int t = 1; t < S.threads; ++t)
+    more_models_.push_back(std::make_unique<SpatialShootingModel>(sys_, interval, S.substeps, orientations));
   if (S.method == "rti") {
     rti_ = std::make_unique<RtiSolver>();
     solver_ = makeSqpSolver();  // the first call converges from the cold start
@@ -524,6 +530,8 @@ void SpatialNmpcController::buildProblem(double t, const SpatialControlInput& in
   const Vector3d w_ee_velocity(W.ee_velocity.x(), W.ee_velocity.y(), W.ee_velocity_z);
   OcpProblem& p = problem_;
   p.model = model_.get();
+  p.more_models.clear();
+  for (auto& m : more_models_) p.more_models.push_back(m.get());
   p.N = N;
   p.y_ref.assign(N + 1, VectorXd::Zero(ny));
   p.wy.assign(N + 1, VectorXd::Zero(ny));
@@ -572,6 +580,7 @@ ControlOutput SpatialNmpcController::compute(const SpatialControlInput& in) {
     // The orientations held: those of the first call.
     const SpatialKinematics k = kinematics(sys_, in.state->q);
     model_->setOrientationTargets(k.ee_rotation, k.base_rotation);
+    for (auto& m : more_models_) m->setOrientationTargets(k.ee_rotation, k.base_rotation);
     have_targets_ = true;
   }
   buildProblem(in.t, in);

@@ -125,6 +125,26 @@ TEST(SpatialRunCli, CompareRunsEachControllerAsRunDoesAndTabulatesThem) {
   EXPECT_NEAR(std::stod(csvColumn(table, "rms_error_mm").at(0)), rms_mm, 1e-3 * rms_mm) << table;
 }
 
+TEST(SpatialRunCli, TheNmpcOnTwoSolverThreadsWritesTheRunOfOneToTheDigit) {
+  // Every column but the timings; run under ThreadSanitizer too (scripts/tsan.sh).
+  const fs::path one = freshDir("spatial_threads_1"), two = freshDir("spatial_threads_2");
+  const std::string scenario = source("resources/scenarios/spatial_square.json");
+  const std::string sets = " --set simulation.duration=1";
+  ASSERT_EQ(cli("run " + scenario + " --out " + one.string() + sets).status, 0);
+  const Result r = cli("run " + scenario + " --out " + two.string() + sets + " --set controller.solver.threads=2");
+  ASSERT_EQ(r.status, 0) << r.output;
+  const std::string a = slurp(one / "timeseries.csv"), b = slurp(two / "timeseries.csv");
+  std::istringstream header(a.substr(0, a.find('\n')));
+  std::string column;
+  int compared = 0;
+  while (std::getline(header, column, ',')) {
+    if (column.size() > 3 && column.compare(column.size() - 3, 3, "_ms") == 0) continue;
+    EXPECT_EQ(csvColumn(a, column), csvColumn(b, column)) << column;
+    ++compared;
+  }
+  EXPECT_GT(compared, 40);
+}
+
 TEST(SpatialRunCli, SweepRunsSpatialPointsResumesThemAndFindingsRefusesByName) {
   const fs::path out = freshDir("spatial_sweep");
   const std::string scenario = source("resources/scenarios/spatial_square.json");

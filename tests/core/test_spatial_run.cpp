@@ -574,6 +574,47 @@ TEST(SpatialNmpc, TheSixDofArmTracksItsSquareByRealTimeIterations) {
   }
 }
 
+TEST(SpatialNmpc, TheIntervalsLinearisedOnMoreThreadsGiveTheSamePlanToTheBit) {
+  // Each thread takes a contiguous run of intervals with its own copy of the model: the
+  // torques, costs and states are those of one thread, exactly. Three threads split the
+  // 20 intervals unevenly (6, 7, 7); the first call (SQP, to convergence) and the real-time
+  // iterations after it both share the work, with the orientations held as every copy's.
+  Scenario s = loadScenario(sourcePath("resources/scenarios/spatial_square.json"));
+  s.simulation.duration = 0.5;
+  s.controller.nmpc.weights.ee_orientation = 0.5;
+  s.controller.nmpc.weights.base_attitude = 0.5;
+  std::vector<std::vector<SpatialSample>> runs;
+  for (const int threads : {1, 3}) {
+    s.controller.nmpc.solver.threads = threads;
+    SpatialSimulation sim(s);
+    sim.run();
+    runs.push_back(sim.samples());
+  }
+  ASSERT_EQ(runs[0].size(), runs[1].size());
+  ASSERT_GT(runs[0].size(), 5u);
+  for (size_t i = 0; i < runs[0].size(); ++i) {
+    EXPECT_EQ(runs[0][i].u, runs[1][i].u) << "sample " << i;
+    EXPECT_EQ(runs[0][i].cost, runs[1][i].cost) << "sample " << i;
+    EXPECT_EQ(runs[0][i].x.q, runs[1][i].x.q) << "sample " << i;
+    EXPECT_EQ(runs[0][i].status, runs[1][i].status);
+  }
+  // Out of range, named.
+  s.controller.nmpc.solver.threads = 17;
+  try {
+    SpatialSimulation refused(s);
+    ADD_FAILURE() << "ran on 17 threads";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("controller.solver.threads"), std::string::npos) << e.what();
+  }
+  // The planar NMPC's intervals are not shared: the key is not one of a planar scenario's.
+  try {
+    parseScenario(scenarioToJson(paperScenario()), "/tmp", {"controller.solver.threads=2"});
+    ADD_FAILURE() << "a planar scenario took controller.solver.threads";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("controller.solver.threads: unknown key"), std::string::npos) << e.what();
+  }
+}
+
 namespace {
 /// Applies a fixed torque and keeps the states it was shown.
 class RecordingController : public SpatialController {

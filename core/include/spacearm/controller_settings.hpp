@@ -38,6 +38,9 @@ struct NmpcSolverSpec {
   double max_time_ms = 40.0;
   std::string hessian = "gauss_newton";  ///< gauss_newton | exact
   int substeps = 1;
+  /// Threads that linearise the intervals in RTI and SQP (a spatial system's; the planar
+  /// intervals are too cheap to share). The plan does not depend on it.
+  int threads = 1;
   double tolerance = 1e-8;
   /// Plan from the state predicted at t + delay (the model driven by the torques already
   /// sent), not from the measured one, when simulation.delay is not zero.

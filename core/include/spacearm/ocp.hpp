@@ -42,6 +42,10 @@ class ShootingModel {
 
 struct OcpProblem {
   ShootingModel* model = nullptr;
+  /// More instances of `model`, the same in every setting, for the RTI and SQP solvers to
+  /// linearise the intervals on as many more threads: each thread takes a contiguous run
+  /// of intervals with its own instance. The results are those of `model` alone, to the bit.
+  std::vector<ShootingModel*> more_models;
   int N = 20;
   VectorXd x0;                  ///< nx, the measured state
   std::vector<VectorXd> y_ref;  ///< N + 1 references (index 0 unused), each ny
@@ -118,8 +122,9 @@ std::unique_ptr<OcpSolver> makeIpoptSolver(HessianKind hessian = HessianKind::Ga
 
 /// Gauss-Newton SQP in two phases per iteration, as a real-time iteration (RTI) splits them:
 ///  - prepare(): linearise F and the outputs around a guess (the shifted previous plan,
-///    gaps allowed: multiple shooting) and run the Riccati recursion of the QP in the
-///    steps (δs, δu), backward, which needs everything in the problem but x0.
+///    gaps allowed: multiple shooting; on 1 + more_models.size() threads) and run the
+///    Riccati recursion of the QP in the steps (δs, δu), backward, which needs everything
+///    in the problem but x0.
 ///  - feedback(): embed the measured x0 and sweep the Riccati gains forward (linear in N).
 ///    If that step would cross a torque bound, the QP is condensed onto the torques
 ///    (½ δuᵀ H δu + (g0 + G δx0)ᵀ δu) and solved by BoxQp instead. The new iterate is the

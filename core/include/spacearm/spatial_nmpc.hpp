@@ -9,6 +9,7 @@
 #include <spacearm/spatial.hpp>
 
 #include <memory>
+#include <vector>
 
 namespace spacearm {
 
@@ -57,6 +58,8 @@ class SpatialNmpcController : public SpatialController {
   SpatialSystem sys_;
   NmpcSettings settings_;
   std::unique_ptr<SpatialShootingModel> model_;
+  /// Copies of model_ for the solver's other threads (controller.solver.threads − 1).
+  std::vector<std::unique_ptr<SpatialShootingModel>> more_models_;
   std::unique_ptr<OcpSolver> solver_;  ///< ipopt or sqp; for rti, its first (cold) call
   std::unique_ptr<RtiSolver> rti_;
   OcpProblem problem_;
