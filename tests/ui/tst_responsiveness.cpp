@@ -99,9 +99,17 @@ class TestResponsiveness : public QObject {
     QVERIFY2(worst < kLooseBoundMs, qPrintable(QString::number(worst)));
   }
 
+  void theFourPlotsReplotOnePassOfTheEventLoopApart_data() {
+    QTest::addColumn<bool>("cursor");
+    QTest::newRow("a new time span, then the run's smooth last replot") << false;
+    // Clearing the cursor is the first thing a run does.
+    QTest::newRow("the time cursor moved") << true;
+  }
+
   void theFourPlotsReplotOnePassOfTheEventLoopApart() {
     // Each replot takes milliseconds with long runs on screen: the four back to back in one
     // pass of the event loop would hold every timer and input event until all are done.
+    QFETCH(bool, cursor);
     PlotPanel panel;
     panel.resize(1000, 700);
     panel.show();
@@ -110,25 +118,12 @@ class TestResponsiveness : public QObject {
     int replots = 0;
     for (QCustomPlot* p : panel.findChildren<QCustomPlot*>())
       connect(p, &QCustomPlot::afterReplot, &panel, [&replots] { ++replots; });
-    panel.setTimeRange(0, 5);  // a new span for the three time plots
-    panel.setStreaming(false);  // and the smooth last replot of all four
-    for (int pass = 0; pass < 3; ++pass) QCoreApplication::sendPostedEvents();
-    QVERIFY2(replots <= 1, qPrintable(QString::number(replots)));
-    QTRY_COMPARE(replots, 4);
-  }
-
-  void movingTheTimeCursorReplotsThePlotsOnePassApart() {
-    // Clearing the cursor is the first thing a run does: its four replots come one pass of
-    // the event loop apart, as every other replot's.
-    PlotPanel panel;
-    panel.resize(1000, 700);
-    panel.show();
-    QVERIFY(QTest::qWaitForWindowExposed(&panel));
-    QTest::qWait(100);
-    int replots = 0;
-    for (QCustomPlot* p : panel.findChildren<QCustomPlot*>())
-      connect(p, &QCustomPlot::afterReplot, &panel, [&replots] { ++replots; });
-    panel.setCursorTime(1.0);
+    if (cursor) {
+      panel.setCursorTime(1.0);  // a line and a read-out on all four
+    } else {
+      panel.setTimeRange(0, 5);   // a new span for the three time plots
+      panel.setStreaming(false);  // and the smooth last replot of all four
+    }
     for (int pass = 0; pass < 3; ++pass) QCoreApplication::sendPostedEvents();
     QVERIFY2(replots <= 1, qPrintable(QString::number(replots)));
     QTRY_COMPARE(replots, 4);
