@@ -1,8 +1,8 @@
 // The window never freezes: the worst event-loop stall (a 5 ms timer probe) during an NMPC
 // run of the paper scenario, and during MSAC runs, on the live view and on the Signals tab,
 // stays under a loose bound. The figure is printed for the record. And the mechanisms that
-// keep it low: the plots replot one event-loop pass apart, and the simulations never take
-// a core from the window's thread.
+// keep it low: the plots replot one event-loop pass apart, and the simulations run at the
+// lowest priority there is.
 #include <QElapsedTimer>
 #include <qcustomplot.h>
 #include <spacearm/ui/plot_panel.hpp>
@@ -129,7 +129,7 @@ class TestResponsiveness : public QObject {
     QTRY_COMPARE(replots, 4);
   }
 
-  void theSimulationThreadsNeverPreemptTheWindow() {
+  void theSimulationThreadsRunAtTheLowestPriority() {
 #ifdef __linux__
     // SCHED_IDLE: a woken simulation thread does not take the core from the window's
     // thread (at nice 19 it may, for a whole tick); where refused, nice 19.

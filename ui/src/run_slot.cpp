@@ -24,9 +24,9 @@ void lowerCurrentThreadPriority(int steps) {
 
 void makeCurrentThreadIdle() {
 #ifdef __linux__
-  // SCHED_IDLE, not only the lowest nice value: a woken task of nice 19 may still preempt
+  // SCHED_IDLE, not only the lowest nice value: woken, a task of nice 19 may still preempt
   // the GUI thread and keep the core for a whole tick (milliseconds); an idle-policy task
-  // never preempts it and yields to it at once.
+  // does not, and gives the core back as soon as the GUI thread wakes.
   sched_param none{};
   none.sched_priority = 0;
   if (::sched_setscheduler(0, SCHED_IDLE, &none) == 0) return;

@@ -14,8 +14,9 @@ class SimulationWorker;
 /// Lets the calling thread give way to the GUI thread on a busy machine: its nice value
 /// raised by `steps` (Linux; at most 19). Once per thread: it cannot be undone unprivileged.
 void lowerCurrentThreadPriority(int steps);
-/// Lets the calling thread run only on cycles no other thread wants (Linux's SCHED_IDLE;
-/// where that is refused, the lowest nice value). Once per thread, like the above.
+/// Gives the calling thread the lowest priority there is (Linux's SCHED_IDLE: it runs on
+/// the cycles other threads leave; where that is refused, the lowest nice value). Once per
+/// thread, like the above.
 void makeCurrentThreadIdle();
 
 class RunSlot : public QObject {
