@@ -472,7 +472,7 @@ void declareSpatial(Declare& d) {
     p.default_text = def;
   };
   for (int k = 0; k < 3; ++k)
-    state("initial_state.position." + std::to_string(k), std::string("Satellite position ") + xyz[k], "m", true, k,
+    state("initial_state.base." + std::to_string(k), std::string("Satellite position ") + xyz[k], "m", true, k,
           "The satellite's centre of mass in the world frame at t = 0", "0");
   const char* quaternion[4] = {"qw", "qx", "qy", "qz"};
   for (int k = 0; k < 4; ++k)
@@ -482,7 +482,7 @@ void declareSpatial(Declare& d) {
           "frame at t = 0",
           k == 0 ? "1" : "0");
   for (int k = 0; k < 3; ++k)
-    state("initial_state.velocity." + std::to_string(k), std::string("Satellite velocity ") + xyz[k], "m/s", false, k,
+    state("initial_state.base_velocity." + std::to_string(k), std::string("Satellite velocity ") + xyz[k], "m/s", false, k,
           "The velocity of the satellite's centre of mass in the world frame at t = 0", "0");
   for (int k = 0; k < 3; ++k)
     state("initial_state.base_rate." + std::to_string(k), std::string("Satellite rate ω_") + xyz[k], "rad/s", false,
@@ -662,7 +662,7 @@ const Schema& currentSchema() {
   if (generation != built_for) {
     Schema& next = generations.emplace_back();
     next.all = declareAll();
-    for (const Parameter& p : next.all) next.index[p.key] = &p;
+    for (const Parameter& p : next.all) next.index.emplace(p.key, &p);  // a key's first
     built_for = generation;
   }
   return generations.back();

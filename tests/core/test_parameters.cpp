@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <map>
@@ -147,7 +148,7 @@ std::vector<std::pair<Parameter, std::string>> everyParameter() {
   std::set<std::string> seen;
   for (const auto& b : bases())
     for (Parameter& p : parametersOf(read(b)))
-      if (seen.insert(p.key).second) out.emplace_back(std::move(p), b);
+      if (seen.insert(p.group + " " + p.key).second) out.emplace_back(std::move(p), b);
   return out;
 }
 
@@ -163,11 +164,21 @@ bool parses(const std::string& base, const std::string& extra, Scenario* out = n
 
 }  // namespace
 
-TEST(Parameters, KeysAreUniqueAndEachApplySomewhere) {
-  std::set<std::string> seen;
+TEST(Parameters, KeysAreUniqueWhereTheyApplyAndEachApplySomewhere) {
+  // A key may be declared once per dimension (initial_state.base.*), never twice for one
+  // scenario.
+  std::map<std::string, std::vector<const Parameter*>> declared;
+  for (const Parameter& p : scenarioParameters()) declared[p.key].push_back(&p);
+  for (const auto& b : bases()) {
+    const Scenario s = read(b);
+    for (const auto& [key, all] : declared)
+      EXPECT_LE(std::count_if(all.begin(), all.end(), [&](const Parameter* p) { return p->appliesTo(s); }), 1)
+          << key << " in " << b.substr(0, 60);
+  }
+  EXPECT_EQ(declared.at("initial_state.base.2").size(), 2u);
+  EXPECT_EQ(findParameter("initial_state.base.2")->unit, "rad");  // the planar Θ_s first
   for (const Parameter& p : scenarioParameters()) {
-    EXPECT_TRUE(seen.insert(p.key).second) << p.key;
-    EXPECT_EQ(findParameter(p.key), &p) << p.key;
+    EXPECT_EQ(findParameter(p.key), declared.at(p.key).front()) << p.key;
     EXPECT_FALSE(p.label.empty()) << p.key;
     EXPECT_FALSE(p.doc.empty()) << p.key;
     std::string base;

@@ -139,11 +139,12 @@ TEST(SpatialScenario, WritingAndReadingBackGivesTheSameValues) {
   EXPECT_EQ(scenarioToJson(r), text);  // and the text is a fixed point
   // The file holds the spatial keys only.
   EXPECT_NE(text.find("\"spatial\""), std::string::npos);
-  for (const char* planar : {"\"mount\"", "\"length\"", "\"base\"", "\"heading_deg\"", "\"direction\"", "\"obstacles\"",
+  for (const char* planar : {"\"mount\"", "\"length\"", "\"heading_deg\"", "\"direction\"", "\"obstacles\"",
                              "\"allow_unreachable\"", "\"prediction\"", "\"torque_rate\""})
     EXPECT_EQ(text.find(planar), std::string::npos) << planar;
   // A run's sections, the path's plane with them; the centre only when given.
-  for (const char* run : {"\"controller\"", "\"reference\"", "\"simulation\"", "\"first_axis\""})
+  for (const char* run : {"\"controller\"", "\"reference\"", "\"simulation\"", "\"first_axis\"", "\"base\"",
+                          "\"base_velocity\""})
     EXPECT_NE(text.find(run), std::string::npos) << run;
   EXPECT_EQ(text.find("\"centre\""), std::string::npos);
   Scenario centred = s;
@@ -169,16 +170,19 @@ TEST(SpatialScenario, TheDeclaredParametersAreTheSpatialOnes) {
   for (const char* k : {"system.satellite.mass", "system.satellite.inertia.5", "system.links.5.joint_axis.2",
                         "system.links.0.inertia.3", "system.links.3.com.1", "system.links.2.mass", "system.ee.2",
                         "system.torque_limit.5", "initial_state.attitude.3", "initial_state.base_rate.2",
-                        "initial_state.joints.5", "initial_state.joint_velocity.0", "initial_state.position.0",
-                        "initial_state.velocity.2", "controller.type", "simulation.step", "reference.type",
+                        "initial_state.joints.5", "initial_state.joint_velocity.0", "initial_state.base.0",
+                        "initial_state.base_velocity.2", "controller.type", "simulation.step", "reference.type",
                         "reference.side", "reference.first_axis.0", "reference.second_axis.1", "controller.horizon",
                         "controller.weights.ee_position.z", "controller.weights.ee_orientation",
                         "controller.weights.base_attitude"})
     EXPECT_TRUE(keys.count(k)) << k;
   for (const char* k : {"system.satellite.inertia", "system.satellite.mount.x", "system.links.0.length", "system.links.0.com",
-                        "initial_state.base.0", "reference.heading_deg", "reference.direction",
+                        "reference.heading_deg", "reference.direction",
                         "simulation.allow_unreachable", "controller.solver.prediction", "controller.weights.base_rate"})
     EXPECT_FALSE(keys.count(k)) << k;
+  // The base's third entry is the satellite's z, not the planar attitude Θ_s.
+  EXPECT_EQ(findParameter(s, "initial_state.base.2")->unit, "m");
+  EXPECT_EQ(findParameter(s, "initial_state.base_velocity.2")->unit, "m/s");
   // Entry 3's component of a link vector is that link's.
   const std::optional<Parameter> axis = findParameter(s, "system.links.3.joint_axis.2");
   ASSERT_TRUE(axis.has_value());
@@ -255,14 +259,16 @@ TEST(SpatialScenario, PlanarKeysAreUnknownInASpatialFileAndViceVersa) {
   const std::pair<std::string, std::string> spatial_file[] = {
       {"system.satellite.mount=[0.3, 0]", "system.satellite.mount: unknown key"},
       {"system.links.0.length=0.5", "system.links.0.length: unknown key"},
-      {"initial_state.base=[0, 0, 0]", "initial_state.base: unknown key"},
-      {"initial_state.base_velocity=[0, 0, 0]", "initial_state.base_velocity: unknown key"},
+      {"initial_state.position=[0, 0, 0]", "initial_state.position: unknown key"},
   };
   for (const auto& [set, named] : spatial_file) {
     const std::string e = errorOf(armText(), {set});
     EXPECT_NE(e.find(named), std::string::npos) << set << " gave: \"" << e << "\"";
     EXPECT_NE(e.find("system.dimension is \"spatial\""), std::string::npos) << e;
   }
+  // The base is the satellite's centre of mass [x, y, z], not the planar [x, y, Θ].
+  EXPECT_NE(errorOf(armText(), {"initial_state.base=[0, 0]"}).find("initial_state.base: expected an array of 3"),
+            std::string::npos);
   // The planar scalar inertia is the spatial key's wrong type.
   EXPECT_NE(errorOf(armText(), {"system.satellite.inertia=10"}).find("system.satellite.inertia: expected an array of 6"),
             std::string::npos);

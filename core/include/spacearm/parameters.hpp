@@ -85,7 +85,10 @@ struct Parameter {
 
 /// Every declared parameter (templates as such), in the order of the documentation.
 const std::vector<Parameter>& scenarioParameters();
-/// The declaration of a key path as declared (templates by "*"), or nullptr.
+/// The declaration of a key path as declared (templates by "*"), or nullptr. A key that
+/// the two dimensions declare each in their own way (initial_state.base.2: the planar
+/// attitude Θ_s, the spatial z) gives the planar declaration; findParameter(s, key) the
+/// one that applies to s.
 const Parameter* findParameter(const std::string& key);
 /// The parameters that apply to s, each array entry its own ("system.links.1.mass"), in
 /// the order of the declarations; a template's entries index by index ("Link 1"'s
