@@ -129,8 +129,26 @@ void declareNmpcParameters(ParameterDeclarer& d) {
   Parameter& orientation = documented(
       nonNegative(d.number("controller.weights.ee_orientation", "NMPC", "Weight e.e. orientation", "1/rad²",
                            [](Scenario& s) -> double& { return s.controller.nmpc.weights.ee_orientation; })),
-      "On a spatial end effector's orientation (sin θ · axis from the orientation at the start), held as a soft goal");
+      "On a spatial end effector's orientation (sin θ · axis of its turn from ee_orientation_target), a soft goal");
   orientation.applies = z.applies;
+  const char* quaternion[4] = {"qw", "qx", "qy", "qz"};
+  for (int k = 0; k < 4; ++k) {
+    Parameter& p = d.numberIn("controller.ee_orientation_target." + std::to_string(k), "NMPC",
+                              std::string("Target e.e. orientation ") + quaternion[k], "", [k](Scenario& s) -> double* {
+                                auto& target = s.controller.nmpc.ee_orientation_target;
+                                if (!target) target = Eigen::Vector4d(1, 0, 0, 0);
+                                return &(*target)[k];
+                              });
+    p.get = [k](const Scenario& s) {
+      const auto& target = s.controller.nmpc.ee_orientation_target;
+      return target ? (*target)[k] : k == 0 ? 1.0 : 0.0;
+    };
+    p.applies = z.applies;
+    p.present = [](const Scenario& s) { return s.controller.nmpc.ee_orientation_target.has_value(); };
+    p.default_text = "the orientation at the start";
+    p.doc = "The unit quaternion [qw, qx, qy, qz] (within 1e-9) that turns the last link's frame into the world frame, "
+            "held by weights.ee_orientation";
+  }
 }
 
 }  // namespace

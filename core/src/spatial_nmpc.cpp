@@ -433,9 +433,9 @@ void SpatialShootingModel::output(const VectorXd& x, VectorXd& y, MatrixXd& Jy) 
   const int ny = this->ny();
   y.resize(ny);
   Jy = MatrixXd::Zero(ny, nx);
-  // The joint rates and angles are states.
+  // The joint rates and angles are states (the orientations, when weighed, follow them).
   y.segment(6, n) = x.segment(nq + 6, n);
-  y.tail(n) = x.segment(7, n);
+  y.segment(6 + n, n) = x.segment(7, n);
   for (int i = 0; i < n; ++i) {
     Jy(6 + i, nq + 6 + i) = 1.0;
     Jy(6 + n + i, 7 + i) = 1.0;
@@ -495,6 +495,14 @@ SpatialNmpcController::SpatialNmpcController(const SpatialSystem& model, const N
   const double interval = settings_.horizon / settings_.intervals;
   const NmpcWeights& W = settings_.weights;
   const bool orientations = W.ee_orientation > 0 || W.base_attitude > 0;
+  if (const auto& target = settings_.ee_orientation_target) {
+    if (std::abs(target->norm() - 1.0) > 1e-9)
+      throw InputError("controller.ee_orientation_target: expected a unit quaternion [qw, qx, qy, qz] (norm 1 within "
+                       "1e-9), got norm " + std::to_string(target->norm()));
+    if (!(W.ee_orientation > 0))
+      throw InputError("controller.ee_orientation_target: holds the end effector only with "
+                       "controller.weights.ee_orientation > 0, which is 0");
+  }
   model_ = std::make_unique<SpatialShootingModel>(sys_, interval, S.substeps, orientations);
   if (S.threads < 1 || S.threads > 16)
     throw InputError("controller.solver.threads: expected 1 to 16, got " + std::to_string(S.threads));
@@ -577,10 +585,14 @@ ControlOutput SpatialNmpcController::compute(const SpatialControlInput& in) {
   x0 << in.state->q, in.state->v;
   const bool first = !have_previous_;
   if (!have_targets_) {
-    // The orientations held: those of the first call.
+    // The orientations held: the end effector's target, else its orientation at the first
+    // call, and the satellite's at the first call.
     const SpatialKinematics k = kinematics(sys_, in.state->q);
-    model_->setOrientationTargets(k.ee_rotation, k.base_rotation);
-    for (auto& m : more_models_) m->setOrientationTargets(k.ee_rotation, k.base_rotation);
+    Matrix3d ee_target = k.ee_rotation;
+    if (const auto& q = settings_.ee_orientation_target)
+      ee_target = sd::quaternionRotation<double>((*q)[0], (*q)[1], (*q)[2], (*q)[3]);
+    model_->setOrientationTargets(ee_target, k.base_rotation);
+    for (auto& m : more_models_) m->setOrientationTargets(ee_target, k.base_rotation);
     have_targets_ = true;
   }
   buildProblem(in.t, in);

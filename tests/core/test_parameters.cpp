@@ -69,6 +69,8 @@ const std::vector<std::string>& bases() {
     sp.initial.v = VectorXd(9);
     sp.initial.v << 0.01, 0.02, -0.03, 0.004, -0.005, 0.006, 0.1, -0.2, 0.3;
     sp.reference.centre = Vector3d(0.4, -0.1, 0.6);
+    sp.controller.nmpc.weights.ee_orientation = 0.5;
+    sp.controller.nmpc.ee_orientation_target = Eigen::Vector4d(0.8, 0.2, -0.4, 0.4).normalized();
     // The same with a plant that differs in every value, and every spatial disturbance.
     Scenario spp = sp;
     spp.name = "spatial plant";

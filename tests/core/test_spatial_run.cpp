@@ -442,6 +442,9 @@ TEST(SpatialNmpc, TheOrientationOutputsAreSinThetaTimesTheAxisAndTheirJacobiansT
   VectorXd y;
   MatrixXd Jy;
   model.output(x, y, Jy);
+  // The joint rates and angles are states, ahead of the orientations.
+  EXPECT_EQ(y.segment(6, n), x.segment(nq + 6, n));
+  EXPECT_EQ(y.segment(6 + n, n), x.segment(7, n));
   EXPECT_LT((y.segment<3>(6 + 2 * n) - std::sin(ee_angle) * ee_axis).norm(), 1e-13);
   EXPECT_LT((y.segment<3>(9 + 2 * n) - std::sin(base_angle) * base_axis).norm(), 1e-13);
   // At their targets, zero.
@@ -458,6 +461,7 @@ TEST(SpatialNmpc, TheOrientationOutputsAreSinThetaTimesTheAxisAndTheirJacobiansT
   };
   const MatrixXd J = numericJacobian(outputOf, x);
   EXPECT_LT((Jy.bottomRows(6) - J.bottomRows(6)).norm(), 1e-7 * (1 + Jy.norm()));
+  EXPECT_LT((Jy - J).norm(), 1e-7 * (1 + Jy.norm()));
   // The joints do not turn the satellite.
   EXPECT_LT(Jy.block(9 + 2 * n, 7, 3, n).norm(), 1e-14);
 }
@@ -494,6 +498,62 @@ TEST(SpatialNmpc, TheOrientationWeightsHoldTheToolAndTheSatelliteAsTheyStarted) 
   const double base_with = run(base_held).second;
   std::printf("tool turn %.4g -> %.4g rad, satellite drift %.4g -> %.4g rad\n", tool_free, tool_held, base_free, base_with);
   EXPECT_LT(base_with, 0.2 * base_free);
+}
+
+TEST(SpatialNmpc, TheToolTurnsToItsTargetOrientationAndHoldsIt) {
+  // The first side and corner of the 6-DoF square with the tool's target 0.3 rad from its
+  // start, about an axis off the tool's own: the tool turns to it and stays within 0.01 rad
+  // while the end effector keeps to the square within its usual error at the corner
+  // (0.65 mm at most over the whole square without a target).
+  Scenario s = loadScenario(sourcePath("resources/scenarios/spatial_square.json"));
+  s.simulation.duration = 7.0;
+  s.controller.nmpc.weights.ee_orientation = 0.1;
+  const SpatialSystem& sys = *s.spatial;
+  const Matrix3d start = kinematics(sys, s.initial.q).ee_rotation;
+  const Matrix3d target = start * Eigen::AngleAxisd(0.3, Vector3d(1, 1, 0).normalized()).toRotationMatrix();
+  const Eigen::Quaterniond quaternion(target);
+  s.controller.nmpc.ee_orientation_target = Eigen::Vector4d(quaternion.w(), quaternion.x(), quaternion.y(), quaternion.z());
+  s = parseScenario(scenarioToJson(s), "/tmp");  // as a file gives it
+  SpatialSimulation sim(s);
+  sim.run();
+  double late = 0, late_position = 0, early_position = 0;
+  for (const SpatialSample& smp : sim.samples()) {
+    const double off = (smp.ee - smp.ee_ref).norm();
+    if (smp.t < 3.0) {
+      early_position = std::max(early_position, off);
+      continue;
+    }
+    late = std::max(late, Eigen::AngleAxisd(target.transpose() * kinematics(sys, smp.x.q).ee_rotation).angle());
+    late_position = std::max(late_position, off);
+  }
+  const Metrics m = sim.metrics();
+  std::printf("after 3 s: %.3g rad off the target, %.3g mm off the square (%.3g mm before)\n", late,
+              1e3 * late_position, 1e3 * early_position);
+  EXPECT_LT(late, 0.01);
+  EXPECT_EQ(m.failures, 0);
+  EXPECT_LT(late_position, 1e-3);
+}
+
+TEST(SpatialNmpc, ATargetOrientationMustBeUnitAndWeighed) {
+  Scenario s = loadScenario(sourcePath("resources/scenarios/spatial_square.json"));
+  auto error = [&s](const std::vector<std::string>& overrides) {
+    try {
+      const Scenario bad = parseScenario(scenarioToJson(s), "/tmp", overrides);
+      SpatialSimulation sim(bad);
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  EXPECT_NE(error({"controller.ee_orientation_target=[1, 0, 0, 0]"})
+                .find("controller.ee_orientation_target: holds the end effector only with controller.weights.ee_orientation > 0"),
+            std::string::npos);
+  EXPECT_NE(error({"controller.weights.ee_orientation=1", "controller.ee_orientation_target=[1, 0.1, 0, 0]"})
+                .find("controller.ee_orientation_target: expected a unit quaternion"),
+            std::string::npos);
+  EXPECT_EQ(error({"controller.weights.ee_orientation=1", "controller.ee_orientation_target=[0, 0.6, 0, 0.8]"}), "");
+  EXPECT_NE(error({"controller.ee_orientation_target=[1, 0, 0]"}).find("controller.ee_orientation_target: expected an array of 4"),
+            std::string::npos);
 }
 
 TEST(SpatialNmpc, ThePlanarArmInThePlanePlansAsThePlanarNmpcDoes) {

@@ -3,6 +3,7 @@
 /// are made from, in a scenario (ControllerSpec) or in code of one's own.
 #include <Eigen/Core>
 
+#include <optional>
 #include <string>
 
 namespace spacearm {
@@ -13,7 +14,7 @@ struct NmpcWeights {
   Eigen::Vector2d ee_velocity = Eigen::Vector2d::Zero();
   double ee_velocity_z = 0;  ///< a spatial system's third coordinate
   double base_attitude = 0, base_rate = 0, joint_rates = 0;
-  double ee_orientation = 0;  ///< a spatial end effector's orientation, held at its start [1/rad²]
+  double ee_orientation = 0;  ///< a spatial end effector's orientation, from its target [1/rad²]
   double torques = 0, torque_increments = 0;
   double torque_rate = 0;  ///< on ((u_k − u_{k−1})/Δt_k)², (N·m/s)⁻²: Δt_0 the control period, then T/N
   double terminal = 1.0;  ///< factor on the last node's position/velocity weights
@@ -68,6 +69,9 @@ struct NmpcSettings {
   /// limit: the applied torque moves at most this much per second.
   double torque_rate_limit = 0.0;
   NmpcSolverSpec solver;
+  /// A spatial end effector's target orientation, the unit quaternion [qw, qx, qy, qz] that
+  /// turns the last link's frame into the world's; none: its orientation at the first call.
+  std::optional<Eigen::Vector4d> ee_orientation_target;
 };
 
 /// The MSAC's settings: which Jacobian maps the task-space law to joint torques, and the gains.

@@ -40,9 +40,9 @@ class SpatialShootingModel : public ShootingModel {
 /// Re-plans at every control instant on a grid of T/N, warm-started from the previous plan
 /// shifted by the elapsed time. Weighs the end effector's position and velocity
 /// (controller.weights.ee_position and .ee_velocity, x, y, z), the joint rates, the torques
-/// and their increments, and holds the end effector's orientation and the satellite's
-/// attitude at those of the first call (weights.ee_orientation, .base_attitude) as soft
-/// goals; a joint-space reference is tracked in the joint angles with the mean position
+/// and their increments, and holds the end effector at its target orientation (else at its
+/// orientation at the first call) and the satellite's attitude at that of the first call
+/// (weights.ee_orientation, .base_attitude) as soft goals; a joint-space reference is tracked in the joint angles with the mean position
 /// weight.
 class SpatialNmpcController : public SpatialController {
  public:
