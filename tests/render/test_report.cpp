@@ -17,6 +17,7 @@
 #include <filesystem>
 #include <fstream>
 #include <regex>
+#include <set>
 #include <sstream>
 
 namespace fs = std::filesystem;
@@ -362,6 +363,45 @@ TEST(Report, ASpatialRunIsDrawnInItsReferencePlaneWithItsSystemAndThreeDimension
   EXPECT_THROW(writeReport(refused.string(), sc, {{"planar", &planar_run}}), InputError);
   EXPECT_THROW(writeReport(refused.string(), planar, {{"spatial", nullptr, &gentle}}), InputError);
   EXPECT_FALSE(fs::exists(refused));
+}
+
+TEST(Report, ACellTooLongForItsColumnWrapsInsteadOfShrinkingOutOfSight) {
+  // The 6-DoF NMPC's summary in the "Controllers" table is longer than its column: it
+  // shrinks to 7 pt at the least (7/8 of the header's 8 pt), then wraps onto a second line
+  // within the column.
+  Scenario sc = loadScenario(std::string(SPACEARM_SOURCE_DIR) + "/resources/scenarios/spatial_square.json");
+  sc.simulation.duration = 0.2;
+  SpatialSimulation run(sc);
+  run.run();
+  const fs::path dir = freshDir("report_wrapped_cell");
+  const ReportFiles files = writeReport(dir.string(), sc, {{"nmpc", nullptr, &run}});
+  struct Word {
+    double x0, y0, x1, y1;
+    std::string text;
+  };
+  std::vector<Word> words;
+  const std::string boxes = shell("pdftotext -bbox -enc UTF-8 '" + files.pdf + "' -").first;
+  const std::regex word(R"re(<word xMin="([0-9.]+)" yMin="([0-9.]+)" xMax="([0-9.]+)" yMax="([0-9.]+)">([^<]*)</word>)re");
+  for (std::sregex_iterator it(boxes.begin(), boxes.end(), word), end; it != end; ++it)
+    words.push_back({std::stod((*it)[1]), std::stod((*it)[2]), std::stod((*it)[3]), std::stod((*it)[4]), (*it)[5]});
+  std::size_t header = 0, first = 0;
+  for (std::size_t i = 0; i + 1 < words.size() && !first; ++i) {
+    if (words[i].text == "Controller") header = i;
+    if (words[i].text == "NMPC:" && words[i + 1].text == "T") first = i;
+  }
+  ASSERT_GT(first, header) << boxes;
+  const double header_height = words[header].y1 - words[header].y0;
+  std::set<double> lines;
+  std::size_t i = first;
+  for (; i < words.size(); ++i) {
+    const Word& w = words[i];
+    EXPECT_GE(w.y1 - w.y0, 7.0 / 8.0 * header_height - 0.05) << w.text;
+    EXPECT_LE(w.x1, words[header].x1 + 0.5) << w.text;  // within the table's right edge
+    lines.insert(w.y0);
+    if (w.text == "ms" && words[i - 1].text == "50.0") break;
+  }
+  ASSERT_LT(i, words.size()) << "the summary's end";
+  EXPECT_EQ(lines.size(), 2u);
 }
 
 // ---------------------------------------------------------------------------------------

@@ -301,29 +301,50 @@ double drawTable(PdfLayout& L, const Table& t) {
   };
   L.ensure(rowH * std::min<std::size_t>(4, t.rows.size() + 1));
   header();
+  // A cell's text that does not fit its column shrinks a little; beyond that it wraps,
+  // left-aligned, and its row grows by a line for each line more.
+  const double smallest = 7, lineH = 10;
   for (std::size_t r = 0; r < t.rows.size(); ++r) {
-    if (L.y() + rowH > PdfLayout::kPageHeight - PdfLayout::kBottom) {
+    const bool section = std::find(t.sections.begin(), t.sections.end(), static_cast<int>(r)) != t.sections.end();
+    std::vector<double> sizes;
+    std::vector<std::vector<Line>> wrapped;
+    std::size_t most = 1;
+    if (!section) {
+      for (std::size_t i = 0; i < t.rows[r].size() && i + 1 < cx.size(); ++i) {
+        const Cell& c = t.rows[r][i];
+        const double room = cx[i + 1] - cx[i] - 8;
+        double s = size;
+        while (s > smallest && textWidth(c.text, s, c.bold) > room) s -= 0.25;
+        sizes.push_back(s);
+        wrapped.push_back(textWidth(c.text, s, c.bold) > room ? wrap({{c.text, c.colour, c.bold}}, s, room)
+                                                                : std::vector<Line>{});
+        most = std::max(most, wrapped.back().size());
+      }
+    }
+    const double h = rowH + lineH * static_cast<double>(most - 1);
+    if (L.y() + h > PdfLayout::kPageHeight - PdfLayout::kBottom) {
       L.newPage();
       header();
     }
     Canvas& pg = L.page();
-    const bool section = std::find(t.sections.begin(), t.sections.end(), static_cast<int>(r)) != t.sections.end();
     if (section) {
       pg.text({x0 + 4, L.y() + 10}, t.rows[r][0].text, size, t.rows[r][0].colour, Align::Left, true);
     } else {
-      if (r % 2 == 1) pg.rect(x0, L.y(), W, rowH, kZebra);
-      for (std::size_t i = 0; i < t.rows[r].size() && i + 1 < cx.size(); ++i) {
+      if (r % 2 == 1) pg.rect(x0, L.y(), W, h, kZebra);
+      for (std::size_t i = 0; i < sizes.size(); ++i) {
         const Cell& c = t.rows[r][i];
-        // Shrink text that would not fit its column.
-        double s = size;
-        const double room = cx[i + 1] - cx[i] - 8;
-        while (s > 5.5 && textWidth(c.text, s, c.bold) > room) s -= 0.25;
-        if (i == 0) pg.text({cx[i] + 4, L.y() + 9.5}, c.text, s, c.colour, Align::Left, c.bold);
-        else pg.text({cx[i + 1] - 4, L.y() + 9.5}, c.text, s, c.colour, Align::Right, c.bold);
+        if (!wrapped[i].empty()) {
+          for (std::size_t k = 0; k < wrapped[i].size(); ++k)
+            drawLine(pg, cx[i] + 4, L.y() + 9.5 + lineH * static_cast<double>(k), wrapped[i][k], sizes[i]);
+        } else if (i == 0) {
+          pg.text({cx[i] + 4, L.y() + 9.5}, c.text, sizes[i], c.colour, Align::Left, c.bold);
+        } else {
+          pg.text({cx[i + 1] - 4, L.y() + 9.5}, c.text, sizes[i], c.colour, Align::Right, c.bold);
+        }
       }
     }
-    pg.line({x0, L.y() + rowH}, {x0 + W, L.y() + rowH}, Stroke{kRule, 0.4, {}});
-    L.y() += rowH;
+    pg.line({x0, L.y() + h}, {x0 + W, L.y() + h}, Stroke{kRule, 0.4, {}});
+    L.y() += h;
   }
   L.y() += 8;
   return 0;
