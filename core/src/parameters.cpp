@@ -482,8 +482,8 @@ void declareSpatial(Declare& d) {
           "frame at t = 0",
           k == 0 ? "1" : "0");
   for (int k = 0; k < 3; ++k)
-    state("initial_state.base_velocity." + std::to_string(k), std::string("Satellite velocity ") + xyz[k], "m/s", false, k,
-          "The velocity of the satellite's centre of mass in the world frame at t = 0", "0");
+    state("initial_state.base_velocity." + std::to_string(k), std::string("Satellite velocity ") + xyz[k], "m/s", false,
+          k, "The velocity of the satellite's centre of mass in the world frame at t = 0", "0");
   for (int k = 0; k < 3; ++k)
     state("initial_state.base_rate." + std::to_string(k), std::string("Satellite rate ω_") + xyz[k], "rad/s", false,
           3 + k, "The satellite's angular velocity in its own (body) frame at t = 0", "0");

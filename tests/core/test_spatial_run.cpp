@@ -512,7 +512,8 @@ TEST(SpatialNmpc, TheToolTurnsToItsTargetOrientationAndHoldsIt) {
   const Matrix3d start = kinematics(sys, s.initial.q).ee_rotation;
   const Matrix3d target = start * Eigen::AngleAxisd(0.3, Vector3d(1, 1, 0).normalized()).toRotationMatrix();
   const Eigen::Quaterniond quaternion(target);
-  s.controller.nmpc.ee_orientation_target = Eigen::Vector4d(quaternion.w(), quaternion.x(), quaternion.y(), quaternion.z());
+  s.controller.nmpc.ee_orientation_target =
+      Eigen::Vector4d(quaternion.w(), quaternion.x(), quaternion.y(), quaternion.z());
   s = parseScenario(scenarioToJson(s), "/tmp");  // as a file gives it
   SpatialSimulation sim(s);
   sim.run();
@@ -546,7 +547,8 @@ TEST(SpatialNmpc, ATargetOrientationMustBeUnitAndWeighed) {
     return std::string();
   };
   EXPECT_NE(error({"controller.ee_orientation_target=[1, 0, 0, 0]"})
-                .find("controller.ee_orientation_target: holds the end effector only with controller.weights.ee_orientation > 0"),
+                .find("controller.ee_orientation_target: holds the end effector only with "
+                      "controller.weights.ee_orientation > 0"),
             std::string::npos);
   EXPECT_NE(error({"controller.weights.ee_orientation=1", "controller.ee_orientation_target=[1, 0.1, 0, 0]"})
                 .find("controller.ee_orientation_target: expected a unit quaternion"),

@@ -42,8 +42,8 @@ class SpatialShootingModel : public ShootingModel {
 /// (controller.weights.ee_position and .ee_velocity, x, y, z), the joint rates, the torques
 /// and their increments, and holds the end effector at its target orientation (else at its
 /// orientation at the first call) and the satellite's attitude at that of the first call
-/// (weights.ee_orientation, .base_attitude) as soft goals; a joint-space reference is tracked in the joint angles with the mean position
-/// weight.
+/// (weights.ee_orientation, .base_attitude) as soft goals; a joint-space reference is
+/// tracked in the joint angles with the mean position weight.
 class SpatialNmpcController : public SpatialController {
  public:
   /// Throws InputError for settings the spatial form does not have.
