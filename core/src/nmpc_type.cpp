@@ -132,16 +132,17 @@ void declareNmpcParameters(ParameterDeclarer& d) {
       "On a spatial end effector's orientation (sin θ · axis of its turn from ee_orientation_target), a soft goal");
   orientation.applies = z.applies;
   const char* quaternion[4] = {"qw", "qx", "qy", "qz"};
+  static const Eigen::Vector4d identity(1, 0, 0, 0);  // until a file or --set gives the target
   for (int k = 0; k < 4; ++k) {
     Parameter& p = d.numberIn("controller.ee_orientation_target." + std::to_string(k), "NMPC",
                               std::string("Target e.e. orientation ") + quaternion[k], "", [k](Scenario& s) -> double* {
                                 auto& target = s.controller.nmpc.ee_orientation_target;
-                                if (!target) target = Eigen::Vector4d(1, 0, 0, 0);
+                                if (!target) target = identity;
                                 return &(*target)[k];
                               });
     p.get = [k](const Scenario& s) {
       const auto& target = s.controller.nmpc.ee_orientation_target;
-      return target ? (*target)[k] : k == 0 ? 1.0 : 0.0;
+      return (target ? *target : identity)[k];
     };
     p.applies = z.applies;
     p.present = [](const Scenario& s) { return s.controller.nmpc.ee_orientation_target.has_value(); };

@@ -417,10 +417,7 @@ void readSpatialInitialState(ObjectReader& r, Scenario& s) {
     ir.note(kSpatialNote);
     readDeclared(ir, s);
   });
-  const double norm = s.initial.q.segment<4>(3).norm();
-  if (std::abs(norm - 1.0) > 1e-9)
-    ObjectReader::fail("initial_state.attitude", "expected a unit quaternion [qw, qx, qy, qz] (norm 1 within 1e-9), got norm " +
-                                                     show(json(norm)));
+  requireUnitQuaternion("initial_state.attitude", s.initial.q.segment<4>(3));
 }
 
 /// The plane of a spatial reference: two directions, neither zero, not parallel.
@@ -721,6 +718,12 @@ Scenario resizeJoints(Scenario s, int n) {
   return s;
 }
 }  // namespace
+
+void requireUnitQuaternion(const std::string& key, const Eigen::Vector4d& q) {
+  const double norm = q.norm();
+  if (std::abs(norm - 1.0) > 1e-9)
+    ObjectReader::fail(key, "expected a unit quaternion [qw, qx, qy, qz] (norm 1 within 1e-9), got norm " + show(json(norm)));
+}
 
 const Scenario& requirePlanar(const Scenario& s) {
   if (s.spatial) throw InputError(std::string("system.dimension: ") + kSpatialOnlyModel);

@@ -496,9 +496,7 @@ SpatialNmpcController::SpatialNmpcController(const SpatialSystem& model, const N
   const NmpcWeights& W = settings_.weights;
   const bool orientations = W.ee_orientation > 0 || W.base_attitude > 0;
   if (const auto& target = settings_.ee_orientation_target) {
-    if (std::abs(target->norm() - 1.0) > 1e-9)
-      throw InputError("controller.ee_orientation_target: expected a unit quaternion [qw, qx, qy, qz] (norm 1 within "
-                       "1e-9), got norm " + std::to_string(target->norm()));
+    requireUnitQuaternion("controller.ee_orientation_target", *target);
     if (!(W.ee_orientation > 0))
       throw InputError("controller.ee_orientation_target: holds the end effector only with "
                        "controller.weights.ee_orientation > 0, which is 0");

@@ -194,6 +194,8 @@ void checkControllerTiming(const Scenario& s);
 /// s itself when it is planar; for a spatial scenario throws InputError: it runs only in a
 /// SpatialSimulation so far.
 const Scenario& requirePlanar(const Scenario& s);
+/// Throws InputError naming `key` unless q = [qw, qx, qy, qz] has norm 1 within 1e-9.
+void requireUnitQuaternion(const std::string& key, const Eigen::Vector4d& q);
 /// The resolved scenario (all defaults filled in) as JSON text that parseScenario reads back.
 std::string scenarioToJson(const Scenario& s);
 /// Writes the scenario atomically (temporary name, then rename). Throws InputError on I/O failure.
