@@ -20,6 +20,8 @@ namespace spacearm {
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
 
+double eeError(const Sample& s) { return std::hypot((s.ee_ref - s.ee).norm(), s.ee_off_plane); }
+
 void rk4Step(ForwardDynamics& dyn, State& x, const VectorXd& u, double h, const Wrench& w) {
   thread_local VectorXd q, v, a1, a2, a3, a4, v2, v3, v4;
   const VectorXd& q0 = x.q;
@@ -332,23 +334,7 @@ void writeStateCsv(std::ostream& os, double t, const State& x) {
 }
 
 std::string timeseriesCsv(const SimulationResult& sim) {
-  const std::vector<RecordedSignal> columns = recordedSignals(sim.scenario().system.joints(), sim.extraNames());
-  std::ostringstream os;
-  os << std::setprecision(10);
-  for (size_t c = 0; c < columns.size(); ++c) os << (c ? "," : "") << columns[c].name;
-  os << "\n";
-  for (const Sample& s : sim.samples()) {
-    for (size_t c = 0; c < columns.size(); ++c) {
-      if (c) os << ",";
-      if (columns[c].text) {
-        os << columns[c].text(s);
-      } else if (const double v = columns[c].value(s); !std::isnan(v)) {
-        os << v;  // left empty where the sample has none
-      }
-    }
-    os << "\n";
-  }
-  return os.str();
+  return signalsCsv(recordedSignals(sim.scenario().system.joints(), sim.extraNames()), sim.samples());
 }
 
 bool completeResults(const std::string& dir, const Scenario& scenario, Metrics* metrics) {

@@ -1,4 +1,5 @@
 #include <spacearm/spatial_simulation.hpp>
+#include <spacearm/recorded_signals.hpp>
 
 #include <Eigen/Geometry>
 #include <Eigen/SVD>
@@ -252,36 +253,45 @@ std::string spatialStateCsvColumns(int joints) {
   return s;
 }
 
-std::string spatialTimeseriesCsv(const SpatialSimulation& sim) {
-  const int n = sim.scenario().spatial->joints();
-  std::ostringstream os;
-  os << std::setprecision(10);
-  os << spatialStateCsvColumns(n) << ",x_ee,y_ee,z_ee,x_ref,y_ref,z_ref";
-  for (int i = 1; i <= n; ++i) os << ",u" << i;
-  os << ",error_m,px,py,pz,Lx,Ly,Lz,ctrl_ms,ctrl_prep_ms,ctrl_feedback_ms,iterations,cost,status";
-  const std::vector<std::string> extras = sim.controller().extraNames();
-  for (const auto& e : extras) os << "," << e;
-  os << "\n";
-  for (const SpatialSample& s : sim.samples()) {
-    os << s.t;
-    for (int i = 0; i < s.x.q.size(); ++i) os << "," << s.x.q[i];
-    for (int i = 0; i < s.x.v.size(); ++i) os << "," << s.x.v[i];
-    for (int k = 0; k < 3; ++k) os << "," << s.ee[k];
-    if (s.has_ee_ref)
-      for (int k = 0; k < 3; ++k) os << "," << s.ee_ref[k];
-    else
-      os << ",,,";
-    for (int i = 0; i < n; ++i) os << "," << s.u[i];
-    os << ",";
-    if (s.has_ee_ref) os << (s.ee - s.ee_ref).norm();
-    for (const Vector3d& p : {s.momentum.linear, s.momentum.angular})
-      for (int k = 0; k < 3; ++k) os << "," << p[k];
-    os << "," << s.ctrl_ms << "," << s.prep_ms << "," << s.feedback_ms << "," << s.iterations << "," << s.cost << ","
-       << toString(s.status);
-    for (size_t i = 0; i < extras.size(); ++i) os << "," << (i < s.extras.size() ? s.extras[i] : NAN);
-    os << "\n";
+Sample planeView(const SpatialSample& s, const SpatialReference& plane) {
+  Sample out;
+  out.t = s.t;
+  out.x = s.x;
+  const Vector3d ee = plane.planeCoordinates(s.ee);
+  out.ee = ee.head<2>();
+  out.has_ee_ref = s.has_ee_ref;
+  if (s.has_ee_ref) {
+    const Vector3d ref = plane.planeCoordinates(s.ee_ref);
+    out.ee_ref = ref.head<2>();
+    out.ee_off_plane = ee.z() - ref.z();
   }
-  return os.str();
+  const Vector3d e1 = plane.axis(0), e2 = plane.axis(1);
+  out.ee_vel = Vector2d(e1.dot(s.ee_vel), e2.dot(s.ee_vel));
+  out.u = s.u;
+  out.momentum.linear = Vector2d(e1.dot(s.momentum.linear), e2.dot(s.momentum.linear));
+  out.momentum.angular = e1.cross(e2).dot(s.momentum.angular);
+  out.status = s.status;
+  out.message = s.message;
+  out.iterations = s.iterations;
+  out.cost = s.cost;
+  out.ctrl_ms = s.ctrl_ms;
+  out.prep_ms = s.prep_ms;
+  out.feedback_ms = s.feedback_ms;
+  out.extras = s.extras;
+  out.error_sq_sum = s.error_sq_sum;
+  out.error_max = s.error_max;
+  out.error_count = s.error_count;
+  out.corner_sq_sum = s.corner_sq_sum;
+  out.corner_max = s.corner_max;
+  out.late_sq_sum = s.late_sq_sum;
+  out.late_max = s.late_max;
+  out.corner_count = s.corner_count;
+  out.late_count = s.late_count;
+  return out;
+}
+
+std::string spatialTimeseriesCsv(const SpatialSimulation& sim) {
+  return signalsCsv(recordedSpatialSignals(sim.scenario().spatial->joints(), sim.controller().extraNames()), sim.samples());
 }
 
 void writeSpatialResults(const std::string& dir, const SpatialSimulation& sim) {

@@ -4,6 +4,9 @@
 #include <spacearm/recorded_signals.hpp>
 #include <spacearm/scenario.hpp>
 #include <spacearm/simulation.hpp>
+#include <spacearm/spatial_simulation.hpp>
+
+#include "test_support.hpp"
 
 #include <sstream>
 
@@ -74,6 +77,71 @@ TEST(RecordedSignals, InstantsWithoutAReferenceLeaveItsColumnsEmpty) {
     EXPECT_FALSE(r.label.empty()) << r.name;
     EXPECT_FALSE(r.group.empty()) << r.name;
   }
+}
+
+TEST(RecordedSignals, TheSpatialOnesAreTheSpatialTimeseriesColumnsWithTheSamplesValues) {
+  Scenario s = loadScenario(sourcePath("resources/scenarios/spatial_square_msac.json"));
+  s.simulation.duration = 0.5;
+  SpatialSimulation sim(s);
+  sim.run();
+  const std::vector<RecordedSpatialSignal> signals = recordedSpatialSignals(6, sim.controller().extraNames());
+  std::istringstream csv(spatialTimeseriesCsv(sim));
+  std::string header, row;
+  std::getline(csv, header);
+  // The column list of a spatial timeseries.csv as the README documents it, for six joints.
+  std::string expected = "t,x,y,z,qw,qx,qy,qz,q1,q2,q3,q4,q5,q6,vx,vy,vz,wx,wy,wz,dq1,dq2,dq3,dq4,dq5,dq6,"
+                         "x_ee,y_ee,z_ee,x_ref,y_ref,z_ref,u1,u2,u3,u4,u5,u6,error_m,px,py,pz,Lx,Ly,Lz,ctrl_ms,"
+                         "ctrl_prep_ms,ctrl_feedback_ms,iterations,cost,status";
+  for (const std::string& e : sim.controller().extraNames()) expected += "," + e;
+  EXPECT_EQ(header, expected);
+  ASSERT_EQ(splitCsv(header).size(), signals.size());
+  const SpatialSample& k = sim.samples().at(5);
+  for (int i = 0; i <= 5; ++i) std::getline(csv, row);
+  const std::vector<std::string> cells = splitCsv(row);
+  ASSERT_EQ(cells.size(), signals.size());
+  auto at = [&](const std::string& name) {
+    for (size_t c = 0; c < signals.size(); ++c)
+      if (signals[c].name == name) return std::make_pair(signals[c].value(k), cells[c]);
+    ADD_FAILURE() << name << " is not a signal";
+    return std::make_pair(0.0, std::string());
+  };
+  EXPECT_DOUBLE_EQ(at("qx").first, k.x.q(4));
+  EXPECT_DOUBLE_EQ(at("q6").first, k.x.q(12));
+  EXPECT_DOUBLE_EQ(at("wz").first, k.x.v(5));
+  EXPECT_DOUBLE_EQ(at("dq1").first, k.x.v(6));
+  EXPECT_DOUBLE_EQ(at("z_ee").first, k.ee.z());
+  EXPECT_DOUBLE_EQ(at("y_ref").first, k.ee_ref.y());
+  EXPECT_DOUBLE_EQ(at("u6").first, k.u(5));
+  EXPECT_DOUBLE_EQ(at("error_m").first, (k.ee - k.ee_ref).norm());
+  EXPECT_DOUBLE_EQ(at("Ly").first, k.momentum.angular.y());
+  EXPECT_EQ(at("status").second, "ok");
+  EXPECT_NEAR(std::stod(at("z_ee").second), k.ee.z(), 1e-9);
+}
+
+TEST(RecordedSignals, ASpatialSampleSeenInItsReferencesPlaneKeepsItsDistanceInThreeDimensions) {
+  Scenario s = loadScenario(sourcePath("resources/scenarios/spatial_square_msac.json"));
+  s.simulation.duration = 1.0;
+  SpatialSimulation sim(s);
+  sim.run();
+  const SpatialReference& plane = sim.reference();
+  const Vector3d normal = plane.axis(0).cross(plane.axis(1));
+  double largest_off_plane = 0;
+  for (const SpatialSample& k : sim.samples()) {
+    const Sample v = planeView(k, plane);
+    ASSERT_TRUE(v.has_ee_ref);
+    // Back into the world: the in-plane point plus its distance along the normal.
+    const double off_plane = (k.ee - plane.origin()).dot(normal);
+    EXPECT_NEAR((plane.worldPoint(v.ee) + off_plane * normal - k.ee).norm(), 0, 1e-12);
+    EXPECT_NEAR((plane.worldPoint(v.ee_ref) - k.ee_ref).norm(), 0, 1e-12);  // the square lies in its plane
+    EXPECT_NEAR(eeError(v), (k.ee - k.ee_ref).norm(), 1e-12);
+    EXPECT_NEAR(v.ee_off_plane, off_plane, 1e-12);
+    EXPECT_NEAR(v.momentum.angular, normal.dot(k.momentum.angular), 1e-12);
+    EXPECT_NEAR(v.momentum.linear.x(), plane.axis(0).dot(k.momentum.linear), 1e-12);
+    EXPECT_EQ(v.x.q, k.x.q);
+    EXPECT_EQ(v.u, k.u);
+    largest_off_plane = std::max(largest_off_plane, std::abs(off_plane));
+  }
+  EXPECT_GT(largest_off_plane, 1e-6);  // the arm does leave the plane: the third coordinate is tested
 }
 
 }  // namespace

@@ -360,17 +360,31 @@ class TestOverlayFiles : public QObject {
     QCOMPARE(f.doc().scenario().system.satellite.mass, 12.9);
   }
 
-  void aSpatialScenarioIsRefusedByNameAndTheScenarioKept() {
-    // The studio shows planar systems only: a spatial file is refused whole, not half-read.
+  void aSpatialScenarioOpensWithItsOwnFieldsAndTheDesignerOff() {
+    // A spatial file opens whole: its 3-D system's fields in the editor, the scene in 3-D;
+    // the designer, which draws planar references, is off until a planar file opens.
     test::Fixture f;
     QVERIFY(f.w().openFile(test::paperPath()));
+    QVERIFY(f.w().designer()->isEnabled());
     const QString spatial = QFileInfo(test::paperPath()).dir().filePath(QStringLiteral("spatial_arm.json"));
-    QVERIFY(QFileInfo::exists(spatial));
     QString error;
-    QVERIFY(!f.w().openFile(spatial, &error));
-    QVERIFY2(error.contains(QStringLiteral("spatial")), qPrintable(error));
-    QCOMPARE(f.doc().filePath(), QFileInfo(test::paperPath()).absoluteFilePath());
-    QCOMPARE(f.doc().scenario().system.joints(), 2);
+    QVERIFY2(f.w().openFile(spatial, &error), qPrintable(error));
+    QCOMPARE(f.doc().filePath(), QFileInfo(spatial).absoluteFilePath());
+    QVERIFY(f.doc().scenario().spatial);
+    QCOMPARE(f.doc().scenario().joints(), 6);
+    const QStringList keys = f.w().editor()->keys();
+    for (const char* key : {"system.satellite.inertia.5", "system.ee.2", "system.links.5.joint_axis.2", "initial_state.base.2"})
+      QVERIFY2(keys.contains(QLatin1String(key)), key);
+    QVERIFY(!keys.contains(QStringLiteral("system.satellite.mount.x")));  // a planar system's
+    QVERIFY(f.w().scene()->isSpatial());
+    QVERIFY(!f.w().designer()->isEnabled());
+    // An edit goes through the reader's checks: a mass of zero is refused by name.
+    QVERIFY(!f.w().editor()->commit(QStringLiteral("system.satellite.mass"), QStringLiteral("0")));
+    QVERIFY(f.w().editor()->commit(QStringLiteral("system.satellite.mass"), QStringLiteral("450")));
+    QCOMPARE(f.doc().scenario().spatial->satellite.mass, 450.0);
+    QVERIFY(f.w().openFile(test::paperPath()));
+    QVERIFY(f.w().designer()->isEnabled());
+    QVERIFY(!f.w().scene()->isSpatial());
   }
 
   void unsavedChangesPrompt() {

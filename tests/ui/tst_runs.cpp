@@ -17,6 +17,7 @@
 #include <spacearm/ui/plot_panel.hpp>
 #include <spacearm/ui/run_slot.hpp>
 #include <spacearm/ui/scene_view.hpp>
+#include <spacearm/ui/signal_panel.hpp>
 #include <spacearm/ui/simulation_worker.hpp>
 #include <spacearm/ui/trajectory_designer.hpp>
 #include <spacearm/ui/types.hpp>
@@ -53,6 +54,84 @@ class TestRuns : public QObject {
     QTRY_VERIFY_WITH_TIMEOUT(!f.w().scene()->frame().isNull(), 10000);
     qInfo("scene view: %s, last frame %.1f ms", f.w().scene()->usesRenderer() ? "OSMesa renderer" : "QPainter",
           f.w().scene()->lastRenderMs());
+  }
+
+  void aSpatialScenarioRunsIn3DAndPlotsItsPathInTheReferencesPlane() {
+    test::Fixture f(true);
+    const QString path = QFileInfo(test::paperPath()).dir().filePath(QStringLiteral("spatial_square_msac.json"));
+    QString error;
+    QVERIFY2(f.w().openFile(path, &error, {"simulation.duration=2"}), qPrintable(error));
+    const Scenario s = f.doc().scenario();
+    QVERIFY(s.spatial);
+    QVERIFY(f.w().scene()->isSpatial());
+    QSignalSpy finished(&f.w(), &MainWindow::runsFinished);
+    f.w().run();
+    QTRY_COMPARE_WITH_TIMEOUT(finished.count(), 1, 60000);
+
+    // The same run as the command line makes it: the studio's is the same to the bit.
+    SpatialSimulation sim(s);
+    sim.run();
+    const RunResult& r = f.w().lastResult(0);
+    QCOMPARE(r.outcome, RunOutcome::Completed);
+    QVERIFY(r.spatial_samples && !r.simulation);
+    QCOMPARE(r.spatial_samples->size(), sim.samples().size());
+    QCOMPARE(r.metrics.rms_error_m, sim.metrics().rms_error_m);
+    const SpatialSample& last = sim.samples().back();
+    QVERIFY(r.spatial_samples->back().x.q == last.x.q);
+
+    // The scene: the arm at the last instant, its tip's path in the world frame, in 3-D.
+    QVERIFY(f.w().scene()->configuration() == last.x.q);
+    QVERIFY(!f.w().scene()->spatialTrace(0).empty());
+    QVERIFY((f.w().scene()->spatialTrace(0).back() - last.ee).norm() == 0);
+    QTRY_VERIFY_WITH_TIMEOUT(!f.w().scene()->frame().isNull(), 10000);
+
+    // The path plot holds the reference's plane coordinates; the error plot the distance in 3-D.
+    const auto reference = makeSpatialReference(s);
+    const Vector3d in_plane = reference->planeCoordinates(last.ee);
+    const QCPCurve* trace = nullptr;
+    for (int i = 0; i < f.w().plots()->pathPlot()->plottableCount(); ++i)
+      if (auto* c = qobject_cast<QCPCurve*>(f.w().plots()->pathPlot()->plottable(i));
+          c && c->name() == f.w().plots()->laneLabel(0))
+        trace = c;
+    QVERIFY(trace && trace->dataCount() > 1);
+    const auto tip = trace->data()->at(trace->dataCount() - 1);
+    QCOMPARE(tip->key, in_plane.x());
+    QCOMPARE(tip->value, in_plane.y());
+    const QCPGraph* error_graph = f.w().plots()->errorPlot()->graph(0);
+    const double last_error_mm = (error_graph->data()->end() - 1)->value;
+    QVERIFY(std::abs(last_error_mm - 1000.0 * (last.ee - last.ee_ref).norm()) <= 1e-9);
+    QVERIFY(std::abs(in_plane.z() - reference->planeCoordinates(last.ee_ref).z()) > 0);  // a 3-D error indeed
+
+    // The signals are a spatial run's columns of timeseries.csv.
+    const QStringList signalNames = f.w().signalPanel()->availableSignals();
+    for (const char* name : {"qw", "z", "wz", "z_ee", "z_ref", "Lx", "u6"})
+      QVERIFY2(signalNames.contains(QLatin1String(name)), name);
+    QVERIFY(!signalNames.contains(QStringLiteral("th_s")));
+
+    // The camera: a drag turns it, the wheel brings it closer, a double click frames the path.
+    SceneView* scene = f.w().scene();
+    const render::OrbitView before = scene->orbitView();
+    QTest::mousePress(scene, Qt::LeftButton, Qt::NoModifier, QPoint(100, 100));
+    QTest::mouseMove(scene, QPoint(150, 90));
+    QTest::mouseRelease(scene, Qt::LeftButton, Qt::NoModifier, QPoint(150, 90));
+    QCOMPARE(scene->orbitView().azimuth_deg, before.azimuth_deg - 20.0);
+    QCOMPARE(scene->orbitView().elevation_deg, before.elevation_deg - 4.0);
+    QWheelEvent wheel(QPointF(120, 120), scene->mapToGlobal(QPointF(120, 120)), QPoint(), QPoint(0, 120), Qt::NoButton,
+                      Qt::NoModifier, Qt::NoScrollPhase, false);
+    QApplication::sendEvent(scene, &wheel);
+    QCOMPARE(scene->orbitView().distance_m, before.distance_m * 0.85);
+    QTest::mouseDClick(scene, Qt::LeftButton, Qt::NoModifier, QPoint(120, 120));
+    // The square (0.2 m) fills the view from well under a metre; the whole system from metres.
+    QVERIFY2(scene->orbitView().distance_m < 1.0, qPrintable(QString::number(scene->orbitView().distance_m)));
+    Vector3d middle = Vector3d::Zero();
+    for (const Vector3d& p : reference->path()) middle += p / double(reference->path().size());
+    QVERIFY((scene->orbitView().target - middle).norm() < 0.1);
+    QTest::mouseDClick(scene, Qt::LeftButton, Qt::NoModifier, QPoint(120, 120));
+    QVERIFY(scene->orbitView().distance_m > 2.0);
+
+    // Opening a planar scenario again draws it in the plane.
+    QVERIFY(f.w().openFile(test::paperPath()));
+    QVERIFY(!f.w().scene()->isSpatial());
   }
 
   void aRunIsNamedForWhatItChangedFromTheOpenedScenario() {

@@ -190,14 +190,19 @@ MainWindow::MainWindow(QSettings* settings, QWidget* parent) : QMainWindow(paren
     updateStatus();  // the solver method and budget shown follow the edit
     if (!isRunning()) showSceneAtRest();
     if (study_) study_->setScenario(doc_->scenario());
+    // The designer draws planar references; a spatial scenario's is edited in its fields.
+    const bool spatial = doc_->scenario().spatial.has_value();
+    tabs_->setTabEnabled(tabs_->indexOf(designer_), !spatial);
+    tabs_->setTabToolTip(tabs_->indexOf(designer_),
+                         spatial ? tr("The designer draws planar references; this scenario is spatial: its reference "
+                                      "is edited in the Reference panel")
+                                 : QString());
   });
   connect(doc_, &ScenarioDocument::modifiedChanged, this, [this] { updateTitle(); });
   // A planned reference, once the designer has it, is shown in the live view before the run.
   connect(designer_, &TrajectoryDesigner::planReady, this, [this](bool ok) {
     if (!ok || isRunning() || plots_->hasRun(0) || plots_->hasRun(1) || !designer_->canvas()->reference()) return;
-    const auto path = designer_->canvas()->reference()->path();
-    scene_->setScene(doc_->scenario(), path);
-    plots_->setScenario(doc_->scenario(), path);
+    showScene(doc_->scenario(), {designer_->canvas()->reference()->path(), {}});
   });
   connect(doc_, &ScenarioDocument::filePathChanged, this, [this] { updateTitle(); });
   status_timer_.setInterval(250);

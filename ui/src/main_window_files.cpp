@@ -240,6 +240,17 @@ bool MainWindow::writeReportTo(const QString& dir) {
   const Scenario s = doc_->scenario();
   const std::string now = scenarioToJson(s);
   std::vector<std::pair<std::string, std::shared_ptr<const SimulationResult>>> runs;
+  // A spatial run keeps its samples, not its simulation: the report runs the scenarios
+  // again (a run is the same to the bit each time), the compared one with it.
+  std::vector<std::pair<std::string, Scenario>> spatial_runs;
+  const std::string label = controllerLabel(s).toStdString();
+  if (s.spatial) {
+    const bool ran_this = !lanes_[0]->isActive() && last_results_[0].spatial_samples &&
+                          scenarioToJson(lanes_[0]->scenario()) == now;
+    spatial_runs.emplace_back(ran_this ? lanes_[0]->label().toStdString() : label, s);
+    if (ran_this && last_was_compare_ && last_results_[1].spatial_samples && !lanes_[1]->isActive())
+      spatial_runs.emplace_back(lanes_[1]->label().toStdString(), lanes_[1]->scenario());
+  }
   const RunResult& first = last_results_[0];
   if (first.simulation && !lanes_[0]->isActive() && scenarioToJson(first.simulation->scenario()) == now) {
     runs.emplace_back(lanes_[0]->label().toStdString(), first.simulation);
@@ -247,11 +258,12 @@ bool MainWindow::writeReportTo(const QString& dir) {
     if (last_was_compare_ && second.simulation && !lanes_[1]->isActive())
       runs.emplace_back(lanes_[1]->label().toStdString(), second.simulation);
   }
-  const std::string label = controllerLabel(s).toStdString();
   report_busy_ = true;
   export_report_->setEnabled(false);
   statusBar()->showMessage(tr("Writing the report\u2026"));
-  log(runs.empty() ? tr("Report: running the scenario, then writing to %1").arg(dir)
+  log(runs.empty() ? tr("Report: running %1 scenario(s), then writing to %2")
+                         .arg(std::max<size_t>(1, spatial_runs.size()))
+                         .arg(dir)
                    : tr("Report: writing %1 run(s) to %2").arg(runs.size()).arg(dir));
   auto* watcher = new QFutureWatcher<QString>(this);
   connect(watcher, &QFutureWatcher<QString>::finished, this, [this, watcher, dir] {
@@ -270,11 +282,18 @@ bool MainWindow::writeReportTo(const QString& dir) {
     Q_EMIT reportWritten(html, error);
   });
   // Off the GUI thread: the report renders snapshots and may have to simulate.
-  watcher->setFuture(QtConcurrent::run([s, runs, label, dir]() -> QString {
+  watcher->setFuture(QtConcurrent::run([s, runs, spatial_runs, label, dir]() -> QString {
     try {
       std::vector<std::shared_ptr<const SimulationResult>> keep;
+      std::vector<std::unique_ptr<SpatialSimulation>> spatial;
       std::vector<render::ReportRun> rr;
-      if (runs.empty()) {
+      if (!spatial_runs.empty()) {
+        for (const auto& [name, scenario] : spatial_runs) {
+          spatial.push_back(std::make_unique<SpatialSimulation>(scenario));
+          spatial.back()->run();
+          rr.push_back({name, nullptr, spatial.back().get()});
+        }
+      } else if (runs.empty()) {
         Simulation sim(s);
         sim.run();
         keep.push_back(std::make_shared<const SimulationResult>(sim.result()));

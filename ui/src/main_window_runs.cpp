@@ -26,10 +26,16 @@
 namespace spacearm::ui {
 
 namespace {
-std::vector<Vector2d> quickReferencePath(const Scenario& s) {
+/// The reference's path, made here to show before the run; a spatial one's in its plane's
+/// coordinates and in the world frame.
+ReferencePaths quickReferencePaths(const Scenario& s) {
   if (s.reference.type == "planned") return {};  // the worker's planner result arrives with prepared()
   try {
-    return makeReference(s)->path();
+    if (s.spatial) {
+      const auto ref = makeSpatialReference(s);
+      return {ref->planePath(), ref->path()};
+    }
+    return {makeReference(s)->path(), {}};
   } catch (const std::exception&) {
     return {};
   }
@@ -60,12 +66,28 @@ RunTitle runTitle(const Scenario& baseline, const Scenario& s) {
 void MainWindow::showInstant(double t) {
   // While a run is on, the scene follows it; the cursor only reads the plots.
   const RunResult& r = last_results_[0];
-  if (isRunning() || !r.simulation || r.simulation->samples().empty()) return;
-  const std::vector<Sample>& samples = r.simulation->samples();
-  auto it = std::upper_bound(samples.begin(), samples.end(), t, [](double x, const Sample& s) { return x < s.t; });
-  if (it != samples.begin()) --it;
+  if (isRunning()) return;
+  auto at = [t](const auto& samples) {
+    auto it = std::upper_bound(samples.begin(), samples.end(), t, [](double x, const auto& s) { return x < s.t; });
+    return it != samples.begin() ? std::prev(it) : it;
+  };
+  if (r.spatial_samples && !r.spatial_samples->empty()) {
+    const auto it = at(*r.spatial_samples);
+    scene_->setConfiguration(it->x.q, it->t);
+    return;
+  }
+  if (!r.simulation || r.simulation->samples().empty()) return;
+  const auto it = at(r.simulation->samples());
   scene_->setConfiguration(it->x.q, it->t);
   scene_->setPredicted(it->predicted_ee);
+}
+
+void MainWindow::showScene(const Scenario& s, const ReferencePaths& paths, bool with_plots) {
+  if (s.spatial)
+    scene_->setSpatialScene(s, paths.world);
+  else
+    scene_->setScene(s, paths.plane);
+  if (with_plots) plots_->setScenario(s, paths.plane);
 }
 
 bool MainWindow::isRunning() const { return lanes_[0]->isActive() || lanes_[1]->isActive(); }
@@ -161,7 +183,7 @@ Scenario MainWindow::compareScenario(const Scenario& base) const {
 
 void MainWindow::prepareLane(int lane, const Scenario& s, const RunTitle& title) {
   const QString& label = title.name;
-  plots_->beginRun(lane, label, s.system.joints());
+  plots_->beginRun(lane, label, s.joints());
   if (lane == 0) {
     not_ok_ = 0;
     last_iterations_ = 0;
@@ -188,9 +210,7 @@ void MainWindow::startLanes(bool compare) {
   signals_->setDuration(s.simulation.duration);
   scene_->clearTraces();
   events_->clear();
-  const auto path = quickReferencePath(s);
-  plots_->setScenario(s, path);
-  scene_->setScene(s, path);
+  showScene(s, quickReferencePaths(s));
   probe_->restart();
   const RunTitle title0 = runTitle(doc_->baseline(), s);
   if (compare) {
@@ -248,32 +268,42 @@ bool MainWindow::onScreen(int lane) const { return lanes_[lane]->currentId() != 
 
 void MainWindow::showSceneAtRest() {
   const Scenario& s = doc_->scenario();
-  const auto path = quickReferencePath(s);
-  scene_->setScene(s, path);
-  if (!lanes_[0]->isActive() && !lanes_[1]->isActive() && !plots_->hasRun(0) && !plots_->hasRun(1)) plots_->setScenario(s, path);
+  showScene(s, quickReferencePaths(s),
+            !lanes_[0]->isActive() && !lanes_[1]->isActive() && !plots_->hasRun(0) && !plots_->hasRun(1));
 }
 
 void MainWindow::onPrepared(int lane, const RunInfo& info) {
   if (lane == 0 && onScreen(0)) {
     // The simulation's own reference (e.g. the planner's) replaces the quick preview.
-    plots_->setScenario(lanes_[0]->scenario(), info.reference_path);
-    scene_->setScene(lanes_[0]->scenario(), info.reference_path);
+    showScene(lanes_[0]->scenario(), {info.reference_path, info.reference_world});
   }
-  if (onScreen(lane))
-    signals_->beginRun(lane, lanes_[lane]->label(), lanes_[lane]->scenario().system.joints(), info.extra_names);
+  if (onScreen(lane)) {
+    const Scenario& s = lanes_[lane]->scenario();
+    signals_->beginRun(lane, lanes_[lane]->label(), s.joints(), info.extra_names, s.spatial.has_value());
+  }
   for (const auto& w : info.warnings) log(tr("%1: %2").arg(lanes_[lane]->label(), QString::fromStdString(w)), true);
 }
 
 void MainWindow::onSamples(int lane, const SampleBatch& batch) {
   if (batch.samples.empty() || !onScreen(lane)) return;
   plots_->appendSamples(lane, batch.samples);
-  signals_->appendSamples(lane, batch.samples);
+  if (batch.spatial.empty())
+    signals_->appendSamples(lane, batch.samples);
+  else
+    signals_->appendSamples(lane, batch.spatial);
   metrics_->addSamples(lane, batch.samples);
   events_->addSamples(lane, batch.samples);
-  std::vector<Vector2d> ee;
-  ee.reserve(batch.samples.size());
-  for (const Sample& s : batch.samples) ee.push_back(s.ee);
-  scene_->appendTrace(lane, ee);
+  if (!batch.spatial.empty()) {
+    std::vector<Vector3d> ee;
+    ee.reserve(batch.spatial.size());
+    for (const SpatialSample& s : batch.spatial) ee.push_back(s.ee);
+    scene_->appendSpatialTrace(lane, ee);
+  } else {
+    std::vector<Vector2d> ee;
+    ee.reserve(batch.samples.size());
+    for (const Sample& s : batch.samples) ee.push_back(s.ee);
+    scene_->appendTrace(lane, ee);
+  }
   const Sample& last = batch.samples.back();
   last_t_[lane] = last.t;
   if (lane == 0) {

@@ -487,7 +487,7 @@ void MetricsTable::addSamples(int lane, const std::vector<Sample>& samples) {
   Live& l = live_[lane];
   if (!l.active) return;
   for (const Sample& s : samples) {
-    const double e = s.has_ee_ref ? (s.ee_ref - s.ee).norm() : 0.0;
+    const double e = s.has_ee_ref ? eeError(s) : 0.0;
     l.sum_e2 += e * e;
     ++l.m.steps;
     l.m.max_error_m = std::max(l.m.max_error_m, e);

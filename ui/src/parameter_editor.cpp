@@ -156,8 +156,13 @@ std::vector<ParamSpec> ParameterEditor::specs(const Scenario& s, Sections sectio
   if (sections == Sections::Model) {
     declared(out, applicable, {"system."});
     out.push_back(flag(
-        "plant", tr("Plant mismatch"), tr("Plant differs from model"), [](const Scenario& sc) { return sc.plant ? 1.0 : 0.0; },
+        "plant", tr("Plant mismatch"), tr("Plant differs from model"), [](const Scenario& sc) { return sc.plant || sc.spatial_plant ? 1.0 : 0.0; },
         [](Scenario& sc, double v) {
+          if (sc.spatial) {
+            if (v > 0.5 && !sc.spatial_plant) sc.spatial_plant = sc.spatial;
+            if (v < 0.5) sc.spatial_plant.reset();
+            return;
+          }
           if (v > 0.5 && !sc.plant) sc.plant = sc.system;
           if (v < 0.5) sc.plant.reset();
         },
@@ -279,7 +284,11 @@ ParameterEditor::ParameterEditor(ScenarioDocument* doc, Sections sections, QWidg
 }
 
 QString ParameterEditor::structureKey(const Scenario& s) const {
-  return QStringLiteral("%1/%2/%3").arg(s.system.joints()).arg(s.plant ? 1 : 0).arg(qs(s.reference.type));
+  return QStringLiteral("%1/%2/%3/%4")
+      .arg(s.joints())
+      .arg(s.plant || s.spatial_plant ? 1 : 0)
+      .arg(qs(s.reference.type))
+      .arg(s.spatial ? 3 : 2);
 }
 
 QStringList ParameterEditor::keys() const {
@@ -382,7 +391,7 @@ void ParameterEditor::rebuild() {
     // The controller that is not selected starts folded.
     if (!expanded.contains(it.key())) {
       if (const auto applies = controllerGroupApplies(it.key(), s)) open = *applies;
-      if (it.key() == tr("Plant mismatch") && !s.plant) open = true;
+      if (it.key() == tr("Plant mismatch") && !s.plant && !s.spatial_plant) open = true;
     }
     it.value()->setExpanded(open);
   }
@@ -481,7 +490,7 @@ void ParameterEditor::proposePlannerTarget(Scenario& s) {
   // An unset target is (0, 0), inside the satellite: start from where the end effector is
   // and go a tenth of a metre along the square's heading instead, a point the user drags on.
   PlannerSpec& P = s.reference.planner;
-  if (!P.target_is_ee || P.target_ee.norm() > 0) return;
+  if (s.spatial || !P.target_is_ee || P.target_ee.norm() > 0) return;  // a spatial target has its own default
   const double a = s.reference.heading_deg * M_PI / 180.0;
   P.target_ee = endEffector(s.system, s.initial.q) + 0.1 * Vector2d(std::cos(a), std::sin(a));
 }

@@ -133,7 +133,10 @@ void PlotPanel::setScenario(const Scenario& s, const std::vector<Vector2d>& refe
   for (auto* line : limit_lines_) torque_->removeItem(line);
   limit_lines_.clear();
   torque_limit_ = 0;
-  const VectorXd& lim = s.system.torque_limit;
+  const VectorXd& lim = s.spatial ? s.spatial->torque_limit : s.system.torque_limit;
+  // A spatial run's path is drawn in its reference's plane, along the plane's two axes.
+  xy_->xAxis->setLabel(s.spatial ? tr("along e\u2081 [m]") : tr("x [m]"));
+  xy_->yAxis->setLabel(s.spatial ? tr("along e\u2082 [m]") : tr("y [m]"));
   std::vector<double> levels;
   for (int i = 0; i < lim.size(); ++i)
     if (std::isfinite(lim(i)) && lim(i) > 0 && std::find(levels.begin(), levels.end(), lim(i)) == levels.end())
@@ -325,7 +328,7 @@ void PlotPanel::appendSamples(int lane, const std::vector<Sample>& samples) {
       l.last_kept = s.ee;
     }
     ++l.received;
-    e[i] = s.has_ee_ref ? (s.ee_ref - s.ee).norm() * 1000.0 : 0.0;
+    e[i] = s.has_ee_ref ? eeError(s) * 1000.0 : 0.0;
     ms[i] = std::max(s.ctrl_ms, 1e-3);
     l.max_error_mm = std::max(l.max_error_mm, e[i]);
     l.max_ms = std::max(l.max_ms, ms[i]);

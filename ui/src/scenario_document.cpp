@@ -31,8 +31,13 @@ QString ScenarioDocument::displayName() const {
 
 QString ScenarioDocument::validate(const Scenario& s) {
   try {
-    s.system.validate();
-    if (s.plant) s.plant->validate();
+    if (s.spatial) {
+      s.spatial->validate();
+      if (s.spatial_plant) s.spatial_plant->validate();
+    } else {
+      s.system.validate();
+      if (s.plant) s.plant->validate();
+    }
     // The reader is the authority on what a scenario may hold: the same checks as a file.
     parseScenario(scenarioToJson(s), s.base_dir);
     return {};
@@ -67,8 +72,7 @@ void ScenarioDocument::reset(const Scenario& s, const QString& path) {
 
 bool ScenarioDocument::open(const QString& path, QString* error, const std::vector<std::string>& overrides) {
   try {
-    // The studio edits, runs and draws planar systems; a spatial one is refused whole.
-    const Scenario s = requirePlanar(loadScenario(QDir::toNativeSeparators(path).toStdString(), overrides));
+    const Scenario s = loadScenario(QDir::toNativeSeparators(path).toStdString(), overrides);
     reset(s, QFileInfo(path).absoluteFilePath());
     return true;
   } catch (const std::exception& e) {

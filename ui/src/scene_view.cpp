@@ -1,8 +1,10 @@
 #include <QElapsedTimer>
 #include <QFontMetricsF>
+#include <QMouseEvent>
 #include <QPainter>
 #include <QPainterPath>
 #include <QResizeEvent>
+#include <QWheelEvent>
 #include <algorithm>
 #include <cmath>
 #include <spacearm/ui/run_slot.hpp>
@@ -34,6 +36,27 @@ render::View viewOf(const QTransform& to_px, const QSize& size) {
   v.width_m = size.width() / s;
   v.centre = Vector2d((0.5 * size.width() - to_px.dx()) / s, (to_px.dy() - 0.5 * size.height()) / s);
   return v;
+}
+
+/// Appends an end effector's points to a trace: a point is kept once the end effector moved
+/// a fraction of a millimetre from the last one kept, a pixel's fraction even in a close-up;
+/// the newest point is always there, as a provisional last point that the next one
+/// replaces. Fast controllers send thousands of samples, and the trace is drawn at every frame.
+template <class Point>
+void appendThinned(std::vector<Point>& trace, bool& provisional, const std::vector<Point>& points) {
+  constexpr double kTraceResolution = 4e-4;  // [m]
+  for (const Point& p : points) {
+    if (provisional) trace.pop_back();
+    provisional = !trace.empty() && (p - trace.back()).norm() < kTraceResolution;
+    trace.push_back(p);
+  }
+}
+
+QImage toQImage(const render::Image& img, qreal dpr) {
+  QImage q(img.rgba.data(), img.width, img.height, img.width * 4, QImage::Format_RGBA8888);
+  QImage frame = q.copy();
+  frame.setDevicePixelRatio(dpr);
+  return frame;
 }
 
 }  // namespace
@@ -115,11 +138,20 @@ class SceneRenderWorker : public QObject {
     try {
       if (!renderer_ || renderer_->width() != w || renderer_->height() != h)
         renderer_ = std::make_unique<render::OffscreenRenderer>(w, h);
-      const render::Image img = renderer_->render(content, view);
-      QImage q(img.rgba.data(), img.width, img.height, img.width * 4, QImage::Format_RGBA8888);
-      QImage frame = q.copy();
-      frame.setDevicePixelRatio(dpr);
-      Q_EMIT frameReady(frame, clock.nsecsElapsed() / 1e6);
+      Q_EMIT frameReady(toQImage(renderer_->render(content, view), dpr), clock.nsecsElapsed() / 1e6);
+    } catch (const std::exception& e) {
+      renderer_.reset();
+      Q_EMIT failed(QString::fromStdString(e.what()));
+    }
+  }
+  void render(const render::SpatialSceneContent& content, const render::OrbitView& view, int w, int h, qreal dpr) {
+    QElapsedTimer clock;
+    clock.start();
+    try {
+      if (!renderer_ || renderer_->width() != w || renderer_->height() != h)
+        renderer_ = std::make_unique<render::OffscreenRenderer>(w, h);
+      Q_EMIT frameReady(toQImage(renderer_->render(content, view, render::Decorations{}), dpr),
+                        clock.nsecsElapsed() / 1e6);
     } catch (const std::exception& e) {
       renderer_.reset();
       Q_EMIT failed(QString::fromStdString(e.what()));
@@ -174,8 +206,9 @@ void SceneView::onFrame(const QImage& image, double ms) {
   }
 }
 
-void SceneView::onRenderFailed(const QString&) {
+void SceneView::onRenderFailed(const QString& why) {
   render_busy_ = false;
+  render_error_ = why;
   renderer_failed_ = true;  // no OSMesa context: draw with QPainter from now on
   renderNow();
 }
@@ -185,6 +218,9 @@ bool SceneView::usesRenderer() const {
 }
 
 void SceneView::setScene(const Scenario& s, const std::vector<Vector2d>& reference_path) {
+  spatial_.reset();
+  trace3_[0].clear();
+  trace3_[1].clear();
   system_ = s.system;
   q_ = s.initial.q;
   t_ = 0;
@@ -228,6 +264,60 @@ void SceneView::setScene(const Scenario& s, const std::vector<Vector2d>& referen
   scheduleRender();
 }
 
+void SceneView::setSpatialScene(const Scenario& s, const std::vector<Vector3d>& reference_path) {
+  spatial_ = s.spatial;
+  system_ = SystemParams{};
+  q_ = s.initial.q;
+  t_ = 0;
+  reference_.clear();
+  predicted_.clear();
+  reach_.reset();
+  obstacles_.clear();
+  reference3_ = reference_path;
+  spheres_ = s.reference.planner.spatial_obstacles;
+  frameWhole();
+}
+
+void SceneView::setOrbitView(const render::OrbitView& view) {
+  orbit_ = view;
+  orbit_.elevation_deg = std::clamp(orbit_.elevation_deg, -89.0, 89.0);
+  orbit_.distance_m = std::clamp(orbit_.distance_m, 0.02, 500.0);
+  scheduleRender();
+}
+
+void SceneView::frameWhole() {
+  if (!spatial_ || q_.size() != spatial_->configurations()) return;
+  framed_on_path_ = false;
+  render::OrbitView v = orbit_;
+  try {
+    v = render::fitOrbitView(spatialContent(), orbit_, std::max(width(), 1), std::max(height(), 1));
+  } catch (const std::exception&) {
+  }
+  setOrbitView(v);
+}
+
+void SceneView::framePath() {
+  if (!spatial_) return;
+  std::vector<Vector3d> pts = reference3_;
+  for (const auto& tr : trace3_) pts.insert(pts.end(), tr.begin(), tr.end());
+  if (pts.empty()) return;
+  framed_on_path_ = true;
+  Vector3d lo = pts[0], hi = pts[0];
+  for (const Vector3d& p : pts) {
+    lo = lo.cwiseMin(p);
+    hi = hi.cwiseMax(p);
+  }
+  render::OrbitView v = orbit_;
+  v.target = (lo + hi) / 2;
+  // The path's bounding sphere at 0.4 of the narrower field of view's half-angle.
+  const double radius = std::max(0.5 * (hi - lo).norm(), 0.01);
+  const double half_v = 0.5 * v.field_of_view_deg * M_PI / 180.0;
+  const double aspect = double(std::max(width(), 1)) / std::max(height(), 1);
+  const double half = std::min(half_v, std::atan(std::tan(half_v) * aspect));
+  v.distance_m = radius / std::sin(0.8 * half);
+  setOrbitView(v);
+}
+
 void SceneView::setConfiguration(const VectorXd& q, double t) {
   q_ = q;
   t_ = t;
@@ -240,26 +330,23 @@ void SceneView::setPredicted(std::vector<Vector2d> predicted) {
 }
 
 void SceneView::appendTrace(int lane, const std::vector<Vector2d>& points) {
-  // A point is kept once the end effector moved a fraction of a millimetre from the last
-  // one kept, a pixel's fraction even in the close-up; the newest point is always there,
-  // as a provisional last point that the next one replaces. Fast controllers send
-  // thousands of samples, and the trace is drawn at every frame.
-  constexpr double kTraceResolution = 4e-4;  // [m]
   lane = std::clamp(lane, 0, 1);
-  auto& tr = trace_[lane];
-  bool& provisional = trace_provisional_[lane];
-  for (const Vector2d& p : points) {
-    if (provisional) tr.pop_back();
-    provisional = !tr.empty() && (p - tr.back()).norm() < kTraceResolution;
-    tr.push_back(p);
-  }
+  appendThinned(trace_[lane], trace_provisional_[lane], points);
+  scheduleRender();
+}
+
+void SceneView::appendSpatialTrace(int lane, const std::vector<Vector3d>& points) {
+  lane = std::clamp(lane, 0, 1);
+  appendThinned(trace3_[lane], trace3_provisional_[lane], points);
   scheduleRender();
 }
 
 void SceneView::clearTraces() {
-  trace_[0].clear();
-  trace_[1].clear();
-  trace_provisional_[0] = trace_provisional_[1] = false;
+  for (int lane = 0; lane < 2; ++lane) {
+    trace_[lane].clear();
+    trace3_[lane].clear();
+    trace_provisional_[lane] = trace3_provisional_[lane] = false;
+  }
   trace_visible_[0] = trace_visible_[1] = true;
   predicted_.clear();
   scheduleRender();
@@ -308,6 +395,17 @@ render::SceneContent SceneView::content() const {
   return c;
 }
 
+render::SpatialSceneContent SceneView::spatialContent() const {
+  render::SpatialSceneContent c;
+  c.system = *spatial_;
+  c.q = q_;
+  if (trace_visible_[0]) c.trace = trace3_[0];
+  if (trace_visible_[1]) c.trace_overlay = trace3_[1];
+  c.reference = reference3_;
+  c.obstacles = spheres_;
+  return c;
+}
+
 render::View SceneView::view() const {
   render::View v;
   v.centre = view_centre_;
@@ -318,6 +416,25 @@ render::View SceneView::view() const {
 void SceneView::renderNow() {
   const qreal dpr = devicePixelRatioF();
   const QSize px(std::max(1, int(width() * dpr)), std::max(1, int(height() * dpr)));
+  if (spatial_) {
+    // In 3-D only through the renderer: without it, the view says why.
+    if (renderer_failed_ || q_.size() != spatial_->configurations()) {
+      frame_ = QImage();
+      update();
+      return;
+    }
+    if (render_busy_) {
+      render_pending_ = true;
+      return;
+    }
+    render_busy_ = true;
+    auto* worker = static_cast<SceneRenderWorker*>(render_worker_);
+    const int w = px.width(), h = px.height();
+    QMetaObject::invokeMethod(
+        worker, [worker, c = spatialContent(), v = orbit_, w, h, dpr] { worker->render(c, v, w, h, dpr); },
+        Qt::QueuedConnection);
+    return;
+  }
   if (q_.size() != system_.dofs()) {
     frame_ = QImage();  // nothing to show but the background
     update();
@@ -379,6 +496,17 @@ void SceneView::paintEvent(QPaintEvent*) {
   p.drawLine(12, y + 7, 30, y + 7);
   p.setPen(theme::text());
   p.drawText(QRect(36, y, 260, 16), Qt::AlignLeft | Qt::AlignVCenter, tr("reference"));
+  if (spatial_) {
+    p.setPen(theme::dimText());
+    if (renderer_failed_)
+      p.drawText(rect().adjusted(20, 0, -20, 0), Qt::AlignCenter | Qt::TextWordWrap,
+                 tr("The 3-D scene needs the off-screen renderer, which could not start: %1").arg(render_error_));
+    else
+      p.drawText(QRect(10, height() - 24, width() - 20, 16), Qt::AlignLeft | Qt::AlignVCenter,
+                 tr("drag: turn · right drag: move · wheel: zoom · double click: %1")
+                     .arg(framed_on_path_ ? tr("whole system") : tr("close-up of the path")));
+    return;
+  }
   paintInset(p);
   if (usesRenderer()) return;  // the renderer draws its own scale bar
   // Scale bar: a round length near a fifth of the width.
@@ -525,6 +653,54 @@ void SceneView::paintInset(QPainter& p) {
 void SceneView::refit() {
   const double aspect = double(std::max(width(), 1)) / std::max(height(), 1);
   view_width_ = std::max({fit_w_, fit_h_ * aspect, 1e-3}) * 1.08;
+}
+
+void SceneView::mousePressEvent(QMouseEvent* event) {
+  if (!spatial_) return QWidget::mousePressEvent(event);
+  drag_from_ = event->position().toPoint();
+  drag_button_ = event->button();
+}
+
+void SceneView::mouseMoveEvent(QMouseEvent* event) {
+  if (!spatial_ || drag_button_ == Qt::NoButton) return QWidget::mouseMoveEvent(event);
+  const QPoint to = event->position().toPoint(), d = to - drag_from_;
+  drag_from_ = to;
+  render::OrbitView v = orbit_;
+  if (drag_button_ == Qt::LeftButton) {
+    v.azimuth_deg -= 0.4 * d.x();
+    v.elevation_deg += 0.4 * d.y();
+  } else {
+    // The target moves with the pointer: across the image plane, by the metres a pixel
+    // spans at the target's distance.
+    const double az = v.azimuth_deg * M_PI / 180.0, el = v.elevation_deg * M_PI / 180.0;
+    const Vector3d right(-std::sin(az), std::cos(az), 0);
+    const Vector3d up(-std::sin(el) * std::cos(az), -std::sin(el) * std::sin(az), std::cos(el));
+    const double m_per_px = 2 * v.distance_m * std::tan(0.5 * v.field_of_view_deg * M_PI / 180.0) / std::max(height(), 1);
+    v.target += m_per_px * (-d.x() * right + d.y() * up);
+  }
+  setOrbitView(v);
+}
+
+void SceneView::mouseReleaseEvent(QMouseEvent* event) {
+  drag_button_ = Qt::NoButton;
+  QWidget::mouseReleaseEvent(event);
+}
+
+void SceneView::mouseDoubleClickEvent(QMouseEvent* event) {
+  if (!spatial_) return QWidget::mouseDoubleClickEvent(event);
+  if (framed_on_path_)
+    frameWhole();
+  else
+    framePath();
+  update();
+}
+
+void SceneView::wheelEvent(QWheelEvent* event) {
+  if (!spatial_) return QWidget::wheelEvent(event);
+  render::OrbitView v = orbit_;
+  v.distance_m *= std::pow(0.85, event->angleDelta().y() / 120.0);  // one notch: 15 % closer
+  setOrbitView(v);
+  event->accept();
 }
 
 void SceneView::resizeEvent(QResizeEvent* event) {

@@ -231,13 +231,19 @@ void SignalPanel::rebuildPicker() {
   building_ = false;
 }
 
-void SignalPanel::beginRun(int lane, const QString& label, int joints, const std::vector<std::string>& extra_names) {
+void SignalPanel::beginRun(int lane, const QString& label, int joints, const std::vector<std::string>& extra_names,
+                           bool spatial) {
   const QStringList before = availableSignals();
   Lane& l = lanes_.at(lane);
   l = Lane{};
   l.active = true;
   l.label = label;
-  l.columns = recordedSignals(joints, extra_names);
+  if (spatial) {
+    l.spatial_columns = recordedSpatialSignals(joints, extra_names);
+    for (const RecordedSpatialSignal& c : l.spatial_columns) l.columns.push_back({c.name, c.label, c.unit, c.group, {}, {}});
+  } else {
+    l.columns = recordedSignals(joints, extra_names);
+  }
   l.values.assign(l.columns.size(), {});
   if (availableSignals() != before) rebuildPicker();
   rebuildPlot();
@@ -287,12 +293,24 @@ void SignalPanel::setDuration(double seconds) {
 }
 
 void SignalPanel::appendSamples(int lane, const std::vector<Sample>& samples) {
+  append(lane, samples, lanes_.at(lane).columns);
+}
+
+void SignalPanel::appendSamples(int lane, const std::vector<SpatialSample>& samples) {
+  append(lane, samples, lanes_.at(lane).spatial_columns);
+}
+
+template <class SampleT>
+void SignalPanel::append(int lane, const std::vector<SampleT>& samples,
+                         const std::vector<RecordedSignalOf<SampleT>>& columns) {
   Lane& l = lanes_.at(lane);
-  if (!l.active || samples.empty()) return;
+  // A lane whose run is of the other kind has no values for these samples.
+  if (!l.active || samples.empty() || columns.empty() || columns.size() != l.columns.size() || !columns.front().value)
+    return;
   const size_t first = l.t.size();
-  for (const Sample& s : samples) {
+  for (const SampleT& s : samples) {
     l.t.push_back(s.t);
-    for (size_t k = 0; k < l.columns.size(); ++k) l.values[k].push_back(l.columns[k].value(s));
+    for (size_t k = 0; k < columns.size(); ++k) l.values[k].push_back(columns[k].value(s));
   }
   const QVector<double> t(l.t.begin() + first, l.t.end());
   for (const GraphRef& g : graphs_)

@@ -147,7 +147,7 @@ void StudyPanel::setScenario(const Scenario& s) {
   const QString metric = metric_->currentData().toString();
   metric_->blockSignals(true);
   metric_->clear();
-  for (const MetricName& m : metricNames(s.system.joints()))
+  for (const MetricName& m : metricNames(s.joints()))
     metric_->addItem(QString::fromStdString(m.heading), QString::fromStdString(m.csv));
   const int mi = metric_->findData(metric.isEmpty() ? QStringLiteral("rms_error_mm") : metric);
   metric_->setCurrentIndex(std::max(0, mi));

@@ -297,6 +297,7 @@ void TrajectoryDesigner::applyPreset(const QString& name) {
 
 void TrajectoryDesigner::syncFromDocument() {
   const Scenario& s = doc_->scenario();
+  if (s.spatial) return;  // it draws planar references only (its tab is off meanwhile)
   canvas_->setScenario(s);
   updateTables();
   if (s.reference.type == "planned") startPlanning();

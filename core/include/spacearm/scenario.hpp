@@ -177,6 +177,8 @@ struct Scenario {
   std::string base_dir = ".";  ///< folder relative paths resolve against
 
   const SystemParams& plantSystem() const { return plant ? *plant : system; }
+  /// The arm's joints, planar or spatial.
+  int joints() const { return spatial ? spatial->joints() : system.joints(); }
   /// The real system of a spatial scenario: its plant, or its model when they are the same.
   const SpatialSystem& spatialPlant() const { return spatial_plant ? *spatial_plant : *spatial; }
 };

@@ -38,6 +38,10 @@ struct Sample {
   double prep_ms = 0, feedback_ms = 0;  ///< the controller's own split of its time (real-time iteration)
   std::vector<Vector2d> predicted_ee;
   std::vector<double> extras;  ///< named by Controller::extraNames()
+  /// Of a spatial run seen in its reference's plane (planeView, spatial_simulation.hpp): ee
+  /// and ee_ref are then coordinates in that plane, and this is the end effector's distance
+  /// from the reference along the plane's normal [m]. 0 for a planar run.
+  double ee_off_plane = 0;
   /// End-effector error over the plant steps of this control period (between instants too).
   double error_sq_sum = 0, error_max = 0;
   int error_count = 0;
@@ -45,6 +49,10 @@ struct Sample {
   double corner_sq_sum = 0, corner_max = 0, late_sq_sum = 0, late_max = 0;
   int corner_count = 0, late_count = 0;
 };
+
+/// The end effector's distance from the reference at the sample's instant [m] (in 3-D for a
+/// spatial run seen in a plane); meaningful only when has_ee_ref.
+double eeError(const Sample& s);
 
 /// RK4 step of the plant: x ← x + h·f(x, u, w) with the torque and wrench held.
 void rk4Step(ForwardDynamics& dyn, State& x, const VectorXd& u, double h, const Wrench& w = {});

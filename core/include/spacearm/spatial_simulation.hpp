@@ -7,6 +7,7 @@
 #include <spacearm/controller.hpp>
 #include <spacearm/metrics.hpp>
 #include <spacearm/scenario.hpp>
+#include <spacearm/simulation.hpp>
 #include <spacearm/spatial.hpp>
 #include <spacearm/spatial_reference.hpp>
 
@@ -38,6 +39,15 @@ struct SpatialSample {
   double corner_sq_sum = 0, corner_max = 0, late_sq_sum = 0, late_max = 0;
   int corner_count = 0, late_count = 0;
 };
+
+/// A spatial sample as 2-D views draw it (the studio's path, error and momentum plots): the
+/// end effector and the reference in the coordinates of the reference's plane
+/// (SpatialReference::planeCoordinates), their distance along its normal in
+/// Sample::ee_off_plane, so that eeError is the 3-D distance; the linear momentum's
+/// in-plane part and the angular momentum about the plane's normal through the world
+/// origin. The state (in the spatial layout), torques and the controller's figures are the
+/// sample's own.
+Sample planeView(const SpatialSample& s, const SpatialReference& plane);
 
 /// The reference of a spatial scenario: a square or circle in the plane of
 /// reference.centre and the two axes, a polyline, a joint motion, or a type another

@@ -89,6 +89,7 @@ std::vector<Vector3d> scenePoints(const SpatialSceneContent& c) {
     for (double e : {-1.0, 1.0}) pts.push_back(k.base + R * (p.centre + e * Vector3d(0, p.half.y(), p.half.z())));
   pts.insert(pts.end(), k.joints.begin(), k.joints.end());
   pts.insert(pts.end(), c.trace.begin(), c.trace.end());
+  pts.insert(pts.end(), c.trace_overlay.begin(), c.trace_overlay.end());
   pts.insert(pts.end(), c.reference.begin(), c.reference.end());
   for (const SphereObstacle& o : c.obstacles)
     for (int k = 0; k < 6; ++k) pts.push_back(o.centre + (k % 2 ? 1.0 : -1.0) * o.radius * Vector3d::Unit(k / 2));
@@ -203,6 +204,7 @@ Mesh3d spatialSceneMesh(const SpatialSceneContent& c) {
   mesh.sphere(k.ee, 1.3 * r, Palette::end_effector);
   for (const SphereObstacle& o : c.obstacles) mesh.sphere(o.centre, o.radius, Palette::obstacle, 32, 16);
   mesh.tube(c.reference, 0.3 * r, Palette::reference);
+  mesh.tube(c.trace_overlay, 0.5 * r, Palette::trace_overlay);  // wider: both show where they coincide
   mesh.tube(c.trace, 0.35 * r, Palette::trace);
   return mesh;
 }

@@ -23,6 +23,8 @@ struct SpatialSceneContent {
   SpatialSystem system;
   VectorXd q;                        ///< [x, y, z, qw, qx, qy, qz, θ…] (size 7 + n)
   std::vector<Vector3d> trace;       ///< the end effector's path so far
+  /// A second run's path in the overlay colour, drawn wider beneath (e.g. MSAC against NMPC).
+  std::vector<Vector3d> trace_overlay;
   std::vector<Vector3d> reference;   ///< the reference path
   std::vector<SphereObstacle> obstacles;  ///< keep-out spheres
   /// The links' radius (m); the paths and joints scale with it. 0: a fortieth of the reach.

@@ -35,6 +35,13 @@ class ScenarioDocument;
 class SceneView;
 class TrajectoryDesigner;
 
+/// A reference's path as the views draw it: in the plane (a spatial one's in its plane's
+/// coordinates) and, for a spatial one, in the world frame.
+struct ReferencePaths {
+  std::vector<Vector2d> plane;
+  std::vector<Vector3d> world;
+};
+
 /// A run's name in the overlay and the metrics table, and the tool tip that lists what it
 /// changed from the opened scenario.
 struct RunTitle {
@@ -169,6 +176,8 @@ class MainWindow : public QMainWindow {
   void log(const QString& text, bool error = false);
   void showBanner(const QString& text);
   void showSceneAtRest();
+  /// The scene view and, with `with_plots`, the plots on a scenario and its reference.
+  void showScene(const Scenario& s, const ReferencePaths& paths, bool with_plots = true);
   /// Shows or hides the stale note: whether the runs on screen ran another scenario than
   /// the one being edited, and what differs.
   void updateStale();

@@ -3,18 +3,23 @@
 /// end-effector trace, the reference, the NMPC's prediction, obstacles and the reachable
 /// annulus. Frames are drawn by the same off-screen renderer as the CLI's snapshots and the
 /// reports (spacearm::render, OSMesa) and shown as a QImage; without an OpenGL context the
-/// view paints the same drawing with QPainter.
+/// view paints the same drawing with QPainter. A spatial system is drawn in 3-D by that
+/// renderer, seen by an orbit camera the mouse turns (drag), moves (right or middle drag)
+/// and brings closer (wheel); a double click frames the end effector's path, another the
+/// whole system.
 #include <QImage>
 #include <QString>
 #include <QThread>
 #include <QTimer>
 #include <QTransform>
 #include <QWidget>
+#include <algorithm>
 #include <memory>
 #include <optional>
 #include <spacearm/dynamics.hpp>
 #include <spacearm/reach.hpp>
 #include <spacearm/render/drawing.hpp>
+#include <spacearm/render/scene3d.hpp>
 #include <spacearm/scenario.hpp>
 #include <vector>
 
@@ -40,12 +45,27 @@ class SceneView : public QWidget {
   /// A new scene: the system, its initial configuration, the reference and obstacles.
   /// Frames the view on them.
   void setScene(const Scenario& s, const std::vector<Vector2d>& reference_path);
+  /// A spatial scenario's scene (s.spatial): the reference path in the world frame. Frames
+  /// the whole system.
+  void setSpatialScene(const Scenario& s, const std::vector<Vector3d>& reference_path);
+  /// Whether the scene shown is a spatial system's (in 3-D).
+  bool isSpatial() const { return spatial_.has_value(); }
   void setConfiguration(const VectorXd& q, double t);
   /// The configuration shown and its time.
   const VectorXd& configuration() const { return q_; }
   double time() const { return t_; }
   void setPredicted(std::vector<Vector2d> predicted);
   void appendTrace(int lane, const std::vector<Vector2d>& points);
+  /// A spatial run's end-effector points (world frame), thinned as appendTrace's.
+  void appendSpatialTrace(int lane, const std::vector<Vector3d>& points);
+  const std::vector<Vector3d>& spatialTrace(int lane) const { return trace3_[std::clamp(lane, 0, 1)]; }
+  /// The 3-D camera (a spatial scene's).
+  const render::OrbitView& orbitView() const { return orbit_; }
+  void setOrbitView(const render::OrbitView& view);
+  /// Aims the 3-D camera at the end effector's path (the reference and the traces) and
+  /// brings it close enough that the path fills most of the view; or at the whole system.
+  void framePath();
+  void frameWhole();
   void clearTraces();
   void setLaneLabels(const QString& lane0, const QString& lane1);
   /// Shows or hides a lane's trace (and its label).
@@ -63,6 +83,11 @@ class SceneView : public QWidget {
  protected:
   void paintEvent(QPaintEvent* event) override;
   void resizeEvent(QResizeEvent* event) override;
+  void mousePressEvent(QMouseEvent* event) override;
+  void mouseMoveEvent(QMouseEvent* event) override;
+  void mouseReleaseEvent(QMouseEvent* event) override;
+  void mouseDoubleClickEvent(QMouseEvent* event) override;
+  void wheelEvent(QWheelEvent* event) override;
   QSize sizeHint() const override { return {520, 420}; }
 
  private:
@@ -71,6 +96,7 @@ class SceneView : public QWidget {
   void refit();
   void paintInset(QPainter& p);
   render::SceneContent content() const;
+  render::SpatialSceneContent spatialContent() const;
   render::View view() const;
   QTransform worldToPixels(const QSize& size) const;
 
@@ -100,6 +126,16 @@ class SceneView : public QWidget {
   bool renderer_failed_ = false;
   int inset_corner_ = -1;  ///< where the close-up goes (chosen per scene)
   QSize inset_size_;
+  // A spatial scene's: the system, the paths in the world frame, the camera, the mouse.
+  std::optional<SpatialSystem> spatial_;
+  std::vector<Vector3d> reference3_, trace3_[2];
+  bool trace3_provisional_[2] = {false, false};
+  std::vector<SphereObstacle> spheres_;
+  render::OrbitView orbit_;
+  bool framed_on_path_ = false;
+  QPoint drag_from_;
+  Qt::MouseButton drag_button_ = Qt::NoButton;
+  QString render_error_;
 };
 
 }  // namespace spacearm::ui

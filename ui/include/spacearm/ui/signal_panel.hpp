@@ -33,9 +33,12 @@ class SignalPanel : public QWidget {
   explicit SignalPanel(QSettings* settings, QWidget* parent = nullptr);
 
   /// Starts a lane's run: its signals are those of an arm with `joints` joints whose
-  /// controller records `extra_names`.
-  void beginRun(int lane, const QString& label, int joints, const std::vector<std::string>& extra_names);
+  /// controller records `extra_names`, planar or (`spatial`) in 3-D.
+  void beginRun(int lane, const QString& label, int joints, const std::vector<std::string>& extra_names,
+                bool spatial = false);
   void appendSamples(int lane, const std::vector<Sample>& samples);
+  /// A spatial run's samples (after beginRun with `spatial`).
+  void appendSamples(int lane, const std::vector<SpatialSample>& samples);
   void clearLane(int lane);
   /// Clears the run and the compared run (lanes 0 and 1); the baseline stays.
   void clearRuns();
@@ -76,10 +79,14 @@ class SignalPanel : public QWidget {
   struct Lane {
     bool active = false, visible = true;
     QString label;
-    std::vector<RecordedSignal> columns;
+    std::vector<RecordedSignal> columns;  ///< a spatial run's: their names, units and groups only
+    std::vector<RecordedSpatialSignal> spatial_columns;  ///< a spatial run's, with their values
     std::vector<double> t;
     std::vector<std::vector<double>> values;  ///< per signal, per sample
   };
+  /// Stores the samples' values of the lane's signals and adds them to its graphs.
+  template <class SampleT>
+  void append(int lane, const std::vector<SampleT>& samples, const std::vector<RecordedSignalOf<SampleT>>& columns);
   /// The picker's tree from the lanes' signals, keeping what is picked.
   void rebuildPicker();
   /// The strips and graphs for the picked signals, from the stored samples.

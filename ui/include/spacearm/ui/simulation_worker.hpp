@@ -25,6 +25,11 @@ class SimulationWorker : public QObject {
   void batchReady(int id, spacearm::ui::SampleBatch batch);
   void pausedChanged(int id, bool paused);
   void finished(int id, spacearm::ui::RunResult result);
+
+ private:
+  /// run() on a Simulation or a SpatialSimulation.
+  template <class Sim>
+  void runOn(int id, const Scenario& scenario, RunControl& control);
 };
 
 }  // namespace spacearm::ui

@@ -8,6 +8,7 @@
 #include <atomic>
 #include <memory>
 #include <spacearm/simulation.hpp>
+#include <spacearm/spatial_simulation.hpp>
 #include <vector>
 
 namespace spacearm::ui {
@@ -26,7 +27,10 @@ struct RunControl {
 struct RunInfo {
   int total_steps = 0;
   double duration = 0;
+  /// The reference path; a spatial run's in the coordinates of the reference's plane
+  /// (planeView), with the world frame's points in reference_world.
   std::vector<Vector2d> reference_path;
+  std::vector<Vector3d> reference_world;
   std::vector<std::string> warnings;
   std::string controller;
   std::vector<std::string> extra_names;  ///< what the controller records of its own (Sample::extras)
@@ -34,7 +38,10 @@ struct RunInfo {
 
 /// A batch of consecutive samples (at most one batch per ~40 ms).
 struct SampleBatch {
+  /// As the 2-D views show them: a spatial run's seen in its reference's plane (planeView).
   std::vector<Sample> samples;
+  /// A spatial run's own, one per sample (empty for a planar run).
+  std::vector<SpatialSample> spatial;
   int done_steps = 0;  ///< samples produced so far in the run
 };
 
@@ -48,6 +55,8 @@ struct RunResult {
   double wall_s = 0;
   /// The finished (or stopped) run's results, for reports (empty when it failed).
   std::shared_ptr<const SimulationResult> simulation;
+  /// A spatial run's samples (then `simulation` is empty).
+  std::shared_ptr<const std::vector<SpatialSample>> spatial_samples;
 };
 
 /// Registers the types above with Qt's meta-type system (idempotent).
