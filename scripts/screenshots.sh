@@ -9,7 +9,8 @@
 # MSAC, overlaid, the time cursor at t = 7.05 s; compare-1280x800.png and compare-2560x1440.png
 # the same at those sizes), signals.png and signals-1280x800.png (the Signals tab on that
 # comparison), baseline.png (a run against a pinned baseline), study.png (a grid study's heat
-# map) and designer.png (the trajectory designer with the planner's path around obstacles).
+# map), designer.png (the trajectory designer with the planner's path around obstacles) and
+# spatial-studio.png (the 6-DoF arm's square, NMPC against MSAC J_Mᵀ, in the 3-D scene).
 # Needs Xvfb and ImageMagick's `import`.
 set -euo pipefail
 
@@ -101,6 +102,11 @@ shot_size=1280x800 shot signals-1280x800 600 "$paper" --compare --against msac:d
 # 2d. Tuning against a pinned baseline: the NMPC as shipped is the baseline (grey, dotted),
 #     then its horizon doubled; the metrics table colours what got better or worse.
 shot baseline 600 "$paper" --run --baseline-then "controller.horizon=2" --cursor-at 7.05
+
+# 3b. The 6-DoF arm's square in the studio: NMPC against MSAC (transpose of the geometric
+#     Jacobian), the 3-D scene framed on the path, the time cursor on the second side.
+shot spatial-studio 600 "$here/resources/scenarios/spatial_square.json" --compare --against msac:geometric_transpose \
+  --zoom-reference --cursor-at 9
 
 # 4. The designer: the optimal planner's path around three keep-out zones (a solar panel
 #    of the target), over the reachable workspace, with its time law.

@@ -112,8 +112,13 @@ TEST(Scene3d, TheReferenceAndTheTrailAreDrawn) {
   OffscreenRenderer r(400, 300);
   const Image im = r.render(c, v, Decorations{});
   Eigen::Vector2d px;
-  ASSERT_TRUE(projectToPixel(v, 400, 300, 0.5 * (a + b), px));
+  // The reference in dashes and gaps of three links' radii each: the first dash's middle
+  // is drawn, the first gap's middle is not.
+  const Vector3d along = (b - a).normalized();
+  ASSERT_TRUE(projectToPixel(v, 400, 300, a + 1.5 * c.link_radius_m * along, px));
   EXPECT_TRUE(hasHueOf(im, px, Palette::reference)) << px.transpose();
+  ASSERT_TRUE(projectToPixel(v, 400, 300, a + 4.5 * c.link_radius_m * along, px));
+  EXPECT_FALSE(hasHueOf(im, px, Palette::reference)) << px.transpose();
   ASSERT_TRUE(projectToPixel(v, 400, 300, 0.5 * (d + e), px));
   EXPECT_TRUE(hasHueOf(im, px, Palette::trace)) << px.transpose();
 }

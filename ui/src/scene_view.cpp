@@ -265,6 +265,8 @@ void SceneView::setScene(const Scenario& s, const std::vector<Vector2d>& referen
 }
 
 void SceneView::setSpatialScene(const Scenario& s, const std::vector<Vector3d>& reference_path) {
+  // The camera stays where the user put it while the arm keeps its joints (a run, an edit).
+  const bool keep_camera = spatial_ && s.spatial && spatial_->joints() == s.spatial->joints();
   spatial_ = s.spatial;
   system_ = SystemParams{};
   q_ = s.initial.q;
@@ -275,7 +277,10 @@ void SceneView::setSpatialScene(const Scenario& s, const std::vector<Vector3d>& 
   obstacles_.clear();
   reference3_ = reference_path;
   spheres_ = s.reference.planner.spatial_obstacles;
-  frameWhole();
+  if (keep_camera)
+    scheduleRender();
+  else
+    frameWhole();
 }
 
 void SceneView::setOrbitView(const render::OrbitView& view) {
@@ -288,6 +293,7 @@ void SceneView::setOrbitView(const render::OrbitView& view) {
 void SceneView::frameWhole() {
   if (!spatial_ || q_.size() != spatial_->configurations()) return;
   framed_on_path_ = false;
+  close_link_radius_ = 0;
   render::OrbitView v = orbit_;
   try {
     v = render::fitOrbitView(spatialContent(), orbit_, std::max(width(), 1), std::max(height(), 1));
@@ -315,6 +321,8 @@ void SceneView::framePath() {
   const double aspect = double(std::max(width(), 1)) / std::max(height(), 1);
   const double half = std::min(half_v, std::atan(std::tan(half_v) * aspect));
   v.distance_m = radius / std::sin(0.8 * half);
+  // Thin geometry and no satellite, as in the snapshots' close-up, so that nothing hides the path.
+  close_link_radius_ = 0.006 * v.distance_m;
   setOrbitView(v);
 }
 
@@ -403,6 +411,10 @@ render::SpatialSceneContent SceneView::spatialContent() const {
   if (trace_visible_[1]) c.trace_overlay = trace3_[1];
   c.reference = reference3_;
   c.obstacles = spheres_;
+  if (framed_on_path_) {
+    c.link_radius_m = close_link_radius_;
+    c.satellite = false;
+  }
   return c;
 }
 

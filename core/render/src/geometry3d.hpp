@@ -31,6 +31,8 @@ class Mesh3d {
   void sphere(const Vector3d& c, double radius, std::uint32_t colour, int slices = 20, int stacks = 12);
   /// A tube along a polyline, with a sphere at every bend so that it reads as one line.
   void tube(const std::vector<Vector3d>& points, double radius, std::uint32_t colour);
+  /// The same tube in dashes of length `dash` with gaps of `gap` along the polyline.
+  void dashedTube(const std::vector<Vector3d>& points, double radius, double dash, double gap, std::uint32_t colour);
 
  private:
   void vertex(const Vector3d& p, const Vector3d& n, std::uint32_t colour);

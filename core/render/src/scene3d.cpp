@@ -175,6 +175,35 @@ void Mesh3d::tube(const std::vector<Vector3d>& points, double radius, std::uint3
   }
 }
 
+void Mesh3d::dashedTube(const std::vector<Vector3d>& points, double radius, double dash, double gap,
+                        std::uint32_t colour) {
+  std::vector<Vector3d> piece;
+  double phase = 0;  // distance travelled in the current dash (< dash) or gap (≥ dash)
+  for (std::size_t i = 1; i < points.size(); ++i) {
+    Vector3d a = points[i - 1];
+    double left = (points[i] - a).norm();
+    const Vector3d dir = left > 0 ? Vector3d((points[i] - a) / left) : Vector3d::Zero();
+    while (left > 0) {
+      const bool in_dash = phase < dash;
+      const double step = std::min(left, in_dash ? dash - phase : dash + gap - phase);
+      const Vector3d b = a + step * dir;
+      if (in_dash) {
+        if (piece.empty()) piece.push_back(a);
+        piece.push_back(b);
+      }
+      phase += step;
+      left -= step;
+      a = b;
+      if (phase >= dash && !piece.empty()) {
+        tube(piece, radius, colour);
+        piece.clear();
+      }
+      if (phase >= dash + gap) phase = 0;
+    }
+  }
+  if (piece.size() >= 2) tube(piece, radius, colour);
+}
+
 double linkRadius(const SpatialSceneContent& content) {
   return content.link_radius_m > 0 ? content.link_radius_m : std::max(0.01, 0.025 * armReach(content.system));
 }
@@ -203,9 +232,11 @@ Mesh3d spatialSceneMesh(const SpatialSceneContent& c) {
   }
   mesh.sphere(k.ee, 1.3 * r, Palette::end_effector);
   for (const SphereObstacle& o : c.obstacles) mesh.sphere(o.centre, o.radius, Palette::obstacle, 32, 16);
-  mesh.tube(c.reference, 0.3 * r, Palette::reference);
-  mesh.tube(c.trace_overlay, 0.5 * r, Palette::trace_overlay);  // wider: both show where they coincide
+  // The reference widest and dashed, the run within it, the compared run within that: each
+  // shows where it parts from the others, and the run and the reference everywhere.
+  mesh.dashedTube(c.reference, 0.45 * r, 3 * r, 3 * r, Palette::reference);
   mesh.tube(c.trace, 0.35 * r, Palette::trace);
+  mesh.tube(c.trace_overlay, 0.22 * r, Palette::trace_overlay);
   return mesh;
 }
 

@@ -133,6 +133,7 @@ class SceneView : public QWidget {
   std::vector<SphereObstacle> spheres_;
   render::OrbitView orbit_;
   bool framed_on_path_ = false;
+  double close_link_radius_ = 0;  ///< the links' radius while framed on the path [m]
   QPoint drag_from_;
   Qt::MouseButton drag_button_ = Qt::NoButton;
   QString render_error_;
