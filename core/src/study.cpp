@@ -72,9 +72,8 @@ Scenario withController(Scenario s, const ControllerChoice& c) {
   // leave a redundant arm's torques undetermined: it gets the light torque weight an arm
   // gains with a third link.
   NmpcWeights& W = s.controller.nmpc.weights;
-  const int joints = s.spatial ? s.spatial->joints() : s.system.joints();
   const int determined = s.spatial ? 3 : 2;
-  if (c.type == "nmpc" && s.controller.type != "nmpc" && joints > determined && !W.weighsEveryTorque())
+  if (c.type == "nmpc" && s.controller.type != "nmpc" && s.joints() > determined && !W.weighsEveryTorque())
     W.torques = kRedundancyTorqueWeight;
   s.controller.type = c.type;
   if (c.type == "msac") s.controller.msac.jacobian = c.jacobian;

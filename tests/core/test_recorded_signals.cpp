@@ -22,6 +22,17 @@ std::vector<std::string> splitCsv(const std::string& line) {
   return out;
 }
 
+/// A signal's value at sample k and its cell in the CSV row of that sample.
+template <class SampleT>
+std::pair<double, std::string> valueAndCell(const std::vector<RecordedSignalOf<SampleT>>& signals,
+                                            const std::vector<std::string>& cells, const SampleT& k,
+                                            const std::string& name) {
+  for (size_t c = 0; c < signals.size(); ++c)
+    if (signals[c].name == name) return {signals[c].value(k), cells[c]};
+  ADD_FAILURE() << name << " is not a signal";
+  return {0.0, std::string()};
+}
+
 TEST(RecordedSignals, AreTheTimeseriesColumnsInTheirOrderWithTheSamplesValues) {
   Scenario s = paperScenario();
   s.controller.type = "msac";
@@ -42,12 +53,7 @@ TEST(RecordedSignals, AreTheTimeseriesColumnsInTheirOrderWithTheSamplesValues) {
   for (int i = 0; i <= 5; ++i) std::getline(csv, row);
   const std::vector<std::string> cells = splitCsv(row);
   ASSERT_EQ(cells.size(), signals.size());
-  auto at = [&](const std::string& name) {
-    for (size_t c = 0; c < signals.size(); ++c)
-      if (signals[c].name == name) return std::make_pair(signals[c].value(k), cells[c]);
-    ADD_FAILURE() << name << " is not a signal";
-    return std::make_pair(0.0, std::string());
-  };
+  auto at = [&](const std::string& name) { return valueAndCell(signals, cells, k, name); };
   // Each against the sample's own field, read independently of the list.
   EXPECT_DOUBLE_EQ(at("t").first, k.t);
   EXPECT_DOUBLE_EQ(at("th_s").first, k.x.q(2));
@@ -99,12 +105,7 @@ TEST(RecordedSignals, TheSpatialOnesAreTheSpatialTimeseriesColumnsWithTheSamples
   for (int i = 0; i <= 5; ++i) std::getline(csv, row);
   const std::vector<std::string> cells = splitCsv(row);
   ASSERT_EQ(cells.size(), signals.size());
-  auto at = [&](const std::string& name) {
-    for (size_t c = 0; c < signals.size(); ++c)
-      if (signals[c].name == name) return std::make_pair(signals[c].value(k), cells[c]);
-    ADD_FAILURE() << name << " is not a signal";
-    return std::make_pair(0.0, std::string());
-  };
+  auto at = [&](const std::string& name) { return valueAndCell(signals, cells, k, name); };
   EXPECT_DOUBLE_EQ(at("qx").first, k.x.q(4));
   EXPECT_DOUBLE_EQ(at("q6").first, k.x.q(12));
   EXPECT_DOUBLE_EQ(at("wz").first, k.x.v(5));

@@ -50,6 +50,14 @@ class GreedyField : public QLineEdit {
   }
 };
 
+/// Writes the studio's report into dir and waits for it; the error, empty when written.
+QString writeReport(test::Fixture& f, const QString& dir) {
+  QSignalSpy written(&f.w(), &MainWindow::reportWritten);
+  f.w().writeReportTo(dir);
+  if (!written.wait(240000)) return QStringLiteral("the report was not written within 240 s");
+  return written.at(0).at(1).toString();
+}
+
 }  // namespace
 
 class TestOverlayFiles : public QObject {
@@ -102,10 +110,7 @@ class TestOverlayFiles : public QObject {
 
     // The report of both runs, written off the GUI thread.
     const QString rdir = f.dir.filePath(QStringLiteral("report"));
-    QSignalSpy written(&f.w(), &MainWindow::reportWritten);
-    f.w().writeReportTo(rdir);
-    QVERIFY(written.wait(240000));
-    const QString rerror = written.at(0).at(1).toString();
+    const QString rerror = writeReport(f, rdir);
     if (rerror.contains(QStringLiteral("no report writer"))) QSKIP("this build has no report writer");
     QVERIFY2(rerror.isEmpty(), qPrintable(rerror));
     QVERIFY(QFileInfo(QDir(rdir).filePath(QStringLiteral("report.html"))).size() > 1000);
@@ -123,6 +128,30 @@ class TestOverlayFiles : public QObject {
     QVERIFY2(pdfText.contains(p->laneLabel(1)), qPrintable(p->laneLabel(1)));
     QVERIFY2(!p->laneLabel(1).contains(QLatin1Char('?')) && p->laneLabel(1).contains(QStringLiteral("MSAC")),
              qPrintable(p->laneLabel(1)));
+  }
+
+  void aSpatialComparisonsReportHasBothRunsIn3D() {
+    test::Fixture f(true);
+    const QString path = QFileInfo(test::paperPath()).dir().filePath(QStringLiteral("spatial_square_msac.json"));
+    QString error;
+    QVERIFY2(f.w().openFile(path, &error, {"simulation.duration=1"}), qPrintable(error));
+    f.w().setCompareWith(QStringLiteral("nmpc"));
+    QSignalSpy finished(&f.w(), &MainWindow::runsFinished);
+    f.w().compare();
+    QTRY_COMPARE_WITH_TIMEOUT(finished.count(), 1, 60000);
+    const QString names[2] = {f.w().plots()->laneLabel(0), f.w().plots()->laneLabel(1)};
+    QVERIFY(f.w().lastResult(1).spatial_samples);
+    const QString rdir = f.dir.filePath(QStringLiteral("spatial_report"));
+    const QString rerror = writeReport(f, rdir);
+    if (rerror.contains(QStringLiteral("no report writer"))) QSKIP("this build has no report writer");
+    QVERIFY2(rerror.isEmpty(), qPrintable(rerror));
+    QFile html(QDir(rdir).filePath(QStringLiteral("report.html")));
+    QVERIFY(html.open(QIODevice::ReadOnly));
+    const QString text = QString::fromUtf8(html.readAll());
+    for (const QString& name : names) QVERIFY2(text.contains(name.toHtmlEscaped()), qPrintable(name));
+    // The spatial report's own: the six inertia entries of the satellite, the path in the plane.
+    QVERIFY(text.contains(QStringLiteral("Ixy")));
+    QVERIFY(text.contains(QStringLiteral("e\u2081")));
   }
 
   void exportedPathPlotKeepsTheSquareSquare() {

@@ -16,6 +16,7 @@
 #include <spacearm/ui/signal_panel.hpp>
 #include <spacearm/ui/scenario_document.hpp>
 #include <spacearm/parameters.hpp>
+#include <spacearm/study.hpp>
 #include <spacearm/ui/scene_view.hpp>
 #include <spacearm/ui/study_panel.hpp>
 #include <spacearm/ui/theme.hpp>
@@ -164,7 +165,6 @@ void MainWindow::run() { startLanes(false); }
 void MainWindow::compare() { startLanes(true); }
 
 Scenario MainWindow::compareScenario(const Scenario& base) const {
-  Scenario other = base;
   QString key = compare_with_->currentData().toString();
   auto keyOf = [](const Scenario& s) {
     return s.controller.type == "msac" ? QStringLiteral("msac:") + QString::fromStdString(s.controller.msac.jacobian)
@@ -172,12 +172,9 @@ Scenario MainWindow::compareScenario(const Scenario& base) const {
   };
   if (key == keyOf(base))
     key = base.controller.type == "nmpc" ? QStringLiteral("msac:dynamic_inverse") : QStringLiteral("nmpc");
-  if (key.startsWith(QLatin1String("msac:"))) {
-    other.controller.type = "msac";
-    other.controller.msac.jacobian = key.mid(5).toStdString();
-  } else {
-    other.controller.type = key.toStdString();
-  }
+  // As the command line's compare: an NMPC brought in on a redundant arm gets its light torque weight.
+  Scenario other = withController(base, parseControllerList(key.toStdString()).front());
+  other.name = base.name;
   return other;
 }
 

@@ -133,35 +133,30 @@ class SceneRenderWorker : public QObject {
   Q_OBJECT
  public:
   void render(const render::SceneContent& content, const render::View& view, int w, int h, qreal dpr) {
-    QElapsedTimer clock;
-    clock.start();
-    try {
-      if (!renderer_ || renderer_->width() != w || renderer_->height() != h)
-        renderer_ = std::make_unique<render::OffscreenRenderer>(w, h);
-      Q_EMIT frameReady(toQImage(renderer_->render(content, view), dpr), clock.nsecsElapsed() / 1e6);
-    } catch (const std::exception& e) {
-      renderer_.reset();
-      Q_EMIT failed(QString::fromStdString(e.what()));
-    }
+    renderWith(w, h, dpr, [&](render::OffscreenRenderer& r) { return r.render(content, view); });
   }
   void render(const render::SpatialSceneContent& content, const render::OrbitView& view, int w, int h, qreal dpr) {
-    QElapsedTimer clock;
-    clock.start();
-    try {
-      if (!renderer_ || renderer_->width() != w || renderer_->height() != h)
-        renderer_ = std::make_unique<render::OffscreenRenderer>(w, h);
-      Q_EMIT frameReady(toQImage(renderer_->render(content, view, render::Decorations{}), dpr),
-                        clock.nsecsElapsed() / 1e6);
-    } catch (const std::exception& e) {
-      renderer_.reset();
-      Q_EMIT failed(QString::fromStdString(e.what()));
-    }
+    renderWith(w, h, dpr, [&](render::OffscreenRenderer& r) { return r.render(content, view, render::Decorations{}); });
   }
  Q_SIGNALS:
   void frameReady(const QImage& frame, double ms);
   void failed(const QString& why);
 
  private:
+  /// A frame of w × h pixels from `draw` on this thread's renderer (made anew for a new size).
+  template <class Draw>
+  void renderWith(int w, int h, qreal dpr, Draw draw) {
+    QElapsedTimer clock;
+    clock.start();
+    try {
+      if (!renderer_ || renderer_->width() != w || renderer_->height() != h)
+        renderer_ = std::make_unique<render::OffscreenRenderer>(w, h);
+      Q_EMIT frameReady(toQImage(draw(*renderer_), dpr), clock.nsecsElapsed() / 1e6);
+    } catch (const std::exception& e) {
+      renderer_.reset();
+      Q_EMIT failed(QString::fromStdString(e.what()));
+    }
+  }
   std::unique_ptr<render::OffscreenRenderer> renderer_;
 };
 
