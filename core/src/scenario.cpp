@@ -677,14 +677,34 @@ Scenario paperScenario() {
 namespace {
 /// Resizes every per-joint quantity of a scenario to n joints; new entries copy the last
 /// link, with zero joint angle and rate.
+/// Keeps a vector of torque limits' first n entries, the new ones at the last limit (50 N·m
+/// for none).
+void resizeTorqueLimits(VectorXd& limits, int n) {
+  const double last = limits.size() ? limits[limits.size() - 1] : 50.0;
+  VectorXd tl = VectorXd::Constant(n, last);
+  tl.head(std::min<int>(n, limits.size())) = limits.head(std::min<int>(n, limits.size()));
+  limits = tl;
+}
+
 Scenario resizeJoints(Scenario s, int n) {
   auto resizeSystem = [n](SystemParams& sys) {
     const LinkParams last = sys.links.back();
-    const double limit = sys.torque_limit.size() ? sys.torque_limit[sys.torque_limit.size() - 1] : 50.0;
     sys.links.resize(n, last);
-    VectorXd tl = VectorXd::Constant(n, limit);
-    tl.head(std::min<int>(n, sys.torque_limit.size())) = sys.torque_limit.head(std::min<int>(n, sys.torque_limit.size()));
-    sys.torque_limit = tl;
+    resizeTorqueLimits(sys.torque_limit, n);
+  };
+  // A spatial link added is a copy of the last with its joint at the last one's end-effector
+  // point, so the arm reaches on by that link and the end effector sits at the same place
+  // on the new last link; removing a link puts the end effector where it was attached.
+  auto resizeSpatial = [n](SpatialSystem& sys) {
+    if (n > sys.joints()) {
+      SpatialLink next = sys.links.back();
+      next.joint_origin = sys.ee;
+      sys.links.resize(n, next);
+    } else if (n < sys.joints()) {
+      sys.ee = sys.links[n].joint_origin;
+      sys.links.resize(n);
+    }
+    resizeTorqueLimits(sys.torque_limit, n);
   };
   auto resizeVector = [n](VectorXd& v, double fill) {
     if (v.size() == 0) return;
@@ -692,25 +712,33 @@ Scenario resizeJoints(Scenario s, int n) {
     r.head(std::min<int>(n, v.size())) = v.head(std::min<int>(n, v.size()));
     v = r;
   };
-  const int old = s.system.joints();
-  resizeSystem(s.system);
-  if (s.plant) resizeSystem(*s.plant);
-  auto resizeState = [&](VectorXd& x) {
-    VectorXd r = VectorXd::Zero(3 + n);
-    r.head(3 + std::min(n, old)) = x.head(3 + std::min(n, old));
+  const int old = s.joints();
+  // The base's coordinates ahead of the joints': in q (a spatial attitude is a quaternion)
+  // and in v (and in a measurement noise's halves).
+  const int base_q = s.spatial ? 7 : 3, base_v = s.spatial ? 6 : 3;
+  if (s.spatial) {
+    resizeSpatial(*s.spatial);
+    if (s.spatial_plant) resizeSpatial(*s.spatial_plant);
+  } else {
+    resizeSystem(s.system);
+    if (s.plant) resizeSystem(*s.plant);
+  }
+  auto resizeState = [&](VectorXd& x, int base) {
+    VectorXd r = VectorXd::Zero(base + n);
+    r.head(base + std::min(n, old)) = x.head(base + std::min(n, old));
     x = r;
   };
-  resizeState(s.initial.q);
-  resizeState(s.initial.v);
+  resizeState(s.initial.q, base_q);
+  resizeState(s.initial.v, base_v);
   resizeVector(s.disturbances.torque_noise_std, s.disturbances.torque_noise_std.size() ? s.disturbances.torque_noise_std[old - 1] : 0.0);
   resizeVector(s.disturbances.torque_rate_limit,
                s.disturbances.torque_rate_limit.size() ? s.disturbances.torque_rate_limit[old - 1] : 0.0);
   if (s.disturbances.measurement_noise_std.size()) {
     const VectorXd& m = s.disturbances.measurement_noise_std;
-    VectorXd q = m.head(3 + old), v = m.tail(3 + old);
-    resizeState(q);
-    resizeState(v);
-    s.disturbances.measurement_noise_std.resize(2 * (3 + n));
+    VectorXd q = m.head(base_v + old), v = m.tail(base_v + old);
+    resizeState(q, base_v);
+    resizeState(v, base_v);
+    s.disturbances.measurement_noise_std.resize(2 * (base_v + n));
     s.disturbances.measurement_noise_std << q, v;
   }
   resizeVector(s.reference.target_joints, 0.0);
@@ -731,21 +759,20 @@ const Scenario& requirePlanar(const Scenario& s) {
 }
 
 Scenario withLinkAdded(const Scenario& s) {
-  requirePlanar(s);
-  Scenario r = resizeJoints(s, s.system.joints() + 1);
-  // Beyond the end effector's two coordinates the arm is redundant: with only end-effector
-  // weights NMPC's torques would be undetermined (checkControllerTiming refuses that), so
-  // the new link brings a light torque weight, far below the position weight's effect.
+  Scenario r = resizeJoints(s, s.joints() + 1);
+  // Beyond the end effector's coordinates (two in the plane, three in space) the arm is
+  // redundant: with only end-effector weights NMPC's torques would be undetermined
+  // (checkControllerTiming refuses that), so the new link brings a light torque weight, far
+  // below the position weight's effect.
   NmpcWeights& W = r.controller.nmpc.weights;
-  if (r.controller.type == "nmpc" && r.system.joints() > 2 && !W.weighsEveryTorque())
+  if (r.controller.type == "nmpc" && r.joints() > (r.spatial ? 3 : 2) && !W.weighsEveryTorque())
     W.torques = kRedundancyTorqueWeight;
   return r;
 }
 
 Scenario withLastLinkRemoved(const Scenario& s) {
-  requirePlanar(s);
-  if (s.system.joints() <= 1) throw InputError("system.links: the arm needs at least one link");
-  return resizeJoints(s, s.system.joints() - 1);
+  if (s.joints() <= 1) throw InputError("system.links: the arm needs at least one link");
+  return resizeJoints(s, s.joints() - 1);
 }
 
 }  // namespace spacearm

@@ -8,6 +8,7 @@
 #include <spacearm/scenario.hpp>
 #include <spacearm/simulation.hpp>
 #include <spacearm/spatial.hpp>
+#include <spacearm/spatial_simulation.hpp>
 
 #include <gtest/gtest.h>
 
@@ -304,9 +305,50 @@ TEST(SpatialScenario, RunningASpatialScenarioIsRefusedByName) {
   refused([&] { Simulation sim(s); }, "Simulation");
   refused([&] { makeReference(s); }, "makeReference");
   refused([&] { makeController(s); }, "makeController");
-  refused([&] { withLinkAdded(s); }, "withLinkAdded");
-  refused([&] { withLastLinkRemoved(s); }, "withLastLinkRemoved");
   refused([&] { requirePlanar(s); }, "requirePlanar");
   const Scenario planar = paperScenario();
   EXPECT_EQ(&requirePlanar(planar), &planar);
+}
+
+TEST(SpatialScenario, ALinkAddedReachesOnFromTheToolPointAndRemovingItGivesTheArmBack) {
+  Scenario s = loadScenario(sourcePath("resources/scenarios/spatial_square.json"),
+                            {"plant={\"satellite\": {\"mass\": 420}}", "disturbances.measurement_noise_std=" +
+                             std::string("[0,0,0,0,0,0,1,2,3,4,5,6,0,0,0,0,0,0,7,8,9,10,11,12]")});
+  ASSERT_TRUE(s.spatial_plant);
+  const Scenario seven = withLinkAdded(s);
+  ASSERT_EQ(seven.joints(), 7);
+  EXPECT_EQ(seven.spatial_plant->joints(), 7);
+  const SpatialLink& added = seven.spatial->links[6];
+  EXPECT_EQ(added.joint_origin, s.spatial->ee);
+  EXPECT_EQ(added.joint_axis, s.spatial->links[5].joint_axis);
+  EXPECT_EQ(added.mass, s.spatial->links[5].mass);
+  EXPECT_EQ(seven.spatial->ee, s.spatial->ee);
+  EXPECT_EQ(seven.spatial->torque_limit[6], s.spatial->torque_limit[5]);
+  // The new joint (at 0 rad) sits where the tool was.
+  ASSERT_EQ(seven.initial.q.size(), 14);
+  ASSERT_EQ(seven.initial.v.size(), 13);
+  EXPECT_EQ(seven.initial.q[13], 0.0);
+  EXPECT_EQ(seven.initial.q.head(13), s.initial.q);
+  EXPECT_NEAR((kinematics(*seven.spatial, seven.initial.q).joints[6] - kinematics(*s.spatial, s.initial.q).ee).norm(), 0,
+              1e-12);
+  // The noise's halves (pose and joints, then velocities) each gain the joint, noiseless
+  // as a planar arm's new joint.
+  const VectorXd& noise = seven.disturbances.measurement_noise_std;
+  ASSERT_EQ(noise.size(), 2 * 13);
+  EXPECT_EQ(noise[11], 6.0);
+  EXPECT_EQ(noise[12], 0.0);
+  EXPECT_EQ(noise[24], 12.0);
+  EXPECT_EQ(noise[25], 0.0);
+  // A valid scenario: it reads back and runs (its NMPC keeps its torque weight).
+  Scenario back = parseScenario(scenarioToJson(seven), s.base_dir);
+  EXPECT_EQ(scenarioToJson(back), scenarioToJson(seven));
+  back.simulation.duration = 0.1;
+  SpatialSimulation sim(back);
+  sim.run();
+  EXPECT_TRUE(sim.fault().empty()) << sim.fault();
+  EXPECT_EQ(scenarioToJson(withLastLinkRemoved(seven)), scenarioToJson(s));
+  // Removed from the arm as shipped: the tool goes where the last link was attached.
+  const Scenario five = withLastLinkRemoved(s);
+  EXPECT_EQ(five.spatial->ee, s.spatial->links[5].joint_origin);
+  EXPECT_EQ(five.initial.q.size(), 12);
 }

@@ -411,6 +411,13 @@ class TestOverlayFiles : public QObject {
     QVERIFY(!f.w().editor()->commit(QStringLiteral("system.satellite.mass"), QStringLiteral("0")));
     QVERIFY(f.w().editor()->commit(QStringLiteral("system.satellite.mass"), QStringLiteral("450")));
     QCOMPARE(f.doc().scenario().spatial->satellite.mass, 450.0);
+    // A link added at the tip brings its fields; undo takes it away again.
+    f.w().findChild<QAction*>(QStringLiteral("addLinkAction"))->trigger();
+    QCOMPARE(f.doc().scenario().joints(), 7);
+    QVERIFY(f.w().editor()->keys().contains(QStringLiteral("system.links.6.joint_axis.2")));
+    f.doc().undoStack()->undo();
+    QCOMPARE(f.doc().scenario().joints(), 6);
+    QVERIFY(!f.w().editor()->keys().contains(QStringLiteral("system.links.6.joint_axis.2")));
     QVERIFY(f.w().openFile(test::paperPath()));
     QVERIFY(f.w().designer()->isEnabled());
     QVERIFY(!f.w().scene()->isSpatial());

@@ -193,7 +193,6 @@ MainWindow::MainWindow(QSettings* settings, QWidget* parent) : QMainWindow(paren
     // The designer draws planar references; a spatial scenario's is edited in its fields.
     const bool spatial = doc_->scenario().spatial.has_value();
     tabs_->setTabEnabled(tabs_->indexOf(designer_), !spatial);
-    for (QAction* a : {add_link_, remove_link_}) a->setEnabled(!spatial);  // a planar arm's (withLinkAdded)
     tabs_->setTabToolTip(tabs_->indexOf(designer_),
                          spatial ? tr("The designer draws planar references; this scenario is spatial: its reference "
                                       "is edited in the Reference panel")

@@ -214,10 +214,13 @@ Scenario otherAdmissibleSquare(Scenario s);
 /// The torque weight a redundant NMPC gets from withLinkAdded.
 constexpr double kRedundancyTorqueWeight = 1e-6;
 
-/// The scenario with one more link at the tip (a copy of the last, joint at 0 rad) or one
-/// fewer (at least one stays): every per-joint value (initial state, torque limits, plant,
-/// noise, joint targets) follows. An NMPC that becomes redundant (more than two joints, no
-/// torque, increment or joint-rate weight) gets the torque weight kRedundancyTorqueWeight.
+/// The scenario with one more link at the tip (a copy of the last, joint at 0 rad; a spatial
+/// one's joint at the last link's end-effector point, the end effector kept on the new
+/// link at that offset) or one fewer (at least one stays; a spatial end effector goes to
+/// where the removed link was attached): every per-joint value (initial state, torque
+/// limits, plant, noise, joint targets) follows. An NMPC that becomes redundant (more
+/// joints than the end effector's two coordinates, three in space, and no torque,
+/// increment or joint-rate weight) gets the torque weight kRedundancyTorqueWeight.
 /// Throws InputError when removing the only link.
 Scenario withLinkAdded(const Scenario& s);
 Scenario withLastLinkRemoved(const Scenario& s);
