@@ -171,6 +171,7 @@ const SpatialSample& SpatialSimulation::step() {
   smp.ee_ref = preview[0].has_ee ? preview[0].p : Vector3d::Constant(NAN);
   smp.momentum = momentum(sys, x_.q, x_.v);
   detail::takeOutput(smp, out, ctrl_ms);
+  smp.predicted_ee = std::move(out.predicted_ee_3d);
   const long first_step = static_cast<long>(k_) * substeps_;
   actuators_.command(first_step, detail::Actuators::checked(out, n, sys.torque_limit, smp.status, smp.message));
 
@@ -278,6 +279,8 @@ Sample planeView(const SpatialSample& s, const SpatialReference& plane) {
   out.prep_ms = s.prep_ms;
   out.feedback_ms = s.feedback_ms;
   out.extras = s.extras;
+  out.predicted_ee.reserve(s.predicted_ee.size());
+  for (const Vector3d& p : s.predicted_ee) out.predicted_ee.push_back(plane.planeCoordinates(p).head<2>());
   out.error_sq_sum = s.error_sq_sum;
   out.error_max = s.error_max;
   out.error_count = s.error_count;

@@ -677,6 +677,32 @@ TEST(SpatialNmpc, TheIntervalsLinearisedOnMoreThreadsGiveTheSamePlanToTheBit) {
   }
 }
 
+TEST(SpatialNmpc, ThePredictedPathStartsAtTheToolAndItsNextPointIsWhereTheToolGoes) {
+  // The plant is the model and nothing disturbs it, the shooting interval is the control
+  // period: one interval ahead, the plan's end effector is where the simulated one gets to,
+  // but for the NMPC's coarser integrator (RK4 in `substeps` steps against the plant's 1 ms).
+  Scenario s = loadScenario(sourcePath("resources/scenarios/spatial_square.json"));
+  s.simulation.duration = 1.0;
+  ASSERT_EQ(s.controller.nmpc.horizon / s.controller.nmpc.intervals, s.simulation.control_period);
+  SpatialSimulation sim(s);
+  sim.run();
+  const auto& samples = sim.samples();
+  double largest_step = 0, largest_miss = 0;
+  for (size_t i = 0; i + 1 < samples.size(); ++i) {
+    const std::vector<Vector3d>& p = samples[i].predicted_ee;
+    ASSERT_EQ(p.size(), size_t(s.controller.nmpc.intervals + 1)) << "sample " << i;
+    EXPECT_LT((p[0] - samples[i].ee).norm(), 1e-9) << "sample " << i;
+    largest_miss = std::max(largest_miss, (p[1] - samples[i + 1].ee).norm());
+    largest_step = std::max(largest_step, (samples[i + 1].ee - samples[i].ee).norm());
+  }
+  EXPECT_LT(largest_miss, 1e-5 * largest_step) << largest_miss << " m off, steps up to " << largest_step << " m";
+  // Seen in the reference's plane, as the studio's path plot draws it.
+  const Sample v = planeView(samples[5], sim.reference());
+  ASSERT_EQ(v.predicted_ee.size(), samples[5].predicted_ee.size());
+  for (size_t k = 0; k < v.predicted_ee.size(); ++k)
+    EXPECT_EQ(v.predicted_ee[k], sim.reference().planeCoordinates(samples[5].predicted_ee[k]).head<2>());
+}
+
 namespace {
 /// Applies a fixed torque and keeps the states it was shown.
 class RecordingController : public SpatialController {

@@ -134,6 +134,30 @@ class TestRuns : public QObject {
     QVERIFY(!f.w().scene()->isSpatial());
   }
 
+  void theTimeCursorShowsASpatialNmpcsArmAndPredictionAtItsInstant() {
+    test::Fixture f(true);
+    const QString path = QFileInfo(test::paperPath()).dir().filePath(QStringLiteral("spatial_square.json"));
+    QString error;
+    QVERIFY2(f.w().openFile(path, &error, {"simulation.duration=1"}), qPrintable(error));
+    QSignalSpy finished(&f.w(), &MainWindow::runsFinished);
+    f.w().run();
+    QTRY_COMPARE_WITH_TIMEOUT(finished.count(), 1, 60000);
+    const auto& samples = *f.w().lastResult(0).spatial_samples;
+    // At the end, the last sample's prediction: a point per interval boundary.
+    QCOMPARE(f.w().scene()->spatialPredicted(), samples.back().predicted_ee);
+    QCOMPARE(int(samples.back().predicted_ee.size()), f.doc().scenario().controller.nmpc.intervals + 1);
+    PlotPanel* p = f.w().plots();
+    p->setCursorTime(0.42);
+    Q_EMIT p->cursorMoved(0.42);
+    const SpatialSample* expected = nullptr;
+    for (const SpatialSample& x : samples)
+      if (x.t <= 0.42) expected = &x;
+    QVERIFY(expected && expected != &samples.back());
+    QCOMPARE(f.w().scene()->time(), expected->t);
+    QVERIFY(f.w().scene()->configuration() == expected->x.q);
+    QCOMPARE(f.w().scene()->spatialPredicted(), expected->predicted_ee);
+  }
+
   void aRunIsNamedForWhatItChangedFromTheOpenedScenario() {
     test::Fixture f(true);
     const Scenario opened = test::shortScenario("msac", 1.0);

@@ -75,6 +75,7 @@ void MainWindow::showInstant(double t) {
   if (r.spatial_samples && !r.spatial_samples->empty()) {
     const auto it = at(*r.spatial_samples);
     scene_->setConfiguration(it->x.q, it->t);
+    scene_->setSpatialPredicted(it->predicted_ee);
     return;
   }
   if (!r.simulation || r.simulation->samples().empty()) return;
@@ -305,7 +306,10 @@ void MainWindow::onSamples(int lane, const SampleBatch& batch) {
   last_t_[lane] = last.t;
   if (lane == 0) {
     scene_->setConfiguration(last.x.q, last.t);
-    scene_->setPredicted(last.predicted_ee);
+    if (batch.spatial.empty())
+      scene_->setPredicted(last.predicted_ee);
+    else
+      scene_->setSpatialPredicted(batch.spatial.back().predicted_ee);
     last_ctrl_ms_ = last.ctrl_ms;
     last_prep_ms_ = last.prep_ms;
     last_feedback_ms_ = last.feedback_ms;

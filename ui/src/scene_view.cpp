@@ -271,11 +271,17 @@ void SceneView::setSpatialScene(const Scenario& s, const std::vector<Vector3d>& 
   reach_.reset();
   obstacles_.clear();
   reference3_ = reference_path;
+  predicted3_.clear();
   spheres_ = s.reference.planner.spatial_obstacles;
   if (keep_camera)
     scheduleRender();
   else
     frameWhole();
+}
+
+void SceneView::setSpatialPredicted(std::vector<Vector3d> predicted) {
+  predicted3_ = std::move(predicted);
+  scheduleRender();
 }
 
 void SceneView::setOrbitView(const render::OrbitView& view) {
@@ -350,6 +356,7 @@ void SceneView::clearTraces() {
     trace3_[lane].clear();
     trace_provisional_[lane] = trace3_provisional_[lane] = false;
   }
+  predicted3_.clear();
   trace_visible_[0] = trace_visible_[1] = true;
   predicted_.clear();
   scheduleRender();
@@ -405,6 +412,7 @@ render::SpatialSceneContent SceneView::spatialContent() const {
   if (trace_visible_[0]) c.trace = trace3_[0];
   if (trace_visible_[1]) c.trace_overlay = trace3_[1];
   c.reference = reference3_;
+  c.predicted = predicted3_;
   c.obstacles = spheres_;
   if (framed_on_path_) {
     c.link_radius_m = close_link_radius_;

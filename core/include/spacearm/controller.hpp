@@ -43,8 +43,10 @@ struct ControlOutput {
   /// factorise, before the state is known) and feedback (embed the state, solve the QP).
   /// Zero for controllers without the split.
   double prep_ms = 0, feedback_ms = 0;
-  /// Predicted end-effector path over the horizon (NMPC), empty otherwise.
+  /// Predicted end-effector path over the horizon (NMPC), empty otherwise; a spatial
+  /// controller's in the world frame in predicted_ee_3d.
   std::vector<Vector2d> predicted_ee;
+  std::vector<Eigen::Vector3d> predicted_ee_3d;
   /// Scalars a controller wants recorded (e.g. adaptive gains), named by extraNames().
   std::vector<double> extras;
 };

@@ -34,6 +34,7 @@ struct SpatialSample {
   double cost = 0;
   double ctrl_ms = 0, prep_ms = 0, feedback_ms = 0;
   std::vector<double> extras;
+  std::vector<Vector3d> predicted_ee;  ///< the NMPC's predicted end-effector path (world frame)
   double error_sq_sum = 0, error_max = 0;
   int error_count = 0;
   double corner_sq_sum = 0, corner_max = 0, late_sq_sum = 0, late_max = 0;
@@ -45,8 +46,8 @@ struct SpatialSample {
 /// (SpatialReference::planeCoordinates), their distance along its normal in
 /// Sample::ee_off_plane, so that eeError is the 3-D distance; the linear momentum's
 /// in-plane part and the angular momentum about the plane's normal through the world
-/// origin. The state (in the spatial layout), torques and the controller's figures are the
-/// sample's own.
+/// origin; the predicted path in the plane's coordinates. The state (in the spatial layout),
+/// torques and the controller's figures are the sample's own.
 Sample planeView(const SpatialSample& s, const SpatialReference& plane);
 
 /// The reference of a spatial scenario: a square or circle in the plane of

@@ -91,6 +91,7 @@ std::vector<Vector3d> scenePoints(const SpatialSceneContent& c) {
   pts.insert(pts.end(), c.trace.begin(), c.trace.end());
   pts.insert(pts.end(), c.trace_overlay.begin(), c.trace_overlay.end());
   pts.insert(pts.end(), c.reference.begin(), c.reference.end());
+  pts.insert(pts.end(), c.predicted.begin(), c.predicted.end());
   for (const SphereObstacle& o : c.obstacles)
     for (int k = 0; k < 6; ++k) pts.push_back(o.centre + (k % 2 ? 1.0 : -1.0) * o.radius * Vector3d::Unit(k / 2));
   return pts;
@@ -237,6 +238,7 @@ Mesh3d spatialSceneMesh(const SpatialSceneContent& c) {
   mesh.dashedTube(c.reference, 0.45 * r, 3 * r, 3 * r, Palette::reference);
   mesh.tube(c.trace, 0.35 * r, Palette::trace);
   mesh.tube(c.trace_overlay, 0.22 * r, Palette::trace_overlay);
+  mesh.tube(c.predicted, 0.3 * r, Palette::predicted);
   return mesh;
 }
 
@@ -381,6 +383,7 @@ SpatialSceneContent spatialSceneAt(const SpatialSimulation& sim, double t) {
     c.trace.push_back(kinematics(c.system, c.q).ee);
   } else {
     c.q = samples[last].x.q;
+    c.predicted = samples[last].predicted_ee;
   }
   return c;
 }

@@ -26,6 +26,7 @@ struct SpatialSceneContent {
   /// A second run's path in the overlay colour, drawn wider beneath (e.g. MSAC against NMPC).
   std::vector<Vector3d> trace_overlay;
   std::vector<Vector3d> reference;   ///< the reference path
+  std::vector<Vector3d> predicted;   ///< the NMPC's predicted end-effector path
   std::vector<SphereObstacle> obstacles;  ///< keep-out spheres
   /// The links' radius (m); the paths and joints scale with it. 0: a fortieth of the reach.
   double link_radius_m = 0;
@@ -51,7 +52,8 @@ OrbitView fitOrbitView(const SpatialSceneContent& content, OrbitView view, int w
 bool projectToPixel(const OrbitView& view, int width_px, int height_px, const Vector3d& p, Eigen::Vector2d& px);
 
 /// The scene of a spatial run at time t: the plant at the last sample at or before t (the
-/// end state at or after the end), the trail up to it and the whole reference path.
+/// end state at or after the end), the trail up to it, that sample's predicted path (an
+/// NMPC's) and the whole reference path.
 SpatialSceneContent spatialSceneAt(const SpatialSimulation& sim, double t);
 
 }  // namespace spacearm::render

@@ -59,6 +59,9 @@ class SceneView : public QWidget {
   /// A spatial run's end-effector points (world frame), thinned as appendTrace's.
   void appendSpatialTrace(int lane, const std::vector<Vector3d>& points);
   const std::vector<Vector3d>& spatialTrace(int lane) const { return trace3_[std::clamp(lane, 0, 1)]; }
+  /// A spatial NMPC's predicted end-effector path (world frame).
+  void setSpatialPredicted(std::vector<Vector3d> predicted);
+  const std::vector<Vector3d>& spatialPredicted() const { return predicted3_; }
   /// The 3-D camera (a spatial scene's).
   const render::OrbitView& orbitView() const { return orbit_; }
   void setOrbitView(const render::OrbitView& view);
@@ -128,7 +131,7 @@ class SceneView : public QWidget {
   QSize inset_size_;
   // A spatial scene's: the system, the paths in the world frame, the camera, the mouse.
   std::optional<SpatialSystem> spatial_;
-  std::vector<Vector3d> reference3_, trace3_[2];
+  std::vector<Vector3d> reference3_, trace3_[2], predicted3_;
   bool trace3_provisional_[2] = {false, false};
   std::vector<SphereObstacle> spheres_;
   render::OrbitView orbit_;
