@@ -13,6 +13,7 @@ set(SPACEARM_UI_HEADERS
   include/spacearm/ui/scenario_document.hpp
   include/spacearm/ui/parameter_editor.hpp
   include/spacearm/ui/designer_canvas.hpp
+  include/spacearm/ui/design_plane.hpp
   include/spacearm/ui/trajectory_designer.hpp
   include/spacearm/ui/plot_panel.hpp
   include/spacearm/ui/scene_view.hpp
@@ -31,6 +32,7 @@ add_library(spacearm_ui
   src/scenario_document.cpp
   src/parameter_editor.cpp
   src/designer_canvas.cpp
+  src/design_plane.cpp
   src/trajectory_designer.cpp
   src/plot_panel.cpp
   src/scene_view.cpp

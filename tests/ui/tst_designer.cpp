@@ -13,6 +13,8 @@
 #include <spacearm/ui/designer_canvas.hpp>
 #include <spacearm/ui/parameter_editor.hpp>
 #include <spacearm/ui/trajectory_designer.hpp>
+#include <spacearm/ui/design_plane.hpp>
+#include <spacearm/spatial_simulation.hpp>
 
 #include "ui_test_support.hpp"
 
@@ -92,6 +94,122 @@ class TestDesigner : public QObject {
     undo->redo();
     undo->redo();
     QVERIFY((f.doc().scenario().reference.waypoints.back() - q).norm() < 0.01);
+  }
+
+  void aSpatialReferencesStandInIsItsPathInItsPlane_data() {
+    QTest::addColumn<QString>("file");
+    QTest::addColumn<QString>("type");
+    QTest::newRow("square") << QStringLiteral("spatial_square.json") << QString();
+    QTest::newRow("square, clockwise in a tilted plane") << QStringLiteral("spatial_square.json")
+                                                          << QStringLiteral("tilted");
+    QTest::newRow("circle") << QStringLiteral("spatial_square.json") << QStringLiteral("circle");
+  }
+  void aSpatialReferencesStandInIsItsPathInItsPlane() {
+    // The planar stand-in, laid back into the plane, is the spatial reference's motion; and
+    // what the designer puts back of an unedited stand-in is the scenario it came from.
+    QFETCH(QString, file);
+    QFETCH(QString, type);
+    std::vector<std::string> sets;
+    if (type == QLatin1String("tilted"))
+      sets = {"reference.first_axis=[0.6, 0, 0.8]", "reference.second_axis=[0, -1, 0]"};
+    const QString path = QFileInfo(test::paperPath()).dir().filePath(file);
+    Scenario s = loadScenario(path.toStdString(), sets);
+    if (type == QLatin1String("circle")) {
+      s.reference.type = "circle";
+      s.reference.radius = 0.1;
+      s.reference.second_axis = Vector3d(0, 0, -1);  // clockwise as seen from +y
+    }
+    QVERIFY(designsInPlane(s));
+    const DesignPlane plane = designPlaneOf(s);
+    QVERIFY(std::abs(plane.e1.norm() - 1) < 1e-12 && std::abs(plane.e1.dot(plane.e2)) < 1e-12);
+    const Scenario stand_in = planarStandIn(s, plane);
+    QVERIFY(!stand_in.spatial);
+    const auto spatial = makeSpatialReference(s);
+    const auto planar = makeReference(stand_in);
+    QCOMPARE(planar->duration(), spatial->duration());
+    for (double t = 0; t <= spatial->duration(); t += 0.37) {
+      const Vector3d world = plane.world(planar->at(t).p);
+      QVERIFY2((world - spatial->at(t).p).norm() < 1e-9,
+               qPrintable(QStringLiteral("t = %1: %2 m apart").arg(t).arg((world - spatial->at(t).p).norm())));
+    }
+    const Scenario back = fromPlanarStandIn(s, stand_in, plane);
+    const auto again = makeSpatialReference(back);
+    for (double t = 0; t <= spatial->duration(); t += 0.37) QVERIFY((again->at(t).p - spatial->at(t).p).norm() < 1e-9);
+  }
+
+  void aSpatialPolylinesStandInIsItsProjectionAndComesBackWhole() {
+    // spatial_polyline.json's points do not lie in one plane: the stand-in holds their
+    // projections onto the best-fit plane; put back unedited, every point is where it was.
+    const Scenario s = loadScenario(QFileInfo(test::paperPath()).dir().filePath(QStringLiteral("spatial_polyline.json")).toStdString());
+    const DesignPlane plane = designPlaneOf(s);
+    const Vector3d normal = plane.e1.cross(plane.e2);
+    const Scenario stand_in = planarStandIn(s, plane);
+    const auto& w = s.reference.spatial_waypoints;
+    QCOMPARE(stand_in.reference.waypoints.size(), w.size());
+    double off_plane = 0;
+    for (size_t i = 0; i < w.size(); ++i) {
+      const Vector3d projected = w[i] - (w[i] - plane.origin).dot(normal) * normal;
+      QVERIFY((plane.world(stand_in.reference.waypoints[i]) - projected).norm() < 1e-12);
+      off_plane = std::max(off_plane, std::abs((w[i] - plane.origin).dot(normal)));
+    }
+    QVERIFY(off_plane > 1e-3);  // the case is a real one
+    QCOMPARE(scenarioToJson(fromPlanarStandIn(s, stand_in, plane)), scenarioToJson(s));
+    // A waypoint moved goes on the plane; the others stay off it.
+    Scenario moved = stand_in;
+    moved.reference.waypoints[1] += Vector2d(0.01, 0);
+    const Scenario back = fromPlanarStandIn(s, moved, plane);
+    QVERIFY(std::abs((back.reference.spatial_waypoints[1] - plane.origin).dot(normal)) < 1e-12);
+    QVERIFY(back.reference.spatial_waypoints[0] == w[0] && back.reference.spatial_waypoints[2] == w[2]);
+  }
+
+  void spatialWaypointsArePlacedOnTheReferencesPlane() {
+    test::Fixture f(true);
+    const QString path = QFileInfo(test::paperPath()).dir().filePath(QStringLiteral("spatial_square.json"));
+    QVERIFY(f.w().openFile(path));
+    f.w().showDesigner();
+    TrajectoryDesigner* designer = f.w().designer();
+    DesignerCanvas* canvas = designer->canvas();
+    QTRY_VERIFY(canvas->isVisible());
+    QVERIFY(canvas->isEnabled());
+    QVERIFY(designer->designPlane().has_value());
+    const DesignPlane plane = *designer->designPlane();
+    canvas->fitReference();
+    const Scenario original = f.doc().scenario();
+    const auto square = makeSpatialReference(original);
+    // A click in waypoint mode turns the square into a polyline through its corners, on its
+    // plane, and appends the point clicked, on the plane too.
+    const Vector2d p = plane.inPlane(square->at(0).p) + Vector2d(0.05, -0.06);
+    canvas->setMode(DesignerCanvas::Mode::AddWaypoint);
+    QTest::mouseClick(canvas, Qt::LeftButton, Qt::NoModifier, px(canvas, p));
+    const Scenario added = f.doc().scenario();
+    QCOMPARE(added.reference.type, std::string("polyline"));
+    QCOMPARE(int(added.reference.spatial_waypoints.size()), 5);  // the four corners, then the new point
+    const Vector3d normal = plane.e1.cross(plane.e2);
+    for (const Vector3d& w : added.reference.spatial_waypoints) QVERIFY(std::abs((w - plane.origin).dot(normal)) < 1e-12);
+    QVERIFY((added.reference.spatial_waypoints.back() - plane.world(p)).norm() < 0.01);
+    // The square's motion up to its last corner is kept.
+    const auto polyline = makeSpatialReference(added);
+    for (double t : {2.5, 7.5, 12.5, 17.5}) QVERIFY((polyline->at(t).p - square->at(t).p).norm() < 1e-9);
+    // The plane stays while the polyline is edited: a drag moves the new point within it.
+    canvas->setMode(DesignerCanvas::Mode::Select);
+    QVERIFY(designer->designPlane() == plane);
+    const Vector2d q = p + Vector2d(0.03, 0.02);
+    drag(canvas, p, q);
+    const Scenario dragged = f.doc().scenario();
+    QVERIFY((dragged.reference.spatial_waypoints.back() - plane.world(q)).norm() < 0.01);
+    QVERIFY(designer->designPlane() == plane);
+    // Undo twice: the square again, in its own plane.
+    f.doc().undoStack()->undo();
+    f.doc().undoStack()->undo();
+    QCOMPARE(scenarioToJson(f.doc().scenario()), scenarioToJson(original));
+    QCOMPARE(canvas->scenario().reference.type, std::string("square"));
+    // A spatial joint-space reference has no path in a plane: the canvas is off and says so.
+    Scenario joint = original;
+    joint.reference.type = "joint";
+    joint.reference.target_joints = VectorXd::Zero(6);
+    QVERIFY(f.doc().apply(joint, QStringLiteral("joint")));
+    QVERIFY(!canvas->isEnabled());
+    QVERIFY(!designer->designPlane());
   }
 
   void deleteWaypointWithTheKeyboard() {

@@ -390,11 +390,10 @@ class TestOverlayFiles : public QObject {
   }
 
   void aSpatialScenarioOpensWithItsOwnFieldsAndTheDesignerOff() {
-    // A spatial file opens whole: its 3-D system's fields in the editor, the scene in 3-D;
-    // the designer, which draws planar references, is off until a planar file opens.
+    // A spatial file opens whole: its 3-D system's fields in the editor, the scene in 3-D,
+    // the designer on the reference's plane.
     test::Fixture f;
     QVERIFY(f.w().openFile(test::paperPath()));
-    QVERIFY(f.w().designer()->isEnabled());
     const QString spatial = QFileInfo(test::paperPath()).dir().filePath(QStringLiteral("spatial_arm.json"));
     QString error;
     QVERIFY2(f.w().openFile(spatial, &error), qPrintable(error));
@@ -406,7 +405,7 @@ class TestOverlayFiles : public QObject {
       QVERIFY2(keys.contains(QLatin1String(key)), key);
     QVERIFY(!keys.contains(QStringLiteral("system.satellite.mount.x")));  // a planar system's
     QVERIFY(f.w().scene()->isSpatial());
-    QVERIFY(!f.w().designer()->isEnabled());
+    QVERIFY(f.w().designer()->designPlane().has_value());
     // An edit goes through the reader's checks: a mass of zero is refused by name.
     QVERIFY(!f.w().editor()->commit(QStringLiteral("system.satellite.mass"), QStringLiteral("0")));
     QVERIFY(f.w().editor()->commit(QStringLiteral("system.satellite.mass"), QStringLiteral("450")));
@@ -419,7 +418,7 @@ class TestOverlayFiles : public QObject {
     QCOMPARE(f.doc().scenario().joints(), 6);
     QVERIFY(!f.w().editor()->keys().contains(QStringLiteral("system.links.6.joint_axis.2")));
     QVERIFY(f.w().openFile(test::paperPath()));
-    QVERIFY(f.w().designer()->isEnabled());
+    QVERIFY(!f.w().designer()->designPlane().has_value());
     QVERIFY(!f.w().scene()->isSpatial());
   }
 

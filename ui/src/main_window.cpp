@@ -190,13 +190,6 @@ MainWindow::MainWindow(QSettings* settings, QWidget* parent) : QMainWindow(paren
     updateStatus();  // the solver method and budget shown follow the edit
     if (!isRunning()) showSceneAtRest();
     if (study_) study_->setScenario(doc_->scenario());
-    // The designer draws planar references; a spatial scenario's is edited in its fields.
-    const bool spatial = doc_->scenario().spatial.has_value();
-    tabs_->setTabEnabled(tabs_->indexOf(designer_), !spatial);
-    tabs_->setTabToolTip(tabs_->indexOf(designer_),
-                         spatial ? tr("The designer draws planar references; this scenario is spatial: its reference "
-                                      "is edited in the Reference panel")
-                                 : QString());
   });
   connect(doc_, &ScenarioDocument::modifiedChanged, this, [this] { updateTitle(); });
   // A planned reference, once the designer has it, is shown in the live view before the run.

@@ -60,6 +60,7 @@ bool ScenarioDocument::apply(const Scenario& proposed, const QString& what, QStr
 
 void ScenarioDocument::reset(const Scenario& s, const QString& path) {
   undo_.clear();
+  Q_EMIT replaced();
   set(s, false);
   if (path != path_) {
     path_ = path;

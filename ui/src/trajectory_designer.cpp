@@ -15,6 +15,7 @@
 #include <QtConcurrent/QtConcurrentRun>
 #include <cmath>
 #include <spacearm/dynamics.hpp>
+#include <spacearm/spatial_simulation.hpp>
 #include <spacearm/ui/designer_canvas.hpp>
 #include <spacearm/ui/parameter_editor.hpp>
 #include <spacearm/ui/scenario_document.hpp>
@@ -28,6 +29,7 @@ namespace {
 double referenceDuration(const Scenario& s) {
   if (s.reference.type == "planned") return -1;
   try {
+    if (s.spatial) return makeSpatialReference(s)->duration();
     return makeReference(s)->duration();
   } catch (const std::exception&) {
     return -1;
@@ -181,7 +183,7 @@ TrajectoryDesigner::TrajectoryDesigner(ScenarioDocument* doc, QWidget* parent) :
     if (updating_tables_) return;
     bool ok = false;
     const double v = QLocale::c().toDouble(table->item(row, col)->text().trimmed(), &ok);
-    Scenario s = doc_->scenario();
+    Scenario s = shownScenario();
     QString what;
     if (!ok || !std::isfinite(v)) {
       updateTables();
@@ -203,7 +205,7 @@ TrajectoryDesigner::TrajectoryDesigner(ScenarioDocument* doc, QWidget* parent) :
     } else {
       return;
     }
-    onEdit(s, what);
+    onShownEdit(s, what);
   };
   connect(waypoints_, &QTableWidget::cellChanged, this, [=](int r, int c) { cellEdited(waypoints_, r, c); });
   connect(obstacles_, &QTableWidget::cellChanged, this, [=](int r, int c) { cellEdited(obstacles_, r, c); });
@@ -221,6 +223,7 @@ TrajectoryDesigner::TrajectoryDesigner(ScenarioDocument* doc, QWidget* parent) :
   wl->addWidget(waypoints_);
   sv->addWidget(wbox, 2);
   auto* obox = new QGroupBox(tr("Obstacles (planner keep-out zones)"), side);
+  obox_ = obox;
   auto* ol = new QVBoxLayout(obox);
   ol->setContentsMargins(4, 4, 4, 4);
   ol->addWidget(obstacles_);
@@ -236,7 +239,7 @@ TrajectoryDesigner::TrajectoryDesigner(ScenarioDocument* doc, QWidget* parent) :
   layout->setContentsMargins(0, 0, 0, 0);
   layout->addWidget(split);
 
-  connect(canvas_, &DesignerCanvas::editRequested, this, &TrajectoryDesigner::onEdit);
+  connect(canvas_, &DesignerCanvas::editRequested, this, &TrajectoryDesigner::onShownEdit);
   connect(canvas_, &DesignerCanvas::referenceChanged, this, [this] {
     updatePreview();
     updateSummary();
@@ -246,6 +249,7 @@ TrajectoryDesigner::TrajectoryDesigner(ScenarioDocument* doc, QWidget* parent) :
     if (sel.kind == DesignerCanvas::ItemKind::Waypoint) waypoints_->selectRow(sel.index);
     if (sel.kind == DesignerCanvas::ItemKind::Obstacle) obstacles_->selectRow(sel.index);
   });
+  connect(doc_, &ScenarioDocument::replaced, this, [this] { plane_.reset(); });
   connect(doc_, &ScenarioDocument::scenarioChanged, this, &TrajectoryDesigner::syncFromDocument);
   connect(&planner_, &QFutureWatcher<PlanResult>::finished, this, [this] {
     const PlanResult r = planner_.result();
@@ -266,10 +270,34 @@ TrajectoryDesigner::~TrajectoryDesigner() { planner_.waitForFinished(); }
 
 bool TrajectoryDesigner::isPlanning() const { return planner_.isRunning(); }
 
+Scenario TrajectoryDesigner::shownScenario() const {
+  const Scenario& s = doc_->scenario();
+  if (plane_ && designsInPlane(s)) {
+    try {
+      return planarStandIn(s, *plane_);
+    } catch (const std::exception&) {
+    }
+  }
+  return s;
+}
+
+void TrajectoryDesigner::onShownEdit(const Scenario& shown, const QString& what) {
+  if (plane_ && designsInPlane(doc_->scenario())) {
+    try {
+      onEdit(fromPlanarStandIn(doc_->scenario(), shown, *plane_), what);
+    } catch (const std::exception& e) {
+      canvas_->setScenario(shownScenario());
+      summary_->setText(tr("<span style='color:#ff6b6b'>Not applied: %1</span>").arg(QString::fromStdString(e.what()).toHtmlEscaped()));
+    }
+    return;
+  }
+  onEdit(shown, what);
+}
+
 void TrajectoryDesigner::onEdit(const Scenario& s, const QString& what) {
   QString why;
   if (!doc_->apply(s, what, &why)) {
-    canvas_->setScenario(doc_->scenario());  // back to the document's
+    canvas_->setScenario(shownScenario());  // back to the document's
     summary_->setText(tr("<span style='color:#ff6b6b'>Not applied: %1</span>").arg(why.toHtmlEscaped()));
   }
 }
@@ -277,6 +305,27 @@ void TrajectoryDesigner::onEdit(const Scenario& s, const QString& what) {
 void TrajectoryDesigner::applyPreset(const QString& name) {
   Scenario s = doc_->scenario();
   const Scenario paper = paperScenario();
+  if (s.spatial) {
+    // In the reference's plane, from the initial end effector: the paper's square or the
+    // circle, with the paper's timing and hold.
+    ReferenceSpec& r = s.reference;
+    const bool circle = name == QLatin1String("circle");
+    r.type = circle ? "circle" : "square";
+    r.side = paper.reference.side;
+    r.side_duration = paper.reference.side_duration;
+    r.hold = paper.reference.hold;
+    r.radius = 0.1;
+    r.period = 20.0;
+    r.centre.reset();
+    if (plane_) {
+      r.first_axis = plane_->e1;
+      r.second_axis = plane_->e2;
+    }
+    const double d = referenceDuration(s);
+    if (d > 0) s.simulation.duration = d;
+    onEdit(s, circle ? tr("Circle preset") : tr("Paper square preset"));
+    return;
+  }
   ReferenceSpec r = paper.reference;  // the paper's timing and hold
   r.planner = s.reference.planner;    // keep obstacles and planner settings
   r.start.reset();
@@ -297,7 +346,33 @@ void TrajectoryDesigner::applyPreset(const QString& name) {
 
 void TrajectoryDesigner::syncFromDocument() {
   const Scenario& s = doc_->scenario();
-  if (s.spatial) return;  // it draws planar references only (its tab is off meanwhile)
+  const bool in_plane = designsInPlane(s);
+  canvas_->setEnabled(!s.spatial || in_plane);
+  tool_buttons_[2]->setEnabled(!s.spatial);  // a spatial scenario's keep-out spheres are set in its fields
+  obox_->setVisible(!s.spatial);
+  if (s.spatial) {
+    if (!in_plane) {
+      plane_.reset();
+      summary_->setText(tr("A spatial %1 reference is set in its fields; the designer draws squares, circles and "
+                           "polylines in their plane.")
+                            .arg(QString::fromStdString(s.reference.type).toHtmlEscaped()));
+      return;
+    }
+    try {
+      // The plane: a square's or circle's own; a polyline's kept while it is edited (its
+      // best fit would move with every waypoint), taken afresh for a document just opened.
+      if (!plane_ || s.reference.type != "polyline") plane_ = designPlaneOf(s);
+      canvas_->setScenario(planarStandIn(s, *plane_));
+    } catch (const std::exception& e) {
+      summary_->setText(tr("<span style='color:#ff6b6b'>%1</span>").arg(QString::fromStdString(e.what()).toHtmlEscaped()));
+      return;
+    }
+    updateTables();
+    updatePreview();
+    updateSummary();
+    return;
+  }
+  plane_.reset();
   canvas_->setScenario(s);
   updateTables();
   if (s.reference.type == "planned") startPlanning();
@@ -328,7 +403,10 @@ void TrajectoryDesigner::startPlanning() {
 
 void TrajectoryDesigner::updateTables() {
   updating_tables_ = true;
-  const Scenario& s = doc_->scenario();
+  const Scenario s = shownScenario();
+  const bool spatial = doc_->scenario().spatial.has_value();
+  waypoints_->setHorizontalHeaderLabels(spatial ? QStringList{tr("along e\u2081 [m]"), tr("along e\u2082 [m]")}
+                                                : QStringList{tr("x [m]"), tr("y [m]")});
   const auto& w = s.reference.waypoints;
   waypoints_->setRowCount(int(w.size()));
   for (int i = 0; i < int(w.size()); ++i)
@@ -384,6 +462,14 @@ void TrajectoryDesigner::updateSummary() {
   const Reference* ref = canvas_->reference();
   QStringList lines;
   lines << tr("<b>%1</b> reference").arg(QString::fromStdString(s.reference.type).toHtmlEscaped());
+  if (plane_) {
+    auto v = [](const Vector3d& p) {
+      return QStringLiteral("(%1, %2, %3)").arg(p.x(), 0, 'f', 3).arg(p.y(), 0, 'f', 3).arg(p.z(), 0, 'f', 3);
+    };
+    lines << tr("In the plane through %1 m spanned by e\u2081 = %2 and e\u2082 = %3 (world frame); waypoints are "
+                "placed on it")
+                 .arg(v(plane_->origin), v(plane_->e1), v(plane_->e2));
+  }
   if (ref) {
     const auto path = ref->path();
     double len = 0;
@@ -404,7 +490,7 @@ void TrajectoryDesigner::updateSummary() {
                  .arg(v->t, 0, 'f', 2)
                  .arg(v->point.x(), 0, 'f', 3)
                  .arg(v->point.y(), 0, 'f', 3);
-  else if (ref)
+  else if (ref && canvas_->reach())
     lines << tr("<span style='color:#7cfc8a'>Inside the reachable set</span>");
   if (!canvas_->referenceError().isEmpty())
     lines << tr("<span style='color:#ff6b6b'>%1</span>").arg(canvas_->referenceError().toHtmlEscaped());

@@ -51,6 +51,9 @@ class ScenarioDocument : public QObject {
   void scenarioChanged();
   /// An edit, undo or redo (not an open or reset): what live tuning reacts to.
   void edited();
+  /// Another scenario replaces the document's (an open, new or reset), just before the
+  /// scenarioChanged that shows it.
+  void replaced();
   void modifiedChanged(bool modified);
   void filePathChanged(const QString& path);
 

@@ -3,11 +3,15 @@
 /// (the paper's square, a circle), tools for waypoints and obstacles, the reference's own
 /// parameters, tables of waypoints and obstacles, and a preview of the time law (speed and
 /// acceleration along the reference against time). Every edit becomes one step of the
-/// document's undo stack. Planned references are computed off the GUI thread.
+/// document's undo stack. Planned references are computed off the GUI thread. A spatial
+/// square, circle or polyline is drawn and edited in its plane (design_plane.hpp), with
+/// waypoints placed on that plane.
 #include <QFutureWatcher>
 #include <QWidget>
 #include <memory>
+#include <optional>
 #include <spacearm/scenario.hpp>
+#include <spacearm/ui/design_plane.hpp>
 
 class QCustomPlot;
 class QLabel;
@@ -39,6 +43,9 @@ class TrajectoryDesigner : public QWidget {
 
   /// True while a planned reference is being computed.
   bool isPlanning() const;
+  /// The plane a spatial reference is designed in (none for a planar scenario, or a
+  /// spatial reference without a path in a plane).
+  const std::optional<DesignPlane>& designPlane() const { return plane_; }
 
   struct PlanResult {
     std::shared_ptr<const Reference> reference;
@@ -51,6 +58,11 @@ class TrajectoryDesigner : public QWidget {
 
  private:
   void onEdit(const Scenario& s, const QString& what);
+  /// An edit of what the canvas and the tables show: for a spatial scenario, its planar
+  /// stand-in, put back into the plane.
+  void onShownEdit(const Scenario& shown, const QString& what);
+  /// What the canvas and the tables show: the document's scenario, or its stand-in.
+  Scenario shownScenario() const;
   void syncFromDocument();
   void updatePreview();
   void updateTables();
@@ -70,6 +82,8 @@ class TrajectoryDesigner : public QWidget {
   QFutureWatcher<PlanResult> planner_;
   QString planned_for_;  ///< the scenario JSON the running plan is for
   QString plan_error_;
+  std::optional<DesignPlane> plane_;
+  QGroupBox* obox_ = nullptr;
 };
 
 }  // namespace spacearm::ui
