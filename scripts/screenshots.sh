@@ -10,7 +10,8 @@
 # the same at those sizes), signals.png and signals-1280x800.png (the Signals tab on that
 # comparison), baseline.png (a run against a pinned baseline), study.png (a grid study's heat
 # map), designer.png (the trajectory designer with the planner's path around obstacles) and
-# spatial-studio.png (the 6-DoF arm's square, NMPC against MSAC J_Mᵀ, in the 3-D scene).
+# spatial-studio.png (the 6-DoF arm's square, NMPC against MSAC J_Mᵀ, in the 3-D scene) and
+# designer-spatial.png (the designer on the 6-DoF arm's polyline, in its plane).
 # Needs Xvfb and ImageMagick's `import`.
 set -euo pipefail
 
@@ -107,6 +108,9 @@ shot baseline 600 "$paper" --run --baseline-then "controller.horizon=2" --cursor
 #     Jacobian), the 3-D scene framed on the path, the time cursor on the second side.
 shot spatial-studio 600 "$here/resources/scenarios/spatial_square.json" --compare --against msac:geometric_transpose \
   --zoom-reference --cursor-at 9
+
+# 3c. The designer on the 6-DoF arm's polyline, drawn in the polyline's best-fit plane.
+shot designer-spatial 300 "$here/resources/scenarios/spatial_polyline.json" --designer --zoom-reference
 
 # 4. The designer: the optimal planner's path around three keep-out zones (a solar panel
 #    of the target), over the reachable workspace, with its time law.
