@@ -72,7 +72,9 @@ int main(int argc, char** argv) {
                                QStringLiteral("Write FILE once the requested state is on screen."),
                                QStringLiteral("FILE"));
   QCommandLineOption size_opt(QStringLiteral("window-size"), QStringLiteral("Window size WxH."), QStringLiteral("WxH"));
-  QCommandLineOption zoom_opt(QStringLiteral("zoom-reference"), QStringLiteral("Designer: zoom onto the reference; a 3-D scene: frame the path after the runs."));
+  QCommandLineOption zoom_opt(
+      QStringLiteral("zoom-reference"),
+      QStringLiteral("Designer: zoom onto the reference; a 3-D scene: frame the path after the runs."));
   QCommandLineOption show_param_opt(QStringLiteral("show-parameter"),
                                     QStringLiteral("Scroll the parameter editor to this key path."),
                                     QStringLiteral("KEY"));
@@ -179,7 +181,8 @@ int main(int argc, char** argv) {
   }
   if (cli.isSet(run_opt) || cli.isSet(compare_opt)) {
     if (cli.isSet(zoom_opt) && !cli.isSet(designer_opt))
-      QObject::connect(&window, &spacearm::ui::MainWindow::runsFinished, &window, [&window] { window.scene()->framePath(); });
+      QObject::connect(&window, &spacearm::ui::MainWindow::runsFinished, &window,
+                       [&window] { window.scene()->framePath(); });
     if (cli.isSet(cursor_opt)) {
       const double t = cli.value(cursor_opt).toDouble();
       QObject::connect(&window, &spacearm::ui::MainWindow::runsFinished, &window, [&window, t] {

@@ -30,7 +30,8 @@ void addControllerSignals(std::vector<RecordedSignalOf<SampleT>>& s, const std::
   add("ctrl_feedback_ms", "Feedback phase", "ms", ctrl, [](const SampleT& x) { return x.feedback_ms; });
   add("iterations", "Solver iterations", "", ctrl, [](const SampleT& x) { return double(x.iterations); });
   add("cost", "Optimal cost", "", ctrl, [](const SampleT& x) { return x.cost; });
-  add("status", "Solver status (0 = ok)", "", ctrl, [](const SampleT& x) { return double(static_cast<int>(x.status)); });
+  add("status", "Solver status (0 = ok)", "", ctrl,
+      [](const SampleT& x) { return double(static_cast<int>(x.status)); });
   s.back().text = [](const SampleT& x) { return toString(x.status); };
   for (size_t i = 0; i < extra_names.size(); ++i)
     add(extra_names[i], extra_names[i], "", "Controller's own",
@@ -94,18 +95,21 @@ std::vector<RecordedSpatialSignal> recordedSpatialSignals(int n, const std::vect
                               {"wx", "Satellite rate about its x axis", "rad/s"},
                               {"wy", "Satellite rate about its y axis", "rad/s"},
                               {"wz", "Satellite rate about its z axis", "rad/s"}};
-  for (int i = 0; i < 7; ++i) add(base_q[i][0], base_q[i][1], base_q[i][2], "State", [i](const S& x) { return x.x.q(i); });
+  for (int i = 0; i < 7; ++i)
+    add(base_q[i][0], base_q[i][1], base_q[i][2], "State", [i](const S& x) { return x.x.q(i); });
   for (int j = 1; j <= n; ++j)
     add("q" + std::to_string(j), "Joint " + std::to_string(j) + " angle", "rad", "State",
         [j](const S& x) { return x.x.q(6 + j); });
-  for (int i = 0; i < 6; ++i) add(base_v[i][0], base_v[i][1], base_v[i][2], "State", [i](const S& x) { return x.x.v(i); });
+  for (int i = 0; i < 6; ++i)
+    add(base_v[i][0], base_v[i][1], base_v[i][2], "State", [i](const S& x) { return x.x.v(i); });
   for (int j = 1; j <= n; ++j)
     add("dq" + std::to_string(j), "Joint " + std::to_string(j) + " rate", "rad/s", "State",
         [j](const S& x) { return x.x.v(5 + j); });
   const std::string ee = "End effector";
   const char* axis[3] = {"x", "y", "z"};
   for (int k = 0; k < 3; ++k)
-    add(std::string(axis[k]) + "_ee", std::string("End-effector ") + axis[k], "m", ee, [k](const S& x) { return x.ee[k]; });
+    add(std::string(axis[k]) + "_ee", std::string("End-effector ") + axis[k], "m", ee,
+        [k](const S& x) { return x.ee[k]; });
   for (int k = 0; k < 3; ++k)
     add(std::string(axis[k]) + "_ref", std::string("Reference ") + axis[k], "m", ee,
         [k](const S& x) { return x.has_ee_ref ? x.ee_ref[k] : kNone; });

@@ -622,7 +622,8 @@ ControlOutput SpatialNmpcController::compute(const SpatialControlInput& in) {
   u_applied_ = previous_.u[0].cwiseMax(p.u_min).cwiseMin(p.u_max);
   out.torque = u_applied_;
   out.predicted_ee_3d.reserve(previous_.s.size());
-  for (const VectorXd& s : previous_.s) out.predicted_ee_3d.push_back(kinematics(sys_, s.head(sys_.configurations())).ee);
+  for (const VectorXd& s : previous_.s)
+    out.predicted_ee_3d.push_back(kinematics(sys_, s.head(sys_.configurations())).ee);
   return out;
 }
 

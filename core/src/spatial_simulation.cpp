@@ -294,7 +294,8 @@ Sample planeView(const SpatialSample& s, const SpatialReference& plane) {
 }
 
 std::string spatialTimeseriesCsv(const SpatialSimulation& sim) {
-  return signalsCsv(recordedSpatialSignals(sim.scenario().spatial->joints(), sim.controller().extraNames()), sim.samples());
+  return signalsCsv(recordedSpatialSignals(sim.scenario().spatial->joints(), sim.controller().extraNames()),
+                    sim.samples());
 }
 
 void writeSpatialResults(const std::string& dir, const SpatialSimulation& sim) {

@@ -95,9 +95,10 @@ TEST(RecordedSignals, TheSpatialOnesAreTheSpatialTimeseriesColumnsWithTheSamples
   std::string header, row;
   std::getline(csv, header);
   // The column list of a spatial timeseries.csv as the README documents it, for six joints.
-  std::string expected = "t,x,y,z,qw,qx,qy,qz,q1,q2,q3,q4,q5,q6,vx,vy,vz,wx,wy,wz,dq1,dq2,dq3,dq4,dq5,dq6,"
-                         "x_ee,y_ee,z_ee,x_ref,y_ref,z_ref,u1,u2,u3,u4,u5,u6,error_m,px,py,pz,Lx,Ly,Lz,ctrl_ms,"
-                         "ctrl_prep_ms,ctrl_feedback_ms,iterations,cost,status";
+  std::string expected =
+      "t,x,y,z,qw,qx,qy,qz,q1,q2,q3,q4,q5,q6,vx,vy,vz,wx,wy,wz,dq1,dq2,dq3,dq4,dq5,dq6,"
+      "x_ee,y_ee,z_ee,x_ref,y_ref,z_ref,u1,u2,u3,u4,u5,u6,error_m,px,py,pz,Lx,Ly,Lz,ctrl_ms,"
+      "ctrl_prep_ms,ctrl_feedback_ms,iterations,cost,status";
   for (const std::string& e : sim.controller().extraNames()) expected += "," + e;
   EXPECT_EQ(header, expected);
   ASSERT_EQ(splitCsv(header).size(), signals.size());

@@ -311,9 +311,10 @@ TEST(SpatialScenario, RunningASpatialScenarioIsRefusedByName) {
 }
 
 TEST(SpatialScenario, ALinkAddedReachesOnFromTheToolPointAndRemovingItGivesTheArmBack) {
-  Scenario s = loadScenario(sourcePath("resources/scenarios/spatial_square.json"),
-                            {"plant={\"satellite\": {\"mass\": 420}}", "disturbances.measurement_noise_std=" +
-                             std::string("[0,0,0,0,0,0,1,2,3,4,5,6,0,0,0,0,0,0,7,8,9,10,11,12]")});
+  Scenario s = loadScenario(
+      sourcePath("resources/scenarios/spatial_square.json"),
+      {"plant={\"satellite\": {\"mass\": 420}}",
+       "disturbances.measurement_noise_std=" + std::string("[0,0,0,0,0,0,1,2,3,4,5,6,0,0,0,0,0,0,7,8,9,10,11,12]")});
   ASSERT_TRUE(s.spatial_plant);
   const Scenario seven = withLinkAdded(s);
   ASSERT_EQ(seven.joints(), 7);
@@ -329,8 +330,8 @@ TEST(SpatialScenario, ALinkAddedReachesOnFromTheToolPointAndRemovingItGivesTheAr
   ASSERT_EQ(seven.initial.v.size(), 13);
   EXPECT_EQ(seven.initial.q[13], 0.0);
   EXPECT_EQ(seven.initial.q.head(13), s.initial.q);
-  EXPECT_NEAR((kinematics(*seven.spatial, seven.initial.q).joints[6] - kinematics(*s.spatial, s.initial.q).ee).norm(), 0,
-              1e-12);
+  EXPECT_NEAR((kinematics(*seven.spatial, seven.initial.q).joints[6] - kinematics(*s.spatial, s.initial.q).ee).norm(),
+              0, 1e-12);
   // The noise's halves (pose and joints, then velocities) each gain the joint, noiseless
   // as a planar arm's new joint.
   const VectorXd& noise = seven.disturbances.measurement_noise_std;

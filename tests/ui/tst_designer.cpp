@@ -100,8 +100,8 @@ class TestDesigner : public QObject {
     QTest::addColumn<QString>("file");
     QTest::addColumn<QString>("type");
     QTest::newRow("square") << QStringLiteral("spatial_square.json") << QString();
-    QTest::newRow("square, clockwise in a tilted plane") << QStringLiteral("spatial_square.json")
-                                                          << QStringLiteral("tilted");
+    QTest::newRow("square, clockwise in a tilted plane")
+        << QStringLiteral("spatial_square.json") << QStringLiteral("tilted");
     QTest::newRow("circle") << QStringLiteral("spatial_square.json") << QStringLiteral("circle");
   }
   void aSpatialReferencesStandInIsItsPathInItsPlane() {
@@ -140,7 +140,8 @@ class TestDesigner : public QObject {
   void aSpatialPolylinesStandInIsItsProjectionAndComesBackWhole() {
     // spatial_polyline.json's points do not lie in one plane: the stand-in holds their
     // projections onto the best-fit plane; put back unedited, every point is where it was.
-    const Scenario s = loadScenario(QFileInfo(test::paperPath()).dir().filePath(QStringLiteral("spatial_polyline.json")).toStdString());
+    const Scenario s = loadScenario(
+        QFileInfo(test::paperPath()).dir().filePath(QStringLiteral("spatial_polyline.json")).toStdString());
     const DesignPlane plane = designPlaneOf(s);
     const Vector3d normal = plane.e1.cross(plane.e2);
     const Scenario stand_in = planarStandIn(s, plane);
@@ -185,7 +186,8 @@ class TestDesigner : public QObject {
     QCOMPARE(added.reference.type, std::string("polyline"));
     QCOMPARE(int(added.reference.spatial_waypoints.size()), 5);  // the four corners, then the new point
     const Vector3d normal = plane.e1.cross(plane.e2);
-    for (const Vector3d& w : added.reference.spatial_waypoints) QVERIFY(std::abs((w - plane.origin).dot(normal)) < 1e-12);
+    for (const Vector3d& w : added.reference.spatial_waypoints)
+      QVERIFY(std::abs((w - plane.origin).dot(normal)) < 1e-12);
     QVERIFY((added.reference.spatial_waypoints.back() - plane.world(p)).norm() < 0.01);
     // The square's motion up to its last corner is kept.
     const auto polyline = makeSpatialReference(added);

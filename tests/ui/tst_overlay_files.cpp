@@ -401,7 +401,8 @@ class TestOverlayFiles : public QObject {
     QVERIFY(f.doc().scenario().spatial);
     QCOMPARE(f.doc().scenario().joints(), 6);
     const QStringList keys = f.w().editor()->keys();
-    for (const char* key : {"system.satellite.inertia.5", "system.ee.2", "system.links.5.joint_axis.2", "initial_state.base.2"})
+    for (const char* key :
+         {"system.satellite.inertia.5", "system.ee.2", "system.links.5.joint_axis.2", "initial_state.base.2"})
       QVERIFY2(keys.contains(QLatin1String(key)), key);
     QVERIFY(!keys.contains(QStringLiteral("system.satellite.mount.x")));  // a planar system's
     QVERIFY(f.w().scene()->isSpatial());

@@ -245,8 +245,8 @@ bool MainWindow::writeReportTo(const QString& dir) {
   std::vector<std::pair<std::string, Scenario>> spatial_runs;
   const std::string label = controllerLabel(s).toStdString();
   if (s.spatial) {
-    const bool ran_this = !lanes_[0]->isActive() && last_results_[0].spatial_samples &&
-                          scenarioToJson(lanes_[0]->scenario()) == now;
+    const bool ran_this =
+        !lanes_[0]->isActive() && last_results_[0].spatial_samples && scenarioToJson(lanes_[0]->scenario()) == now;
     spatial_runs.emplace_back(ran_this ? lanes_[0]->label().toStdString() : label, s);
     if (ran_this && last_was_compare_ && last_results_[1].spatial_samples && !lanes_[1]->isActive())
       spatial_runs.emplace_back(lanes_[1]->label().toStdString(), lanes_[1]->scenario());

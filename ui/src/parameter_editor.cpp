@@ -156,7 +156,8 @@ std::vector<ParamSpec> ParameterEditor::specs(const Scenario& s, Sections sectio
   if (sections == Sections::Model) {
     declared(out, applicable, {"system."});
     out.push_back(flag(
-        "plant", tr("Plant mismatch"), tr("Plant differs from model"), [](const Scenario& sc) { return sc.plant || sc.spatial_plant ? 1.0 : 0.0; },
+        "plant", tr("Plant mismatch"), tr("Plant differs from model"),
+        [](const Scenario& sc) { return sc.plant || sc.spatial_plant ? 1.0 : 0.0; },
         [](Scenario& sc, double v) {
           if (sc.spatial) {
             if (v > 0.5 && !sc.spatial_plant) sc.spatial_plant = sc.spatial;

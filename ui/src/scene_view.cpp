@@ -690,7 +690,8 @@ void SceneView::mouseMoveEvent(QMouseEvent* event) {
     const double az = v.azimuth_deg * M_PI / 180.0, el = v.elevation_deg * M_PI / 180.0;
     const Vector3d right(-std::sin(az), std::cos(az), 0);
     const Vector3d up(-std::sin(el) * std::cos(az), -std::sin(el) * std::sin(az), std::cos(el));
-    const double m_per_px = 2 * v.distance_m * std::tan(0.5 * v.field_of_view_deg * M_PI / 180.0) / std::max(height(), 1);
+    const double m_per_px =
+        2 * v.distance_m * std::tan(0.5 * v.field_of_view_deg * M_PI / 180.0) / std::max(height(), 1);
     v.target += m_per_px * (-d.x() * right + d.y() * up);
   }
   setOrbitView(v);

@@ -240,7 +240,8 @@ void SignalPanel::beginRun(int lane, const QString& label, int joints, const std
   l.label = label;
   if (spatial) {
     l.spatial_columns = recordedSpatialSignals(joints, extra_names);
-    for (const RecordedSpatialSignal& c : l.spatial_columns) l.columns.push_back({c.name, c.label, c.unit, c.group, {}, {}});
+    for (const RecordedSpatialSignal& c : l.spatial_columns)
+      l.columns.push_back({c.name, c.label, c.unit, c.group, {}, {}});
   } else {
     l.columns = recordedSignals(joints, extra_names);
   }

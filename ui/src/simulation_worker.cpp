@@ -126,8 +126,7 @@ void SimulationWorker::runOn(int id, const Scenario& scenario, RunControl& contr
         // Sleep in short slices so a stop still lands within one control period.
         for (;;) {
           const double ahead_ms = (sim->time() - anchor_sim) / pace * 1000.0 - pace_clock.elapsed();
-          if (ahead_ms <= 0.5 || control.cancel.load() || control.paused.load() || control.pace.load() != pace)
-            break;
+          if (ahead_ms <= 0.5 || control.cancel.load() || control.paused.load() || control.pace.load() != pace) break;
           if (since_batch.elapsed() >= kBatchIntervalMs) flush();
           QThread::usleep(static_cast<unsigned long>(std::min(ahead_ms, 5.0) * 1000.0));
         }

@@ -287,7 +287,8 @@ void TrajectoryDesigner::onShownEdit(const Scenario& shown, const QString& what)
       onEdit(fromPlanarStandIn(doc_->scenario(), shown, *plane_), what);
     } catch (const std::exception& e) {
       canvas_->setScenario(shownScenario());
-      summary_->setText(tr("<span style='color:#ff6b6b'>Not applied: %1</span>").arg(QString::fromStdString(e.what()).toHtmlEscaped()));
+      summary_->setText(tr("<span style='color:#ff6b6b'>Not applied: %1</span>")
+                            .arg(QString::fromStdString(e.what()).toHtmlEscaped()));
     }
     return;
   }
@@ -364,7 +365,8 @@ void TrajectoryDesigner::syncFromDocument() {
       if (!plane_ || s.reference.type != "polyline") plane_ = designPlaneOf(s);
       canvas_->setScenario(planarStandIn(s, *plane_));
     } catch (const std::exception& e) {
-      summary_->setText(tr("<span style='color:#ff6b6b'>%1</span>").arg(QString::fromStdString(e.what()).toHtmlEscaped()));
+      summary_->setText(
+          tr("<span style='color:#ff6b6b'>%1</span>").arg(QString::fromStdString(e.what()).toHtmlEscaped()));
       return;
     }
     updateTables();

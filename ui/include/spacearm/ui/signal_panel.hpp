@@ -79,8 +79,10 @@ class SignalPanel : public QWidget {
   struct Lane {
     bool active = false, visible = true;
     QString label;
-    std::vector<RecordedSignal> columns;  ///< a spatial run's: their names, units and groups only
-    std::vector<RecordedSpatialSignal> spatial_columns;  ///< a spatial run's, with their values
+    /// The signals; a spatial run's hold their names, units and groups only, and
+    /// spatial_columns the same with their values.
+    std::vector<RecordedSignal> columns;
+    std::vector<RecordedSpatialSignal> spatial_columns;
     std::vector<double> t;
     std::vector<std::vector<double>> values;  ///< per signal, per sample
   };
