@@ -85,16 +85,16 @@ std::vector<RecordedSpatialSignal> recordedSpatialSignals(int n, const std::vect
   const char* base_q[7][3] = {{"x", "Satellite x", "m"},
                               {"y", "Satellite y", "m"},
                               {"z", "Satellite z", "m"},
-                              {"qw", "Satellite attitude quaternion w", ""},
-                              {"qx", "Satellite attitude quaternion x", ""},
-                              {"qy", "Satellite attitude quaternion y", ""},
-                              {"qz", "Satellite attitude quaternion z", ""}};
+                              {"qw", "Satellite attitude qw", ""},
+                              {"qx", "Satellite attitude qx", ""},
+                              {"qy", "Satellite attitude qy", ""},
+                              {"qz", "Satellite attitude qz", ""}};
   const char* base_v[6][3] = {{"vx", "Satellite x velocity", "m/s"},
                               {"vy", "Satellite y velocity", "m/s"},
                               {"vz", "Satellite z velocity", "m/s"},
-                              {"wx", "Satellite rate about its x axis", "rad/s"},
-                              {"wy", "Satellite rate about its y axis", "rad/s"},
-                              {"wz", "Satellite rate about its z axis", "rad/s"}};
+                              {"wx", "Satellite rate \u03c9x (body)", "rad/s"},
+                              {"wy", "Satellite rate \u03c9y (body)", "rad/s"},
+                              {"wz", "Satellite rate \u03c9z (body)", "rad/s"}};
   for (int i = 0; i < 7; ++i)
     add(base_q[i][0], base_q[i][1], base_q[i][2], "State", [i](const S& x) { return x.x.q(i); });
   for (int j = 1; j <= n; ++j)
@@ -122,7 +122,7 @@ std::vector<RecordedSpatialSignal> recordedSpatialSignals(int n, const std::vect
     add(std::string("p") + axis[k], std::string("Linear momentum ") + axis[k], Ns, "Momentum",
         [k](const S& x) { return x.momentum.linear[k]; });
   for (int k = 0; k < 3; ++k)
-    add(std::string("L") + axis[k], std::string("Angular momentum about the origin, ") + axis[k], Nms, "Momentum",
+    add(std::string("L") + axis[k], std::string("Angular momentum L") + axis[k] + " (origin)", Nms, "Momentum",
         [k](const S& x) { return x.momentum.angular[k]; });
   addControllerSignals(s, extra_names);
   return s;

@@ -517,9 +517,12 @@ void SceneView::paintEvent(QPaintEvent*) {
       p.drawText(rect().adjusted(20, 0, -20, 0), Qt::AlignCenter | Qt::TextWordWrap,
                  tr("The 3-D scene needs the off-screen renderer, which could not start: %1").arg(render_error_));
     else
+      // Elided where the view is narrow, so that it never runs past the edge.
       p.drawText(QRect(10, height() - 24, width() - 20, 16), Qt::AlignLeft | Qt::AlignVCenter,
-                 tr("drag: turn · right drag: move · wheel: zoom · double click: %1")
-                     .arg(framed_on_path_ ? tr("whole system") : tr("close-up of the path")));
+                 p.fontMetrics().elidedText(
+                     tr("drag: turn \u00b7 right drag: move \u00b7 wheel: zoom \u00b7 double click: %1")
+                         .arg(framed_on_path_ ? tr("whole system") : tr("close-up of the path")),
+                     Qt::ElideRight, width() - 20));
     return;
   }
   paintInset(p);
