@@ -389,7 +389,7 @@ class TestOverlayFiles : public QObject {
     QCOMPARE(f.doc().scenario().system.satellite.mass, 12.9);
   }
 
-  void aSpatialScenarioOpensWithItsOwnFieldsAndTheDesignerOff() {
+  void aSpatialScenarioOpensWithItsOwnFieldsAndItsDesignPlane() {
     // A spatial file opens whole: its 3-D system's fields in the editor, the scene in 3-D,
     // the designer on the reference's plane.
     test::Fixture f;
