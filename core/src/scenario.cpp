@@ -33,7 +33,7 @@ namespace {
 
 const char* const kSpatialOnlyModel =
     "this needs a planar scenario; spatial ones work with `spacearm-cli run`, `compare`, `sweep`, `montecarlo`, "
-    "`tune`, `report`, `snapshot`, `model` and `plan` and in the studio so far";
+    "`tune`, `report`, `snapshot`, `model` and `plan`, and in the studio, so far";
 const char* const kSpatialNote = "system.dimension is \"spatial\"";
 
 /// Reads a spatial `system` into s.spatial. Link 1's joint_origin is the mount: the
