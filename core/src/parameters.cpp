@@ -129,7 +129,7 @@ void declareReference(Declare& d) {
       "Polyline and joint motion: the progress along each segment in time")
       .applies = referenceIs({"polyline", "joint"});
 
-  auto joints = [](const Scenario& s) { return s.spatial ? s.spatial->joints() : s.system.joints(); };
+  auto joints = [](const Scenario& s) { return s.joints(); };
   Parameter& target = doc(d.vectorAt("reference.target.*", gr, "Target θ_{i}", "rad", joints,
                                      [](Scenario& s) -> VectorXd& { return s.reference.target_joints; }),
                           "Joint motion: the target angles");
@@ -194,7 +194,7 @@ void declareSystem(Declare& d, bool plant) {
   // a spatial system: the model's declarations serve both dimensions.
   auto joints = [plant](const Scenario& s) {
     if (plant) return s.plant ? s.plant->joints() : s.spatial_plant ? s.spatial_plant->joints() : 0;
-    return s.spatial ? s.spatial->joints() : s.system.joints();
+    return s.joints();
   };
   // The spatial system (or plant) of a spatial scenario, for the quantities both dimensions have.
   auto spatialOf = [plant](Scenario& s) -> SpatialSystem* {
@@ -295,7 +295,7 @@ void declareInitialState(Declare& d) {
         "The satellite's centre of mass and attitude at t = 0")
         .default_text = "0";
   // The joint angles and rates serve both dimensions.
-  auto joints = [](const Scenario& s) { return s.spatial ? s.spatial->joints() : s.system.joints(); };
+  auto joints = [](const Scenario& s) { return s.joints(); };
   // The joints' entries of q and v follow the base's: three planar, seven (q) or six (v)
   // spatial.
   auto jointAt = [](std::function<VectorXd&(Scenario&)> x, bool is_q) {
@@ -330,7 +330,7 @@ void declareInitialState(Declare& d) {
 
 void declareDisturbances(Declare& d) {
   const std::string g = "Disturbances";
-  auto joints = [](const Scenario& s) { return s.spatial ? s.spatial->joints() : s.system.joints(); };
+  auto joints = [](const Scenario& s) { return s.joints(); };
   auto dofs = [](const Scenario& s) { return s.spatial ? s.spatial->dofs() : s.system.dofs(); };
   auto optional = [&](const std::string& name, const std::string& label, const std::string& unit,
                       std::function<int(const Scenario&)> entries, VectorXd DisturbanceSpec::*field,

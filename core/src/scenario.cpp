@@ -317,7 +317,7 @@ void checkControllerTiming(const Scenario& s) {
   const NmpcWeights& W = C.weights;
   // A spatial end effector has three coordinates (its attitude is not weighed).
   const int determined = s.spatial ? 3 : 2 + (W.base_attitude > 0 ? 1 : 0);
-  const int joints = s.spatial ? s.spatial->joints() : s.system.joints();
+  const int joints = s.joints();
   if (s.reference.type != "joint" && joints > determined && !W.weighsEveryTorque())
     ObjectReader::fail("controller.weights",
                        "an arm of " + std::to_string(joints) + " joints tracking " +
@@ -385,7 +385,7 @@ json systemJson(const Scenario& s, bool plant) {
   const std::string prefix = plant ? "plant" : "system";
   const bool spatial = s.spatial.has_value();
   const int joints = plant ? (spatial ? s.spatial_plant->joints() : s.plant->joints())
-                           : (spatial ? s.spatial->joints() : s.system.joints());
+                           : s.joints();
   json j = {{"dimension", spatial ? "spatial" : "planar"}, {"satellite", json::object()}};
   writeDeclared(j["satellite"], prefix + ".satellite", s);
   json links = json::array();

@@ -11,15 +11,15 @@ constexpr double kRad = M_PI / 180.0;
 
 Vector3d initialEndEffector(const Scenario& s) { return kinematics(*s.spatial, s.initial.q).ee; }
 
-/// The direction of world vector d in the plane [deg] and whether b turns counter-clockwise
-/// from a within it.
+/// The direction of world vector d in the plane [deg].
 double headingIn(const DesignPlane& plane, const Vector3d& d) {
   return std::atan2(d.dot(plane.e2), d.dot(plane.e1)) / kRad;
 }
+/// Whether b turns counter-clockwise from a, seen in the plane (from the side e₁ × e₂ points to).
 bool counterClockwise(const DesignPlane& plane, const Vector3d& a, const Vector3d& b) {
   return a.cross(b).dot(plane.e1.cross(plane.e2)) > 0;
 }
-/// The unit world vector at `deg` in the plane, and it turned by a quarter (ccw or not).
+/// The unit world vector at `deg` from e₁ towards e₂.
 Vector3d along(const DesignPlane& plane, double deg) {
   return std::cos(deg * kRad) * plane.e1 + std::sin(deg * kRad) * plane.e2;
 }
@@ -32,21 +32,16 @@ bool designsInPlane(const Scenario& s) {
 }
 
 DesignPlane designPlaneOf(const Scenario& s) {
-  if (!s.spatial) throw InputError("system.dimension: the design plane is a spatial scenario's");
+  if (!designsInPlane(s))
+    throw InputError("reference.type: the designer draws a spatial square, circle or polyline in its plane, not \"" +
+                     s.reference.type + "\"");
   const Vector3d ee0 = initialEndEffector(s);
+  const auto ref = makeSpatialReference(s);
   DesignPlane plane;
-  Vector3d point = ee0;
-  if (designsInPlane(s)) {
-    const auto ref = makeSpatialReference(s);
-    plane.e1 = ref->axis(0);
-    plane.e2 = ref->axis(1);
-    point = ref->origin();
-  } else {
-    plane.e1 = s.reference.first_axis.normalized();
-    plane.e2 = (s.reference.second_axis - s.reference.second_axis.dot(plane.e1) * plane.e1).normalized();
-  }
+  plane.e1 = ref->axis(0);
+  plane.e2 = ref->axis(1);
   const Vector3d normal = plane.e1.cross(plane.e2);
-  plane.origin = ee0 - (ee0 - point).dot(normal) * normal;
+  plane.origin = ee0 - (ee0 - ref->origin()).dot(normal) * normal;
   return plane;
 }
 

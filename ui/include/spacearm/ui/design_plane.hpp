@@ -23,10 +23,8 @@ struct DesignPlane {
 
 /// The plane of a spatial scenario's reference, with its origin at the point of the plane
 /// nearest the initial end effector: a square's or circle's own (its two axes); a polyline's
-/// best fit (that of SpatialReference::polyline, through the initial end effector); for a
-/// reference without a path (joint, planned), the plane through the initial end effector
-/// spanned by reference.first_axis and second_axis. Throws InputError if the reference cannot
-/// be made.
+/// best fit (that of SpatialReference::polyline, through the initial end effector). Throws
+/// InputError unless designsInPlane(s), or if the reference cannot be made.
 DesignPlane designPlaneOf(const Scenario& s);
 
 /// Whether the designer edits s's reference on a stand-in: a spatial square, circle or
